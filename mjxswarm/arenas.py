@@ -1,0 +1,292 @@
+"""Thesis arenas, composed into a ``mujoco.MjSpec`` (SPEC §3).
+
+| name       | thesis                          | content |
+|------------|---------------------------------|---------|
+| `flat`     | Ch4 Env-0, Ch5 preliminary      | a plane |
+| `corridor` | Ch3 Env-1, Ch4 Env-1, Ch7       | two walls from x = -5 to x = 45 m |
+| `step`     | Ch3 Env-2, Ch6                  | the corridor with a step (0.36/0.45/0.54 m; vertical, acute or obtuse face, Ch3 Fig 3.10) |
+| `rough`    | Ch5 Env-2, Ch7 §7.5             | cuboid blocks on a sine surface (height field), Δh and ω |
+| `arena`    | Ch5                             | square field with walls, two target areas with LED landmarks |
+
+Every static collision geom is in contype bit 1 ("world", see xml/README.md).  Decorative
+geoms (target discs, landmark poles) have contype 0 and live in geom group 3, which rays
+(issue 3) skip.  Dimensions the thesis gives only in figures are ours and are config fields.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Optional, Tuple, Union
+
+import mujoco
+import numpy as np
+
+WORLD_BITS = dict(contype=1, conaffinity=0)
+DECOR_GROUP = 3
+
+
+@dataclasses.dataclass(frozen=True)
+class Terrain:
+  """Cuboid blocks whose tops follow a sine surface (Ch5 Fig 5.2, Ch7 Fig 7.9).
+
+  Block (i, j) with centre (x, y) has top height
+  ``h = Δh/4 · (2 + sin(ω x) + sin(ω y))`` (ours: the thesis gives Δh as the highest minus
+  lowest point and ω as the frequency), so heights span [0, Δh].  The blocks are a MuJoCo
+  height field sampled ``samples_per_block`` times per block side: the tops are flat and
+  neighbouring blocks meet in a ramp one sample wide (an exact cuboid field would need one
+  geom per block, which MJX cannot afford over a 60 × 160 m region).
+  """
+  delta_h: float = 0.2
+  omega: float = 1.0
+  region: Tuple[float, float, float, float] = (-10.0, 10.0, -10.0, 10.0)  # x0, x1, y0, y1
+  block: float = 0.5
+  samples_per_block: int = 4
+
+  def __post_init__(self):
+    x0, x1, y0, y1 = self.region
+    if not (x1 > x0 and y1 > y0):
+      raise ValueError(f'Terrain.region={self.region}; need x0 < x1 and y0 < y1')
+    if self.delta_h < 0:
+      raise ValueError(f'Terrain.delta_h={self.delta_h}; must be >= 0')
+    if self.block <= 0 or self.samples_per_block < 2:
+      raise ValueError('Terrain.block must be > 0 and Terrain.samples_per_block >= 2')
+
+  @property
+  def shape(self) -> Tuple[int, int]:
+    """(nrow, ncol) of the height field: rows run along y, columns along x."""
+    x0, x1, y0, y1 = self.region
+    nbx = int(math.ceil((x1 - x0) / self.block))
+    nby = int(math.ceil((y1 - y0) / self.block))
+    return nby * self.samples_per_block, nbx * self.samples_per_block
+
+  def block_heights(self) -> np.ndarray:
+    """(blocks_y, blocks_x) top heights of the blocks."""
+    x0, _, y0, _ = self.region
+    nrow, ncol = self.shape
+    k = self.samples_per_block
+    xc = x0 + (np.arange(ncol // k) + 0.5) * self.block
+    yc = y0 + (np.arange(nrow // k) + 0.5) * self.block
+    sx, sy = np.sin(self.omega * xc), np.sin(self.omega * yc)
+    return self.delta_h / 4.0 * (2.0 + sy[:, None] + sx[None, :])
+
+  def samples(self) -> np.ndarray:
+    """(nrow, ncol) height-field samples in metres."""
+    k = self.samples_per_block
+    return np.repeat(np.repeat(self.block_heights(), k, axis=0), k, axis=1)
+
+  def extent(self) -> Tuple[float, float, float, float]:
+    """(x0, x1, y0, y1) covered by the sample grid (a whole number of blocks)."""
+    x0, _, y0, _ = self.region
+    nrow, ncol = self.shape
+    k = self.samples_per_block
+    return x0, x0 + ncol // k * self.block, y0, y0 + nrow // k * self.block
+
+
+@dataclasses.dataclass(frozen=True)
+class Flat:
+  """Plane z = 0 (Ch4 Env-0)."""
+  name: str = 'flat'
+  size: float = 100.0
+
+
+@dataclasses.dataclass(frozen=True)
+class Corridor:
+  """Two walls parallel to x (Ch3/Ch4 Env-1, Ch7).  Width is ours (thesis: figures only)."""
+  name: str = 'corridor'
+  width: float = 4.0
+  x_start: float = -5.0
+  x_end: float = 45.0
+  wall_height: float = 0.5
+  wall_thickness: float = 0.2
+
+
+@dataclasses.dataclass(frozen=True)
+class Step(Corridor):
+  """The corridor with a step whose face is at ``x_face`` (Ch3 Env-2, Ch6).
+
+  ``face``: ``'vertical'``; ``'acute'`` (the top edge overhangs the face: the angle between
+  the top surface and the face is ``face_angle`` < 90°); ``'obtuse'`` (the face leans back
+  like a ramp: angle 180° - ``face_angle``).  Robots past ``x_step`` count as climbed
+  (Ch3 Table 3.2) and are re-placed ``replace_back`` metres before the face.
+  """
+  name: str = 'step'
+  height: float = 0.36
+  x_face: float = 15.0
+  x_step: float = 16.5
+  face: str = 'vertical'
+  face_angle: float = 60.0
+  replace_back: float = 5.0
+
+  def __post_init__(self):
+    if self.height not in (0.36, 0.45, 0.54):
+      # The thesis studies these three; others are allowed but must be positive.
+      if self.height <= 0:
+        raise ValueError(f'Step.height={self.height}; must be > 0 (thesis: 0.36, 0.45, 0.54)')
+    if self.face not in ('vertical', 'acute', 'obtuse'):
+      raise ValueError(f"Step.face={self.face!r}; allowed: ['acute', 'obtuse', 'vertical']")
+    if not 10.0 <= self.face_angle < 90.0:
+      raise ValueError(f'Step.face_angle={self.face_angle}; allowed: 10 <= angle < 90 degrees')
+    if not self.x_face < self.x_step < self.x_end:
+      raise ValueError('Step needs x_face < x_step < x_end')
+
+
+@dataclasses.dataclass(frozen=True)
+class Rough:
+  """A plane with the block terrain on it (Ch7 §7.5; Ch5 uses it inside `arena`)."""
+  name: str = 'rough'
+  terrain: Terrain = Terrain()
+  size: float = 200.0
+
+
+@dataclasses.dataclass(frozen=True)
+class TargetArena:
+  """Square field with walls and two target areas with LED landmarks (Ch5).
+
+  Sizes are ours (the thesis shows them in Fig 5.1 only).  ``terrain`` makes it Ch5 Env-2.
+  """
+  name: str = 'arena'
+  side: float = 20.0
+  targets: Tuple[Tuple[float, float], ...] = ((-6.0, 0.0), (6.0, 0.0))
+  target_radius: float = 1.5
+  landmark_height: float = 0.3
+  wall_height: float = 0.5
+  wall_thickness: float = 0.2
+  terrain: Optional[Terrain] = None
+
+
+ArenaConfig = Union[Flat, Corridor, Step, Rough, TargetArena]
+ARENAS = {'flat': Flat, 'corridor': Corridor, 'step': Step, 'rough': Rough, 'arena': TargetArena}
+
+ROUGH_REGIONS = {
+    # Ch7 §7.5: blocks in {-30 <= x <= 30, -10 <= y <= 150}, (Δh, ω) = (0.3, 1.0) for learning.
+    'ch7': Terrain(delta_h=0.3, omega=1.0, region=(-30.0, 30.0, -10.0, 150.0)),
+    # Ch5 Env-2: the square arena's floor, (Δh, ω) = (0.2, 1.0) (Setting 2).
+    'ch5': Terrain(delta_h=0.2, omega=1.0, region=(-10.0, 10.0, -10.0, 10.0)),
+}
+
+
+def arena_config(name: str, **overrides) -> ArenaConfig:
+  """An arena config by name (``flat``, ``corridor``, ``step``, ``rough``, ``arena``)."""
+  if name not in ARENAS:
+    raise ValueError(f'arena={name!r}; allowed: {sorted(ARENAS)}')
+  return ARENAS[name](**overrides)
+
+
+def _add_assets(spec: mujoco.MjSpec):
+  # mjx.ray needs at least one material (MJX_NOTES.md); these also colour the scene.
+  spec.add_texture(name='grid', type=mujoco.mjtTexture.mjTEXTURE_2D,
+                   builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, width=256, height=256,
+                   rgb1=[0.42, 0.45, 0.48], rgb2=[0.36, 0.39, 0.42])
+  spec.add_material(name='floor', textures=['', 'grid'], texrepeat=[1, 1], texuniform=True)
+  spec.add_material(name='wall', rgba=[0.6, 0.62, 0.66, 1])
+  spec.add_material(name='terrain', rgba=[0.55, 0.5, 0.42, 1])
+  spec.add_material(name='step', rgba=[0.55, 0.6, 0.7, 1])
+  spec.worldbody.add_light(name='sun', pos=[0, 0, 30], dir=[0.2, 0.3, -1],
+                           type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+                           diffuse=[0.8, 0.8, 0.8], castshadow=False)
+  spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
+  spec.visual.headlight.diffuse = [0.5, 0.5, 0.5]
+
+
+def _floor(spec, size):
+  spec.worldbody.add_geom(name='floor', type=mujoco.mjtGeom.mjGEOM_PLANE, size=[size, size, 0.1],
+                          material='floor', **WORLD_BITS)
+
+
+def _box(spec, name, center, half, material='wall'):
+  spec.worldbody.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, pos=list(center),
+                          size=list(half), material=material, **WORLD_BITS)
+
+
+def _walls(spec, cfg: Corridor):
+  xc = 0.5 * (cfg.x_start + cfg.x_end)
+  hx = 0.5 * (cfg.x_end - cfg.x_start)
+  t, h = cfg.wall_thickness, cfg.wall_height
+  for side, name in ((+1, 'wall_left'), (-1, 'wall_right')):
+    y = side * (0.5 * cfg.width + 0.5 * t)
+    _box(spec, name, (xc, y, 0.5 * h), (hx, 0.5 * t, 0.5 * h))
+
+
+def _step(spec, cfg: Step):
+  """The step: a box for a vertical face, a convex prism mesh for a slanted one."""
+  h, w = cfg.height, cfg.width
+  x0, x1 = cfg.x_face, cfg.x_end
+  if cfg.face == 'vertical':
+    _box(spec, 'step', (0.5 * (x0 + x1), 0.0, 0.5 * h), (0.5 * (x1 - x0), 0.5 * w, 0.5 * h), 'step')
+    return
+  run = h / math.tan(math.radians(cfg.face_angle))
+  # Cross-section in x-z: top edge at (x0, h); the foot of the face is at x0 + run (acute,
+  # the top overhangs) or x0 - run (obtuse, a ramp-like face).
+  xb = x0 + run if cfg.face == 'acute' else x0 - run
+  section = [(xb, 0.0), (x1, 0.0), (x1, h), (x0, h)]
+  verts = [(x, y, z) for (x, z) in section for y in (-0.5 * w, 0.5 * w)]
+  spec.add_mesh(name='step_mesh', uservert=np.asarray(verts, dtype=float).ravel().tolist())
+  spec.worldbody.add_geom(name='step', type=mujoco.mjtGeom.mjGEOM_MESH, meshname='step_mesh',
+                          material='step', **WORLD_BITS)
+
+
+def _terrain(spec, terrain: Terrain):
+  nrow, ncol = terrain.shape
+  x0, x1, y0, y1 = terrain.extent()
+  samples = terrain.samples()
+  top = max(float(samples.max()), 1e-3)
+  spec.add_hfield(name='terrain', nrow=nrow, ncol=ncol,
+                  size=[0.5 * (x1 - x0), 0.5 * (y1 - y0), top, 0.05],
+                  userdata=(samples / top).astype(np.float32).ravel().tolist())
+  spec.worldbody.add_geom(name='terrain', type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname='terrain',
+                          pos=[0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.0], material='terrain',
+                          **WORLD_BITS)
+
+
+def _target_arena(spec, cfg: TargetArena):
+  s, t, h = 0.5 * cfg.side, cfg.wall_thickness, cfg.wall_height
+  for name, c, half in (('wall_north', (0, s + t / 2, h / 2), (s + t, t / 2, h / 2)),
+                        ('wall_south', (0, -s - t / 2, h / 2), (s + t, t / 2, h / 2)),
+                        ('wall_east', (s + t / 2, 0, h / 2), (t / 2, s, h / 2)),
+                        ('wall_west', (-s - t / 2, 0, h / 2), (t / 2, s, h / 2))):
+    _box(spec, name, c, half)
+  z0 = 0.0 if cfg.terrain is None else cfg.terrain.delta_h
+  for k, (x, y) in enumerate(cfg.targets):
+    spec.worldbody.add_geom(name=f'target_{k}', type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+                            pos=[x, y, z0 + 0.002], size=[cfg.target_radius, 0.002, 0],
+                            rgba=[0.95, 0.85, 0.2, 0.5], contype=0, conaffinity=0,
+                            group=DECOR_GROUP)
+    spec.worldbody.add_geom(name=f'landmark_pole_{k}', type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+                            fromto=[x, y, z0, x, y, z0 + cfg.landmark_height], size=[0.03, 0, 0],
+                            rgba=[0.3, 0.3, 0.3, 1], contype=0, conaffinity=0, group=DECOR_GROUP)
+    spec.worldbody.add_site(name=f'landmark_{k}', type=mujoco.mjtGeom.mjGEOM_SPHERE,
+                            pos=[x, y, z0 + cfg.landmark_height], size=[0.06, 0, 0],
+                            rgba=[0.2, 0.4, 1.0, 1], group=2)
+
+
+def add_arena(spec: mujoco.MjSpec, cfg: ArenaConfig) -> dict:
+  """Adds the arena's geometry to ``spec``; returns facts the kernels need (numbers only)."""
+  _add_assets(spec)
+  info = {'arena': cfg.name}
+  if isinstance(cfg, Flat):
+    _floor(spec, cfg.size)
+  elif isinstance(cfg, Step):
+    _floor(spec, 100.0)
+    _walls(spec, cfg)
+    _step(spec, cfg)
+    info.update(step_height=cfg.height, x_face=cfg.x_face, x_step=cfg.x_step,
+                replace_x=cfg.x_face - cfg.replace_back, half_width=0.5 * cfg.width)
+  elif isinstance(cfg, Corridor):
+    _floor(spec, 100.0)
+    _walls(spec, cfg)
+    info.update(half_width=0.5 * cfg.width, x_end=cfg.x_end)
+  elif isinstance(cfg, Rough):
+    _floor(spec, cfg.size)
+    _terrain(spec, cfg.terrain)
+    info.update(delta_h=cfg.terrain.delta_h, omega=cfg.terrain.omega)
+  elif isinstance(cfg, TargetArena):
+    _floor(spec, cfg.side)
+    if cfg.terrain is not None:
+      _terrain(spec, cfg.terrain)
+      info.update(delta_h=cfg.terrain.delta_h, omega=cfg.terrain.omega)
+    _target_arena(spec, cfg)
+    info.update(targets=[list(t) for t in cfg.targets], target_radius=cfg.target_radius,
+                half_side=0.5 * cfg.side)
+  else:
+    raise TypeError(f'unknown arena config {type(cfg).__name__}; allowed: {sorted(ARENAS)}')
+  return info

@@ -1,0 +1,329 @@
+"""Batched swarm physics on MJX: ``EnvState``, ``reset(key)``, ``step(state, action)``.
+
+One :class:`Env` wraps one scene model.  Its ``reset`` and ``step`` are pure functions of
+explicit state and keys, so callers ``jax.vmap`` them over scenes and ``lax.scan`` them over
+time.  The action per robot is 14 numbers: 12 joint targets in [-1, 1] (scaled to the
+robot's maximum joint speed and tracked by the integrated-velocity servos) and 2 LED
+switches (on when > 0.5, Ch4 §4.2).  Each 30 Hz control step runs ``substeps`` physics
+steps.
+
+Nothing is dropped silently: every control step ORs into ``EnvState.flags`` (per scene)
+``NONFINITE`` when qpos/qvel/act stop being finite, ``CONTACT_OVERFLOW`` when the contact
+budget overflowed (Warp: its narrow/broad-phase overflow bits; JAX with a contact cap: the
+capped slots are all in use, so a real contact may have been cut), ``CONSTRAINT_OVERFLOW``
+when Warp's per-scene constraint budget overflowed, and ``COLLISION_OVERFLOW`` for Warp's
+other collision buffers (CCD, height field, EPA).  :func:`ok` turns them into a mask that
+the evaluation layer uses to refuse or mark scenes.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Optional
+
+import jax
+import jax.numpy as jp
+import mujoco
+import numpy as np
+from flax import struct
+from mujoco import mjx
+
+from mjxswarm import arenas, robot
+from mjxswarm.scene import Scene, start_slots
+
+CONTROL_DT = 1.0 / 30.0
+"""The thesis's control step: 5000 steps = 166 s (Ch7 §7.2.1), i.e. 30 Hz."""
+
+NONFINITE = 1
+CONTACT_OVERFLOW = 2
+CONSTRAINT_OVERFLOW = 4
+COLLISION_OVERFLOW = 8
+FLAG_NAMES = {NONFINITE: 'nonfinite', CONTACT_OVERFLOW: 'contact_overflow',
+              CONSTRAINT_OVERFLOW: 'constraint_overflow', COLLISION_OVERFLOW: 'collision_overflow'}
+
+# MuJoCo Warp's per-world overflow bits (mujoco_warp OverflowType).  ITERATIONS and
+# LS_ITERATIONS only say the solver used all its iterations, which is expected with
+# fixed small iteration counts; they are not budget overflows.
+_WARP_CONTACT_BITS = (1 << 2) | (1 << 3)              # BROADPHASE, NARROWPHASE
+_WARP_CONSTRAINT_BITS = (1 << 0) | (1 << 1) | (1 << 7)  # NEFC, NJMAX_NNZ, NVMAX
+_WARP_COLLISION_BITS = (1 << 4) | (1 << 5) | (1 << 8)   # CCD, HFIELD, EPA_HORIZON
+
+_SOLVERS = {'newton': mujoco.mjtSolver.mjSOL_NEWTON, 'cg': mujoco.mjtSolver.mjSOL_CG}
+_CONES = {'pyramidal': mujoco.mjtCone.mjCONE_PYRAMIDAL, 'elliptic': mujoco.mjtCone.mjCONE_ELLIPTIC}
+
+
+def warp_available() -> bool:
+  try:
+    import warp  # noqa: F401
+  except ImportError:
+    return False
+  return True
+
+
+def default_impl() -> str:
+  """``'warp'`` on a GPU with warp-lang installed, else ``'jax'``."""
+  return 'warp' if (jax.default_backend() == 'gpu' and warp_available()) else 'jax'
+
+
+@dataclasses.dataclass(frozen=True)
+class PhysicsConfig:
+  """Physics options (defaults are ours; the levers of ../shared/PERF.md).
+
+  Attributes:
+    impl: ``'warp'`` (MuJoCo Warp through MJX), ``'jax'`` or None (``default_impl()``).
+    substeps: physics steps per 30 Hz control step; dt = (1/30) / substeps.
+    solver: ``'newton'`` or ``'cg'``.
+    iterations, ls_iterations: constraint-solver and line-search iterations.
+    cone: friction cone, ``'pyramidal'`` or ``'elliptic'``.
+    batch: scenes stepped together; Warp's contact budget is a total over them
+      (``naconmax = contacts × batch``), so set it to the vmapped batch size.
+    replace_past_step: in a ``step`` arena, re-place robots past x_step 5 m before the
+      step, at rest, at the start of every control step (Ch3 §3.1.1).
+  """
+  impl: Optional[str] = None
+  substeps: int = 2
+  solver: str = 'newton'
+  iterations: int = 4
+  ls_iterations: int = 6
+  cone: str = 'pyramidal'
+  batch: int = 1
+  replace_past_step: bool = True
+
+  def __post_init__(self):
+    if self.impl not in (None, 'warp', 'jax'):
+      raise ValueError(f"PhysicsConfig.impl={self.impl!r}; allowed: ['jax', 'warp', None]")
+    if not isinstance(self.substeps, int) or self.substeps < 1:
+      raise ValueError(f'PhysicsConfig.substeps={self.substeps!r}; must be an int >= 1')
+    if self.solver not in _SOLVERS:
+      raise ValueError(f'PhysicsConfig.solver={self.solver!r}; allowed: {sorted(_SOLVERS)}')
+    if self.cone not in _CONES:
+      raise ValueError(f'PhysicsConfig.cone={self.cone!r}; allowed: {sorted(_CONES)}')
+    for name in ('iterations', 'ls_iterations', 'batch'):
+      v = getattr(self, name)
+      if not isinstance(v, int) or v < 1:
+        raise ValueError(f'PhysicsConfig.{name}={v!r}; must be an int >= 1')
+
+  @property
+  def timestep(self) -> float:
+    return CONTROL_DT / self.substeps
+
+
+@struct.dataclass
+class EnvState:
+  """State of one scene.  Batched states carry a leading scenes axis on every field."""
+  data: mjx.Data
+  leds: jax.Array    # (N, 2) bool: front, rear LED on
+  climbs: jax.Array  # (N,) int32: times each robot was re-placed after passing x_step
+  step: jax.Array    # () int32 control steps since reset
+  flags: jax.Array   # () int32 bitmask of NONFINITE | *_OVERFLOW, sticky until reset
+
+
+def ok(state: EnvState) -> jax.Array:
+  """True where a scene is usable: finite and no budget overflow (shape of ``state.flags``)."""
+  return state.flags == 0
+
+
+def describe_flags(flags) -> list:
+  """Names of the bits set in one scene's ``flags``."""
+  return [name for bit, name in FLAG_NAMES.items() if int(flags) & bit]
+
+
+def _yaw_quat(heading):
+  """Quaternion turning the robot's front (+y) to world heading (rad, 0 = +x)."""
+  yaw = heading - 0.5 * jp.pi
+  return jp.stack([jp.cos(0.5 * yaw), jp.zeros_like(yaw), jp.zeros_like(yaw), jp.sin(0.5 * yaw)], -1)
+
+
+def heading_of(quat):
+  """World heading (rad, 0 = +x) of the robot's front for torso quaternions (..., 4)."""
+  w, x, y, z = quat[..., 0], quat[..., 1], quat[..., 2], quat[..., 3]
+  # second column of the rotation matrix: the front axis in world coordinates
+  fx = 2 * (x * y - w * z)
+  fy = 1 - 2 * (x * x + z * z)
+  return jp.arctan2(fy, fx)
+
+
+class Env:
+  """Physics of one scene.  ``reset`` and ``step`` are pure and vmappable."""
+
+  def __init__(self, scene: Scene, config: PhysicsConfig = PhysicsConfig()):
+    impl = config.impl or default_impl()
+    if impl == 'warp' and not warp_available():
+      raise ValueError("PhysicsConfig.impl='warp' needs warp-lang: pip install 'mjxswarm[warp]'")
+    self.scene = scene
+    self.config = config
+    self.impl = impl
+    self.robots = scene.robots
+    m = mujoco.MjModel.from_xml_string('<mujoco/>') if scene.model is None else _copy(scene.model)
+    m.opt.timestep = config.timestep
+    m.opt.solver = _SOLVERS[config.solver]
+    m.opt.iterations = config.iterations
+    m.opt.ls_iterations = config.ls_iterations
+    m.opt.cone = _CONES[config.cone]
+    m.opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    self.mj_model = m
+    self.budget = scene.config.budget.resolve(self.robots)
+    if impl == 'warp':
+      self.model = mjx.put_model(m, impl='warp')
+      self._data0 = mjx.make_data(m, impl='warp', naconmax=self.budget['contacts'] * config.batch,
+                                  njmax=self.budget['constraints'])
+    else:
+      self.model = mjx.put_model(m, impl='jax')
+      self._data0 = mjx.make_data(m, impl='jax')
+      self._jax_checks = _jax_budget_checks(m, self.budget)
+    ix = scene.index
+    self._act = jp.asarray(ix.actuator.reshape(-1))
+    self._speed = jp.asarray(m.actuator_ctrlrange[ix.actuator.reshape(-1), 1], jp.float32)
+    self._slots = jp.asarray(start_slots(scene.config), jp.float32)
+    self._terrain = _terrain_lookup(scene.config.arena)
+    self._step_info = scene.info if 'x_step' in scene.info else None
+
+  # ---------------------------------------------------------------- reset
+  def reset(self, key: jax.Array) -> EnvState:
+    """Robots at the layout's slots with jitter and random headings, joints at 0, at rest."""
+    p = self.scene.config.placement
+    k_pos, k_head = jax.random.split(key)
+    n = self.robots
+    xy = self._slots + jax.random.uniform(k_pos, (n, 2), minval=-p.jitter, maxval=p.jitter)
+    heading = p.heading + jax.random.uniform(k_head, (n,), minval=-p.heading_spread,
+                                             maxval=p.heading_spread)
+    z = robot.STAND_HEIGHT + 0.005 + self._ground_under(xy)
+    data = self._place(self._data0, jp.ones(n, bool), xy, z, heading)
+    data = mjx.forward(self.model, data)
+    return EnvState(data=data, leds=jp.zeros((n, 2), bool), climbs=jp.zeros(n, jp.int32),
+                    step=jp.zeros((), jp.int32), flags=jp.zeros((), jp.int32))
+
+  def _ground_under(self, xy):
+    if self._terrain is None:
+      return jp.zeros(xy.shape[0])
+    heights, (x0, y0, block) = self._terrain
+    # highest block within a robot's reach (3 x 3 blocks around the centre)
+    i = jp.floor((xy[:, 1] - y0) / block).astype(jp.int32)
+    j = jp.floor((xy[:, 0] - x0) / block).astype(jp.int32)
+    di = jp.array([-1, 0, 1])
+    ii = jp.clip(i[:, None, None] + di[None, :, None], 0, heights.shape[0] - 1)
+    jj = jp.clip(j[:, None, None] + di[None, None, :], 0, heights.shape[1] - 1)
+    inside = ((i >= -1) & (i <= heights.shape[0]) & (j >= -1) & (j <= heights.shape[1]))
+    return jp.where(inside, heights[ii, jj].max(axis=(1, 2)), 0.0)
+
+  def _place(self, data, mask, xy, z, heading):
+    """Robots where ``mask``: free joint at (xy, z) facing ``heading``, joints 0, at rest."""
+    ix = self.scene.index
+    qpos, qvel, act = data.qpos, data.qvel, data.act
+    root = np.asarray(ix.root_qpos)[:, None] + np.arange(7)[None]
+    pose = jp.concatenate([xy, z[:, None], _yaw_quat(heading)], axis=1)
+    qpos = qpos.at[root].set(jp.where(mask[:, None], pose, qpos[root]))
+    qpos = qpos.at[ix.joint_qpos].set(jp.where(mask[:, None], 0.0, qpos[ix.joint_qpos]))
+    dofs = np.concatenate([np.asarray(ix.root_dof)[:, None] + np.arange(6)[None], ix.joint_dof], 1)
+    qvel = qvel.at[dofs].set(jp.where(mask[:, None], 0.0, qvel[dofs]))
+    act = act.at[ix.act].set(jp.where(mask[:, None], 0.0, act[ix.act]))
+    return data.replace(qpos=qpos, qvel=qvel, act=act)
+
+  # ---------------------------------------------------------------- re-place
+  def replace_robots(self, state: EnvState, mask: jax.Array) -> EnvState:
+    """Re-places robots where ``mask`` (N,) 5 m before the step, at rest (Ch3 §3.1.1).
+
+    Keeps each robot's y (inside the corridor) and heading; sets joints and velocities to 0.
+    Pure and cheap (a few scatters), so it runs inside ``lax.scan``; derived quantities
+    (``xpos``...) refresh at the next physics step.
+    """
+    if self._step_info is None:
+      raise ValueError(f'replace_robots needs a step arena; this scene is {self.scene.config.arena.name!r}')
+    info = self._step_info
+    ix = self.scene.index
+    root = state.data.qpos[np.asarray(ix.root_qpos)[:, None] + np.arange(7)[None]]
+    y = jp.clip(root[:, 1], -info['half_width'] + 0.45, info['half_width'] - 0.45)
+    xy = jp.stack([jp.full_like(y, info['replace_x']), y], axis=1)
+    z = jp.full_like(y, robot.STAND_HEIGHT + 0.005)
+    data = self._place(state.data, mask, xy, z, heading_of(root[:, 3:]))
+    return state.replace(data=data, climbs=state.climbs + mask.astype(jp.int32))
+
+  def past_step(self, state: EnvState) -> jax.Array:
+    """(N,) bool: torso x beyond x_step."""
+    x = state.data.qpos[self.scene.index.root_qpos]
+    return x > self._step_info['x_step']
+
+  # ---------------------------------------------------------------- step
+  def step(self, state: EnvState, action: jax.Array) -> EnvState:
+    """One 30 Hz control step.  ``action``: (N, 14) = 12 joint targets in [-1, 1], 2 LEDs."""
+    n = self.robots
+    if action.shape != (n, 14):
+      raise ValueError(f'action shape {action.shape}; expected (robots={n}, 14): '
+                       '12 joint targets in [-1, 1] then 2 LED switches')
+    if self._step_info is not None and self.config.replace_past_step:
+      state = self.replace_robots(state, self.past_step(state))
+    targets = jp.clip(action[:, :12], -1.0, 1.0).reshape(-1) * self._speed
+    data = state.data.replace(ctrl=state.data.ctrl.at[self._act].set(targets))
+    data = jax.lax.fori_loop(0, self.config.substeps, lambda _, d: mjx.step(self.model, d), data)
+    flags = state.flags | self._flags(data)
+    return state.replace(data=data, leds=action[:, 12:14] > 0.5, step=state.step + 1, flags=flags)
+
+  def _flags(self, data) -> jax.Array:
+    finite = (jp.isfinite(data.qpos).all() & jp.isfinite(data.qvel).all()
+              & jp.isfinite(data.act).all())
+    flags = jp.where(finite, 0, NONFINITE)
+    if self.impl == 'warp':
+      ov = data._impl.overflow.astype(jp.int32)  # pylint: disable=protected-access
+      flags |= jp.where(ov & _WARP_CONTACT_BITS, CONTACT_OVERFLOW, 0)
+      flags |= jp.where(ov & _WARP_CONSTRAINT_BITS, CONSTRAINT_OVERFLOW, 0)
+      flags |= jp.where(ov & _WARP_COLLISION_BITS, COLLISION_OVERFLOW, 0)
+    else:
+      flags |= self._jax_checks(data)
+    return flags.astype(jp.int32)
+
+
+def _copy(m: mujoco.MjModel) -> mujoco.MjModel:
+  import copy
+  return copy.copy(m)
+
+
+def _terrain_lookup(arena):
+  terrain = getattr(arena, 'terrain', None)
+  if terrain is None:
+    return None
+  x0, _, y0, _ = terrain.extent()
+  return jp.asarray(terrain.block_heights(), jp.float32), (x0, y0, terrain.block)
+
+
+def _jax_budget_checks(m: mujoco.MjModel, budget: dict):
+  """Overflow checks for MJX's JAX collision caps (max_contact_points, max_geom_pairs).
+
+  MJX keeps the ``max_contact_points`` deepest contacts.  A real contact can only have been
+  cut if every kept slot holds a real contact (dist < 0), so a full set of slots is flagged;
+  when the cap does not bind (fewer candidates than slots) nothing can be cut.
+  ``max_geom_pairs`` keeps, per collision function, the pairs whose bounding spheres are
+  closest; a pair can be cut only if more than that many bounding spheres overlap.
+  """
+  from mujoco.mjx._src import collision_driver  # pinned mujoco-mjx==3.17.0
+
+  cap = budget['contacts']
+  uncapped = _copy(m)
+  nid = mujoco.mj_name2id(uncapped, mujoco.mjtObj.mjOBJ_NUMERIC, 'max_contact_points')
+  pairs_id = mujoco.mj_name2id(uncapped, mujoco.mjtObj.mjOBJ_NUMERIC, 'max_geom_pairs')
+  if nid >= 0:
+    uncapped.numeric_data[uncapped.numeric_adr[nid]] = -1
+  if pairs_id >= 0:
+    uncapped.numeric_data[uncapped.numeric_adr[pairs_id]] = -1
+  candidates = int(collision_driver.make_condim(uncapped).size)
+  contact_binds = nid >= 0 and candidates > cap
+  pair_groups = []
+  if budget['max_geom_pairs'] is not None:
+    for key, pairs in collision_driver._geom_groups(m).items():  # pylint: disable=protected-access
+      if set(key.types) & {mujoco.mjtGeom.mjGEOM_PLANE, mujoco.mjtGeom.mjGEOM_HFIELD}:
+        continue
+      if len(pairs) > budget['max_geom_pairs']:
+        g = np.asarray(pairs)[:, :2]
+        pair_groups.append((g[:, 0], g[:, 1]))
+  rbound = jp.asarray(m.geom_rbound, jp.float32)
+
+  def check(data) -> jax.Array:
+    flags = jp.zeros((), jp.int32)
+    if contact_binds:
+      dist = data._impl.contact.dist  # pylint: disable=protected-access
+      flags |= jp.where((dist < 0).sum() >= dist.shape[0], CONTACT_OVERFLOW, 0)
+    for g1, g2 in pair_groups:
+      d = jp.linalg.norm(data.geom_xpos[g1] - data.geom_xpos[g2], axis=-1) - rbound[g1] - rbound[g2]
+      flags |= jp.where((d <= 0).sum() > budget['max_geom_pairs'], CONTACT_OVERFLOW, 0)
+    return flags
+
+  return check

@@ -1,0 +1,94 @@
+"""The hexapod robot (thesis Ch3 §3.1.2, Ch4 Fig 4.2, Ch6 Fig 6.2) and its variants.
+
+The MJCF lives in ``xml/hexapod.xml`` and holds the ``wide`` joint ranges (Ch4+) with the
+normal shell.  :func:`robot_spec` loads it as a ``mujoco.MjSpec`` and applies a
+:class:`RobotConfig` (joint-range variant, shell thickness, servo limits), so a scene
+attaches an already-configured robot N times.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import mujoco
+import numpy as np
+
+from mjxswarm import assets
+
+LEGS = ('lf', 'lm', 'lr', 'rf', 'rm', 'rr')
+"""Leg names: left (-x) front/middle/rear, right (+x) front/middle/rear."""
+JOINTS = tuple(f'{leg}_{j}' for leg in LEGS for j in ('swing', 'lift'))
+"""The 12 joints in controller order: for each leg its swing then its lift joint."""
+FEET = tuple(f'{leg}_foot' for leg in LEGS)
+TOUCH_SITES = tuple(f'{leg}_touch' for leg in LEGS)
+BODY_GEOMS = ('shell_l', 'shell_r', 'tail')
+LED_SITES = ('led_front', 'led_rear')
+IR_SITES = ('ir_front_l', 'ir_front_r', 'ir_bottom', 'ir_shell_f', 'ir_shell_r')
+TRIPODS = (('lf', 'rm', 'lr'), ('rf', 'lm', 'rr'))
+
+# Joint ranges in radians: (swing_lo, swing_hi, lift_lo, lift_hi).  The thesis shows the
+# ranges only in figures (Ch3 Fig 3.3 narrow, Ch4 Fig 4.2 wider); these values are ours.
+JOINT_RANGES = {
+    'narrow': (-0.436, 0.436, -0.349, 0.524),  # +-25 deg swing, -20..30 deg lift
+    'wide': (-0.698, 0.698, -0.524, 0.785),    # +-40 deg swing, -30..45 deg lift
+}
+# Shell capsules: (radius, centre height).  `thick` keeps the underside where it is and
+# raises the top by 3 cm (Ch6: "a thicker shell ... for more stable simulation").
+SHELLS = {'normal': (0.055, 0.0), 'thick': (0.07, 0.015)}
+
+STAND_HEIGHT = 0.155
+"""Torso-centre height above the floor when standing with all joints at 0 (m)."""
+BODY_CLEARANCE = 0.10
+"""Underside-to-floor distance when standing (m); App. A's b_IRb = 0.5224 refers to it."""
+
+
+@dataclasses.dataclass(frozen=True)
+class RobotConfig:
+  """Robot variant.
+
+  Attributes:
+    joint_range: ``'narrow'`` (Ch3) or ``'wide'`` (Ch4 onwards).
+    shell: ``'normal'`` or ``'thick'`` (Ch6).
+    max_joint_speed: joint speed (rad/s) that a controller output of +-1 commands (ours).
+    servo_kp: stiffness (N m/rad) of the servo that tracks the integrated target angle.
+    max_torque: actuator torque limit (N m).
+  """
+  joint_range: str = 'wide'
+  shell: str = 'normal'
+  max_joint_speed: float = 10.0
+  servo_kp: float = 40.0
+  max_torque: float = 8.0
+
+  def __post_init__(self):
+    if self.joint_range not in JOINT_RANGES:
+      raise ValueError(f'RobotConfig.joint_range={self.joint_range!r}; allowed: {sorted(JOINT_RANGES)}')
+    if self.shell not in SHELLS:
+      raise ValueError(f'RobotConfig.shell={self.shell!r}; allowed: {sorted(SHELLS)}')
+    for name in ('max_joint_speed', 'servo_kp', 'max_torque'):
+      if not getattr(self, name) > 0:
+        raise ValueError(f'RobotConfig.{name}={getattr(self, name)!r}; must be > 0')
+
+  @property
+  def ranges(self) -> np.ndarray:
+    """(12, 2) joint ranges in controller order."""
+    s_lo, s_hi, l_lo, l_hi = JOINT_RANGES[self.joint_range]
+    return np.array([[s_lo, s_hi], [l_lo, l_hi]] * len(LEGS))
+
+
+def robot_spec(config: RobotConfig = RobotConfig()) -> mujoco.MjSpec:
+  """The hexapod as an MjSpec with ``config`` applied (ready to attach into a scene)."""
+  spec = mujoco.MjSpec.from_file(str(assets.xml_path('hexapod.xml')))
+  for name, rng in zip(JOINTS, config.ranges):
+    spec.joint(name).range = rng
+    act = spec.actuator(name)
+    act.actrange = rng
+    act.ctrlrange = [-config.max_joint_speed, config.max_joint_speed]
+    act.forcerange = [-config.max_torque, config.max_torque]
+    act.gainprm[0] = config.servo_kp
+    act.biasprm[1] = -config.servo_kp
+  radius, z = SHELLS[config.shell]
+  for name in ('shell_l', 'shell_r'):
+    geom = spec.geom(name)
+    x = geom.fromto[0]
+    geom.fromto = [x, -0.2, z, x, 0.2, z]
+    geom.size[0] = radius
+  return spec

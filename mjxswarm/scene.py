@@ -1,0 +1,246 @@
+"""Scene builder: N hexapods attached into an arena with ``mujoco.MjSpec`` (SPEC §3).
+
+``build_scene(SceneConfig(...))`` returns a :class:`Scene`: the compiled ``MjModel`` (one
+model per experiment), an :class:`IndexTable` of numpy id arrays per robot (names are
+resolved once here, so kernels only gather) and the facts of the arena.  Robots are
+attached with the prefix ``r<i>/``; nothing is duplicated by hand.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Optional
+
+import mujoco
+import numpy as np
+
+from mjxswarm import arenas, robot
+
+# Default start layouts per arena: (layout, spacing, heading spread in rad).  The thesis:
+# random directions (Ch3/4 Env-1, Ch5), a smaller spread before the step (Ch3 Env-2), robots
+# aligned along the x-axis (Ch7).  Spacings and spreads are ours.
+_DEFAULT_PLACEMENT = {
+    'flat': ('grid', 1.0, math.pi),
+    'corridor': ('grid', 1.0, math.pi),
+    'step': ('grid', 1.0, math.pi / 4),
+    'rough': ('grid', 1.0, math.pi),
+    'arena': ('grid', 1.0, math.pi),
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class Placement:
+  """Where robots start and which way they face; sampled at every ``reset(key)``.
+
+  Attributes:
+    layout: ``'grid'`` (rows of ``columns`` robots, centred on ``origin``) or ``'line'``
+      (robots in a row along x, Ch7 Fig 7.1).
+    spacing: distance between neighbouring slots (m); must exceed the robot's 0.8 m span.
+    origin: (x, y) of the layout's centre.
+    columns: robots per grid row (None: as square as the arena's width allows).
+    heading: mean heading of the robots' fronts (rad, 0 = +x).
+    heading_spread: headings are uniform in heading ± spread (π: any direction).
+    jitter: uniform position noise (m) per axis, at most (spacing - 0.8) / 2.
+  """
+  layout: str = 'grid'
+  spacing: float = 1.0
+  origin: tuple = (0.0, 0.0)
+  columns: Optional[int] = None
+  heading: float = 0.0
+  heading_spread: float = math.pi
+  jitter: float = 0.1
+
+  def __post_init__(self):
+    if self.layout not in ('grid', 'line'):
+      raise ValueError(f"Placement.layout={self.layout!r}; allowed: ['grid', 'line']")
+    if self.spacing < 0.8:
+      raise ValueError(f'Placement.spacing={self.spacing}; must be >= 0.8 m (robot span)')
+    if not 0 <= self.jitter <= 0.5 * (self.spacing - 0.8) + 1e-9:
+      raise ValueError(f'Placement.jitter={self.jitter}; allowed: 0 .. {(self.spacing - 0.8) / 2:.3f}'
+                       ' (slots must not overlap)')
+    if not 0 <= self.heading_spread <= math.pi:
+      raise ValueError(f'Placement.heading_spread={self.heading_spread}; allowed: 0 .. pi')
+
+
+def default_placement(arena: arenas.ArenaConfig, robots: int) -> Placement:
+  layout, spacing, spread = _DEFAULT_PLACEMENT[arena.name]
+  columns = None
+  if isinstance(arena, arenas.Corridor):
+    columns = max(1, int((arena.width - 0.8) // spacing) + 1)
+  return Placement(layout=layout, spacing=spacing, columns=columns, heading_spread=spread)
+
+
+@dataclasses.dataclass(frozen=True)
+class ContactBudget:
+  """Contact and constraint budgets per scene (SPEC §1, MJX_NOTES.md).
+
+  None derives a value from the number of robots N: ``contacts = 12 N + 8`` (six feet per
+  robot plus bodies touching each other and the world) and
+  ``constraints = 4 contacts + 12 N`` (pyramidal cones give 4 rows per condim-3 contact,
+  plus joint-limit rows).  Warp uses them as ``naconmax = contacts × scenes`` and
+  ``njmax = constraints``; the JAX backend as ``max_contact_points = contacts`` (and
+  ``max_geom_pairs`` if given).  Overflow is flagged per scene, never dropped silently.
+  """
+  contacts: Optional[int] = None
+  constraints: Optional[int] = None
+  max_geom_pairs: Optional[int] = None
+
+  def __post_init__(self):
+    for name in ('contacts', 'constraints', 'max_geom_pairs'):
+      v = getattr(self, name)
+      if v is not None and (not isinstance(v, int) or v <= 0):
+        raise ValueError(f'ContactBudget.{name}={v!r}; must be a positive int or None')
+
+  def resolve(self, robots: int) -> dict:
+    contacts = self.contacts if self.contacts is not None else 12 * robots + 8
+    constraints = self.constraints if self.constraints is not None else 4 * contacts + 12 * robots
+    return dict(contacts=contacts, constraints=constraints, max_geom_pairs=self.max_geom_pairs)
+
+
+@dataclasses.dataclass(frozen=True)
+class SceneConfig:
+  """What to build: an arena, N robots of one variant, their start placement, budgets."""
+  arena: arenas.ArenaConfig = arenas.Flat()
+  robots: int = 1
+  robot: robot.RobotConfig = robot.RobotConfig()
+  placement: Optional[Placement] = None
+  budget: ContactBudget = ContactBudget()
+
+  def __post_init__(self):
+    if not isinstance(self.robots, int) or self.robots < 1:
+      raise ValueError(f'SceneConfig.robots={self.robots!r}; must be an int >= 1')
+    if not isinstance(self.arena, tuple(arenas.ARENAS.values())):
+      raise ValueError(f'SceneConfig.arena={self.arena!r}; allowed: configs of {sorted(arenas.ARENAS)}')
+    if self.placement is None:
+      object.__setattr__(self, 'placement', default_placement(self.arena, self.robots))
+
+
+@dataclasses.dataclass(frozen=True)
+class IndexTable:
+  """Ids per robot, resolved once at build time (shapes: N robots)."""
+  torso_body: np.ndarray     # (N,)
+  root_qpos: np.ndarray      # (N,) first qpos address of the free joint (x y z qw qx qy qz)
+  root_dof: np.ndarray       # (N,) first dof address of the free joint
+  joint: np.ndarray          # (N, 12) joint ids, controller order (robot.JOINTS)
+  joint_qpos: np.ndarray     # (N, 12)
+  joint_dof: np.ndarray      # (N, 12)
+  joint_range: np.ndarray    # (N, 12, 2) float
+  actuator: np.ndarray       # (N, 12)
+  act: np.ndarray            # (N, 12) activation addresses (integrated targets)
+  foot_geom: np.ndarray      # (N, 6)
+  body_geom: np.ndarray      # (N, 3) shell_l, shell_r, tail
+  touch_site: np.ndarray     # (N, 6)
+  led_site: np.ndarray       # (N, 2) front, rear
+  camera_site: np.ndarray    # (N,)
+  ir_site: np.ndarray        # (N, 5) robot.IR_SITES order
+  geom_robot: np.ndarray     # (ngeom,) robot index owning each geom, -1 for the world
+  landmark_site: np.ndarray  # (K,) landmark LED sites (arena), may be empty
+
+
+@dataclasses.dataclass(frozen=True)
+class Scene:
+  config: SceneConfig
+  model: mujoco.MjModel
+  index: IndexTable
+  info: dict
+
+  @property
+  def robots(self) -> int:
+    return self.config.robots
+
+  def facts(self) -> dict:
+    """JSON-able scene facts (used by ``mjxswarm info``)."""
+    m = self.model
+    budget = self.config.budget.resolve(self.robots)
+    return dict(arena=self.config.arena.name, robots=self.robots, nq=m.nq, nv=m.nv, nu=m.nu,
+                na=m.na, nbody=m.nbody, ngeom=m.ngeom, nsite=m.nsite, contact_budget=budget,
+                joint_range=self.config.robot.joint_range, shell=self.config.robot.shell,
+                **{k: v for k, v in self.info.items() if k != 'arena'})
+
+
+def _grid_slots(n: int, p: Placement) -> np.ndarray:
+  if p.layout == 'line':
+    cols, rows = n, 1
+  else:
+    cols = p.columns or int(math.ceil(math.sqrt(n)))
+    rows = int(math.ceil(n / cols))
+  k = np.arange(n)
+  cx, cy = k // cols, k % cols  # rows go back along -x, columns across y
+  x = -(cx - (rows - 1) / 2.0) * p.spacing if p.layout == 'grid' else (k - (n - 1) / 2.0) * p.spacing
+  y = (cy - (min(cols, n) - 1) / 2.0) * p.spacing if p.layout == 'grid' else np.zeros(n)
+  return np.stack([x + p.origin[0], y + p.origin[1]], axis=1)
+
+
+def start_slots(config: SceneConfig) -> np.ndarray:
+  """(N, 2) slot centres of the start layout (``reset`` adds jitter and headings)."""
+  return _grid_slots(config.robots, config.placement)
+
+
+def build_scene(config: SceneConfig) -> Scene:
+  """Compiles the arena with ``config.robots`` robots; returns the model and index table."""
+  spec = mujoco.MjSpec()
+  spec.modelname = f'mjxswarm_{config.arena.name}_{config.robots}'
+  spec.compiler.degree = False
+  info = arenas.add_arena(spec, config.arena)
+  budget = config.budget.resolve(config.robots)
+  spec.add_numeric(name='max_contact_points', data=[budget['contacts']])
+  if budget['max_geom_pairs'] is not None:
+    spec.add_numeric(name='max_geom_pairs', data=[budget['max_geom_pairs']])
+  rspec = robot.robot_spec(config.robot)
+  slots = start_slots(config)
+  quat0 = [math.cos(-math.pi / 4), 0.0, 0.0, math.sin(-math.pi / 4)]  # front (+y) -> +x
+  for i in range(config.robots):
+    frame = spec.worldbody.add_frame(pos=[slots[i, 0], slots[i, 1], robot.STAND_HEIGHT + 0.005],
+                                     quat=quat0)
+    spec.attach(rspec.copy(), prefix=f'r{i}/', frame=frame)
+  model = spec.compile()
+  return Scene(config=config, model=model, index=_index(model, config), info=info)
+
+
+def _ids(model, kind, names):
+  out = []
+  for name in names:
+    obj = getattr(model, kind)(name)
+    out.append(obj.id)
+  return np.asarray(out, dtype=np.int32)
+
+
+def _index(m: mujoco.MjModel, config: SceneConfig) -> IndexTable:
+  n = config.robots
+  p = [f'r{i}/' for i in range(n)]
+  per = lambda kind, names: np.stack([_ids(m, kind, [q + s for s in names]) for q in p])
+  joint = per('joint', robot.JOINTS)
+  actuator = per('actuator', robot.JOINTS)
+  torso = _ids(m, 'body', [q + 'torso' for q in p])
+  root = _ids(m, 'joint', [q + 'root' for q in p])
+  geom_robot = np.full(m.ngeom, -1, dtype=np.int32)
+  body_robot = np.full(m.nbody, -1, dtype=np.int32)
+  for i, b in enumerate(torso):
+    # the robot's bodies are the subtree of its torso
+    for k in range(m.nbody):
+      r = k
+      while r > 0 and r != b:
+        r = m.body_parentid[r]
+      if r == b:
+        body_robot[k] = i
+  geom_robot[:] = body_robot[m.geom_bodyid]
+  landmarks = [k for k in range(m.nsite) if m.site(k).name.startswith('landmark_')]
+  return IndexTable(
+      torso_body=torso,
+      root_qpos=m.jnt_qposadr[root].astype(np.int32),
+      root_dof=m.jnt_dofadr[root].astype(np.int32),
+      joint=joint,
+      joint_qpos=m.jnt_qposadr[joint].astype(np.int32),
+      joint_dof=m.jnt_dofadr[joint].astype(np.int32),
+      joint_range=m.jnt_range[joint].astype(np.float32),
+      actuator=actuator,
+      act=m.actuator_actadr[actuator].astype(np.int32),
+      foot_geom=per('geom', robot.FEET),
+      body_geom=per('geom', robot.BODY_GEOMS),
+      touch_site=per('site', robot.TOUCH_SITES),
+      led_site=per('site', robot.LED_SITES),
+      camera_site=_ids(m, 'site', [q + 'camera' for q in p]),
+      ir_site=per('site', robot.IR_SITES),
+      geom_robot=geom_robot,
+      landmark_site=np.asarray(landmarks, dtype=np.int32),
+  )

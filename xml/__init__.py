@@ -1,0 +1,1 @@
+"""MJCF assets of mjxswarm (the repository folder xml/, installed as mjxswarm.xml)."""
