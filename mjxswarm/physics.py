@@ -47,6 +47,7 @@ FLAG_NAMES = {NONFINITE: 'nonfinite', CONTACT_OVERFLOW: 'contact_overflow',
 _WARP_CONTACT_BITS = (1 << 2) | (1 << 3)              # BROADPHASE, NARROWPHASE
 _WARP_CONSTRAINT_BITS = (1 << 0) | (1 << 1) | (1 << 7)  # NEFC, NJMAX_NNZ, NVMAX
 _WARP_COLLISION_BITS = (1 << 4) | (1 << 5) | (1 << 8)   # CCD, HFIELD, EPA_HORIZON
+_WARP_SOLVER_BITS = (1 << 9) | (1 << 10)                 # ITERATIONS, LS_ITERATIONS
 
 _SOLVERS = {'newton': mujoco.mjtSolver.mjSOL_NEWTON, 'cg': mujoco.mjtSolver.mjSOL_CG}
 _CONES = {'pyramidal': mujoco.mjtCone.mjCONE_PYRAMIDAL, 'elliptic': mujoco.mjtCone.mjCONE_ELLIPTIC}
@@ -164,7 +165,14 @@ class Env:
     self.mj_model = m
     self.budget = scene.config.budget.resolve(self.robots)
     if impl == 'warp':
-      self.model = mjx.put_model(m, impl='warp')
+      import warp
+      warp.config.quiet = True  # no per-kernel load messages
+      model = mjx.put_model(m, impl='warp')
+      # Warp prints every overflow from the GPU at every step; keep the budget warnings
+      # (they are also flagged in EnvState.flags) but not "solver used all iterations",
+      # which fixed small iteration counts hit by design.
+      opt_impl = model.opt._impl.replace(warn_overflow=int(model.opt._impl.warn_overflow) & ~_WARP_SOLVER_BITS)  # pylint: disable=protected-access
+      self.model = model.replace(opt=model.opt.replace(_impl=opt_impl))
       self._data0 = mjx.make_data(m, impl='warp', naconmax=self.budget['contacts'] * config.batch,
                                   njmax=self.budget['constraints'])
     else:
