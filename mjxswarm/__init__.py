@@ -1,0 +1,39 @@
+"""mjxswarm: controllers for swarms of six-legged robots, evolved and trained on MuJoCo MJX.
+
+Public API (imported lazily, so ``import mjxswarm`` is cheap and has no side effects)::
+
+    from mjxswarm import SceneConfig, build_scene, Env, PhysicsConfig, arenas
+    scene = build_scene(SceneConfig(arena=arenas.Step(), robots=10))
+    env = Env(scene, PhysicsConfig(batch=320))
+    state = jax.vmap(env.reset)(jax.random.split(jax.random.key(0), 320))
+    state = jax.vmap(env.step)(state, actions)          # actions: (320, 10, 14)
+"""
+import importlib
+
+__version__ = '0.1.0'
+
+_EXPORTS = {
+    'RobotConfig': 'mjxswarm.robot',
+    'robot_spec': 'mjxswarm.robot',
+    'SceneConfig': 'mjxswarm.scene',
+    'Placement': 'mjxswarm.scene',
+    'ContactBudget': 'mjxswarm.scene',
+    'Scene': 'mjxswarm.scene',
+    'IndexTable': 'mjxswarm.scene',
+    'build_scene': 'mjxswarm.scene',
+    'Env': 'mjxswarm.physics',
+    'EnvState': 'mjxswarm.physics',
+    'PhysicsConfig': 'mjxswarm.physics',
+    'ok': 'mjxswarm.physics',
+}
+_MODULES = ('arenas', 'robot', 'scene', 'physics', 'render', 'assets')
+
+__all__ = sorted(_EXPORTS) + list(_MODULES)
+
+
+def __getattr__(name):
+  if name in _EXPORTS:
+    return getattr(importlib.import_module(_EXPORTS[name]), name)
+  if name in _MODULES:
+    return importlib.import_module(f'mjxswarm.{name}')
+  raise AttributeError(f'module mjxswarm has no attribute {name!r}')
