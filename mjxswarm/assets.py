@@ -1,8 +1,8 @@
 """Locate the MJCF assets shipped with the package (``xml/`` in the repository).
 
-The repository keeps robot and arena files in ``xml/`` at its top level; ``pyproject.toml``
-maps that folder to the package ``mjxswarm.xml`` so that an installed copy finds them with
-``importlib.resources`` from any working directory.
+The repository keeps robot and arena files in ``xml/`` at its top level; ``mjxswarm/xml`` is
+a symbolic link to it, declared as package data in ``pyproject.toml``, so an installed copy
+finds them with ``importlib.resources`` from any working directory.
 """
 from __future__ import annotations
 
@@ -12,9 +12,9 @@ import pathlib
 
 def xml_path(name: str) -> pathlib.Path:
   """Absolute path of an MJCF file shipped with mjxswarm, e.g. ``xml_path('hexapod.xml')``."""
-  root = importlib.resources.files('mjxswarm.xml')
+  root = importlib.resources.files('mjxswarm').joinpath('xml')
   path = pathlib.Path(str(root / name))
   if not path.is_file():
     available = sorted(p.name for p in root.iterdir() if p.name.endswith('.xml'))
-    raise FileNotFoundError(f'no asset {name!r} in mjxswarm.xml; available: {available}')
+    raise FileNotFoundError(f'no asset {name!r} in mjxswarm/xml; available: {available}')
   return path

@@ -54,11 +54,9 @@ _CONES = {'pyramidal': mujoco.mjtCone.mjCONE_PYRAMIDAL, 'elliptic': mujoco.mjtCo
 
 
 def warp_available() -> bool:
-  try:
-    import warp  # noqa: F401
-  except ImportError:
-    return False
-  return True
+  """Whether warp-lang is installed (without importing it)."""
+  import importlib.util
+  return importlib.util.find_spec('warp') is not None
 
 
 def default_impl() -> str:
@@ -167,6 +165,7 @@ class Env:
     if impl == 'warp':
       import warp
       warp.config.quiet = True  # no per-kernel load messages
+      warp.config.log_level = warp.LOG_WARNING
       model = mjx.put_model(m, impl='warp')
       # Warp prints every overflow from the GPU at every step; keep the budget warnings
       # (they are also flagged in EnvState.flags) but not "solver used all iterations",

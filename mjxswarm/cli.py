@@ -1,0 +1,353 @@
+"""The ``mjxswarm`` command: ``info``, ``render`` and ``demo`` (SPEC §8).
+
+``mjxswarm info --arena step --robots 10 --json`` prints a scene's facts without compiling
+any JAX code; ``mjxswarm render step --robots 10 --steps 15 --out step.png`` settles a
+swarm with zero action and saves a picture; ``mjxswarm demo ...`` hands its arguments to
+``mjxswarm.demo.main``.
+
+A scene is named by an arena (``--arena`` or the positional ``preset``) or by a preset of
+:data:`PRESETS`, which experiment modules fill (:func:`register_preset`).  Bad input exits
+with code 2 before anything is compiled, naming the argument and the allowed values.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+from typing import Any, Callable, Dict, List, Optional
+
+PRESETS: Dict[str, Callable[[], Any]] = {}
+"""Named scenes/experiments: name -> zero-argument factory.
+
+A factory returns a ``scene.SceneConfig``, or an object with an attribute ``scene`` (a
+``SceneConfig``) and optionally ``physics`` (a ``physics.PhysicsConfig``).  Command-line
+flags given explicitly (``--robots``, ``--impl``...) override the preset's values.
+"""
+PRESET_HELP: Dict[str, str] = {}
+
+
+def register_preset(name: str, factory: Callable[[], Any], help: str = '') -> None:  # pylint: disable=redefined-builtin
+  """Adds ``name`` to :data:`PRESETS` (names must not shadow an arena)."""
+  from mjxswarm import arenas
+  if name in arenas.ARENAS:
+    raise ValueError(f'preset name {name!r} is an arena name; arenas: {sorted(arenas.ARENAS)}')
+  if name in PRESETS and PRESETS[name] is not factory:
+    raise ValueError(f'preset {name!r} is already registered')
+  PRESETS[name] = factory
+  PRESET_HELP[name] = help
+
+
+# --------------------------------------------------------------------------- arguments
+def _robots(text: str) -> int:
+  try:
+    n = int(text)
+  except ValueError:
+    raise argparse.ArgumentTypeError(f'must be an int >= 1, got {text!r}') from None
+  if n < 1:
+    raise argparse.ArgumentTypeError(f'must be an int >= 1, got {n}')
+  return n
+
+
+def _nonneg(text: str) -> int:
+  try:
+    n = int(text)
+  except ValueError:
+    raise argparse.ArgumentTypeError(f'must be an int >= 0, got {text!r}') from None
+  if n < 0:
+    raise argparse.ArgumentTypeError(f'must be an int >= 0, got {n}')
+  return n
+
+
+def _pixels(text: str) -> int:
+  try:
+    n = int(text)
+  except ValueError:
+    raise argparse.ArgumentTypeError(f'must be an int in 16..8192, got {text!r}') from None
+  if not 16 <= n <= 8192:
+    raise argparse.ArgumentTypeError(f'must be an int in 16..8192, got {n}')
+  return n
+
+
+def _vec3(text: str) -> tuple:
+  try:
+    v = tuple(float(t) for t in text.split(','))
+  except ValueError:
+    v = ()
+  if len(v) != 3:
+    raise argparse.ArgumentTypeError(f'must be three comma-separated numbers x,y,z, got {text!r}')
+  return v
+
+
+def _scene_args(p: argparse.ArgumentParser, *, positional_help: str):
+  from mjxswarm import arenas, robot
+  p.add_argument('preset', nargs='?', default=None, metavar='preset',
+                 help=positional_help)
+  p.add_argument('--arena', choices=sorted(arenas.ARENAS), default=None,
+                 help='arena (default: flat, or the preset\'s)')
+  p.add_argument('--robots', type=_robots, default=None, metavar='N',
+                 help='number of robots, >= 1 (default: 1, or the preset\'s)')
+  p.add_argument('--joint-range', choices=sorted(robot.JOINT_RANGES), default=None,
+                 help='joint-range variant (default: wide; narrow is Ch3)')
+  p.add_argument('--shell', choices=sorted(robot.SHELLS), default=None,
+                 help='shell variant (default: normal; thick is Ch6)')
+  p.add_argument('--impl', choices=['jax', 'warp'], default=None,
+                 help='physics backend (default: warp on a GPU with warp-lang, else jax)')
+
+
+def build_parser() -> argparse.ArgumentParser:
+  from mjxswarm import arenas, render
+  parser = argparse.ArgumentParser(
+      prog='mjxswarm', description='Swarms of hexapod robots on MuJoCo MJX.')
+  parser.add_argument('--version', action='version', version=f'mjxswarm {_version("mjxswarm")}')
+  sub = parser.add_subparsers(dest='command', metavar='{info,render,demo}')
+  sub.required = True
+  names = f'an arena ({", ".join(sorted(arenas.ARENAS))}) or a preset'
+
+  info = sub.add_parser('info', help='print the facts of a scene (no compilation)',
+                        description='Print the facts of a scene: sizes, contact budget, '
+                        'physics backend and versions.  Compiles no JAX code.')
+  _scene_args(info, positional_help=f'{names}; `mjxswarm info --list` lists them')
+  info.add_argument('--json', action='store_true', help='print one JSON object')
+  info.add_argument('--list', action='store_true', help='list the arenas and presets and exit')
+  info.set_defaults(handler=_cmd_info, parser=info)
+
+  rnd = sub.add_parser('render', help='settle a swarm and save a PNG',
+                       description='Reset a scene with --seed, step it --steps control steps '
+                       'with zero action (the robots settle onto their feet), save a PNG.')
+  _scene_args(rnd, positional_help=names)
+  rnd.add_argument('--out', required=True, metavar='FILE.png', help='output PNG path')
+  rnd.add_argument('--steps', type=_nonneg, default=15, metavar='K',
+                   help='control steps (30 Hz) with zero action before rendering (default 15)')
+  rnd.add_argument('--seed', type=int, default=0, help='reset key seed (default 0)')
+  rnd.add_argument('--width', type=_pixels, default=960, help='image width (default 960)')
+  rnd.add_argument('--height', type=_pixels, default=540, help='image height (default 540)')
+  rnd.add_argument('--camera', default='overview', metavar='CAM',
+                   help=f'camera: {", ".join(render.CAMERAS)} (default overview: the swarm '
+                   'and the arena\'s targets or step)')
+  rnd.add_argument('--lookat', type=_vec3, default=None, metavar='X,Y,Z',
+                   help='override the camera target point (m)')
+  rnd.add_argument('--distance', type=float, default=None, help='override camera distance (m)')
+  rnd.add_argument('--azimuth', type=float, default=None, help='override camera azimuth (deg)')
+  rnd.add_argument('--elevation', type=float, default=None,
+                   help='override camera elevation (deg, negative looks down)')
+  rnd.add_argument('--fovy', type=float, default=None,
+                   help='vertical field of view (deg, default 45); narrow (e.g. 12) is telephoto')
+  rnd.add_argument('--leds', choices=['off', 'front', 'rear', 'both'], default='off',
+                   help='LED switches held during the steps (default off)')
+  rnd.set_defaults(handler=_cmd_render, parser=rnd)
+
+  demo = sub.add_parser('demo', help='run the demo (arguments go to mjxswarm.demo)',
+                        add_help=False)
+  demo.add_argument('args', nargs=argparse.REMAINDER)
+  demo.set_defaults(handler=_cmd_demo, parser=demo)
+  return parser
+
+
+# --------------------------------------------------------------------------- scenes
+def _preset_error(parser, name: str):
+  from mjxswarm import arenas
+  presets = sorted(PRESETS) or ['(none yet)']
+  parser.error(f'argument preset: unknown preset {name!r}; allowed: arenas {sorted(arenas.ARENAS)}, '
+               f'presets {presets}')
+
+
+def _resolve(args, parser):
+  """(SceneConfig, PhysicsConfig) from the positional preset and the explicit flags."""
+  from mjxswarm import arenas, physics, scene
+  scene_cfg, physics_cfg = None, None
+  arena_name = args.arena
+  if args.preset is not None:
+    if args.preset in arenas.ARENAS:
+      if arena_name is not None and arena_name != args.preset:
+        parser.error(f'argument --arena: {arena_name!r} contradicts the positional arena '
+                     f'{args.preset!r}; give one of them')
+      arena_name = args.preset
+    elif args.preset in PRESETS:
+      made = PRESETS[args.preset]()
+      if isinstance(made, scene.SceneConfig):
+        scene_cfg = made
+      elif isinstance(getattr(made, 'scene', None), scene.SceneConfig):
+        scene_cfg = made.scene
+        physics_cfg = getattr(made, 'physics', None)
+      else:
+        raise TypeError(f'preset {args.preset!r} made {type(made).__name__}; expected a SceneConfig '
+                        'or an object with a .scene SceneConfig')
+    else:
+      _preset_error(parser, args.preset)
+  try:
+    if scene_cfg is None:
+      scene_cfg = scene.SceneConfig(arena=arenas.arena_config(arena_name or 'flat'))
+    elif arena_name is not None and arena_name != scene_cfg.arena.name:
+      scene_cfg = dataclasses.replace(scene_cfg, arena=arenas.arena_config(arena_name), placement=None)
+    if args.robots is not None and args.robots != scene_cfg.robots:
+      # a Placement does not depend on the number of robots: a preset's layout is kept
+      scene_cfg = dataclasses.replace(scene_cfg, robots=args.robots)
+    rc = scene_cfg.robot
+    if args.joint_range is not None:
+      rc = dataclasses.replace(rc, joint_range=args.joint_range)
+    if args.shell is not None:
+      rc = dataclasses.replace(rc, shell=args.shell)
+    if rc != scene_cfg.robot:
+      scene_cfg = dataclasses.replace(scene_cfg, robot=rc)
+    physics_cfg = physics_cfg or physics.PhysicsConfig()
+    if args.impl is not None:
+      physics_cfg = dataclasses.replace(physics_cfg, impl=args.impl)
+  except ValueError as e:
+    parser.error(str(e))
+  impl = physics_cfg.impl or physics.default_impl()
+  if impl == 'warp' and not physics.warp_available():
+    parser.error("argument --impl: 'warp' needs warp-lang (pip install 'mjxswarm[warp]'); "
+                 "allowed here: ['jax']")
+  return scene_cfg, physics_cfg, impl
+
+
+def _version(dist: str) -> str:
+  from importlib import metadata
+  try:
+    return metadata.version(dist)
+  except metadata.PackageNotFoundError:
+    return 'not installed'
+
+
+def _jsonable(x):
+  import numpy as np
+  if isinstance(x, dict):
+    return {k: _jsonable(v) for k, v in x.items()}
+  if isinstance(x, (list, tuple)):
+    return [_jsonable(v) for v in x]
+  if isinstance(x, np.generic):
+    return x.item()
+  if isinstance(x, np.ndarray):
+    return x.tolist()
+  return x
+
+
+def scene_facts(scene_cfg, physics_cfg, impl: str) -> dict:
+  """Facts of a scene and its physics settings; builds the MjModel only (no JAX)."""
+  import jax
+  from mjxswarm import physics, scene
+  sc = scene.build_scene(scene_cfg)
+  facts = dict(sc.facts())
+  budget = facts['contact_budget']
+  facts.update(
+      backend=impl,
+      jax_backend=jax.default_backend(),
+      warp_available=physics.warp_available(),
+      dt=physics_cfg.timestep,
+      control_dt=physics.CONTROL_DT,
+      substeps=physics_cfg.substeps,
+      solver=physics_cfg.solver,
+      iterations=physics_cfg.iterations,
+      ls_iterations=physics_cfg.ls_iterations,
+      cone=physics_cfg.cone,
+  )
+  if impl == 'warp':
+    facts['warp_budget'] = dict(naconmax=budget['contacts'] * physics_cfg.batch,
+                                njmax=budget['constraints'], batch=physics_cfg.batch)
+  facts['versions'] = {d: _version(d) for d in ('mjxswarm', 'mujoco', 'mujoco-mjx', 'jax', 'jaxlib')}
+  if physics.warp_available():
+    facts['versions']['warp-lang'] = _version('warp-lang')
+  return _jsonable(facts)
+
+
+# --------------------------------------------------------------------------- commands
+def _cmd_info(args, parser) -> int:
+  from mjxswarm import arenas
+  if args.list:
+    print('arenas: ' + ', '.join(sorted(arenas.ARENAS)))
+    print('presets: ' + (', '.join(sorted(PRESETS)) or '(none yet)'))
+    for name in sorted(PRESETS):
+      if PRESET_HELP.get(name):
+        print(f'  {name}: {PRESET_HELP[name]}')
+    return 0
+  scene_cfg, physics_cfg, impl = _resolve(args, parser)
+  facts = scene_facts(scene_cfg, physics_cfg, impl)
+  if args.preset is not None and args.preset in PRESETS:
+    facts = {'preset': args.preset, **facts}
+  if args.json:
+    print(json.dumps(facts, sort_keys=False))
+    return 0
+  width = max(len(k) for k in facts)
+  for k, v in facts.items():
+    if isinstance(v, dict):
+      v = ', '.join(f'{a}={b}' for a, b in v.items())
+    print(f'{k:<{width}}  {v}')
+  return 0
+
+
+def _cmd_render(args, parser) -> int:
+  if not args.out.lower().endswith('.png'):
+    parser.error(f'argument --out: {args.out!r} must end in .png')
+  if args.camera not in ('swarm', 'overview') and not args.camera.startswith('track:'):
+    parser.error(f"argument --camera: {args.camera!r}; allowed: 'overview', 'swarm', 'track:<i>'")
+  if args.fovy is not None and not 1.0 <= args.fovy <= 120.0:
+    parser.error(f'argument --fovy: {args.fovy}; allowed: 1 .. 120 degrees')
+  scene_cfg, physics_cfg, impl = _resolve(args, parser)
+  if args.camera.startswith('track:'):
+    tail = args.camera.split(':', 1)[1]
+    if not tail.isdigit() or int(tail) >= scene_cfg.robots:
+      parser.error(f'argument --camera: {args.camera!r}; robot index must be in 0..{scene_cfg.robots - 1}')
+  import time
+  import jax
+  import jax.numpy as jp
+  from mjxswarm import physics, render, scene
+  t0 = time.time()
+  env = physics.Env(scene.build_scene(scene_cfg), dataclasses.replace(physics_cfg, impl=impl))
+  leds = {'off': (0.0, 0.0), 'front': (1.0, 0.0), 'rear': (0.0, 1.0), 'both': (1.0, 1.0)}[args.leds]
+  action = jp.concatenate([jp.zeros((env.robots, 12)), jp.tile(jp.asarray(leds), (env.robots, 1))], 1)
+  steps = args.steps
+
+  @jax.jit
+  def settle(key):
+    state = env.reset(key)
+    state = jax.lax.fori_loop(0, steps, lambda _, s: env.step(s, action), state)
+    return state.replace(leds=action[:, 12:] > 0.5)
+
+  state = jax.block_until_ready(settle(jax.random.key(args.seed)))
+  bad = physics.describe_flags(state.flags)
+  if bad:
+    print(f'mjxswarm render: warning: scene flags {bad} after {steps} steps', file=sys.stderr)
+  render.render_state(env, state, args.out, width=args.width, height=args.height,
+                      camera=args.camera, lookat=args.lookat, distance=args.distance,
+                      azimuth=args.azimuth, elevation=args.elevation, fovy=args.fovy)
+  print(f'{args.out}: {scene_cfg.arena.name}, {env.robots} robots, {steps} steps, impl={env.impl}, '
+        f'{time.time() - t0:.1f} s')
+  return 0
+
+
+def _run_demo(argv: List[str]) -> int:
+  try:
+    from mjxswarm import demo  # pylint: disable=import-outside-toplevel
+  except ModuleNotFoundError as e:
+    if e.name != 'mjxswarm.demo':
+      raise
+    print('mjxswarm demo: this installation has no mjxswarm.demo module', file=sys.stderr)
+    return 2
+  return int(demo.main(list(argv)) or 0)
+
+
+def _cmd_demo(args, parser) -> int:
+  del parser
+  return _run_demo(args.args)
+
+
+# --------------------------------------------------------------------------- entry
+def main(argv: Optional[List[str]] = None) -> int:
+  from mjxswarm import render
+  render.choose_gl_backend()  # before anything imports mujoco
+  argv = list(sys.argv[1:] if argv is None else argv)
+  if argv and argv[0] == 'demo':
+    # everything after `demo`, --help included, belongs to mjxswarm.demo
+    return _run_demo(argv[1:])
+  parser = build_parser()
+  args = parser.parse_args(argv)
+  try:
+    return args.handler(args, args.parser)
+  except BrokenPipeError:  # `mjxswarm info | head`
+    sys.stderr.close()
+    return 0
+
+
+if __name__ == '__main__':
+  sys.exit(main())

@@ -1,0 +1,305 @@
+"""Pure-physics benchmark: MJX (Warp / JAX backends) vs C MuJoCo on all CPU cores.
+
+Times a jitted ``lax.scan`` of T control steps of ``jax.vmap(env.step)`` for B scenes of N
+hexapods walking an open-loop tripod gait (no sensors, no controller), and optionally the
+identical model and controls in C MuJoCo (``mujoco.rollout``, os.cpu_count() threads).
+Units and what to report: ../shared/PERF.md.  One JSON line per configuration goes to
+stdout and is appended to ``--out``; a table follows at the end (``scripts/bench_table.py``
+turns the JSON lines into docs/benchmarks.md).
+
+Here (CPU, a smoke test):
+  python scripts/bench_physics.py --backends jax warp --robots 1 2 --batch 2 4 --steps 5 \
+      --repeats 1 --cpu-rollout --out /tmp/bench_test.jsonl
+On the GPU (device tool; MuJoCo/Warp staged as in ../shared/device/README.md; the working
+tree there is a copy, so write under $OUT and append that file to docs/benchmarks.jsonl):
+  export PYTHONPATH=/tmp/site && python scripts/bench_physics.py --backends warp \
+      --robots 1 10 20 --batch 64 320 1024 4096 --cpu-rollout --out $OUT/benchmarks.jsonl
+Lists given to --substeps, --solver and the paired --iterations/--ls-iterations are swept
+(substeps x solver x (iterations, ls_iterations) pairs), e.g. the levers at N=10, B=320:
+  ... --backends warp --robots 10 --batch 320 --substeps 2 3 4 --iterations 4 2 1 \
+      --ls-iterations 6 4 4 --cpu-rollout
+Keep one call under the device's 10-minute limit with --time-budget (configurations not
+started by then are listed as skipped) and --skip jax:20:4096 for known OOMs.
+"""
+import argparse
+import datetime
+import gc
+import importlib.metadata as md
+import itertools
+import json
+import os
+import statistics
+import sys
+import time
+
+import jax
+import jax.numpy as jp
+import mujoco
+import numpy as np
+from mujoco import rollout as mj_rollout
+
+from mjxswarm import arenas, physics, robot, scene
+
+GAIT_HZ, SWING, LIFT, RAMP_S = 1.0, 0.4, 0.4, 0.3  # rad amplitudes; ramp keeps act(0) = 0
+
+
+def tripod_action(k, n: int, max_speed: float):
+  """(n, 14) action at control step ``k``: velocity commands whose integral (the servos'
+  set-points) follows swing = A sin(2 pi f t + phase), lift = L max(0, cos(...)), the two
+  tripods half a period apart, faded in over RAMP_S so it starts at the rest pose."""
+  def q(t):
+    ramp = jp.clip(t / RAMP_S, 0.0, 1.0)
+    phase = jp.where(jp.array([leg in robot.TRIPODS[0] for leg in robot.LEGS]), 0.0, jp.pi)
+    th = 2 * jp.pi * GAIT_HZ * t + phase
+    return ramp * jp.stack([SWING * jp.sin(th), LIFT * jp.maximum(0.0, jp.cos(th))], -1).reshape(12)
+  dt = physics.CONTROL_DT
+  vel = (q((k + 1) * dt) - q(k * dt)) / (dt * max_speed)  # exact per held control step
+  return jp.broadcast_to(jp.concatenate([vel, jp.zeros(2)]), (n, 14))
+
+
+def versions():
+  out = {'jax': jax.__version__}
+  for name in ('jaxlib', 'mujoco', 'mujoco-mjx', 'warp-lang'):
+    try:
+      out[name] = md.version(name)
+    except md.PackageNotFoundError:
+      out[name] = None
+  return out
+
+
+def cpu_model() -> str:
+  try:
+    with open('/proc/cpuinfo') as f:
+      names = [l.split(':', 1)[1].strip() for l in f if l.startswith('model name')]
+    return f'{names[0]} ({os.cpu_count()} threads)'
+  except (OSError, IndexError):
+    return f'cpu ({os.cpu_count()} threads)'
+
+
+def median_time(fn, repeats):
+  """Median wall time of ``repeats`` calls of ``fn`` (which must block) and its last result."""
+  times = []
+  for _ in range(repeats):
+    t = time.perf_counter()
+    out = fn()
+    times.append(time.perf_counter() - t)
+  return statistics.median(times), out
+
+
+def peak_bytes():
+  stats = jax.devices()[0].memory_stats() or {}
+  return stats.get('peak_bytes_in_use')
+
+
+def bench_gpu(env, n, b, args, key):
+  """Times T control steps of B scenes; returns the result fields and the reset qpos/qvel/act."""
+  peak0 = peak_bytes()
+  t0 = time.perf_counter()
+  s0 = jax.block_until_ready(jax.jit(jax.vmap(env.reset))(jax.random.split(key, b)))
+  setup_s = time.perf_counter() - t0
+  speed = float(env.scene.config.robot.max_joint_speed)
+  z_ix = np.asarray(env.scene.index.root_qpos) + 2
+
+  def run(s):
+    def body(s, k):
+      return jax.vmap(env.step, in_axes=(0, None))(s, tripod_action(k, n, speed)), None
+    s, _ = jax.lax.scan(body, s, jp.arange(args.steps))
+    return s.flags, s.data.qpos[:, z_ix]
+
+  t0 = time.perf_counter()
+  compiled = jax.jit(run).lower(s0).compile()
+  xla_compile_s = time.perf_counter() - t0
+  jax.block_until_ready(compiled(s0))  # the first call; Warp builds or loads kernels here
+  compile_s = time.perf_counter() - t0
+  sec, out = median_time(lambda: jax.block_until_ready(compiled(s0)), args.repeats)
+  flags, z = (np.asarray(x) for x in out)
+  peak = peak_bytes()
+  try:
+    ma = compiled.memory_analysis()
+    xla_bytes = int(ma.argument_size_in_bytes + ma.output_size_in_bytes + ma.temp_size_in_bytes)
+  except Exception:  # pylint: disable=broad-except  (not every backend reports it)
+    xla_bytes = None
+  bad = flags != 0
+  counts = {name: int(((flags & bit) != 0).sum()) for bit, name in physics.FLAG_NAMES.items()}
+  res = dict(setup_s=round(setup_s, 3), compile_s=round(compile_s, 3),
+             xla_compile_s=round(xla_compile_s, 3), seconds=sec,
+             # the process-wide peak is this configuration's only if it rose during it
+             peak_gpu_bytes=peak if peak is not None and peak != peak0 else None,
+             xla_bytes=xla_bytes, flagged_fraction=float(bad.mean()),
+             flag_counts={k: v for k, v in counts.items() if v},
+             mean_torso_z=float(z[~bad].mean()) if (~bad).any() else None,
+             min_torso_z=float(z[~bad].min()) if (~bad).any() else None)
+  return res, tuple(np.asarray(x) for x in jax.device_get((s0.data.qpos, s0.data.qvel, s0.data.act)))
+
+
+def bench_cpu(env, n, b, args, init):
+  """The same scenes, model and controls in C MuJoCo (mujoco.rollout, all cores)."""
+  m, sub = env.mj_model, env.config.substeps
+  qpos, qvel, act = (x.astype(np.float64) for x in init)
+  spec = mujoco.mjtState.mjSTATE_FULLPHYSICS.value
+  nstate, nstep = mujoco.mj_stateSize(m, spec), args.steps * sub
+  d = mujoco.MjData(m)
+  x0 = np.empty((b, nstate))
+  for i in range(b):
+    d.time, d.qpos[:], d.qvel[:], d.act[:] = 0.0, qpos[i], qvel[i], act[i]
+    mujoco.mj_getState(m, d, x0[i], spec)
+  speed = float(env.scene.config.robot.max_joint_speed)
+  actions = np.asarray(jax.vmap(lambda k: tripod_action(k, n, speed))(jp.arange(args.steps)))
+  ctrl = np.zeros((args.steps, m.nu))
+  ix = env.scene.index.actuator.reshape(-1)
+  ctrl[:, ix] = np.clip(actions[:, :, :12], -1, 1).reshape(args.steps, -1) * m.actuator_ctrlrange[ix, 1]
+  control = np.ascontiguousarray(np.broadcast_to(np.repeat(ctrl, sub, 0)[None], (b, nstep, m.nu)))
+  out = np.empty((b, nstep, nstate))
+  nthread = os.cpu_count()
+  with mj_rollout.Rollout(nthread=nthread) as pool:
+    datas = [mujoco.MjData(m) for _ in range(nthread)]
+    go = lambda: pool.rollout(m, datas, x0, control, state=out)
+    t0 = time.perf_counter()
+    go()
+    first_s = time.perf_counter() - t0
+    sec, _ = median_time(go, args.repeats)
+  z, finite = np.empty((b, n)), np.isfinite(out[:, -1]).all(-1)
+  for i in range(b):
+    mujoco.mj_setState(m, d, out[i, -1], spec)
+    z[i] = d.qpos[env.scene.index.root_qpos + 2]
+  return dict(compile_s=None, first_run_s=round(first_s, 3), seconds=sec, peak_gpu_bytes=None,
+              flagged_fraction=float((~finite).mean()),
+              flag_counts={'nonfinite': int((~finite).sum())} if (~finite).any() else {},
+              mean_torso_z=float(z[finite].mean()) if finite.any() else None,
+              min_torso_z=float(z[finite].min()) if finite.any() else None)
+
+
+def parse_args(argv=None):
+  p = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+  p.add_argument('--backends', nargs='+', default=['warp', 'jax'], choices=['warp', 'jax'])
+  p.add_argument('--robots', nargs='+', type=int, default=[1, 10, 20])
+  p.add_argument('--batch', nargs='+', type=int, default=[64, 320, 1024, 4096])
+  p.add_argument('--steps', type=int, default=50, help='control steps T per timed run')
+  p.add_argument('--repeats', type=int, default=3)
+  p.add_argument('--substeps', nargs='+', type=int, default=[2])
+  p.add_argument('--iterations', nargs='+', type=int, default=[4])
+  p.add_argument('--ls-iterations', nargs='+', type=int, default=[6],
+                 help='paired with --iterations (one value: used for all)')
+  p.add_argument('--solver', nargs='+', default=['newton'], choices=['newton', 'cg'])
+  p.add_argument('--cone', default='pyramidal', choices=['pyramidal', 'elliptic'])
+  p.add_argument('--arena', default='corridor')
+  p.add_argument('--cpu-rollout', action='store_true', help='also C MuJoCo, os.cpu_count() threads')
+  p.add_argument('--skip', nargs='*', default=[], metavar='BACKEND:N:B',
+                 help='configurations not to run, e.g. jax:20:4096')
+  p.add_argument('--time-budget', type=float, default=None,
+                 help='seconds; configurations not started by then are recorded as skipped')
+  p.add_argument('--seed', type=int, default=0)
+  p.add_argument('--out', default='docs/benchmarks.jsonl')
+  args = p.parse_args(argv)
+  ls = args.ls_iterations * len(args.iterations) if len(args.ls_iterations) == 1 else args.ls_iterations
+  if len(ls) != len(args.iterations):
+    p.error('--ls-iterations needs one value or as many as --iterations')
+  args.its = list(zip(args.iterations, ls))
+  return args
+
+
+def main(argv=None):
+  args = parse_args(argv)
+  try:  # Warp logs every kernel-module load to stdout; keep stdout for JSON lines
+    import warp
+    warp.config.log_level = warp.LOG_WARNING
+  except ImportError:
+    pass
+  start = time.perf_counter()
+  common = dict(date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds'),
+                versions=versions(), pipeline='physics', arena=args.arena, steps=args.steps,
+                repeats=args.repeats, command='python ' + ' '.join(sys.argv))
+  gpu_kind = jax.devices()[0].device_kind
+  scenes, rows = {}, []
+  sizes = sorted(itertools.product(args.robots, args.batch), key=lambda nb: (nb[0] * nb[1], nb))
+  physics_grid = itertools.product(args.substeps, args.solver, args.its)
+  runs = [(p, nb) for p in physics_grid for nb in sizes]
+  key = jax.random.key(args.seed)
+  for (sub, solver, (it, ls)), (n, b) in runs:
+    init = None
+    backends = list(args.backends) + (['mujoco-c'] if args.cpu_rollout else [])
+    # C MuJoCo runs last, from the reset states of the GPU runs; lines are written once the
+    # (N, B) group is done so that the GPU lines can carry ratio_gpu_over_cpu.
+    pending = []
+    for backend in backends:
+      cfg = physics.PhysicsConfig(impl='warp' if backend == 'warp' else 'jax', substeps=sub,
+                                  solver=solver, iterations=it, ls_iterations=ls,
+                                  cone=args.cone, batch=b)
+      row = dict(common, device=cpu_model() if backend == 'mujoco-c' else gpu_kind,
+                 backend=backend, N=n, B=b, dt=cfg.timestep, substeps=sub, solver=solver,
+                 iterations=it, ls_iterations=ls, cone=args.cone)
+      if f'{backend}:{n}:{b}' in args.skip:
+        continue
+      if args.time_budget is not None and time.perf_counter() - start > args.time_budget:
+        pending.append(dict(row, skipped='time budget'))  # shown, not written to --out
+        continue
+      try:
+        if n not in scenes:
+          scenes[n] = scene.build_scene(scene.SceneConfig(arena=arenas.arena_config(args.arena), robots=n))
+        env = physics.Env(scenes[n], cfg)
+        row['budgets'] = env.budget
+        if backend == 'jax':
+          from mujoco.mjx._src import collision_driver  # pinned mujoco-mjx==3.17.0
+          row['contact_cap'] = env.budget['contacts']
+          row['contact_slots'] = int(collision_driver.make_condim(env.mj_model).size)
+        if backend == 'mujoco-c':
+          res = bench_cpu(env, n, b, args, init if init is not None else reset_states(env, b, key))
+        else:
+          res, init = bench_gpu(env, n, b, args, key)
+        phys = args.steps * sub * n * b
+        row.update(res, robot_steps_per_s=phys / res['seconds'],
+                   control_steps_per_s=args.steps * n * b / res['seconds'])
+        if res['flagged_fraction'] > 0:
+          row['warning'] = f"{res['flagged_fraction']:.1%} of scenes flagged: {res['flag_counts']}"
+      except Exception as e:  # pylint: disable=broad-except
+        row['error'] = f'{type(e).__name__}: {e}'[:800]
+      pending.append(row)
+      gc.collect()
+    cpu = next((r for r in pending if r['backend'] == 'mujoco-c' and 'seconds' in r), None)
+    for row in pending:
+      if cpu is not None and row['backend'] != 'mujoco-c' and 'seconds' in row:
+        row['ratio_gpu_over_cpu'] = row['robot_steps_per_s'] / cpu['robot_steps_per_s']
+      rows.append(emit(row, None if 'skipped' in row else args.out))
+  print_table(rows)
+
+
+def reset_states(env, b, key):
+  """Reset qpos/qvel/act of B scenes (the same keys as the GPU runs), as numpy."""
+  d = jax.jit(jax.vmap(env.reset))(jax.random.split(key, b)).data
+  return tuple(np.asarray(x) for x in jax.device_get((d.qpos, d.qvel, d.act)))
+
+
+def emit(row, path):
+  row.pop('seconds', None)
+  line = json.dumps(row)
+  print(line, flush=True)
+  if path:
+    if os.path.dirname(path):
+      os.makedirs(os.path.dirname(path), exist_ok=True)
+    with open(path, 'a') as f:
+      f.write(line + '\n')
+  if 'warning' in row:
+    print(f"WARNING {row['backend']} N={row['N']} B={row['B']}: {row['warning']}", file=sys.stderr)
+  return row
+
+
+def print_table(rows):
+  head = f"{'backend':9} {'N':>3} {'B':>5} {'sub':>3} {'solver':>10} {'ctrl-steps/s':>13} " \
+         f"{'robot-steps/s':>14} {'compile':>8} {'peak GB':>8} {'flagged':>8} {'torso z':>8} {'gpu/cpu':>7}"
+  print('\n' + head + '\n' + '-' * len(head))
+  for r in rows:
+    cfg = f"{r['backend']:9} {r['N']:>3} {r['B']:>5} {r['substeps']:>3} " \
+          f"{r['solver'] + ' ' + str(r['iterations']) + '/' + str(r['ls_iterations']):>10}"
+    if 'error' in r or 'skipped' in r:
+      print(f"{cfg} {r.get('error', 'skipped: ' + r.get('skipped', ''))[:70]}")
+      continue
+    gb = f"{r['peak_gpu_bytes'] / 1e9:.2f}" if r.get('peak_gpu_bytes') else '-'
+    z = f"{r['mean_torso_z']:.3f}" if r.get('mean_torso_z') is not None else '-'
+    ratio = f"{r['ratio_gpu_over_cpu']:.2f}" if 'ratio_gpu_over_cpu' in r else '-'
+    comp = f"{r['compile_s']:.1f}" if r.get('compile_s') is not None else '-'
+    print(f"{cfg} {r['control_steps_per_s']:>13.4g} {r['robot_steps_per_s']:>14.4g} "
+          f"{comp:>8} {gb:>8} {r['flagged_fraction']:>8.1%} {z:>8} {ratio:>7}")
+
+
+if __name__ == '__main__':
+  main()

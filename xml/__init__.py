@@ -1,1 +1,0 @@
-"""MJCF assets of mjxswarm (the repository folder xml/, installed as mjxswarm.xml)."""
