@@ -169,6 +169,10 @@ def arena_config(name: str, **overrides) -> ArenaConfig:
   """An arena config by name (``flat``, ``corridor``, ``step``, ``rough``, ``arena``)."""
   if name not in ARENAS:
     raise ValueError(f'arena={name!r}; allowed: {sorted(ARENAS)}')
+  fields = {f.name for f in dataclasses.fields(ARENAS[name])} - {'name'}
+  unknown = sorted(set(overrides) - fields)
+  if unknown:
+    raise ValueError(f'{ARENAS[name].__name__} has no field(s) {unknown}; allowed: {sorted(fields)}')
   return ARENAS[name](**overrides)
 
 
@@ -179,7 +183,6 @@ def _add_assets(spec: mujoco.MjSpec):
                    rgb1=[0.42, 0.45, 0.48], rgb2=[0.36, 0.39, 0.42])
   spec.add_material(name='floor', textures=['', 'grid'], texrepeat=[1, 1], texuniform=True)
   spec.add_material(name='wall', rgba=[0.6, 0.62, 0.66, 1])
-  spec.add_material(name='terrain', rgba=[0.55, 0.5, 0.42, 1])
   spec.add_material(name='step', rgba=[0.55, 0.6, 0.7, 1])
   spec.worldbody.add_light(name='sun', pos=[0, 0, 30], dir=[0.2, 0.3, -1],
                            type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
@@ -228,13 +231,22 @@ def _step(spec, cfg: Step):
 def _terrain(spec, terrain: Terrain):
   nrow, ncol = terrain.shape
   x0, x1, y0, y1 = terrain.extent()
+  # a checker with one check per block makes the blocks visible in pictures
+  spec.add_texture(name='blocks', type=mujoco.mjtTexture.mjTEXTURE_2D,
+                   builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, width=64, height=64,
+                   rgb1=[0.62, 0.55, 0.43], rgb2=[0.5, 0.44, 0.34])
+  rep = 1.0 / terrain.block
+  spec.add_material(name='terrain', textures=['', 'blocks'], texrepeat=[rep, rep], texuniform=True)
   samples = terrain.samples()
-  top = max(float(samples.max()), 1e-3)
+  # MuJoCo rescales height-field data to [0, 1] (minimum at 0), so normalise it ourselves
+  # and lift the geom to the lowest block: compiled heights then equal `samples` exactly.
+  lo, hi = float(samples.min()), float(samples.max())
+  span = max(hi - lo, 1e-3)
   spec.add_hfield(name='terrain', nrow=nrow, ncol=ncol,
-                  size=[0.5 * (x1 - x0), 0.5 * (y1 - y0), top, 0.05],
-                  userdata=(samples / top).astype(np.float32).ravel().tolist())
+                  size=[0.5 * (x1 - x0), 0.5 * (y1 - y0), span, 0.05],
+                  userdata=((samples - lo) / span).astype(np.float32).ravel().tolist())
   spec.worldbody.add_geom(name='terrain', type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname='terrain',
-                          pos=[0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.0], material='terrain',
+                          pos=[0.5 * (x0 + x1), 0.5 * (y0 + y1), lo], material='terrain',
                           **WORLD_BITS)
 
 

@@ -23,7 +23,9 @@ RNN, GA, self-adaptive (μ,λ)-ES: a later issue).  What evolves here is deliber
   (Beyer & Schwefel 2002): each offspring mutates its own σ_i = σ·exp(τ N(0,1)) and is
   x_i = m + σ_i z_i; the new mean is the centroid of the μ best offspring and the new σ
   the geometric mean of their σ_i.  Non-elitist: the parents die, the best-so-far genome
-  is only recorded.
+  is only recorded.  The search starts from the all-zero genome (every joint in phase at
+  mid amplitude and 1.75 Hz, which shuffles about 0.5 m in 5 s), so what it finds is its
+  own, not a tripod we handed it; :func:`tripod_gait` is the hand-set reference gait.
 
 One generation (ask → ``vmap`` rollout over λ scenes → tell) is one jitted function; a
 Python loop drives it so a progress bar can show it.  Same seed → same result.
@@ -295,6 +297,7 @@ def make_generation(config: DemoConfig, env: physics.Env):
     n_valid = jp.maximum(valid.sum(), 1)
     mean = jp.where(valid, fitness, 0.0).sum() / n_valid
     std = jp.sqrt(jp.where(valid, (fitness - mean) ** 2, 0.0).sum() / n_valid)
+    mean, std = (jp.where(valid.any(), v, jp.nan) for v in (mean, std))  # none valid: no mean
     carry = Carry(es=state, best_genome=jp.where(improved, genomes[i], carry.best_genome),
                   best_fitness=jp.where(improved, fitness[i], carry.best_fitness))
     metrics = dict(best=fitness[i], mean=mean, std=std, best_so_far=carry.best_fitness,
@@ -398,7 +401,7 @@ def _progress_bar(total: int, enabled: bool):
   from tqdm.auto import tqdm
   # tqdm's own rate is per second; the postfix gives generations per minute instead.
   return tqdm(total=total, desc='generation', unit='gen', dynamic_ncols=True,
-              bar_format='{desc} {n_fmt}/{total_fmt} |{bar}| {elapsed}<{remaining}, {postfix}')
+              bar_format='{desc} {n_fmt}/{total_fmt} |{bar}| {elapsed}<{remaining}{postfix}')
 
 
 # ---------------------------------------------------------------------------- outputs

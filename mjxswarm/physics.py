@@ -164,8 +164,7 @@ class Env:
     self.budget = scene.config.budget.resolve(self.robots)
     if impl == 'warp':
       import warp
-      warp.config.quiet = True  # no per-kernel load messages
-      warp.config.log_level = warp.LOG_WARNING
+      warp.config.log_level = warp.LOG_WARNING  # no per-kernel load messages
       model = mjx.put_model(m, impl='warp')
       # Warp prints every overflow from the GPU at every step; keep the budget warnings
       # (they are also flagged in EnvState.flags) but not "solver used all iterations",
@@ -261,8 +260,13 @@ class Env:
       state = self.replace_robots(state, self.past_step(state))
     targets = jp.clip(action[:, :12], -1.0, 1.0).reshape(-1) * self._speed
     data = state.data.replace(ctrl=state.data.ctrl.at[self._act].set(targets))
-    data = jax.lax.fori_loop(0, self.config.substeps, lambda _, d: mjx.step(self.model, d), data)
-    flags = state.flags | self._flags(data)
+    def substep(_, carry):
+      # flags after every substep: a contact cut in an early substep must not go unseen
+      d, f = carry
+      d = mjx.step(self.model, d)
+      return d, f | self._flags(d)
+
+    data, flags = jax.lax.fori_loop(0, self.config.substeps, substep, (data, state.flags))
     return state.replace(data=data, leds=action[:, 12:14] > 0.5, step=state.step + 1, flags=flags)
 
   def _flags(self, data) -> jax.Array:

@@ -107,7 +107,7 @@ class SceneConfig:
   budget: ContactBudget = ContactBudget()
 
   def __post_init__(self):
-    if not isinstance(self.robots, int) or self.robots < 1:
+    if isinstance(self.robots, bool) or not isinstance(self.robots, int) or self.robots < 1:
       raise ValueError(f'SceneConfig.robots={self.robots!r}; must be an int >= 1')
     if not isinstance(self.arena, tuple(arenas.ARENAS.values())):
       raise ValueError(f'SceneConfig.arena={self.arena!r}; allowed: configs of {sorted(arenas.ARENAS)}')

@@ -12,11 +12,6 @@ function per scene shape on a 2-core CPU), so:
   are committed to the device first: jit keys its cache on whether an argument is
   committed, and a state assembled eagerly (``jp.zeros``...) is not, while a state that
   comes out of a jitted step is -- mixing the two would compile every step function twice.
-
-Run from the repository root with ``pytest`` or ``python -P -m pytest``: plain
-``python -m pytest`` puts the current directory first on ``sys.path``, where the
-repository's ``xml/`` folder (it has an ``__init__.py``) hides the standard library's
-``xml`` package, and pytest itself fails to start ("No module named 'xml.etree'").
 """
 from __future__ import annotations
 

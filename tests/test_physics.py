@@ -373,9 +373,7 @@ def test_contact_overflow_in_an_early_substep_is_flagged(tiny_budget2):
   # premise: by the last substep nothing touches any more
   assert (np.asarray(out.data._impl.contact.dist) > 0).all()  # pylint: disable=protected-access
   assert sim.root(out)[0, 2] > robot.STAND_HEIGHT + 0.01
-  if not int(out.flags) & physics.CONTACT_OVERFLOW:
-    pytest.xfail('BUG physics.Env.step: flags are computed only after the last substep, so a '
-                 'contact-budget overflow in an earlier substep is not reported')
+  assert int(out.flags) & physics.CONTACT_OVERFLOW
 
 
 # ------------------------------------------------------------------------------- reset

@@ -333,9 +333,6 @@ def _terrain_scene(t):
   return _build(arenas.Rough(terrain=t), 1)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    'BUG arenas._terrain: MuJoCo rescales hfield elevation data to [0, 1] (min -> 0), so '
-    'the compiled heights are (s - s.min) / (s.max - s.min) * s.max instead of s'))
 @pytest.mark.parametrize('name', ['default', 'offset'])
 def test_compiled_hfield_reproduces_samples(name):
   t = TERRAINS[name]
@@ -349,8 +346,7 @@ def test_compiled_hfield_reproduces_samples(name):
   np.testing.assert_allclose(heights, t.samples(), atol=1e-5)
 
 
-@pytest.mark.parametrize('name', ['default', pytest.param('offset', marks=pytest.mark.xfail(
-    strict=True, reason='BUG arenas._terrain: hfield elevation rescaled by MuJoCo (see above)'))])
+@pytest.mark.parametrize('name', ['default', 'offset'])
 def test_hfield_block_tops_by_ray(name):
   """Rays straight down onto every block centre hit the terrain at the block's height."""
   t = TERRAINS[name]

@@ -57,8 +57,10 @@
   <worldbody>
     <body name="torso" childclass="hexapod">
       <freejoint name="root"/>
-      <!-- Shell: two overlapping capsules along y make a 0.19 m wide, nearly flat top that
-           another robot's feet can stand on (capsules are cheap in MJX collision). -->
+      <!-- Shell: two overlapping capsules along y make a 0.19 m wide, nearly flat top that a
+           climbing robot rests its body on and pushes its feet against (capsules are cheap
+           in MJX collision).  The feet span 0.46 m, wider than the shell: a robot on top of
+           another lies on its belly, as the thesis's stepping stones do. -->
       <geom name="shell_l" class="body_col" type="capsule" fromto="-0.04 -0.2 0 -0.04 0.2 0"
             size="0.055" mass="0.9"/>
       <geom name="shell_r" class="body_col" type="capsule" fromto="0.04 -0.2 0 0.04 0.2 0"
