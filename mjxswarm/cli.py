@@ -39,34 +39,23 @@ def register_preset(name: str, factory: Callable[[], Any], help: str = '') -> No
 
 
 # --------------------------------------------------------------------------- arguments
-def _robots(text: str) -> int:
-  try:
-    n = int(text)
-  except ValueError:
-    raise argparse.ArgumentTypeError(f'must be an int >= 1, got {text!r}') from None
-  if n < 1:
-    raise argparse.ArgumentTypeError(f'must be an int >= 1, got {n}')
-  return n
+def _int_in(lo: int, hi: Optional[int] = None) -> Callable[[str], int]:
+  """argparse type: an int in lo..hi (hi None: no upper bound)."""
+  allowed = f'an int >= {lo}' if hi is None else f'an int in {lo}..{hi}'
+
+  def parse(text: str) -> int:
+    try:
+      n = int(text)
+    except ValueError:
+      raise argparse.ArgumentTypeError(f'must be {allowed}, got {text!r}') from None
+    if n < lo or (hi is not None and n > hi):
+      raise argparse.ArgumentTypeError(f'must be {allowed}, got {n}')
+    return n
+
+  return parse
 
 
-def _nonneg(text: str) -> int:
-  try:
-    n = int(text)
-  except ValueError:
-    raise argparse.ArgumentTypeError(f'must be an int >= 0, got {text!r}') from None
-  if n < 0:
-    raise argparse.ArgumentTypeError(f'must be an int >= 0, got {n}')
-  return n
-
-
-def _pixels(text: str) -> int:
-  try:
-    n = int(text)
-  except ValueError:
-    raise argparse.ArgumentTypeError(f'must be an int in 16..8192, got {text!r}') from None
-  if not 16 <= n <= 8192:
-    raise argparse.ArgumentTypeError(f'must be an int in 16..8192, got {n}')
-  return n
+_robots, _nonneg, _pixels = _int_in(1), _int_in(0), _int_in(16, 8192)
 
 
 def _vec3(text: str) -> tuple:
