@@ -72,7 +72,9 @@ class PhysicsConfig:
     impl: ``'warp'`` (MuJoCo Warp through MJX), ``'jax'`` or None (``default_impl()``).
     substeps: physics steps per 30 Hz control step; dt = (1/30) / substeps.
     solver: ``'newton'`` or ``'cg'``.
-    iterations, ls_iterations: constraint-solver and line-search iterations.
+    iterations, ls_iterations: constraint-solver and line-search iterations.  Newton 3/5
+      is the cheapest setting that keeps gaits intact: a gait evolved under 4/6 walks
+      4.9 m of its 5.2 m under 3/5 but not at all under 2/4 or CG 4/6 (docs/benchmarks.md).
     cone: friction cone, ``'pyramidal'`` or ``'elliptic'``.
     batch: scenes stepped together; Warp's contact budget is a total over them
       (``naconmax = contacts × batch``), so set it to the vmapped batch size.
@@ -82,8 +84,8 @@ class PhysicsConfig:
   impl: Optional[str] = None
   substeps: int = 2
   solver: str = 'newton'
-  iterations: int = 4
-  ls_iterations: int = 6
+  iterations: int = 3
+  ls_iterations: int = 5
   cone: str = 'pyramidal'
   batch: int = 1
   replace_past_step: bool = True

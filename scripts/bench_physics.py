@@ -22,6 +22,7 @@ Keep one call under the device's 10-minute limit with --time-budget (configurati
 started by then are listed as skipped) and --skip jax:20:4096 for known OOMs.
 """
 import argparse
+import copy
 import datetime
 import gc
 import importlib.metadata as md
@@ -134,7 +135,9 @@ def bench_gpu(env, n, b, args, key):
 
 def bench_cpu(env, n, b, args, init):
   """The same scenes, model and controls in C MuJoCo (mujoco.rollout, all cores)."""
-  m, sub = env.mj_model, env.config.substeps
+  m, sub = copy.copy(env.mj_model), env.config.substeps
+  # C MuJoCo silently resets a diverged simulation to qpos0; keep the NaNs so they are counted.
+  m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
   qpos, qvel, act = (x.astype(np.float64) for x in init)
   spec = mujoco.mjtState.mjSTATE_FULLPHYSICS.value
   nstate, nstep = mujoco.mj_stateSize(m, spec), args.steps * sub
