@@ -172,6 +172,9 @@ def bench_cpu(env, n, b, args, init):
               min_torso_z=float(z[finite].min()) if finite.any() else None)
 
 
+_DEFAULT = physics.PhysicsConfig()  # the library's defaults are the benchmark's
+
+
 def parse_args(argv=None):
   p = argparse.ArgumentParser(description=__doc__.split('\n')[0])
   p.add_argument('--backends', nargs='+', default=['warp', 'jax'], choices=['warp', 'jax'])
@@ -179,11 +182,11 @@ def parse_args(argv=None):
   p.add_argument('--batch', nargs='+', type=int, default=[64, 320, 1024, 4096])
   p.add_argument('--steps', type=int, default=50, help='control steps T per timed run')
   p.add_argument('--repeats', type=int, default=3)
-  p.add_argument('--substeps', nargs='+', type=int, default=[2])
-  p.add_argument('--iterations', nargs='+', type=int, default=[4])
-  p.add_argument('--ls-iterations', nargs='+', type=int, default=[6],
+  p.add_argument('--substeps', nargs='+', type=int, default=[_DEFAULT.substeps])
+  p.add_argument('--iterations', nargs='+', type=int, default=[_DEFAULT.iterations])
+  p.add_argument('--ls-iterations', nargs='+', type=int, default=[_DEFAULT.ls_iterations],
                  help='paired with --iterations (one value: used for all)')
-  p.add_argument('--solver', nargs='+', default=['newton'], choices=['newton', 'cg'])
+  p.add_argument('--solver', nargs='+', default=[_DEFAULT.solver], choices=['newton', 'cg'])
   p.add_argument('--cone', default='pyramidal', choices=['pyramidal', 'elliptic'])
   p.add_argument('--arena', default='corridor')
   p.add_argument('--cpu-rollout', action='store_true', help='also C MuJoCo, os.cpu_count() threads')
