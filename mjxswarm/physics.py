@@ -17,8 +17,8 @@ the evaluation layer uses to refuse or mark scenes.
 """
 from __future__ import annotations
 
+import copy
 import dataclasses
-import math
 from typing import Optional
 
 import jax
@@ -28,7 +28,7 @@ import numpy as np
 from flax import struct
 from mujoco import mjx
 
-from mjxswarm import arenas, robot
+from mjxswarm import robot
 from mjxswarm.scene import Scene, start_slots
 
 CONTROL_DT = 1.0 / 30.0
@@ -155,7 +155,7 @@ class Env:
     self.config = config
     self.impl = impl
     self.robots = scene.robots
-    m = mujoco.MjModel.from_xml_string('<mujoco/>') if scene.model is None else _copy(scene.model)
+    m = copy.copy(scene.model)  # the scene's model stays as built; options go on the copy
     m.opt.timestep = config.timestep
     m.opt.solver = _SOLVERS[config.solver]
     m.opt.iterations = config.iterations
@@ -285,11 +285,6 @@ class Env:
     return flags.astype(jp.int32)
 
 
-def _copy(m: mujoco.MjModel) -> mujoco.MjModel:
-  import copy
-  return copy.copy(m)
-
-
 def _terrain_lookup(arena):
   terrain = getattr(arena, 'terrain', None)
   if terrain is None:
@@ -310,7 +305,7 @@ def _jax_budget_checks(m: mujoco.MjModel, budget: dict):
   from mujoco.mjx._src import collision_driver  # pinned mujoco-mjx==3.17.0
 
   cap = budget['contacts']
-  uncapped = _copy(m)
+  uncapped = copy.copy(m)
   nid = mujoco.mj_name2id(uncapped, mujoco.mjtObj.mjOBJ_NUMERIC, 'max_contact_points')
   pairs_id = mujoco.mj_name2id(uncapped, mujoco.mjtObj.mjOBJ_NUMERIC, 'max_geom_pairs')
   if nid >= 0:

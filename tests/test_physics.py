@@ -442,3 +442,16 @@ def test_warp_backend_robot_stands():
   drift = np.linalg.norm(sim.root(state)[:, :2] - sim.root(s0)[:, :2], axis=1)
   assert drift.max() < 0.02
   assert int(state.flags) == 0 and bool(physics.ok(state))
+
+
+def test_geom_pair_cap_overflow_is_flagged():
+  """With ``max_geom_pairs`` = 1, MJX keeps only the closest capsule-capsule pair; two robots
+  lying on each other have several overlapping body pairs, so a contact can be cut: flagged.
+  The same robots far apart have no overlapping pair: not flagged."""
+  sim = Sim(scene.SceneConfig(arena=arenas.Flat(), robots=2,
+                              budget=scene.ContactBudget(max_geom_pairs=1)))
+  top = robot.STAND_HEIGHT + 0.11
+  stacked = sim.step(sim.place(sim.blank(), [(0.0, 0.0), (0.0, 0.0)], [robot.STAND_HEIGHT, top], [0.0, 0.0]))
+  apart = sim.step(sim.place(sim.blank(), [(0.0, 0.0), (3.0, 0.0)], [robot.STAND_HEIGHT] * 2, [0.0, 0.0]))
+  assert int(stacked.flags) & physics.CONTACT_OVERFLOW
+  assert int(apart.flags) == 0
