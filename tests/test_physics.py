@@ -455,3 +455,21 @@ def test_geom_pair_cap_overflow_is_flagged():
   apart = sim.step(sim.place(sim.blank(), [(0.0, 0.0), (3.0, 0.0)], [robot.STAND_HEIGHT] * 2, [0.0, 0.0]))
   assert int(stacked.flags) & physics.CONTACT_OVERFLOW
   assert int(apart.flags) == 0
+
+
+@pytest.mark.slow
+@pytest.mark.warp
+@pytest.mark.skipif(not physics.warp_available(), reason='warp-lang not installed')
+@pytest.mark.parametrize('budget, flag', [
+    (scene.ContactBudget(contacts=2), physics.CONTACT_OVERFLOW),      # 12 foot contacts > 2
+    (scene.ContactBudget(constraints=8), physics.CONSTRAINT_OVERFLOW),  # 12 contacts x 4 rows > 8
+])
+def test_warp_budget_overflow_is_flagged(budget, flag):
+  """Warp drops what does not fit its buffers; the scene must say so, not go on silently."""
+  sim = Sim(scene.SceneConfig(arena=arenas.Flat(), robots=2, budget=budget),
+            physics.PhysicsConfig(impl='warp', substeps=2))
+  state = sim.reset(jax.random.PRNGKey(0))
+  for _ in range(3):
+    state = sim.step(state)
+  assert int(state.flags) & flag
+  assert not bool(physics.ok(state))
