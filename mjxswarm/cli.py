@@ -218,7 +218,6 @@ def scene_facts(scene_cfg, physics_cfg, impl: str) -> dict:
   from mjxswarm import physics, scene
   sc = scene.build_scene(scene_cfg)
   facts = dict(sc.facts())
-  budget = facts['contact_budget']
   facts.update(
       backend=impl,
       jax_backend=jax.default_backend(),
@@ -232,8 +231,8 @@ def scene_facts(scene_cfg, physics_cfg, impl: str) -> dict:
       cone=physics_cfg.cone,
   )
   if impl == 'warp':
-    facts['warp_budget'] = dict(naconmax=budget['contacts'] * physics_cfg.batch,
-                                njmax=budget['constraints'], batch=physics_cfg.batch)
+    facts['warp_budget'] = dict(scene_cfg.budget.warp(scene_cfg.robots, physics_cfg.batch),
+                                batch=physics_cfg.batch)
   facts['versions'] = {d: _version(d) for d in ('mjxswarm', 'mujoco', 'mujoco-mjx', 'jax', 'jaxlib')}
   if physics.warp_available():
     facts['versions']['warp-lang'] = _version('warp-lang')
@@ -306,13 +305,7 @@ def _cmd_render(args, parser) -> int:
 
 
 def _run_demo(argv: List[str]) -> int:
-  try:
-    from mjxswarm import demo  # pylint: disable=import-outside-toplevel
-  except ModuleNotFoundError as e:
-    if e.name != 'mjxswarm.demo':
-      raise
-    print('mjxswarm demo: this installation has no mjxswarm.demo module', file=sys.stderr)
-    return 2
+  from mjxswarm import demo  # pylint: disable=import-outside-toplevel
   return int(demo.main(list(argv)) or 0)
 
 

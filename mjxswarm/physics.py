@@ -173,8 +173,8 @@ class Env:
       # which fixed small iteration counts hit by design.
       opt_impl = model.opt._impl.replace(warn_overflow=int(model.opt._impl.warn_overflow) & ~_WARP_SOLVER_BITS)  # pylint: disable=protected-access
       self.model = model.replace(opt=model.opt.replace(_impl=opt_impl))
-      self._data0 = mjx.make_data(m, impl='warp', naconmax=self.budget['contacts'] * config.batch,
-                                  njmax=self.budget['constraints'])
+      self._data0 = mjx.make_data(m, impl='warp',
+                                  **scene.config.budget.warp(self.robots, config.batch))
     else:
       self.model = mjx.put_model(m, impl='jax')
       self._data0 = mjx.make_data(m, impl='jax')

@@ -96,6 +96,11 @@ class ContactBudget:
     constraints = self.constraints if self.constraints is not None else 4 * contacts + 12 * robots
     return dict(contacts=contacts, constraints=constraints, max_geom_pairs=self.max_geom_pairs)
 
+  def warp(self, robots: int, batch: int) -> dict:
+    """``mjx.make_data`` arguments for Warp: the contact budget is a total over the batch."""
+    b = self.resolve(robots)
+    return dict(naconmax=b['contacts'] * batch, njmax=b['constraints'])
+
 
 @dataclasses.dataclass(frozen=True)
 class SceneConfig:
@@ -159,15 +164,15 @@ class Scene:
 
 
 def _grid_slots(n: int, p: Placement) -> np.ndarray:
-  if p.layout == 'line':
-    cols, rows = n, 1
-  else:
-    cols = p.columns or int(math.ceil(math.sqrt(n)))
-    rows = int(math.ceil(n / cols))
   k = np.arange(n)
-  cx, cy = k // cols, k % cols  # rows go back along -x, columns across y
-  x = -(cx - (rows - 1) / 2.0) * p.spacing if p.layout == 'grid' else (k - (n - 1) / 2.0) * p.spacing
-  y = (cy - (min(cols, n) - 1) / 2.0) * p.spacing if p.layout == 'grid' else np.zeros(n)
+  if p.layout == 'line':
+    x, y = (k - (n - 1) / 2.0) * p.spacing, np.zeros(n)
+  else:
+    cols = min(p.columns or int(math.ceil(math.sqrt(n))), n)
+    rows = int(math.ceil(n / cols))
+    row, col = k // cols, k % cols  # rows go back along -x, columns across y
+    x = -(row - (rows - 1) / 2.0) * p.spacing
+    y = (col - (cols - 1) / 2.0) * p.spacing
   return np.stack([x + p.origin[0], y + p.origin[1]], axis=1)
 
 
