@@ -99,6 +99,9 @@ def build_parser() -> argparse.ArgumentParser:
   _scene_args(info, positional_help=f'{names}; `mjxswarm info --list` lists them')
   info.add_argument('--json', action='store_true', help='print one JSON object')
   info.add_argument('--list', action='store_true', help='list the arenas and presets and exit')
+  info.add_argument('--layout', default=None, metavar='NAME',
+                    help='print an observation layout instead (ch3, ch4, ch5, ch6, ch7): obs_size, '
+                    'the slice of every part, the camera')
   info.set_defaults(handler=_cmd_info, parser=info)
 
   rnd = sub.add_parser('render', help='settle a swarm and save a PNG',
@@ -248,6 +251,19 @@ def _cmd_info(args, parser) -> int:
     for name in sorted(PRESETS):
       if PRESET_HELP.get(name):
         print(f'  {name}: {PRESET_HELP[name]}')
+    return 0
+  if args.layout is not None:
+    from mjxswarm import sensors
+    if args.layout not in sensors.LAYOUTS:
+      parser.error(f'argument --layout: {args.layout!r}; allowed: {sorted(sensors.LAYOUTS)}')
+    facts = sensors.layout_info(args.layout)
+    if args.json:
+      print(json.dumps(_jsonable(facts)))
+      return 0
+    print(f"layout {facts['layout']}: obs_size {facts['obs_size']}")
+    for k, v in facts['parts'].items():
+      print(f"  {k:<12} [{v['start']:>2}, {v['stop']:>2})  {v['what']}")
+    print('  camera: ' + ', '.join(f'{a}={b}' for a, b in facts['camera'].items()))
     return 0
   scene_cfg, physics_cfg, impl = _resolve(args, parser)
   facts = scene_facts(scene_cfg, physics_cfg, impl)

@@ -20,6 +20,8 @@ JOINTS = tuple(f'{leg}_{j}' for leg in LEGS for j in ('swing', 'lift'))
 """The 12 joints in controller order: for each leg its swing then its lift joint."""
 FEET = tuple(f'{leg}_foot' for leg in LEGS)
 TOUCH_SITES = tuple(f'{leg}_touch' for leg in LEGS)
+CONTACT_SENSORS = tuple(f'{leg}_contact' for leg in LEGS)
+"""Per-foot MuJoCo contact sensors (data="found"): the number of the foot's contacts."""
 BODY_GEOMS = ('shell_l', 'shell_r', 'tail')
 LED_SITES = ('led_front', 'led_rear')
 IR_SITES = ('ir_front_l', 'ir_front_r', 'ir_bottom', 'ir_shell_f', 'ir_shell_r')

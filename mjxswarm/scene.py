@@ -135,6 +135,7 @@ class IndexTable:
   foot_geom: np.ndarray      # (N, 6)
   body_geom: np.ndarray      # (N, 3) shell_l, shell_r, tail
   touch_site: np.ndarray     # (N, 6)
+  touch_sensor: np.ndarray   # (N, 6) sensordata addresses of the feet's contact sensors
   led_site: np.ndarray       # (N, 2) front, rear
   camera_site: np.ndarray    # (N,)
   ir_site: np.ndarray        # (N, 5) robot.IR_SITES order
@@ -243,6 +244,7 @@ def _index(m: mujoco.MjModel, config: SceneConfig) -> IndexTable:
       foot_geom=per('geom', robot.FEET),
       body_geom=per('geom', robot.BODY_GEOMS),
       touch_site=per('site', robot.TOUCH_SITES),
+      touch_sensor=m.sensor_adr[per('sensor', robot.CONTACT_SENSORS)].astype(np.int32),
       led_site=per('site', robot.LED_SITES),
       camera_site=_ids(m, 'site', [q + 'camera' for q in p]),
       ir_site=per('site', robot.IR_SITES),

@@ -74,7 +74,7 @@
       <!-- IR / proximity sensors: the site's +z axis is the ray direction. -->
       <site name="ir_front_l" pos="-0.045 0.252 0" zaxis="-0.259 0.966 0" size="0.008"/>
       <site name="ir_front_r" pos="0.045 0.252 0" zaxis="0.259 0.966 0" size="0.008"/>
-      <site name="ir_bottom" pos="0 0 -0.056" zaxis="0 0 -1" size="0.008"/>
+      <site name="ir_bottom" pos="0 0 -0.055" zaxis="0 0 -1" size="0.008"/>
       <site name="ir_shell_f" pos="0 0.12 0.056" zaxis="0 0.5 0.866" size="0.008"/>
       <site name="ir_shell_r" pos="0 -0.12 0.056" zaxis="0 -0.5 0.866" size="0.008"/>
 
@@ -166,4 +166,15 @@
     <intvelocity name="rr_swing" joint="rr_swing" class="servo"/>
     <intvelocity name="rr_lift" joint="rr_lift" class="servo" actrange="-0.524 0.785"/>
   </actuator>
+
+  <!-- Touch: one contact sensor per foot counting the foot's penetrating contacts (both MJX
+       backends compute it; mjxswarm.sensors turns it into the binary touch input). -->
+  <sensor>
+    <contact name="lf_contact" geom1="lf_foot" data="found"/>
+    <contact name="lm_contact" geom1="lm_foot" data="found"/>
+    <contact name="lr_contact" geom1="lr_foot" data="found"/>
+    <contact name="rf_contact" geom1="rf_foot" data="found"/>
+    <contact name="rm_contact" geom1="rm_foot" data="found"/>
+    <contact name="rr_contact" geom1="rr_foot" data="found"/>
+  </sensor>
 </mujoco>

@@ -1,0 +1,591 @@
+"""Jitted sensor kernels and the thesis's observation layouts (SPEC §2; Ch3 §3.1.2, §3.4;
+Ch5 §5.1.2; Ch7 §7.2.2; App. A).
+
+:class:`Sensors` is built once per scene (names resolved to index arrays, the ray targets
+grouped by geom type, the terrain's surface tabulated) and then only gathers: every kernel
+is a pure function of ``mjx.Data`` (and the LED states), works on all N robots of a scene
+as an array axis and is ``vmap``-ed over scenes by the caller.  Both MJX backends give
+Data the kernels can read; the touch sensor reads the MuJoCo contact sensors that both
+backends compute inside ``mjx.step``.
+
+Kernels (shapes for one scene of N robots):
+
+* :meth:`Sensors.camera` -> (N, radial, sectors, 2): front-coloured / rear-coloured LED
+  seen per sector.
+* :meth:`Sensors.ir` -> (N, 5, 2): per IR ray a robot channel and an other-object channel.
+* :meth:`Sensors.touch` (N, 6), :meth:`Sensors.ground` (N,), :meth:`Sensors.joints`,
+  :meth:`Sensors.roll_pitch` (N, 2), :meth:`Sensors.compass` (N, 2).
+* :meth:`Sensors.observe` -> (N, obs_size) in one of the named :data:`LAYOUTS`.
+
+Ablations (Ch3 §3.4) are a :class:`SensorMask`, applied inside the kernels so that a
+switched-off sensor returns exactly what it returns when it detects nothing (zeros).
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Dict, Optional, Tuple
+
+import jax
+import jax.numpy as jp
+import mujoco
+import numpy as np
+
+from mjxswarm import arenas, robot
+from mjxswarm.scene import Scene
+
+# ----------------------------------------------------------------------------- layouts
+
+LAYOUTS: Dict[str, Tuple[Tuple[str, int], ...]] = {
+    # Ch3 §3.2, Ch4 §4.2.2, Ch6: 12 + 10 + 6 + 12 + 12 + 2 + 2 = 56
+    'ch3': (('camera', 12), ('ir', 10), ('touch', 6), ('joint_angle', 12), ('joint_vel', 12),
+            ('roll_pitch', 2), ('compass', 2)),
+    # Ch5 §5.2: omnidirectional camera, ground sensor, no compass: 12 + 10 + 1 + 6 + 24 + 2 = 55
+    'ch5': (('camera', 12), ('ir', 10), ('ground', 1), ('touch', 6), ('joint_angle', 12),
+            ('joint_vel', 12), ('roll_pitch', 2)),
+    # Ch7 §7.2.2: camera 2 radial x 6 angular sectors: 24 + 10 + 6 + 24 + 2 + 2 = 68
+    'ch7': (('camera', 24), ('ir', 10), ('touch', 6), ('joint_angle', 12), ('joint_vel', 12),
+            ('roll_pitch', 2), ('compass', 2)),
+}
+LAYOUTS['ch4'] = LAYOUTS['ch3']
+LAYOUTS['ch6'] = LAYOUTS['ch3']
+
+PART_DOCS = {
+    'camera': 'binary: (radial bin, sector, colour) flattened; colour 0 = front LED, 1 = rear LED;'
+              ' sector 0 is the rightmost',
+    'ir': 'per IR ray (front_l, front_r, bottom, shell_f, shell_r): robot channel, other-object'
+          ' channel, each in [0, 1]',
+    'ground': '1 while the bottom IR sensor is over a target area (Ch5)',
+    'touch': 'binary per foot (lf lm lr rf rm rr)',
+    'joint_angle': 'joint angle mapped from its range [lo, hi] to [-1, 1], controller order',
+    'joint_vel': 'joint velocity / max joint speed, clipped to [-1, 1]',
+    'roll_pitch': 'torso roll and pitch (rad)',
+    'compass': 'sin and cos of the heading (rad, 0 = +x)',
+}
+
+
+def layout_slices(layout: str) -> Dict[str, Tuple[int, int]]:
+  """{part: (start, stop)} of each part of ``layout`` in the observation vector."""
+  if layout not in LAYOUTS:
+    raise ValueError(f'layout={layout!r}; allowed: {sorted(LAYOUTS)}')
+  out, start = {}, 0
+  for name, size in LAYOUTS[layout]:
+    out[name] = (start, start + size)
+    start += size
+  return out
+
+
+def obs_size(layout: str) -> int:
+  return max(stop for _, stop in layout_slices(layout).values())
+
+
+def layout_info(layout: str) -> dict:
+  """JSON-able description of a layout (``mjxswarm info --layout``)."""
+  cam = default_camera(layout)
+  return dict(layout=layout, obs_size=obs_size(layout),
+              parts={k: dict(start=a, stop=b, size=b - a, what=PART_DOCS[k])
+                     for k, (a, b) in layout_slices(layout).items()},
+              camera=dataclasses.asdict(cam))
+
+# ----------------------------------------------------------------------------- configs
+
+
+@dataclasses.dataclass(frozen=True)
+class CameraConfig:
+  """The LED camera (Ch3 §3.1.2, Ch5 §5.1.2, Ch7 §7.2.2).  Field of view and range are ours.
+
+  Attributes:
+    fov_deg: horizontal field of view centred on the robot's front (360: omnidirectional).
+    range: sight range (m) measured from the camera site to the LED.
+    sectors: angular sectors over the field of view; sector 0 is the rightmost.
+    radial_bins: equal-width rings over the range (Ch7: 2).
+    landmark_channel: which colour channel(s) a landmark LED lights: ``'both'`` (ours, so a
+      landmark is told from a robot), ``'front'`` or ``'rear'``.
+    follow_bins: radial bins of the follow predicate's two front sectors (Ch7 A_follow):
+      ``'inner'`` (ours: the section just ahead) or ``'all'``.
+  """
+  fov_deg: float = 120.0
+  range: float = 2.0
+  sectors: int = 6
+  radial_bins: int = 1
+  landmark_channel: str = 'both'
+  follow_bins: str = 'inner'
+
+  def __post_init__(self):
+    if not 0 < self.fov_deg <= 360:
+      raise ValueError(f'CameraConfig.fov_deg={self.fov_deg}; allowed: 0 < fov <= 360')
+    if not self.range > 0:
+      raise ValueError(f'CameraConfig.range={self.range}; must be > 0')
+    if not isinstance(self.sectors, int) or self.sectors < 2 or self.sectors % 2:
+      raise ValueError(f'CameraConfig.sectors={self.sectors!r}; must be an even int >= 2'
+                       ' (the follow predicate uses the two central sectors)')
+    if not isinstance(self.radial_bins, int) or self.radial_bins < 1:
+      raise ValueError(f'CameraConfig.radial_bins={self.radial_bins!r}; must be an int >= 1')
+    if self.landmark_channel not in ('both', 'front', 'rear'):
+      raise ValueError(f"CameraConfig.landmark_channel={self.landmark_channel!r}; allowed: ['both', 'front', 'rear']")
+    if self.follow_bins not in ('inner', 'all'):
+      raise ValueError(f"CameraConfig.follow_bins={self.follow_bins!r}; allowed: ['all', 'inner']")
+
+  @property
+  def size(self) -> int:
+    return 2 * self.sectors * self.radial_bins
+
+
+def default_camera(layout: str) -> CameraConfig:
+  """The thesis camera of a layout: 120° 2 m (Ch3/4/6), 360° 4 m (Ch5), 120° 4 m 2 x 6 (Ch7)."""
+  if layout not in LAYOUTS:
+    raise ValueError(f'layout={layout!r}; allowed: {sorted(LAYOUTS)}')
+  if layout == 'ch5':
+    return CameraConfig(fov_deg=360.0, range=4.0)
+  if layout == 'ch7':
+    return CameraConfig(fov_deg=120.0, range=4.0, radial_bins=2)
+  return CameraConfig()
+
+
+B_IRB = 0.5224
+"""App. A: the bottom IR's standard value, read at 0.1 m body-floor distance."""
+
+
+@dataclasses.dataclass(frozen=True)
+class IRConfig:
+  """IR / proximity rays (Ch3 §3.1.2).  A ray hitting at distance d < R reads 1 - d/R, else 0.
+
+  The bottom ray's range follows from App. A's calibration (``bottom_at`` = (distance,
+  value) = (0.1 m, 0.5224)): R = d / (1 - v) = 0.2094 m.  Front and shell ranges are ours.
+  """
+  front_range: float = 1.0
+  shell_range: float = 0.5
+  bottom_at: Tuple[float, float] = (0.1, B_IRB)
+  terrain_samples: int = 32
+  terrain_bisections: int = 10
+
+  def __post_init__(self):
+    for name in ('front_range', 'shell_range'):
+      if not getattr(self, name) > 0:
+        raise ValueError(f'IRConfig.{name}={getattr(self, name)}; must be > 0')
+    d, v = self.bottom_at
+    if not (d > 0 and 0 < v < 1):
+      raise ValueError(f'IRConfig.bottom_at={self.bottom_at}; need distance > 0 and 0 < value < 1')
+    if self.terrain_samples < 2 or self.terrain_bisections < 0:
+      raise ValueError('IRConfig.terrain_samples must be >= 2 and terrain_bisections >= 0')
+
+  @property
+  def bottom_range(self) -> float:
+    d, v = self.bottom_at
+    return d / (1.0 - v)
+
+  @property
+  def ranges(self) -> np.ndarray:
+    """(5,) ranges in robot.IR_SITES order."""
+    return np.array([self.front_range, self.front_range, self.bottom_range,
+                     self.shell_range, self.shell_range])
+
+
+IR_MODES = ('all', 'robots', 'objects', 'off')
+IR_GROUPS = {'front': (0, 1), 'bottom': (2,), 'shell': (3, 4)}
+
+
+@dataclasses.dataclass(frozen=True)
+class SensorMask:
+  """Which sensors see what (Ch3 §3.4).  A switched-off input reads 0, as when nothing is seen.
+
+  Attributes:
+    camera: False deactivates the camera (setting II).
+    camera_off_x: (x_lo, x_hi): the camera reads nothing while the robot's x is inside
+      (settings α and β).
+    ir_front, ir_bottom, ir_shell: ``'all'``; ``'robots'`` (the sensor detects only robots:
+      its other-object channel reads 0); ``'objects'`` (it cannot detect robots: its robot
+      channel reads 0); ``'off'``.
+    ground: False deactivates the ground sensor (Ch5).
+  """
+  camera: bool = True
+  camera_off_x: Optional[Tuple[float, float]] = None
+  ir_front: str = 'all'
+  ir_bottom: str = 'all'
+  ir_shell: str = 'all'
+  ground: bool = True
+
+  def __post_init__(self):
+    for name in ('ir_front', 'ir_bottom', 'ir_shell'):
+      if getattr(self, name) not in IR_MODES:
+        raise ValueError(f'SensorMask.{name}={getattr(self, name)!r}; allowed: {list(IR_MODES)}')
+    if self.camera_off_x is not None:
+      lo, hi = self.camera_off_x
+      if not lo < hi:
+        raise ValueError(f'SensorMask.camera_off_x={self.camera_off_x}; need x_lo < x_hi')
+
+  def ir_channels(self) -> np.ndarray:
+    """(5, 2) float: 1 where a (ray, channel) is active; channels (robot, other object)."""
+    keep = {'all': (1, 1), 'robots': (1, 0), 'objects': (0, 1), 'off': (0, 0)}
+    out = np.ones((5, 2), np.float32)
+    for group, rays in IR_GROUPS.items():
+      out[list(rays)] = keep[getattr(self, f'ir_{group}')]
+    return out
+
+
+ABLATIONS = ('I', 'II', 'III', 'IV', 'V', 'VI', 'VII', 'VIII', 'IX', 'alpha', 'beta')
+
+
+def ablation(setting: str, split_x: float = 12.0) -> SensorMask:
+  """The sensor settings of Ch3 §3.4 as masks.
+
+  I: all on.  II: camera off.  III/IV: front IR only robots / never robots.  V/VI: bottom
+  IR, VII/VIII: shell IRs likewise.  IX: camera and every IR off.  ``alpha`` / ``beta``:
+  camera off in region α (x < ``split_x``) / β (x >= ``split_x``) of the step corridor
+  (Fig 3.12; the thesis draws β as the short stretch before the step; ``split_x`` = 12 m,
+  3 m before the face at 15 m, is ours).
+  """
+  table = {
+      'I': {}, 'II': dict(camera=False),
+      'III': dict(ir_front='robots'), 'IV': dict(ir_front='objects'),
+      'V': dict(ir_bottom='robots'), 'VI': dict(ir_bottom='objects'),
+      'VII': dict(ir_shell='robots'), 'VIII': dict(ir_shell='objects'),
+      'IX': dict(camera=False, ir_front='off', ir_bottom='off', ir_shell='off'),
+      'alpha': dict(camera_off_x=(-math.inf, split_x)),
+      'beta': dict(camera_off_x=(split_x, math.inf)),
+  }
+  if setting not in table:
+    raise ValueError(f'ablation setting={setting!r}; allowed: {list(ABLATIONS)}')
+  return SensorMask(**table[setting])
+
+
+@dataclasses.dataclass(frozen=True)
+class SensorConfig:
+  """Sensors of one experiment: the observation layout, camera, IR rays and ablation mask.
+
+  ``camera=None`` takes the layout's thesis camera (:func:`default_camera`).
+  """
+  layout: str = 'ch4'
+  camera: Optional[CameraConfig] = None
+  ir: IRConfig = IRConfig()
+  mask: SensorMask = SensorMask()
+
+  def __post_init__(self):
+    if self.layout not in LAYOUTS:
+      raise ValueError(f'SensorConfig.layout={self.layout!r}; allowed: {sorted(LAYOUTS)}')
+    if self.camera is None:
+      object.__setattr__(self, 'camera', default_camera(self.layout))
+    want = dict(LAYOUTS[self.layout])['camera']
+    if self.camera.size != want:
+      raise ValueError(f'SensorConfig.camera gives {self.camera.size} inputs (2 x sectors x radial_bins);'
+                       f' layout {self.layout!r} needs {want}')
+
+  @property
+  def obs_size(self) -> int:
+    return obs_size(self.layout)
+
+# ----------------------------------------------------------------------------- geometry helpers
+
+
+def bearing_of(local: jax.Array) -> jax.Array:
+  """Bearing (rad) of points in a robot's frame: 0 straight ahead (+y), + to the left (-x)."""
+  return jp.arctan2(-local[..., 0], local[..., 1])
+
+
+def roll_pitch_of(xmat: jax.Array) -> jax.Array:
+  """(..., 2) roll and pitch (rad) of torso rotation matrices (..., 3, 3).
+
+  Pitch is the front axis's elevation (nose up > 0); roll is the rotation about the front
+  axis (right side down > 0): for a rotation by φ about the robot's +y, roll = φ.
+  """
+  right_z, front_z, up_z = xmat[..., 2, 0], xmat[..., 2, 1], xmat[..., 2, 2]
+  pitch = jp.arcsin(jp.clip(front_z, -1.0, 1.0))
+  roll = jp.arctan2(-right_z, up_z)
+  return jp.stack([roll, pitch], axis=-1)
+
+
+def hfield_surface(terrain: arenas.Terrain):
+  """The terrain's exact surface as MuJoCo builds it: (heights (nrow, ncol), x0, y0, dx, dy).
+
+  MuJoCo places sample (r, c) at x = x0 + c·dx, y = y0 + r·dy and splits every cell into two
+  triangles along the (r, c)-(r+1, c+1) diagonal (checked against ``mj_ray``).
+  """
+  x0, x1, y0, y1 = terrain.extent()
+  nrow, ncol = terrain.shape
+  return (terrain.samples().astype(np.float32), x0, y0, (x1 - x0) / (ncol - 1), (y1 - y0) / (nrow - 1))
+
+
+def surface_height(surface, x, y):
+  """Height of an :func:`hfield_surface` at (x, y); -inf outside it (the floor is below)."""
+  heights, x0, y0, dx, dy = surface
+  nrow, ncol = heights.shape
+  c, r = (x - x0) / dx, (y - y0) / dy
+  inside = (c >= 0) & (c <= ncol - 1) & (r >= 0) & (r <= nrow - 1)
+  c0 = jp.clip(jp.floor(c), 0, ncol - 2).astype(jp.int32)
+  r0 = jp.clip(jp.floor(r), 0, nrow - 2).astype(jp.int32)
+  fc, fr = jp.clip(c - c0, 0.0, 1.0), jp.clip(r - r0, 0.0, 1.0)
+  h = jp.asarray(heights)
+  z00, z01, z10, z11 = h[r0, c0], h[r0, c0 + 1], h[r0 + 1, c0], h[r0 + 1, c0 + 1]
+  upper = z00 + fc * (z01 - z00) + fr * (z11 - z01)  # triangle (r0,c0) (r0,c1) (r1,c1)
+  lower = z00 + fr * (z10 - z00) + fc * (z11 - z10)  # triangle (r0,c0) (r1,c0) (r1,c1)
+  return jp.where(inside, jp.where(fc >= fr, upper, lower), -jp.inf)
+
+
+def ray_surface(surface, pnt, vec, max_dist, samples: int, bisections: int):
+  """Distance along a unit ray to the terrain surface (inf if none within ``max_dist``).
+
+  Marches ``samples`` points to find the first one below the surface, then bisects.  The
+  surface is continuous and piecewise linear, so this finds the first crossing unless the
+  ray enters and leaves the terrain within one march step (grazing a ridge).
+  """
+  t = jp.linspace(0.0, max_dist, samples)
+  p = pnt[None, :] + t[:, None] * vec[None, :]
+  below = p[:, 2] <= surface_height(surface, p[:, 0], p[:, 1])
+  first = jp.argmax(below)
+  hit = below.any() & (first > 0)  # a ray starting inside the terrain reads nothing
+  hi = t[first]
+  lo = t[jp.maximum(first - 1, 0)]
+
+  def bisect(_, bounds):
+    a, b = bounds
+    mid = 0.5 * (a + b)
+    q = pnt + mid * vec
+    under = q[2] <= surface_height(surface, q[0], q[1])
+    return jp.where(under, a, mid), jp.where(under, mid, b)
+
+  lo, hi = jax.lax.fori_loop(0, bisections, bisect, (lo, hi))
+  return jp.where(hit, hi, jp.inf)
+
+# ----------------------------------------------------------------------------- sensors
+
+
+class Sensors:
+  """Sensor kernels of one scene.  Build once; every method is pure and jittable."""
+
+  def __init__(self, scene: Scene, config: SensorConfig = SensorConfig()):
+    self.scene = scene
+    self.config = config
+    m, ix = scene.model, scene.index
+    self.robots = n = scene.robots
+    self.layout = config.layout
+    self.slices = layout_slices(config.layout)
+    cam = config.camera
+    # LED sources: every robot's front and rear LED, then the arena's landmark LEDs
+    self._led_site = np.asarray(ix.led_site).reshape(-1)                    # (2N,)
+    self._led_owner = np.repeat(np.arange(n), 2)
+    land = np.asarray(ix.landmark_site)
+    self._land_site = land
+    land_colour = {'both': (1.0, 1.0), 'front': (1.0, 0.0), 'rear': (0.0, 1.0)}[cam.landmark_channel]
+    self._src_colour = np.concatenate([np.tile(np.eye(2, dtype=np.float32), (n, 1)),
+                                       np.tile(np.asarray(land_colour, np.float32), (len(land), 1))])
+    self._src_owner = np.concatenate([self._led_owner, np.full(len(land), -1)]).astype(np.int32)
+    # IR rays hit what physically exists: the colliding geoms (robot shells, tails and
+    # feet, floor, walls, step).  Leg capsules and decor do not collide, so rays pass
+    # them, as robots do.  Height fields are handled through the terrain's surface.
+    collide = (m.geom_contype != 0) | (m.geom_conaffinity != 0)
+    self._geom_robot = np.asarray(ix.geom_robot)
+    self._ray_groups = []
+    from mujoco.mjx._src import ray as mjx_ray  # pinned mujoco-mjx==3.17.0
+    self._mjx_ray = mjx_ray
+    for gtype in (mujoco.mjtGeom.mjGEOM_PLANE, mujoco.mjtGeom.mjGEOM_SPHERE,
+                  mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_ELLIPSOID,
+                  mujoco.mjtGeom.mjGEOM_BOX):
+      ids = np.nonzero(collide & (m.geom_type == gtype))[0]
+      if ids.size:
+        self._ray_groups.append((int(gtype), ids.astype(np.int32), m.geom_size[ids].astype(np.float32)))
+    self._meshes = []
+    for g in np.nonzero(collide & (m.geom_type == mujoco.mjtGeom.mjGEOM_MESH))[0]:
+      mid = m.geom_dataid[g]
+      face = m.mesh_face[m.mesh_faceadr[mid]:m.mesh_faceadr[mid] + m.mesh_facenum[mid]]
+      vert = m.mesh_vert[m.mesh_vertadr[mid]:m.mesh_vertadr[mid] + m.mesh_vertnum[mid]]
+      self._meshes.append((int(g), vert[face].astype(np.float32)))
+    unsupported = collide & ~np.isin(m.geom_type, [mujoco.mjtGeom.mjGEOM_PLANE, mujoco.mjtGeom.mjGEOM_SPHERE,
+                                                  mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_ELLIPSOID,
+                                                  mujoco.mjtGeom.mjGEOM_BOX, mujoco.mjtGeom.mjGEOM_MESH,
+                                                  mujoco.mjtGeom.mjGEOM_HFIELD])
+    if unsupported.any():
+      names = [m.geom(int(g)).name for g in np.nonzero(unsupported)[0]]
+      raise ValueError(f'IR rays cannot hit colliding geoms {names} (cylinders): use capsules or boxes')
+    terrain = getattr(scene.config.arena, 'terrain', None)
+    self._surface = None if terrain is None else hfield_surface(terrain)
+    self._ir_range = config.ir.ranges.astype(np.float32)
+    self._ir_keep = config.mask.ir_channels()
+    targets = scene.info.get('targets')
+    self._targets = None if targets is None else (np.asarray(targets, np.float32),
+                                                  float(scene.info['target_radius']))
+    rng = np.asarray(ix.joint_range[0], np.float32)
+    self._jlo, self._jspan = rng[:, 0], rng[:, 1] - rng[:, 0]
+    self._max_speed = float(scene.config.robot.max_joint_speed)
+
+  # ------------------------------------------------------------------ camera
+  def camera(self, data, leds: jax.Array) -> jax.Array:
+    """(N, radial_bins, sectors, 2) float 0/1: an LED of colour c seen in (ring, sector).
+
+    Geometric, without occlusion: an LED is seen when it is switched on, belongs to
+    another robot (or is a landmark), lies within ``range`` of the camera site (3-D
+    distance) and its bearing in the robot's horizontal frame falls in the field of view.
+    Other robots do not occlude (the thesis's camera reports only whether LEDs are in a
+    region, and robots are low next to a 2-4 m range; occlusion would cost a ray per
+    robot pair and LED per step).  There is no vertical limit to the view.
+    """
+    cam_cfg = self.config.camera
+    ix = self.scene.index
+    cpos = data.site_xpos[ix.camera_site]                      # (N, 3)
+    cmat = data.site_xmat[ix.camera_site]                      # (N, 3, 3)
+    src = jp.concatenate([data.site_xpos[self._led_site], data.site_xpos[self._land_site]])
+    on = jp.concatenate([leds.reshape(-1), jp.ones(len(self._land_site), bool)])
+    rel = src[None, :, :] - cpos[:, None, :]                   # (N, M, 3)
+    local = jp.einsum('nji,nmj->nmi', cmat, rel)               # R^T rel
+    dist = jp.linalg.norm(rel, axis=-1)
+    bearing = bearing_of(local)
+    half = math.radians(cam_cfg.fov_deg) / 2
+    width = 2 * half / cam_cfg.sectors
+    sector = jp.clip(jp.floor((bearing + half) / width), 0, cam_cfg.sectors - 1).astype(jp.int32)
+    ring = jp.clip(jp.floor(dist / (cam_cfg.range / cam_cfg.radial_bins)), 0,
+                   cam_cfg.radial_bins - 1).astype(jp.int32)
+    in_fov = jp.abs(bearing) <= half + 1e-6 if cam_cfg.fov_deg < 360 else jp.ones_like(bearing, bool)
+    not_own = jp.asarray(self._src_owner)[None, :] != jp.arange(self.robots)[:, None]
+    seen = on[None, :] & not_own & in_fov & (dist <= cam_cfg.range)
+    hit = (seen[..., None, None].astype(jp.float32)
+           * jax.nn.one_hot(ring, cam_cfg.radial_bins)[..., :, None]
+           * jax.nn.one_hot(sector, cam_cfg.sectors)[..., None, :])      # (N, M, R, S)
+    out = jp.einsum('nmrs,mc->nrsc', hit, jp.asarray(self._src_colour))
+    out = (out > 0).astype(jp.float32)
+    return out * self._camera_on(data)[:, None, None, None]
+
+  def _camera_on(self, data) -> jax.Array:
+    mask = self.config.mask
+    if not mask.camera:
+      return jp.zeros(self.robots)
+    if mask.camera_off_x is None:
+      return jp.ones(self.robots)
+    x = data.xpos[self.scene.index.torso_body][:, 0]
+    lo, hi = mask.camera_off_x
+    return jp.where((x >= lo) & (x < hi), 0.0, 1.0)
+
+  def follow(self, camera: jax.Array) -> jax.Array:
+    """(N,) bool: an LED (either colour) in the two front sectors (Ch3 Eq 3.3, Ch4 Eq 4.6,
+    Ch7 A_follow); with radial bins, the inner ring only unless ``follow_bins='all'``."""
+    s = self.config.camera.sectors // 2
+    front = camera[:, :, s - 1:s + 1, :]
+    if self.config.camera.follow_bins == 'inner':
+      front = front[:, :1]
+    return front.reshape(self.robots, -1).max(axis=-1) > 0
+
+  # ------------------------------------------------------------------ IR
+  def ir_rays(self, data) -> Tuple[jax.Array, jax.Array]:
+    """(N, 5, 3) origins and unit directions of the IR rays (site +z axes)."""
+    site = self.scene.index.ir_site
+    return data.site_xpos[site], data.site_xmat[site][..., :, 2]
+
+  def ir_hits(self, data) -> Tuple[jax.Array, jax.Array]:
+    """(N, 5) distance of each ray's nearest hit (inf: none) and whether it is a robot.
+
+    The robot's own geoms are skipped; the hit is the nearest colliding geom of the world,
+    of another robot, or the terrain surface.
+    """
+    pnt, vec = self.ir_rays(data)
+    n = self.robots
+    owner = jp.repeat(jp.arange(n), 5)
+    pnt, vec = pnt.reshape(-1, 3), vec.reshape(-1, 3)
+    dists, robot_hit = [], []
+    r = self._mjx_ray
+    funcs = {int(mujoco.mjtGeom.mjGEOM_PLANE): r._ray_plane, int(mujoco.mjtGeom.mjGEOM_SPHERE): r._ray_sphere,  # pylint: disable=protected-access
+             int(mujoco.mjtGeom.mjGEOM_CAPSULE): r._ray_capsule, int(mujoco.mjtGeom.mjGEOM_ELLIPSOID): r._ray_ellipsoid,  # pylint: disable=protected-access
+             int(mujoco.mjtGeom.mjGEOM_BOX): r._ray_box}  # pylint: disable=protected-access
+    for gtype, ids, size in self._ray_groups:
+      gpos, gmat = data.geom_xpos[ids], data.geom_xmat[ids]                 # (G, 3), (G, 3, 3)
+      lp = jp.einsum('gji,rgj->rgi', gmat, pnt[:, None, :] - gpos[None])    # (R, G, 3)
+      lv = jp.einsum('gji,rj->rgi', gmat, vec)
+      d = jax.vmap(jax.vmap(funcs[gtype], in_axes=(0, 0, 0)), in_axes=(None, 0, 0))(jp.asarray(size), lp, lv)
+      own = jp.asarray(self._geom_robot[ids])[None, :] == owner[:, None]
+      d = jp.where(own, jp.inf, d)
+      dists.append(d)
+      robot_hit.append(jp.broadcast_to(jp.asarray(self._geom_robot[ids] >= 0)[None], d.shape))
+    for g, tri in self._meshes:
+      gpos, gmat = data.geom_xpos[g], data.geom_xmat[g]
+      lp = (pnt - gpos) @ gmat
+      lv = vec @ gmat
+      basis = jax.vmap(lambda v: jp.array(r.math.orthogonals(r.math.normalize(v))).T)(lv)
+      d = jax.vmap(lambda p, v, b: jax.vmap(r._ray_triangle, in_axes=(0, None, None, None))(  # pylint: disable=protected-access
+          jp.asarray(tri), p, v, b).min())(lp, lv, basis)
+      dists.append(d[:, None])
+      robot_hit.append(jp.zeros((d.shape[0], 1), bool))
+    if self._surface is not None:
+      ir = self.config.ir
+      rng = jp.asarray(np.tile(self._ir_range, n))
+      d = jax.vmap(lambda p, v, mx: ray_surface(self._surface, p, v, mx, ir.terrain_samples,
+                                                ir.terrain_bisections))(pnt, vec, rng)
+      dists.append(d[:, None])
+      robot_hit.append(jp.zeros((d.shape[0], 1), bool))
+    dist = jp.concatenate(dists, axis=1)
+    is_robot = jp.concatenate(robot_hit, axis=1)
+    k = jp.argmin(dist, axis=1)
+    best = jp.take_along_axis(dist, k[:, None], axis=1)[:, 0]
+    best_robot = jp.take_along_axis(is_robot, k[:, None], axis=1)[:, 0]
+    return best.reshape(n, 5), best_robot.reshape(n, 5)
+
+  def ir(self, data) -> jax.Array:
+    """(N, 5, 2) IR values: channel 0 robot, channel 1 other object; 1 - d/R within range R."""
+    dist, is_robot = self.ir_hits(data)
+    value = jp.clip(1.0 - dist / jp.asarray(self._ir_range), 0.0, 1.0)
+    value = jp.where(jp.isfinite(dist), value, 0.0)
+    out = jp.stack([jp.where(is_robot, value, 0.0), jp.where(is_robot, 0.0, value)], axis=-1)
+    return out * jp.asarray(self._ir_keep)
+
+  # ------------------------------------------------------------------ the rest
+  def touch(self, data) -> jax.Array:
+    """(N, 6) float 0/1: the foot has at least one penetrating contact."""
+    return (data.sensordata[self.scene.index.touch_sensor] > 0).astype(jp.float32)
+
+  def target(self, data) -> jax.Array:
+    """(N,) int32: index of the target area under the bottom IR sensor, -1 if none (Ch5)."""
+    if self._targets is None:
+      return jp.full(self.robots, -1, jp.int32)
+    centres, radius = self._targets
+    xy = data.site_xpos[self.scene.index.ir_site[:, 2]][:, :2]
+    inside = jp.linalg.norm(xy[:, None, :] - jp.asarray(centres)[None], axis=-1) <= radius
+    return jp.where(inside.any(axis=1), jp.argmax(inside, axis=1), -1).astype(jp.int32)
+
+  def ground(self, data) -> jax.Array:
+    """(N,) float: 1 while over a target area (Ch5 ground sensor)."""
+    if not self.config.mask.ground:
+      return jp.zeros(self.robots)
+    return (self.target(data) >= 0).astype(jp.float32)
+
+  def joints(self, data) -> Tuple[jax.Array, jax.Array]:
+    """(N, 12) joint angles mapped to [-1, 1] over their range, velocities / max speed."""
+    ix = self.scene.index
+    angle = 2.0 * (data.qpos[ix.joint_qpos] - self._jlo) / self._jspan - 1.0
+    vel = jp.clip(data.qvel[ix.joint_dof] / self._max_speed, -1.0, 1.0)
+    return angle, vel
+
+  def roll_pitch(self, data) -> jax.Array:
+    return roll_pitch_of(data.xmat[self.scene.index.torso_body])
+
+  def compass(self, data) -> jax.Array:
+    """(N, 2) sin, cos of the heading of the robot's front (0 = +x)."""
+    front = data.xmat[self.scene.index.torso_body][:, :, 1]
+    heading = jp.arctan2(front[:, 1], front[:, 0])
+    return jp.stack([jp.sin(heading), jp.cos(heading)], axis=-1)
+
+  # ------------------------------------------------------------------ assembly
+  def readings(self, data, leds: jax.Array) -> Dict[str, jax.Array]:
+    """Every part the layout needs (masked), plus ``follow`` (N,) and ``ir_bottom`` (N,)
+    (the bottom IR value, either channel, for Ch4 δ4) and ``target`` (N,) for fitness."""
+    parts = {}
+    need = set(self.slices)
+    cam = self.camera(data, leds)
+    parts['camera'] = cam.reshape(self.robots, -1)
+    parts['follow'] = self.follow(cam)
+    ir = self.ir(data)
+    parts['ir'] = ir.reshape(self.robots, -1)
+    parts['ir_bottom'] = ir[:, 2].max(axis=-1)
+    parts['touch'] = self.touch(data)
+    parts['target'] = self.target(data)
+    if 'ground' in need:
+      parts['ground'] = self.ground(data)[:, None]
+    parts['joint_angle'], parts['joint_vel'] = self.joints(data)
+    parts['roll_pitch'] = self.roll_pitch(data)
+    parts['compass'] = self.compass(data)
+    return parts
+
+  def assemble(self, parts: Dict[str, jax.Array]) -> jax.Array:
+    """(N, obs_size) observation in the layout's order."""
+    return jp.concatenate([parts[name].astype(jp.float32).reshape(self.robots, size)
+                           for name, size in LAYOUTS[self.layout]], axis=-1)
+
+  def observe(self, state) -> Tuple[jax.Array, Dict[str, jax.Array]]:
+    """Observation (N, obs_size) and the readings of an ``EnvState``."""
+    parts = self.readings(state.data, state.leds)
+    return self.assemble(parts), parts
