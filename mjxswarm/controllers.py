@@ -1,0 +1,568 @@
+"""Robot controllers: one parameter set shared by a swarm, recurrent state per robot.
+
+Three controllers share one interface (:class:`Controller`):
+
+* ``'elman'`` -- the Elman recurrent network of Ch4 §4.2.1 (Fig 4.3) and Ch5 §5.2.1
+  (Fig 5.4): one recurrent hidden layer plus direct input->output connections, no biases,
+  ``h_t = act(W_in x_t + W_rec h_{t-1})``, ``y_t = act_out(W_out h_t + W_direct x_t)``.
+  56-64-14 has 9360 weights (Ch4 §4.2.2), 55-32-14 has 4002 (Ch5 §5.2.1).
+* ``'mlp'`` -- a plain feed-forward network with biases (carry unused); the shape of the
+  Ch7 policy body (Fig 7.3), for evolution or as a baseline.
+* ``'cpg'`` -- the Ch3 §3.2.1 controller (Fig 3.4): a 56->14 perceptron whose 12 joint
+  outputs multiply a hand-tuned tripod-gait oscillator, inside a finite-state machine with
+  a walking and a bridge state; Ch3 §3.2.4 settings A-D are :func:`ch3_setting`.
+
+The robot axis is an array axis: ``apply(params, carry, obs (robots, n_in), t)`` runs the
+network on every robot at once (flax ``Dense`` maps over leading axes) and returns
+``(action (robots, n_out), carry)``.  An action is 12 joint target velocities in [-1, 1]
+(controller order of ``robot.JOINTS``) and 2 raw LED values (the physics layer switches an
+LED on when its value is > 0.5, Ch5 §5.2.1).
+
+Genome <-> params is ``jax.flatten_util.ravel_pytree``: ``flatten(params) -> (n,)`` and
+``unflatten(genome (n,)) -> params`` are pure, so ``jax.vmap(unflatten)`` turns a
+``(pop, n)`` population into stacked params.  The genome order is ravel_pytree's (layer
+names sorted alphabetically, each kernel row-major (in, out)).
+
+Activations: the thesis names none for its networks (Ch2 §2.1 lists sigmoid, tanh, ReLU as
+the usual choices).  We use tanh everywhere (ours): it keeps joint commands in [-1, 1]
+without clipping and lets an LED output cross 0.5 both ways.
+"""
+from __future__ import annotations
+
+import dataclasses
+from typing import Any, Callable, NamedTuple, Optional, Tuple
+
+import flax.linen as nn
+import jax
+import jax.numpy as jp
+import numpy as np
+from flax import struct
+from jax.flatten_util import ravel_pytree
+
+from mjxswarm import robot
+
+N_JOINTS = len(robot.JOINTS)
+"""Joint outputs of an action (12); the 2 LED outputs follow."""
+N_ACTION = N_JOINTS + 2
+"""Controller outputs of one robot: 12 joint target velocities, LED front, LED rear."""
+
+ACTIVATIONS = {
+    'tanh': jp.tanh,
+    'sigmoid': jax.nn.sigmoid,
+    'relu': jax.nn.relu,
+    'linear': lambda x: x,
+}
+
+# Observation layout of Ch3/4/6 (SPEC §2): camera 12, then IR 10 = 5 sensors (robot.IR_SITES
+# order) x 2 channels (robot hit, other object hit).  Ch5's 55 inputs keep the IR block here.
+IR_OFFSET = 12
+IR_CHANNELS = ('robot', 'other')
+
+
+def ir_index(site: str, channel: str) -> int:
+  """Index of an IR channel in the observation vector (``ir_index('ir_shell_f', 'robot')``)."""
+  if site not in robot.IR_SITES:
+    raise ValueError(f'ir_index site={site!r}; allowed: {list(robot.IR_SITES)}')
+  if channel not in IR_CHANNELS:
+    raise ValueError(f'ir_index channel={channel!r}; allowed: {list(IR_CHANNELS)}')
+  return IR_OFFSET + len(IR_CHANNELS) * robot.IR_SITES.index(site) + IR_CHANNELS.index(channel)
+
+
+# ---------------------------------------------------------------------------- interface
+class Controller(NamedTuple):
+  """A controller as pure functions (no state lives here; build it once, jit its users).
+
+  Attributes:
+    name: registry name (``'elman'``, ``'mlp'``, ``'cpg'``).
+    config: the frozen config it was built from.
+    n_in, n_out: observation and action sizes of one robot.
+    genome_size: number of evolvable parameters.
+    init: ``init(key) -> params``.
+    init_carry: ``init_carry(robots) -> carry`` (per-robot state, leading axis robots).
+    apply: ``apply(params, carry, obs (robots, n_in), t) -> (action (robots, n_out), carry)``;
+      ``t`` is the control step (int, may be traced).
+    flatten: ``flatten(params) -> genome (genome_size,)``.
+    unflatten: ``unflatten(genome (genome_size,)) -> params``; jittable and vmappable.
+  """
+  name: str
+  config: Any
+  n_in: int
+  n_out: int
+  genome_size: int
+  init: Callable[[jax.Array], Any]
+  init_carry: Callable[[int], Any]
+  apply: Callable[[Any, Any, jax.Array, jax.Array], Tuple[jax.Array, Any]]
+  flatten: Callable[[Any], jax.Array]
+  unflatten: Callable[[jax.Array], Any]
+
+
+def _check_int(owner: str, name: str, v, low: int = 1):
+  if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or v < low:
+    raise ValueError(f'{owner}.{name}={v!r}; must be an int >= {low}')
+
+
+def _check_activation(owner: str, name: str, v):
+  if v not in ACTIVATIONS:
+    raise ValueError(f'{owner}.{name}={v!r}; allowed: {sorted(ACTIVATIONS)}')
+
+
+def _check_obs(name: str, obs: jax.Array, n_in: int):
+  if obs.ndim < 1 or obs.shape[-1] != n_in:
+    raise ValueError(f'{name} controller: obs shape {obs.shape}; expected (robots, n_in={n_in})')
+
+
+def _genome_codec(init: Callable[[jax.Array], Any]):
+  """``(genome_size, flatten, unflatten)`` from the params' shapes (``eval_shape``: no init run)."""
+  shapes = jax.eval_shape(init, jax.random.key(0))
+  zeros = jax.tree.map(lambda s: jp.zeros(s.shape, s.dtype), shapes)
+  flat, unflatten = ravel_pytree(zeros)
+  flatten = lambda params: ravel_pytree(params)[0]
+  return int(flat.size), flatten, unflatten
+
+
+# ---------------------------------------------------------------------------- Elman
+@dataclasses.dataclass(frozen=True)
+class ElmanConfig:
+  """Elman network (Ch4 Fig 4.3: 56-64-14; Ch5 Fig 5.4: 55-32-14).  No biases.
+
+  Attributes:
+    n_in, n_hidden, n_out: layer sizes.
+    activation: hidden-layer activation (tanh, ours; the thesis names none).
+    output_activation: output activation (tanh, ours).
+  """
+  n_in: int = 56
+  n_hidden: int = 64
+  n_out: int = N_ACTION
+  activation: str = 'tanh'
+  output_activation: str = 'tanh'
+
+  def __post_init__(self):
+    for name in ('n_in', 'n_hidden', 'n_out'):
+      _check_int('ElmanConfig', name, getattr(self, name))
+    _check_activation('ElmanConfig', 'activation', self.activation)
+    _check_activation('ElmanConfig', 'output_activation', self.output_activation)
+
+  @property
+  def weight_count(self) -> int:
+    """in->hidden + hidden->hidden + hidden->out + in->out (Ch4 §4.2.2: 9360 for 56-64-14)."""
+    i, h, o = self.n_in, self.n_hidden, self.n_out
+    return i * h + h * h + h * o + i * o
+
+
+class ElmanNet(nn.Module):
+  """One Elman step: ``(h_{t-1} (..., H), x_t (..., I)) -> (h_t, y_t (..., O))``."""
+  n_hidden: int
+  n_out: int
+  activation: str = 'tanh'
+  output_activation: str = 'tanh'
+
+  @nn.compact
+  def __call__(self, h, x):
+    act, act_out = ACTIVATIONS[self.activation], ACTIVATIONS[self.output_activation]
+    dense = lambda n, name: nn.Dense(n, use_bias=False, name=name)
+    h = act(dense(self.n_hidden, 'input')(x) + dense(self.n_hidden, 'recurrent')(h))
+    y = act_out(dense(self.n_out, 'output')(h) + dense(self.n_out, 'direct')(x))
+    return h, y
+
+
+@struct.dataclass
+class ElmanCarry:
+  hidden: jax.Array  # (robots, n_hidden) h_{t-1}; zeros at reset (ours)
+
+
+def make_elman(config: ElmanConfig = ElmanConfig()) -> Controller:
+  """Elman controller; params ``{'params': {direct, input, output, recurrent}: {'kernel'}}``."""
+  net = ElmanNet(config.n_hidden, config.n_out, config.activation, config.output_activation)
+
+  def init(key):
+    return net.init(key, jp.zeros((1, config.n_hidden)), jp.zeros((1, config.n_in)))
+
+  def init_carry(robots: int) -> ElmanCarry:
+    return ElmanCarry(hidden=jp.zeros((robots, config.n_hidden), jp.float32))
+
+  def apply(params, carry: ElmanCarry, obs, t=0):
+    del t  # the network keeps time in its hidden state
+    _check_obs('elman', obs, config.n_in)
+    hidden, y = net.apply(params, carry.hidden, obs)
+    return y, carry.replace(hidden=hidden)
+
+  size, flatten, unflatten = _genome_codec(init)
+  assert size == config.weight_count, (size, config.weight_count)
+  return Controller('elman', config, config.n_in, config.n_out, size, init, init_carry,
+                    apply, flatten, unflatten)
+
+
+# ---------------------------------------------------------------------------- MLP
+@dataclasses.dataclass(frozen=True)
+class MlpConfig:
+  """Feed-forward network with biases (hidden sizes ours; Ch7 Fig 7.3 has two hidden layers).
+
+  Attributes:
+    n_in, n_out: input and output sizes.
+    hidden: hidden-layer sizes (a tuple of ints >= 1; empty = a linear layer).
+    activation, output_activation: tanh, ours.
+  """
+  n_in: int = 56
+  hidden: Tuple[int, ...] = (64, 64)
+  n_out: int = N_ACTION
+  activation: str = 'tanh'
+  output_activation: str = 'tanh'
+
+  def __post_init__(self):
+    _check_int('MlpConfig', 'n_in', self.n_in)
+    _check_int('MlpConfig', 'n_out', self.n_out)
+    if not isinstance(self.hidden, tuple):
+      raise ValueError(f'MlpConfig.hidden={self.hidden!r}; must be a tuple of ints >= 1')
+    for n in self.hidden:
+      _check_int('MlpConfig', 'hidden', n)
+    _check_activation('MlpConfig', 'activation', self.activation)
+    _check_activation('MlpConfig', 'output_activation', self.output_activation)
+
+
+class MlpNet(nn.Module):
+  """``x (..., I) -> y (..., O)`` through ``hidden`` Dense+activation layers."""
+  hidden: Tuple[int, ...]
+  n_out: int
+  activation: str = 'tanh'
+  output_activation: str = 'tanh'
+
+  @nn.compact
+  def __call__(self, x):
+    for i, n in enumerate(self.hidden):
+      x = ACTIVATIONS[self.activation](nn.Dense(n, name=f'hidden_{i}')(x))
+    return ACTIVATIONS[self.output_activation](nn.Dense(self.n_out, name='output')(x))
+
+
+@struct.dataclass
+class NoCarry:
+  """The carry of a stateless controller (a pytree with no leaves)."""
+
+
+def make_mlp(config: MlpConfig = MlpConfig()) -> Controller:
+  """MLP controller; the carry is :class:`NoCarry` and passes through unchanged."""
+  net = MlpNet(config.hidden, config.n_out, config.activation, config.output_activation)
+
+  def init(key):
+    return net.init(key, jp.zeros((1, config.n_in)))
+
+  def init_carry(robots: int) -> NoCarry:
+    del robots
+    return NoCarry()
+
+  def apply(params, carry, obs, t=0):
+    del t
+    _check_obs('mlp', obs, config.n_in)
+    return net.apply(params, obs), carry
+
+  size, flatten, unflatten = _genome_codec(init)
+  return Controller('mlp', config, config.n_in, config.n_out, size, init, init_carry,
+                    apply, flatten, unflatten)
+
+
+# ---------------------------------------------------------------------------- CPG
+@dataclasses.dataclass(frozen=True)
+class OscillatorConfig:
+  """Hand-tuned tripod-gait oscillator of Ch3 Fig 3.4 (every number ours: the thesis gives none).
+
+  Joint j follows the angle trajectory ``q_j(t) = r(t) A_j sin(2π (f t dt + φ_j))`` with
+  ``A_j`` = ``swing`` or ``lift``, ``φ_j`` = the leg's tripod phase (0 for ``robot.TRIPODS[0]``,
+  ``tripod_phase`` for ``TRIPODS[1]``) plus ``lift_lead`` for a lift joint, and the amplitude
+  ramp ``r(t) = min(t / ramp_steps, 1)``.  With the lift leading the swing by a quarter cycle
+  a foot is up while it swings forward (+) and down while it pushes back: a forward tripod.
+
+  Attributes:
+    freq: gait frequency (Hz).
+    swing, lift: angle amplitudes (rad); inside the ``narrow`` Ch3 joint ranges.
+    lift_lead: cycles by which the lift leads the swing (0.25 walks forward, -0.25 back).
+    tripod_phase: cycles between the two tripods (0.5 = antiphase, the tripod gait).
+    ramp_steps: control steps over which the amplitude grows from 0; the servos start at
+      0 rad, and starting the lift at full amplitude a quarter cycle out of phase would
+      leave each tripod's lift oscillating about ±lift instead of 0 (0 = no ramp).
+    max_joint_speed: joint speed (rad/s) of a command of 1 (``RobotConfig.max_joint_speed``).
+    dt: control step (s), ``physics.CONTROL_DT``.
+  """
+  freq: float = 2.0
+  swing: float = 0.35
+  lift: float = 0.3
+  lift_lead: float = 0.25
+  tripod_phase: float = 0.5
+  ramp_steps: int = 15
+  max_joint_speed: float = 10.0
+  dt: float = 1.0 / 30.0
+
+  def __post_init__(self):
+    for name in ('freq', 'max_joint_speed', 'dt'):
+      if not getattr(self, name) > 0:
+        raise ValueError(f'OscillatorConfig.{name}={getattr(self, name)!r}; must be > 0')
+    if not self.freq < 0.5 / self.dt:
+      raise ValueError(f'OscillatorConfig.freq={self.freq!r}; must be below the control '
+                       f'Nyquist frequency 1/(2 dt) = {0.5 / self.dt:g} Hz')
+    for name in ('swing', 'lift'):
+      if not getattr(self, name) >= 0:
+        raise ValueError(f'OscillatorConfig.{name}={getattr(self, name)!r}; must be >= 0')
+    _check_int('OscillatorConfig', 'ramp_steps', self.ramp_steps, low=0)
+
+  def tables(self):
+    """``(amplitude (12,), phase (12,) in cycles)`` in controller order."""
+    amp, phase = [], []
+    for leg in robot.LEGS:
+      base = 0.0 if leg in robot.TRIPODS[0] else self.tripod_phase
+      amp += [self.swing, self.lift]
+      phase += [base, base + self.lift_lead]
+    return np.asarray(amp, np.float32), np.asarray(phase, np.float32)
+
+
+def _ramp(config: OscillatorConfig, t):
+  return 1.0 if config.ramp_steps == 0 else jp.minimum(t / config.ramp_steps, 1.0)
+
+
+def _cycles(config: OscillatorConfig, t, phase):
+  # wrapped to [0, 1) so sin's argument stays small; what is left is float32 f*dt*t,
+  # a phase drift of ~1e-4 rad over a 5000-step episode
+  c = config.freq * config.dt * t + phase
+  return c - jp.floor(c)
+
+
+def oscillator_angles(config: OscillatorConfig, t) -> jax.Array:
+  """Angle trajectory ``q(t)`` (12,) rad at control step ``t`` (int or float, may be traced)."""
+  amp, phase = config.tables()
+  t = jp.asarray(t, jp.float32)
+  return _ramp(config, t) * amp * jp.sin(2.0 * jp.pi * _cycles(config, t, phase))
+
+
+def oscillator(config: OscillatorConfig, t) -> jax.Array:
+  """Oscillator signal (12,) in [-1, 1]: the velocity command of ``q(t)`` at step ``t``.
+
+  The derivative is the one-step difference ``(q(t+1) - q(t)) / dt`` (the exact discrete
+  derivative: integrated by the velocity servos, unclipped commands put the set-point on
+  ``q`` at every step), divided by ``max_joint_speed`` and clipped to [-1, 1].  It is
+  evaluated as ``r1 (sin(θ+δ) - sin θ) + (r1 - r0) sin θ`` with the difference of sines
+  written as ``2 cos(θ + δ/2) sin(δ/2)``, which avoids float32 cancellation.
+  """
+  amp, phase = config.tables()
+  t = jp.asarray(t, jp.float32)
+  theta = 2.0 * jp.pi * _cycles(config, t, phase)
+  half = jp.pi * config.freq * config.dt  # δ/2
+  r0, r1 = _ramp(config, t), _ramp(config, t + 1.0)
+  dq = amp * (r1 * 2.0 * jp.cos(theta + half) * jp.sin(half) + (r1 - r0) * jp.sin(theta))
+  return jp.clip(dq / (config.dt * config.max_joint_speed), -1.0, 1.0)
+
+
+_SHELL_ROBOT = (ir_index('ir_shell_f', 'robot'), ir_index('ir_shell_r', 'robot'))
+
+
+@dataclasses.dataclass(frozen=True)
+class BridgeConfig:
+  """Transition rule of the walking/bridge state machine (Ch3 §3.2.1; the rule is ours).
+
+  The thesis bases the bridge state on ant bridges ([92]) and says only that a robot in it
+  "stops walking to act as a stepping stone with keeping the body posture".  Like army ants
+  that freeze while nest-mates walk over them, a robot enters the bridge state when another
+  robot is on its back -- ``max(obs[trigger_inputs]) > threshold``, by default the "robot"
+  channels of the two shell IR sensors -- and walks again on the ``exit_steps``-th
+  consecutive step without the trigger (the hysteresis keeps it still while a climber's
+  legs briefly leave the shell rays).  In the bridge state every joint command is 0, so
+  the integrated-velocity servos hold the current posture; the LED outputs stay the
+  network's.
+
+  Attributes:
+    trigger_inputs: observation indices whose maximum triggers the bridge state.
+    threshold: trigger level (IR values are in [0, 1]).
+    exit_steps: trigger-free steps that end the bridge state (>= 1; 30 = 1 s).
+  """
+  trigger_inputs: Tuple[int, ...] = _SHELL_ROBOT
+  threshold: float = 0.5
+  exit_steps: int = 30
+
+  def __post_init__(self):
+    if (not isinstance(self.trigger_inputs, tuple) or not self.trigger_inputs
+        or not all(isinstance(i, int) and i >= 0 for i in self.trigger_inputs)):
+      raise ValueError(f'BridgeConfig.trigger_inputs={self.trigger_inputs!r}; must be a '
+                       'non-empty tuple of observation indices (ints >= 0)')
+    _check_int('BridgeConfig', 'exit_steps', self.exit_steps)
+
+
+@dataclasses.dataclass(frozen=True)
+class CpgConfig:
+  """CPG x perceptron + FSM of Ch3 §3.2.1 (Fig 3.4).
+
+  The perceptron ("the perceptron", Ch8) maps the 56 inputs straight to 14 outputs,
+  ``y = act(W x [+ b])``; without bias by default (ours, like the Elman nets of Ch4/5).  In
+  the walking state joint command j is ``y_j * oscillator_j(t)`` ("the outputs of the
+  neural network are multiplied by the oscillator signal"), or ``y_j`` alone without the
+  oscillator (setting B); joint commands are clipped to [-1, 1].  Outputs 12, 13 are the
+  LEDs.
+
+  Attributes:
+    n_in: inputs (56).
+    use_oscillator: multiply joint outputs by the oscillator (False = setting B).
+    use_bridge: the bridge state exists (False = setting C: walking state only).
+    use_bias: perceptron bias (ours: False).
+    activation: perceptron activation (tanh, ours).
+    oscillator: :class:`OscillatorConfig`.
+    bridge: :class:`BridgeConfig`.
+  """
+  n_in: int = 56
+  use_oscillator: bool = True
+  use_bridge: bool = True
+  use_bias: bool = False
+  activation: str = 'tanh'
+  oscillator: OscillatorConfig = OscillatorConfig()
+  bridge: BridgeConfig = BridgeConfig()
+
+  def __post_init__(self):
+    _check_int('CpgConfig', 'n_in', self.n_in)
+    for name in ('use_oscillator', 'use_bridge', 'use_bias'):
+      if not isinstance(getattr(self, name), bool):
+        raise ValueError(f'CpgConfig.{name}={getattr(self, name)!r}; allowed: [True, False]')
+    _check_activation('CpgConfig', 'activation', self.activation)
+    if not isinstance(self.oscillator, OscillatorConfig):
+      raise ValueError(f'CpgConfig.oscillator={self.oscillator!r}; must be an OscillatorConfig')
+    if not isinstance(self.bridge, BridgeConfig):
+      raise ValueError(f'CpgConfig.bridge={self.bridge!r}; must be a BridgeConfig')
+    bad = [i for i in self.bridge.trigger_inputs if i >= self.n_in]
+    if bad:
+      raise ValueError(f'CpgConfig.bridge.trigger_inputs={self.bridge.trigger_inputs!r}; '
+                       f'indices {bad} are outside the n_in={self.n_in} inputs')
+
+
+class Perceptron(nn.Module):
+  """``x (..., I) -> act(W x [+ b]) (..., 14)``; no hidden layer."""
+  use_bias: bool = False
+  activation: str = 'tanh'
+
+  @nn.compact
+  def __call__(self, x):
+    return ACTIVATIONS[self.activation](nn.Dense(N_ACTION, use_bias=self.use_bias, name='perceptron')(x))
+
+
+WALKING, BRIDGE = 0, 1
+"""FSM states (values of ``CpgCarry.state``)."""
+
+
+@struct.dataclass
+class CpgCarry:
+  state: jax.Array  # (robots,) int32 WALKING or BRIDGE
+  quiet: jax.Array  # (robots,) int32 consecutive steps without the bridge trigger
+
+
+def bridge_trigger(config: BridgeConfig, obs: jax.Array) -> jax.Array:
+  """(robots,) bool: the bridge condition on ``obs`` (robots, n_in)."""
+  idx = np.asarray(config.trigger_inputs)
+  return obs[..., idx].max(axis=-1) > config.threshold
+
+
+def fsm_step(config: BridgeConfig, carry: CpgCarry, trigger: jax.Array) -> CpgCarry:
+  """Next FSM state: walking -> bridge on a trigger; bridge -> walking after ``exit_steps``
+  trigger-free steps.  The new state governs this step's action."""
+  quiet = jp.where(trigger, 0, carry.quiet + 1)
+  stay = quiet < config.exit_steps
+  state = jp.where(trigger | ((carry.state == BRIDGE) & stay), BRIDGE, WALKING)
+  return CpgCarry(state=state.astype(jp.int32), quiet=quiet.astype(jp.int32))
+
+
+def make_cpg(config: CpgConfig = CpgConfig()) -> Controller:
+  """The Ch3 controller; params ``{'params': {'perceptron': {'kernel' (56, 14)[, 'bias']}}}``."""
+  net = Perceptron(config.use_bias, config.activation)
+
+  def init(key):
+    return net.init(key, jp.zeros((1, config.n_in)))
+
+  def init_carry(robots: int) -> CpgCarry:
+    return CpgCarry(state=jp.full((robots,), WALKING, jp.int32),
+                    quiet=jp.full((robots,), config.bridge.exit_steps, jp.int32))
+
+  def apply(params, carry: CpgCarry, obs, t=0):
+    _check_obs('cpg', obs, config.n_in)
+    y = net.apply(params, obs)
+    joints = y[..., :N_JOINTS]
+    if config.use_oscillator:
+      joints = joints * oscillator(config.oscillator, t)
+    joints = jp.clip(joints, -1.0, 1.0)
+    if config.use_bridge:
+      carry = fsm_step(config.bridge, carry, bridge_trigger(config.bridge, obs))
+      joints = jp.where((carry.state == BRIDGE)[..., None], 0.0, joints)
+    return jp.concatenate([joints, y[..., N_JOINTS:]], axis=-1), carry
+
+  size, flatten, unflatten = _genome_codec(init)
+  return Controller('cpg', config, config.n_in, N_ACTION, size, init, init_carry, apply,
+                    flatten, unflatten)
+
+
+class Ch3Setting(NamedTuple):
+  """One Ch3 §3.2.4 setting: the controller and the swarm size it runs with."""
+  controller: CpgConfig
+  robots: int
+  description: str
+
+
+def ch3_setting(name: str, **overrides) -> Ch3Setting:
+  """Ch3 §3.2.4 controller settings (Env-2; N_r = 10 from Table 3.2).
+
+  A: all parts (oscillator, walking and bridge states).  B: without the oscillator.
+  C: walking state only (no bridge).  D: setting A's controller with one robot (the task's
+  difficulty for a lone robot).  A, C, D start from oscillator controllers evolved in Env-1,
+  B from oscillator-free ones; all four share the perceptron, so genomes are interchangeable.
+  ``overrides`` go to :class:`CpgConfig`.
+  """
+  table = {
+      'A': (dict(use_oscillator=True, use_bridge=True), 10, 'standard: oscillator + bridge'),
+      'B': (dict(use_oscillator=False, use_bridge=True), 10, 'without the oscillator'),
+      'C': (dict(use_oscillator=True, use_bridge=False), 10, 'walking state only'),
+      'D': (dict(use_oscillator=True, use_bridge=True), 1, 'setting A with one robot'),
+  }
+  if name not in table:
+    raise ValueError(f'ch3_setting name={name!r}; allowed: {sorted(table)}')
+  fields, robots, description = table[name]
+  return Ch3Setting(_build_config(CpgConfig, {**fields, **overrides}), robots, description)
+
+
+# ---------------------------------------------------------------------------- registry
+_REGISTRY = {
+    'elman': (ElmanConfig, make_elman),
+    'mlp': (MlpConfig, make_mlp),
+    'cpg': (CpgConfig, make_cpg),
+}
+
+
+def _build_config(cls, kwargs: dict):
+  allowed = [f.name for f in dataclasses.fields(cls)]
+  unknown = sorted(set(kwargs) - set(allowed))
+  if unknown:
+    raise ValueError(f'{cls.__name__}: unknown field(s) {unknown}; allowed: {allowed}')
+  return cls(**kwargs)
+
+
+def make(config) -> Controller:
+  """Controller for a config object (:class:`ElmanConfig`, :class:`MlpConfig`, :class:`CpgConfig`)."""
+  for cls, factory in _REGISTRY.values():
+    if type(config) is cls:  # pylint: disable=unidiomatic-typecheck
+      return factory(config)
+  raise ValueError(f'make config={config!r}; allowed types: '
+                   f'{[cls.__name__ for cls, _ in _REGISTRY.values()]}')
+
+
+def make_controller(name: str, **kwargs) -> Controller:
+  """``make_controller('elman', n_in=55, n_hidden=32)``; kwargs are the config's fields."""
+  if name not in _REGISTRY:
+    raise ValueError(f'make_controller name={name!r}; allowed: {sorted(_REGISTRY)}')
+  cls, factory = _REGISTRY[name]
+  return factory(_build_config(cls, kwargs))
+
+
+def elman(n_in: int = 56, n_hidden: int = 64, n_out: int = N_ACTION, **kwargs) -> Controller:
+  """Elman controller (Ch4 defaults 56-64-14; Ch5: ``elman(55, 32)``)."""
+  return make_controller('elman', n_in=n_in, n_hidden=n_hidden, n_out=n_out, **kwargs)
+
+
+def mlp(n_in: int = 56, hidden: Tuple[int, ...] = (64, 64), n_out: int = N_ACTION,
+        **kwargs) -> Controller:
+  """MLP controller with biases."""
+  return make_controller('mlp', n_in=n_in, hidden=tuple(hidden), n_out=n_out, **kwargs)
+
+
+def cpg(setting: Optional[str] = None, **kwargs) -> Controller:
+  """Ch3 controller; ``cpg('B')`` builds setting B's controller (see :func:`ch3_setting`)."""
+  if setting is not None:
+    return make_cpg(ch3_setting(setting, **kwargs).controller)
+  return make_controller('cpg', **kwargs)
