@@ -1,7 +1,7 @@
-"""Pure-physics benchmark: MJX (Warp / JAX backends) vs C MuJoCo on all CPU cores.
+"""Physics (and physics+sensors) benchmark: MJX (Warp / JAX backends) vs C MuJoCo.
 
 Times a jitted ``lax.scan`` of T control steps of ``jax.vmap(env.step)`` for B scenes of N
-hexapods walking an open-loop tripod gait (no sensors, no controller), and optionally the
+hexapods walking an open-loop tripod gait (no controller), and optionally the
 identical model and controls in C MuJoCo (``mujoco.rollout``, os.cpu_count() threads).
 Units and what to report: ../shared/PERF.md.  One JSON line per configuration goes to
 stdout and is appended to ``--out``; a table follows at the end (``scripts/bench_table.py``
@@ -18,6 +18,10 @@ Lists given to --substeps, --solver and the paired --iterations/--ls-iterations 
 (substeps x solver x (iterations, ls_iterations) pairs), e.g. the levers at N=10, B=320:
   ... --backends warp --robots 10 --batch 320 --substeps 2 3 4 --iterations 4 2 1 \
       --ls-iterations 6 4 4 --cpu-rollout
+``--pipelines physics physics+sensors`` times each configuration twice: physics alone, and
+physics followed by every sensor kernel of ``--layout`` (the observation is reduced into the
+carry so XLA cannot drop it); the second line carries ``sensor_overhead`` = its time over
+the first's, minus 1.
 Keep one call under the device's 10-minute limit with --time-budget (configurations not
 started by then are listed as skipped) and --skip jax:20:4096 for known OOMs.
 """
@@ -39,7 +43,7 @@ import mujoco
 import numpy as np
 from mujoco import rollout as mj_rollout
 
-from mjxswarm import arenas, physics, robot, scene
+from mjxswarm import arenas, physics, robot, scene, sensors
 
 GAIT_HZ, SWING, LIFT, RAMP_S = 1.0, 0.4, 0.4, 0.3  # rad amplitudes; ramp keeps act(0) = 0
 
@@ -92,8 +96,9 @@ def peak_bytes():
   return stats.get('peak_bytes_in_use')
 
 
-def bench_gpu(env, n, b, args, key):
-  """Times T control steps of B scenes; returns the result fields and the reset qpos/qvel/act."""
+def bench_gpu(env, n, b, args, key, sense=None):
+  """Times T control steps of B scenes (then ``sense`` per step if given); returns the result
+  fields and the reset qpos/qvel/act."""
   peak0 = peak_bytes()
   t0 = time.perf_counter()
   s0 = jax.block_until_ready(jax.jit(jax.vmap(env.reset))(jax.random.split(key, b)))
@@ -102,10 +107,15 @@ def bench_gpu(env, n, b, args, key):
   z_ix = np.asarray(env.scene.index.root_qpos) + 2
 
   def run(s):
-    def body(s, k):
-      return jax.vmap(env.step, in_axes=(0, None))(s, tripod_action(k, n, speed)), None
-    s, _ = jax.lax.scan(body, s, jp.arange(args.steps))
-    return s.flags, s.data.qpos[:, z_ix]
+    def body(carry, k):
+      s, acc = carry
+      s = jax.vmap(env.step, in_axes=(0, None))(s, tripod_action(k, n, speed))
+      if sense is not None:
+        obs, _ = jax.vmap(sense.observe)(s)
+        acc = acc + obs.sum(axis=(1, 2))
+      return (s, acc), None
+    (s, acc), _ = jax.lax.scan(body, (s, jp.zeros(b)), jp.arange(args.steps))
+    return s.flags, s.data.qpos[:, z_ix], acc
 
   t0 = time.perf_counter()
   compiled = jax.jit(run).lower(s0).compile()
@@ -113,7 +123,7 @@ def bench_gpu(env, n, b, args, key):
   jax.block_until_ready(compiled(s0))  # the first call; Warp builds or loads kernels here
   compile_s = time.perf_counter() - t0
   sec, out = median_time(lambda: jax.block_until_ready(compiled(s0)), args.repeats)
-  flags, z = (np.asarray(x) for x in out)
+  flags, z, _ = (np.asarray(x) for x in out)
   peak = peak_bytes()
   try:
     ma = compiled.memory_analysis()
@@ -189,6 +199,9 @@ def parse_args(argv=None):
   p.add_argument('--solver', nargs='+', default=[_DEFAULT.solver], choices=['newton', 'cg'])
   p.add_argument('--cone', default='pyramidal', choices=['pyramidal', 'elliptic'])
   p.add_argument('--arena', default='corridor')
+  p.add_argument('--pipelines', nargs='+', default=['physics'], choices=['physics', 'physics+sensors'])
+  p.add_argument('--layout', default='ch4', choices=sorted(sensors.LAYOUTS),
+                 help='observation layout of the physics+sensors pipeline')
   p.add_argument('--cpu-rollout', action='store_true', help='also C MuJoCo, os.cpu_count() threads')
   p.add_argument('--skip', nargs='*', default=[], metavar='BACKEND:N:B',
                  help='configurations not to run, e.g. jax:20:4096')
@@ -227,13 +240,16 @@ def main(argv=None):
     # C MuJoCo runs last, from the reset states of the GPU runs; lines are written once the
     # (N, B) group is done so that the GPU lines can carry ratio_gpu_over_cpu.
     pending = []
-    for backend in backends:
+    jobs = [(bk, pl) for bk in backends for pl in (args.pipelines if bk != 'mujoco-c' else ['physics'])]
+    for backend, pipeline in jobs:
       cfg = physics.PhysicsConfig(impl='warp' if backend == 'warp' else 'jax', substeps=sub,
                                   solver=solver, iterations=it, ls_iterations=ls,
                                   cone=args.cone, batch=b)
-      row = dict(common, device=cpu_model() if backend == 'mujoco-c' else gpu_kind,
+      row = dict(common, pipeline=pipeline, device=cpu_model() if backend == 'mujoco-c' else gpu_kind,
                  backend=backend, N=n, B=b, dt=cfg.timestep, substeps=sub, solver=solver,
                  iterations=it, ls_iterations=ls, cone=args.cone)
+      if pipeline != 'physics':
+        row['layout'] = args.layout
       if f'{backend}:{n}:{b}' in args.skip:
         continue
       if args.time_budget is not None and time.perf_counter() - start > args.time_budget:
@@ -251,7 +267,10 @@ def main(argv=None):
         if backend == 'mujoco-c':
           res = bench_cpu(env, n, b, args, init if init is not None else reset_states(env, b, key))
         else:
-          res, init = bench_gpu(env, n, b, args, key)
+          sense = None
+          if pipeline == 'physics+sensors':
+            sense = sensors.Sensors(scenes[n], sensors.SensorConfig(args.layout))
+          res, init = bench_gpu(env, n, b, args, key, sense)
         phys = args.steps * sub * n * b
         row.update(res, robot_steps_per_s=phys / res['seconds'],
                    control_steps_per_s=args.steps * n * b / res['seconds'])
@@ -263,8 +282,13 @@ def main(argv=None):
       gc.collect()
     cpu = next((r for r in pending if r['backend'] == 'mujoco-c' and 'seconds' in r), None)
     for row in pending:
+      base = next((r for r in pending if r['backend'] == row['backend'] and r['pipeline'] == 'physics'
+                   and 'seconds' in r), None)
+      if row['pipeline'] != 'physics' and base is not None and 'seconds' in row:
+        row['sensor_overhead'] = row['seconds'] / base['seconds'] - 1.0
       if cpu is not None and row['backend'] != 'mujoco-c' and 'seconds' in row:
         row['ratio_gpu_over_cpu'] = row['robot_steps_per_s'] / cpu['robot_steps_per_s']
+    for row in pending:
       rows.append(emit(row, None if 'skipped' in row else args.out))
   print_table(rows)
 
@@ -294,7 +318,8 @@ def print_table(rows):
          f"{'robot-steps/s':>14} {'compile':>8} {'peak GB':>8} {'flagged':>8} {'torso z':>8} {'gpu/cpu':>7}"
   print('\n' + head + '\n' + '-' * len(head))
   for r in rows:
-    cfg = f"{r['backend']:9} {r['N']:>3} {r['B']:>5} {r['substeps']:>3} " \
+    name = r['backend'] + ('+sens' if r.get('pipeline') == 'physics+sensors' else '')
+    cfg = f"{name:9} {r['N']:>3} {r['B']:>5} {r['substeps']:>3} " \
           f"{r['solver'] + ' ' + str(r['iterations']) + '/' + str(r['ls_iterations']):>10}"
     if 'error' in r or 'skipped' in r:
       print(f"{cfg} {r.get('error', 'skipped: ' + r.get('skipped', ''))[:70]}")
@@ -303,8 +328,9 @@ def print_table(rows):
     z = f"{r['mean_torso_z']:.3f}" if r.get('mean_torso_z') is not None else '-'
     ratio = f"{r['ratio_gpu_over_cpu']:.2f}" if 'ratio_gpu_over_cpu' in r else '-'
     comp = f"{r['compile_s']:.1f}" if r.get('compile_s') is not None else '-'
+    extra = f"  sensors +{r['sensor_overhead']:.1%}" if 'sensor_overhead' in r else ''
     print(f"{cfg} {r['control_steps_per_s']:>13.4g} {r['robot_steps_per_s']:>14.4g} "
-          f"{comp:>8} {gb:>8} {r['flagged_fraction']:>8.1%} {z:>8} {ratio:>7}")
+          f"{comp:>8} {gb:>8} {r['flagged_fraction']:>8.1%} {z:>8} {ratio:>7}{extra}")
 
 
 if __name__ == '__main__':
