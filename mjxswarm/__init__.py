@@ -7,6 +7,8 @@ Public API (imported lazily, so ``import mjxswarm`` is cheap and has no side eff
     env = Env(scene, PhysicsConfig(batch=320))
     state = jax.vmap(env.reset)(jax.random.split(jax.random.key(0), 320))
     state = jax.vmap(env.step)(state, actions)          # actions: (320, 10, 14)
+    sense = Sensors(scene, SensorConfig('ch4'))
+    obs, readings = jax.vmap(sense.observe)(state)      # obs: (320, 10, 56)
 """
 import importlib
 
@@ -25,8 +27,18 @@ _EXPORTS = {
     'EnvState': 'mjxswarm.physics',
     'PhysicsConfig': 'mjxswarm.physics',
     'ok': 'mjxswarm.physics',
+    'Sensors': 'mjxswarm.sensors',
+    'SensorConfig': 'mjxswarm.sensors',
+    'SensorMask': 'mjxswarm.sensors',
+    'CameraConfig': 'mjxswarm.sensors',
+    'IRConfig': 'mjxswarm.sensors',
+    'ablation': 'mjxswarm.sensors',
+    'make_controller': 'mjxswarm.controllers',
+    'make_es': 'mjxswarm.strategies',
+    'make_ga': 'mjxswarm.strategies',
 }
-_MODULES = ('arenas', 'robot', 'scene', 'physics', 'render', 'assets')
+_MODULES = ('arenas', 'robot', 'scene', 'physics', 'sensors', 'controllers', 'strategies',
+            'fitness', 'render', 'assets')
 
 __all__ = sorted(_EXPORTS) + list(_MODULES)
 

@@ -441,3 +441,38 @@ def test_observe_vmaps_over_scenes_and_matches_layout():
   sl = sensors.layout_slices('ch7')
   np.testing.assert_array_equal(np.asarray(obs[..., slice(*sl['compass'])]), np.asarray(parts['compass']))
   assert np.isfinite(np.asarray(obs)).all()
+
+
+# ----------------------------------------------------------------------------- warp backend
+@pytest.mark.warp
+@pytest.mark.skipif(not physics.warp_available(), reason='warp-lang not installed')
+def test_sensors_read_warp_data_like_jax_data():
+  """The kernels read Warp Data: after Warp physics, every input except touch equals the
+  same kernels on JAX-backend Data of the same qpos; touch agrees with C MuJoCo contacts."""
+  sc = scene.build_scene(scene.SceneConfig(arena=arenas.Corridor(), robots=2))
+  env = physics.Env(sc, physics.PhysicsConfig(impl='warp'))
+  s = sensors.Sensors(sc, sensors.SensorConfig('ch4'))
+  state = jax.jit(env.reset)(jax.random.key(2))
+  step = jax.jit(env.step)
+  for _ in range(20):  # settle onto the feet
+    state = step(state, jp.zeros((2, 14)).at[:, 12:].set(1.0))
+  obs, parts = jax.jit(s.observe)(state)
+  obs = np.asarray(obs)
+  d = mujoco.MjData(env.mj_model)
+  d.qpos[:] = np.asarray(state.data.qpos)
+  d.qvel[:] = np.asarray(state.data.qvel)
+  mujoco.mj_forward(env.mj_model, d)
+  ref, _ = jax.jit(s.observe)(state.replace(data=mjx.put_data(env.mj_model, d, impl='jax')))
+  ref = np.asarray(ref)
+  sl = sensors.layout_slices('ch4')
+  other = np.setdiff1d(np.arange(obs.shape[1]), np.arange(*sl['touch']))
+  # Warp's kinematic fields lag qpos by the last substep; compare loosely, then exactly touch
+  np.testing.assert_allclose(obs[:, other], ref[:, other], atol=0.03)
+  assert np.asarray(parts['ir_bottom']) == pytest.approx(sensors.B_IRB, abs=0.05)
+  touch = obs[:, slice(*sl['touch'])]
+  for i in range(2):
+    for f, g in enumerate(sc.index.foot_geom[i]):
+      depth = [d.contact.dist[c] for c in range(d.ncon) if g in (d.contact.geom1[c], d.contact.geom2[c])]
+      if depth and min(depth) < -1e-4:
+        assert touch[i, f] == 1
+  assert touch.sum() >= 10  # a standing robot rests on (nearly) all its feet
