@@ -1,4 +1,4 @@
-"""The ``mjxswarm`` command: ``info``, ``render`` and ``demo`` (SPEC §8).
+"""The ``mjxswarm`` command: ``info``, ``render``, ``evolve`` and ``demo`` (SPEC §8).
 
 ``mjxswarm info --arena step --robots 10 --json`` prints a scene's facts without compiling
 any JAX code; ``mjxswarm render step --robots 10 --steps 15 --out step.png`` settles a
@@ -16,6 +16,8 @@ import dataclasses
 import json
 import sys
 from typing import Any, Callable, Dict, List, Optional
+
+import numpy as np
 
 PRESETS: Dict[str, Callable[[], Any]] = {}
 """Named scenes/experiments: name -> zero-argument factory.
@@ -36,6 +38,22 @@ def register_preset(name: str, factory: Callable[[], Any], help: str = '') -> No
     raise ValueError(f'preset {name!r} is already registered')
   PRESETS[name] = factory
   PRESET_HELP[name] = help
+
+
+def _thesis_preset(name: str):
+  def factory(setting: Optional[str] = None):
+    from mjxswarm import presets  # pylint: disable=import-outside-toplevel
+    return presets.preset(name, setting)
+  return factory
+
+
+for _name, _help in (('ch4-exp0', 'Ch4 Exp-0: one robot evolves a gait on the flat field (settings 0-A/0-B/0-C)'),
+                     ('ch4-exp1', 'Ch4 Exp-1: ten robots walk and form a line in the corridor (1-A/1-B/1-C)')):
+  register_preset(_name, _thesis_preset(_name), _help)
+
+
+def _make_preset(name: str, setting: Optional[str]):
+  return PRESETS[name](setting) if setting is not None else PRESETS[name]()
 
 
 # --------------------------------------------------------------------------- arguments
@@ -89,7 +107,7 @@ def build_parser() -> argparse.ArgumentParser:
   parser = argparse.ArgumentParser(
       prog='mjxswarm', description='Swarms of hexapod robots on MuJoCo MJX.')
   parser.add_argument('--version', action='version', version=f'mjxswarm {_version("mjxswarm")}')
-  sub = parser.add_subparsers(dest='command', metavar='{info,render,demo}')
+  sub = parser.add_subparsers(dest='command', metavar='{info,render,evolve,demo}')
   sub.required = True
   names = f'an arena ({", ".join(sorted(arenas.ARENAS))}) or a preset'
 
@@ -99,6 +117,7 @@ def build_parser() -> argparse.ArgumentParser:
   _scene_args(info, positional_help=f'{names}; `mjxswarm info --list` lists them')
   info.add_argument('--json', action='store_true', help='print one JSON object')
   info.add_argument('--list', action='store_true', help='list the arenas and presets and exit')
+  info.add_argument('--setting', default=None, help="a preset's setting (e.g. 0-A, 1-C)")
   info.add_argument('--layout', default=None, metavar='NAME',
                     help='print an observation layout instead (ch3, ch4, ch5, ch6, ch7): obs_size, '
                     'the slice of every part, the camera')
@@ -129,6 +148,27 @@ def build_parser() -> argparse.ArgumentParser:
                    help='LED switches held during the steps (default off)')
   rnd.set_defaults(handler=_cmd_render, parser=rnd)
 
+  evo = sub.add_parser('evolve', help='run a thesis evolution preset',
+                       description='Evolve controllers with a preset (mjxswarm info --list): '
+                       'all trials in one vmapped program, generations in jitted chunks, a run '
+                       'directory with config.json, metrics.csv, checkpoints, best genomes, '
+                       'fitness.png.')
+  evo.add_argument('preset', help='a preset (ch4-exp0, ch4-exp1)')
+  evo.add_argument('--setting', default=None, help='the preset setting (e.g. 0-C, 1-A)')
+  evo.add_argument('--trials', type=_int_in(1), default=None, help='independent trials (vmapped)')
+  evo.add_argument('--generations', type=_int_in(1), default=None,
+                   help='generations of every stage (default: the preset, 1000)')
+  evo.add_argument('--set', action='append', default=[], metavar='KEY=VALUE',
+                   help='override a config value, e.g. steps=300, es.sigma_max=0.1, '
+                   'fitness.k2=0, stage1.generations=50 (repeatable)')
+  evo.add_argument('--out', default=None, metavar='DIR', help='run directory (default runs/<preset>-<setting>)')
+  evo.add_argument('--resume', action='store_true', help='continue the run in --out from its checkpoint')
+  evo.add_argument('--init-from', default=None, metavar='DIR',
+                   help="start from an earlier run's final population (e.g. Exp-1 from Exp-0)")
+  evo.add_argument('--impl', choices=['jax', 'warp'], default=None, help='physics backend')
+  evo.add_argument('--no-progress', action='store_true', help='no progress bar')
+  evo.set_defaults(handler=_cmd_evolve, parser=evo)
+
   demo = sub.add_parser('demo', help='run the demo (arguments go to mjxswarm.demo)',
                         add_help=False)
   demo.add_argument('args', nargs=argparse.REMAINDER)
@@ -156,7 +196,10 @@ def _resolve(args, parser):
                      f'{args.preset!r}; give one of them')
       arena_name = args.preset
     elif args.preset in PRESETS:
-      made = PRESETS[args.preset]()
+      try:
+        made = _make_preset(args.preset, getattr(args, 'setting', None))
+      except ValueError as e:
+        parser.error(str(e))
       if isinstance(made, scene.SceneConfig):
         scene_cfg = made
       elif isinstance(getattr(made, 'scene', None), scene.SceneConfig):
@@ -268,7 +311,9 @@ def _cmd_info(args, parser) -> int:
   scene_cfg, physics_cfg, impl = _resolve(args, parser)
   facts = scene_facts(scene_cfg, physics_cfg, impl)
   if args.preset is not None and args.preset in PRESETS:
-    facts = {'preset': args.preset, **facts}
+    made = _make_preset(args.preset, args.setting)
+    extra = made.facts() if hasattr(made, 'facts') else {}
+    facts = {'preset': args.preset, **_jsonable(extra), **facts}
   if args.json:
     print(json.dumps(facts, sort_keys=False))
     return 0
@@ -317,6 +362,47 @@ def _cmd_render(args, parser) -> int:
                       azimuth=args.azimuth, elevation=args.elevation, fovy=args.fovy)
   print(f'{args.out}: {scene_cfg.arena.name}, {env.robots} robots, {steps} steps, impl={env.impl}, '
         f'{time.time() - t0:.1f} s')
+  return 0
+
+
+def _cmd_evolve(args, parser) -> int:
+  import pathlib
+  from mjxswarm import evolve  # pylint: disable=import-outside-toplevel
+  if args.preset not in PRESETS or args.preset in ('flat',):
+    _preset_error(parser, args.preset)
+  seeded = args.init_from is None
+  try:
+    from mjxswarm import presets  # pylint: disable=import-outside-toplevel
+    config = (presets.preset(args.preset, args.setting, **({} if seeded or args.preset != 'ch4-exp1'
+                                                          else dict(seeded=False))))
+    if args.trials is not None:
+      config = dataclasses.replace(config, trials=args.trials)
+    items = list(args.set)
+    if args.generations is not None:
+      items.insert(0, f'generations={args.generations}')
+    if args.impl is not None:
+      items.append(f'physics.impl={args.impl}')
+    config = evolve.apply_overrides(config, items)
+  except ValueError as e:
+    parser.error(str(e))
+  out = pathlib.Path(args.out or f'runs/{args.preset}-{args.setting or "default"}')
+  if args.resume and not (out / 'checkpoint.json').exists():
+    parser.error(f'argument --resume: no checkpoint in {out}')
+  if not args.resume and (out / 'checkpoint.json').exists():
+    parser.error(f'argument --out: {out} already holds a run; pass --resume or another --out')
+  init_state = None
+  if args.init_from is not None:
+    try:
+      init_state = evolve.load_population(args.init_from, config)
+    except (OSError, ValueError) as e:
+      parser.error(f'argument --init-from: {e}')
+  result = evolve.evolve(config, out, resume=args.resume, progress=not args.no_progress,
+                         init_state=init_state)
+  m = result.metrics[-1]
+  best = float(np.nanmax(m['strategy']['best_so_far'][-1])) if m is not None else float('nan')
+  print(f'{config.name}: {config.generations} generations x {config.trials} trials in '
+        f'{result.wall_s:.1f} s ({result.generation_s:.3f} s/generation); best fitness {best:.4g}; '
+        f'run directory {out}')
   return 0
 
 

@@ -1,0 +1,675 @@
+"""The neuroevolution engine: one jitted program evaluates trials × λ individuals × M
+evaluations × robots; generations run in ``lax.scan`` chunks (thesis Ch3 §3.2, Ch4 §4.2,
+Ch5 §5.2; SPEC §4-§6, §8).
+
+``EvolveConfig`` is a list of :class:`Stage` s (incremental evolution, Ch4 Exp-0 -> Exp-1):
+each stage has its scene, sensors, fitness and number of generations, and starts from the
+previous stage's population.  For one stage::
+
+    prog = make_stage(config, s)                  # builds scene, env, sensors, controller
+    state = prog.init(key, params)                # (trials, ...) strategy states
+    state, metrics = prog.run(state, g0, length, key, params)   # `length` generations
+
+``run`` is pure: a ``lax.scan`` over generations whose body vmaps one generation over
+trials; a generation asks the strategy for λ genomes, rolls each out M times (the same M
+reset keys for every individual: common random numbers, STYLE 9) for T control steps with
+the fitness accumulated inside the time scan (O(1) memory in T), averages the named terms
+over M and tells the strategy the mean ``total``.  A scene whose physics flagged NaN or a
+budget overflow gets NaN fitness, which ranks worst and never becomes the best.  Keys are
+``fold_in(root, trial, stage, generation)``, so a run split into chunks, or stopped and
+resumed from a checkpoint, gives bit-for-bit the run it would have been in one piece.
+
+:func:`evolve` is the host driver (CLI ``mjxswarm evolve``): progress bar, metrics.csv,
+atomic checkpoints, ``resume``, best genomes, the fitness-curve PNG.
+"""
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import math
+import os
+import pathlib
+import time
+from typing import Any, Callable, Dict, NamedTuple, Optional, Sequence, Tuple
+
+import jax
+import jax.numpy as jp
+import numpy as np
+from flax import serialization, struct
+
+from mjxswarm import controllers, fitness as fitness_lib, physics, scene as scene_lib, sensors, strategies
+
+FITNESS = {'ch3': fitness_lib.ch3_fitness, 'ch4': fitness_lib.ch4_fitness, 'ch5': fitness_lib.ch5_fitness}
+STRATEGIES = ('es', 'ga')
+
+
+# ----------------------------------------------------------------------------- configs
+@dataclasses.dataclass(frozen=True)
+class Stage:
+  """One stage of an incremental evolution.
+
+  Attributes:
+    name: label used in logs (e.g. ``'exp0-0C'``).
+    scene: the scene (arena, robots, placement).
+    fitness: ``'ch3'``, ``'ch4'`` or ``'ch5'`` (mjxswarm.fitness).
+    fitness_params: that fitness's Params pytree (weights K_j and constants).
+    generations: generations of this stage.
+    steps: control steps T per evaluation (Table B.1: 5000 = 166 s).
+    evaluations: M evaluations per individual, averaged (Table B.1: 1).
+    sensors: observation layout, camera, IR, ablation mask.
+    physics: physics options (``batch`` is set by the engine to trials × λ × M).
+  """
+  name: str
+  scene: scene_lib.SceneConfig
+  fitness: str
+  fitness_params: Any
+  generations: int
+  steps: int = 5000
+  evaluations: int = 1
+  sensors: sensors.SensorConfig = sensors.SensorConfig('ch4')
+  physics: physics.PhysicsConfig = physics.PhysicsConfig()
+
+  def __post_init__(self):
+    if self.fitness not in FITNESS:
+      raise ValueError(f'Stage.fitness={self.fitness!r}; allowed: {sorted(FITNESS)}')
+    for name in ('generations', 'steps', 'evaluations'):
+      v = getattr(self, name)
+      if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+        raise ValueError(f'Stage({self.name}).{name}={v!r}; must be an int >= 1')
+
+
+@dataclasses.dataclass(frozen=True)
+class EvolveConfig:
+  """A whole evolution: controller, strategy, stages, trials.
+
+  Attributes:
+    name: preset name (or any label).
+    stages: one or more :class:`Stage`; every stage's layout must give the controller's inputs.
+    controller: ``'elman'``, ``'mlp'`` or ``'cpg'``; ``controller_kwargs`` its config
+      fields as (name, value) pairs (``n_in`` comes from the layout).
+    strategy: ``'es'`` ((μ,λ)-ES, Ch4 Algorithm 2) or ``'ga'`` (Ch3 Table 3.1).
+    population: λ (ES) or the GA's population; ``parents``: μ (ES only);
+      ``tournament``, ``elite``: GA only.
+    strategy_params: ``strategies.ESParams`` or ``GAParams`` (sweepable).
+    trials: independent evolutions run as one vmapped program.
+    chunk: generations per jitted chunk (checkpoints and logs between chunks).
+    seed: root PRNG seed.
+  """
+  name: str
+  stages: Tuple[Stage, ...]
+  controller: str = 'elman'
+  controller_kwargs: Tuple[Tuple[str, Any], ...] = (('n_hidden', 64),)
+  strategy: str = 'es'
+  population: int = 64
+  parents: int = 20
+  tournament: int = 2
+  elite: int = 1
+  strategy_params: Any = strategies.ESParams()
+  trials: int = 1
+  chunk: int = 10
+  seed: int = 0
+
+  def __post_init__(self):
+    if not self.stages:
+      raise ValueError('EvolveConfig.stages is empty; give at least one Stage')
+    if self.strategy not in STRATEGIES:
+      raise ValueError(f'EvolveConfig.strategy={self.strategy!r}; allowed: {list(STRATEGIES)}')
+    if self.controller not in ('elman', 'mlp', 'cpg'):
+      raise ValueError(f"EvolveConfig.controller={self.controller!r}; allowed: ['cpg', 'elman', 'mlp']")
+    for name in ('population', 'trials', 'chunk', 'parents', 'tournament'):
+      v = getattr(self, name)
+      if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+        raise ValueError(f'EvolveConfig.{name}={v!r}; must be an int >= 1')
+    want = strategies.ESParams if self.strategy == 'es' else strategies.GAParams
+    if not isinstance(self.strategy_params, want):
+      raise ValueError(f'EvolveConfig.strategy_params is {type(self.strategy_params).__name__}; '
+                       f"strategy {self.strategy!r} needs {want.__name__}")
+    sizes = {s.sensors.obs_size for s in self.stages}
+    if len(sizes) != 1:
+      raise ValueError(f'EvolveConfig.stages have observation sizes {sorted(sizes)}; '
+                       'one genome needs one layout size across stages')
+    self.strategy_config  # validates μ < λ, tournament, elite
+
+  @property
+  def obs_size(self) -> int:
+    return self.stages[0].sensors.obs_size
+
+  @property
+  def strategy_config(self):
+    dim = self.make_controller().genome_size
+    if self.strategy == 'es':
+      return strategies.ESConfig(dim=dim, mu=self.parents, lam=self.population)
+    return strategies.GAConfig(dim=dim, population=self.population, tournament=self.tournament,
+                               elite=self.elite)
+
+  def make_controller(self) -> controllers.Controller:
+    return controllers.make_controller(self.controller, n_in=self.obs_size, **dict(self.controller_kwargs))
+
+  @property
+  def generations(self) -> int:
+    return sum(s.generations for s in self.stages)
+
+  # used by `mjxswarm info <preset>` (it shows the last stage's scene)
+  @property
+  def scene(self) -> scene_lib.SceneConfig:
+    return self.stages[-1].scene
+
+  @property
+  def physics(self) -> physics.PhysicsConfig:
+    return self.stages[-1].physics
+
+  def facts(self) -> dict:
+    """JSON-able summary: sizes and every parameter (no compilation)."""
+    ctrl = self.make_controller()
+    out = dict(name=self.name, obs_size=self.obs_size, genome_size=ctrl.genome_size,
+               controller=self.controller, controller_config=dataclasses.asdict(ctrl.config),
+               strategy=self.strategy, population=self.population, trials=self.trials,
+               generations=self.generations, robots=self.stages[-1].scene.robots,
+               strategy_params=_plain(self.strategy_params))
+    if self.strategy == 'es':
+      out['parents'] = self.parents
+      out['tau'] = float(strategies.tau(self.strategy_params, ctrl.genome_size))
+      out['tau_prime'] = float(strategies.tau_prime(self.strategy_params, ctrl.genome_size))
+    else:
+      out.update(tournament=self.tournament, elite=self.elite)
+    out['stages'] = [dict(name=s.name, arena=s.scene.arena.name, robots=s.scene.robots,
+                          generations=s.generations, steps=s.steps, evaluations=s.evaluations,
+                          layout=s.sensors.layout, fitness=s.fitness,
+                          fitness_params=_plain(s.fitness_params),
+                          heading_spread=s.scene.placement.heading_spread,
+                          physics=dataclasses.asdict(s.physics))
+                     for s in self.stages]
+    return out
+
+
+def _plain(tree) -> dict:
+  """A flax struct / dataclass as nested plain Python (for JSON)."""
+  if dataclasses.is_dataclass(tree):
+    return {f.name: _plain(getattr(tree, f.name)) for f in dataclasses.fields(tree)}
+  if isinstance(tree, (tuple, list)):
+    return [_plain(v) for v in tree]
+  if isinstance(tree, (np.ndarray, jax.Array)):
+    return np.asarray(tree).tolist()
+  return tree
+
+
+# ----------------------------------------------------------------------------- overrides
+def _coerce(old, text: str, key: str):
+  if isinstance(old, bool):
+    if text.lower() in ('1', 'true', 'yes'):
+      return True
+    if text.lower() in ('0', 'false', 'no'):
+      return False
+    raise ValueError(f'--set {key}={text}: expected true/false')
+  if isinstance(old, int):
+    return int(text)
+  if isinstance(old, float):
+    return float(text)
+  if isinstance(old, tuple):
+    return tuple(float(v) for v in text.split(','))
+  if old is None:
+    return float(text)
+  return text
+
+
+def _set_path(obj, path: Sequence[str], text: str, key: str):
+  if not path:
+    raise ValueError(f'--set {key}: empty path')
+  name = path[0]
+  fields = {f.name for f in dataclasses.fields(obj)}
+  if name not in fields:
+    raise ValueError(f'--set {key}: {type(obj).__name__} has no field {name!r}; allowed: {sorted(fields)}')
+  old = getattr(obj, name)
+  if len(path) == 1:
+    try:
+      new = _coerce(old, text, key)
+    except ValueError as e:
+      raise ValueError(f'--set {key}={text}: {e}') from None
+  else:
+    if not dataclasses.is_dataclass(old):
+      raise ValueError(f'--set {key}: {name!r} is a value, not a group')
+    new = _set_path(old, path[1:], text, key)
+  return dataclasses.replace(obj, **{name: new})
+
+
+STAGE_KEYS = ('generations', 'steps', 'evaluations', 'robots')
+
+
+def apply_overrides(config: EvolveConfig, items: Sequence[str]) -> EvolveConfig:
+  """``key=value`` overrides (CLI ``--set``).  Keys:
+
+  * an EvolveConfig field (``trials``, ``population``, ``parents``, ``chunk``, ``seed``...);
+  * ``es.<field>`` / ``ga.<field>``: strategy params (``es.sigma_max=0.1``);
+  * ``fitness.<field>[.<field>]``: fitness params of every stage (``fitness.k2=0``,
+    ``fitness.delta.c3=100``); ``physics.<field>``, ``sensors.<field>``: every stage;
+  * ``steps``, ``generations``, ``evaluations``, ``robots``: every stage; prefix
+    ``stage<k>.`` for one stage (``stage0.generations=20``, ``stage1.fitness.k2=0``).
+  """
+  top = {}  # EvolveConfig fields, applied together (population and parents constrain each other)
+  fields = {f.name: f for f in dataclasses.fields(config)}
+  for item in items:
+    if '=' not in item:
+      raise ValueError(f'--set {item!r}: expected key=value')
+    key, text = item.split('=', 1)
+    path = key.strip().split('.')
+    stages = range(len(config.stages))
+    if path[0].startswith('stage') and path[0][5:].isdigit():
+      k = int(path[0][5:])
+      if k >= len(config.stages):
+        raise ValueError(f'--set {key}: no stage {k}; stages 0..{len(config.stages) - 1}')
+      stages, path = [k], path[1:]
+    elif path[0] in ('es', 'ga'):
+      if path[0] != config.strategy:
+        raise ValueError(f'--set {key}: the strategy is {config.strategy!r}, not {path[0]!r}')
+      config = dataclasses.replace(config, strategy_params=_set_path(config.strategy_params, path[1:], text, key))
+      continue
+    elif len(path) == 1 and path[0] not in STAGE_KEYS:
+      if path[0] not in fields or path[0] in ('stages', 'strategy_params'):
+        allowed = sorted(set(fields) - {'stages', 'strategy_params'}) + list(STAGE_KEYS)
+        raise ValueError(f'--set {key}: no such setting; allowed: {allowed}, or es.*, ga.*, '
+                         'fitness.*, physics.*, sensors.*, stage<k>.*')
+      top[path[0]] = _coerce(getattr(config, path[0]), text, key)
+      continue
+    new_stages = list(config.stages)
+    for k in stages:
+      s = new_stages[k]
+      if path[0] == 'robots':
+        s = dataclasses.replace(s, scene=dataclasses.replace(s.scene, robots=int(text)))
+      elif path[0] == 'fitness':
+        s = dataclasses.replace(s, fitness_params=_set_path(s.fitness_params, path[1:], text, key))
+      elif path[0] in ('physics', 'sensors', 'scene'):
+        s = dataclasses.replace(s, **{path[0]: _set_path(getattr(s, path[0]), path[1:], text, key)})
+      else:
+        s = _set_path(s, path, text, key)
+      new_stages[k] = s
+    config = dataclasses.replace(config, stages=tuple(new_stages))
+  if top:
+    config = dataclasses.replace(config, **top)
+  return config
+
+
+# ----------------------------------------------------------------------------- programs
+@struct.dataclass
+class Params:
+  """What a sweep may vary without recompiling: strategy and per-stage fitness params."""
+  strategy: Any
+  fitness: Tuple[Any, ...]
+
+
+def default_params(config: EvolveConfig) -> Params:
+  return Params(strategy=config.strategy_params, fitness=tuple(s.fitness_params for s in config.stages))
+
+
+def step_info(env: physics.Env, state: physics.EnvState, parts: dict) -> fitness_lib.StepInfo:
+  """The fitness kernels' per-step view of a scene (robot axis first)."""
+  ix = env.scene.index
+  d = state.data
+  return fitness_lib.StepInfo(
+      pos=d.xpos[ix.torso_body], vel=d.qvel[np.asarray(ix.root_dof)[:, None] + np.arange(3)],
+      front=d.xmat[ix.torso_body][:, :, 1], roll=parts['roll_pitch'][:, 0],
+      pitch=parts['roll_pitch'][:, 1], ir_bottom=parts['ir_bottom'],
+      joint_angle=d.qpos[ix.joint_qpos], joint_range=jp.asarray(ix.joint_range[0]),
+      joint_vel=d.qvel[ix.joint_dof], sees_led_front=parts['follow'], climbs=state.climbs,
+      target=parts['target'], step=state.step)
+
+
+class StageProgram(NamedTuple):
+  stage: Stage
+  env: physics.Env
+  sensors: sensors.Sensors
+  controller: controllers.Controller
+  strategy: strategies.Strategy
+  rollout: Callable   # (genome, key, fitness_params) -> terms
+  evaluate: Callable  # (genomes (λ, n), key, fitness_params) -> terms (λ,)
+  generation: Callable  # one trial: (state, key, params) -> (state, metrics)
+  generation_key: Callable  # (root key, trial, generation) -> that generation's key
+  init: Callable      # (key, params) -> trial-stacked strategy state
+  run: Callable       # (state, g0, length, key, params) -> (state, metrics (length, trials))
+
+
+def trial_keys(key: jax.Array, trials: int) -> jax.Array:
+  return jax.vmap(lambda i: jax.random.fold_in(key, i))(jp.arange(trials))
+
+
+def make_stage(config: EvolveConfig, index: int) -> StageProgram:
+  """The pure functions of stage ``index`` (builds its scene and env; nothing is compiled)."""
+  stage = config.stages[index]
+  sc = scene_lib.build_scene(stage.scene)
+  batch = config.trials * config.population * stage.evaluations
+  env = physics.Env(sc, dataclasses.replace(stage.physics, batch=batch))
+  sense = sensors.Sensors(sc, stage.sensors)
+  ctrl = config.make_controller()
+  fit = FITNESS[stage.fitness]()
+  scfg = config.strategy_config
+  strategy = strategies.make_es(scfg) if config.strategy == 'es' else strategies.make_ga(scfg)
+  n = sc.robots
+
+  def rollout(genome, key, fparams) -> dict:
+    """One evaluation: reset, T control steps, fitness terms (scalars)."""
+    cparams = ctrl.unflatten(genome)
+    state = env.reset(key)
+    obs, parts = sense.observe(state)
+    acc = fit.init(n, reference=step_info(env, state, parts))
+
+    def body(carry, t):
+      state, ccarry, acc, obs = carry
+      action, ccarry = ctrl.apply(cparams, ccarry, obs, t)
+      state = env.step(state, action)
+      obs, parts = sense.observe(state)
+      acc = fit.update(acc, step_info(env, state, parts), fparams)
+      return (state, ccarry, acc, obs), None
+
+    (state, _, acc, _), _ = jax.lax.scan(body, (state, ctrl.init_carry(n), acc, obs),
+                                         jp.arange(stage.steps))
+    terms = fit.finalize(acc, fparams)
+    terms = {k: jp.asarray(v, jp.float32) for k, v in terms.items()}
+    terms['x_final'] = state.data.xpos[sc.index.torso_body][:, 0].mean()
+    terms['physics_ok'] = physics.ok(state).astype(jp.float32)
+    good = physics.ok(state) & (terms.get('valid', 1.0) > 0)
+    terms['total'] = jp.where(good, terms['total'], jp.nan)
+    return terms
+
+  def evaluate(genomes, key, fparams) -> dict:
+    keys = jax.random.split(key, stage.evaluations)  # shared by all individuals
+    per = jax.vmap(lambda g: jax.vmap(lambda k: rollout(g, k, fparams))(keys))(genomes)
+    # M evaluations averaged (Eq 3.5, 4.7); a NaN in any evaluation stays NaN
+    return jax.tree.map(lambda x: x.mean(axis=1), per)
+
+  def generation(sstate, key, params: Params):
+    k_ask, k_eval, k_tell = jax.random.split(key, 3)
+    genomes, sstate = strategy.ask(k_ask, sstate, params.strategy)
+    terms = evaluate(genomes, k_eval, params.fitness[index])
+    sstate, smetrics = strategy.tell(k_tell, genomes, terms['total'], sstate, params.strategy)
+    return sstate, dict(strategy=smetrics, terms=_term_stats(terms))
+
+  def init(key, params: Params):
+    def one(k):
+      k_ctrl, k_init = jax.random.split(jax.random.fold_in(k, 10_000 + index))
+      mean = ctrl.flatten(ctrl.init(k_ctrl))
+      return strategy.init(k_init, params.strategy, mean)
+    return jax.vmap(one)(trial_keys(key, config.trials))
+
+  def generation_key(key, trial, g):
+    return jax.random.fold_in(jax.random.fold_in(jax.random.fold_in(key, trial), index), g)
+
+  def run(sstate, g0, length: int, key, params: Params):
+    def body(sstate, g):
+      gkeys = jax.vmap(lambda t: generation_key(key, t, g))(jp.arange(config.trials))
+      sstate, metrics = jax.vmap(generation, in_axes=(0, 0, None))(sstate, gkeys, params)
+      jax.debug.callback(_progress, g, metrics['strategy']['best'], metrics['strategy']['mean'])
+      return sstate, metrics
+
+    return jax.lax.scan(body, sstate, g0 + jp.arange(length))
+
+  return StageProgram(stage, env, sense, ctrl, strategy, rollout, evaluate, generation,
+                      generation_key, init, run)
+
+
+def _term_stats(terms: dict) -> dict:
+  """Per term over the population: max, mean, std of finite values, and the best's value."""
+  total = terms['total']
+  best = jp.argmax(jp.where(jp.isfinite(total), total, -jp.inf))
+  out = {}
+  for name, v in terms.items():
+    fin = jp.isfinite(v)
+    cnt = jp.maximum(fin.sum(), 1)
+    mean = jp.where(fin, v, 0.0).sum() / cnt
+    var = jp.where(fin, (v - mean) ** 2, 0.0).sum() / cnt
+    out[name] = dict(max=jp.where(fin, v, -jp.inf).max(), mean=mean, std=jp.sqrt(var), best=v[best])
+  return out
+
+
+_PROGRESS: Dict[str, Any] = {}
+_PROGRAMS: Dict[Any, Any] = {}
+"""(config without seed/chunk, stage) -> (StageProgram, {length: compiled run}): a program is a
+pure function of its config, so evolve() calls in one process (resume, notebooks) reuse it."""
+
+
+def _program(config: EvolveConfig, s: int):
+  key = (dataclasses.replace(config, seed=0, chunk=1, name=''), s)
+  if key not in _PROGRAMS:
+    _PROGRAMS[key] = (make_stage(config, s), {})
+  return _PROGRAMS[key]
+
+
+def _progress(g, best, mean):
+  """Host callback of every generation: moves the progress bar (no-op without one)."""
+  bar = _PROGRESS.get('bar')
+  if bar is None:
+    return
+  bar.update(1)
+  best, mean = np.asarray(best), np.asarray(mean)
+  elapsed = max(time.perf_counter() - _PROGRESS['t0'], 1e-9)
+  _PROGRESS['done'] = _PROGRESS.get('done', 0) + 1
+  bar.set_postfix_str(f'gen {int(g)}  best {np.nanmax(best):.4g}  mean {np.nanmean(mean):.4g}  '
+                      f'{60.0 * _PROGRESS["done"] / elapsed:.1f} gen/min', refresh=False)
+
+
+# ----------------------------------------------------------------------------- host driver
+@dataclasses.dataclass
+class EvolveResult:
+  run_dir: Optional[pathlib.Path]
+  states: list           # final strategy state per stage (trial-stacked)
+  metrics: list          # per stage: metrics pytree with leading (generations, trials)
+  wall_s: float
+  generation_s: float    # mean wall time per generation after compilation
+
+
+def _flatten_metrics(metrics, stage: int, g0: int, offset: int) -> list:
+  """CSV rows (one per generation and trial) from a chunk's metrics pytree."""
+  m = jax.tree.map(np.asarray, metrics)
+  length, trials = np.asarray(m['strategy']['best']).shape
+  rows = []
+  for i in range(length):
+    for t in range(trials):
+      row = dict(stage=stage, generation=offset + g0 + i, stage_generation=g0 + i, trial=t)
+      for k, v in m['strategy'].items():
+        row[k] = float(v[i, t])
+      for term, stats in m['terms'].items():
+        for s, v in stats.items():
+          row[f'{term}_{s}'] = float(v[i, t])
+      rows.append(row)
+  return rows
+
+
+def _write_csv(path: pathlib.Path, rows: list, keep_before: Optional[int] = None):
+  """Appends rows; with ``keep_before`` first drops rows of generation >= it (resume)."""
+  old = []
+  if path.exists():
+    with open(path) as f:
+      old = list(csv.DictReader(f))
+    if keep_before is not None:
+      old = [r for r in old if int(r['generation']) < keep_before]
+  allrows = old + rows
+  if not allrows:
+    return
+  fields = list(dict.fromkeys(k for r in allrows for k in r))
+  tmp = path.with_suffix('.tmp')
+  with open(tmp, 'w', newline='') as f:
+    w = csv.DictWriter(f, fieldnames=fields)
+    w.writeheader()
+    w.writerows(allrows)
+  os.replace(tmp, path)
+
+
+def save_checkpoint(run_dir: pathlib.Path, stage: int, generation: int, state) -> None:
+  """Atomically writes checkpoint.msgpack + checkpoint.json (stage, next generation)."""
+  blob = serialization.to_bytes(jax.device_get(state))
+  tmp = run_dir / 'checkpoint.msgpack.tmp'
+  tmp.write_bytes(blob)
+  os.replace(tmp, run_dir / 'checkpoint.msgpack')
+  meta = run_dir / 'checkpoint.json.tmp'
+  meta.write_text(json.dumps(dict(stage=stage, generation=generation)))
+  os.replace(meta, run_dir / 'checkpoint.json')
+
+
+def load_checkpoint(run_dir: pathlib.Path, template):
+  meta = json.loads((run_dir / 'checkpoint.json').read_text())
+  state = serialization.from_bytes(jax.device_get(template), (run_dir / 'checkpoint.msgpack').read_bytes())
+  return meta['stage'], meta['generation'], state
+
+
+def _config_json(config: EvolveConfig) -> dict:
+  return json.loads(json.dumps(config.facts(), default=str))
+
+
+def evolve(config: EvolveConfig, run_dir: Optional[os.PathLike] = None, params: Optional[Params] = None,
+           resume: bool = False, progress: bool = True, init_state=None,
+           stop_after: Optional[int] = None) -> EvolveResult:
+  """Runs every stage in chunks; writes the run directory if given (see module docstring).
+
+  ``stop_after``: return after that many generations (counted in whole chunks) of this
+  call, leaving a checkpoint to ``resume`` from (a time-limited job).
+
+  ``init_state``: a trial-stacked strategy state to start the first stage from (e.g. the
+  final population of an earlier run, ``load_population``), instead of a fresh one.
+  """
+  params = default_params(config) if params is None else params
+  key = jax.random.key(config.seed)
+  run_dir = None if run_dir is None else pathlib.Path(run_dir)
+  start_stage, start_gen, state = 0, 0, None
+  if run_dir is not None:
+    run_dir.mkdir(parents=True, exist_ok=True)
+    cfg_path = run_dir / 'config.json'
+    facts = _config_json(config)
+    if resume:
+      if not (run_dir / 'checkpoint.json').exists():
+        raise ValueError(f'resume: no checkpoint in {run_dir}')
+      saved = json.loads(cfg_path.read_text())
+      if saved != facts:
+        raise ValueError(f'resume: {cfg_path} differs from this configuration; '
+                         'resume with the same preset, setting and --set values')
+    else:
+      cfg_path.write_text(json.dumps(facts, indent=2))
+  offsets = np.cumsum([0] + [s.generations for s in config.stages])
+  if resume:
+    meta = json.loads((run_dir / 'checkpoint.json').read_text())
+    template = jax.eval_shape(_program(config, meta['stage'])[0].init, key, params)
+    template = jax.tree.map(lambda s: np.zeros(s.shape, s.dtype), template)
+    start_stage, start_gen, state = load_checkpoint(run_dir, template)
+    state = jax.tree.map(jp.asarray, state)
+    _write_csv(run_dir / 'metrics.csv', [], keep_before=int(offsets[start_stage] + start_gen))
+
+  bar = None
+  if progress:
+    from tqdm.auto import tqdm
+    bar = tqdm(total=int(offsets[-1]), initial=int(offsets[start_stage] + start_gen),
+               desc=config.name, unit='gen', dynamic_ncols=True)
+  _PROGRESS.update(bar=bar, t0=time.perf_counter(), done=0)
+  t_start = time.perf_counter()
+  run_times, all_metrics, states = [], [], []
+  done = 0
+  try:
+    for s in range(start_stage, len(config.stages)):
+      prog, compiled_cache = _program(config, s)
+      if state is None:
+        state = init_state if init_state is not None else jax.jit(prog.init)(key, params)
+      elif s != start_stage or start_gen == 0:
+        state = strategies.forget_best(state) if s > 0 else state
+      run = jax.jit(prog.run, static_argnums=2)
+      g = start_gen if s == start_stage else 0
+      stage_metrics = []
+      while g < prog.stage.generations:
+        if stop_after is not None and done >= stop_after:
+          break
+        length = min(config.chunk, prog.stage.generations - g)
+        if length not in compiled_cache:
+          t0 = time.perf_counter()
+          compiled_cache[length] = run.lower(state, jp.int32(g), length, key, params).compile()
+          _PROGRESS['t0'] += time.perf_counter() - t0  # generations per minute exclude compiling
+        compiled = compiled_cache[length]
+        t0 = time.perf_counter()
+        state, metrics = compiled(state, jp.int32(g), key, params)
+        jax.block_until_ready(state)
+        run_times.append((time.perf_counter() - t0) / length)
+        stage_metrics.append(jax.tree.map(np.asarray, metrics))
+        if run_dir is not None:
+          _write_csv(run_dir / 'metrics.csv', _flatten_metrics(metrics, s, g, int(offsets[s])))
+          save_checkpoint(run_dir, s, g + length, state)
+          _save_best(run_dir, config, state)
+        g += length
+        done += length
+      all_metrics.append(jax.tree.map(lambda *x: np.concatenate(x), *stage_metrics) if stage_metrics else None)
+      states.append(state)
+      if g < prog.stage.generations:
+        break  # stopped by stop_after
+      if run_dir is not None and s + 1 < len(config.stages):
+        save_checkpoint(run_dir, s + 1, 0, state)
+  finally:
+    if bar is not None:
+      bar.close()
+    _PROGRESS.clear()
+  wall = time.perf_counter() - t_start
+  result = EvolveResult(run_dir, states, all_metrics, wall, float(np.mean(run_times)) if run_times else math.nan)
+  if run_dir is not None:
+    plot_fitness(run_dir / 'metrics.csv', run_dir / 'fitness.png', title=config.name)
+    summary = dict(name=config.name, wall_s=wall, generation_s=result.generation_s,
+                   generations=int(offsets[-1]), trials=config.trials)
+    (run_dir / 'summary.json').write_text(json.dumps(summary, indent=2))
+  return result
+
+
+def _save_best(run_dir: pathlib.Path, config: EvolveConfig, state):
+  np.save(run_dir / 'best_genomes.npy', np.asarray(state.best_genome))
+  np.save(run_dir / 'best_fitness.npy', np.asarray(state.best_fitness))
+
+
+def load_population(run_dir: os.PathLike, config: EvolveConfig):
+  """The final strategy state of an earlier run (its checkpoint), to seed a new one.
+
+  The earlier run must have the same genome size and strategy; a 1-trial population is
+  broadcast to ``config.trials`` trials."""
+  run_dir = pathlib.Path(run_dir)
+  prog = make_stage(config, 0)
+  tmpl = jax.eval_shape(prog.init, jax.random.key(0), default_params(config))
+  saved = json.loads((run_dir / 'config.json').read_text())
+  trials = saved['trials']
+  one = jax.tree.map(lambda s: np.zeros((trials,) + s.shape[1:], s.dtype), tmpl)
+  _, _, state = load_checkpoint(run_dir, one)
+  if trials != config.trials:
+    if trials != 1:
+      raise ValueError(f'init from {run_dir}: it has {trials} trials, this run {config.trials}; '
+                       'use the same number or a 1-trial run')
+    state = jax.tree.map(lambda x: np.repeat(x, config.trials, axis=0), state)
+  return strategies.forget_best(jax.tree.map(jp.asarray, state))
+
+
+def plot_fitness(csv_path: pathlib.Path, png_path: pathlib.Path, title: str = '') -> None:
+  """Best and mean fitness per generation, mean ± sd over trials, one panel per term group."""
+  import matplotlib
+  matplotlib.use('Agg')
+  import matplotlib.pyplot as plt
+  with open(csv_path) as f:
+    rows = list(csv.DictReader(f))
+  if not rows:
+    return
+  gens = sorted({int(r['generation']) for r in rows})
+  trials = sorted({int(r['trial']) for r in rows})
+  def series(col):
+    a = np.full((len(gens), len(trials)), np.nan)
+    gi = {g: i for i, g in enumerate(gens)}
+    for r in rows:
+      if col in r and r[col] not in ('', None):
+        a[gi[int(r['generation'])], int(r['trial'])] = float(r[col])
+    return a
+  panels = [('total fitness', ['best', 'mean']), ('x of the best (m)', ['x_final_best']),
+            ('fitness parts of the best', [c for c in ('fitness_1_best', 'fitness_2_best') if c in rows[0]]),
+            ('δ of the best', [c for c in rows[0] if c.startswith('delta') and c.endswith('_best')])]
+  panels = [p for p in panels if p[1]]
+  fig, axes = plt.subplots(1, len(panels), figsize=(4.5 * len(panels), 3.4), squeeze=False)
+  for ax, (label, cols) in zip(axes[0], panels):
+    for col in cols:
+      a = series(col)
+      with np.errstate(all='ignore'):
+        mu, sd = np.nanmean(a, axis=1), np.nanstd(a, axis=1)
+      ax.plot(gens, mu, label=col)
+      if len(trials) > 1:
+        ax.fill_between(gens, mu - sd, mu + sd, alpha=0.25)
+    ax.set_xlabel('generation')
+    ax.set_title(label, fontsize=10)
+    ax.legend(fontsize=7)
+  fig.suptitle(f'{title}  (mean ± sd over {len(trials)} trial(s))', fontsize=10)
+  fig.tight_layout()
+  fig.savefig(png_path, dpi=110)
+  plt.close(fig)

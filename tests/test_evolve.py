@@ -1,0 +1,191 @@
+"""The evolution engine end to end on a tiny CPU scene: improvement, determinism, resume,
+vmap over trials, NaN ranking, stages, presets against the thesis tables, CLI errors."""
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import subprocess
+import sys
+
+import jax
+import jax.numpy as jp
+import numpy as np
+import pytest
+
+from mjxswarm import evolve, presets, strategies
+
+
+def tiny_config(**kw) -> evolve.EvolveConfig:
+  stage = dataclasses.replace(presets._exp0_stage('0-A'), generations=12, steps=40)  # pylint: disable=protected-access
+  base = dict(name='tiny', stages=(stage,), controller='mlp', controller_kwargs=(('hidden', (16,)),),
+              population=12, parents=4,
+              strategy_params=strategies.ESParams(sigma_init=0.1, sigma_max=0.3),
+              trials=2, chunk=4, seed=0)
+  base.update(kw)
+  return evolve.EvolveConfig(**base)
+
+
+@pytest.fixture(scope='module')
+def run_a(tmp_path_factory):
+  out = tmp_path_factory.mktemp('run_a')
+  return evolve.evolve(tiny_config(), out, progress=False), out
+
+
+def read_csv(path):
+  with open(path) as f:
+    return list(csv.DictReader(f))
+
+
+def test_short_evolution_improves_walking(run_a):
+  result, out = run_a
+  m = result.metrics[0]
+  x_mean = m['terms']['x_final']['mean']           # (generations, trials)
+  assert x_mean.shape == (12, 2)
+  for t in range(2):
+    assert x_mean[-3:, t].mean() > x_mean[:3, t].mean() + 0.03, x_mean[:, t]
+  total_mean = m['strategy']['mean']
+  assert (total_mean[-3:].mean(0) > total_mean[:3].mean(0)).all()
+  # the run directory holds what the CLI promises
+  for name in ('config.json', 'metrics.csv', 'checkpoint.msgpack', 'checkpoint.json',
+               'best_genomes.npy', 'fitness.png', 'summary.json'):
+    assert (out / name).exists(), name
+  rows = read_csv(out / 'metrics.csv')
+  assert len(rows) == 12 * 2
+  for col in ('best', 'mean', 'std', 'f1_mean', 'f1_std', 'f1_best', 'delta3_mean', 'x_final_best'):
+    assert col in rows[0]
+  assert np.load(out / 'best_genomes.npy').shape == (2, result.states[0].theta.shape[-1])
+
+
+def test_same_seed_same_run_and_resume_equals_uninterrupted(run_a, tmp_path):
+  result, out_a = run_a
+  again = evolve.evolve(tiny_config(), tmp_path / 'b', progress=False)
+  jax.tree.map(np.testing.assert_array_equal, result.metrics, again.metrics)
+  # stop after 4 generations (one chunk), resume, compare with the uninterrupted run
+  out_c = tmp_path / 'c'
+  part = evolve.evolve(tiny_config(), out_c, progress=False, stop_after=4)
+  assert json.loads((out_c / 'checkpoint.json').read_text()) == dict(stage=0, generation=4)
+  assert len(read_csv(out_c / 'metrics.csv')) == 4 * 2
+  rest = evolve.evolve(tiny_config(), out_c, progress=False, resume=True)
+  jax.tree.map(np.testing.assert_array_equal, jax.device_get(result.states[0]), jax.device_get(rest.states[0]))
+  assert read_csv(out_c / 'metrics.csv') == read_csv(out_a / 'metrics.csv')
+  del part
+  # a different seed gives a different run
+  other = evolve.evolve(tiny_config(seed=1), None, progress=False)
+  assert not np.array_equal(other.metrics[0]['strategy']['best'], result.metrics[0]['strategy']['best'])
+
+
+def test_resume_refuses_a_different_config(run_a):
+  _, out = run_a
+  with pytest.raises(ValueError, match='differs from this configuration'):
+    evolve.evolve(tiny_config(population=10), out, resume=True, progress=False)
+
+
+@pytest.fixture(scope='module')
+def one_generation():
+  config = tiny_config()
+  prog = evolve._program(config, 0)[0]  # pylint: disable=protected-access
+  params = evolve.default_params(config)
+  return config, prog, params, jax.jit(prog.generation)
+
+
+def test_vmap_over_trials_equals_a_loop(run_a, one_generation):
+  result, _ = run_a
+  config, prog, params, gen = one_generation
+  key = jax.random.key(config.seed)
+  states = jax.jit(prog.init)(key, params)
+  for t in range(config.trials):
+    state = jax.tree.map(lambda x: x[t], states)
+    for g in range(2):
+      state, metrics = gen(state, prog.generation_key(key, t, g), params)
+      np.testing.assert_allclose(np.asarray(metrics['strategy']['best']),
+                                 result.metrics[0]['strategy']['best'][g, t], rtol=1e-6)
+      np.testing.assert_allclose(np.asarray(metrics['terms']['x_final']['mean']),
+                                 result.metrics[0]['terms']['x_final']['mean'][g, t], atol=2e-4)
+
+
+def test_nan_individual_ranks_worst(one_generation):
+  config, prog, params, gen = one_generation
+  key = jax.random.key(0)
+  state = jax.tree.map(lambda x: x[0], jax.jit(prog.init)(key, params))
+  # individual 0 has a NaN weight: its actions, physics and fitness are NaN
+  state = state.replace(theta=state.theta.at[0, 5].set(jp.nan))
+  new, metrics = gen(state, prog.generation_key(key, 0, 0), params)
+  assert int(metrics['strategy']['nonfinite']) >= 1
+  assert np.isfinite(float(metrics['strategy']['best_so_far']))
+  assert np.isfinite(np.asarray(new.theta)).all()          # never chosen as a parent
+  assert np.isfinite(np.asarray(new.best_genome)).all()
+  assert float(metrics['terms']['physics_ok']['mean']) < 1.0  # the physics flag saw it
+
+
+@pytest.mark.slow
+def test_two_stages_continue_the_population(tmp_path):
+  s0 = dataclasses.replace(presets._exp0_stage('0-A'), generations=3, steps=25)  # pylint: disable=protected-access
+  s1 = dataclasses.replace(presets._exp0_stage('0-B'), name='second', generations=2, steps=25)  # pylint: disable=protected-access
+  config = tiny_config(stages=(s0, s1), chunk=3)
+  result = evolve.evolve(config, tmp_path, progress=False)
+  assert [int(x) for x in np.asarray(result.states[1].generation)] == [5, 5]  # counter carries on
+  m1 = result.metrics[1]['strategy']
+  # the second stage's best-so-far starts afresh (its fitness is not comparable)
+  np.testing.assert_array_equal(m1['best_so_far'][0], m1['best'][0])
+  rows = read_csv(tmp_path / 'metrics.csv')
+  assert sorted({(int(r['stage']), int(r['generation'])) for r in rows}) == \
+      [(0, 0), (0, 1), (0, 2), (1, 3), (1, 4)]
+
+
+# ----------------------------------------------------------------------------- presets, CLI
+def info(*args):
+  out = subprocess.run([sys.executable, '-m', 'mjxswarm.cli', 'info', *args, '--json'],
+                       capture_output=True, text=True, check=True).stdout
+  return json.loads(out)
+
+
+def test_ch4_presets_match_tables_4_1_and_b_1():
+  table_4_1 = dict(parents=20, population=64, sigma_init=0.005, sigma_min=0.0005, sigma_max=0.15,
+                   generations=1000, c=0.5, c_prime=2.5)
+  table_b_1 = {  # parameter: (Exp-0, Exp-1)
+      'steps': (5000, 5000), 'robots': (1, 10), 'c1': (1.0, 1.0), 'c2': (1e-3, 0.01),
+      'x_target': ([1000, 0, 0], [1000, 0, 0]), 'alpha': (0.5, 0.5), 'x_limit': (80.0, 80.0),
+      'k_forward': (1.0, 1.0), 'k_legs': (1.0, 1.0), 'c3': (200.0, 200.0), 'beta': (4.0, 4.0),
+      'posture': ({'c4': 10.0, 'c5': 1.5e-4, 'gamma': 2.0, 'a': 0.7, 'b': 0.9},) * 2,
+      'height': ({'c4': 300.0, 'c5': 2e-3, 'gamma': 2.0, 'a': 0.66, 'b': 0.94},) * 2,
+      'reversal': ({'c4': 4e11, 'c5': 8e-8, 'gamma': 6.0, 'a': 1.1, 'b': 0.9},) * 2,
+      'rho': (0.6, 0.6), 'follow_x': (None, 40.0), 'evaluations': (1, 1), 'k1': (3190.7, 3190.7),
+      'k2': (0.0, 4e-4),
+  }
+  for col, (name, setting) in enumerate((('ch4-exp0', '0-C'), ('ch4-exp1', '1-B'))):
+    d = info(name, '--setting', setting)
+    assert d['obs_size'] == 56 and d['genome_size'] == 9360
+    assert d['population'] == table_4_1['population'] and d['parents'] == table_4_1['parents']
+    sp = d['strategy_params']
+    for k in ('sigma_init', 'sigma_min', 'sigma_max', 'c', 'c_prime'):
+      assert sp[k] == pytest.approx(table_4_1[k]), k
+    stage = d['stages'][-1]
+    assert stage['generations'] == table_4_1['generations']
+    fp = stage['fitness_params']
+    flat = dict(fp, **fp['delta'], steps=stage['steps'], robots=stage['robots'],
+                evaluations=stage['evaluations'])
+    for k, v in table_b_1.items():
+      if v[col] is not None:
+        assert flat[k] == pytest.approx(v[col]), (name, k)
+    assert d['robots'] == table_b_1['robots'][col]
+  # 1-A runs Exp-0 setting 0-C first and continues from its population; 1-C has K_2 = 0
+  d = info('ch4-exp1', '--setting', '1-A')
+  assert [s['name'] for s in d['stages']] == ['exp0-0-C', 'exp1-1-A']
+  assert info('ch4-exp1', '--setting', '1-C')['stages'][-1]['fitness_params']['k2'] == 0.0
+  assert info('ch4-exp0', '--setting', '0-A')['stages'][0]['fitness_params']['use_gate'] == 0.0
+
+
+@pytest.mark.parametrize('args,needle', [
+    (['ch4-exp0', '--set', 'bogus=1'], 'bogus'),
+    (['ch4-exp0', '--setting', '0-X'], "allowed: ['0-A', '0-B', '0-C']"),
+    (['ch4-exp0', '--set', 'es.sigma_maxx=0.1'], 'sigma_max'),
+    (['ch4-exp0', '--set', 'population=10'], 'mu < lam'),
+    (['nope'], 'unknown preset'),
+])
+def test_evolve_cli_rejects_bad_input_before_compiling(args, needle, tmp_path):
+  r = subprocess.run([sys.executable, '-m', 'mjxswarm.cli', 'evolve', *args, '--out', str(tmp_path / 'x')],
+                     capture_output=True, text=True, timeout=120)
+  assert r.returncode == 2, r.stderr
+  assert needle in r.stderr
+  assert not (tmp_path / 'x').exists()
