@@ -166,6 +166,8 @@ def build_parser() -> argparse.ArgumentParser:
   evo.add_argument('--init-from', default=None, metavar='DIR',
                    help="start from an earlier run's final population (e.g. Exp-1 from Exp-0)")
   evo.add_argument('--impl', choices=['jax', 'warp'], default=None, help='physics backend')
+  evo.add_argument('--max-minutes', type=float, default=None,
+                   help='stop after the chunk that passes this wall time, leaving a checkpoint to --resume')
   evo.add_argument('--no-progress', action='store_true', help='no progress bar')
   evo.set_defaults(handler=_cmd_evolve, parser=evo)
 
@@ -397,10 +399,12 @@ def _cmd_evolve(args, parser) -> int:
     except (OSError, ValueError) as e:
       parser.error(f'argument --init-from: {e}')
   result = evolve.evolve(config, out, resume=args.resume, progress=not args.no_progress,
-                         init_state=init_state)
+                         init_state=init_state,
+                         time_limit_s=None if args.max_minutes is None else 60.0 * args.max_minutes)
   m = result.metrics[-1]
   best = float(np.nanmax(m['strategy']['best_so_far'][-1])) if m is not None else float('nan')
-  print(f'{config.name}: {config.generations} generations x {config.trials} trials in '
+  done = sum(len(x['strategy']['best']) for x in result.metrics if x is not None)
+  print(f'{config.name}: {done} of {config.generations} generations x {config.trials} trials in '
         f'{result.wall_s:.1f} s ({result.generation_s:.3f} s/generation); best fitness {best:.4g}; '
         f'run directory {out}')
   return 0

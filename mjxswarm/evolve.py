@@ -516,11 +516,12 @@ def _config_json(config: EvolveConfig) -> dict:
 
 def evolve(config: EvolveConfig, run_dir: Optional[os.PathLike] = None, params: Optional[Params] = None,
            resume: bool = False, progress: bool = True, init_state=None,
-           stop_after: Optional[int] = None) -> EvolveResult:
+           stop_after: Optional[int] = None, time_limit_s: Optional[float] = None) -> EvolveResult:
   """Runs every stage in chunks; writes the run directory if given (see module docstring).
 
   ``stop_after``: return after that many generations (counted in whole chunks) of this
-  call, leaving a checkpoint to ``resume`` from (a time-limited job).
+  call, leaving a checkpoint to ``resume`` from; ``time_limit_s``: the same once this call
+  has run that long (checked between chunks), for time-limited jobs.
 
   ``init_state``: a trial-stacked strategy state to start the first stage from (e.g. the
   final population of an earlier run, ``load_population``), instead of a fresh one.
@@ -573,6 +574,8 @@ def evolve(config: EvolveConfig, run_dir: Optional[os.PathLike] = None, params: 
       while g < prog.stage.generations:
         if stop_after is not None and done >= stop_after:
           break
+        if time_limit_s is not None and time.perf_counter() - t_start > time_limit_s:
+          break
         length = min(config.chunk, prog.stage.generations - g)
         if length not in compiled_cache:
           t0 = time.perf_counter()
@@ -608,6 +611,42 @@ def evolve(config: EvolveConfig, run_dir: Optional[os.PathLike] = None, params: 
                    generations=int(offsets[-1]), trials=config.trials)
     (run_dir / 'summary.json').write_text(json.dumps(summary, indent=2))
   return result
+
+
+def replay(config: EvolveConfig, genome, key, stage: int = -1, steps: Optional[int] = None):
+  """One evaluation of ``genome`` in a stage, recording (qpos (T+1, nq), leds (T+1, N, 2),
+  terms): for pictures and videos of an evolved behaviour."""
+  s = stage % len(config.stages)
+  stg = config.stages[s]
+  cfg = dataclasses.replace(config, trials=1, population=max(config.parents + 1, 2) if config.strategy == 'es' else 2)
+  prog = make_stage(cfg, s)
+  env, sense, ctrl = prog.env, prog.sensors, prog.controller
+  n = env.robots
+  steps = stg.steps if steps is None else steps
+  fit = FITNESS[stg.fitness]()
+
+  def run(genome, key):
+    cparams = ctrl.unflatten(genome)
+    state = env.reset(key)
+    obs, parts = sense.observe(state)
+    acc = fit.init(n, reference=step_info(env, state, parts))
+
+    def body(carry, t):
+      state, cc, acc, obs = carry
+      action, cc = ctrl.apply(cparams, cc, obs, t)
+      state = env.step(state, action)
+      obs, parts = sense.observe(state)
+      acc = fit.update(acc, step_info(env, state, parts), stg.fitness_params)
+      return (state, cc, acc, obs), (state.data.qpos, state.leds)
+
+    (state0, _, acc, _), (qpos, leds) = jax.lax.scan(body, (state, ctrl.init_carry(n), acc, obs),
+                                                     jp.arange(steps))
+    qpos = jp.concatenate([state.data.qpos[None], qpos])
+    leds = jp.concatenate([state.leds[None], leds])
+    return qpos, leds, fit.finalize(acc, stg.fitness_params), state0.flags
+
+  qpos, leds, terms, flags = jax.jit(run)(jp.asarray(genome), key)
+  return np.asarray(qpos), np.asarray(leds), {k: float(v) for k, v in terms.items()}, int(flags)
 
 
 def _save_best(run_dir: pathlib.Path, config: EvolveConfig, state):

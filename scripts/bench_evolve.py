@@ -1,0 +1,83 @@
+"""Full-pipeline benchmark (physics + sensors + controller + fitness): generations of a
+preset's evolution, timed after compilation.  One JSON line per configuration
+(``pipeline: "full"``) goes to stdout and to ``--out``.
+
+  python scripts/bench_evolve.py ch4-exp1 --setting 1-B --trials 5 --set steps=500 \
+      --generations 2 --out docs/benchmarks.jsonl
+
+B = trials × λ × M scenes of N robots; control-steps/s = B · N · T · generations / seconds.
+"""
+import argparse
+import datetime
+import json
+import os
+import sys
+import time
+
+import jax
+import jax.numpy as jp
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__)))
+from bench_physics import versions  # pylint: disable=wrong-import-position
+
+from mjxswarm import evolve, presets  # pylint: disable=wrong-import-position
+
+
+def main(argv=None):
+  p = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+  p.add_argument('preset', choices=sorted(presets.PRESETS))
+  p.add_argument('--setting', default=None)
+  p.add_argument('--trials', type=int, default=5)
+  p.add_argument('--generations', type=int, default=2, help='generations per timed run')
+  p.add_argument('--repeats', type=int, default=2)
+  p.add_argument('--set', action='append', default=[], metavar='KEY=VALUE')
+  p.add_argument('--out', default='docs/benchmarks.jsonl')
+  args = p.parse_args(argv)
+  try:
+    import warp
+    warp.config.log_level = warp.LOG_WARNING
+  except ImportError:
+    pass
+  config = presets.preset(args.preset, args.setting, **({'seeded': False} if args.preset == 'ch4-exp1' else {}))
+  config = evolve.apply_overrides(config, [f'trials={args.trials}'] + args.set)
+  stage = config.stages[-1]
+  prog = evolve.make_stage(config, len(config.stages) - 1)
+  params = evolve.default_params(config)
+  key = jax.random.key(0)
+  state = jax.jit(prog.init)(key, params)
+  run = jax.jit(prog.run, static_argnums=2)
+  t0 = time.perf_counter()
+  compiled = run.lower(state, jp.int32(0), args.generations, key, params).compile()
+  xla_s = time.perf_counter() - t0
+  out = compiled(state, jp.int32(0), key, params)
+  jax.block_until_ready(out)
+  first_s = time.perf_counter() - t0
+  times = []
+  for _ in range(args.repeats):
+    t0 = time.perf_counter()
+    jax.block_until_ready(compiled(state, jp.int32(0), key, params))
+    times.append(time.perf_counter() - t0)
+  sec = min(times)
+  n, b = stage.scene.robots, config.trials * config.population * stage.evaluations
+  steps = b * n * stage.steps * args.generations
+  row = dict(date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds'),
+             versions=versions(), pipeline='full', device=jax.devices()[0].device_kind,
+             backend=prog.env.impl, preset=args.preset, setting=args.setting, arena=stage.scene.arena.name,
+             N=n, B=b, trials=config.trials, population=config.population, T=stage.steps,
+             generations=args.generations, layout=stage.sensors.layout, controller=config.controller,
+             genome_size=prog.controller.genome_size, dt=stage.physics.timestep,
+             substeps=stage.physics.substeps, solver=stage.physics.solver,
+             iterations=stage.physics.iterations, ls_iterations=stage.physics.ls_iterations,
+             xla_compile_s=round(xla_s, 2), compile_s=round(first_s - sec, 2),
+             generation_s=sec / args.generations,
+             control_steps_per_s=steps / sec, robot_steps_per_s=steps * stage.physics.substeps / sec,
+             command='python ' + ' '.join(sys.argv))
+  line = json.dumps(row)
+  print(line, flush=True)
+  if args.out:
+    with open(args.out, 'a') as f:
+      f.write(line + '\n')
+
+
+if __name__ == '__main__':
+  main()
