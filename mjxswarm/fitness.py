@@ -113,6 +113,10 @@ class DeltaParams:
     b_roll, b_pitch: standard roll, pitch (rad), Eq A.2.
     b_irb: standard bottom IR value b_IRb, Eq A.3.
     v_eps: speed (m/s) below which a velocity has no direction for δ1 (ours).
+    chi_reference_steps: > 0 rescales the episode sums φ (δ2) and χ3-χ5 to this many steps,
+      ``sum · reference / T`` (ours).  Table B.1's c3 and c5 are tuned for T = 5000 sums; a
+      shortened evaluation (e.g. T = 500) with reference 5000 keeps the intended pressure,
+      where the raw sums would leave δ3-δ5 at their maxima.  0 (default): the printed sums.
     sign_eps: |θ̇| (rad/s) at or below which a joint has no direction for δ5 (ours).
   """
   k_forward: float = 1.0
@@ -127,6 +131,7 @@ class DeltaParams:
   b_irb: float = 0.5224
   v_eps: float = 1e-6
   sign_eps: float = 0.0
+  chi_reference_steps: float = 0.0
 
 
 @struct.dataclass
@@ -343,16 +348,22 @@ def delta_forward(g: GaitAcc, d: DeltaParams, config: FitnessConfig = FitnessCon
   return d.k_forward * jp.maximum(_robot_cos(g, config).mean(), 0.0)
 
 
+def _rescale(g: GaitAcc, d: DeltaParams):
+  """Factor turning episode sums into sums over ``chi_reference_steps`` steps (1 if off)."""
+  return jp.where(d.chi_reference_steps > 0, d.chi_reference_steps / jp.maximum(g.steps, 1), 1.0)
+
+
 def delta_legs(g: GaitAcc, d: DeltaParams):
   """δ2 = K_δ2 · mean_i |φ_i| / (|φ_i| + c3) · (φ_i·1 / (|φ_i| |1|))^β, Ch4 Eq 4.3.
 
   A robot whose joints never moved (φ_i = 0) scores 0 (the cosine is 0/0 there).
   """
-  norm = jp.linalg.norm(g.phi, axis=-1)
+  phi = g.phi * _rescale(g, d)
+  norm = jp.linalg.norm(phi, axis=-1)
   moved = norm > 0
   safe = jp.where(moved, norm, 1.0)
   size = jp.where(moved, norm / (safe + d.c3), 0.0)
-  cos = jp.where(moved, g.phi.sum(-1) / (safe * jp.sqrt(float(g.phi.shape[-1]))), 0.0)
+  cos = jp.where(moved, phi.sum(-1) / (safe * jp.sqrt(float(phi.shape[-1]))), 0.0)
   return d.k_legs * (size * cos ** d.beta).mean()
 
 
@@ -368,10 +379,11 @@ def chi_reversal(g: GaitAcc):
 
 def delta_terms(g: GaitAcc, d: DeltaParams, config: FitnessConfig = FitnessConfig()) -> dict:
   """δ1-δ5 (Eq 4.2-4.4, App. A.1) and the swarm means of χ3-χ5."""
+  k = _rescale(g, d)
+  chi3, chi4, chi5 = g.chi_posture * k, g.chi_height * k, chi_reversal(g) * k
   return dict(delta1=delta_forward(g, d, config), delta2=delta_legs(g, d),
-              delta3=_curve(g.chi_posture, d.posture), delta4=_curve(g.chi_height, d.height),
-              delta5=_curve(chi_reversal(g), d.reversal), chi3=g.chi_posture.mean(),
-              chi4=g.chi_height.mean(), chi5=chi_reversal(g).mean())
+              delta3=_curve(chi3, d.posture), delta4=_curve(chi4, d.height),
+              delta5=_curve(chi5, d.reversal), chi3=chi3.mean(), chi4=chi4.mean(), chi5=chi5.mean())
 
 
 def _mark_invalid(terms: dict, finite) -> dict:

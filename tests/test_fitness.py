@@ -498,3 +498,21 @@ def test_nan_makes_total_non_finite(field, index):
     assert got['valid'] == 0.0
   clean = scalars(run(FIT4, info(random_traj(13)), F.Ch4Params()))
   assert math.isfinite(clean['total']) and clean['valid'] == 1.0
+
+
+def test_chi_reference_steps_rescales_the_episode_sums():
+  """χ3-χ5 (and φ) rescaled to a reference episode length: a 12-step trajectory scored with
+  reference 120 equals the printed formula with ten times the sums."""
+  import dataclasses
+  d = blank()
+  d['pitch'][:, 1] = -0.1
+  d['ir_bottom'][:, 0] = 0.3
+  ref = dataclasses.replace(SENSITIVE, chi_reference_steps=10.0 * T)
+  got = scalars(run(FIT4, info(d), F.Ch4Params(delta=ref)))
+  c, h = SENSITIVE.posture, SENSITIVE.height
+  chi3 = 10 * np.array([0.0, 0.1 * T, 0.0])
+  chi4 = 10 * np.array([0.2224 * T, 0.0, 0.0])
+  want3 = np.mean(np.minimum(c.c4 / (1 + c.c5 * chi3 ** c.gamma), 1) * c.a + c.b)
+  want4 = np.mean(np.minimum(h.c4 / (1 + h.c5 * chi4 ** h.gamma), 1) * h.a + h.b)
+  np.testing.assert_allclose([got['delta3'], got['delta4']], [want3, want4], rtol=1e-5)
+  np.testing.assert_allclose(got['chi4'], chi4.mean(), rtol=1e-5)
