@@ -58,3 +58,17 @@ def test_installed_package_finds_its_assets_from_any_directory(tmp_path):
   path, nu = run.stdout.split()
   assert pathlib.Path(path).is_relative_to(target)  # the installed copy, not the checkout
   assert int(nu) == 12
+
+
+@pytest.mark.parametrize('layout, size', [('ch4', 56), ('ch5', 55), ('ch7', 68)])
+def test_info_layout_reports_obs_size_and_slices(layout, size):
+  out = _cli('info', '--layout', layout, '--json')
+  assert out.returncode == 0, out.stderr
+  d = json.loads(out.stdout)
+  assert d['obs_size'] == size
+  parts = d['parts']
+  assert parts['camera']['start'] == 0 and max(p['stop'] for p in parts.values()) == size
+  assert sum(p['size'] for p in parts.values()) == size
+  assert ('ground' in parts) == (layout == 'ch5') and ('compass' in parts) == (layout != 'ch5')
+  bad = _cli('info', '--layout', 'ch9')
+  assert bad.returncode == 2 and "allowed: ['ch3', 'ch4', 'ch5', 'ch6', 'ch7']" in bad.stderr
