@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any, Callable, Optional, Protocol
+from typing import Any, Callable, NamedTuple, Optional, Protocol
 
 import flax.linen as nn
 import jax
@@ -419,8 +419,31 @@ def make_policy(config: PPOConfig, action_size: int) -> Callable:
   return act
 
 
+class Trainer(NamedTuple):
+  """PPO as two pure pieces, for chunked runs with checkpoints between chunks.
+
+  ``init(key) -> TrainState``; ``run(state, length, params=None) -> (state, metrics)`` does
+  ``length`` updates (``length`` static).  The key lives in the state, so any split of the
+  updates into chunks gives the same run as one ``train``.
+  """
+  init: Callable
+  run: Callable
+  updates: int
+
+
 def make_train(config: PPOConfig, env: VecAgentEnv) -> Callable:
-  """Builds ``train(key, params=None) -> (TrainState, metrics)`` (pure; jit it once).
+  """``train(key, params=None) -> (TrainState, metrics)`` over all ``config.updates``
+  updates (pure; jit it once); see :func:`make_trainer` for the pieces."""
+  trainer = make_trainer(config, env)
+
+  def train(key: jax.Array, params: Optional[PPOParams] = None):
+    return trainer.run(trainer.init(key), trainer.updates, params)
+
+  return train
+
+
+def make_trainer(config: PPOConfig, env: VecAgentEnv) -> Trainer:
+  """Builds the :class:`Trainer` of ``config`` on ``env``.
 
   ``metrics`` has one row per update (leading axis ``config.updates``): ``episode_return``
   (mean over finished episodes of the mean-over-agents return; NaN where none finished),
@@ -558,11 +581,11 @@ def make_train(config: PPOConfig, env: VecAgentEnv) -> Callable:
                       selected=jax.random.randint(k_sel, (config.actors,), 0, agents),
                       update=jp.zeros((), jp.int32), key=k_run)
 
-  def train(key: jax.Array, params: Optional[PPOParams] = None):
+  def run(state: TrainState, length: int, params: Optional[PPOParams] = None):
     p = config.params if params is None else params
-    return jax.lax.scan(lambda s, x: update_step(s, x, p), init(key), None, length=updates)
+    return jax.lax.scan(lambda s, x: update_step(s, x, p), state, None, length=length)
 
-  return train
+  return Trainer(init=init, run=run, updates=updates)
 
 
 # ---------------------------------------------------------------------------- test task

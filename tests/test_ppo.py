@@ -278,3 +278,19 @@ def test_policy_actions_in_range(tiny):
   for key in (None, jax.random.key(0)):
     a = np.asarray(act(state.net, state.obs_stats, obs, key))
     assert a.shape == (50, 1) and (np.abs(a) <= 1).all()
+
+
+def test_chunked_updates_equal_one_training(tiny):
+  """Trainer.run in two chunks (with the state in between, as a checkpoint holds it) gives
+  the same parameters and metrics as one train() over all updates."""
+  env, train = tiny
+  whole_state, whole = train(jax.random.key(5))
+  trainer = ppo.make_trainer(TINY, env)
+  run = jax.jit(trainer.run, static_argnums=1)
+  state = jax.jit(trainer.init)(jax.random.key(5))
+  state, m1 = run(state, 1)
+  state, m2 = run(state, trainer.updates - 1)
+  jax.tree.map(lambda a, b: np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-6),
+               whole_state.net, state.net)
+  np.testing.assert_allclose(np.concatenate([m1['policy_loss'], m2['policy_loss']]),
+                             whole['policy_loss'], rtol=1e-5, atol=1e-7)
