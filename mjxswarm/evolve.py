@@ -328,6 +328,28 @@ class StageProgram(NamedTuple):
   run: Callable       # (state, g0, length, key, params) -> (state, metrics (length, trials))
 
 
+def episode(env, sense, ctrl, fit, steps: int, genome, key, fparams, record: bool = False):
+  """One evaluation of ``genome``: reset, then ``steps`` × (controller -> physics -> sensors
+  -> fitness update) in a ``lax.scan``.  Returns (final EnvState, fitness accumulator,
+  (qpos (steps, nq), leds (steps, N, 2)) if ``record`` else None)."""
+  n = env.robots
+  cparams = ctrl.unflatten(genome)
+  state = env.reset(key)
+  obs, parts = sense.observe(state)
+  acc = fit.init(n, reference=step_info(env, state, parts))
+
+  def body(carry, t):
+    state, ccarry, acc, obs = carry
+    action, ccarry = ctrl.apply(cparams, ccarry, obs, t)
+    state = env.step(state, action)
+    obs, parts = sense.observe(state)
+    acc = fit.update(acc, step_info(env, state, parts), fparams)
+    return (state, ccarry, acc, obs), ((state.data.qpos, state.leds) if record else None)
+
+  (state, _, acc, _), trace = jax.lax.scan(body, (state, ctrl.init_carry(n), acc, obs), jp.arange(steps))
+  return state, acc, trace
+
+
 def trial_keys(key: jax.Array, trials: int) -> jax.Array:
   return jax.vmap(lambda i: jax.random.fold_in(key, i))(jp.arange(trials))
 
@@ -343,25 +365,10 @@ def make_stage(config: EvolveConfig, index: int) -> StageProgram:
   fit = FITNESS[stage.fitness]()
   scfg = config.strategy_config
   strategy = strategies.make_es(scfg) if config.strategy == 'es' else strategies.make_ga(scfg)
-  n = sc.robots
 
   def rollout(genome, key, fparams) -> dict:
     """One evaluation: reset, T control steps, fitness terms (scalars)."""
-    cparams = ctrl.unflatten(genome)
-    state = env.reset(key)
-    obs, parts = sense.observe(state)
-    acc = fit.init(n, reference=step_info(env, state, parts))
-
-    def body(carry, t):
-      state, ccarry, acc, obs = carry
-      action, ccarry = ctrl.apply(cparams, ccarry, obs, t)
-      state = env.step(state, action)
-      obs, parts = sense.observe(state)
-      acc = fit.update(acc, step_info(env, state, parts), fparams)
-      return (state, ccarry, acc, obs), None
-
-    (state, _, acc, _), _ = jax.lax.scan(body, (state, ctrl.init_carry(n), acc, obs),
-                                         jp.arange(stage.steps))
+    state, acc, _ = episode(env, sense, ctrl, fit, stage.steps, genome, key, fparams)
     terms = fit.finalize(acc, fparams)
     terms = {k: jp.asarray(v, jp.float32) for k, v in terms.items()}
     terms['x_final'] = state.data.xpos[sc.index.torso_body][:, 0].mean()
@@ -621,29 +628,16 @@ def replay(config: EvolveConfig, genome, key, stage: int = -1, steps: Optional[i
   cfg = dataclasses.replace(config, trials=1, population=max(config.parents + 1, 2) if config.strategy == 'es' else 2)
   prog = make_stage(cfg, s)
   env, sense, ctrl = prog.env, prog.sensors, prog.controller
-  n = env.robots
   steps = stg.steps if steps is None else steps
   fit = FITNESS[stg.fitness]()
 
   def run(genome, key):
-    cparams = ctrl.unflatten(genome)
-    state = env.reset(key)
-    obs, parts = sense.observe(state)
-    acc = fit.init(n, reference=step_info(env, state, parts))
-
-    def body(carry, t):
-      state, cc, acc, obs = carry
-      action, cc = ctrl.apply(cparams, cc, obs, t)
-      state = env.step(state, action)
-      obs, parts = sense.observe(state)
-      acc = fit.update(acc, step_info(env, state, parts), stg.fitness_params)
-      return (state, cc, acc, obs), (state.data.qpos, state.leds)
-
-    (state0, _, acc, _), (qpos, leds) = jax.lax.scan(body, (state, ctrl.init_carry(n), acc, obs),
-                                                     jp.arange(steps))
-    qpos = jp.concatenate([state.data.qpos[None], qpos])
-    leds = jp.concatenate([state.leds[None], leds])
-    return qpos, leds, fit.finalize(acc, stg.fitness_params), state0.flags
+    start = env.reset(key)
+    state, acc, (qpos, leds) = episode(env, sense, ctrl, fit, steps, genome, key,
+                                       stg.fitness_params, record=True)
+    qpos = jp.concatenate([start.data.qpos[None], qpos])
+    leds = jp.concatenate([start.leds[None], leds])
+    return qpos, leds, fit.finalize(acc, stg.fitness_params), state.flags
 
   qpos, leds, terms, flags = jax.jit(run)(jp.asarray(genome), key)
   return np.asarray(qpos), np.asarray(leds), {k: float(v) for k, v in terms.items()}, int(flags)

@@ -1,0 +1,114 @@
+"""The Ch7 swarm as a PPO environment (thesis Ch7 §7.2-§7.3, Algorithm 3; SPEC §5, §6).
+
+:class:`SwarmEnv` wraps one scene (``Env`` + ``Sensors``) and the per-step Ch7 reward
+(:mod:`mjxswarm.rewards`) in the protocol of :mod:`mjxswarm.ppo`: ``reset(key) -> (state,
+obs (robots, 68))`` and ``step(state, action, key) -> (state, obs, reward (robots,), done,
+info)``.  Every robot is an agent with its own observation; the policy is shared
+(centralised training, decentralised execution).  An episode is ``episode_steps`` control
+steps (Ch7 §7.2.1: 5000 = 166 s) and ends on that time limit (``info['truncated']``, so
+PPO bootstraps).  The episode counter of the actor is part of the state, so reward setting
+C switches at E_r_change inside the jitted training.
+
+Physics that flags a scene (NaN, budget overflow: ``physics.ok``) ends its episode at once;
+the step's reward is 0 and ``info['flagged']`` counts it, so it is reported in the training
+metrics rather than averaged into the returns.
+"""
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import jax
+import jax.numpy as jp
+from flax import struct
+
+from mjxswarm import arenas, physics, rewards, scene as scene_lib, sensors
+from mjxswarm.evolve import step_info
+
+
+@dataclasses.dataclass(frozen=True)
+class SwarmTask:
+  """A swarm RL task.
+
+  Attributes:
+    scene: arena and robots (Ch7: 10 robots in a line along x, random headings).
+    sensors: observation layout (Ch7: ``'ch7'``, 68 inputs).
+    physics: physics options (``batch`` is set to the number of actors by ``make_env``).
+    episode_steps: control steps per episode (5000).
+    setting: reward setting (``rewards.SETTINGS``).
+    reward_params: ``rewards.RewardParams`` (None: ``rewards.reward_params(setting)``).
+  """
+  scene: scene_lib.SceneConfig
+  sensors: sensors.SensorConfig = sensors.SensorConfig('ch7')
+  physics: physics.PhysicsConfig = physics.PhysicsConfig()
+  episode_steps: int = 5000
+  setting: str = 'D'
+  reward_params: Any = None
+
+  def __post_init__(self):
+    if self.setting not in rewards.SETTINGS:
+      raise ValueError(f'SwarmTask.setting={self.setting!r}; allowed: {list(rewards.SETTINGS)}')
+    if isinstance(self.episode_steps, bool) or not isinstance(self.episode_steps, int) or self.episode_steps < 1:
+      raise ValueError(f'SwarmTask.episode_steps={self.episode_steps!r}; must be an int >= 1')
+    if self.reward_params is None:
+      object.__setattr__(self, 'reward_params', rewards.reward_params(self.setting))
+
+
+@struct.dataclass
+class SwarmState:
+  env: physics.EnvState
+  reward: Any          # the reward kernel's windowed state
+  t: jax.Array         # () int32 control steps in this episode
+  episode: jax.Array   # () int32 episodes this actor has finished
+
+
+class SwarmEnv:
+  """The protocol :func:`mjxswarm.ppo.make_train` needs; pure methods."""
+
+  action_size = 14
+
+  def __init__(self, task: SwarmTask, actors: int = 1):
+    self.task = task
+    self.scene = scene_lib.build_scene(task.scene)
+    self.env = physics.Env(self.scene, dataclasses.replace(task.physics, batch=actors))
+    self.sensors = sensors.Sensors(self.scene, task.sensors)
+    self.robots = self.scene.robots
+
+  def _observe(self, env_state):
+    obs, parts = self.sensors.observe(env_state)
+    return obs, step_info(self.env, env_state, parts)
+
+  def reset(self, key):
+    env_state = self.env.reset(key)
+    obs, info = self._observe(env_state)
+    rstate = rewards.init(self.robots, info)
+    return SwarmState(env=env_state, reward=rstate, t=jp.zeros((), jp.int32),
+                      episode=jp.zeros((), jp.int32)), obs
+
+  def step(self, state: SwarmState, action, key):
+    """One control step; an ended episode restarts here (use ``PPOConfig(auto_reset=False)``),
+    keeping the actor's episode counter, with the last obs in ``info['final_obs']``."""
+    env_state = self.env.step(state.env, action)
+    obs, info = self._observe(env_state)
+    rstate, reward, terms = rewards.step(state.reward, info, self.task.reward_params, state.episode)
+    ok = physics.ok(env_state)
+    reward = jp.where(ok, reward, 0.0)
+    t = state.t + 1
+    done = (t >= self.task.episode_steps) | ~ok
+    episode = state.episode + done.astype(jp.int32)
+    fresh, fresh_obs = self.reset(key)
+    new = SwarmState(env=env_state, reward=rstate, t=t, episode=episode)
+    new = jax.tree.map(lambda a, b: jp.where(done, a, b), fresh.replace(episode=episode), new)
+    out = dict(truncated=done & ok, final_obs=obs, flagged=(~ok).astype(jp.float32),
+               **{k: jp.where(ok, jp.mean(v), 0.0) for k, v in terms.items() if k in ('r1', 'r2')})
+    return new, jp.where(done, fresh_obs, obs), reward, done, out
+
+
+def ch7_scene(robots: int = 10, terrain: bool = False) -> scene_lib.SceneConfig:
+  """Ch7 Fig 7.1: robots aligned along x with random headings, in the corridor; ``terrain``
+  gives the Ch7 §7.5 rough region (Δh 0.3, ω 1)."""
+  placement = scene_lib.Placement(layout='line', spacing=1.0, heading_spread=3.141592653589793)
+  if terrain:
+    return scene_lib.SceneConfig(arena=arenas.Rough(terrain=arenas.ROUGH_REGIONS['ch7']), robots=robots,
+                                 placement=placement)
+  return scene_lib.SceneConfig(arena=arenas.Corridor(), robots=robots, placement=placement)

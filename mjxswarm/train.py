@@ -1,0 +1,250 @@
+"""PPO training of a shared swarm policy (thesis Ch7; CLI ``mjxswarm train``).
+
+``TrainConfig`` = a :class:`~mjxswarm.rl.SwarmTask` + a :class:`~mjxswarm.ppo.PPOConfig` +
+the number of seeds.  :func:`train` runs all seeds as one vmapped program, the updates in
+jitted chunks (``Trainer.run``), with metrics.csv (per update and seed), atomic checkpoints,
+exact ``resume`` and a progress bar.  Setting D″ (``'D2'``) trains on the flat corridor and
+moves to the rough region after ``switch_episode`` episodes (Ch7 §7.5: 70): the second task
+starts fresh episodes and keeps the policy, the optimiser and the observation statistics.
+"""
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import math
+import os
+import pathlib
+import time
+from typing import Optional
+
+import jax
+import jax.numpy as jp
+import numpy as np
+from flax import serialization
+
+from mjxswarm import ppo, rl
+
+SETTINGS = ('A', 'B', 'C', 'D', 'D1', 'D2')
+
+
+@dataclasses.dataclass(frozen=True)
+class TrainConfig:
+  """Attributes:
+    name: preset name.
+    task: the swarm task (scene, sensors, episode length, reward setting).
+    ppo: PPO settings (Table B.2; ``auto_reset`` must be False: the swarm env restarts its
+      own episodes so that the episode counter of setting C survives).
+    seeds: independent trainings (vmapped; Ch7: 10 learning trials per setting).
+    chunk: updates per jitted chunk (metrics and checkpoints between chunks).
+    seed: root seed.
+    rough_task: for D″, the task used after ``switch_episode`` episodes.
+  """
+  name: str
+  task: rl.SwarmTask
+  ppo: ppo.PPOConfig
+  seeds: int = 1
+  chunk: int = 10
+  seed: int = 0
+  rough_task: Optional[rl.SwarmTask] = None
+  switch_episode: int = 70
+
+  def __post_init__(self):
+    for name in ('seeds', 'chunk'):
+      v = getattr(self, name)
+      if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+        raise ValueError(f'TrainConfig.{name}={v!r}; must be an int >= 1')
+    if self.ppo.auto_reset:
+      raise ValueError('TrainConfig.ppo.auto_reset=True; the swarm env restarts its own episodes: use False')
+
+  @property
+  def switch_update(self) -> Optional[int]:
+    """First update on the rough task (D″), from the episode length and horizon."""
+    if self.rough_task is None:
+      return None
+    return int(math.ceil(self.switch_episode * self.task.episode_steps / self.ppo.horizon))
+
+  def facts(self) -> dict:
+    t = self.task
+    return dict(name=self.name, setting=t.setting, obs_size=t.sensors.obs_size, robots=t.scene.robots,
+                arena=t.scene.arena.name, actors=self.ppo.actors, horizon=self.ppo.horizon,
+                episode_steps=t.episode_steps, total_steps=self.ppo.total_steps,
+                updates=self.ppo.updates, seeds=self.seeds,
+                ppo=dataclasses.asdict(self.ppo),
+                reward_params=_plain(t.reward_params),
+                rough_after_episode=self.switch_episode if self.rough_task is not None else None)
+
+
+def _plain(tree):
+  if dataclasses.is_dataclass(tree):
+    return {f.name: _plain(getattr(tree, f.name)) for f in dataclasses.fields(tree)}
+  if isinstance(tree, (tuple, list)):
+    return [_plain(v) for v in tree]
+  if isinstance(tree, (np.ndarray, jax.Array)):
+    return np.asarray(tree).tolist()
+  return tree
+
+
+def ch7_line(setting: str = 'D') -> TrainConfig:
+  """Ch7 line forming: 10 robots aligned along x with random headings, corridor (rough
+  region for D′), 5000-step episodes, reward setting A/B/C/D/D1 (D′)/D2 (D″), Table B.2
+  PPO, 10 learning trials."""
+  if setting not in SETTINGS:
+    raise ValueError(f'ch7-line --setting={setting!r}; allowed: {list(SETTINGS)}')
+  task = rl.SwarmTask(scene=rl.ch7_scene(10, terrain=setting == 'D1'), setting=setting)
+  rough = rl.SwarmTask(scene=rl.ch7_scene(10, terrain=True), setting=setting) if setting == 'D2' else None
+  return TrainConfig(name='ch7-line', task=task, ppo=ppo.PPOConfig(auto_reset=False), seeds=10,
+                     rough_task=rough)
+
+
+# ----------------------------------------------------------------------------- driver
+def _key_free(state):
+  """TrainState with its typed key as raw key data (for serialisation)."""
+  return state.replace(key=jax.random.key_data(state.key))
+
+
+def _with_key(state):
+  return state.replace(key=jax.random.wrap_key_data(state.key))
+
+
+_PROGRAMS = {}
+"""(config without seed/chunk/name, task) -> (env, trainer, {length: jitted run}): programs are
+pure functions of their config, so train() calls in one process (resume) reuse them."""
+
+
+def _save_leaves(path: pathlib.Path, tree) -> None:
+  """Atomic msgpack of a pytree's leaves (the env state holds mjx.Data, which flax's
+  state-dict serialisation does not know; the structure comes from the config on load)."""
+  leaves = {str(i): np.asarray(x) for i, x in enumerate(jax.tree.leaves(jax.device_get(tree)))}
+  tmp = path.with_suffix('.tmp')
+  tmp.write_bytes(serialization.msgpack_serialize(leaves))
+  os.replace(tmp, path)
+
+
+def _load_leaves(path: pathlib.Path, template):
+  saved = serialization.msgpack_restore(path.read_bytes())
+  flat, treedef = jax.tree.flatten(template)
+  if len(saved) != len(flat):
+    raise ValueError(f'{path}: {len(saved)} arrays, the configuration needs {len(flat)}')
+  leaves = []
+  for i, t in enumerate(flat):
+    x = np.asarray(saved[str(i)])
+    if x.shape != tuple(t.shape):
+      raise ValueError(f'{path}: array {i} has shape {x.shape}, expected {tuple(t.shape)}')
+    leaves.append(jp.asarray(x, t.dtype))
+  return jax.tree.unflatten(treedef, leaves)
+
+
+def _programs(config: TrainConfig, task: rl.SwarmTask):
+  key = (dataclasses.replace(config, seed=0, chunk=1, name=''), task)
+  if key not in _PROGRAMS:
+    env = rl.SwarmEnv(task, actors=config.ppo.actors * config.seeds)
+    _PROGRAMS[key] = (env, ppo.make_trainer(config.ppo, env), {})
+  return _PROGRAMS[key]
+
+
+def _rows(metrics, u0: int) -> list:
+  m = jax.tree.map(np.asarray, metrics)
+  flat = {k: v for k, v in m.items() if k != 'info'}
+  flat.update({f'info_{k}': v for k, v in m['info'].items()})
+  seeds, length = next(iter(flat.values())).shape[:2]
+  return [dict(update=u0 + i, seed=s, **{k: float(v[s, i]) for k, v in flat.items()})
+          for i in range(length) for s in range(seeds)]
+
+
+def _append_csv(path: pathlib.Path, rows: list, keep_before: Optional[int] = None):
+  old = []
+  if path.exists():
+    with open(path) as f:
+      old = list(csv.DictReader(f))
+    if keep_before is not None:
+      old = [r for r in old if int(r['update']) < keep_before]
+  rows = old + rows
+  if not rows:
+    return
+  tmp = path.with_suffix('.tmp')
+  with open(tmp, 'w', newline='') as f:
+    w = csv.DictWriter(f, fieldnames=list(dict.fromkeys(k for r in rows for k in r)))
+    w.writeheader()
+    w.writerows(rows)
+  os.replace(tmp, path)
+
+
+def train(config: TrainConfig, run_dir: Optional[os.PathLike] = None, resume: bool = False,
+          progress: bool = True, stop_after: Optional[int] = None):
+  """All seeds, all updates; returns (final TrainState (seeds-stacked), metrics dict of
+  (seeds, updates) arrays of this call)."""
+  run_dir = None if run_dir is None else pathlib.Path(run_dir)
+  total = config.ppo.updates
+  keys = jax.random.split(jax.random.key(config.seed), config.seeds)
+  _, trainer, runs = _programs(config, config.task)
+  rough = None
+  state, u = None, 0
+  if run_dir is not None:
+    run_dir.mkdir(parents=True, exist_ok=True)
+    facts = json.loads(json.dumps(config.facts(), default=str))
+    if resume:
+      saved = json.loads((run_dir / 'config.json').read_text())
+      if saved != facts:
+        raise ValueError(f'resume: {run_dir / "config.json"} differs from this configuration')
+      u = json.loads((run_dir / 'checkpoint.json').read_text())['update']
+      on_rough = config.switch_update is not None and u >= config.switch_update
+      if on_rough:
+        rough = _programs(config, config.rough_task)
+      tr = rough[1] if on_rough else trainer
+      tmpl = jax.eval_shape(lambda k: _key_free(jax.vmap(tr.init)(k)), keys)
+      state = _with_key(_load_leaves(run_dir / 'checkpoint.msgpack', tmpl))
+      _append_csv(run_dir / 'metrics.csv', [], keep_before=u)
+    else:
+      (run_dir / 'config.json').write_text(json.dumps(facts, indent=2))
+  if state is None:
+    state = jax.jit(jax.vmap(trainer.init))(keys)
+  bar = None
+  if progress:
+    from tqdm.auto import tqdm
+    bar = tqdm(total=total, initial=u, desc=f'{config.name} {config.task.setting}', unit='update')
+  all_metrics, done = [], 0
+  t0 = time.perf_counter()
+  try:
+    while u < total:
+      if stop_after is not None and done >= stop_after:
+        break
+      switch = config.switch_update
+      if switch is not None and u == switch and rough is None:
+        rough = _programs(config, config.rough_task)
+        fresh = jax.jit(jax.vmap(rough[1].init))(keys)
+        state = fresh.replace(net=state.net, opt_state=state.opt_state, obs_stats=state.obs_stats,
+                              update=state.update, key=state.key)
+      tr, cache = (rough[1], rough[2]) if rough is not None else (trainer, runs)
+      end = total if switch is None or u >= switch else switch
+      length = min(config.chunk, end - u)
+      if length not in cache:
+        cache[length] = jax.jit(jax.vmap(lambda s, n=length, r=tr: r.run(s, n)))
+      state, metrics = cache[length](state)
+      jax.block_until_ready(state)
+      metrics = jax.tree.map(np.asarray, metrics)
+      all_metrics.append(metrics)
+      if run_dir is not None:
+        _append_csv(run_dir / 'metrics.csv', _rows(metrics, u))
+        _save_leaves(run_dir / 'checkpoint.msgpack', _key_free(state))
+        meta = run_dir / 'checkpoint.json.tmp'
+        meta.write_text(json.dumps(dict(update=u + length)))
+        os.replace(meta, run_dir / 'checkpoint.json')
+      u += length
+      done += length
+      if bar is not None:
+        r = metrics['episode_return']
+        bar.update(length)
+        bar.set_postfix_str(f'reward {np.nanmean(metrics["reward"]):.4g}  '
+                            f'return {np.nanmean(r) if np.isfinite(r).any() else float("nan"):.4g}')
+  finally:
+    if bar is not None:
+      bar.close()
+  wall = time.perf_counter() - t0
+  merged = jax.tree.map(lambda *x: np.concatenate(x, axis=1), *all_metrics) if all_metrics else {}
+  if run_dir is not None:
+    steps = done * config.ppo.horizon * config.ppo.actors * config.seeds
+    (run_dir / 'summary.json').write_text(json.dumps(dict(
+        updates_done=u, wall_s=wall, env_steps_this_call=steps,
+        env_steps_per_s=steps / wall if wall > 0 else None), indent=2))
+  return state, merged

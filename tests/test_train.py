@@ -1,0 +1,76 @@
+"""The Ch7 swarm task under PPO on a tiny CPU scene: env protocol, episodes, training runs,
+resume equals uninterrupted, same seed same run, the ch7-line preset."""
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import jax
+import jax.numpy as jp
+import numpy as np
+import pytest
+
+from mjxswarm import ppo, rl, train
+
+
+def tiny_task(**kw):
+  base = dict(scene=rl.ch7_scene(2), episode_steps=6, setting='D')
+  base.update(kw)
+  return rl.SwarmTask(**base)
+
+
+def test_swarm_env_protocol_and_episodes():
+  env = rl.SwarmEnv(tiny_task(), actors=1)
+  state, obs = jax.jit(env.reset)(jax.random.key(0))
+  assert obs.shape == (2, 68)
+  step = jax.jit(env.step)
+  act = jp.zeros((2, 14))
+  for t in range(1, 8):
+    state, obs, reward, done, info = step(state, act, jax.random.key(t))
+    assert reward.shape == (2,) and np.isfinite(np.asarray(reward)).all()
+    assert bool(done) == (t == 6), t
+    if t == 6:
+      assert bool(info['truncated']) and int(state.episode) == 1 and int(state.t) == 0
+      assert info['final_obs'].shape == (2, 68)
+  assert int(state.t) == 1 and int(state.episode) == 1   # the new episode is under way
+  assert float(info['flagged']) == 0.0
+
+
+TINY = ppo.PPOConfig(horizon=4, actors=2, total_steps=24, epochs=1, minibatch_size=8,
+                     auto_reset=False)
+
+
+def tiny_config(**kw):
+  base = dict(name='tiny', task=tiny_task(), ppo=TINY, seeds=2, chunk=1, seed=1)
+  base.update(kw)
+  return train.TrainConfig(**base)
+
+
+def test_train_resume_equals_uninterrupted(tmp_path):
+  full_state, full = train.train(tiny_config(), tmp_path / 'a', progress=False)
+  assert full['policy_loss'].shape == (2, TINY.updates)
+  assert np.isfinite(full['policy_loss']).all() and np.isfinite(full['reward']).all()
+  again_state, again = train.train(tiny_config(), None, progress=False)
+  jax.tree.map(np.testing.assert_array_equal, full['policy_loss'], again['policy_loss'])
+  train.train(tiny_config(), tmp_path / 'b', progress=False, stop_after=1)
+  assert json.loads((tmp_path / 'b' / 'checkpoint.json').read_text()) == dict(update=1)
+  rest_state, _ = train.train(tiny_config(), tmp_path / 'b', progress=False, resume=True)
+  jax.tree.map(np.testing.assert_array_equal, full_state.net, rest_state.net)
+  a = (tmp_path / 'a' / 'metrics.csv').read_text()
+  assert a == (tmp_path / 'b' / 'metrics.csv').read_text()
+  assert a.count('\n') == 1 + 2 * TINY.updates
+
+
+def test_ch7_line_preset():
+  c = train.ch7_line('D')
+  f = c.facts()
+  assert (f['obs_size'], f['robots'], f['actors'], f['horizon'], f['episode_steps']) == (68, 10, 16, 128, 5000)
+  assert f['total_steps'] == 16_000_000 and f['seeds'] == 10
+  assert c.ppo.lr == 3e-4 and c.ppo.epochs == 10 and c.ppo.gamma == 0.995 and c.ppo.clip_eps == 0.05
+  assert c.task.scene.placement.layout == 'line'
+  d2 = train.ch7_line('D2')
+  assert d2.rough_task is not None and d2.task.scene.arena.name == 'corridor'
+  assert d2.rough_task.scene.arena.name == 'rough' and d2.switch_update == int(np.ceil(70 * 5000 / 128))
+  assert train.ch7_line('D1').task.scene.arena.name == 'rough'
+  with pytest.raises(ValueError, match="allowed: \\['A', 'B', 'C', 'D', 'D1', 'D2'\\]"):
+    train.ch7_line('E')
