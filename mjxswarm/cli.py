@@ -52,6 +52,15 @@ for _name, _help in (('ch4-exp0', 'Ch4 Exp-0: one robot evolves a gait on the fl
   register_preset(_name, _thesis_preset(_name), _help)
 
 
+def _ch7_preset(setting: Optional[str] = None):
+  from mjxswarm import train  # pylint: disable=import-outside-toplevel
+  return train.ch7_line(setting or 'D')
+
+
+register_preset('ch7-line', _ch7_preset, 'Ch7: PPO, ten robots walk along x and form a line '
+                '(reward settings A/B/C/D/D1/D2)')
+
+
 def _make_preset(name: str, setting: Optional[str]):
   return PRESETS[name](setting) if setting is not None else PRESETS[name]()
 
@@ -107,7 +116,7 @@ def build_parser() -> argparse.ArgumentParser:
   parser = argparse.ArgumentParser(
       prog='mjxswarm', description='Swarms of hexapod robots on MuJoCo MJX.')
   parser.add_argument('--version', action='version', version=f'mjxswarm {_version("mjxswarm")}')
-  sub = parser.add_subparsers(dest='command', metavar='{info,render,evolve,demo}')
+  sub = parser.add_subparsers(dest='command', metavar='{info,render,evolve,train,demo}')
   sub.required = True
   names = f'an arena ({", ".join(sorted(arenas.ARENAS))}) or a preset'
 
@@ -170,6 +179,21 @@ def build_parser() -> argparse.ArgumentParser:
                    help='stop after the chunk that passes this wall time, leaving a checkpoint to --resume')
   evo.add_argument('--no-progress', action='store_true', help='no progress bar')
   evo.set_defaults(handler=_cmd_evolve, parser=evo)
+
+  trn = sub.add_parser('train', help='train a shared swarm policy with PPO (Ch7)',
+                       description='PPO for the swarm: all seeds in one vmapped program, updates '
+                       'in jitted chunks, a run directory with config.json, metrics.csv and '
+                       'checkpoints.')
+  trn.add_argument('preset', help='a PPO preset (ch7-line)')
+  trn.add_argument('--setting', default='D', help='reward setting A, B, C, D, D1 (D′), D2 (D″)')
+  trn.add_argument('--seeds', type=_int_in(1), default=None, help='learning trials (vmapped)')
+  trn.add_argument('--set', action='append', default=[], metavar='KEY=VALUE',
+                   help='override, e.g. ppo.total_steps=200000, episode_steps=500, reward.k2=0.5')
+  trn.add_argument('--out', default=None, metavar='DIR')
+  trn.add_argument('--resume', action='store_true')
+  trn.add_argument('--impl', choices=['jax', 'warp'], default=None)
+  trn.add_argument('--no-progress', action='store_true')
+  trn.set_defaults(handler=_cmd_train, parser=trn)
 
   demo = sub.add_parser('demo', help='run the demo (arguments go to mjxswarm.demo)',
                         add_help=False)
@@ -407,6 +431,35 @@ def _cmd_evolve(args, parser) -> int:
   print(f'{config.name}: {done} of {config.generations} generations x {config.trials} trials in '
         f'{result.wall_s:.1f} s ({result.generation_s:.3f} s/generation); best fitness {best:.4g}; '
         f'run directory {out}')
+  return 0
+
+
+def _cmd_train(args, parser) -> int:
+  import pathlib
+  from mjxswarm import train  # pylint: disable=import-outside-toplevel
+  if args.preset != 'ch7-line':
+    parser.error(f"argument preset: {args.preset!r}; allowed: ['ch7-line']")
+  try:
+    config = train.ch7_line(args.setting)
+    if args.seeds is not None:
+      config = dataclasses.replace(config, seeds=args.seeds)
+    config = train.apply_overrides(config, args.set)
+    if args.impl is not None:
+      tasks = [dataclasses.replace(t, physics=dataclasses.replace(t.physics, impl=args.impl))
+               for t in (config.task, config.rough_task) if t is not None]
+      config = dataclasses.replace(config, task=tasks[0], rough_task=tasks[1] if len(tasks) > 1 else None)
+  except ValueError as e:
+    parser.error(str(e))
+  out = pathlib.Path(args.out or f'runs/{args.preset}-{args.setting}')
+  if args.resume and not (out / 'checkpoint.json').exists():
+    parser.error(f'argument --resume: no checkpoint in {out}')
+  if not args.resume and (out / 'checkpoint.json').exists():
+    parser.error(f'argument --out: {out} already holds a run; pass --resume or another --out')
+  state, metrics = train.train(config, out, resume=args.resume, progress=not args.no_progress)
+  del state
+  r = metrics.get('reward')
+  print(f'{config.name} {config.task.setting}: {config.ppo.updates} updates x {config.seeds} seeds; '
+        f'last mean reward {float(np.nanmean(r[:, -1])) if r is not None else float("nan"):.4g}; run directory {out}')
   return 0
 
 

@@ -56,6 +56,19 @@ class TrainConfig:
         raise ValueError(f'TrainConfig.{name}={v!r}; must be an int >= 1')
     if self.ppo.auto_reset:
       raise ValueError('TrainConfig.ppo.auto_reset=True; the swarm env restarts its own episodes: use False')
+    p = self.ppo
+    samples = p.horizon * p.actors * (self.task.scene.robots if p.agent_sampling == 'all' else 1)
+    if samples % p.minibatch_size:
+      raise ValueError(f'TrainConfig.ppo.minibatch_size={p.minibatch_size} must divide the {samples} '
+                       f'samples of one update (horizon × actors{" × robots" if p.agent_sampling == "all" else ""})')
+
+  @property
+  def scene(self):  # for `mjxswarm info <preset>`
+    return self.task.scene
+
+  @property
+  def physics(self):
+    return self.task.physics
 
   @property
   def switch_update(self) -> Optional[int]:
@@ -83,6 +96,41 @@ def _plain(tree):
   if isinstance(tree, (np.ndarray, jax.Array)):
     return np.asarray(tree).tolist()
   return tree
+
+
+def apply_overrides(config: TrainConfig, items) -> TrainConfig:
+  """``key=value`` overrides (CLI ``--set``): ``seeds``, ``chunk``, ``seed``; ``ppo.<field>``
+  (``ppo.total_steps=200000``); ``task.episode_steps``, ``robots``; ``reward.<field>``."""
+  from mjxswarm.evolve import _coerce  # pylint: disable=import-outside-toplevel
+  for item in items:
+    if '=' not in item:
+      raise ValueError(f'--set {item!r}: expected key=value')
+    key, text = item.split('=', 1)
+    path = key.strip().split('.')
+    def put(obj, name):
+      fields = {f.name for f in dataclasses.fields(obj)}
+      if name not in fields:
+        raise ValueError(f'--set {key}: {type(obj).__name__} has no field {name!r}; allowed: {sorted(fields)}')
+      return dataclasses.replace(obj, **{name: _coerce(getattr(obj, name), text, key)})
+    if len(path) == 1 and path[0] in ('seeds', 'chunk', 'seed', 'switch_episode'):
+      config = put(config, path[0])
+    elif len(path) == 2 and path[0] == 'ppo':
+      config = dataclasses.replace(config, ppo=put(config.ppo, path[1]))
+    elif len(path) == 1 and path[0] in ('episode_steps', 'robots'):
+      tasks = [t for t in (config.task, config.rough_task) if t is not None]
+      if path[0] == 'robots':
+        tasks = [dataclasses.replace(t, scene=dataclasses.replace(t.scene, robots=int(text))) for t in tasks]
+      else:
+        tasks = [put(t, 'episode_steps') for t in tasks]
+      config = dataclasses.replace(config, task=tasks[0], rough_task=tasks[1] if len(tasks) > 1 else None)
+    elif len(path) == 2 and path[0] == 'reward':
+      tasks = [t for t in (config.task, config.rough_task) if t is not None]
+      tasks = [dataclasses.replace(t, reward_params=put(t.reward_params, path[1])) for t in tasks]
+      config = dataclasses.replace(config, task=tasks[0], rough_task=tasks[1] if len(tasks) > 1 else None)
+    else:
+      raise ValueError(f'--set {key}: unknown; allowed: seeds, chunk, seed, switch_episode, '
+                       'episode_steps, robots, ppo.<field>, reward.<field>')
+  return config
 
 
 def ch7_line(setting: str = 'D') -> TrainConfig:

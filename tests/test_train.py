@@ -74,3 +74,18 @@ def test_ch7_line_preset():
   assert train.ch7_line('D1').task.scene.arena.name == 'rough'
   with pytest.raises(ValueError, match="allowed: \\['A', 'B', 'C', 'D', 'D1', 'D2'\\]"):
     train.ch7_line('E')
+
+
+@pytest.mark.parametrize('args,needle', [
+    (['ch7-line', '--setting', 'E'], "allowed: ['A', 'B', 'C', 'D', 'D1', 'D2']"),
+    (['ch7-line', '--set', 'ppo.bogus=1'], "no field 'bogus'"),
+    (['ch7-line', '--set', 'ppo.minibatch_size=1000'], 'minibatch_size'),
+    (['ch4-exp0'], "allowed: ['ch7-line']"),
+])
+def test_train_cli_rejects_bad_input(args, needle, tmp_path):
+  import subprocess
+  import sys
+  r = subprocess.run([sys.executable, '-m', 'mjxswarm.cli', 'train', *args, '--out', str(tmp_path / 'x')],
+                     capture_output=True, text=True, timeout=120)
+  assert r.returncode == 2, r.stderr
+  assert needle in r.stderr
