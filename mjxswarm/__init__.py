@@ -36,9 +36,18 @@ _EXPORTS = {
     'make_controller': 'mjxswarm.controllers',
     'make_es': 'mjxswarm.strategies',
     'make_ga': 'mjxswarm.strategies',
+    'EvolveConfig': 'mjxswarm.evolve',
+    'Stage': 'mjxswarm.evolve',
+    'make_stage': 'mjxswarm.evolve',
+    'PPOConfig': 'mjxswarm.ppo',
+    'make_train': 'mjxswarm.ppo',
+    'SwarmEnv': 'mjxswarm.rl',
+    'SwarmTask': 'mjxswarm.rl',
+    'TrainConfig': 'mjxswarm.train',
 }
 _MODULES = ('arenas', 'robot', 'scene', 'physics', 'sensors', 'controllers', 'strategies',
-            'fitness', 'render', 'assets')
+            'fitness', 'evolve', 'presets', 'rewards', 'ppo', 'rl', 'train', 'swarm_metrics',
+            'render', 'assets')
 
 __all__ = sorted(_EXPORTS) + list(_MODULES)
 
