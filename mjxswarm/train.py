@@ -296,3 +296,94 @@ def train(config: TrainConfig, run_dir: Optional[os.PathLike] = None, resume: bo
         updates_done=u, wall_s=wall, env_steps_this_call=steps,
         env_steps_per_s=steps / wall if wall > 0 else None), indent=2))
   return state, merged
+
+
+# ----------------------------------------------------------------------------- evaluation
+def load_run(config: TrainConfig, run_dir: os.PathLike):
+  """The (seeds-stacked) TrainState of a run directory's checkpoint."""
+  run_dir = pathlib.Path(run_dir)
+  u = json.loads((run_dir / 'checkpoint.json').read_text())['update']
+  on_rough = config.switch_update is not None and u >= config.switch_update
+  _, tr, _ = _programs(config, config.rough_task if on_rough else config.task)
+  keys = jax.random.split(jax.random.key(config.seed), config.seeds)
+  tmpl = jax.eval_shape(lambda k: _key_free(jax.vmap(tr.init)(k)), keys)
+  return _with_key(_load_leaves(run_dir / 'checkpoint.msgpack', tmpl))
+
+
+def evaluate_policy(config: TrainConfig, net, obs_stats, key, episodes: int = 50,
+                    steps: Optional[int] = None, rough: bool = False) -> dict:
+  """Re-evaluation of a trained policy (Ch7 §7.3.4: 50 episodes): the deterministic policy
+  (clipped mean action) in ``episodes`` fresh episodes, with the swarm measurement factors
+  at every step.  Returns numpy arrays: ``xy`` (E, T, N, 2), ``n_largest_cluster``,
+  ``mean_x``, ``d_major``, ``d_minor``, ``reward``, ``r1``, ``r2`` (E, T), ``flagged`` (E,)."""
+  from mjxswarm import swarm_metrics  # pylint: disable=import-outside-toplevel
+  task = config.rough_task if (rough and config.rough_task is not None) else config.task
+  steps = task.episode_steps if steps is None else steps
+  if steps > task.episode_steps:
+    raise ValueError(f'evaluate_policy steps={steps}; at most the episode length {task.episode_steps}')
+  env = rl.SwarmEnv(task, actors=episodes)
+  act = ppo.make_policy(config.ppo, env.action_size)
+  torso = env.scene.index.torso_body
+
+  def one(k):
+    state, obs = env.reset(k)
+
+    def body(carry, t):
+      state, obs, flagged = carry
+      state, obs, reward, done, info = env.step(state, act(net, obs_stats, obs), jax.random.fold_in(k, t))
+      xy = state.env.data.xpos[torso][:, :2]
+      f = swarm_metrics.swarm_factors(xy)
+      out = dict(xy=xy, n_largest_cluster=f.n_largest_cluster, mean_x=f.mean_x, d_major=f.d_major,
+                 d_minor=f.d_minor, reward=reward.mean(), r1=info['r1'], r2=info['r2'])
+      return (state, obs, flagged | (info['flagged'] > 0)), out
+
+    (_, _, flagged), out = jax.lax.scan(body, (state, obs, jp.asarray(False)), jp.arange(steps))
+    out['flagged'] = flagged
+    return out
+
+  out = jax.jit(jax.vmap(one))(jax.random.split(key, episodes))
+  return jax.tree.map(np.asarray, out)
+
+
+def plot_evaluation(result: dict, out_dir: os.PathLike, snapshot_steps=(1000, 2500, 4000),
+                    title: str = '') -> list:
+  """Fig 7.7-like robot positions at ``snapshot_steps`` (episode 0) and Fig 7.8-like
+  factors over time (mean ± sd over episodes); returns the PNG paths."""
+  import matplotlib
+  matplotlib.use('Agg')
+  import matplotlib.pyplot as plt
+  out_dir = pathlib.Path(out_dir)
+  out_dir.mkdir(parents=True, exist_ok=True)
+  xy = result['xy']
+  steps = xy.shape[1]
+  snaps = [s for s in snapshot_steps if s <= steps] or [steps]
+  fig, axes = plt.subplots(1, len(snaps), figsize=(4.2 * len(snaps), 3.2), squeeze=False)
+  for ax, s in zip(axes[0], snaps):
+    p = xy[0, s - 1]
+    ax.plot(xy[0, :s, :, 0], xy[0, :s, :, 1], lw=0.5, alpha=0.4)
+    ax.scatter(p[:, 0], p[:, 1], s=18, c='k', zorder=3)
+    ax.set_title(f'step {s}', fontsize=10)
+    ax.set_xlabel('x (m)')
+    ax.set_ylabel('y (m)')
+    ax.set_aspect('equal', adjustable='datalim')
+  fig.suptitle(f'{title} robot positions (episode 0)', fontsize=10)
+  fig.tight_layout()
+  traj = out_dir / 'trajectories.png'
+  fig.savefig(traj, dpi=110)
+  plt.close(fig)
+  names = [('n_largest_cluster', 'robots in the largest cluster'), ('mean_x', 'mean x of the cluster (m)'),
+           ('d_major', 'major diameter (m)'), ('d_minor', 'minor diameter (m)')]
+  fig, axes = plt.subplots(1, 4, figsize=(17, 3.2))
+  t = np.arange(1, steps + 1)
+  for ax, (k, label) in zip(axes, names):
+    mu, sd = result[k].mean(0), result[k].std(0)
+    ax.plot(t, mu)
+    ax.fill_between(t, mu - sd, mu + sd, alpha=0.25)
+    ax.set_title(label, fontsize=10)
+    ax.set_xlabel('step')
+  fig.suptitle(f'{title} measurement factors, mean ± sd over {xy.shape[0]} episodes', fontsize=10)
+  fig.tight_layout()
+  factors = out_dir / 'factors.png'
+  fig.savefig(factors, dpi=110)
+  plt.close(fig)
+  return [traj, factors]

@@ -89,3 +89,25 @@ def test_train_cli_rejects_bad_input(args, needle, tmp_path):
                      capture_output=True, text=True, timeout=120)
   assert r.returncode == 2, r.stderr
   assert needle in r.stderr
+
+
+def test_evaluate_policy_factors_and_plots(tmp_path):
+  from mjxswarm import swarm_metrics
+  config = tiny_config()
+  env = rl.SwarmEnv(config.task, actors=1)
+  trainer = ppo.make_trainer(config.ppo, env)
+  state = jax.jit(trainer.init)(jax.random.key(0))
+  res = train.evaluate_policy(config, state.net, state.obs_stats, jax.random.key(1), episodes=2, steps=5)
+  assert res['xy'].shape == (2, 5, 2, 2) and res['mean_x'].shape == (2, 5)
+  assert not res['flagged'].any()
+  # the factors are those of the recorded positions
+  f = swarm_metrics.swarm_factors(jp.asarray(res['xy'][1, 3]))
+  np.testing.assert_allclose(res['n_largest_cluster'][1, 3], f.n_largest_cluster)
+  np.testing.assert_allclose(res['d_major'][1, 3], f.d_major, rtol=1e-5)
+  # robots 1 m apart on a line: one cluster of 2 (link 4.5 m), major diameter about 1 m
+  assert (res['n_largest_cluster'] == 2).all()
+  assert np.all(np.abs(res['d_major'] - 1.0) < 0.4)
+  paths = train.plot_evaluation(res, tmp_path, snapshot_steps=(2, 5))
+  assert all(p.exists() and p.stat().st_size > 1000 for p in paths)
+  with pytest.raises(ValueError, match='at most the episode length'):
+    train.evaluate_policy(config, state.net, state.obs_stats, jax.random.key(1), episodes=1, steps=7)
