@@ -99,38 +99,46 @@ def _plain(tree):
 
 
 def apply_overrides(config: TrainConfig, items) -> TrainConfig:
-  """``key=value`` overrides (CLI ``--set``): ``seeds``, ``chunk``, ``seed``; ``ppo.<field>``
-  (``ppo.total_steps=200000``); ``task.episode_steps``, ``robots``; ``reward.<field>``."""
+  """``key=value`` overrides (CLI ``--set``): ``seeds``, ``chunk``, ``seed``,
+  ``switch_episode``; ``ppo.<field>`` (``ppo.total_steps=200000``); ``episode_steps``,
+  ``robots``; ``reward.<field>``.  All are applied together, then validated."""
   from mjxswarm.evolve import _coerce  # pylint: disable=import-outside-toplevel
+  top, ppo_changes, task_changes, scene_changes, reward_changes = {}, {}, {}, {}, {}
+
+  def check(obj, name, key):
+    fields = {f.name for f in dataclasses.fields(obj)}
+    if name not in fields:
+      raise ValueError(f'--set {key}: {type(obj).__name__} has no field {name!r}; allowed: {sorted(fields)}')
+    return getattr(obj, name)
+
   for item in items:
     if '=' not in item:
       raise ValueError(f'--set {item!r}: expected key=value')
     key, text = item.split('=', 1)
     path = key.strip().split('.')
-    def put(obj, name):
-      fields = {f.name for f in dataclasses.fields(obj)}
-      if name not in fields:
-        raise ValueError(f'--set {key}: {type(obj).__name__} has no field {name!r}; allowed: {sorted(fields)}')
-      return dataclasses.replace(obj, **{name: _coerce(getattr(obj, name), text, key)})
     if len(path) == 1 and path[0] in ('seeds', 'chunk', 'seed', 'switch_episode'):
-      config = put(config, path[0])
+      top[path[0]] = _coerce(getattr(config, path[0]), text, key)
     elif len(path) == 2 and path[0] == 'ppo':
-      config = dataclasses.replace(config, ppo=put(config.ppo, path[1]))
-    elif len(path) == 1 and path[0] in ('episode_steps', 'robots'):
-      tasks = [t for t in (config.task, config.rough_task) if t is not None]
-      if path[0] == 'robots':
-        tasks = [dataclasses.replace(t, scene=dataclasses.replace(t.scene, robots=int(text))) for t in tasks]
-      else:
-        tasks = [put(t, 'episode_steps') for t in tasks]
-      config = dataclasses.replace(config, task=tasks[0], rough_task=tasks[1] if len(tasks) > 1 else None)
+      ppo_changes[path[1]] = _coerce(check(config.ppo, path[1], key), text, key)
+    elif key == 'episode_steps':
+      task_changes['episode_steps'] = int(text)
+    elif key == 'robots':
+      scene_changes['robots'] = int(text)
     elif len(path) == 2 and path[0] == 'reward':
-      tasks = [t for t in (config.task, config.rough_task) if t is not None]
-      tasks = [dataclasses.replace(t, reward_params=put(t.reward_params, path[1])) for t in tasks]
-      config = dataclasses.replace(config, task=tasks[0], rough_task=tasks[1] if len(tasks) > 1 else None)
+      reward_changes[path[1]] = _coerce(check(config.task.reward_params, path[1], key), text, key)
     else:
       raise ValueError(f'--set {key}: unknown; allowed: seeds, chunk, seed, switch_episode, '
                        'episode_steps, robots, ppo.<field>, reward.<field>')
-  return config
+
+  def task(t):
+    if t is None:
+      return None
+    return dataclasses.replace(t, scene=dataclasses.replace(t.scene, **scene_changes),
+                               reward_params=dataclasses.replace(t.reward_params, **reward_changes),
+                               **task_changes)
+
+  return dataclasses.replace(config, ppo=dataclasses.replace(config.ppo, **ppo_changes),
+                             task=task(config.task), rough_task=task(config.rough_task), **top)
 
 
 def ch7_line(setting: str = 'D') -> TrainConfig:
