@@ -71,8 +71,6 @@ def ch4_exp1(setting: str = '1-A', seeded: bool = True) -> EvolveConfig:
 
 PRESETS: Dict[str, Callable[..., EvolveConfig]] = {'ch4-exp0': ch4_exp0, 'ch4-exp1': ch4_exp1}
 SETTINGS = {'ch4-exp0': CH4_EXP0_SETTINGS, 'ch4-exp1': CH4_EXP1_SETTINGS}
-HELP = {'ch4-exp0': 'Ch4 Exp-0: one robot evolves a gait on the flat field (settings 0-A/0-B/0-C)',
-        'ch4-exp1': 'Ch4 Exp-1: ten robots walk and form a line in the corridor (1-A/1-B/1-C)'}
 
 
 def preset(name: str, setting: str = None, **kwargs) -> EvolveConfig:
