@@ -36,9 +36,9 @@ from typing import Any, Callable, Dict, NamedTuple, Optional, Sequence, Tuple
 import jax
 import jax.numpy as jp
 import numpy as np
-from flax import serialization, struct
+from flax import struct
 
-from mjxswarm import controllers, fitness as fitness_lib, physics, scene as scene_lib, sensors, strategies
+from mjxswarm import controllers, fitness as fitness_lib, physics, runio, scene as scene_lib, sensors, strategies
 
 FITNESS = {'ch3': fitness_lib.ch3_fitness, 'ch4': fitness_lib.ch4_fitness, 'ch5': fitness_lib.ch5_fitness}
 STRATEGIES = ('es', 'ga')
@@ -166,7 +166,7 @@ class EvolveConfig:
                controller=self.controller, controller_config=dataclasses.asdict(ctrl.config),
                strategy=self.strategy, population=self.population, trials=self.trials,
                generations=self.generations, robots=self.stages[-1].scene.robots,
-               strategy_params=_plain(self.strategy_params))
+               strategy_params=runio.plain(self.strategy_params))
     if self.strategy == 'es':
       out['parents'] = self.parents
       out['tau'] = float(strategies.tau(self.strategy_params, ctrl.genome_size))
@@ -176,22 +176,11 @@ class EvolveConfig:
     out['stages'] = [dict(name=s.name, arena=s.scene.arena.name, robots=s.scene.robots,
                           generations=s.generations, steps=s.steps, evaluations=s.evaluations,
                           layout=s.sensors.layout, fitness=s.fitness,
-                          fitness_params=_plain(s.fitness_params),
+                          fitness_params=runio.plain(s.fitness_params),
                           heading_spread=s.scene.placement.heading_spread,
                           physics=dataclasses.asdict(s.physics))
                      for s in self.stages]
     return out
-
-
-def _plain(tree) -> dict:
-  """A flax struct / dataclass as nested plain Python (for JSON)."""
-  if dataclasses.is_dataclass(tree):
-    return {f.name: _plain(getattr(tree, f.name)) for f in dataclasses.fields(tree)}
-  if isinstance(tree, (tuple, list)):
-    return [_plain(v) for v in tree]
-  if isinstance(tree, (np.ndarray, jax.Array)):
-    return np.asarray(tree).tolist()
-  return tree
 
 
 # ----------------------------------------------------------------------------- overrides
@@ -331,7 +320,7 @@ class StageProgram(NamedTuple):
 def episode(env, sense, ctrl, fit, steps: int, genome, key, fparams, record: bool = False):
   """One evaluation of ``genome``: reset, then ``steps`` × (controller -> physics -> sensors
   -> fitness update) in a ``lax.scan``.  Returns (final EnvState, fitness accumulator,
-  (qpos (steps, nq), leds (steps, N, 2)) if ``record`` else None)."""
+  (qpos (steps + 1, nq), leds (steps + 1, N, 2)) from the reset on if ``record`` else None)."""
   n = env.robots
   cparams = ctrl.unflatten(genome)
   state = env.reset(key)
@@ -346,7 +335,10 @@ def episode(env, sense, ctrl, fit, steps: int, genome, key, fparams, record: boo
     acc = fit.update(acc, step_info(env, state, parts), fparams)
     return (state, ccarry, acc, obs), ((state.data.qpos, state.leds) if record else None)
 
+  start = state
   (state, _, acc, _), trace = jax.lax.scan(body, (state, ctrl.init_carry(n), acc, obs), jp.arange(steps))
+  if record:
+    trace = tuple(jp.concatenate([x0[None], x]) for x0, x in zip((start.data.qpos, start.leds), trace))
   return state, acc, trace
 
 
@@ -354,15 +346,19 @@ def trial_keys(key: jax.Array, trials: int) -> jax.Array:
   return jax.vmap(lambda i: jax.random.fold_in(key, i))(jp.arange(trials))
 
 
+def _stage_parts(config: EvolveConfig, index: int, batch: int):
+  """(scene, env, sensors, controller, fitness) of stage ``index`` for ``batch`` scenes."""
+  stage = config.stages[index]
+  sc = scene_lib.build_scene(stage.scene)
+  env = physics.Env(sc, dataclasses.replace(stage.physics, batch=batch))
+  return sc, env, sensors.Sensors(sc, stage.sensors), config.make_controller(), FITNESS[stage.fitness]()
+
+
 def make_stage(config: EvolveConfig, index: int) -> StageProgram:
   """The pure functions of stage ``index`` (builds its scene and env; nothing is compiled)."""
   stage = config.stages[index]
-  sc = scene_lib.build_scene(stage.scene)
-  batch = config.trials * config.population * stage.evaluations
-  env = physics.Env(sc, dataclasses.replace(stage.physics, batch=batch))
-  sense = sensors.Sensors(sc, stage.sensors)
-  ctrl = config.make_controller()
-  fit = FITNESS[stage.fitness]()
+  sc, env, sense, ctrl, fit = _stage_parts(config, index,
+                                           config.trials * config.population * stage.evaluations)
   scfg = config.strategy_config
   strategy = strategies.make_es(scfg) if config.strategy == 'es' else strategies.make_ga(scfg)
 
@@ -429,14 +425,16 @@ def _term_stats(terms: dict) -> dict:
 
 _PROGRESS: Dict[str, Any] = {}
 _PROGRAMS: Dict[Any, Any] = {}
-"""(config without seed/chunk, stage) -> (StageProgram, {length: compiled run}): a program is a
-pure function of its config, so evolve() calls in one process (resume, notebooks) reuse it."""
+"""(config without seed/chunk, stage) -> (StageProgram, {'init', 'run': jitted; length: compiled
+run}).  A program is a pure function of its config, so evolve() calls in one process (resume,
+notebooks) reuse it instead of compiling again."""
 
 
 def _program(config: EvolveConfig, s: int):
   key = (dataclasses.replace(config, seed=0, chunk=1, name=''), s)
   if key not in _PROGRAMS:
-    _PROGRAMS[key] = (make_stage(config, s), {})
+    prog = make_stage(config, s)
+    _PROGRAMS[key] = (prog, {'init': jax.jit(prog.init), 'run': jax.jit(prog.run, static_argnums=2)})
   return _PROGRAMS[key]
 
 
@@ -480,47 +478,6 @@ def _flatten_metrics(metrics, stage: int, g0: int, offset: int) -> list:
   return rows
 
 
-def _write_csv(path: pathlib.Path, rows: list, keep_before: Optional[int] = None):
-  """Appends rows; with ``keep_before`` first drops rows of generation >= it (resume)."""
-  old = []
-  if path.exists():
-    with open(path) as f:
-      old = list(csv.DictReader(f))
-    if keep_before is not None:
-      old = [r for r in old if int(r['generation']) < keep_before]
-  allrows = old + rows
-  if not allrows:
-    return
-  fields = list(dict.fromkeys(k for r in allrows for k in r))
-  tmp = path.with_suffix('.tmp')
-  with open(tmp, 'w', newline='') as f:
-    w = csv.DictWriter(f, fieldnames=fields)
-    w.writeheader()
-    w.writerows(allrows)
-  os.replace(tmp, path)
-
-
-def save_checkpoint(run_dir: pathlib.Path, stage: int, generation: int, state) -> None:
-  """Atomically writes checkpoint.msgpack + checkpoint.json (stage, next generation)."""
-  blob = serialization.to_bytes(jax.device_get(state))
-  tmp = run_dir / 'checkpoint.msgpack.tmp'
-  tmp.write_bytes(blob)
-  os.replace(tmp, run_dir / 'checkpoint.msgpack')
-  meta = run_dir / 'checkpoint.json.tmp'
-  meta.write_text(json.dumps(dict(stage=stage, generation=generation)))
-  os.replace(meta, run_dir / 'checkpoint.json')
-
-
-def load_checkpoint(run_dir: pathlib.Path, template):
-  meta = json.loads((run_dir / 'checkpoint.json').read_text())
-  state = serialization.from_bytes(jax.device_get(template), (run_dir / 'checkpoint.msgpack').read_bytes())
-  return meta['stage'], meta['generation'], state
-
-
-def _config_json(config: EvolveConfig) -> dict:
-  return json.loads(json.dumps(config.facts(), default=str))
-
-
 def evolve(config: EvolveConfig, run_dir: Optional[os.PathLike] = None, params: Optional[Params] = None,
            resume: bool = False, progress: bool = True, init_state=None,
            stop_after: Optional[int] = None, time_limit_s: Optional[float] = None) -> EvolveResult:
@@ -536,28 +493,17 @@ def evolve(config: EvolveConfig, run_dir: Optional[os.PathLike] = None, params: 
   params = default_params(config) if params is None else params
   key = jax.random.key(config.seed)
   run_dir = None if run_dir is None else pathlib.Path(run_dir)
+  offsets = np.cumsum([0] + [s.generations for s in config.stages])
   start_stage, start_gen, state = 0, 0, None
   if run_dir is not None:
     run_dir.mkdir(parents=True, exist_ok=True)
-    cfg_path = run_dir / 'config.json'
-    facts = _config_json(config)
-    if resume:
-      if not (run_dir / 'checkpoint.json').exists():
-        raise ValueError(f'resume: no checkpoint in {run_dir}')
-      saved = json.loads(cfg_path.read_text())
-      if saved != facts:
-        raise ValueError(f'resume: {cfg_path} differs from this configuration; '
-                         'resume with the same preset, setting and --set values')
-    else:
-      cfg_path.write_text(json.dumps(facts, indent=2))
-  offsets = np.cumsum([0] + [s.generations for s in config.stages])
+    runio.check_resume(run_dir, runio.as_json(config.facts()), resume)
   if resume:
-    meta = json.loads((run_dir / 'checkpoint.json').read_text())
-    template = jax.eval_shape(_program(config, meta['stage'])[0].init, key, params)
-    template = jax.tree.map(lambda s: np.zeros(s.shape, s.dtype), template)
-    start_stage, start_gen, state = load_checkpoint(run_dir, template)
-    state = jax.tree.map(jp.asarray, state)
-    _write_csv(run_dir / 'metrics.csv', [], keep_before=int(offsets[start_stage] + start_gen))
+    meta = runio.checkpoint_meta(run_dir)
+    start_stage, start_gen = meta['stage'], meta['generation']
+    template = jax.eval_shape(_program(config, start_stage)[0].init, key, params)
+    state = runio.load_tree(run_dir / 'checkpoint.msgpack', template)
+    runio.truncate_csv(run_dir / 'metrics.csv', 'generation', int(offsets[start_stage] + start_gen))
 
   bar = None
   if progress:
@@ -571,12 +517,12 @@ def evolve(config: EvolveConfig, run_dir: Optional[os.PathLike] = None, params: 
   try:
     for s in range(start_stage, len(config.stages)):
       prog, compiled_cache = _program(config, s)
-      if state is None:
-        state = init_state if init_state is not None else jax.jit(prog.init)(key, params)
-      elif s != start_stage or start_gen == 0:
-        state = strategies.forget_best(state) if s > 0 else state
-      run = jax.jit(prog.run, static_argnums=2)
       g = start_gen if s == start_stage else 0
+      if state is None:
+        state = init_state if init_state is not None else compiled_cache['init'](key, params)
+      elif s > 0 and g == 0:  # a new stage: its fitness is not comparable with the last one's
+        state = strategies.forget_best(state)
+      run = compiled_cache['run']
       stage_metrics = []
       while g < prog.stage.generations:
         if stop_after is not None and done >= stop_after:
@@ -595,9 +541,9 @@ def evolve(config: EvolveConfig, run_dir: Optional[os.PathLike] = None, params: 
         run_times.append((time.perf_counter() - t0) / length)
         stage_metrics.append(jax.tree.map(np.asarray, metrics))
         if run_dir is not None:
-          _write_csv(run_dir / 'metrics.csv', _flatten_metrics(metrics, s, g, int(offsets[s])))
-          save_checkpoint(run_dir, s, g + length, state)
-          _save_best(run_dir, config, state)
+          runio.append_csv(run_dir / 'metrics.csv', _flatten_metrics(metrics, s, g, int(offsets[s])))
+          runio.save_checkpoint(run_dir, state, stage=s, generation=g + length)
+          _save_best(run_dir, state)
         g += length
         done += length
       all_metrics.append(jax.tree.map(lambda *x: np.concatenate(x), *stage_metrics) if stage_metrics else None)
@@ -605,7 +551,7 @@ def evolve(config: EvolveConfig, run_dir: Optional[os.PathLike] = None, params: 
       if g < prog.stage.generations:
         break  # stopped by stop_after
       if run_dir is not None and s + 1 < len(config.stages):
-        save_checkpoint(run_dir, s + 1, 0, state)
+        runio.save_checkpoint(run_dir, state, stage=s + 1, generation=0)
   finally:
     if bar is not None:
       bar.close()
@@ -616,7 +562,7 @@ def evolve(config: EvolveConfig, run_dir: Optional[os.PathLike] = None, params: 
     plot_fitness(run_dir / 'metrics.csv', run_dir / 'fitness.png', title=config.name)
     summary = dict(name=config.name, wall_s=wall, generation_s=result.generation_s,
                    generations=int(offsets[-1]), trials=config.trials)
-    (run_dir / 'summary.json').write_text(json.dumps(summary, indent=2))
+    runio.atomic_write(run_dir / 'summary.json', json.dumps(summary, indent=2))
   return result
 
 
@@ -625,25 +571,19 @@ def replay(config: EvolveConfig, genome, key, stage: int = -1, steps: Optional[i
   terms): for pictures and videos of an evolved behaviour."""
   s = stage % len(config.stages)
   stg = config.stages[s]
-  cfg = dataclasses.replace(config, trials=1, population=max(config.parents + 1, 2) if config.strategy == 'es' else 2)
-  prog = make_stage(cfg, s)
-  env, sense, ctrl = prog.env, prog.sensors, prog.controller
+  _, env, sense, ctrl, fit = _stage_parts(config, s, batch=1)
   steps = stg.steps if steps is None else steps
-  fit = FITNESS[stg.fitness]()
 
   def run(genome, key):
-    start = env.reset(key)
     state, acc, (qpos, leds) = episode(env, sense, ctrl, fit, steps, genome, key,
                                        stg.fitness_params, record=True)
-    qpos = jp.concatenate([start.data.qpos[None], qpos])
-    leds = jp.concatenate([start.leds[None], leds])
     return qpos, leds, fit.finalize(acc, stg.fitness_params), state.flags
 
   qpos, leds, terms, flags = jax.jit(run)(jp.asarray(genome), key)
   return np.asarray(qpos), np.asarray(leds), {k: float(v) for k, v in terms.items()}, int(flags)
 
 
-def _save_best(run_dir: pathlib.Path, config: EvolveConfig, state):
+def _save_best(run_dir: pathlib.Path, state):
   np.save(run_dir / 'best_genomes.npy', np.asarray(state.best_genome))
   np.save(run_dir / 'best_fitness.npy', np.asarray(state.best_fitness))
 
@@ -654,18 +594,16 @@ def load_population(run_dir: os.PathLike, config: EvolveConfig):
   The earlier run must have the same genome size and strategy; a 1-trial population is
   broadcast to ``config.trials`` trials."""
   run_dir = pathlib.Path(run_dir)
-  prog = make_stage(config, 0)
-  tmpl = jax.eval_shape(prog.init, jax.random.key(0), default_params(config))
-  saved = json.loads((run_dir / 'config.json').read_text())
-  trials = saved['trials']
-  one = jax.tree.map(lambda s: np.zeros((trials,) + s.shape[1:], s.dtype), tmpl)
-  _, _, state = load_checkpoint(run_dir, one)
+  tmpl = jax.eval_shape(_program(config, 0)[0].init, jax.random.key(0), default_params(config))
+  trials = json.loads((run_dir / 'config.json').read_text())['trials']
+  tmpl = jax.tree.map(lambda s: jax.ShapeDtypeStruct((trials,) + s.shape[1:], s.dtype), tmpl)
+  state = runio.load_tree(run_dir / 'checkpoint.msgpack', tmpl)
   if trials != config.trials:
     if trials != 1:
       raise ValueError(f'init from {run_dir}: it has {trials} trials, this run {config.trials}; '
                        'use the same number or a 1-trial run')
-    state = jax.tree.map(lambda x: np.repeat(x, config.trials, axis=0), state)
-  return strategies.forget_best(jax.tree.map(jp.asarray, state))
+    state = jax.tree.map(lambda x: jp.repeat(x, config.trials, axis=0), state)
+  return strategies.forget_best(state)
 
 
 def plot_fitness(csv_path: pathlib.Path, png_path: pathlib.Path, title: str = '') -> None:

@@ -9,7 +9,6 @@ starts fresh episodes and keeps the policy, the optimiser and the observation st
 """
 from __future__ import annotations
 
-import csv
 import dataclasses
 import json
 import math
@@ -21,9 +20,8 @@ from typing import Optional
 import jax
 import jax.numpy as jp
 import numpy as np
-from flax import serialization
 
-from mjxswarm import ppo, rl
+from mjxswarm import ppo, rl, runio
 
 SETTINGS = ('A', 'B', 'C', 'D', 'D1', 'D2')
 
@@ -84,26 +82,17 @@ class TrainConfig:
                 episode_steps=t.episode_steps, total_steps=self.ppo.total_steps,
                 updates=self.ppo.updates, seeds=self.seeds,
                 ppo=dataclasses.asdict(self.ppo),
-                reward_params=_plain(t.reward_params),
+                reward_params=runio.plain(t.reward_params),
                 rough_after_episode=self.switch_episode if self.rough_task is not None else None)
-
-
-def _plain(tree):
-  if dataclasses.is_dataclass(tree):
-    return {f.name: _plain(getattr(tree, f.name)) for f in dataclasses.fields(tree)}
-  if isinstance(tree, (tuple, list)):
-    return [_plain(v) for v in tree]
-  if isinstance(tree, (np.ndarray, jax.Array)):
-    return np.asarray(tree).tolist()
-  return tree
 
 
 def apply_overrides(config: TrainConfig, items) -> TrainConfig:
   """``key=value`` overrides (CLI ``--set``): ``seeds``, ``chunk``, ``seed``,
   ``switch_episode``; ``ppo.<field>`` (``ppo.total_steps=200000``); ``episode_steps``,
-  ``robots``; ``reward.<field>``.  All are applied together, then validated."""
+  ``robots``; ``reward.<field>``; ``physics.<field>`` (``physics.impl=jax``).  All are
+  applied together, then validated."""
   from mjxswarm.evolve import _coerce  # pylint: disable=import-outside-toplevel
-  top, ppo_changes, task_changes, scene_changes, reward_changes = {}, {}, {}, {}, {}
+  top, ppo_changes, task_changes, scene_changes, reward_changes, physics_changes = {}, {}, {}, {}, {}, {}
 
   def check(obj, name, key):
     fields = {f.name for f in dataclasses.fields(obj)}
@@ -126,16 +115,19 @@ def apply_overrides(config: TrainConfig, items) -> TrainConfig:
       scene_changes['robots'] = int(text)
     elif len(path) == 2 and path[0] == 'reward':
       reward_changes[path[1]] = _coerce(check(config.task.reward_params, path[1], key), text, key)
+    elif len(path) == 2 and path[0] == 'physics':
+      old = check(config.task.physics, path[1], key)
+      physics_changes[path[1]] = text if old is None else _coerce(old, text, key)
     else:
       raise ValueError(f'--set {key}: unknown; allowed: seeds, chunk, seed, switch_episode, '
-                       'episode_steps, robots, ppo.<field>, reward.<field>')
+                       'episode_steps, robots, ppo.<field>, reward.<field>, physics.<field>')
 
   def task(t):
     if t is None:
       return None
     return dataclasses.replace(t, scene=dataclasses.replace(t.scene, **scene_changes),
                                reward_params=dataclasses.replace(t.reward_params, **reward_changes),
-                               **task_changes)
+                               physics=dataclasses.replace(t.physics, **physics_changes), **task_changes)
 
   return dataclasses.replace(config, ppo=dataclasses.replace(config.ppo, **ppo_changes),
                              task=task(config.task), rough_task=task(config.rough_task), **top)
@@ -164,38 +156,16 @@ def _with_key(state):
 
 
 _PROGRAMS = {}
-"""(config without seed/chunk/name, task) -> (env, trainer, {length: jitted run}): programs are
-pure functions of their config, so train() calls in one process (resume) reuse them."""
-
-
-def _save_leaves(path: pathlib.Path, tree) -> None:
-  """Atomic msgpack of a pytree's leaves (the env state holds mjx.Data, which flax's
-  state-dict serialisation does not know; the structure comes from the config on load)."""
-  leaves = {str(i): np.asarray(x) for i, x in enumerate(jax.tree.leaves(jax.device_get(tree)))}
-  tmp = path.with_suffix('.tmp')
-  tmp.write_bytes(serialization.msgpack_serialize(leaves))
-  os.replace(tmp, path)
-
-
-def _load_leaves(path: pathlib.Path, template):
-  saved = serialization.msgpack_restore(path.read_bytes())
-  flat, treedef = jax.tree.flatten(template)
-  if len(saved) != len(flat):
-    raise ValueError(f'{path}: {len(saved)} arrays, the configuration needs {len(flat)}')
-  leaves = []
-  for i, t in enumerate(flat):
-    x = np.asarray(saved[str(i)])
-    if x.shape != tuple(t.shape):
-      raise ValueError(f'{path}: array {i} has shape {x.shape}, expected {tuple(t.shape)}')
-    leaves.append(jp.asarray(x, t.dtype))
-  return jax.tree.unflatten(treedef, leaves)
+"""(PPO config, seeds, task) -> (env, trainer, {'init': jitted init, length: jitted run}): a program depends on
+nothing else, so train() calls in one process (resume, D''s two tasks) reuse them."""
 
 
 def _programs(config: TrainConfig, task: rl.SwarmTask):
-  key = (dataclasses.replace(config, seed=0, chunk=1, name=''), task)
+  key = (config.ppo, config.seeds, task)
   if key not in _PROGRAMS:
     env = rl.SwarmEnv(task, actors=config.ppo.actors * config.seeds)
-    _PROGRAMS[key] = (env, ppo.make_trainer(config.ppo, env), {})
+    trainer = ppo.make_trainer(config.ppo, env)
+    _PROGRAMS[key] = (env, trainer, {'init': jax.jit(jax.vmap(trainer.init))})
   return _PROGRAMS[key]
 
 
@@ -208,22 +178,24 @@ def _rows(metrics, u0: int) -> list:
           for i in range(length) for s in range(seeds)]
 
 
-def _append_csv(path: pathlib.Path, rows: list, keep_before: Optional[int] = None):
-  old = []
-  if path.exists():
-    with open(path) as f:
-      old = list(csv.DictReader(f))
-    if keep_before is not None:
-      old = [r for r in old if int(r['update']) < keep_before]
-  rows = old + rows
-  if not rows:
-    return
-  tmp = path.with_suffix('.tmp')
-  with open(tmp, 'w', newline='') as f:
-    w = csv.DictWriter(f, fieldnames=list(dict.fromkeys(k for r in rows for k in r)))
-    w.writeheader()
-    w.writerows(rows)
-  os.replace(tmp, path)
+def _on_rough(config: TrainConfig, update: int) -> bool:
+  return config.switch_update is not None and update >= config.switch_update
+
+
+def _task_at(config: TrainConfig, update: int) -> rl.SwarmTask:
+  return config.rough_task if _on_rough(config, update) else config.task
+
+
+def _seed_keys(config: TrainConfig):
+  return jax.random.split(jax.random.key(config.seed), config.seeds)
+
+
+def _load(config: TrainConfig, run_dir: pathlib.Path):
+  """(next update, seeds-stacked TrainState) of a run directory's checkpoint."""
+  u = runio.checkpoint_meta(run_dir)['update']
+  _, tr, _ = _programs(config, _task_at(config, u - 1))  # the task the saved state ran on
+  tmpl = jax.eval_shape(lambda k: _key_free(jax.vmap(tr.init)(k)), _seed_keys(config))
+  return u, _with_key(runio.load_tree(run_dir / 'checkpoint.msgpack', tmpl))
 
 
 def train(config: TrainConfig, run_dir: Optional[os.PathLike] = None, resume: bool = False,
@@ -232,29 +204,16 @@ def train(config: TrainConfig, run_dir: Optional[os.PathLike] = None, resume: bo
   (seeds, updates) arrays of this call)."""
   run_dir = None if run_dir is None else pathlib.Path(run_dir)
   total = config.ppo.updates
-  keys = jax.random.split(jax.random.key(config.seed), config.seeds)
-  _, trainer, runs = _programs(config, config.task)
-  rough = None
+  keys = _seed_keys(config)
   state, u = None, 0
   if run_dir is not None:
     run_dir.mkdir(parents=True, exist_ok=True)
-    facts = json.loads(json.dumps(config.facts(), default=str))
-    if resume:
-      saved = json.loads((run_dir / 'config.json').read_text())
-      if saved != facts:
-        raise ValueError(f'resume: {run_dir / "config.json"} differs from this configuration')
-      u = json.loads((run_dir / 'checkpoint.json').read_text())['update']
-      on_rough = config.switch_update is not None and u >= config.switch_update
-      if on_rough:
-        rough = _programs(config, config.rough_task)
-      tr = rough[1] if on_rough else trainer
-      tmpl = jax.eval_shape(lambda k: _key_free(jax.vmap(tr.init)(k)), keys)
-      state = _with_key(_load_leaves(run_dir / 'checkpoint.msgpack', tmpl))
-      _append_csv(run_dir / 'metrics.csv', [], keep_before=u)
-    else:
-      (run_dir / 'config.json').write_text(json.dumps(facts, indent=2))
-  if state is None:
-    state = jax.jit(jax.vmap(trainer.init))(keys)
+    runio.check_resume(run_dir, runio.as_json(config.facts()), resume)
+  if resume:
+    u, state = _load(config, run_dir)
+    runio.truncate_csv(run_dir / 'metrics.csv', 'update', u)
+  else:
+    state = _programs(config, _task_at(config, 0))[2]['init'](keys)
   bar = None
   if progress:
     from tqdm.auto import tqdm
@@ -265,27 +224,21 @@ def train(config: TrainConfig, run_dir: Optional[os.PathLike] = None, resume: bo
     while u < total:
       if stop_after is not None and done >= stop_after:
         break
-      switch = config.switch_update
-      if switch is not None and u == switch and rough is None:
-        rough = _programs(config, config.rough_task)
-        fresh = jax.jit(jax.vmap(rough[1].init))(keys)
+      _, tr, cache = _programs(config, _task_at(config, u))
+      if u > 0 and u == config.switch_update:  # D'': fresh episodes on the rough task
+        fresh = cache['init'](keys)
         state = fresh.replace(net=state.net, opt_state=state.opt_state, obs_stats=state.obs_stats,
                               update=state.update, key=state.key)
-      tr, cache = (rough[1], rough[2]) if rough is not None else (trainer, runs)
-      end = total if switch is None or u >= switch else switch
+      end = total if _on_rough(config, u) or config.switch_update is None else min(config.switch_update, total)
       length = min(config.chunk, end - u)
       if length not in cache:
         cache[length] = jax.jit(jax.vmap(lambda s, n=length, r=tr: r.run(s, n)))
       state, metrics = cache[length](state)
-      jax.block_until_ready(state)
-      metrics = jax.tree.map(np.asarray, metrics)
+      metrics = jax.tree.map(np.asarray, metrics)  # waits for the chunk
       all_metrics.append(metrics)
       if run_dir is not None:
-        _append_csv(run_dir / 'metrics.csv', _rows(metrics, u))
-        _save_leaves(run_dir / 'checkpoint.msgpack', _key_free(state))
-        meta = run_dir / 'checkpoint.json.tmp'
-        meta.write_text(json.dumps(dict(update=u + length)))
-        os.replace(meta, run_dir / 'checkpoint.json')
+        runio.append_csv(run_dir / 'metrics.csv', _rows(metrics, u))
+        runio.save_checkpoint(run_dir, _key_free(state), update=u + length)
       u += length
       done += length
       if bar is not None:
@@ -300,7 +253,7 @@ def train(config: TrainConfig, run_dir: Optional[os.PathLike] = None, resume: bo
   merged = jax.tree.map(lambda *x: np.concatenate(x, axis=1), *all_metrics) if all_metrics else {}
   if run_dir is not None:
     steps = done * config.ppo.horizon * config.ppo.actors * config.seeds
-    (run_dir / 'summary.json').write_text(json.dumps(dict(
+    runio.atomic_write(run_dir / 'summary.json', json.dumps(dict(
         updates_done=u, wall_s=wall, env_steps_this_call=steps,
         env_steps_per_s=steps / wall if wall > 0 else None), indent=2))
   return state, merged
@@ -309,13 +262,7 @@ def train(config: TrainConfig, run_dir: Optional[os.PathLike] = None, resume: bo
 # ----------------------------------------------------------------------------- evaluation
 def load_run(config: TrainConfig, run_dir: os.PathLike):
   """The (seeds-stacked) TrainState of a run directory's checkpoint."""
-  run_dir = pathlib.Path(run_dir)
-  u = json.loads((run_dir / 'checkpoint.json').read_text())['update']
-  on_rough = config.switch_update is not None and u >= config.switch_update
-  _, tr, _ = _programs(config, config.rough_task if on_rough else config.task)
-  keys = jax.random.split(jax.random.key(config.seed), config.seeds)
-  tmpl = jax.eval_shape(lambda k: _key_free(jax.vmap(tr.init)(k)), keys)
-  return _with_key(_load_leaves(run_dir / 'checkpoint.msgpack', tmpl))
+  return _load(config, pathlib.Path(run_dir))[1]
 
 
 def evaluate_policy(config: TrainConfig, net, obs_stats, key, episodes: int = 50,

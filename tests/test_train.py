@@ -46,21 +46,6 @@ def tiny_config(**kw):
   return train.TrainConfig(**base)
 
 
-def test_train_resume_equals_uninterrupted(tmp_path):
-  full_state, full = train.train(tiny_config(), tmp_path / 'a', progress=False)
-  assert full['policy_loss'].shape == (2, TINY.updates)
-  assert np.isfinite(full['policy_loss']).all() and np.isfinite(full['reward']).all()
-  again_state, again = train.train(tiny_config(), None, progress=False)
-  jax.tree.map(np.testing.assert_array_equal, full['policy_loss'], again['policy_loss'])
-  train.train(tiny_config(), tmp_path / 'b', progress=False, stop_after=1)
-  assert json.loads((tmp_path / 'b' / 'checkpoint.json').read_text()) == dict(update=1)
-  rest_state, _ = train.train(tiny_config(), tmp_path / 'b', progress=False, resume=True)
-  jax.tree.map(np.testing.assert_array_equal, full_state.net, rest_state.net)
-  a = (tmp_path / 'a' / 'metrics.csv').read_text()
-  assert a == (tmp_path / 'b' / 'metrics.csv').read_text()
-  assert a.count('\n') == 1 + 2 * TINY.updates
-
-
 def test_ch7_line_preset():
   c = train.ch7_line('D')
   f = c.facts()
@@ -111,3 +96,33 @@ def test_evaluate_policy_factors_and_plots(tmp_path):
   assert all(p.exists() and p.stat().st_size > 1000 for p in paths)
   with pytest.raises(ValueError, match='at most the episode length'):
     train.evaluate_policy(config, state.net, state.obs_stats, jax.random.key(1), episodes=1, steps=7)
+
+
+def test_train_resume_equals_uninterrupted_across_the_task_switch(tmp_path):
+  """Same seed, same run; a run stopped after update 1 or exactly at D''s task switch
+  (update 2 of 3) resumes to the uninterrupted result, metrics.csv included.  After the
+  switch the second task runs with the policy, optimiser and obs statistics carried over.
+  (The second task is the flat field: the mechanism does not depend on the terrain, and a
+  height field would triple the compile time.)"""
+  from mjxswarm import arenas, scene
+  second = tiny_task(scene=scene.SceneConfig(arena=arenas.Flat(), robots=2,
+                                             placement=rl.ch7_scene(2).placement))
+  # 6-step episodes, horizon 4: episode 1 ends within update 1, so the switch is update 2 of 3
+  config = tiny_config(rough_task=second, switch_episode=1)
+  assert config.switch_update == 2 and TINY.updates == 3
+  full_state, full = train.train(config, tmp_path / 'a', progress=False)
+  assert full['policy_loss'].shape == (2, TINY.updates)
+  assert np.isfinite(full['policy_loss']).all() and np.isfinite(full['reward']).all()
+  _, again = train.train(config, None, progress=False)
+  np.testing.assert_array_equal(full['policy_loss'], again['policy_loss'])
+  a = (tmp_path / 'a' / 'metrics.csv').read_text()
+  assert a.count('\n') == 1 + 2 * TINY.updates
+  for stop in (1, 2):
+    out = tmp_path / f'stop{stop}'
+    train.train(config, out, progress=False, stop_after=stop)
+    assert json.loads((out / 'checkpoint.json').read_text()) == dict(update=stop)
+    rest_state, _ = train.train(config, out, progress=False, resume=True)
+    jax.tree.map(np.testing.assert_array_equal, full_state.net, rest_state.net)
+    assert (out / 'metrics.csv').read_text() == a
+  # the final env state is the second scene's (the corridor's walls are gone)
+  assert rest_state.env_state.env.data.geom_xpos.shape[-2] == rl.SwarmEnv(second).scene.model.ngeom

@@ -1,0 +1,135 @@
+"""Run-directory I/O shared by ``mjxswarm evolve`` and ``mjxswarm train``: atomic writes,
+the per-step metrics CSV (appended; truncated on resume), JSON-able configs, and pytree
+checkpoints."""
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import os
+import pathlib
+from typing import Optional
+
+import jax
+import jax.numpy as jp
+import numpy as np
+from flax import serialization
+
+
+def atomic_write(path: pathlib.Path, data) -> None:
+  """Writes ``data`` (bytes or str) to ``path`` through a temporary file and a rename, so a
+  reader (or a resume after a crash) sees the old file or the new one, never half of one."""
+  tmp = path.with_name(path.name + '.tmp')
+  if isinstance(data, str):
+    tmp.write_text(data)
+  else:
+    tmp.write_bytes(data)
+  os.replace(tmp, path)
+
+
+def plain(tree):
+  """A dataclass / flax struct (nested) as plain Python values, for JSON."""
+  if dataclasses.is_dataclass(tree):
+    return {f.name: plain(getattr(tree, f.name)) for f in dataclasses.fields(tree)}
+  if isinstance(tree, (tuple, list)):
+    return [plain(v) for v in tree]
+  if isinstance(tree, (np.ndarray, jax.Array)):
+    return np.asarray(tree).tolist()
+  return tree
+
+
+def as_json(obj) -> dict:
+  """``obj`` as it reads back from JSON (what config.json holds, for resume checks)."""
+  return json.loads(json.dumps(obj, default=str))
+
+
+def _read_csv(path: pathlib.Path) -> list:
+  if not path.exists():
+    return []
+  with open(path) as f:
+    return list(csv.DictReader(f))
+
+
+def _rewrite_csv(path: pathlib.Path, rows: list) -> None:
+  tmp = path.with_name(path.name + '.tmp')
+  with open(tmp, 'w', newline='') as f:
+    w = csv.DictWriter(f, fieldnames=list(dict.fromkeys(k for r in rows for k in r)))
+    w.writeheader()
+    w.writerows(rows)
+  os.replace(tmp, path)
+
+
+def append_csv(path: pathlib.Path, rows: list) -> None:
+  """Appends rows; the file is rewritten only when the rows bring new columns (a stage
+  with other fitness terms)."""
+  if not rows:
+    return
+  header = None
+  if path.exists():
+    with open(path) as f:
+      header = next(csv.reader(f), None)
+  fields = list(dict.fromkeys(k for r in rows for k in r))
+  if header is None:
+    _rewrite_csv(path, rows)
+  elif set(fields) <= set(header):
+    with open(path, 'a', newline='') as f:
+      csv.DictWriter(f, fieldnames=header).writerows(rows)
+  else:
+    _rewrite_csv(path, _read_csv(path) + rows)
+
+
+def truncate_csv(path: pathlib.Path, column: str, before: int) -> None:
+  """Keeps the rows whose ``column`` is < ``before`` (rows written after the checkpoint a
+  run resumes from are dropped, so the resumed run writes them again)."""
+  rows = _read_csv(path)
+  kept = [r for r in rows if int(r[column]) < before]
+  if len(kept) != len(rows):
+    _rewrite_csv(path, kept) if kept else path.unlink()
+
+
+def save_tree(path: pathlib.Path, tree) -> None:
+  """Atomic msgpack of a pytree's leaves in flatten order.  Works for any pytree (mjx.Data
+  included, which flax's state-dict serialisation does not know); the structure comes from a
+  template on load.  Typed PRNG keys must be turned into key data first."""
+  leaves = {str(i): np.asarray(x) for i, x in enumerate(jax.tree.leaves(jax.device_get(tree)))}
+  atomic_write(path, serialization.msgpack_serialize(leaves))
+
+
+def load_tree(path: pathlib.Path, template):
+  """The pytree :func:`save_tree` wrote, with ``template``'s structure (arrays or
+  ``jax.ShapeDtypeStruct`` s), checked leaf by leaf."""
+  saved = serialization.msgpack_restore(path.read_bytes())
+  flat, treedef = jax.tree.flatten(template)
+  if len(saved) != len(flat):
+    raise ValueError(f'{path}: {len(saved)} arrays, the configuration needs {len(flat)}')
+  leaves = []
+  for i, t in enumerate(flat):
+    x = np.asarray(saved[str(i)])
+    if x.shape != tuple(t.shape):
+      raise ValueError(f'{path}: array {i} has shape {x.shape}, expected {tuple(t.shape)}')
+    leaves.append(jp.asarray(x, t.dtype))
+  return jax.tree.unflatten(treedef, leaves)
+
+
+def save_checkpoint(run_dir: pathlib.Path, tree, **meta) -> None:
+  """checkpoint.msgpack (the tree) then checkpoint.json (where the run stands), both atomic;
+  the JSON goes last, so it never points past the arrays."""
+  save_tree(run_dir / 'checkpoint.msgpack', tree)
+  atomic_write(run_dir / 'checkpoint.json', json.dumps(meta))
+
+
+def checkpoint_meta(run_dir: pathlib.Path) -> dict:
+  return json.loads((run_dir / 'checkpoint.json').read_text())
+
+
+def check_resume(run_dir: pathlib.Path, facts: dict, resume: bool) -> None:
+  """On resume: a checkpoint exists and config.json equals ``facts``; else writes config.json."""
+  cfg = run_dir / 'config.json'
+  if resume:
+    if not (run_dir / 'checkpoint.json').exists():
+      raise ValueError(f'resume: no checkpoint in {run_dir}')
+    if json.loads(cfg.read_text()) != facts:
+      raise ValueError(f'resume: {cfg} differs from this configuration; resume with the same '
+                       'preset, setting and --set values')
+  else:
+    atomic_write(cfg, json.dumps(facts, indent=2))
