@@ -391,16 +391,23 @@ def _cmd_render(args, parser) -> int:
   return 0
 
 
-def _cmd_evolve(args, parser) -> int:
+def _run_dir(args, parser, default: str):
+  """``--out`` (or ``default``), checked against ``--resume`` before anything compiles."""
   import pathlib
-  from mjxswarm import evolve  # pylint: disable=import-outside-toplevel
-  if args.preset not in PRESETS or args.preset in ('flat',):
-    _preset_error(parser, args.preset)
-  seeded = args.init_from is None
+  out = pathlib.Path(args.out or default)
+  if args.resume and not (out / 'checkpoint.json').exists():
+    parser.error(f'argument --resume: no checkpoint in {out}')
+  if not args.resume and (out / 'checkpoint.json').exists():
+    parser.error(f'argument --out: {out} already holds a run; pass --resume or another --out')
+  return out
+
+
+def _cmd_evolve(args, parser) -> int:
+  from mjxswarm import evolve, presets  # pylint: disable=import-outside-toplevel
+  if args.preset not in presets.PRESETS:
+    parser.error(f'argument preset: unknown preset {args.preset!r}; allowed: {sorted(presets.PRESETS)}')
   try:
-    from mjxswarm import presets  # pylint: disable=import-outside-toplevel
-    config = (presets.preset(args.preset, args.setting, **({} if seeded or args.preset != 'ch4-exp1'
-                                                          else dict(seeded=False))))
+    config = presets.preset(args.preset, args.setting, seeded=args.init_from is None)
     if args.trials is not None:
       config = dataclasses.replace(config, trials=args.trials)
     items = list(args.set)
@@ -411,11 +418,7 @@ def _cmd_evolve(args, parser) -> int:
     config = evolve.apply_overrides(config, items)
   except ValueError as e:
     parser.error(str(e))
-  out = pathlib.Path(args.out or f'runs/{args.preset}-{args.setting or "default"}')
-  if args.resume and not (out / 'checkpoint.json').exists():
-    parser.error(f'argument --resume: no checkpoint in {out}')
-  if not args.resume and (out / 'checkpoint.json').exists():
-    parser.error(f'argument --out: {out} already holds a run; pass --resume or another --out')
+  out = _run_dir(args, parser, f'runs/{args.preset}-{args.setting or "default"}')
   init_state = None
   if args.init_from is not None:
     try:
@@ -435,7 +438,6 @@ def _cmd_evolve(args, parser) -> int:
 
 
 def _cmd_train(args, parser) -> int:
-  import pathlib
   from mjxswarm import train  # pylint: disable=import-outside-toplevel
   if args.preset != 'ch7-line':
     parser.error(f"argument preset: {args.preset!r}; allowed: ['ch7-line']")
@@ -443,18 +445,11 @@ def _cmd_train(args, parser) -> int:
     config = train.ch7_line(args.setting)
     if args.seeds is not None:
       config = dataclasses.replace(config, seeds=args.seeds)
-    config = train.apply_overrides(config, args.set)
-    if args.impl is not None:
-      tasks = [dataclasses.replace(t, physics=dataclasses.replace(t.physics, impl=args.impl))
-               for t in (config.task, config.rough_task) if t is not None]
-      config = dataclasses.replace(config, task=tasks[0], rough_task=tasks[1] if len(tasks) > 1 else None)
+    impl = [] if args.impl is None else [f'physics.impl={args.impl}']
+    config = train.apply_overrides(config, list(args.set) + impl)
   except ValueError as e:
     parser.error(str(e))
-  out = pathlib.Path(args.out or f'runs/{args.preset}-{args.setting}')
-  if args.resume and not (out / 'checkpoint.json').exists():
-    parser.error(f'argument --resume: no checkpoint in {out}')
-  if not args.resume and (out / 'checkpoint.json').exists():
-    parser.error(f'argument --out: {out} already holds a run; pass --resume or another --out')
+  out = _run_dir(args, parser, f'runs/{args.preset}-{args.setting}')
   state, metrics = train.train(config, out, resume=args.resume, progress=not args.no_progress)
   del state
   r = metrics.get('reward')

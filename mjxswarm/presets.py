@@ -73,9 +73,11 @@ PRESETS: Dict[str, Callable[..., EvolveConfig]] = {'ch4-exp0': ch4_exp0, 'ch4-ex
 SETTINGS = {'ch4-exp0': CH4_EXP0_SETTINGS, 'ch4-exp1': CH4_EXP1_SETTINGS}
 
 
-def preset(name: str, setting: str = None, **kwargs) -> EvolveConfig:
+def preset(name: str, setting: str = None, seeded: bool = True) -> EvolveConfig:
+  """The preset ``name`` (its default setting if ``setting`` is None).  ``seeded=False``:
+  a staged preset (ch4-exp1 1-A/1-C) without its first stage, for a run that brings its
+  own population (``--init-from``); single-stage presets are unaffected."""
   if name not in PRESETS:
     raise ValueError(f'preset={name!r}; allowed: {sorted(PRESETS)}')
-  if setting is None:
-    return PRESETS[name](**kwargs)
-  return PRESETS[name](setting, **kwargs)
+  args = () if setting is None else (setting,)
+  return ch4_exp1(*args, seeded=seeded) if name == 'ch4-exp1' else PRESETS[name](*args)

@@ -38,7 +38,7 @@ def main(argv=None):
     warp.config.log_level = warp.LOG_WARNING
   except ImportError:
     pass
-  config = presets.preset(args.preset, args.setting, **({'seeded': False} if args.preset == 'ch4-exp1' else {}))
+  config = presets.preset(args.preset, args.setting, seeded=False)
   config = evolve.apply_overrides(config, [f'trials={args.trials}'] + args.set)
   stage = config.stages[-1]
   prog = evolve.make_stage(config, len(config.stages) - 1)

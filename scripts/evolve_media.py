@@ -20,7 +20,7 @@ import numpy as np
 
 def _config(args):
   from mjxswarm import evolve, presets
-  config = presets.preset(args.preset, args.setting, **({'seeded': False} if args.preset == 'ch4-exp1' else {}))
+  config = presets.preset(args.preset, args.setting, seeded=False)
   return evolve.apply_overrides(config, ['trials=1'] + list(args.set))
 
 
