@@ -347,6 +347,10 @@ def ray_surface(surface, pnt, vec, max_dist, samples: int, bisections: int):
   return jp.where(hit, hi, jp.inf)
 
 # ----------------------------------------------------------------------------- sensors
+_PRIMITIVES = (mujoco.mjtGeom.mjGEOM_PLANE, mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_CAPSULE,
+               mujoco.mjtGeom.mjGEOM_ELLIPSOID, mujoco.mjtGeom.mjGEOM_BOX)
+"""Geom types the IR rays test with MJX's ray functions (meshes by triangle, hfields by the
+terrain's surface)."""
 
 
 class Sensors:
@@ -376,23 +380,21 @@ class Sensors:
     self._geom_robot = np.asarray(ix.geom_robot)
     self._ray_groups = []
     from mujoco.mjx._src import ray as mjx_ray  # pinned mujoco-mjx==3.17.0
+    from mujoco.mjx._src.types import GeomType
     self._mjx_ray = mjx_ray
-    for gtype in (mujoco.mjtGeom.mjGEOM_PLANE, mujoco.mjtGeom.mjGEOM_SPHERE,
-                  mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_ELLIPSOID,
-                  mujoco.mjtGeom.mjGEOM_BOX):
+    for gtype in _PRIMITIVES:
       ids = np.nonzero(collide & (m.geom_type == gtype))[0]
-      if ids.size:
-        self._ray_groups.append((int(gtype), ids.astype(np.int32), m.geom_size[ids].astype(np.float32)))
+      if ids.size:  # MJX's own ray-primitive test of this geom type
+        fn = mjx_ray._RAY_FUNC[GeomType(int(gtype))]  # pylint: disable=protected-access
+        self._ray_groups.append((fn, ids.astype(np.int32), m.geom_size[ids].astype(np.float32)))
     self._meshes = []
     for g in np.nonzero(collide & (m.geom_type == mujoco.mjtGeom.mjGEOM_MESH))[0]:
       mid = m.geom_dataid[g]
       face = m.mesh_face[m.mesh_faceadr[mid]:m.mesh_faceadr[mid] + m.mesh_facenum[mid]]
       vert = m.mesh_vert[m.mesh_vertadr[mid]:m.mesh_vertadr[mid] + m.mesh_vertnum[mid]]
       self._meshes.append((int(g), vert[face].astype(np.float32)))
-    unsupported = collide & ~np.isin(m.geom_type, [mujoco.mjtGeom.mjGEOM_PLANE, mujoco.mjtGeom.mjGEOM_SPHERE,
-                                                  mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_ELLIPSOID,
-                                                  mujoco.mjtGeom.mjGEOM_BOX, mujoco.mjtGeom.mjGEOM_MESH,
-                                                  mujoco.mjtGeom.mjGEOM_HFIELD])
+    unsupported = collide & ~np.isin(m.geom_type, _PRIMITIVES + (mujoco.mjtGeom.mjGEOM_MESH,
+                                                                 mujoco.mjtGeom.mjGEOM_HFIELD))
     if unsupported.any():
       names = [m.geom(int(g)).name for g in np.nonzero(unsupported)[0]]
       raise ValueError(f'IR rays cannot hit colliding geoms {names} (cylinders): use capsules or boxes')
@@ -480,14 +482,11 @@ class Sensors:
     pnt, vec = pnt.reshape(-1, 3), vec.reshape(-1, 3)
     dists, robot_hit = [], []
     r = self._mjx_ray
-    funcs = {int(mujoco.mjtGeom.mjGEOM_PLANE): r._ray_plane, int(mujoco.mjtGeom.mjGEOM_SPHERE): r._ray_sphere,  # pylint: disable=protected-access
-             int(mujoco.mjtGeom.mjGEOM_CAPSULE): r._ray_capsule, int(mujoco.mjtGeom.mjGEOM_ELLIPSOID): r._ray_ellipsoid,  # pylint: disable=protected-access
-             int(mujoco.mjtGeom.mjGEOM_BOX): r._ray_box}  # pylint: disable=protected-access
-    for gtype, ids, size in self._ray_groups:
+    for fn, ids, size in self._ray_groups:
       gpos, gmat = data.geom_xpos[ids], data.geom_xmat[ids]                 # (G, 3), (G, 3, 3)
       lp = jp.einsum('gji,rgj->rgi', gmat, pnt[:, None, :] - gpos[None])    # (R, G, 3)
       lv = jp.einsum('gji,rj->rgi', gmat, vec)
-      d = jax.vmap(jax.vmap(funcs[gtype], in_axes=(0, 0, 0)), in_axes=(None, 0, 0))(jp.asarray(size), lp, lv)
+      d = jax.vmap(jax.vmap(fn, in_axes=(0, 0, 0)), in_axes=(None, 0, 0))(jp.asarray(size), lp, lv)
       own = jp.asarray(self._geom_robot[ids])[None, :] == owner[:, None]
       d = jp.where(own, jp.inf, d)
       dists.append(d)
