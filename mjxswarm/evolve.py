@@ -197,8 +197,12 @@ def _coerce(old, text: str, key: str):
     return float(text)
   if isinstance(old, tuple):
     return tuple(float(v) for v in text.split(','))
-  if old is None:
-    return float(text)
+  if old is None:  # an optional field (e.g. physics.impl): a number if it reads as one
+    for kind in (int, float):
+      try:
+        return kind(text)
+      except ValueError:
+        pass
   return text
 
 

@@ -117,7 +117,7 @@ def apply_overrides(config: TrainConfig, items) -> TrainConfig:
       reward_changes[path[1]] = _coerce(check(config.task.reward_params, path[1], key), text, key)
     elif len(path) == 2 and path[0] == 'physics':
       old = check(config.task.physics, path[1], key)
-      physics_changes[path[1]] = text if old is None else _coerce(old, text, key)
+      physics_changes[path[1]] = _coerce(old, text, key)
     else:
       raise ValueError(f'--set {key}: unknown; allowed: seeds, chunk, seed, switch_episode, '
                        'episode_steps, robots, ppo.<field>, reward.<field>, physics.<field>')

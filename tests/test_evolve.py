@@ -190,3 +190,13 @@ def test_evolve_cli_rejects_bad_input_before_compiling(args, needle, tmp_path):
   assert r.returncode == 2, r.stderr
   assert needle in r.stderr
   assert not (tmp_path / 'x').exists()
+
+
+def test_optional_string_fields_take_text_overrides():
+  # `evolve --impl warp` becomes `--set physics.impl=warp`; physics.impl defaults to None
+  from mjxswarm import presets
+  config = evolve.apply_overrides(presets.ch4_exp0('0-C'), ['physics.impl=jax', 'steps=7'])
+  assert [s.physics.impl for s in config.stages] == ['jax']
+  assert config.stages[0].steps == 7
+  with pytest.raises(ValueError, match='impl'):
+    evolve.apply_overrides(presets.ch4_exp0('0-C'), ['physics.impl=cuda'])
