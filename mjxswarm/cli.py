@@ -192,6 +192,8 @@ def build_parser() -> argparse.ArgumentParser:
   trn.add_argument('--out', default=None, metavar='DIR')
   trn.add_argument('--resume', action='store_true')
   trn.add_argument('--impl', choices=['jax', 'warp'], default=None)
+  trn.add_argument('--max-minutes', type=float, default=None,
+                   help='stop after the chunk that passes this wall time, leaving a checkpoint to --resume')
   trn.add_argument('--no-progress', action='store_true')
   trn.set_defaults(handler=_cmd_train, parser=trn)
 
@@ -450,10 +452,12 @@ def _cmd_train(args, parser) -> int:
   except ValueError as e:
     parser.error(str(e))
   out = _run_dir(args, parser, f'runs/{args.preset}-{args.setting}')
-  state, metrics = train.train(config, out, resume=args.resume, progress=not args.no_progress)
+  state, metrics = train.train(config, out, resume=args.resume, progress=not args.no_progress,
+                               time_limit_s=None if args.max_minutes is None else 60.0 * args.max_minutes)
+  done = int(np.asarray(state.update).reshape(-1)[0])
   del state
   r = metrics.get('reward')
-  print(f'{config.name} {config.task.setting}: {config.ppo.updates} updates x {config.seeds} seeds; '
+  print(f'{config.name} {config.task.setting}: {done} of {config.ppo.updates} updates x {config.seeds} seeds; '
         f'last mean reward {float(np.nanmean(r[:, -1])) if r is not None else float("nan"):.4g}; run directory {out}')
   return 0
 

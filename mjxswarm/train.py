@@ -199,9 +199,12 @@ def _load(config: TrainConfig, run_dir: pathlib.Path):
 
 
 def train(config: TrainConfig, run_dir: Optional[os.PathLike] = None, resume: bool = False,
-          progress: bool = True, stop_after: Optional[int] = None):
+          progress: bool = True, stop_after: Optional[int] = None,
+          time_limit_s: Optional[float] = None):
   """All seeds, all updates; returns (final TrainState (seeds-stacked), metrics dict of
-  (seeds, updates) arrays of this call)."""
+  (seeds, updates) arrays of this call).  ``stop_after``: stop after that many updates of this
+  call; ``time_limit_s``: stop after the chunk that passes this wall time (compilation
+  included); both leave a checkpoint to ``resume`` from."""
   run_dir = None if run_dir is None else pathlib.Path(run_dir)
   total = config.ppo.updates
   keys = _seed_keys(config)
@@ -223,6 +226,8 @@ def train(config: TrainConfig, run_dir: Optional[os.PathLike] = None, resume: bo
   try:
     while u < total:
       if stop_after is not None and done >= stop_after:
+        break
+      if time_limit_s is not None and done > 0 and time.perf_counter() - t0 > time_limit_s:
         break
       _, tr, cache = _programs(config, _task_at(config, u))
       if u > 0 and u == config.switch_update:  # D'': fresh episodes on the rough task

@@ -119,7 +119,9 @@ def test_train_resume_equals_uninterrupted_across_the_task_switch(tmp_path):
   assert a.count('\n') == 1 + 2 * TINY.updates
   for stop in (1, 2):
     out = tmp_path / f'stop{stop}'
-    train.train(config, out, progress=False, stop_after=stop)
+    # stop 1 by the time limit (stop after the chunk that passes 0 s), stop 2 by the count
+    limit = dict(time_limit_s=0.0) if stop == 1 else dict(stop_after=stop)
+    train.train(config, out, progress=False, **limit)
     assert json.loads((out / 'checkpoint.json').read_text()) == dict(update=stop)
     rest_state, _ = train.train(config, out, progress=False, resume=True)
     jax.tree.map(np.testing.assert_array_equal, full_state.net, rest_state.net)
