@@ -7,6 +7,8 @@ an animated GIF).
   # here (EGL/OSMesa rendering with C MuJoCo, from the recorded qpos):
   python scripts/evolve_media.py render ch4-exp0 --setting 0-C --npz runs/exp0/best.npz \
       --camera track:0 --every 30 --out docs/img/ch4_exp0_gait.png --gif docs/img/ch4_exp0_gait.gif
+  # top-down path and torso roll/pitch of one or more recordings:
+  python scripts/evolve_media.py trace runs/exp0/best_s0.npz runs/exp0/best_s2.npz --out trace.png
 
 ``record`` replays the genome with ``mjxswarm.evolve.replay`` (same scene, sensors,
 controller and fitness as the run) and stores qpos, LEDs and the fitness terms.
@@ -39,6 +41,38 @@ def record(args):
   print(json.dumps(dict(out=args.out, trial=trial, flags=flags, **{k: terms[k] for k in sorted(terms)})))
 
 
+def _pose(qpos, leds, m):
+  return types.SimpleNamespace(
+      data=types.SimpleNamespace(qpos=qpos, qvel=np.zeros(m.nv), act=np.zeros(m.na), ctrl=np.zeros(m.nu)),
+      leds=leds)
+
+
+def trace(args):
+  """Top-down path and torso roll/pitch over time of recorded replays (robot 0)."""
+  import matplotlib
+  matplotlib.use('Agg')
+  import matplotlib.pyplot as plt
+  fig, (a, b) = plt.subplots(1, 2, figsize=(11, 3.6))
+  for path in args.npz:
+    q = np.load(path)['qpos'][:, :7]
+    w, x, y, z = q[:, 3], q[:, 4], q[:, 5], q[:, 6]
+    roll = np.degrees(np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y)))
+    pitch = np.degrees(np.arcsin(np.clip(2 * (w * y - z * x), -1, 1)))
+    t = np.arange(len(q)) * args.control_dt
+    name = path.rsplit('/', 1)[-1].removesuffix('.npz')
+    a.plot(q[:, 0], q[:, 1], label=name)
+    b.plot(t, roll, lw=0.8, label=f'{name} roll')
+    b.plot(t, pitch, lw=0.8, ls='--', label=f'{name} pitch')
+    print(json.dumps(dict(npz=path, x_end=float(q[-1, 0]), y_end=float(q[-1, 1]),
+                          roll_sd_deg=float(roll.std()), pitch_sd_deg=float(pitch.std()),
+                          max_tilt_deg=float(np.max(np.hypot(roll, pitch))))))
+  a.set(xlabel='x (m)', ylabel='y (m)', title='torso path (top view)', aspect='equal')
+  a.legend(fontsize=7)
+  b.set(xlabel='time (s)', ylabel='degrees', title='torso roll (solid) and pitch (dashed)')
+  fig.tight_layout()
+  fig.savefig(args.out, dpi=110)
+
+
 def render(args):
   from mjxswarm import physics, render as rnd, scene
   config = _config(args)
@@ -52,9 +86,7 @@ def render(args):
   ix = sc.index
   with rnd.SwarmRenderer(env, width=args.width, height=args.height) as r:
     for k in range(0, len(qpos), args.every):
-      state = types.SimpleNamespace(
-          data=types.SimpleNamespace(qpos=qpos[k], qvel=np.zeros(m.nv), act=np.zeros(m.na), ctrl=np.zeros(m.nu)),
-          leds=leds[k])
+      state = _pose(qpos[k], leds[k], m)
       kw = {}
       if args.camera.startswith('track'):
         kw = dict(azimuth=args.azimuth, elevation=-15.0, distance=args.distance)
@@ -65,9 +97,12 @@ def render(args):
   rnd.render_strip(rows, args.out, axis=0)
   if args.gif:
     from PIL import Image
-    imgs = [Image.fromarray(f) for f in frames]
-    imgs[0].save(args.gif, save_all=True, append_images=imgs[1:], duration=int(1000 * args.every / 30 / args.speed),
-                 loop=0)
+    gif_every = args.gif_every or args.every
+    with rnd.SwarmRenderer(env, width=args.width, height=args.height) as r:
+      imgs = [Image.fromarray(r.frame(_pose(qpos[k], leds[k], m), camera=args.camera, **kw))
+              for k in range(0, len(qpos), gif_every)]
+    imgs[0].save(args.gif, save_all=True, append_images=imgs[1:],
+                 duration=int(1000 * gif_every * physics.CONTROL_DT / args.speed), loop=0)
   x = qpos[:, ix.root_qpos]
   zt = qpos[:, ix.root_qpos + 2]
   print(f'{args.out}: {len(frames)} frames; torso x {x[0].mean():.2f} -> {x[-1].mean():.2f} m (mean over robots); '
@@ -77,6 +112,10 @@ def render(args):
 def main():
   p = argparse.ArgumentParser(description=__doc__.split('\n')[0])
   sub = p.add_subparsers(dest='cmd', required=True)
+  tr = sub.add_parser('trace')
+  tr.add_argument('npz', nargs='+')
+  tr.add_argument("--control-dt", type=float, default=1 / 30, help="seconds per recorded step (physics.CONTROL_DT)")
+  tr.add_argument('--out', required=True)
   for name in ('record', 'render'):
     q = sub.add_parser(name)
     q.add_argument('preset')
@@ -97,10 +136,13 @@ def main():
   ren.add_argument('--azimuth', type=float, default=90.0)
   ren.add_argument('--distance', type=float, default=1.8)
   ren.add_argument('--gif', default=None)
+  ren.add_argument('--gif-every', type=int, default=None, help='control steps between GIF frames (default --every)')
   ren.add_argument('--speed', type=float, default=2.0, help='GIF playback speed-up')
   args = p.parse_args()
   if args.cmd == 'record':
     record(args)
+  elif args.cmd == 'trace':
+    trace(args)
   else:
     from mjxswarm import render as rnd
     rnd.choose_gl_backend()
