@@ -1,0 +1,88 @@
+"""PPO benchmark (issue 5): whole PPO updates of a ch7-line setting — the swarm env (Warp or
+JAX physics, the ch7 sensors, the Ch7 reward), the policy and value MLPs, GAE and the epochs
+of minibatch steps — timed after compilation, for each number of vmapped seeds.  One JSON
+line per configuration (``pipeline: "ppo"``) goes to stdout and to ``--out``.
+
+  python scripts/bench_ppo.py --setting D --seeds 1 10 --updates 4 --out docs/benchmarks.jsonl
+
+env-steps are scene steps of one actor (``horizon × actors`` per update and seed, as Table B.2
+counts its 1.6e7); robot-control-steps multiply them by the robots per scene.
+``wall_s_for_1.6e7_steps`` is extrapolated from the measured per-seed rate (each seed of a
+vmapped program runs its own 1.6e7 steps, so it is also the wall time of that whole program).
+"""
+import argparse
+import dataclasses
+import datetime
+import json
+import os
+import sys
+import time
+
+import jax
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__)))
+from bench_physics import versions  # pylint: disable=wrong-import-position
+
+from mjxswarm import train  # pylint: disable=wrong-import-position
+
+
+def main(argv=None):
+  p = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+  p.add_argument('--setting', default='D')
+  p.add_argument('--seeds', type=int, nargs='+', default=[1, 10])
+  p.add_argument('--updates', type=int, default=4, help='updates per timed run')
+  p.add_argument('--repeats', type=int, default=2)
+  p.add_argument('--set', action='append', default=[], metavar='KEY=VALUE')
+  p.add_argument('--out', default='docs/benchmarks.jsonl')
+  args = p.parse_args(argv)
+  try:
+    import warp
+    warp.config.log_level = warp.LOG_WARNING
+  except ImportError:
+    pass
+  base = train.apply_overrides(train.ch7_line(args.setting), args.set)
+  for seeds in args.seeds:
+    config = dataclasses.replace(base, seeds=seeds)
+    env, trainer, cache = train._programs(config, config.task)  # pylint: disable=protected-access
+    state = cache['init'](jax.random.split(jax.random.key(0), seeds))
+    run = jax.jit(jax.vmap(lambda s: trainer.run(s, args.updates)))
+    t0 = time.perf_counter()
+    compiled = run.lower(state).compile()
+    xla_s = time.perf_counter() - t0
+    state, metrics = compiled(state)
+    jax.block_until_ready(state)
+    first_s = time.perf_counter() - t0
+    times = []
+    for _ in range(args.repeats):
+      t0 = time.perf_counter()
+      state, metrics = compiled(state)
+      jax.block_until_ready(state)
+      times.append(time.perf_counter() - t0)
+    sec = min(times)
+    pc = config.ppo
+    per_seed = pc.horizon * pc.actors * args.updates / sec
+    flagged = float(jax.numpy.mean(metrics['info']['flagged'])) if 'flagged' in metrics['info'] else None
+    task = config.task
+    row = dict(date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds'),
+               versions=versions(), pipeline='ppo', device=jax.devices()[0].device_kind,
+               backend=env.env.impl, preset='ch7-line', setting=args.setting,
+               arena=task.scene.arena.name, N=task.scene.robots, seeds=seeds, actors=pc.actors,
+               B=seeds * pc.actors, horizon=pc.horizon, epochs=pc.epochs, minibatch_size=pc.minibatch_size,
+               agent_sampling=pc.agent_sampling, reset_pool=getattr(pc, 'reset_pool', None),
+               updates=args.updates, dt=task.physics.timestep, substeps=task.physics.substeps,
+               solver=task.physics.solver, iterations=task.physics.iterations,
+               ls_iterations=task.physics.ls_iterations,
+               xla_compile_s=round(xla_s, 2), compile_s=round(first_s - sec, 2), update_s=sec / args.updates,
+               env_steps_per_s_per_seed=per_seed, env_steps_per_s=per_seed * seeds,
+               robot_control_steps_per_s=per_seed * seeds * task.scene.robots,
+               **{'wall_s_for_1.6e7_steps': 1.6e7 / per_seed, 'wall_s_for_1.6e7_steps_kind': 'extrapolated'},
+               flagged_fraction=flagged, command='python ' + ' '.join(sys.argv))
+    line = json.dumps(row)
+    print(line, flush=True)
+    if args.out:
+      with open(args.out, 'a') as f:
+        f.write(line + '\n')
+
+
+if __name__ == '__main__':
+  main()
