@@ -38,7 +38,8 @@ import jax.numpy as jp
 import numpy as np
 from flax import struct
 
-from mjxswarm import controllers, fitness as fitness_lib, physics, runio, scene as scene_lib, sensors, strategies
+from mjxswarm import controllers, fitness as fitness_lib, physics, runio, scene as scene_lib, sensors
+from mjxswarm import sharding, strategies
 
 FITNESS = {'ch3': fitness_lib.ch3_fitness, 'ch4': fitness_lib.ch4_fitness, 'ch5': fitness_lib.ch5_fitness}
 STRATEGIES = ('es', 'ga')
@@ -95,6 +96,9 @@ class EvolveConfig:
     trials: independent evolutions run as one vmapped program.
     chunk: generations per jitted chunk (checkpoints and logs between chunks).
     seed: root PRNG seed.
+    devices: devices the population axis of every evaluation is sharded over
+      (:mod:`mjxswarm.sharding`; 1 = none); ``population`` must be divisible by it.  The
+      strategy update stays replicated.
   """
   name: str
   stages: Tuple[Stage, ...]
@@ -109,6 +113,7 @@ class EvolveConfig:
   trials: int = 1
   chunk: int = 10
   seed: int = 0
+  devices: int = 1
 
   def __post_init__(self):
     if not self.stages:
@@ -130,6 +135,8 @@ class EvolveConfig:
       raise ValueError(f'EvolveConfig.stages have observation sizes {sorted(sizes)}; '
                        'one genome needs one layout size across stages')
     self.strategy_config  # validates μ < λ, tournament, elite
+    sharding.check_devices('EvolveConfig.devices', self.devices)
+    sharding.check_divisible('EvolveConfig.population', self.population, 'devices', self.devices)
 
   @property
   def obs_size(self) -> int:
@@ -164,7 +171,7 @@ class EvolveConfig:
     ctrl = self.make_controller()
     out = dict(name=self.name, obs_size=self.obs_size, genome_size=ctrl.genome_size,
                controller=self.controller, controller_config=dataclasses.asdict(ctrl.config),
-               strategy=self.strategy, population=self.population, trials=self.trials,
+               strategy=self.strategy, population=self.population, trials=self.trials, devices=self.devices,
                generations=self.generations, robots=self.stages[-1].scene.robots,
                strategy_params=runio.plain(self.strategy_params))
     if self.strategy == 'es':
@@ -365,6 +372,7 @@ def make_stage(config: EvolveConfig, index: int) -> StageProgram:
                                            config.trials * config.population * stage.evaluations)
   scfg = config.strategy_config
   strategy = strategies.make_es(scfg) if config.strategy == 'es' else strategies.make_ga(scfg)
+  mesh = sharding.mesh(config.devices, 'EvolveConfig.devices')
 
   def rollout(genome, key, fparams) -> dict:
     """One evaluation: reset, T control steps, fitness terms (scalars)."""
@@ -379,7 +387,8 @@ def make_stage(config: EvolveConfig, index: int) -> StageProgram:
 
   def evaluate(genomes, key, fparams) -> dict:
     keys = jax.random.split(key, stage.evaluations)  # shared by all individuals
-    per = jax.vmap(lambda g: jax.vmap(lambda k: rollout(g, k, fparams))(keys))(genomes)
+    per_individual = lambda gs, ks, fp: jax.vmap(lambda g: jax.vmap(lambda k: rollout(g, k, fp))(ks))(gs)
+    per = sharding.over_population(per_individual, mesh, (True, False, False))(genomes, keys, fparams)
     # M evaluations averaged (Eq 3.5, 4.7); a NaN in any evaluation stays NaN
     return jax.tree.map(lambda x: x.mean(axis=1), per)
 

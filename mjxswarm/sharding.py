@@ -1,0 +1,58 @@
+"""Sharding the population axis over devices with JAX's own machinery (SPEC §8; issue 6).
+
+A 1-D :class:`jax.sharding.Mesh` with axis ``'pop'`` over the first ``devices`` devices;
+:func:`over_population` wraps a batched function in :func:`jax.shard_map` so that each device
+evaluates its slice of the leading (population) axis while everything else (the strategy
+update, the optimiser) stays replicated.  One device is the default and adds nothing.
+
+Several hosts: call ``jax.distributed.initialize()`` (one process per host) before building
+anything; ``jax.devices()`` then lists every host's devices and the same mesh spans them
+(docs/sharding.md).
+"""
+from __future__ import annotations
+
+from typing import Callable, Optional, Sequence
+
+import jax
+from jax.sharding import Mesh, PartitionSpec as P
+
+AXIS = 'pop'
+
+
+def check_devices(name: str, devices: int) -> None:
+  """Static check of a ``devices`` config field (no device query)."""
+  if isinstance(devices, bool) or not isinstance(devices, int) or devices < 1:
+    raise ValueError(f'{name}={devices!r}; must be an int >= 1 (1 = no sharding)')
+
+
+def check_divisible(name: str, size: int, devices_name: str, devices: int) -> None:
+  """Refuses a sharded axis that does not split evenly (no padding: a padded individual
+  would cost a whole evaluation and need masking in the strategy)."""
+  if size % devices:
+    options = [d for d in range(1, size + 1) if size % d == 0]
+    raise ValueError(f'{name}={size} is not divisible by {devices_name}={devices}; '
+                     f'use a {devices_name} that divides it ({options}) or change {name}')
+
+
+def mesh(devices: int, name: str = 'devices') -> Optional[Mesh]:
+  """The 1-D ``'pop'`` mesh over the first ``devices`` devices (None for 1)."""
+  if devices == 1:
+    return None
+  have = jax.devices()
+  if devices > len(have):
+    raise ValueError(f'{name}={devices} but JAX sees {len(have)} device(s) ({have[0].platform}); '
+                     f'allowed: 1..{len(have)} (on CPU, XLA_FLAGS=--xla_force_host_platform_device_count=N)')
+  # Auto axes: XLA moves the replicated inputs onto the mesh (an Explicit mesh would demand
+  # inputs already laid out as in_specs say)
+  return jax.make_mesh((devices,), (AXIS,), devices=have[:devices],
+                       axis_types=(jax.sharding.AxisType.Auto,))
+
+
+def over_population(fn: Callable, m: Optional[Mesh], sharded: Sequence[bool]) -> Callable:
+  """``fn(*args)`` with the leading axis of the args flagged in ``sharded`` (and of every
+  output) split over the mesh; the other args are replicated.  Identity when ``m`` is None."""
+  if m is None:
+    return fn
+  in_specs = tuple(P(AXIS) if s else P() for s in sharded)
+  # check_vma off: the physics' lax.cond branches mix per-device and replicated values
+  return jax.shard_map(fn, mesh=m, in_specs=in_specs, out_specs=P(AXIS), check_vma=False)

@@ -1,0 +1,40 @@
+"""Run by tests/test_sharding.py in a fresh process with 4 host devices
+(XLA_FLAGS=--xla_force_host_platform_device_count=4 must be set before JAX starts):
+an evolution and a PPO run, unsharded and sharded, with the same keys; prints JSON."""
+import dataclasses
+import json
+import sys
+
+import os
+
+import jax
+import numpy as np
+
+if os.environ.get('MJXSWARM_TEST_XLA_OPT', '0') != '1':  # as tests/conftest.py
+  jax.config.update('jax_disable_most_optimizations', True)
+
+
+def evolution(devices):
+  from mjxswarm import evolve, presets
+  config = evolve.apply_overrides(presets.ch4_exp0('0-C'), [
+      'trials=2', 'population=8', 'parents=2', 'generations=2', 'steps=4', 'chunk=2',
+      f'devices={devices}'])
+  result = evolve.evolve(config, None, progress=False)
+  m = result.metrics[0]
+  return dict(best=np.asarray(m['strategy']['best']).tolist(),
+              x=np.asarray(m['terms']['x_final']['mean']).tolist(),
+              theta=float(np.asarray(jax.tree.leaves(result.states[0])[0], np.float64).sum()))
+
+
+def main():
+  which = sys.argv[1]
+  print(f'devices {len(jax.devices())}', file=sys.stderr)
+  if which == 'evolve':
+    out = dict(one=evolution(1), four=evolution(4))
+  else:
+    raise SystemExit(f'unknown {which}')
+  print(json.dumps(out))
+
+
+if __name__ == '__main__':
+  main()
