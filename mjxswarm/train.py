@@ -221,7 +221,7 @@ def train(config: TrainConfig, run_dir: Optional[os.PathLike] = None, resume: bo
   if progress:
     from tqdm.auto import tqdm
     bar = tqdm(total=total, initial=u, desc=f'{config.name} {config.task.setting}', unit='update')
-  all_metrics, done = [], 0
+  all_metrics, done, chunk_s = [], 0, []
   t0 = time.perf_counter()
   try:
     while u < total:
@@ -238,8 +238,10 @@ def train(config: TrainConfig, run_dir: Optional[os.PathLike] = None, resume: bo
       length = min(config.chunk, end - u)
       if length not in cache:
         cache[length] = jax.jit(jax.vmap(lambda s, n=length, r=tr: r.run(s, n)))
+      t_chunk = time.perf_counter()
       state, metrics = cache[length](state)
       metrics = jax.tree.map(np.asarray, metrics)  # waits for the chunk
+      chunk_s.append((length, time.perf_counter() - t_chunk))
       all_metrics.append(metrics)
       if run_dir is not None:
         runio.append_csv(run_dir / 'metrics.csv', _rows(metrics, u))
@@ -257,10 +259,18 @@ def train(config: TrainConfig, run_dir: Optional[os.PathLike] = None, resume: bo
   wall = time.perf_counter() - t0
   merged = jax.tree.map(lambda *x: np.concatenate(x, axis=1), *all_metrics) if all_metrics else {}
   if run_dir is not None:
-    steps = done * config.ppo.horizon * config.ppo.actors * config.seeds
+    per_update = config.ppo.horizon * config.ppo.actors * config.seeds
+    steps = done * per_update
+    # the steady rate: chunks after the first (which compiles), each timed to its results
+    later = chunk_s[1:]
+    later_n, later_s = sum(n for n, _ in later), sum(t for _, t in later)
     runio.atomic_write(run_dir / 'summary.json', json.dumps(dict(
         updates_done=u, wall_s=wall, env_steps_this_call=steps,
-        env_steps_per_s=steps / wall if wall > 0 else None), indent=2))
+        env_steps_per_s=steps / wall if wall > 0 else None,
+        first_chunk_s=chunk_s[0][1] if chunk_s else None,
+        env_steps_per_s_after_first_chunk=later_n * per_update / later_s if later_s > 0 else None,
+        env_steps_per_s_per_seed_after_first_chunk=(later_n * config.ppo.horizon * config.ppo.actors / later_s
+                                                    if later_s > 0 else None)), indent=2))
   return state, merged
 
 
