@@ -10,7 +10,11 @@ parameters Table B.2).  It knows nothing about robots: an environment is anythin
   (the episode of the whole env ended: all its agents restart together) and ``info`` a
   dict.  ``info['truncated']`` (scalar bool, optional) says the episode ended on a time
   limit, so the learner bootstraps from V(last obs) instead of treating it as terminal;
-  every other scalar-or-array entry of ``info`` is averaged over the rollout and logged.
+  every other scalar-or-array entry of ``info`` is averaged over the rollout and logged,
+* optionally ``prepare(env_state, key) -> env_state``, called once per update before the
+  rollout (vmapped over actors, fresh keys): an env that restarts its own episodes
+  (``PPOConfig.auto_reset=False``) draws the next episodes' starts there instead of in every
+  ``step`` (:class:`mjxswarm.rl.SwarmEnv` does).
 
 An env with several agents (a swarm of robots) gives several samples per step; they share
 one policy and each acts on its own observation: centralised training, decentralised
@@ -53,6 +57,8 @@ class VecAgentEnv(Protocol):
 
   def step(self, state: Any, action: jax.Array, key: jax.Array
            ) -> tuple[Any, jax.Array, jax.Array, jax.Array, dict]: ...
+
+  # optional: def prepare(self, state: Any, key: jax.Array) -> Any (a new start per rollout)
 
 
 # ---------------------------------------------------------------------------- config
@@ -107,10 +113,14 @@ class PPOConfig:
     obs_clip: clip of normalised observations.
     normalize_advantages: advantages standardised over the whole rollout before the
       epochs (PFRL's ``standardize_advantages``).
-    auto_reset: the learner resets an env whose episode ended (the env's ``reset`` runs
-      every step and is selected where done).  False: the env resets itself inside
-      ``step`` and returns the new episode's obs; then a truncating env must also give
-      ``info['final_obs']`` for the bootstrap.
+    auto_reset: the learner resets an env whose episode ended (the env's ``reset`` result
+      is selected where done; see ``reset_pool``).  False: the env resets itself inside
+      ``step`` and returns the new episode's obs (drawing its starts in ``prepare`` if it
+      has one); then a truncating env must also give ``info['final_obs']`` for the bootstrap.
+    reset_pool: with ``auto_reset``, the restart states are computed once per update (one
+      vmapped ``reset`` before the rollout, ours) instead of at every step: an actor that
+      ends two episodes within one rollout restarts from the same start twice.  False
+      (every step) for envs whose episodes are much shorter than the horizon.
     bootstrap_truncated: on ``info['truncated']`` add γ·V(last obs) to the last reward
       instead of cutting the return (PFRL bootstraps time-limit resets too).
     anneal_lr: decay the step size linearly to 0 over the updates (ours, off: PFRL's
@@ -132,6 +142,7 @@ class PPOConfig:
   obs_clip: float = 5.0
   normalize_advantages: bool = True
   auto_reset: bool = True
+  reset_pool: bool = True
   bootstrap_truncated: bool = True
   anneal_lr: bool = False
   adam_eps: float = 1e-5
@@ -467,12 +478,18 @@ def make_trainer(config: PPOConfig, env: VecAgentEnv) -> Trainer:
   adam = optax.scale_by_adam(eps=config.adam_eps)
   v_reset = jax.vmap(env.reset)
   v_step = jax.vmap(env.step)
+  v_prepare = jax.vmap(env.prepare) if hasattr(env, 'prepare') else None
 
   def norm(stats, obs):
     return normalize(stats, obs, config.obs_clip) if config.normalize_obs else obs
 
-  def rollout_step(carry, _, net, stats, p):
+  def restarts(key):
+    """``(env_state, obs)`` of fresh episodes, one per actor (``auto_reset``)."""
+    return v_reset(jax.random.split(key, config.actors))
+
+  def rollout_step(carry, _, net, stats, p, pool):
     env_state, obs, ep_return, selected, key = carry
+    # k_reset goes unused with a pool, so the other streams do not depend on reset_pool
     key, k_act, k_step, k_reset, k_sel = jax.random.split(key, 5)
     mean, log_std, value = network.apply(net, norm(stats, obs))
     raw = mean + jp.exp(log_std) * jax.random.normal(k_act, mean.shape)
@@ -498,7 +515,7 @@ def make_trainer(config: PPOConfig, env: VecAgentEnv) -> Trainer:
     finished = jp.where(done, ep_return.mean(-1), 0.0)
     ep_return = jp.where(done[:, None], 0.0, ep_return)
     if config.auto_reset:
-      fresh_state, fresh_obs = v_reset(jax.random.split(k_reset, config.actors))
+      fresh_state, fresh_obs = restarts(k_reset) if pool is None else pool
       env_state = _where_done(done, fresh_state, env_state)
       next_obs = _where_done(done, fresh_obs, next_obs)
     # Algorithm 3 line 6: a new robot is drawn when its episode ends
@@ -531,10 +548,15 @@ def make_trainer(config: PPOConfig, env: VecAgentEnv) -> Trainer:
     return (net, opt_state), terms
 
   def update_step(state: TrainState, _, p: PPOParams):
-    key, k_roll, k_perm = jax.random.split(state.key, 3)
+    key, k_roll, k_perm, k_pool, k_prep = jax.random.split(state.key, 5)
     stats = state.obs_stats
-    carry = (state.env_state, state.obs, state.ep_return, state.selected, k_roll)
-    carry, traj = jax.lax.scan(lambda c, x: rollout_step(c, x, state.net, stats, p),
+    env_state = state.env_state
+    if v_prepare is not None:  # the env's own restarts for this rollout
+      env_state = v_prepare(env_state, jax.random.split(k_prep, config.actors))
+    # the learner's restarts for this rollout (auto_reset): one reset per actor, not per step
+    pool = restarts(k_pool) if config.auto_reset and config.reset_pool else None
+    carry = (env_state, state.obs, state.ep_return, state.selected, k_roll)
+    carry, traj = jax.lax.scan(lambda c, x: rollout_step(c, x, state.net, stats, p, pool),
                                carry, None, length=config.horizon)
     env_state, obs, ep_return, selected, _ = carry
     _, _, last_value = network.apply(state.net, norm(stats, obs))

@@ -12,6 +12,12 @@ C switches at E_r_change inside the jitted training.
 Physics that flags a scene (NaN, budget overflow: ``physics.ok``) ends its episode at once;
 the step's reward is 0 and ``info['flagged']`` counts it, so it is reported in the training
 metrics rather than averaged into the returns.
+
+Restarts come from a pool (ours): ``SwarmState.start`` holds the next episode's physics
+state, reward kernel state and obs.  ``prepare(state, key)`` redraws it; the learner calls
+it once per rollout (``ppo.make_trainer``), so starts cost one ``mjx.forward`` per actor per
+rollout (128 steps) instead of one per step, and ``step`` only selects the start where the
+episode ended (under ``vmap`` over actors a restart is a select, never a branch).
 """
 from __future__ import annotations
 
@@ -55,15 +61,24 @@ class SwarmTask:
 
 
 @struct.dataclass
+class EpisodeStart:
+  """The start of an episode: what ``reset`` computes, kept until an episode ends."""
+  env: physics.EnvState
+  reward: Any          # the reward kernel's initial state
+  obs: jax.Array       # (robots, obs_size)
+
+
+@struct.dataclass
 class SwarmState:
   env: physics.EnvState
   reward: Any          # the reward kernel's windowed state
   t: jax.Array         # () int32 control steps in this episode
   episode: jax.Array   # () int32 episodes this actor has finished
+  start: EpisodeStart  # where the next episode starts (``SwarmEnv.prepare``)
 
 
 class SwarmEnv:
-  """The protocol :func:`mjxswarm.ppo.make_train` needs; pure methods."""
+  """The protocol :func:`mjxswarm.ppo.make_train` needs (with ``prepare``); pure methods."""
 
   action_size = 14
 
@@ -78,16 +93,31 @@ class SwarmEnv:
     obs, parts = self.sensors.observe(env_state)
     return obs, step_info(self.env, env_state, parts)
 
-  def reset(self, key):
+  def _start(self, key) -> EpisodeStart:
+    """A fresh episode start: placement, one ``mjx.forward``, sensors, reward kernel init."""
     env_state = self.env.reset(key)
     obs, info = self._observe(env_state)
-    rstate = rewards.init(self.robots, info)
-    return SwarmState(env=env_state, reward=rstate, t=jp.zeros((), jp.int32),
-                      episode=jp.zeros((), jp.int32)), obs
+    return EpisodeStart(env=env_state, reward=rewards.init(self.robots, info), obs=obs)
 
-  def step(self, state: SwarmState, action, key):
-    """One control step; an ended episode restarts here (use ``PPOConfig(auto_reset=False)``),
-    keeping the actor's episode counter, with the last obs in ``info['final_obs']``."""
+  def reset(self, key):
+    """``(state, obs)`` of a fresh episode.  Its pool start is a copy of this episode's start
+    (no second ``mjx.forward``): without a ``prepare`` an ended episode replays its start."""
+    s = self._start(key)
+    state = SwarmState(env=s.env, reward=s.reward, t=jp.zeros((), jp.int32),
+                       episode=jp.zeros((), jp.int32), start=s)
+    return state, s.obs
+
+  def prepare(self, state: SwarmState, key) -> SwarmState:
+    """``state`` with a fresh start for its next episode (``ppo`` calls it once per rollout,
+    so every restart within one rollout starts from this one start)."""
+    return state.replace(start=self._start(key))
+
+  def advance(self, state: SwarmState, action):
+    """One control step that never restarts: ``(state, obs, reward, done, info)``.
+
+    ``done`` (the time limit, or physics flagged the scene) counts a finished episode in
+    ``state.episode``, but the state goes on; fixed-length evaluations use this.
+    """
     env_state = self.env.step(state.env, action)
     obs, info = self._observe(env_state)
     rstate, reward, terms = rewards.step(state.reward, info, self.task.reward_params, state.episode)
@@ -95,13 +125,27 @@ class SwarmEnv:
     reward = jp.where(ok, reward, 0.0)
     t = state.t + 1
     done = (t >= self.task.episode_steps) | ~ok
-    episode = state.episode + done.astype(jp.int32)
-    fresh, fresh_obs = self.reset(key)
-    new = SwarmState(env=env_state, reward=rstate, t=t, episode=episode)
-    new = jax.tree.map(lambda a, b: jp.where(done, a, b), fresh.replace(episode=episode), new)
+    new = state.replace(env=env_state, reward=rstate, t=t, episode=state.episode + done.astype(jp.int32))
     out = dict(truncated=done & ok, final_obs=obs, flagged=(~ok).astype(jp.float32),
                **{k: jp.where(ok, jp.mean(v), 0.0) for k, v in terms.items() if k in ('r1', 'r2')})
-    return new, jp.where(done, fresh_obs, obs), reward, done, out
+    return new, obs, reward, done, out
+
+  def step(self, state: SwarmState, action, key):
+    """One control step; an ended episode restarts here from ``state.start`` (use
+    ``PPOConfig(auto_reset=False)``), keeping the actor's episode counter, with the last obs
+    in ``info['final_obs']``.  ``key`` is unused (restarts are drawn by ``prepare``)."""
+    del key
+    new, obs, reward, done, info = self.advance(state, action)
+    return _restart(new, done), jp.where(done, state.start.obs, obs), reward, done, info
+
+
+def _restart(state: SwarmState, done) -> SwarmState:
+  """``state`` with its episode replaced by ``state.start`` where ``done`` (a select)."""
+  def pick(fresh, now):
+    return jax.tree.map(lambda a, b: jp.where(done, a, b), fresh, now)
+  s = state.start
+  return state.replace(env=pick(s.env, state.env), reward=pick(s.reward, state.reward),
+                       t=jp.where(done, 0, state.t))
 
 
 def ch7_scene(robots: int = 10, terrain: bool = False) -> scene_lib.SceneConfig:

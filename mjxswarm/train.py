@@ -285,7 +285,10 @@ def evaluate_policy(config: TrainConfig, net, obs_stats, key, episodes: int = 50
   """Re-evaluation of a trained policy (Ch7 §7.3.4: 50 episodes): the deterministic policy
   (clipped mean action) in ``episodes`` fresh episodes, with the swarm measurement factors
   at every step.  Returns numpy arrays: ``xy`` (E, T, N, 2), ``n_largest_cluster``,
-  ``mean_x``, ``d_major``, ``d_minor``, ``reward``, ``r1``, ``r2`` (E, T), ``flagged`` (E,)."""
+  ``mean_x``, ``d_major``, ``d_minor``, ``reward``, ``r1``, ``r2`` (E, T), ``flagged`` (E,).
+  An episode never restarts inside (``SwarmEnv.advance``): its last step, the time limit
+  when ``steps`` is the episode length, is recorded as it ended, and a flagged scene goes
+  on flagged."""
   from mjxswarm import swarm_metrics  # pylint: disable=import-outside-toplevel
   task = config.rough_task if (rough and config.rough_task is not None) else config.task
   steps = task.episode_steps if steps is None else steps
@@ -298,16 +301,16 @@ def evaluate_policy(config: TrainConfig, net, obs_stats, key, episodes: int = 50
   def one(k):
     state, obs = env.reset(k)
 
-    def body(carry, t):
+    def body(carry, _):
       state, obs, flagged = carry
-      state, obs, reward, done, info = env.step(state, act(net, obs_stats, obs), jax.random.fold_in(k, t))
+      state, obs, reward, _, info = env.advance(state, act(net, obs_stats, obs))
       xy = state.env.data.xpos[torso][:, :2]
       f = swarm_metrics.swarm_factors(xy)
       out = dict(xy=xy, n_largest_cluster=f.n_largest_cluster, mean_x=f.mean_x, d_major=f.d_major,
                  d_minor=f.d_minor, reward=reward.mean(), r1=info['r1'], r2=info['r2'])
       return (state, obs, flagged | (info['flagged'] > 0)), out
 
-    (_, _, flagged), out = jax.lax.scan(body, (state, obs, jp.asarray(False)), jp.arange(steps))
+    (_, _, flagged), out = jax.lax.scan(body, (state, obs, jp.asarray(False)), None, length=steps)
     out['flagged'] = flagged
     return out
 

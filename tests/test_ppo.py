@@ -3,10 +3,12 @@
 GAE and the clipped surrogate against plain-Python loops and literal numbers; the Gaussian
 against scipy; the observation normaliser against numpy; then training: PPO learns the
 built-in pendulum swing-up past a return that random actions never reach, the same key
-gives the same run, and vmap over seeds equals a loop.  Two training programs are
-compiled (a short learning run, and a tiny run for determinism and vmap): about a minute
-on a 2-core CPU.
+gives the same run, and vmap over seeds equals a loop; restarts come from the pool drawn
+at the rollout start (``PPOConfig.reset_pool``).  Four training programs are compiled (a
+short learning run, a tiny run for determinism and vmap, and the pool on and off on a toy
+env): about a minute on a 2-core CPU.
 """
+import dataclasses
 import math
 
 import jax
@@ -294,3 +296,49 @@ def test_chunked_updates_equal_one_training(tiny):
                whole_state.net, state.net)
   np.testing.assert_allclose(np.concatenate([m1['policy_loss'], m2['policy_loss']]),
                              whole['policy_loss'], rtol=1e-5, atol=1e-7)
+
+
+class Tagged:
+  """Episodes of ``length`` steps; one agent sees (its episode's random tag, steps so far)."""
+  action_size = 1
+
+  def __init__(self, length: int):
+    self.length = length
+
+  def _obs(self, s):
+    return jp.stack([s['tag'], s['t'].astype(jp.float32)])[None]
+
+  def reset(self, key):
+    s = dict(tag=jax.random.uniform(key), t=jp.zeros((), jp.int32))
+    return s, self._obs(s)
+
+  def step(self, s, action, key):
+    del action, key
+    s = dict(tag=s['tag'], t=s['t'] + 1)
+    done = s['t'] >= self.length
+    return s, self._obs(s), jp.zeros(1), done, {'truncated': done}
+
+
+@pytest.mark.parametrize('pool', [True, False])
+def test_reset_pool_restarts_from_the_rollout_start(pool):
+  """2-step episodes, horizon 8: every actor restarts 4 times per rollout.  With the pool all
+  of them start from the one start drawn before the rollout (the start the rollout ends in),
+  so the rollout's observations (which the normaliser pools exactly) hold the first
+  episode's tag twice and that start's tag six times; drawn every step, they do not."""
+  config = dataclasses.replace(TINY, reset_pool=pool)
+  trainer = ppo.make_trainer(config, Tagged(2))
+  run = jax.jit(trainer.run, static_argnums=1)
+  s0 = jax.jit(trainer.init)(jax.random.key(0))
+  s1, m1 = run(s0, 1)
+  s2, _ = run(s1, 1)
+  assert int(m1['episodes'][0]) == 4 * TINY.actors
+  tag0, tag1, tag2 = (np.asarray(s.obs[:, 0, 0]) for s in (s0, s1, s2))
+  assert (np.asarray(s1.obs[:, 0, 1]) == 0).all()          # the rollout ended on a restart
+  assert len(set(tag0) | set(tag1) | set(tag2)) == 3 * TINY.actors
+  after_one = np.mean(2 * tag0 + 6 * tag1) / 8
+  after_two = np.mean(2 * tag0 + 8 * tag1 + 6 * tag2) / 16   # update 2 starts on update 1's
+  got = (float(s1.obs_stats.mean[0]), float(s2.obs_stats.mean[0]))
+  if pool:
+    np.testing.assert_allclose(got, (after_one, after_two), rtol=1e-5)
+  else:
+    assert not np.allclose(got, (after_one, after_two), rtol=1e-3)

@@ -20,18 +20,37 @@ def tiny_task(**kw):
 
 
 def test_swarm_env_protocol_and_episodes():
+  """An ended episode restarts from exactly the start ``prepare`` drew (obs, qpos, reward
+  kernel), keeping the episode counter; until then the episode goes on.  ``advance`` (the
+  evaluation's step) never restarts."""
   env = rl.SwarmEnv(tiny_task(), actors=1)
   state, obs = jax.jit(env.reset)(jax.random.key(0))
   assert obs.shape == (2, 68)
+  np.testing.assert_array_equal(state.start.obs, obs)   # reset: the pool holds its own start
+  state = jax.jit(env.prepare)(state, jax.random.key(9))
+  start = state.start
+  assert not np.allclose(start.env.data.qpos, state.env.data.qpos)   # a different start
   step = jax.jit(env.step)
-  act = jp.zeros((2, 14))
+  act = jp.full((2, 14), 0.3)
   for t in range(1, 8):
+    before = state
     state, obs, reward, done, info = step(state, act, jax.random.key(t))
     assert reward.shape == (2,) and np.isfinite(np.asarray(reward)).all()
     assert bool(done) == (t == 6), t
     if t == 6:
       assert bool(info['truncated']) and int(state.episode) == 1 and int(state.t) == 0
       assert info['final_obs'].shape == (2, 68)
+      assert not np.allclose(info['final_obs'], start.obs)
+      np.testing.assert_array_equal(obs, start.obs)
+      np.testing.assert_array_equal(state.env.data.qpos, start.env.data.qpos)
+      jax.tree.map(np.testing.assert_array_equal, state.reward, start.reward)
+      ended, e_obs, e_reward, e_done, _ = jax.jit(env.advance)(before, act)
+      assert bool(e_done) and int(ended.t) == 6 and int(ended.episode) == 1
+      assert not np.allclose(ended.env.data.qpos, start.env.data.qpos)
+      np.testing.assert_allclose(e_obs, info['final_obs'], rtol=1e-5, atol=1e-6)
+      np.testing.assert_allclose(e_reward, reward, rtol=1e-5, atol=1e-6)
+    else:
+      assert int(state.t) == t % 6 and not np.allclose(state.env.data.qpos, start.env.data.qpos)
   assert int(state.t) == 1 and int(state.episode) == 1   # the new episode is under way
   assert float(info['flagged']) == 0.0
 
@@ -53,6 +72,7 @@ def test_ch7_line_preset():
   assert f['total_steps'] == 16_000_000 and f['seeds'] == 10
   assert c.ppo.lr == 3e-4 and c.ppo.epochs == 10 and c.ppo.gamma == 0.995 and c.ppo.clip_eps == 0.05
   assert c.task.scene.placement.layout == 'line'
+  assert f['ppo']['auto_reset'] is False and f['ppo']['reset_pool'] is True  # printed by `info`
   d2 = train.ch7_line('D2')
   assert d2.rough_task is not None and d2.task.scene.arena.name == 'corridor'
   assert d2.rough_task.scene.arena.name == 'rough' and d2.switch_update == int(np.ceil(70 * 5000 / 128))
@@ -82,9 +102,12 @@ def test_evaluate_policy_factors_and_plots(tmp_path):
   env = rl.SwarmEnv(config.task, actors=1)
   trainer = ppo.make_trainer(config.ppo, env)
   state = jax.jit(trainer.init)(jax.random.key(0))
-  res = train.evaluate_policy(config, state.net, state.obs_stats, jax.random.key(1), episodes=2, steps=5)
-  assert res['xy'].shape == (2, 5, 2, 2) and res['mean_x'].shape == (2, 5)
+  # the whole 6-step episode: its last step ends it on the time limit, inside the loop
+  res = train.evaluate_policy(config, state.net, state.obs_stats, jax.random.key(1), episodes=2)
+  assert res['xy'].shape == (2, 6, 2, 2) and res['mean_x'].shape == (2, 6)
   assert not res['flagged'].any()
+  # ...and is recorded as it ended, not as a restart (a fresh start is up to 0.1 m away)
+  assert np.abs(res['xy'][:, 5] - res['xy'][:, 4]).max() < 0.02
   # the factors are those of the recorded positions
   f = swarm_metrics.swarm_factors(jp.asarray(res['xy'][1, 3]))
   np.testing.assert_allclose(res['n_largest_cluster'][1, 3], f.n_largest_cluster)
