@@ -44,6 +44,8 @@ import jax.numpy as jp
 import optax
 from flax import struct
 
+from mjxswarm import sharding
+
 AGENT_SAMPLING = ('one', 'all')
 ACTIVATIONS = {'tanh': jp.tanh, 'relu': jax.nn.relu}
 _RESERVED_INFO = ('truncated', 'final_obs')
@@ -123,6 +125,9 @@ class PPOConfig:
       (every step) for envs whose episodes are much shorter than the horizon.
     bootstrap_truncated: on ``info['truncated']`` add γ·V(last obs) to the last reward
       instead of cutting the return (PFRL bootstraps time-limit resets too).
+    devices: devices the actor axis of the rollout (env steps, resets) is sharded over
+      (:mod:`mjxswarm.sharding`; 1 = none); ``actors`` must be divisible by it.  The policy,
+      GAE and the optimiser stay replicated.
     anneal_lr: decay the step size linearly to 0 over the updates (ours, off: PFRL's
       MuJoCo example keeps it constant).
     adam_eps: Adam's ε (PFRL's MuJoCo example: 1e-5).
@@ -143,6 +148,7 @@ class PPOConfig:
   normalize_advantages: bool = True
   auto_reset: bool = True
   reset_pool: bool = True
+  devices: int = 1
   bootstrap_truncated: bool = True
   anneal_lr: bool = False
   adam_eps: float = 1e-5
@@ -159,6 +165,8 @@ class PPOConfig:
       v = getattr(self, name)
       if not isinstance(v, int) or isinstance(v, bool) or v < 1:
         raise ValueError(f'PPOConfig.{name}={v!r}; must be an int >= 1')
+    sharding.check_devices('PPOConfig.devices', self.devices)
+    sharding.check_divisible('PPOConfig.actors', self.actors, 'devices', self.devices)
     if self.total_steps < self.horizon * self.actors:
       raise ValueError(f'PPOConfig.total_steps={self.total_steps}; must be >= horizon × actors '
                        f'= {self.horizon * self.actors} (one update)')
@@ -476,9 +484,11 @@ def make_trainer(config: PPOConfig, env: VecAgentEnv) -> Trainer:
   updates = config.updates
   network = make_network(config, action_size)
   adam = optax.scale_by_adam(eps=config.adam_eps)
-  v_reset = jax.vmap(env.reset)
-  v_step = jax.vmap(env.step)
-  v_prepare = jax.vmap(env.prepare) if hasattr(env, 'prepare') else None
+  mesh = sharding.mesh(config.devices, 'PPOConfig.devices')
+  v_reset = sharding.over_population(jax.vmap(env.reset), mesh, (True,))
+  v_step = sharding.over_population(jax.vmap(env.step), mesh, (True, True, True))
+  v_prepare = (sharding.over_population(jax.vmap(env.prepare), mesh, (True, True))
+               if hasattr(env, 'prepare') else None)
 
   def norm(stats, obs):
     return normalize(stats, obs, config.obs_clip) if config.normalize_obs else obs

@@ -26,11 +26,25 @@ def evolution(devices):
               theta=float(np.asarray(jax.tree.leaves(result.states[0])[0], np.float64).sum()))
 
 
+def ppo_run(devices):
+  from mjxswarm import ppo, rl, train
+  task = rl.SwarmTask(scene=rl.ch7_scene(2), episode_steps=6, setting='D')
+  cfg = ppo.PPOConfig(horizon=4, actors=4, total_steps=32, epochs=1, minibatch_size=8,
+                      auto_reset=False, devices=devices)
+  config = train.TrainConfig(name='tiny', task=task, ppo=cfg, seeds=2, chunk=2, seed=1)
+  state, m = train.train(config, None, progress=False)
+  return dict(policy_loss=np.asarray(m['policy_loss']).tolist(), reward=np.asarray(m['reward']).tolist(),
+              r1=np.asarray(m['info']['r1']).tolist(),
+              net=float(sum(np.asarray(x, np.float64).sum() for x in jax.tree.leaves(state.net))))
+
+
 def main():
   which = sys.argv[1]
   print(f'devices {len(jax.devices())}', file=sys.stderr)
   if which == 'evolve':
     out = dict(one=evolution(1), four=evolution(4))
+  elif which == 'ppo':
+    out = dict(one=ppo_run(1), four=ppo_run(4))
   else:
     raise SystemExit(f'unknown {which}')
   print(json.dumps(out))

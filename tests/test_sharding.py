@@ -48,3 +48,24 @@ def test_more_devices_than_jax_sees_is_refused_before_compiling():
   with pytest.raises(ValueError, match=r'EvolveConfig.devices=64 but JAX sees 1 device'):
     evolve.make_stage(config, 0)
   assert sharding.mesh(1) is None
+
+
+@pytest.mark.slow
+def test_sharded_ppo_equals_unsharded():
+  """The tiny swarm task, 4 actors over 4 devices (env steps, resets and restarts sharded;
+  the policy update replicated) against 1 device: same losses, rewards and weights up to
+  float reassociation."""
+  out = _sharded('ppo')
+  one, four = out['one'], out['four']
+  for k in ('policy_loss', 'reward', 'r1'):
+    np.testing.assert_allclose(four[k], one[k], rtol=2e-3, atol=1e-8, err_msg=k)
+  assert four['net'] == pytest.approx(one['net'], rel=1e-6)
+  assert np.ptp(np.asarray(one['reward'])) > 0
+
+
+def test_ppo_actors_not_divisible_by_devices_is_refused():
+  from mjxswarm import ppo
+  with pytest.raises(ValueError, match=r'PPOConfig.actors=16 is not divisible by devices=3'):
+    ppo.PPOConfig(devices=3)
+  with pytest.raises(ValueError, match=r'PPOConfig.devices=8 but JAX sees 1 device'):
+    ppo.make_trainer(ppo.PPOConfig(actors=8, devices=8, total_steps=8 * 128), ppo.Pendulum())
