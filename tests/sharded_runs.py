@@ -27,8 +27,10 @@ def evolution(devices):
 
 
 def ppo_run(devices):
-  from mjxswarm import ppo, rl, train
-  task = rl.SwarmTask(scene=rl.ch7_scene(2), episode_steps=6, setting='D')
+  from mjxswarm import arenas, ppo, rl, scene, train
+  # the flat field compiles faster than the corridor; the sharding does not depend on it
+  flat = scene.SceneConfig(arena=arenas.Flat(), robots=2, placement=rl.ch7_scene(2).placement)
+  task = rl.SwarmTask(scene=flat, episode_steps=6, setting='D')
   cfg = ppo.PPOConfig(horizon=4, actors=4, total_steps=32, epochs=1, minibatch_size=8,
                       auto_reset=False, devices=devices)
   config = train.TrainConfig(name='tiny', task=task, ppo=cfg, seeds=2, chunk=2, seed=1)
@@ -45,6 +47,8 @@ def main():
     out = dict(one=evolution(1), four=evolution(4))
   elif which == 'ppo':
     out = dict(one=ppo_run(1), four=ppo_run(4))
+  elif which == 'all':
+    out = dict(evolve=dict(one=evolution(1), four=evolution(4)), ppo=dict(one=ppo_run(1), four=ppo_run(4)))
   else:
     raise SystemExit(f'unknown {which}')
   print(json.dumps(out))

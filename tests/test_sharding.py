@@ -26,9 +26,15 @@ def _sharded(which: str) -> dict:
   return json.loads(r.stdout.strip().splitlines()[-1])
 
 
+@pytest.fixture(scope='module')
+def sharded():
+  """One 4-device process runs both comparisons (one interpreter start, one import)."""
+  return _sharded('all')
+
+
 @pytest.mark.slow
-def test_sharded_evolution_equals_unsharded():
-  out = _sharded('evolve')
+def test_sharded_evolution_equals_unsharded(sharded):
+  out = sharded['evolve']
   one, four = out['one'], out['four']
   np.testing.assert_allclose(four['best'], one['best'], rtol=1e-5, atol=1e-6)
   np.testing.assert_allclose(four['x'], one['x'], rtol=1e-5, atol=1e-6)
@@ -51,11 +57,11 @@ def test_more_devices_than_jax_sees_is_refused_before_compiling():
 
 
 @pytest.mark.slow
-def test_sharded_ppo_equals_unsharded():
-  """The tiny swarm task, 4 actors over 4 devices (env steps, resets and restarts sharded;
+def test_sharded_ppo_equals_unsharded(sharded):
+  """The tiny swarm task (flat field), 4 actors over 4 devices (env steps, resets and restarts sharded;
   the policy update replicated) against 1 device: same losses, rewards and weights up to
   float reassociation."""
-  out = _sharded('ppo')
+  out = sharded['ppo']
   one, four = out['one'], out['four']
   for k in ('policy_loss', 'reward', 'r1'):
     np.testing.assert_allclose(four[k], one[k], rtol=2e-3, atol=1e-8, err_msg=k)
