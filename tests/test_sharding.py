@@ -1,35 +1,13 @@
 """Sharding the population axis (issue 6): on 4 forced host devices a sharded evolution
-gives the unsharded run's results with the same keys; bad device counts are refused before
-anything compiles."""
+and a sharded PPO run give the unsharded runs' results with the same keys (the runs are
+tests/sharded_runs.py, started in the background by tests/conftest.py: fixture `sharded`);
+bad device counts are refused before anything compiles."""
 from __future__ import annotations
-
-import json
-import os
-import pathlib
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
 from mjxswarm import evolve, presets, sharding
-
-HERE = pathlib.Path(__file__).parent
-
-
-def _sharded(which: str) -> dict:
-  env = dict(os.environ, XLA_FLAGS='--xla_force_host_platform_device_count=4', JAX_PLATFORMS='cpu')
-  r = subprocess.run([sys.executable, str(HERE / 'sharded_runs.py'), which], env=env,
-                     capture_output=True, text=True, timeout=1200)
-  assert r.returncode == 0, r.stderr[-3000:]
-  assert 'devices 4' in r.stderr
-  return json.loads(r.stdout.strip().splitlines()[-1])
-
-
-@pytest.fixture(scope='module')
-def sharded():
-  """One 4-device process runs both comparisons (one interpreter start, one import)."""
-  return _sharded('all')
 
 
 @pytest.mark.slow
