@@ -526,7 +526,7 @@ def evolve(config: EvolveConfig, run_dir: Optional[os.PathLike] = None, params: 
   _PROGRESS.update(bar=bar, t0=time.perf_counter(), done=0)
   t_start = time.perf_counter()
   run_times, all_metrics, states = [], [], []
-  done = 0
+  done, reached = 0, int(offsets[start_stage] + start_gen)
   try:
     for s in range(start_stage, len(config.stages)):
       prog, compiled_cache = _program(config, s)
@@ -559,6 +559,7 @@ def evolve(config: EvolveConfig, run_dir: Optional[os.PathLike] = None, params: 
           _save_best(run_dir, state)
         g += length
         done += length
+        reached = int(offsets[s]) + g
       all_metrics.append(jax.tree.map(lambda *x: np.concatenate(x), *stage_metrics) if stage_metrics else None)
       states.append(state)
       if g < prog.stage.generations:
@@ -574,7 +575,8 @@ def evolve(config: EvolveConfig, run_dir: Optional[os.PathLike] = None, params: 
   if run_dir is not None:
     plot_fitness(run_dir / 'metrics.csv', run_dir / 'fitness.png', title=config.name)
     summary = dict(name=config.name, wall_s=wall, generation_s=result.generation_s,
-                   generations=int(offsets[-1]), trials=config.trials)
+                   generations=int(offsets[-1]), generations_done=reached, trials=config.trials,
+                   environment=runio.environment(prog.env.impl))
     runio.atomic_write(run_dir / 'summary.json', json.dumps(summary, indent=2))
   return result
 

@@ -27,6 +27,20 @@ def atomic_write(path: pathlib.Path, data) -> None:
   os.replace(tmp, path)
 
 
+def environment(physics_backend: str) -> dict:
+  """Where a run ran (for its summary.json): device, JAX platform, device count, the physics
+  backend and package versions."""
+  from importlib import metadata  # pylint: disable=import-outside-toplevel
+  versions = {}
+  for name in ('mjxswarm', 'jax', 'jaxlib', 'mujoco', 'mujoco-mjx', 'warp-lang'):
+    try:
+      versions[name] = metadata.version(name)
+    except metadata.PackageNotFoundError:
+      versions[name] = None
+  return dict(device=jax.devices()[0].device_kind, jax_backend=jax.default_backend(),
+              device_count=jax.device_count(), physics_backend=physics_backend, versions=versions)
+
+
 def plain(tree):
   """A dataclass / flax struct (nested) as plain Python values, for JSON."""
   if dataclasses.is_dataclass(tree):

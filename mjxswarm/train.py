@@ -265,7 +265,8 @@ def train(config: TrainConfig, run_dir: Optional[os.PathLike] = None, resume: bo
     later = chunk_s[1:]
     later_n, later_s = sum(n for n, _ in later), sum(t for _, t in later)
     runio.atomic_write(run_dir / 'summary.json', json.dumps(dict(
-        updates_done=u, wall_s=wall, env_steps_this_call=steps,
+        updates_done=u, updates=total, wall_s=wall, env_steps_this_call=steps,
+        environment=runio.environment(_programs(config, _task_at(config, max(u - 1, 0)))[0].env.impl),
         env_steps_per_s=steps / wall if wall > 0 else None,
         first_chunk_s=chunk_s[0][1] if chunk_s else None,
         env_steps_per_s_after_first_chunk=later_n * per_update / later_s if later_s > 0 else None,

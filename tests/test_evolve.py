@@ -10,6 +10,7 @@ import sys
 
 import jax
 import jax.numpy as jp
+import mujoco
 import numpy as np
 import pytest
 
@@ -66,6 +67,10 @@ def test_same_seed_same_run_and_resume_equals_uninterrupted(run_a, tmp_path):
   out_c = tmp_path / 'c'
   part = evolve.evolve(tiny_config(), out_c, progress=False, stop_after=4)
   assert json.loads((out_c / 'checkpoint.json').read_text()) == dict(stage=0, generation=4)
+  summary = json.loads((out_c / 'summary.json').read_text())
+  assert (summary['generations_done'], summary['generations']) == (4, 12)
+  assert summary['environment']['physics_backend'] == 'jax'
+  assert summary['environment']['versions']['mujoco'] == mujoco.__version__
   assert len(read_csv(out_c / 'metrics.csv')) == 4 * 2
   rest = evolve.evolve(tiny_config(), out_c, progress=False, resume=True)
   jax.tree.map(np.testing.assert_array_equal, jax.device_get(result.states[0]), jax.device_get(rest.states[0]))
