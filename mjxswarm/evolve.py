@@ -135,8 +135,7 @@ class EvolveConfig:
       raise ValueError(f'EvolveConfig.stages have observation sizes {sorted(sizes)}; '
                        'one genome needs one layout size across stages')
     self.strategy_config  # validates μ < λ, tournament, elite
-    sharding.check_devices('EvolveConfig.devices', self.devices)
-    sharding.check_divisible('EvolveConfig.population', self.population, 'devices', self.devices)
+    sharding.check('EvolveConfig', 'population', self.population, self.devices)
 
   @property
   def obs_size(self) -> int:
@@ -498,7 +497,8 @@ def evolve(config: EvolveConfig, run_dir: Optional[os.PathLike] = None, params: 
 
   ``stop_after``: return after that many generations (counted in whole chunks) of this
   call, leaving a checkpoint to ``resume`` from; ``time_limit_s``: the same once this call
-  has run that long (checked between chunks), for time-limited jobs.
+  has run that long (checked after each chunk, so at least one chunk runs), for
+  time-limited jobs.
 
   ``init_state``: a trial-stacked strategy state to start the first stage from (e.g. the
   final population of an earlier run, ``load_population``), instead of a fresh one.
@@ -540,7 +540,7 @@ def evolve(config: EvolveConfig, run_dir: Optional[os.PathLike] = None, params: 
       while g < prog.stage.generations:
         if stop_after is not None and done >= stop_after:
           break
-        if time_limit_s is not None and time.perf_counter() - t_start > time_limit_s:
+        if time_limit_s is not None and done > 0 and time.perf_counter() - t_start > time_limit_s:
           break
         length = min(config.chunk, prog.stage.generations - g)
         if length not in compiled_cache:

@@ -165,8 +165,7 @@ class PPOConfig:
       v = getattr(self, name)
       if not isinstance(v, int) or isinstance(v, bool) or v < 1:
         raise ValueError(f'PPOConfig.{name}={v!r}; must be an int >= 1')
-    sharding.check_devices('PPOConfig.devices', self.devices)
-    sharding.check_divisible('PPOConfig.actors', self.actors, 'devices', self.devices)
+    sharding.check('PPOConfig', 'actors', self.actors, self.devices)
     if self.total_steps < self.horizon * self.actors:
       raise ValueError(f'PPOConfig.total_steps={self.total_steps}; must be >= horizon × actors '
                        f'= {self.horizon * self.actors} (one update)')

@@ -19,19 +19,16 @@ from jax.sharding import Mesh, PartitionSpec as P
 AXIS = 'pop'
 
 
-def check_devices(name: str, devices: int) -> None:
-  """Static check of a ``devices`` config field (no device query)."""
+def check(config: str, axis: str, size: int, devices: int) -> None:
+  """Static check of ``<config>.devices`` (no device query) and of the sharded axis
+  ``<config>.<axis>`` of ``size``: it must split evenly.  We refuse rather than pad: a padded
+  individual would cost a whole evaluation and need masking in the strategy."""
   if isinstance(devices, bool) or not isinstance(devices, int) or devices < 1:
-    raise ValueError(f'{name}={devices!r}; must be an int >= 1 (1 = no sharding)')
-
-
-def check_divisible(name: str, size: int, devices_name: str, devices: int) -> None:
-  """Refuses a sharded axis that does not split evenly (no padding: a padded individual
-  would cost a whole evaluation and need masking in the strategy)."""
+    raise ValueError(f'{config}.devices={devices!r}; must be an int >= 1 (1 = no sharding)')
   if size % devices:
     options = [d for d in range(1, size + 1) if size % d == 0]
-    raise ValueError(f'{name}={size} is not divisible by {devices_name}={devices}; '
-                     f'use a {devices_name} that divides it ({options}) or change {name}')
+    raise ValueError(f'{config}.{axis}={size} is not divisible by devices={devices}; '
+                     f'use a devices value that divides it ({options}) or change {axis}')
 
 
 def mesh(devices: int, name: str = 'devices') -> Optional[Mesh]:

@@ -9,7 +9,6 @@ B = trials × λ × M scenes of N robots; control-steps/s = B · N · T · gener
 """
 import argparse
 import datetime
-import json
 import os
 import sys
 import time
@@ -18,7 +17,7 @@ import jax
 import jax.numpy as jp
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__)))
-from bench_physics import versions  # pylint: disable=wrong-import-position
+from bench_physics import emit, quiet_warp, versions  # pylint: disable=wrong-import-position
 
 from mjxswarm import evolve, presets  # pylint: disable=wrong-import-position
 
@@ -33,11 +32,7 @@ def main(argv=None):
   p.add_argument('--set', action='append', default=[], metavar='KEY=VALUE')
   p.add_argument('--out', default='docs/benchmarks.jsonl')
   args = p.parse_args(argv)
-  try:
-    import warp
-    warp.config.log_level = warp.LOG_WARNING
-  except ImportError:
-    pass
+  quiet_warp()
   config = presets.preset(args.preset, args.setting, seeded=False)
   config = evolve.apply_overrides(config, [f'trials={args.trials}'] + args.set)
   stage = config.stages[-1]
@@ -72,11 +67,7 @@ def main(argv=None):
              generation_s=sec / args.generations,
              control_steps_per_s=steps / sec, robot_steps_per_s=steps * stage.physics.substeps / sec,
              command='python ' + ' '.join(sys.argv))
-  line = json.dumps(row)
-  print(line, flush=True)
-  if args.out:
-    with open(args.out, 'a') as f:
-      f.write(line + '\n')
+  emit(row, args.out)
 
 
 if __name__ == '__main__':

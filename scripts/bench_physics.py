@@ -219,11 +219,7 @@ def parse_args(argv=None):
 
 def main(argv=None):
   args = parse_args(argv)
-  try:  # Warp logs every kernel-module load to stdout; keep stdout for JSON lines
-    import warp
-    warp.config.log_level = warp.LOG_WARNING
-  except ImportError:
-    pass
+  quiet_warp()
   start = time.perf_counter()
   common = dict(date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds'),
                 versions=versions(), pipeline='physics', arena=args.arena, steps=args.steps,
@@ -299,7 +295,17 @@ def reset_states(env, b, key):
   return tuple(np.asarray(x) for x in jax.device_get((d.qpos, d.qvel, d.act)))
 
 
+def quiet_warp():
+  """Warp logs every kernel-module load to stdout; keep stdout for JSON lines."""
+  try:
+    import warp  # pylint: disable=import-outside-toplevel
+    warp.config.log_level = warp.LOG_WARNING
+  except ImportError:
+    pass
+
+
 def emit(row, path):
+  """Prints the JSON line of ``row`` and appends it to ``path`` (if given)."""
   row.pop('seconds', None)
   line = json.dumps(row)
   print(line, flush=True)

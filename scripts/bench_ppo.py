@@ -13,7 +13,6 @@ vmapped program runs its own 1.6e7 steps, so it is also the wall time of that wh
 import argparse
 import dataclasses
 import datetime
-import json
 import os
 import sys
 import time
@@ -21,7 +20,7 @@ import time
 import jax
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__)))
-from bench_physics import versions  # pylint: disable=wrong-import-position
+from bench_physics import emit, quiet_warp, versions  # pylint: disable=wrong-import-position
 
 from mjxswarm import train  # pylint: disable=wrong-import-position
 
@@ -35,11 +34,7 @@ def main(argv=None):
   p.add_argument('--set', action='append', default=[], metavar='KEY=VALUE')
   p.add_argument('--out', default='docs/benchmarks.jsonl')
   args = p.parse_args(argv)
-  try:
-    import warp
-    warp.config.log_level = warp.LOG_WARNING
-  except ImportError:
-    pass
+  quiet_warp()
   base = train.apply_overrides(train.ch7_line(args.setting), args.set)
   for seeds in args.seeds:
     config = dataclasses.replace(base, seeds=seeds)
@@ -77,11 +72,7 @@ def main(argv=None):
                robot_control_steps_per_s=per_seed * seeds * task.scene.robots,
                **{'wall_s_for_1.6e7_steps': 1.6e7 / per_seed, 'wall_s_for_1.6e7_steps_kind': 'extrapolated'},
                flagged_fraction=flagged, command='python ' + ' '.join(sys.argv))
-    line = json.dumps(row)
-    print(line, flush=True)
-    if args.out:
-      with open(args.out, 'a') as f:
-        f.write(line + '\n')
+    emit(row, args.out)
 
 
 if __name__ == '__main__':

@@ -43,7 +43,7 @@ def _start_sharded_runs():
   if 'proc' not in _SHARDED:
     env = dict(os.environ, XLA_FLAGS='--xla_force_host_platform_device_count=4', JAX_PLATFORMS='cpu')
     script = pathlib.Path(__file__).parent / 'sharded_runs.py'
-    _SHARDED['proc'] = subprocess.Popen([sys.executable, str(script), 'all'], env=env, text=True,
+    _SHARDED['proc'] = subprocess.Popen([sys.executable, str(script)], env=env, text=True,
                                         stdout=subprocess.PIPE, stderr=subprocess.PIPE)
 
 
@@ -63,7 +63,7 @@ def pytest_sessionfinish(session, exitstatus):
 
 @pytest.fixture(scope='session')
 def sharded():
-  """Results of tests/sharded_runs.py 'all' (sharded vs unsharded evolution and PPO)."""
+  """Results of tests/sharded_runs.py (sharded vs unsharded evolution and PPO)."""
   _start_sharded_runs()
   if 'out' not in _SHARDED:
     out, err = _SHARDED['proc'].communicate(timeout=1800)

@@ -1,11 +1,10 @@
-"""Run by tests/test_sharding.py in a fresh process with 4 host devices
-(XLA_FLAGS=--xla_force_host_platform_device_count=4 must be set before JAX starts):
-an evolution and a PPO run, unsharded and sharded, with the same keys; prints JSON."""
-import dataclasses
+"""Run by tests/conftest.py (fixture ``sharded``, for tests/test_sharding.py) in a fresh
+process with 4 host devices (XLA_FLAGS=--xla_force_host_platform_device_count=4 must be set
+before JAX starts): an evolution and a PPO run, unsharded and sharded, with the same keys;
+prints JSON."""
 import json
-import sys
-
 import os
+import sys
 
 import jax
 import numpy as np
@@ -41,16 +40,8 @@ def ppo_run(devices):
 
 
 def main():
-  which = sys.argv[1]
   print(f'devices {len(jax.devices())}', file=sys.stderr)
-  if which == 'evolve':
-    out = dict(one=evolution(1), four=evolution(4))
-  elif which == 'ppo':
-    out = dict(one=ppo_run(1), four=ppo_run(4))
-  elif which == 'all':
-    out = dict(evolve=dict(one=evolution(1), four=evolution(4)), ppo=dict(one=ppo_run(1), four=ppo_run(4)))
-  else:
-    raise SystemExit(f'unknown {which}')
+  out = dict(evolve=dict(one=evolution(1), four=evolution(4)), ppo=dict(one=ppo_run(1), four=ppo_run(4)))
   print(json.dumps(out))
 
 

@@ -71,6 +71,10 @@ def test_same_seed_same_run_and_resume_equals_uninterrupted(run_a, tmp_path):
   assert (summary['generations_done'], summary['generations']) == (4, 12)
   assert summary['environment']['physics_backend'] == 'jax'
   assert summary['environment']['versions']['mujoco'] == mujoco.__version__
+  # a time limit stops after the chunk that passes it: 0 s still runs one chunk
+  out_d = tmp_path / 'd'
+  evolve.evolve(tiny_config(), out_d, progress=False, time_limit_s=0.0)
+  assert json.loads((out_d / 'checkpoint.json').read_text()) == dict(stage=0, generation=4)
   assert len(read_csv(out_c / 'metrics.csv')) == 4 * 2
   rest = evolve.evolve(tiny_config(), out_c, progress=False, resume=True)
   jax.tree.map(np.testing.assert_array_equal, jax.device_get(result.states[0]), jax.device_get(rest.states[0]))
