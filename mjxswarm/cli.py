@@ -174,6 +174,9 @@ def build_parser() -> argparse.ArgumentParser:
   evo.add_argument('--resume', action='store_true', help='continue the run in --out from its checkpoint')
   evo.add_argument('--init-from', default=None, metavar='DIR',
                    help="start from an earlier run's final population (e.g. Exp-1 from Exp-0)")
+  evo.add_argument('--init-genome', default=None, metavar='FILE.npy[:ROW]',
+                   help='start every trial around a saved genome (a row of an earlier run\'s '
+                   'best_genomes.npy; without :ROW one row per trial, or a single genome)')
   evo.add_argument('--impl', choices=['jax', 'warp'], default=None, help='physics backend')
   evo.add_argument('--max-minutes', type=float, default=None,
                    help='stop after the chunk that passes this wall time, leaving a checkpoint to --resume')
@@ -409,7 +412,7 @@ def _cmd_evolve(args, parser) -> int:
   if args.preset not in presets.PRESETS:
     parser.error(f'argument preset: unknown preset {args.preset!r}; allowed: {sorted(presets.PRESETS)}')
   try:
-    config = presets.preset(args.preset, args.setting, seeded=args.init_from is None)
+    config = presets.preset(args.preset, args.setting, seeded=args.init_from is None and args.init_genome is None)
     if args.trials is not None:
       config = dataclasses.replace(config, trials=args.trials)
     items = list(args.set)
@@ -420,8 +423,22 @@ def _cmd_evolve(args, parser) -> int:
     config = evolve.apply_overrides(config, items)
   except ValueError as e:
     parser.error(str(e))
-  out = _run_dir(args, parser, f'runs/{args.preset}-{args.setting or "default"}')
   init_state = None
+  if args.init_from is not None and args.init_genome is not None:
+    parser.error('argument --init-genome: not allowed with --init-from')
+  if args.init_genome is not None:
+    path, _, row = args.init_genome.partition(':')
+    try:
+      genomes = np.load(path)
+      if row:
+        if not row.isdigit() or genomes.ndim != 2 or int(row) >= genomes.shape[0]:
+          raise ValueError(f'row {row!r}: allowed 0..{genomes.shape[0] - 1 if genomes.ndim == 2 else 0} '
+                           f'for an array of shape {genomes.shape}')
+        genomes = genomes[int(row)]
+      init_state = evolve.population_from_genomes(config, genomes)
+    except (OSError, ValueError) as e:
+      parser.error(f'argument --init-genome: {e}')
+  out = _run_dir(args, parser, f'runs/{args.preset}-{args.setting or "default"}')
   if args.init_from is not None:
     try:
       init_state = evolve.load_population(args.init_from, config)

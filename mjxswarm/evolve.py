@@ -621,6 +621,34 @@ def load_population(run_dir: os.PathLike, config: EvolveConfig):
   return strategies.forget_best(state)
 
 
+def population_from_genomes(config: EvolveConfig, genomes, params: Optional[Params] = None):
+  """A fresh first-stage strategy state centred on given genomes, to seed a new run.
+
+  ``genomes``: (dim,) or (1, dim), one genome for every trial, or (trials, dim), one per
+  trial (e.g. an earlier run's ``best_genomes.npy``).  Each trial's population is the
+  strategy's own ``init`` around its genome (for the ES: θ = genome + σ_init ⊙ N(0, I)),
+  with fresh step sizes; unlike :func:`load_population` it needs no checkpoint."""
+  params = default_params(config) if params is None else params
+  dim = config.make_controller().genome_size
+  g = np.asarray(genomes, np.float32)
+  if g.ndim == 1:
+    g = g[None]
+  if g.ndim != 2 or g.shape[1] != dim:
+    raise ValueError(f'init genomes have shape {np.shape(genomes)}; expected ({dim},) '
+                     f'or (trials, {dim}) for this controller')
+  if not np.isfinite(g).all():
+    raise ValueError('init genomes contain non-finite weights')
+  if g.shape[0] == 1:
+    g = np.repeat(g, config.trials, axis=0)
+  elif g.shape[0] != config.trials:
+    raise ValueError(f'init genomes: {g.shape[0]} rows for {config.trials} trials; give one row or '
+                     f'one per trial')
+  strategy = _program(config, 0)[0].strategy
+  keys = trial_keys(jax.random.key(config.seed), config.trials)
+  init = lambda k, m: strategy.init(jax.random.fold_in(k, 20_000), params.strategy, m)
+  return jax.jit(jax.vmap(init))(keys, jp.asarray(g))
+
+
 def plot_fitness(csv_path: pathlib.Path, png_path: pathlib.Path, title: str = '') -> None:
   """Best and mean fitness per generation, mean ± sd over trials, one panel per term group."""
   import matplotlib

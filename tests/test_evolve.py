@@ -209,3 +209,42 @@ def test_optional_string_fields_take_text_overrides():
   assert config.stages[0].steps == 7
   with pytest.raises(ValueError, match='impl'):
     evolve.apply_overrides(presets.ch4_exp0('0-C'), ['physics.impl=cuda'])
+
+
+def test_population_from_genomes_centres_every_trial_on_its_genome(run_a):
+  config = tiny_config()
+  result, out = run_a
+  saved = np.load(out / 'best_genomes.npy')
+  dim = config.make_controller().genome_size
+  assert saved.shape == (config.trials, dim)
+  state = evolve.population_from_genomes(config, saved)
+  sigma = strategies.ESParams(sigma_init=0.1, sigma_max=0.3).sigma_init
+  theta = np.asarray(state.theta)                      # (trials, λ, dim)
+  assert theta.shape == (config.trials, config.population, dim)
+  for t in range(config.trials):
+    # every individual is the saved genome plus σ_init-sized noise, not the random init
+    dev = (theta[t] - saved[t]) / sigma
+    assert abs(dev.mean()) < 0.05 and 0.9 < dev.std() < 1.1
+    np.testing.assert_array_equal(np.asarray(state.best_genome[t]), saved[t])
+  one = evolve.population_from_genomes(config, saved[1])  # one genome for all trials
+  np.testing.assert_array_equal(np.asarray(one.best_genome), np.stack([saved[1]] * config.trials))
+  # a run started there is better from its first generation than a fresh run's first one
+  seeded = evolve.evolve(dataclasses.replace(config, stages=(dataclasses.replace(config.stages[0], generations=4),)),
+                         None, progress=False, init_state=one)
+  fresh_first = result.metrics[0]['strategy']['best'][0]
+  assert np.nanmax(seeded.metrics[0]['strategy']['best'][0]) > np.nanmax(fresh_first)
+  with pytest.raises(ValueError, match=r'expected \(%d,\)' % dim):
+    evolve.population_from_genomes(config, saved[:, :10])
+  with pytest.raises(ValueError, match='3 rows for 2 trials'):
+    evolve.population_from_genomes(config, np.concatenate([saved, saved[:1]]))
+
+
+def test_evolve_cli_rejects_a_bad_init_genome_before_compiling(tmp_path):
+  np.save(tmp_path / 'g.npy', np.zeros((2, 5), np.float32))
+  for spec, needle in ((f'{tmp_path}/g.npy', 'expected (9360,)'), (f'{tmp_path}/g.npy:7', "row '7': allowed 0..1"),
+                       (f'{tmp_path}/missing.npy', 'No such file')):
+    r = subprocess.run([sys.executable, '-m', 'mjxswarm.cli', 'evolve', 'ch4-exp0', '--init-genome', spec,
+                        '--out', str(tmp_path / 'x')], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2, r.stderr
+    assert needle in r.stderr and '--init-genome' in r.stderr
+    assert not (tmp_path / 'x').exists()
