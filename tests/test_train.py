@@ -143,6 +143,7 @@ def test_train_resume_equals_uninterrupted_across_the_task_switch(tmp_path):
   summary = json.loads((tmp_path / 'a' / 'summary.json').read_text())
   assert summary['updates_done'] == 3 and summary['env_steps_this_call'] == 3 * 4 * 2 * 2
   assert summary['updates'] == 3 and summary['environment']['physics_backend'] == 'jax'
+  assert (tmp_path / 'a' / 'training.png').stat().st_size > 10_000  # the learning curves
   assert summary['env_steps_per_s_after_first_chunk'] == pytest.approx(
       2 * summary['env_steps_per_s_per_seed_after_first_chunk']) and summary['first_chunk_s'] > 0
   for stop in (1, 2):
