@@ -24,7 +24,6 @@ atomic checkpoints, ``resume``, best genomes, the fitness-curve PNG.
 """
 from __future__ import annotations
 
-import csv
 import dataclasses
 import json
 import math
@@ -651,39 +650,8 @@ def population_from_genomes(config: EvolveConfig, genomes, params: Optional[Para
 
 def plot_fitness(csv_path: pathlib.Path, png_path: pathlib.Path, title: str = '') -> None:
   """Best and mean fitness per generation, mean ± sd over trials, one panel per term group."""
-  import matplotlib
-  matplotlib.use('Agg')
-  import matplotlib.pyplot as plt
-  with open(csv_path) as f:
-    rows = list(csv.DictReader(f))
-  if not rows:
-    return
-  gens = sorted({int(r['generation']) for r in rows})
-  trials = sorted({int(r['trial']) for r in rows})
-  def series(col):
-    a = np.full((len(gens), len(trials)), np.nan)
-    gi = {g: i for i, g in enumerate(gens)}
-    for r in rows:
-      if col in r and r[col] not in ('', None):
-        a[gi[int(r['generation'])], int(r['trial'])] = float(r[col])
-    return a
-  panels = [('total fitness', ['best', 'mean']), ('x of the best (m)', ['x_final_best']),
-            ('fitness parts of the best', [c for c in ('fitness_1_best', 'fitness_2_best') if c in rows[0]]),
-            ('δ of the best', [c for c in rows[0] if c.startswith('delta') and c.endswith('_best')])]
-  panels = [p for p in panels if p[1]]
-  fig, axes = plt.subplots(1, len(panels), figsize=(4.5 * len(panels), 3.4), squeeze=False)
-  for ax, (label, cols) in zip(axes[0], panels):
-    for col in cols:
-      a = series(col)
-      with np.errstate(all='ignore'):
-        mu, sd = np.nanmean(a, axis=1), np.nanstd(a, axis=1)
-      ax.plot(gens, mu, label=col)
-      if len(trials) > 1:
-        ax.fill_between(gens, mu - sd, mu + sd, alpha=0.25)
-    ax.set_xlabel('generation')
-    ax.set_title(label, fontsize=10)
-    ax.legend(fontsize=7)
-  fig.suptitle(f'{title}  (mean ± sd over {len(trials)} trial(s))', fontsize=10)
-  fig.tight_layout()
-  fig.savefig(png_path, dpi=110)
-  plt.close(fig)
+  def panels(cols):
+    return [('total fitness', ['best', 'mean']), ('x of the best (m)', ['x_final_best']),
+            ('fitness parts of the best', [c for c in ('fitness_1_best', 'fitness_2_best') if c in cols]),
+            ('δ of the best', [c for c in cols if c.startswith('delta') and c.endswith('_best')])]
+  runio.plot_curves(csv_path, png_path, 'generation', 'trial', panels, 'generation', title)

@@ -147,3 +147,46 @@ def check_resume(run_dir: pathlib.Path, facts: dict, resume: bool) -> None:
                        'preset, setting and --set values')
   else:
     atomic_write(cfg, json.dumps(facts, indent=2))
+
+
+def plot_curves(csv_path: os.PathLike, png_path: os.PathLike, step_col: str, run_col: str, panels,
+                xlabel: str, title: str = '', runs: str = 'trial(s)', x_of=None, symlog=()) -> None:
+  """Learning curves of a per-(step, run) metrics.csv: one panel per ``(name, columns)`` of
+  ``panels(header)``, each column as its mean ± sd over the runs (NaN cells left out).
+
+  ``x_of`` maps the step values to the x axis (default: as they are); panels named in
+  ``symlog`` get a symmetric log scale.  Nothing is written for an empty CSV."""
+  import warnings
+  import matplotlib
+  matplotlib.use('Agg')
+  import matplotlib.pyplot as plt
+  rows = _read_csv(pathlib.Path(csv_path))
+  if not rows:
+    return
+  steps = sorted({int(r[step_col]) for r in rows})
+  run_ids = sorted({int(r[run_col]) for r in rows})
+  si, ri = {v: i for i, v in enumerate(steps)}, {v: i for i, v in enumerate(run_ids)}
+  chosen = [(name, cols) for name, cols in panels(list(rows[0])) if cols]
+  x = np.asarray(steps) if x_of is None else x_of(np.asarray(steps))
+  fig, axes = plt.subplots(1, len(chosen), figsize=(4.3 * len(chosen), 3.4), squeeze=False)
+  for ax, (name, cols) in zip(axes[0], chosen):
+    for col in cols:
+      a = np.full((len(steps), len(run_ids)), np.nan)
+      for r in rows:
+        if r.get(col) not in ('', None):
+          a[si[int(r[step_col])], ri[int(r[run_col])]] = float(r[col])
+      with np.errstate(all='ignore'), warnings.catch_warnings():
+        warnings.simplefilter('ignore', RuntimeWarning)  # a step where no run has a value
+        mu, sd = np.nanmean(a, axis=1), np.nanstd(a, axis=1)
+      ax.plot(x, mu, lw=1.0, marker='.' if len(x) < 30 else None, label=col.removeprefix('info_'))
+      if len(run_ids) > 1:
+        ax.fill_between(x, mu - sd, mu + sd, alpha=0.25)
+    if name in symlog:
+      ax.set_yscale('symlog', linthresh=1e-3)
+    ax.set_xlabel(xlabel)
+    ax.set_title(name, fontsize=10)
+    ax.legend(fontsize=7)
+  fig.suptitle(f'{title}  (mean ± sd over {len(run_ids)} {runs})', fontsize=10)
+  fig.tight_layout()
+  fig.savefig(png_path, dpi=110)
+  plt.close(fig)

@@ -9,14 +9,12 @@ starts fresh episodes and keeps the policy, the optimiser and the observation st
 """
 from __future__ import annotations
 
-import csv
 import dataclasses
 import json
 import math
 import os
 import pathlib
 import time
-import warnings
 from typing import Optional
 
 import jax
@@ -281,47 +279,15 @@ def train(config: TrainConfig, run_dir: Optional[os.PathLike] = None, resume: bo
 
 def plot_training(csv_path: os.PathLike, png_path: os.PathLike, steps_per_update: int, title: str = '') -> None:
   """Learning curves of a run's metrics.csv against env steps (per seed), mean ± sd over
-  seeds: the per-step reward and its r1/r2 parts, the episode return, and the PPO losses and
-  diagnostics (entropy, clip fraction, approx-KL).  Columns a run lacks are left out."""
-  import matplotlib
-  matplotlib.use('Agg')
-  import matplotlib.pyplot as plt
-  with open(csv_path) as f:
-    rows = list(csv.DictReader(f))
-  if not rows:
-    return
-  updates = sorted({int(r['update']) for r in rows})
-  seeds = sorted({int(r['seed']) for r in rows})
-  ui = {u: i for i, u in enumerate(updates)}
-  def series(col):
-    a = np.full((len(updates), len(seeds)), np.nan)
-    for r in rows:
-      if r.get(col) not in ('', None):
-        a[ui[int(r['update'])], int(r['seed'])] = float(r[col])
-    return a
-  panels = [('reward per step', ['reward', 'info_r1', 'info_r2']), ('episode return', ['episode_return']),
-            ('losses', ['policy_loss', 'value_loss']), ('policy entropy', ['entropy']),
-            ('clip fraction, approx-KL', ['clip_fraction', 'approx_kl'])]
-  panels = [(t, [c for c in cols if c in rows[0]]) for t, cols in panels]
-  panels = [p for p in panels if p[1]]
-  x = (np.asarray(updates) + 1) * steps_per_update
-  fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 3.4), squeeze=False)
-  for ax, (name, cols) in zip(axes[0], panels):
-    for col in cols:
-      a = series(col)
-      with np.errstate(all='ignore'), warnings.catch_warnings():
-        warnings.simplefilter('ignore', RuntimeWarning)  # an update where no episode ended
-        mu, sd = np.nanmean(a, axis=1), np.nanstd(a, axis=1)
-      ax.plot(x, mu, lw=1.0, marker='.' if len(x) < 30 else None, label=col.removeprefix('info_'))
-      ax.fill_between(x, mu - sd, mu + sd, alpha=0.2)
-    if name == 'losses':
-      ax.set_yscale('symlog', linthresh=1e-3)
-    ax.set(title=name, xlabel='env steps per seed')
-    ax.legend(fontsize=7)
-  fig.suptitle(f'{title}  (mean ± sd over {len(seeds)} seed(s))', fontsize=10)
-  fig.tight_layout()
-  fig.savefig(png_path, dpi=110)
-  plt.close(fig)
+  seeds: the per-step reward and its r1/r2 parts, the episode return, the losses, the
+  entropy, and the clip fraction and approx-KL.  Columns a run lacks are left out."""
+  def panels(cols):
+    have = lambda *names: [c for c in names if c in cols]
+    return [('reward per step', have('reward', 'info_r1', 'info_r2')),
+            ('episode return', have('episode_return')), ('losses', have('policy_loss', 'value_loss')),
+            ('policy entropy', have('entropy')), ('clip fraction, approx-KL', have('clip_fraction', 'approx_kl'))]
+  runio.plot_curves(csv_path, png_path, 'update', 'seed', panels, 'env steps per seed', title,
+                    runs='seed(s)', x_of=lambda u: (u + 1) * steps_per_update, symlog=('losses',))
 
 
 # ----------------------------------------------------------------------------- evaluation
