@@ -431,9 +431,10 @@ def _cmd_evolve(args, parser) -> int:
     try:
       genomes = np.load(path)
       if row:
-        if not row.isdigit() or genomes.ndim != 2 or int(row) >= genomes.shape[0]:
-          raise ValueError(f'row {row!r}: allowed 0..{genomes.shape[0] - 1 if genomes.ndim == 2 else 0} '
-                           f'for an array of shape {genomes.shape}')
+        if genomes.ndim != 2:
+          raise ValueError(f'row {row!r}: a row needs a (rows, genome) array; this one has shape {genomes.shape}')
+        if not row.isdigit() or int(row) >= genomes.shape[0]:
+          raise ValueError(f'row {row!r}: allowed 0..{genomes.shape[0] - 1}')
         genomes = genomes[int(row)]
       init_state = evolve.population_from_genomes(config, genomes)
     except (OSError, ValueError) as e:

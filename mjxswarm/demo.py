@@ -181,32 +181,41 @@ def build_env(config: DemoConfig) -> physics.Env:
   return physics.Env(s, physics.PhysicsConfig(impl=config.impl, batch=config.population))
 
 
-def make_evaluate(env: physics.Env, steps: int) -> Callable[[jax.Array, jax.Array], dict]:
-  """``evaluate(genome (37,), key) -> {'forward', 'lateral', 'ok'}`` for one scene (vmappable).
+def make_gait_step(env: physics.Env) -> Callable:
+  """``step(gait, state) -> state``: one 30 Hz control step of an open-loop sine gait.
 
-  ``forward``/``lateral`` are the torso's displacement along world x / y (m) after ``steps``
-  control steps; ``ok`` is ``physics.ok`` of the final state (flags are sticky).
-  """
+  It commands the servo velocity that moves each set-point (its activation) onto the sine's
+  next angle, normalised by ``max_joint_speed`` and clipped to [-1, 1]; LEDs off."""
   ix = env.scene.index
-  root = np.asarray(ix.root_qpos[0]) + np.arange(3)
   act = np.asarray(ix.act[0])
   lo, hi = (jp.asarray(ix.joint_range[0, :, k]) for k in (0, 1))
   # A command of 1 moves the set-point by max_joint_speed * CONTROL_DT in one control step.
   per_step = env.scene.config.robot.max_joint_speed * physics.CONTROL_DT
   leds = jp.zeros((1, 2))
 
+  def step(gait: Gait, state):
+    t_next = (state.step + 1).astype(jp.float32) * physics.CONTROL_DT
+    target = jp.clip(gait_angles(gait, t_next), lo, hi)
+    command = jp.clip((target - state.data.act[act]) / per_step, -1.0, 1.0)
+    return env.step(state, jp.concatenate([command[None], leds], axis=1))
+
+  return step
+
+
+def make_evaluate(env: physics.Env, steps: int) -> Callable[[jax.Array, jax.Array], dict]:
+  """``evaluate(genome (37,), key) -> {'forward', 'lateral', 'ok'}`` for one scene (vmappable).
+
+  ``forward``/``lateral`` are the torso's displacement along world x / y (m) after ``steps``
+  control steps; ``ok`` is ``physics.ok`` of the final state (flags are sticky).
+  """
+  root = np.asarray(env.scene.index.root_qpos[0]) + np.arange(3)
+  gait_step = make_gait_step(env)
+
   def evaluate(genome, key):
     gait = decode(genome)
     state = env.reset(key)
     start = state.data.qpos[root]
-
-    def control(state, _):
-      t_next = (state.step + 1).astype(jp.float32) * physics.CONTROL_DT
-      target = jp.clip(gait_angles(gait, t_next), lo, hi)
-      command = jp.clip((target - state.data.act[act]) / per_step, -1.0, 1.0)
-      return env.step(state, jp.concatenate([command[None], leds], axis=1)), None
-
-    state, _ = jax.lax.scan(control, state, None, length=steps)
+    state, _ = jax.lax.scan(lambda st, _: (gait_step(gait, st), None), state, None, length=steps)
     moved = state.data.qpos[root] - start
     return {'forward': moved[0], 'lateral': moved[1], 'ok': physics.ok(state)}
 

@@ -6,7 +6,7 @@ have while walking (its roll/pitch spread is the yardstick for an evolved gait's
   python scripts/evolve_media.py trace /tmp/tripod.npz runs/exp0/best_s0.npz --out trace.png
 
 Open loop: each 30 Hz step commands the servo velocity that moves its set-point onto the
-sine's next angle (as ``demo.make_evaluate``), one robot facing +x, no sensors.
+sine's next angle (``demo.make_gait_step``, as the demo's evaluation), one robot facing +x, no sensors.
 """
 import argparse
 import json
@@ -27,21 +27,14 @@ def main(argv=None):
   p.add_argument('--out', required=True, metavar='FILE.npz')
   args = p.parse_args(argv)
   env = demo.build_env(demo.DemoConfig(population=2, parents=1, impl=args.impl))
-  ix = env.scene.index
-  act = np.asarray(ix.act[0])
-  lo, hi = (jp.asarray(ix.joint_range[0, :, k]) for k in (0, 1))
-  per_step = env.scene.config.robot.max_joint_speed * physics.CONTROL_DT
-  gait = demo.tripod_gait(freq=args.freq)
+  gait, gait_step = demo.tripod_gait(freq=args.freq), demo.make_gait_step(env)
 
   def run(key):
-    state = start = env.reset(key)
+    start = env.reset(key)
     def control(state, _):
-      t_next = (state.step + 1).astype(jp.float32) * physics.CONTROL_DT
-      target = jp.clip(demo.gait_angles(gait, t_next), lo, hi)
-      command = jp.clip((target - state.data.act[act]) / per_step, -1.0, 1.0)
-      state = env.step(state, jp.concatenate([command[None], jp.zeros((1, 2))], axis=1))
+      state = gait_step(gait, state)
       return state, state.data.qpos
-    state, qs = jax.lax.scan(control, state, None, length=args.steps)
+    state, qs = jax.lax.scan(control, start, None, length=args.steps)
     return jp.concatenate([start.data.qpos[None], qs]), state.flags
 
   qpos, flags = jax.jit(run)(jax.random.key(args.seed))
