@@ -124,6 +124,21 @@ def ok(state: EnvState) -> jax.Array:
   return state.flags == 0
 
 
+def select(cond, a: EnvState, b: EnvState) -> EnvState:
+  """``a`` where ``cond`` else ``b`` (a scalar ``cond`` per scene, e.g. an episode restart).
+
+  The backend's own derived buffers (``data._impl``: contacts, constraint rows, Warp's
+  batch-shared contact arrays) are taken from ``b`` whatever ``cond``: the next step recomputes
+  them from the state fields, and selecting Warp's contact buffers under ``vmap`` leaks a
+  tracer into its FFI call (seen with mujoco-mjx 3.17, warp-lang 1.18)."""
+  def pick(x, y):
+    return jp.where(cond, x, y)
+  impl = b.data._impl  # pylint: disable=protected-access
+  data = jax.tree.map(pick, a.data.replace(_impl=None), b.data.replace(_impl=None))
+  rest = jax.tree.map(pick, a.replace(data=None), b.replace(data=None))
+  return rest.replace(data=data.replace(_impl=impl))
+
+
 def describe_flags(flags) -> list:
   """Names of the bits set in one scene's ``flags``."""
   return [name for bit, name in FLAG_NAMES.items() if int(flags) & bit]

@@ -144,7 +144,7 @@ def _restart(state: SwarmState, done) -> SwarmState:
   def pick(fresh, now):
     return jax.tree.map(lambda a, b: jp.where(done, a, b), fresh, now)
   s = state.start
-  return state.replace(env=pick(s.env, state.env), reward=pick(s.reward, state.reward),
+  return state.replace(env=physics.select(done, s.env, state.env), reward=pick(s.reward, state.reward),
                        t=jp.where(done, 0, state.t))
 
 

@@ -10,7 +10,7 @@ import jax.numpy as jp
 import numpy as np
 import pytest
 
-from mjxswarm import ppo, rl, train
+from mjxswarm import physics, ppo, rl, train
 
 
 def tiny_task(**kw):
@@ -19,11 +19,17 @@ def tiny_task(**kw):
   return rl.SwarmTask(**base)
 
 
-def test_swarm_env_protocol_and_episodes():
+WARP = pytest.param('warp', marks=[pytest.mark.slow, pytest.mark.warp, pytest.mark.skipif(
+    not physics.warp_available(), reason='warp-lang not installed')])
+
+
+@pytest.mark.parametrize('impl', ['jax', WARP])
+def test_swarm_env_protocol_and_episodes(impl):
   """An ended episode restarts from exactly the start ``prepare`` drew (obs, qpos, reward
-  kernel), keeping the episode counter; until then the episode goes on.  ``advance`` (the
-  evaluation's step) never restarts."""
-  env = rl.SwarmEnv(tiny_task(), actors=1)
+  kernel), keeping the episode counter, and its next step is the start's own next step; until
+  then the episode goes on.  ``advance`` (the evaluation's step) never restarts.  Under both
+  physics backends (Warp's batch-shared contact buffers once leaked a tracer on restart)."""
+  env = rl.SwarmEnv(tiny_task(physics=dataclasses.replace(physics.PhysicsConfig(), impl=impl)), actors=1)
   state, obs = jax.jit(env.reset)(jax.random.key(0))
   assert obs.shape == (2, 68)
   np.testing.assert_array_equal(state.start.obs, obs)   # reset: the pool holds its own start
@@ -49,6 +55,11 @@ def test_swarm_env_protocol_and_episodes():
       assert not np.allclose(ended.env.data.qpos, start.env.data.qpos)
       np.testing.assert_allclose(e_obs, info['final_obs'], rtol=1e-5, atol=1e-6)
       np.testing.assert_allclose(e_reward, reward, rtol=1e-5, atol=1e-6)
+      # the restarted episode's first step equals stepping the start itself
+      nxt = jax.jit(env.advance)(state, act)
+      ref = jax.jit(env.advance)(state.replace(env=start.env), act)
+      np.testing.assert_allclose(nxt[0].env.data.qpos, ref[0].env.data.qpos, rtol=1e-5, atol=1e-6)
+      np.testing.assert_allclose(nxt[1], ref[1], rtol=1e-5, atol=1e-6)
     else:
       assert int(state.t) == t % 6 and not np.allclose(state.env.data.qpos, start.env.data.qpos)
   assert int(state.t) == 1 and int(state.episode) == 1   # the new episode is under way
@@ -157,3 +168,17 @@ def test_train_resume_equals_uninterrupted_across_the_task_switch(tmp_path):
     assert (out / 'metrics.csv').read_text() == a
   # the final env state is the second scene's (the corridor's walls are gone)
   assert rest_state.env_state.env.data.geom_xpos.shape[-2] == rl.SwarmEnv(second).scene.model.ngeom
+
+
+@pytest.mark.slow
+@pytest.mark.warp
+@pytest.mark.skipif(not physics.warp_available(), reason='warp-lang not installed')
+def test_train_on_warp_physics_vmapped_over_seeds():
+  """The whole PPO program on the Warp backend, two seeds vmapped, with an episode restart
+  inside the second rollout: it traces (this once leaked a tracer out of Warp's FFI call),
+  runs, and its metrics are finite with the finished episode counted."""
+  config = tiny_config(task=tiny_task(physics=dataclasses.replace(physics.PhysicsConfig(), impl='warp')))
+  _, m = train.train(config, None, progress=False, stop_after=2)
+  assert m['policy_loss'].shape == (2, 2)
+  assert np.isfinite(m['policy_loss']).all() and np.isfinite(m['reward']).all()
+  np.testing.assert_array_equal(m['episodes'][:, 1], 2)   # both actors' 6-step episodes end in update 2
