@@ -178,9 +178,13 @@ def plot_curves(csv_path: os.PathLike, png_path: os.PathLike, step_col: str, run
       with np.errstate(all='ignore'), warnings.catch_warnings():
         warnings.simplefilter('ignore', RuntimeWarning)  # a step where no run has a value
         mu, sd = np.nanmean(a, axis=1), np.nanstd(a, axis=1)
-      ax.plot(x, mu, lw=1.0, marker='.' if len(x) < 30 else None, label=col.removeprefix('info_'))
+      # a sparse column (an episode return, logged only in updates where an episode ended)
+      # is drawn through the steps where some run has it, not broken at every gap
+      ok = np.isfinite(mu)
+      ax.plot(x[ok], mu[ok], lw=1.0, marker='.' if ok.sum() < 30 else None,
+              label=col.removeprefix('info_'))
       if len(run_ids) > 1:
-        ax.fill_between(x, mu - sd, mu + sd, alpha=0.25)
+        ax.fill_between(x[ok], (mu - sd)[ok], (mu + sd)[ok], alpha=0.25)
     if name in symlog:
       ax.set_yscale('symlog', linthresh=1e-3)
     ax.set_xlabel(xlabel)
