@@ -119,6 +119,9 @@ class PPOConfig:
       is selected where done; see ``reset_pool``).  False: the env resets itself inside
       ``step`` and returns the new episode's obs (drawing its starts in ``prepare`` if it
       has one); then a truncating env must also give ``info['final_obs']`` for the bootstrap.
+      An env holding a Warp-backed ``physics.EnvState`` should restart itself this way with
+      ``physics.select``: the learner's select on every leaf would take Warp's batch-shared
+      contact buffers, which leaks a tracer under ``vmap`` (``rl.SwarmEnv`` does this).
     reset_pool: with ``auto_reset``, the restart states are computed once per update (one
       vmapped ``reset`` before the rollout, ours) instead of at every step: an actor that
       ends two episodes within one rollout restarts from the same start twice.  False

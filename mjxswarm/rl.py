@@ -144,8 +144,8 @@ def _restart(state: SwarmState, done) -> SwarmState:
   def pick(fresh, now):
     return jax.tree.map(lambda a, b: jp.where(done, a, b), fresh, now)
   s = state.start
-  return state.replace(env=physics.select(done, s.env, state.env), reward=pick(s.reward, state.reward),
-                       t=jp.where(done, 0, state.t))
+  return state.replace(env=physics.select(done, s.env, state.env),
+                       reward=pick(s.reward, state.reward), t=jp.where(done, 0, state.t))
 
 
 def ch7_scene(robots: int = 10, terrain: bool = False) -> scene_lib.SceneConfig:

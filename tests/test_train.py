@@ -19,6 +19,10 @@ def tiny_task(**kw):
   return rl.SwarmTask(**base)
 
 
+def _physics(impl):
+  return dataclasses.replace(physics.PhysicsConfig(), impl=impl)
+
+
 WARP = pytest.param('warp', marks=[pytest.mark.slow, pytest.mark.warp, pytest.mark.skipif(
     not physics.warp_available(), reason='warp-lang not installed')])
 
@@ -29,14 +33,14 @@ def test_swarm_env_protocol_and_episodes(impl):
   kernel), keeping the episode counter, and its next step is the start's own next step; until
   then the episode goes on.  ``advance`` (the evaluation's step) never restarts.  Under both
   physics backends (Warp's batch-shared contact buffers once leaked a tracer on restart)."""
-  env = rl.SwarmEnv(tiny_task(physics=dataclasses.replace(physics.PhysicsConfig(), impl=impl)), actors=1)
+  env = rl.SwarmEnv(tiny_task(physics=_physics(impl)), actors=1)
   state, obs = jax.jit(env.reset)(jax.random.key(0))
   assert obs.shape == (2, 68)
   np.testing.assert_array_equal(state.start.obs, obs)   # reset: the pool holds its own start
   state = jax.jit(env.prepare)(state, jax.random.key(9))
   start = state.start
   assert not np.allclose(start.env.data.qpos, state.env.data.qpos)   # a different start
-  step = jax.jit(env.step)
+  step, advance = jax.jit(env.step), jax.jit(env.advance)
   act = jp.full((2, 14), 0.3)
   for t in range(1, 8):
     before = state
@@ -50,14 +54,14 @@ def test_swarm_env_protocol_and_episodes(impl):
       np.testing.assert_array_equal(obs, start.obs)
       np.testing.assert_array_equal(state.env.data.qpos, start.env.data.qpos)
       jax.tree.map(np.testing.assert_array_equal, state.reward, start.reward)
-      ended, e_obs, e_reward, e_done, _ = jax.jit(env.advance)(before, act)
+      ended, e_obs, e_reward, e_done, _ = advance(before, act)
       assert bool(e_done) and int(ended.t) == 6 and int(ended.episode) == 1
       assert not np.allclose(ended.env.data.qpos, start.env.data.qpos)
       np.testing.assert_allclose(e_obs, info['final_obs'], rtol=1e-5, atol=1e-6)
       np.testing.assert_allclose(e_reward, reward, rtol=1e-5, atol=1e-6)
       # the restarted episode's first step equals stepping the start itself
-      nxt = jax.jit(env.advance)(state, act)
-      ref = jax.jit(env.advance)(state.replace(env=start.env), act)
+      nxt = advance(state, act)
+      ref = advance(state.replace(env=start.env), act)
       np.testing.assert_allclose(nxt[0].env.data.qpos, ref[0].env.data.qpos, rtol=1e-5, atol=1e-6)
       np.testing.assert_allclose(nxt[1], ref[1], rtol=1e-5, atol=1e-6)
     else:
@@ -177,7 +181,7 @@ def test_train_on_warp_physics_vmapped_over_seeds():
   """The whole PPO program on the Warp backend, two seeds vmapped, with an episode restart
   inside the second rollout: it traces (this once leaked a tracer out of Warp's FFI call),
   runs, and its metrics are finite with the finished episode counted."""
-  config = tiny_config(task=tiny_task(physics=dataclasses.replace(physics.PhysicsConfig(), impl='warp')))
+  config = tiny_config(task=tiny_task(physics=_physics('warp')))
   _, m = train.train(config, None, progress=False, stop_after=2)
   assert m['policy_loss'].shape == (2, 2)
   assert np.isfinite(m['policy_loss']).all() and np.isfinite(m['reward']).all()
