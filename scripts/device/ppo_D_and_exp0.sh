@@ -6,7 +6,8 @@
 export XLA_PYTHON_CLIENT_MEM_FRACTION=0.45
 bash scripts/device/exp0_continue.sh $2 > /tmp/exp0.log 2>&1 &
 P=$!
-bash scripts/device/ppo_D.sh $1
-wait $P
+bash scripts/device/ppo_D.sh $1; RC=$?
+wait $P || RC=1
 cat /tmp/exp0.log
 nvidia-smi --query-gpu=name,memory.used,memory.total --format=csv
+exit $RC

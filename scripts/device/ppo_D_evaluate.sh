@@ -15,6 +15,7 @@ print(max(m, key=lambda s: sum(m[s]) / len(m[s])))
 PY
 )
 echo "best seed $S"
-python scripts/ch7_evaluate.py $R --setting D --seeds 10 --seed-index $S --episodes ${EPISODES:-50} $EXTRA 2>&1 | grep -v warp | tail -3
+set -o pipefail
+python scripts/ch7_evaluate.py $R --setting D --seeds 10 --seed-index $S --episodes ${EPISODES:-50} $EXTRA 2>&1 | grep -v "^Module " | tail -6 || exit 1
 mkdir -p $OUT/eval_s$S && cp $R/eval/* $OUT/eval_s$S/ && tar czf $OUT/eval.tgz -C $OUT eval_s$S && rm -r $OUT/eval_s$S
 ls -la $OUT
