@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import math
 import sys
 from typing import Any, Callable, Dict, List, Optional
 
@@ -164,19 +165,24 @@ def build_parser() -> argparse.ArgumentParser:
                        'fitness.png.')
   evo.add_argument('preset', help='a preset (ch4-exp0, ch4-exp1)')
   evo.add_argument('--setting', default=None, help='the preset setting (e.g. 0-C, 1-A)')
-  evo.add_argument('--trials', type=_int_in(1), default=None, help='independent trials (vmapped)')
+  evo.add_argument('--trials', type=_int_in(1), default=None, help='independent trials (vmapped; per point with --sweep)')
   evo.add_argument('--generations', type=_int_in(1), default=None,
                    help='generations of every stage (default: the preset, 1000)')
   evo.add_argument('--set', action='append', default=[], metavar='KEY=VALUE',
                    help='override a config value, e.g. steps=300, es.sigma_max=0.1, '
                    'fitness.k2=0, stage1.generations=50 (repeatable)')
+  evo.add_argument('--sweep', action='append', default=[], metavar='KEY=V1,V2,...',
+                   help='run these values of a strategy/fitness parameter side by side in the '
+                   'same vmapped program, --trials trials each (repeatable: the product), e.g. '
+                   'fitness.delta.posture.c5=1.5e-4,2.86e-5; metrics.csv gets a sweep column')
   evo.add_argument('--out', default=None, metavar='DIR', help='run directory (default runs/<preset>-<setting>)')
   evo.add_argument('--resume', action='store_true', help='continue the run in --out from its checkpoint')
   evo.add_argument('--init-from', default=None, metavar='DIR',
                    help="start from an earlier run's final population (e.g. Exp-1 from Exp-0)")
-  evo.add_argument('--init-genome', default=None, metavar='FILE.npy[:ROW]',
+  evo.add_argument('--init-genome', default=None, metavar='FILE.npy[:ROW[,ROW...]]',
                    help='start every trial around a saved genome (a row of an earlier run\'s '
-                   'best_genomes.npy; without :ROW one row per trial, or a single genome)')
+                   'best_genomes.npy; without :ROW one row per trial, or a single genome; '
+                   ':4,3,7 picks those rows, one per trial)')
   evo.add_argument('--impl', choices=['jax', 'warp'], default=None, help='physics backend')
   evo.add_argument('--max-minutes', type=float, default=None,
                    help='stop after the chunk that passes this wall time, leaving a checkpoint to --resume')
@@ -421,8 +427,17 @@ def _cmd_evolve(args, parser) -> int:
     if args.impl is not None:
       items.append(f'physics.impl={args.impl}')
     config = evolve.apply_overrides(config, items)
+    if args.sweep:
+      sweep = []
+      for item in args.sweep:
+        key, eq, values = item.partition('=')
+        if not eq or not key.strip() or not all(v.strip() for v in values.split(',')):
+          raise ValueError(f'--sweep {item!r}: expected KEY=V1,V2,... (no empty value)')
+        sweep.append((key.strip(), tuple(v.strip() for v in values.split(','))))
+      points = math.prod(len(v) for _, v in sweep)
+      config = dataclasses.replace(config, sweep=tuple(sweep), trials=config.trials * points)
   except ValueError as e:
-    parser.error(str(e))
+    parser.error(str(e).replace('EvolveConfig.sweep', 'argument --sweep'))
   init_state = None
   if args.init_from is not None and args.init_genome is not None:
     parser.error('argument --init-genome: not allowed with --init-from')
@@ -433,9 +448,10 @@ def _cmd_evolve(args, parser) -> int:
       if row:
         if genomes.ndim != 2:
           raise ValueError(f'row {row!r}: a row needs a (rows, genome) array; this one has shape {genomes.shape}')
-        if not row.isdigit() or int(row) >= genomes.shape[0]:
-          raise ValueError(f'row {row!r}: allowed 0..{genomes.shape[0] - 1}')
-        genomes = genomes[int(row)]
+        picks = row.split(',')
+        if not all(r.isdigit() and int(r) < genomes.shape[0] for r in picks):
+          raise ValueError(f'row {row!r}: allowed 0..{genomes.shape[0] - 1}, or a comma list of them')
+        genomes = genomes[int(row)] if len(picks) == 1 else genomes[[int(r) for r in picks]]
       init_state = evolve.population_from_genomes(config, genomes)
     except (OSError, ValueError) as e:
       parser.error(f'argument --init-genome: {e}')

@@ -98,6 +98,11 @@ class EvolveConfig:
     devices: devices the population axis of every evaluation is sharded over
       (:mod:`mjxswarm.sharding`; 1 = none); ``population`` must be divisible by it.  The
       strategy update stays replicated.
+    sweep: ``((key, (value, ...)), ...)``: hyperparameters varied across trials in the same
+      vmapped program, keys as in :func:`apply_overrides` but only ones that change
+      ``Params`` (``es.*``/``ga.*`` and ``fitness.*``; not shapes, steps or scenes).  The
+      points are the product of the value lists; ``trials`` is split evenly over them,
+      trial ``t`` running point ``t // (trials // points)`` (:func:`sweep_points`).
   """
   name: str
   stages: Tuple[Stage, ...]
@@ -113,6 +118,7 @@ class EvolveConfig:
   chunk: int = 10
   seed: int = 0
   devices: int = 1
+  sweep: Tuple[Tuple[str, Tuple[str, ...]], ...] = ()
 
   def __post_init__(self):
     if not self.stages:
@@ -135,6 +141,8 @@ class EvolveConfig:
                        'one genome needs one layout size across stages')
     self.strategy_config  # validates μ < λ, tournament, elite
     sharding.check('EvolveConfig', 'population', self.population, self.devices)
+    if self.sweep:
+      sweep_points(self)  # validates keys, values and trials before anything compiles
 
   @property
   def obs_size(self) -> int:
@@ -172,6 +180,9 @@ class EvolveConfig:
                strategy=self.strategy, population=self.population, trials=self.trials, devices=self.devices,
                generations=self.generations, robots=self.stages[-1].scene.robots,
                strategy_params=runio.plain(self.strategy_params))
+    if self.sweep:
+      out['sweep'] = {k: list(v) for k, v in self.sweep}
+      out['sweep_points'] = [p for p, _ in sweep_points(self)]
     if self.strategy == 'es':
       out['parents'] = self.parents
       out['tau'] = float(strategies.tau(self.strategy_params, ctrl.genome_size))
@@ -263,8 +274,8 @@ def apply_overrides(config: EvolveConfig, items: Sequence[str]) -> EvolveConfig:
       config = dataclasses.replace(config, strategy_params=_set_path(config.strategy_params, path[1:], text, key))
       continue
     elif len(path) == 1 and path[0] not in STAGE_KEYS:
-      if path[0] not in fields or path[0] in ('stages', 'strategy_params'):
-        allowed = sorted(set(fields) - {'stages', 'strategy_params'}) + list(STAGE_KEYS)
+      if path[0] not in fields or path[0] in ('stages', 'strategy_params', 'sweep'):
+        allowed = sorted(set(fields) - {'stages', 'strategy_params', 'sweep'}) + list(STAGE_KEYS)
         raise ValueError(f'--set {key}: no such setting; allowed: {allowed}, or es.*, ga.*, '
                          'fitness.*, physics.*, sensors.*, stage<k>.*')
       top[path[0]] = _coerce(getattr(config, path[0]), text, key)
@@ -287,16 +298,94 @@ def apply_overrides(config: EvolveConfig, items: Sequence[str]) -> EvolveConfig:
   return config
 
 
+def _params_only(config: EvolveConfig, base: EvolveConfig) -> EvolveConfig:
+  """``config`` with ``base``'s strategy and fitness params: equals ``base`` iff the two
+  differ only in what :class:`Params` carries."""
+  stages = tuple(dataclasses.replace(s, fitness_params=b.fitness_params)
+                 for s, b in zip(config.stages, base.stages))
+  return dataclasses.replace(config, strategy_params=base.strategy_params, stages=stages)
+
+
+def sweep_points(config: EvolveConfig) -> list:
+  """``[(point, config), ...]``: each point of ``config.sweep`` (a ``{key: value}`` dict, the
+  product of the value lists) and the sweep-free config it runs.  Raises ``ValueError``
+  naming the key for a bad key or value, a key that changes more than ``Params``, or
+  ``trials`` not divisible by the number of points."""
+  import itertools
+  base = dataclasses.replace(config, sweep=())
+  keys = []
+  for entry in config.sweep:
+    if not (isinstance(entry, tuple) and len(entry) == 2 and isinstance(entry[1], tuple) and entry[1]):
+      raise ValueError(f'EvolveConfig.sweep entry {entry!r}: expected (key, (value, ...)) with '
+                       'at least one value')
+    keys.append(entry[0])
+  if len(set(keys)) != len(keys):
+    raise ValueError(f'EvolveConfig.sweep: key given twice in {keys}')
+  points = []
+  for values in itertools.product(*(v for _, v in config.sweep)):
+    point = dict(zip(keys, (str(v) for v in values)))
+    try:
+      cfg = apply_overrides(base, [f'{k}={v}' for k, v in point.items()])
+    except ValueError as e:
+      raise ValueError(f'EvolveConfig.sweep: {e}') from None
+    if _params_only(cfg, base) != base:
+      raise ValueError(f'EvolveConfig.sweep: {sorted(point)} change more than the strategy/fitness '
+                       'params; a sweep may only vary es.*, ga.* and fitness.* values (one program '
+                       'for every trial)')
+    points.append((point, cfg))
+  if config.trials % len(points):
+    raise ValueError(f'EvolveConfig.trials={config.trials} does not split over the sweep\'s '
+                     f'{len(points)} points; use a multiple of {len(points)}')
+  return points
+
+
 # ----------------------------------------------------------------------------- programs
 @struct.dataclass
 class Params:
-  """What a sweep may vary without recompiling: strategy and per-stage fitness params."""
+  """What a sweep may vary without recompiling: strategy and per-stage fitness params.
+
+  ``per_trial``: every leaf has a leading trial axis (one value per trial, a sweep), instead
+  of one value shared by all trials."""
   strategy: Any
   fitness: Tuple[Any, ...]
+  per_trial: bool = struct.field(pytree_node=False, default=False)
 
 
 def default_params(config: EvolveConfig) -> Params:
+  """The config's own params, shared by every trial (``config.sweep`` is not applied)."""
   return Params(strategy=config.strategy_params, fitness=tuple(s.fitness_params for s in config.stages))
+
+
+def trial_params(config: EvolveConfig) -> Params:
+  """The params :func:`evolve` runs with: per-trial (leading axis ``trials``), trial ``t``
+  holding sweep point ``t // (trials // points)``, or the config's own params in every trial
+  without a sweep.  Runs with and without a sweep therefore share one compiled program."""
+  points = [default_params(cfg) for _, cfg in sweep_points(config)] if config.sweep else [
+      default_params(config)]
+  each = config.trials // len(points)
+  stacked = jax.tree.map(lambda *xs: jp.repeat(jp.stack([jp.asarray(x) for x in xs]), each, axis=0),
+                         *points)
+  return stacked.replace(per_trial=True)
+
+
+def trial_point(config: EvolveConfig, trial: int) -> dict:
+  """The sweep point ``{key: value}`` of ``trial`` (``{}`` without a sweep)."""
+  return _trial_entry(config, trial)[0]
+
+
+def trial_config(config: EvolveConfig, trial: int) -> EvolveConfig:
+  """The sweep-free config that ``trial`` runs (``config`` itself without a sweep): e.g. to
+  :func:`replay` that trial's genome with its own fitness params."""
+  return _trial_entry(config, trial)[1]
+
+
+def _trial_entry(config: EvolveConfig, trial: int):
+  if not 0 <= trial < config.trials:
+    raise ValueError(f'trial={trial}; allowed 0..{config.trials - 1}')
+  if not config.sweep:
+    return {}, config
+  points = sweep_points(config)
+  return points[trial // (config.trials // len(points))]
 
 
 def step_info(env: physics.Env, state: physics.EnvState, parts: dict) -> fitness_lib.StepInfo:
@@ -398,11 +487,12 @@ def make_stage(config: EvolveConfig, index: int) -> StageProgram:
     return sstate, dict(strategy=smetrics, terms=_term_stats(terms))
 
   def init(key, params: Params):
-    def one(k):
+    def one(k, sparams):
       k_ctrl, k_init = jax.random.split(jax.random.fold_in(k, 10_000 + index))
       mean = ctrl.flatten(ctrl.init(k_ctrl))
-      return strategy.init(k_init, params.strategy, mean)
-    return jax.vmap(one)(trial_keys(key, config.trials))
+      return strategy.init(k_init, sparams, mean)
+    return jax.vmap(one, in_axes=(0, _trial_axis(params)))(trial_keys(key, config.trials),
+                                                           params.strategy)
 
   def generation_key(key, trial, g):
     return jax.random.fold_in(jax.random.fold_in(jax.random.fold_in(key, trial), index), g)
@@ -410,7 +500,7 @@ def make_stage(config: EvolveConfig, index: int) -> StageProgram:
   def run(sstate, g0, length: int, key, params: Params):
     def body(sstate, g):
       gkeys = jax.vmap(lambda t: generation_key(key, t, g))(jp.arange(config.trials))
-      sstate, metrics = jax.vmap(generation, in_axes=(0, 0, None))(sstate, gkeys, params)
+      sstate, metrics = jax.vmap(generation, in_axes=(0, 0, _trial_axis(params)))(sstate, gkeys, params)
       jax.debug.callback(_progress, g, metrics['strategy']['best'], metrics['strategy']['mean'])
       return sstate, metrics
 
@@ -418,6 +508,10 @@ def make_stage(config: EvolveConfig, index: int) -> StageProgram:
 
   return StageProgram(stage, env, sense, ctrl, strategy, rollout, evaluate, generation,
                       generation_key, init, run)
+
+
+def _trial_axis(params: Params):
+  return 0 if params.per_trial else None
 
 
 def _term_stats(terms: dict) -> dict:
@@ -436,13 +530,20 @@ def _term_stats(terms: dict) -> dict:
 
 _PROGRESS: Dict[str, Any] = {}
 _PROGRAMS: Dict[Any, Any] = {}
-"""(config without seed/chunk, stage) -> (StageProgram, {'init', 'run': jitted; length: compiled
-run}).  A program is a pure function of its config, so evolve() calls in one process (resume,
-notebooks) reuse it instead of compiling again."""
+"""(config without seed/chunk/params, stage) -> (StageProgram, {'init', 'run': jitted;
+(length, per_trial): compiled run}).  A program is a pure function of its config, and the strategy and fitness params
+are arguments of it, so evolve() calls in one process (resume, notebooks, runs of other params)
+reuse it instead of compiling again."""
+
+
+def _program_key(config: EvolveConfig) -> EvolveConfig:
+  return dataclasses.replace(
+      config, seed=0, chunk=1, name='', sweep=(), strategy_params=type(config.strategy_params)(),
+      stages=tuple(dataclasses.replace(s, fitness_params=type(s.fitness_params)()) for s in config.stages))
 
 
 def _program(config: EvolveConfig, s: int):
-  key = (dataclasses.replace(config, seed=0, chunk=1, name=''), s)
+  key = (_program_key(config), s)
   if key not in _PROGRAMS:
     prog = make_stage(config, s)
     _PROGRAMS[key] = (prog, {'init': jax.jit(prog.init), 'run': jax.jit(prog.run, static_argnums=2)})
@@ -472,14 +573,22 @@ class EvolveResult:
   generation_s: float    # mean wall time per generation after compilation
 
 
-def _flatten_metrics(metrics, stage: int, g0: int, offset: int) -> list:
-  """CSV rows (one per generation and trial) from a chunk's metrics pytree."""
+def sweep_label(point: dict) -> str:
+  """``'key=value key2=value2'``: a sweep point as metrics.csv's ``sweep`` column holds it."""
+  return ' '.join(f'{k}={v}' for k, v in point.items())
+
+
+def _flatten_metrics(metrics, stage: int, g0: int, offset: int, labels: Sequence[str] = ()) -> list:
+  """CSV rows (one per generation and trial) from a chunk's metrics pytree; ``labels``: each
+  trial's sweep point (a ``sweep`` column), if the run has a sweep."""
   m = jax.tree.map(np.asarray, metrics)
   length, trials = np.asarray(m['strategy']['best']).shape
   rows = []
   for i in range(length):
     for t in range(trials):
       row = dict(stage=stage, generation=offset + g0 + i, stage_generation=g0 + i, trial=t)
+      if labels:
+        row['sweep'] = labels[t]
       for k, v in m['strategy'].items():
         row[k] = float(v[i, t])
       for term, stats in m['terms'].items():
@@ -502,7 +611,14 @@ def evolve(config: EvolveConfig, run_dir: Optional[os.PathLike] = None, params: 
   ``init_state``: a trial-stacked strategy state to start the first stage from (e.g. the
   final population of an earlier run, ``load_population``), instead of a fresh one.
   """
-  params = default_params(config) if params is None else params
+  params = trial_params(config) if params is None else params
+  if config.sweep and not params.per_trial:
+    raise ValueError('evolve: config.sweep is set but params are shared by all trials; pass '
+                     'params=None or evolve.trial_params(config)')
+  if not params.per_trial:  # one compiled program for shared and swept params
+    params = jax.tree.map(lambda x: jp.broadcast_to(jp.asarray(x), (config.trials,) + jp.shape(x)),
+                          params).replace(per_trial=True)
+  labels = [sweep_label(trial_point(config, t)) for t in range(config.trials)] if config.sweep else []
   key = jax.random.key(config.seed)
   run_dir = None if run_dir is None else pathlib.Path(run_dir)
   offsets = np.cumsum([0] + [s.generations for s in config.stages])
@@ -542,18 +658,19 @@ def evolve(config: EvolveConfig, run_dir: Optional[os.PathLike] = None, params: 
         if time_limit_s is not None and done > 0 and time.perf_counter() - t_start > time_limit_s:
           break
         length = min(config.chunk, prog.stage.generations - g)
-        if length not in compiled_cache:
+        ckey = (length, params.per_trial)
+        if ckey not in compiled_cache:
           t0 = time.perf_counter()
-          compiled_cache[length] = run.lower(state, jp.int32(g), length, key, params).compile()
+          compiled_cache[ckey] = run.lower(state, jp.int32(g), length, key, params).compile()
           _PROGRESS['t0'] += time.perf_counter() - t0  # generations per minute exclude compiling
-        compiled = compiled_cache[length]
+        compiled = compiled_cache[ckey]
         t0 = time.perf_counter()
         state, metrics = compiled(state, jp.int32(g), key, params)
         jax.block_until_ready(state)
         run_times.append((time.perf_counter() - t0) / length)
         stage_metrics.append(jax.tree.map(np.asarray, metrics))
         if run_dir is not None:
-          runio.append_csv(run_dir / 'metrics.csv', _flatten_metrics(metrics, s, g, int(offsets[s])))
+          runio.append_csv(run_dir / 'metrics.csv', _flatten_metrics(metrics, s, g, int(offsets[s]), labels))
           runio.save_checkpoint(run_dir, state, stage=s, generation=g + length)
           _save_best(run_dir, state)
         g += length
@@ -582,7 +699,11 @@ def evolve(config: EvolveConfig, run_dir: Optional[os.PathLike] = None, params: 
 
 def replay(config: EvolveConfig, genome, key, stage: int = -1, steps: Optional[int] = None):
   """One evaluation of ``genome`` in a stage, recording (qpos (T+1, nq), leds (T+1, N, 2),
-  terms): for pictures and videos of an evolved behaviour."""
+  terms): for pictures and videos of an evolved behaviour.  A config with a sweep must be
+  narrowed to the genome's trial first (:func:`trial_config`)."""
+  if config.sweep:
+    raise ValueError('replay: config.sweep is set; pass trial_config(config, trial) for the '
+                     "genome's trial, whose fitness params it was evolved with")
   s = stage % len(config.stages)
   stg = config.stages[s]
   _, env, sense, ctrl, fit = _stage_parts(config, s, batch=1)
@@ -627,7 +748,7 @@ def population_from_genomes(config: EvolveConfig, genomes, params: Optional[Para
   trial (e.g. an earlier run's ``best_genomes.npy``).  Each trial's population is the
   strategy's own ``init`` around its genome (for the ES: θ = genome + σ_init ⊙ N(0, I)),
   with fresh step sizes; unlike :func:`load_population` it needs no checkpoint."""
-  params = default_params(config) if params is None else params
+  params = trial_params(config) if params is None else params
   dim = config.make_controller().genome_size
   g = np.asarray(genomes, np.float32)
   if g.ndim == 1:
@@ -644,8 +765,8 @@ def population_from_genomes(config: EvolveConfig, genomes, params: Optional[Para
                      f'one per trial')
   strategy = _program(config, 0)[0].strategy
   keys = trial_keys(jax.random.key(config.seed), config.trials)
-  init = lambda k, m: strategy.init(jax.random.fold_in(k, 20_000), params.strategy, m)
-  return jax.jit(jax.vmap(init))(keys, jp.asarray(g))
+  init = lambda k, m, sp: strategy.init(jax.random.fold_in(k, 20_000), sp, m)
+  return jax.jit(jax.vmap(init, in_axes=(0, 0, _trial_axis(params))))(keys, jp.asarray(g), params.strategy)
 
 
 def plot_fitness(csv_path: pathlib.Path, png_path: pathlib.Path, title: str = '') -> None:
@@ -654,4 +775,5 @@ def plot_fitness(csv_path: pathlib.Path, png_path: pathlib.Path, title: str = ''
     return [('total fitness', ['best', 'mean']), ('x of the best (m)', ['x_final_best']),
             ('fitness parts of the best', [c for c in ('fitness_1_best', 'fitness_2_best') if c in cols]),
             ('δ of the best', [c for c in cols if c.startswith('delta') and c.endswith('_best')])]
-  runio.plot_curves(csv_path, png_path, 'generation', 'trial', panels, 'generation', title)
+  runio.plot_curves(csv_path, png_path, 'generation', 'trial', panels, 'generation', title,
+                    group_col='sweep')

@@ -150,12 +150,15 @@ def check_resume(run_dir: pathlib.Path, facts: dict, resume: bool) -> None:
 
 
 def plot_curves(csv_path: os.PathLike, png_path: os.PathLike, step_col: str, run_col: str, panels,
-                xlabel: str, title: str = '', runs: str = 'trial(s)', x_of=None, symlog=()) -> None:
+                xlabel: str, title: str = '', runs: str = 'trial(s)', x_of=None, symlog=(),
+                group_col: Optional[str] = None) -> None:
   """Learning curves of a per-(step, run) metrics.csv: one panel per ``(name, columns)`` of
   ``panels(header)``, each column as its mean ± sd over the runs (NaN cells left out).
 
   ``x_of`` maps the step values to the x axis (default: as they are); panels named in
-  ``symlog`` get a symmetric log scale.  Nothing is written for an empty CSV."""
+  ``symlog`` get a symmetric log scale.  ``group_col``: if the CSV has that column (a sweep
+  point), one curve per column and value, each over its own runs.  Nothing is written for an
+  empty CSV."""
   import warnings
   import matplotlib
   matplotlib.use('Agg')
@@ -168,12 +171,15 @@ def plot_curves(csv_path: os.PathLike, png_path: os.PathLike, step_col: str, run
   si, ri = {v: i for i, v in enumerate(steps)}, {v: i for i, v in enumerate(run_ids)}
   chosen = [(name, cols) for name, cols in panels(list(rows[0])) if cols]
   x = np.asarray(steps) if x_of is None else x_of(np.asarray(steps))
+  groups = [None]
+  if group_col is not None and group_col in rows[0]:
+    groups = list(dict.fromkeys(r[group_col] for r in rows))
   fig, axes = plt.subplots(1, len(chosen), figsize=(4.3 * len(chosen), 3.4), squeeze=False)
   for ax, (name, cols) in zip(axes[0], chosen):
-    for col in cols:
+    for col, group in ((c, g) for c in cols for g in groups):
       a = np.full((len(steps), len(run_ids)), np.nan)
       for r in rows:
-        if r.get(col) not in ('', None):
+        if r.get(col) not in ('', None) and (group is None or r[group_col] == group):
           a[si[int(r[step_col])], ri[int(r[run_col])]] = float(r[col])
       with np.errstate(all='ignore'), warnings.catch_warnings():
         warnings.simplefilter('ignore', RuntimeWarning)  # a step where no run has a value
@@ -181,16 +187,17 @@ def plot_curves(csv_path: os.PathLike, png_path: os.PathLike, step_col: str, run
       # a sparse column (an episode return, logged only in updates where an episode ended)
       # is drawn through the steps where some run has it, not broken at every gap
       ok = np.isfinite(mu)
-      ax.plot(x[ok], mu[ok], lw=1.0, marker='.' if ok.sum() < 30 else None,
-              label=col.removeprefix('info_'))
-      if len(run_ids) > 1:
+      label = col.removeprefix('info_') + ('' if group is None else f' [{group}]')
+      ax.plot(x[ok], mu[ok], lw=1.0, marker='.' if ok.sum() < 30 else None, label=label)
+      if len(run_ids) > len(groups):
         ax.fill_between(x[ok], (mu - sd)[ok], (mu + sd)[ok], alpha=0.25)
     if name in symlog:
       ax.set_yscale('symlog', linthresh=1e-3)
     ax.set_xlabel(xlabel)
     ax.set_title(name, fontsize=10)
     ax.legend(fontsize=7)
-  fig.suptitle(f'{title}  (mean ± sd over {len(run_ids)} {runs})', fontsize=10)
+  per = f'{len(run_ids)} {runs}' if groups == [None] else f'{len(run_ids)} {runs} in {len(groups)} groups'
+  fig.suptitle(f'{title}  (mean ± sd over {per})', fontsize=10)
   fig.tight_layout()
   fig.savefig(png_path, dpi=110)
   plt.close(fig)

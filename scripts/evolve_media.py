@@ -32,9 +32,11 @@ def record(args):
   config = _config(args)
   genomes = np.load(args.genomes)
   trial = args.trial
-  if trial < 0 and genomes.ndim == 2:  # the trial with the best fitness so far
+  if trial < 0 and genomes.ndim == 2:  # the trial with the best fitness so far (within --among)
     import os
-    trial = int(np.nanargmax(np.load(os.path.join(os.path.dirname(args.genomes), 'best_fitness.npy'))))
+    best = np.load(os.path.join(os.path.dirname(args.genomes), 'best_fitness.npy'))
+    lo, hi = (int(v) for v in args.among.split(':')) if args.among else (0, len(best))
+    trial = lo + int(np.nanargmax(best[lo:hi]))
   genome = genomes[trial] if genomes.ndim == 2 else genomes
   qpos, leds, terms, flags = evolve.replay(config, genome, jax.random.key(args.seed), steps=args.steps)
   np.savez_compressed(args.out, qpos=qpos, leds=leds, terms=json.dumps(terms), flags=flags)
@@ -125,6 +127,9 @@ def main():
   rec, ren = sub.choices['record'], sub.choices['render']
   rec.add_argument('--genomes', required=True)
   rec.add_argument('--trial', type=int, default=-1, help='which trial (-1: the best)')
+  rec.add_argument('--among', default=None, metavar='LO:HI',
+                   help='with --trial -1: the best of trials LO..HI-1 (one point of a sweep run; '
+                   "pass that point's value with --set)")
   rec.add_argument('--steps', type=int, default=None)
   rec.add_argument('--seed', type=int, default=0)
   ren.add_argument('--npz', required=True)

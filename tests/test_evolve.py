@@ -241,10 +241,77 @@ def test_population_from_genomes_centres_every_trial_on_its_genome(run_a):
 
 def test_evolve_cli_rejects_a_bad_init_genome_before_compiling(tmp_path):
   np.save(tmp_path / 'g.npy', np.zeros((2, 5), np.float32))
+  np.save(tmp_path / 'h.npy', np.zeros((2, 9360), np.float32))
   for spec, needle in ((f'{tmp_path}/g.npy', 'expected (9360,)'), (f'{tmp_path}/g.npy:7', "row '7': allowed 0..1"),
+                       (f'{tmp_path}/g.npy:0,9', "row '0,9': allowed 0..1, or a comma list"),
+                       (f'{tmp_path}/h.npy:0,1,0', '3 rows for 5 trials'),
                        (f'{tmp_path}/missing.npy', 'No such file')):
     r = subprocess.run([sys.executable, '-m', 'mjxswarm.cli', 'evolve', 'ch4-exp0', '--init-genome', spec,
                         '--out', str(tmp_path / 'x')], capture_output=True, text=True, timeout=120)
     assert r.returncode == 2, r.stderr
     assert needle in r.stderr and '--init-genome' in r.stderr
     assert not (tmp_path / 'x').exists()
+
+
+# ----------------------------------------------------------------------------- sweeps
+def test_sweep_runs_each_trial_with_its_point(run_a, tmp_path):
+  """A sweep over K1 vmapped over trials, in the program run_a compiled: trial 0 (K1 as run_a)
+  is run_a's trial 0; trial 1 (K1 × 3) evolves exactly as run_a's trial 1, since the ES ranks
+  by order, with every fitness × 3; the run directory labels every row."""
+  base, out_a = run_a
+  k1 = tiny_config().stages[0].fitness_params.k1
+  cfg = tiny_config(sweep=(('fitness.k1', (str(k1), str(3 * k1))),))
+  assert [p for p, _ in evolve.sweep_points(cfg)] == [{'fitness.k1': str(k1)}, {'fitness.k1': str(3 * k1)}]
+  assert evolve.trial_config(cfg, 1).stages[0].fitness_params.k1 == 3 * k1
+  swept = evolve.evolve(cfg, tmp_path / 'sweep', progress=False)
+  a, b = base.metrics[0]['strategy'], swept.metrics[0]['strategy']
+  for name, scale in (('best', 3.0), ('mean', 3.0), ('sigma_mean', 1.0)):
+    np.testing.assert_allclose(b[name][:, 0], a[name][:, 0], rtol=1e-5, err_msg=name)
+    np.testing.assert_allclose(b[name][:, 1], scale * a[name][:, 1], rtol=1e-4, err_msg=name)
+  np.testing.assert_allclose(swept.metrics[0]['terms']['x_final']['best'],
+                             base.metrics[0]['terms']['x_final']['best'], rtol=1e-5)
+  rows = read_csv(tmp_path / 'sweep' / 'metrics.csv')
+  assert [r['sweep'] for r in rows[:2]] == [f'fitness.k1={k1}', f'fitness.k1={3 * k1}']
+  assert 'sweep' not in read_csv(out_a / 'metrics.csv')[0]
+  facts = json.loads((tmp_path / 'sweep' / 'config.json').read_text())
+  assert facts['sweep'] == {'fitness.k1': [str(k1), str(3 * k1)]}
+  with pytest.raises(ValueError, match='trial_config'):
+    evolve.replay(cfg, np.zeros(swept.states[0].theta.shape[-1]), jax.random.key(0))
+
+
+def test_sweep_of_strategy_params_reaches_each_trials_population():
+  """σ_init swept over trials: each trial's first population has its own step sizes, from
+  a fresh init and from given genomes alike."""
+  cfg = tiny_config(trials=4, sweep=(('es.sigma_init', ('0.05', '0.2')),))
+  params = evolve.trial_params(cfg)
+  assert params.per_trial and params.strategy.sigma_init.shape == (4,)
+  prog, cache = evolve._program(cfg, 0)  # pylint: disable=protected-access
+  state = cache['init'](jax.random.key(0), params)
+  dim = state.theta.shape[-1]
+  fresh = evolve.population_from_genomes(cfg, np.zeros((4, dim)))
+  for st in (state, fresh):
+    sigma = np.asarray(st.sigma).reshape(4, -1).mean(axis=1)
+    np.testing.assert_allclose(sigma, [0.05, 0.05, 0.2, 0.2], rtol=0.05)
+  spread = np.asarray(fresh.theta).reshape(4, -1).std(axis=1)  # θ = 0 + σ_init ⊙ N(0, I)
+  np.testing.assert_allclose(spread, [0.05, 0.05, 0.2, 0.2], rtol=0.1)
+
+
+@pytest.mark.parametrize('sweep, trials, match', [
+    ((('steps', ('10', '20')),), 2, 'only vary es'),
+    ((('fitness.nope', ('1', '2')),), 2, 'nope'),
+    ((('es.sigma_init', ('0.1', 'abc')),), 2, 'sigma_init'),
+    ((('es.sigma_init', ('0.1', '0.2', '0.3')),), 4, 'multiple of 3'),
+    ((('es.sigma_init', ()),), 2, 'at least one value'),
+])
+def test_sweep_errors_name_the_field_before_compiling(sweep, trials, match):
+  with pytest.raises(ValueError, match=match):
+    tiny_config(sweep=sweep, trials=trials)
+
+
+def test_cli_sweep_error_exits_before_compiling(tmp_path):
+  run = subprocess.run([sys.executable, '-m', 'mjxswarm.cli', 'evolve', 'ch4-exp0', '--setting', '0-C',
+                        '--sweep', 'steps=10,20', '--out', str(tmp_path / 'x'), '--no-progress'],
+                       capture_output=True, text=True, timeout=120)
+  assert run.returncode == 2
+  assert 'argument --sweep' in run.stderr and 'steps' in run.stderr
+  assert not (tmp_path / 'x').exists()
