@@ -165,7 +165,8 @@ def build_parser() -> argparse.ArgumentParser:
                        'fitness.png.')
   evo.add_argument('preset', help='a preset (ch4-exp0, ch4-exp1)')
   evo.add_argument('--setting', default=None, help='the preset setting (e.g. 0-C, 1-A)')
-  evo.add_argument('--trials', type=_int_in(1), default=None, help='independent trials (vmapped; per point with --sweep)')
+  evo.add_argument('--trials', type=_int_in(1), default=None,
+                   help='independent trials (vmapped; per point with --sweep)')
   evo.add_argument('--generations', type=_int_in(1), default=None,
                    help='generations of every stage (default: the preset, 1000)')
   evo.add_argument('--set', action='append', default=[], metavar='KEY=VALUE',

@@ -531,9 +531,9 @@ def _term_stats(terms: dict) -> dict:
 _PROGRESS: Dict[str, Any] = {}
 _PROGRAMS: Dict[Any, Any] = {}
 """(config without seed/chunk/params, stage) -> (StageProgram, {'init', 'run': jitted;
-(length, per_trial): compiled run}).  A program is a pure function of its config, and the strategy and fitness params
-are arguments of it, so evolve() calls in one process (resume, notebooks, runs of other params)
-reuse it instead of compiling again."""
+(length, per_trial): compiled run}).  A program is a pure function of its config, and the
+strategy and fitness params are arguments of it, so evolve() calls in one process (resume,
+notebooks, runs of other params) reuse it instead of compiling again."""
 
 
 def _program_key(config: EvolveConfig) -> EvolveConfig:
