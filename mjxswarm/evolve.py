@@ -774,6 +774,9 @@ def plot_fitness(csv_path: pathlib.Path, png_path: pathlib.Path, title: str = ''
   def panels(cols):
     return [('total fitness', ['best', 'mean']), ('x of the best (m)', ['x_final_best']),
             ('fitness parts of the best', [c for c in ('fitness_1_best', 'fitness_2_best') if c in cols]),
-            ('δ of the best', [c for c in cols if c.startswith('delta') and c.endswith('_best')])]
+            ('δ of the best', [c for c in cols if c.startswith('delta') and c.endswith('_best')]),
+            ('χ3 (tilt sum, Eq A.2) of the best', [c for c in ('chi3_best',) if c in cols])]
+  def short(label):  # 'fitness.delta.posture.c5=1e-4' -> 'c5=1e-4'
+    return ' '.join(p.split('=')[0].split('.')[-1] + '=' + p.split('=', 1)[1] for p in label.split(' '))
   runio.plot_curves(csv_path, png_path, 'generation', 'trial', panels, 'generation', title,
-                    group_col='sweep')
+                    group_col='sweep', group_label=short)

@@ -151,14 +151,14 @@ def check_resume(run_dir: pathlib.Path, facts: dict, resume: bool) -> None:
 
 def plot_curves(csv_path: os.PathLike, png_path: os.PathLike, step_col: str, run_col: str, panels,
                 xlabel: str, title: str = '', runs: str = 'trial(s)', x_of=None, symlog=(),
-                group_col: Optional[str] = None) -> None:
+                group_col: Optional[str] = None, group_label=str) -> None:
   """Learning curves of a per-(step, run) metrics.csv: one panel per ``(name, columns)`` of
   ``panels(header)``, each column as its mean ± sd over the runs (NaN cells left out).
 
   ``x_of`` maps the step values to the x axis (default: as they are); panels named in
   ``symlog`` get a symmetric log scale.  ``group_col``: if the CSV has that column (a sweep
-  point), one curve per column and value, each over its own runs.  Nothing is written for an
-  empty CSV."""
+  point), one curve per column and value, each over its own runs, labelled
+  ``group_label(value)``.  Nothing is written for an empty CSV."""
   import warnings
   import matplotlib
   matplotlib.use('Agg')
@@ -187,7 +187,7 @@ def plot_curves(csv_path: os.PathLike, png_path: os.PathLike, step_col: str, run
       # a sparse column (an episode return, logged only in updates where an episode ended)
       # is drawn through the steps where some run has it, not broken at every gap
       ok = np.isfinite(mu)
-      label = col.removeprefix('info_') + ('' if group is None else f' [{group}]')
+      label = col.removeprefix('info_') + ('' if group is None else f' [{group_label(group)}]')
       ax.plot(x[ok], mu[ok], lw=1.0, marker='.' if ok.sum() < 30 else None, label=label)
       if len(run_ids) > len(groups):
         ax.fill_between(x[ok], (mu - sd)[ok], (mu + sd)[ok], alpha=0.25)
