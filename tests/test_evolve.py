@@ -273,6 +273,7 @@ def test_sweep_runs_each_trial_with_its_point(run_a, tmp_path):
   rows = read_csv(tmp_path / 'sweep' / 'metrics.csv')
   assert [r['sweep'] for r in rows[:2]] == [f'fitness.k1={k1}', f'fitness.k1={3 * k1}']
   assert 'sweep' not in read_csv(out_a / 'metrics.csv')[0]
+  assert (tmp_path / 'sweep' / 'fitness.png').stat().st_size > 10_000  # curves per point
   facts = json.loads((tmp_path / 'sweep' / 'config.json').read_text())
   assert facts['sweep'] == {'fitness.k1': [str(k1), str(3 * k1)]}
   with pytest.raises(ValueError, match='trial_config'):

@@ -3,15 +3,16 @@
 # minutes (T = 1000, chi sums rescaled to 5000 steps) as a two-point sweep of δ3's c5 in one
 # vmapped program, 6 trials per point: Table B.1's 1.5e-4 (trials 0-5) and 2.86e-5
 # (trials 6-11, δ3 at its maximum for a torso as steady as the hand tripod's, χ3 <= 561).
-# Both points start around the same 6 genomes, run 3's best of trials 4,3,7,5,2,1 (its six
-# fittest), or resume $R's checkpoint.
+# Each trial starts around its own best genome of run 4 (docs/data's sweep_c5 file, 12 rows),
+# or resumes $R's checkpoint. Run 4 itself started both points around the same 6 genomes:
+#   INIT=docs/data/ch4_exp0_0C_h200_T1000_chi5000_run3_best_genomes.npy:4,3,7,5,2,1,4,3,7,5,2,1
 # Outputs into $OUT: exp0s.tgz (config, metrics, best genomes, fitness plot; no checkpoint,
 # 58 MB, which stays in $R for the next call).
 #   bash scripts/device/exp0_sweep.sh 8
 export PYTHONPATH=/tmp/site:$PWD PYTHONUNBUFFERED=1
 R=${R:-/tmp/runs/exp0s}
 SETS=${SETS:-"--set steps=1000 --set fitness.delta.chi_reference_steps=5000"}
-RES="--init-genome ${INIT:-docs/data/ch4_exp0_0C_h200_T1000_chi5000_run3_best_genomes.npy:4,3,7,5,2,1,4,3,7,5,2,1}"
+RES="--init-genome ${INIT:-docs/data/ch4_exp0_0C_h100_T1000_chi5000_sweep_c5_best_genomes.npy}"
 [ -f $R/checkpoint.msgpack ] && RES="--resume"
 set -o pipefail  # a failed run makes this script fail (after returning what it left)
 python -m mjxswarm.cli evolve ch4-exp0 --setting 0-C --trials ${TRIALS:-6} $SETS \
