@@ -189,7 +189,7 @@ def plot_curves(csv_path: os.PathLike, png_path: os.PathLike, step_col: str, run
       ok = np.isfinite(mu)
       label = col.removeprefix('info_') + ('' if group is None else f' [{group_label(group)}]')
       ax.plot(x[ok], mu[ok], lw=1.0, marker='.' if ok.sum() < 30 else None, label=label)
-      if len(run_ids) > len(groups):
+      if np.isfinite(a).any(axis=0).sum() > 1:  # this curve has more than one run
         ax.fill_between(x[ok], (mu - sd)[ok], (mu + sd)[ok], alpha=0.25)
     if name in symlog:
       ax.set_yscale('symlog', linthresh=1e-3)

@@ -32,6 +32,8 @@ def record(args):
   config = _config(args)
   genomes = np.load(args.genomes)
   trial = args.trial
+  if args.among and trial >= 0:
+    raise SystemExit('--among picks the best trial of a range; it needs --trial -1')
   if trial < 0 and genomes.ndim == 2:  # the trial with the best fitness so far (within --among)
     import os
     best = np.load(os.path.join(os.path.dirname(args.genomes), 'best_fitness.npy'))
