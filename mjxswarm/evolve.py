@@ -298,12 +298,10 @@ def apply_overrides(config: EvolveConfig, items: Sequence[str]) -> EvolveConfig:
   return config
 
 
-def _params_only(config: EvolveConfig, base: EvolveConfig) -> EvolveConfig:
-  """``config`` with ``base``'s strategy and fitness params: equals ``base`` iff the two
-  differ only in what :class:`Params` carries."""
-  stages = tuple(dataclasses.replace(s, fitness_params=b.fitness_params)
-                 for s, b in zip(config.stages, base.stages))
-  return dataclasses.replace(config, strategy_params=base.strategy_params, stages=stages)
+def _with_params(config: EvolveConfig, strategy_params, fitness_params: Sequence[Any]) -> EvolveConfig:
+  """``config`` with these strategy and per-stage fitness params (what :class:`Params` carries)."""
+  stages = tuple(dataclasses.replace(s, fitness_params=f) for s, f in zip(config.stages, fitness_params))
+  return dataclasses.replace(config, strategy_params=strategy_params, stages=stages)
 
 
 def sweep_points(config: EvolveConfig) -> list:
@@ -328,7 +326,7 @@ def sweep_points(config: EvolveConfig) -> list:
       cfg = apply_overrides(base, [f'{k}={v}' for k, v in point.items()])
     except ValueError as e:
       raise ValueError(f'EvolveConfig.sweep: {e}') from None
-    if _params_only(cfg, base) != base:
+    if _with_params(cfg, base.strategy_params, [s.fitness_params for s in base.stages]) != base:
       raise ValueError(f'EvolveConfig.sweep: {sorted(point)} change more than the strategy/fitness '
                        'params; a sweep may only vary es.*, ga.* and fitness.* values (one program '
                        'for every trial)')
@@ -360,12 +358,19 @@ def trial_params(config: EvolveConfig) -> Params:
   """The params :func:`evolve` runs with: per-trial (leading axis ``trials``), trial ``t``
   holding sweep point ``t // (trials // points)``, or the config's own params in every trial
   without a sweep.  Runs with and without a sweep therefore share one compiled program."""
-  points = [default_params(cfg) for _, cfg in sweep_points(config)] if config.sweep else [
-      default_params(config)]
+  if not config.sweep:
+    return _broadcast(default_params(config), config.trials)
+  points = [default_params(cfg) for _, cfg in sweep_points(config)]
   each = config.trials // len(points)
   stacked = jax.tree.map(lambda *xs: jp.repeat(jp.stack([jp.asarray(x) for x in xs]), each, axis=0),
                          *points)
   return stacked.replace(per_trial=True)
+
+
+def _broadcast(params: Params, trials: int) -> Params:
+  """Shared params as per-trial ones (every trial the same)."""
+  return jax.tree.map(lambda x: jp.broadcast_to(jp.asarray(x), (trials,) + jp.shape(x)),
+                      params).replace(per_trial=True)
 
 
 def trial_point(config: EvolveConfig, trial: int) -> dict:
@@ -537,9 +542,9 @@ notebooks, runs of other params) reuse it instead of compiling again."""
 
 
 def _program_key(config: EvolveConfig) -> EvolveConfig:
-  return dataclasses.replace(
-      config, seed=0, chunk=1, name='', sweep=(), strategy_params=type(config.strategy_params)(),
-      stages=tuple(dataclasses.replace(s, fitness_params=type(s.fitness_params)()) for s in config.stages))
+  plain = dataclasses.replace(config, seed=0, chunk=1, name='', sweep=())
+  return _with_params(plain, type(config.strategy_params)(),
+                      [type(s.fitness_params)() for s in config.stages])
 
 
 def _program(config: EvolveConfig, s: int):
@@ -616,8 +621,7 @@ def evolve(config: EvolveConfig, run_dir: Optional[os.PathLike] = None, params: 
     raise ValueError('evolve: config.sweep is set but params are shared by all trials; pass '
                      'params=None or evolve.trial_params(config)')
   if not params.per_trial:  # one compiled program for shared and swept params
-    params = jax.tree.map(lambda x: jp.broadcast_to(jp.asarray(x), (config.trials,) + jp.shape(x)),
-                          params).replace(per_trial=True)
+    params = _broadcast(params, config.trials)
   labels = [sweep_label(trial_point(config, t)) for t in range(config.trials)] if config.sweep else []
   key = jax.random.key(config.seed)
   run_dir = None if run_dir is None else pathlib.Path(run_dir)

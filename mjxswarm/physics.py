@@ -125,14 +125,16 @@ def ok(state: EnvState) -> jax.Array:
 
 
 def select(cond, a: EnvState, b: EnvState) -> EnvState:
-  """``a`` where ``cond`` else ``b`` (a scalar ``cond`` per scene, e.g. an episode restart).
+  """``a`` where ``cond`` else ``b``: an episode restart.  ``cond`` is a scalar per scene, or
+  covers the leading (scene) axes of a batched state (e.g. ``(actors,)``).
 
   The backend's own derived buffers (``data._impl``: contacts, constraint rows, Warp's
   batch-shared contact arrays) are taken from ``b`` whatever ``cond``: the next step recomputes
   them from the state fields, and selecting Warp's contact buffers under ``vmap`` leaks a
   tracer into its FFI call (seen with mujoco-mjx 3.17, warp-lang 1.18)."""
+  cond = jp.asarray(cond)
   def pick(x, y):
-    return jp.where(cond, x, y)
+    return jp.where(cond.reshape(cond.shape + (1,) * (jp.ndim(x) - cond.ndim)), x, y)
   impl = b.data._impl  # pylint: disable=protected-access
   data = jax.tree.map(pick, a.data.replace(_impl=None), b.data.replace(_impl=None))
   rest = jax.tree.map(pick, a.replace(data=None), b.replace(data=None))

@@ -44,7 +44,7 @@ import jax.numpy as jp
 import optax
 from flax import struct
 
-from mjxswarm import sharding
+from mjxswarm import physics, sharding
 
 AGENT_SAMPLING = ('one', 'all')
 ACTIVATIONS = {'tanh': jp.tanh, 'relu': jax.nn.relu}
@@ -119,9 +119,9 @@ class PPOConfig:
       is selected where done; see ``reset_pool``).  False: the env resets itself inside
       ``step`` and returns the new episode's obs (drawing its starts in ``prepare`` if it
       has one); then a truncating env must also give ``info['final_obs']`` for the bootstrap.
-      An env holding a Warp-backed ``physics.EnvState`` should restart itself this way with
-      ``physics.select``: the learner's select on every leaf would take Warp's batch-shared
-      contact buffers, which leaks a tracer under ``vmap`` (``rl.SwarmEnv`` does this).
+      A ``physics.EnvState`` inside the env state is selected with ``physics.select`` on
+      either path, which keeps the backend's derived buffers (Warp's batch-shared contact
+      arrays would leak a tracer under ``vmap``).
     reset_pool: with ``auto_reset``, the restart states are computed once per update (one
       vmapped ``reset`` before the rollout, ours) instead of at every step: an actor that
       ends two episodes within one rollout restarts from the same start twice.  False
@@ -412,10 +412,13 @@ def learning_samples(fields, done, selected, last_value, last_selected, sampling
 
 
 def _where_done(done, new, old):
-  """Per-actor select on every leaf with a leading actors axis."""
+  """Per-actor select on every leaf with a leading actors axis; a physics state inside is
+  selected by ``physics.select`` (which keeps the backend's derived buffers, see there)."""
   def pick(n, o):
+    if isinstance(n, physics.EnvState):
+      return physics.select(done, n, o)
     return jp.where(done.reshape(done.shape + (1,) * (n.ndim - 1)), n, o)
-  return jax.tree.map(pick, new, old)
+  return jax.tree.map(pick, new, old, is_leaf=lambda x: isinstance(x, physics.EnvState))
 
 
 def make_network(config: PPOConfig, action_size: int) -> ActorCritic:

@@ -473,3 +473,22 @@ def test_warp_budget_overflow_is_flagged(budget, flag):
     state = sim.step(state)
   assert int(state.flags) & flag
   assert not bool(physics.ok(state))
+
+
+def test_select_takes_fields_per_scene_and_keeps_derived_buffers(flat3_walk):
+  """physics.select (episode restarts, rl and the PPO learner alike) with a per-actor cond on
+  a batched state: every state field per actor from its side, data._impl (contacts, derived)
+  always from the running state."""
+  from mjxswarm import ppo
+  s0, final, _ = flat3_walk
+  fresh, now = _stack([s0, s0]), _stack([final, final])
+  done = jp.array([True, False])
+  for out in (physics.select(done, fresh, now),
+              ppo._where_done(done, {'env': fresh, 'obs': jp.ones((2, 3))},  # pylint: disable=protected-access
+                              {'env': now, 'obs': jp.zeros((2, 3))})['env']):
+    np.testing.assert_array_equal(out.data.qpos[0], s0.data.qpos)
+    np.testing.assert_array_equal(out.data.qpos[1], final.data.qpos)
+    np.testing.assert_array_equal(out.step, [s0.step, final.step])
+    for a, b in zip(jax.tree.leaves(out.data._impl), jax.tree.leaves(now.data._impl)):  # pylint: disable=protected-access
+      np.testing.assert_array_equal(a, b)
+  assert not np.array_equal(s0.data.qpos, final.data.qpos)
