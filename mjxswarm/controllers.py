@@ -566,3 +566,97 @@ def cpg(setting: Optional[str] = None, **kwargs) -> Controller:
   if setting is not None:
     return make_cpg(ch3_setting(setting, **kwargs).controller)
   return make_controller('cpg', **kwargs)
+
+
+# ---------------------------------------------------------------------------- hand-set Elman tripod
+def elman_tripod_genome(config: ElmanConfig, gait: OscillatorConfig, joint_range, *,
+                        latch_input: int, joint_angle_offset: int, gain: float = 1.2,
+                        feedback: float = 0.3, features: int = 24, fit_steps: int = 3000,
+                        ridge: float = 1e-4, seed: int = 0) -> np.ndarray:
+  """An Elman genome (ours, not the thesis's) that walks the alternating tripod of ``gait``.
+
+  A seed for evolution inside the thesis's own genome space: its 56-64-14 network, no
+  biases, tanh.  Hidden units, in order:
+
+  * 0, 1: an oscillator, ``h <- tanh(gain R(2π f dt) h)`` (a rotation with gain > 1 has a
+    limit cycle near ``gait.freq``);
+  * 2: a latch, ``tanh(20 x[latch_input] + 20 h2)``: 1 from the first step on while that
+    input is positive (the compass cosine at a +x start) and then held; it serves as a bias;
+  * 3: the latch one step late; 4: a pulse ``tanh(3 (h2 - h3))`` at step 1 only, which
+    kicks the oscillator out of its fixed point at 0;
+  * 5 .. 5 + features: ``tanh(u_k · (h0, h1))`` with fixed random directions ``u_k``;
+  * the rest: zero.
+
+  The output weights are ridge least squares (``ridge`` times the sample count on the
+  diagonal, which keeps them small enough for float32) on a simulated ``fit_steps`` of that hidden
+  trajectory: joint j's command is the velocity that moves its set-point along
+  ``A_j sin(ψ + 2π φ_j)``, ``ψ`` the oscillator's phase, ``A_j``, ``φ_j`` from
+  ``gait.tables()`` (as :func:`oscillator`, normalised by ``gait.max_joint_speed``).  A
+  direct connection ``-feedback`` from each joint's angle input (``joint_angle_offset + j``,
+  normalised to [-1, 1] over ``joint_range``) pulls a drifting set-point back; the fit
+  target includes its expected value, so on the cycle the commands are unchanged.  Every
+  other weight is 0: the gait is open loop apart from that feedback.  LED outputs are 0
+  (off).  Returns the genome (``config.weight_count``,) float32.
+  """
+  n_in, n_hidden, n_out = config.n_in, config.n_hidden, config.n_out
+  if (config.activation, config.output_activation) != ('tanh', 'tanh'):
+    raise ValueError(f'elman_tripod_genome config activations {config.activation!r}, '
+                     f"{config.output_activation!r}; allowed: 'tanh' for both")
+  _check_int('elman_tripod_genome', 'features', features)
+  if n_hidden < 5 + features:
+    raise ValueError(f'elman_tripod_genome: ElmanConfig.n_hidden={n_hidden} < 5 + '
+                     f'features={features}')
+  if n_out < N_JOINTS:
+    raise ValueError(f'elman_tripod_genome: ElmanConfig.n_out={n_out}; must be >= {N_JOINTS}')
+  if not 0 <= latch_input < n_in:
+    raise ValueError(f'elman_tripod_genome latch_input={latch_input}; allowed: 0..{n_in - 1}')
+  if not 0 <= joint_angle_offset <= n_in - N_JOINTS:
+    raise ValueError(f'elman_tripod_genome joint_angle_offset={joint_angle_offset}; allowed: '
+                     f'0..{n_in - N_JOINTS}')
+  if not gain > 1.0:
+    raise ValueError(f'elman_tripod_genome gain={gain!r}; must be > 1 (no limit cycle else)')
+  jr = np.asarray(joint_range, np.float64)
+  if jr.shape != (N_JOINTS, 2) or not np.all(jr[:, 1] > jr[:, 0]):
+    raise ValueError(f'elman_tripod_genome joint_range: shape {jr.shape}, expected '
+                     f'({N_JOINTS}, 2) with lo < hi')
+  w_in = np.zeros((n_in, n_hidden))
+  w_rec = np.zeros((n_hidden, n_hidden))
+  w_out = np.zeros((n_hidden, n_out))
+  w_dir = np.zeros((n_in, n_out))
+  th = 2.0 * np.pi * gait.freq * gait.dt
+  rot = gain * np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
+  w_rec[:2, :2] = rot.T                      # flax Dense: h @ kernel
+  w_in[latch_input, 2] = 20.0
+  w_rec[2, 2] = 20.0
+  w_rec[2, 3] = 20.0
+  w_rec[2, 4], w_rec[3, 4] = 3.0, -3.0
+  w_rec[4, 0] = 1.0
+  angles = np.random.default_rng(seed).uniform(0.0, 2.0 * np.pi, features)
+  w_rec[0, 5:5 + features] = 1.5 * np.cos(angles)
+  w_rec[1, 5:5 + features] = 1.5 * np.sin(angles)
+  # the hidden trajectory with the latch input at 1 (it sees nothing else)
+  x = np.zeros(n_in)
+  x[latch_input] = 1.0
+  h, hs = np.zeros(n_hidden), []
+  for _ in range(fit_steps + 1):
+    h = np.tanh(x @ w_in + h @ w_rec)
+    hs.append(h)
+  hs = np.asarray(hs)[fit_steps // 4:]
+  psi = np.unwrap(np.arctan2(hs[:, 1], hs[:, 0]))
+  amp, phase = gait.tables()
+  q = amp[None] * np.sin(psi[:, None] + 2.0 * np.pi * phase[None])         # set-points (T, 12)
+  per_step = gait.max_joint_speed * gait.dt
+  command = np.clip((q[1:] - q[:-1]) / per_step, -0.99, 0.99)
+  q_norm = 2.0 * (q[:-1] - jr[:, 0]) / (jr[:, 1] - jr[:, 0]) - 1.0
+  target = np.arctanh(command) + feedback * q_norm
+  # ridge least squares on the oscillator, the latch (as a bias) and the features; the
+  # late latch and the pulse are left out (collinear with the latch on the cycle)
+  cols = np.r_[0, 1, 2, 5:5 + features]
+  f = hs[:-1, cols]
+  w = np.linalg.solve(f.T @ f + ridge * len(f) * np.eye(len(cols)), f.T @ target)
+  w_out[cols, :N_JOINTS] = w
+  w_dir[joint_angle_offset + np.arange(N_JOINTS), np.arange(N_JOINTS)] = -feedback
+  params = {'params': {'direct': {'kernel': w_dir}, 'input': {'kernel': w_in},
+                       'output': {'kernel': w_out}, 'recurrent': {'kernel': w_rec}}}
+  params = jax.tree.map(lambda a: jp.asarray(a, jp.float32), params)
+  return np.asarray(make_elman(config).flatten(params))

@@ -1,0 +1,74 @@
+"""A hand-set Elman genome that walks the alternating tripod (``controllers.elman_tripod_genome``),
+for a preset's own network, scene and sensors: a steady seed for evolution.
+
+  python scripts/elman_tripod.py ch4-exp0 --setting 0-C --out runs/tripod_genome.npy \
+      --replay runs/tripod.npz --set steps=1000 --set fitness.delta.chi_reference_steps=5000
+  mjxswarm evolve ch4-exp0 --setting 0-C --init-genome runs/tripod_genome.npy ...
+
+It writes the genome (genome_size,) as .npy and, with ``--replay``, evaluates it once with
+``evolve.replay`` (same scene, sensors, controller and fitness as the run), stores the
+recording like ``evolve_media.py record`` and prints the fitness terms with the torso's roll
+and pitch spread.
+"""
+import argparse
+import json
+
+import numpy as np
+
+
+def tilt_stats(qpos: np.ndarray) -> dict:
+  """Torso path end and roll/pitch statistics (degrees) of a recorded qpos (T+1, nq), robot 0."""
+  q = qpos[:, :7]
+  w, x, y, z = q[:, 3], q[:, 4], q[:, 5], q[:, 6]
+  roll = np.degrees(np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y)))
+  pitch = np.degrees(np.arcsin(np.clip(2 * (w * y - z * x), -1, 1)))
+  return dict(x_end=float(q[-1, 0]), y_end=float(q[-1, 1]), roll_sd_deg=float(roll.std()),
+              pitch_sd_deg=float(pitch.std()),
+              mean_abs_tilt_deg=float(np.mean(np.abs(roll) + np.abs(pitch))))
+
+
+def main(argv=None):
+  p = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+  p.add_argument('preset')
+  p.add_argument('--setting', default=None)
+  p.add_argument('--set', action='append', default=[], metavar='KEY=VALUE')
+  p.add_argument('--freq', type=float, default=2.0, help='gait frequency (Hz)')
+  p.add_argument('--swing', type=float, default=0.55, help='swing amplitude (rad)')
+  p.add_argument('--lift', type=float, default=0.3, help='lift amplitude (rad)')
+  p.add_argument('--out', required=True, metavar='FILE.npy')
+  p.add_argument('--replay', default=None, metavar='FILE.npz')
+  p.add_argument('--seed', type=int, default=0, help='reset key of the replay')
+  args = p.parse_args(argv)
+
+  import jax
+  from mjxswarm import controllers, evolve, presets, scene as scene_lib, sensors
+  config = evolve.apply_overrides(presets.preset(args.preset, args.setting, seeded=False),
+                                  ['trials=1'] + list(args.set))
+  stage = config.stages[0]
+  sc = scene_lib.build_scene(stage.scene)
+  ctrl = config.make_controller()
+  if ctrl.name != 'elman':
+    raise SystemExit(f'{args.preset}: controller {ctrl.name!r}; elman_tripod needs an Elman network')
+  offsets, off = {}, 0
+  for name, size in sensors.LAYOUTS[stage.sensors.layout]:
+    offsets[name] = off
+    off += size
+  if 'compass' not in offsets or 'joint_angle' not in offsets:
+    raise SystemExit(f'layout {stage.sensors.layout!r} has no compass or joint_angle part')
+  gait = controllers.OscillatorConfig(freq=args.freq, swing=args.swing, lift=args.lift,
+                                      max_joint_speed=sc.config.robot.max_joint_speed)
+  genome = controllers.elman_tripod_genome(
+      ctrl.config, gait, np.asarray(sc.index.joint_range[0]),
+      latch_input=offsets['compass'] + 1, joint_angle_offset=offsets['joint_angle'])
+  np.save(args.out, genome)
+  out = dict(out=args.out, genome_size=int(genome.size))
+  if args.replay:
+    qpos, leds, terms, flags = evolve.replay(config, genome, jax.random.key(args.seed))
+    np.savez_compressed(args.replay, qpos=qpos, leds=leds, terms=json.dumps(terms), flags=flags)
+    out.update(replay=args.replay, flags=flags, **tilt_stats(qpos),
+               **{k: terms[k] for k in sorted(terms)})
+  print(json.dumps(out))
+
+
+if __name__ == '__main__':
+  main()
