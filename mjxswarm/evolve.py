@@ -745,6 +745,34 @@ def load_population(run_dir: os.PathLike, config: EvolveConfig):
   return strategies.forget_best(state)
 
 
+def tripod_genome(config: EvolveConfig, stage: int = 0, *, freq: float = 2.0,
+                  swing: float = 0.55, lift: float = 0.3) -> np.ndarray:
+  """The hand-set Elman tripod (:func:`controllers.elman_tripod_genome`) for a config's
+  network, sensors and robot: a steady walker to seed a run with (``--init-genome``).
+
+  ``freq``, ``swing``, ``lift`` default to ``demo.tripod_gait``'s, the open-loop gait the
+  evolved ones are compared with.  The latch reads the compass cosine, so the robots must
+  start facing within 90° of +x (Exp-0's start does)."""
+  stg = config.stages[stage % len(config.stages)]
+  ctrl = config.make_controller()
+  if ctrl.name != 'elman':
+    raise ValueError(f'tripod_genome: EvolveConfig.controller={ctrl.name!r}; allowed: elman')
+  offsets, off = {}, 0
+  for name, size in sensors.LAYOUTS[stg.sensors.layout]:
+    offsets[name] = off
+    off += size
+  if 'compass' not in offsets or 'joint_angle' not in offsets:
+    raise ValueError(f'tripod_genome: SensorConfig.layout={stg.sensors.layout!r} has no compass '
+                     f'or joint_angle part; allowed: {[k for k, v in sensors.LAYOUTS.items() if "compass" in dict(v)]}')
+  sc = scene_lib.build_scene(stg.scene)
+  gait = controllers.OscillatorConfig(freq=freq, swing=swing, lift=lift,
+                                      max_joint_speed=sc.config.robot.max_joint_speed,
+                                      dt=physics.CONTROL_DT)
+  return controllers.elman_tripod_genome(
+      ctrl.config, gait, np.asarray(sc.index.joint_range[0]),
+      latch_input=offsets['compass'] + 1, joint_angle_offset=offsets['joint_angle'])
+
+
 def population_from_genomes(config: EvolveConfig, genomes, params: Optional[Params] = None):
   """A fresh first-stage strategy state centred on given genomes, to seed a new run.
 

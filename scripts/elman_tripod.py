@@ -41,25 +41,10 @@ def main(argv=None):
   args = p.parse_args(argv)
 
   import jax
-  from mjxswarm import controllers, evolve, presets, scene as scene_lib, sensors
+  from mjxswarm import evolve, presets
   config = evolve.apply_overrides(presets.preset(args.preset, args.setting, seeded=False),
                                   ['trials=1'] + list(args.set))
-  stage = config.stages[0]
-  sc = scene_lib.build_scene(stage.scene)
-  ctrl = config.make_controller()
-  if ctrl.name != 'elman':
-    raise SystemExit(f'{args.preset}: controller {ctrl.name!r}; elman_tripod needs an Elman network')
-  offsets, off = {}, 0
-  for name, size in sensors.LAYOUTS[stage.sensors.layout]:
-    offsets[name] = off
-    off += size
-  if 'compass' not in offsets or 'joint_angle' not in offsets:
-    raise SystemExit(f'layout {stage.sensors.layout!r} has no compass or joint_angle part')
-  gait = controllers.OscillatorConfig(freq=args.freq, swing=args.swing, lift=args.lift,
-                                      max_joint_speed=sc.config.robot.max_joint_speed)
-  genome = controllers.elman_tripod_genome(
-      ctrl.config, gait, np.asarray(sc.index.joint_range[0]),
-      latch_input=offsets['compass'] + 1, joint_angle_offset=offsets['joint_angle'])
+  genome = evolve.tripod_genome(config, freq=args.freq, swing=args.swing, lift=args.lift)
   np.save(args.out, genome)
   out = dict(out=args.out, genome_size=int(genome.size))
   if args.replay:
