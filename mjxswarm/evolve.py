@@ -754,9 +754,9 @@ def tripod_genome(config: EvolveConfig, stage: int = 0, *, freq: float = 2.0,
   evolved ones are compared with.  The latch reads the compass cosine, so the robots must
   start facing within 90° of +x (Exp-0's start does)."""
   stg = config.stages[stage % len(config.stages)]
+  if config.controller != 'elman':
+    raise ValueError(f'tripod_genome: EvolveConfig.controller={config.controller!r}; allowed: elman')
   ctrl = config.make_controller()
-  if ctrl.name != 'elman':
-    raise ValueError(f'tripod_genome: EvolveConfig.controller={ctrl.name!r}; allowed: elman')
   offsets, off = {}, 0
   for name, size in sensors.LAYOUTS[stg.sensors.layout]:
     offsets[name] = off

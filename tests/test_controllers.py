@@ -345,3 +345,101 @@ def test_bad_names_and_sizes_raise_naming_the_field():
   with pytest.raises(ValueError, match=r'obs shape.*n_in=56'):
     ctrl = C.elman()
     ctrl.apply(ctrl.init(KEY), ctrl.init_carry(2), jp.zeros((2, 55)), 0)
+
+
+# ---------------------------------------------------------------------------- hand-set Elman tripod
+TRIPOD_GAIT = C.OscillatorConfig(swing=0.55, lift=0.3)
+JOINT_ANGLE_AT, COMPASS_COS_AT = 28, 55  # the ch4 layout: camera 12, ir 10, touch 6, joint_angle ...
+
+
+@pytest.fixture(scope='module')
+def tripod_run():
+  """The genome's controller in closed loop with ideal servos (each joint at its set-point):
+  600 steps of (set-points (600, 12), oscillator phase ψ (600,), actions (600, 14))."""
+  cfg = C.ElmanConfig()
+  ranges = robot.RobotConfig().ranges
+  genome = C.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, latch_input=COMPASS_COS_AT,
+                                 joint_angle_offset=JOINT_ANGLE_AT)
+  ctrl = C.make_elman(cfg)
+  params = ctrl.unflatten(jp.asarray(genome))
+  lo, hi = jp.asarray(ranges[:, 0]), jp.asarray(ranges[:, 1])
+  per_step = TRIPOD_GAIT.max_joint_speed * TRIPOD_GAIT.dt
+
+  def step(carry, _):
+    h, s = carry
+    obs = jp.zeros((1, 56)).at[0, COMPASS_COS_AT].set(1.0)
+    obs = obs.at[0, JOINT_ANGLE_AT:JOINT_ANGLE_AT + 12].set(2 * (s - lo) / (hi - lo) - 1)
+    y, h = ctrl.apply(params, h, obs)
+    s = jp.clip(s + y[0, :12] * per_step, lo, hi)
+    return (h, s), (s, jp.arctan2(h.hidden[0, 1], h.hidden[0, 0]), y[0])
+
+  _, (s, psi, y) = jax.jit(lambda: jax.lax.scan(step, (ctrl.init_carry(1), jp.zeros(12)), None,
+                                                length=600))()
+  return genome, np.asarray(s), np.unwrap(np.asarray(psi)), np.asarray(y)
+
+
+def test_elman_tripod_genome_drives_the_set_points_along_the_tripod(tripod_run):
+  genome, s, psi, y = tripod_run
+  assert genome.shape == (9360,) and genome.dtype == np.float32
+  amp, phase = TRIPOD_GAIT.tables()
+  # after the start-up, the set-point after step t is the tripod at the phase of step t + 1
+  want = amp * np.sin(psi[1:, None] + 2 * np.pi * phase)
+  err = np.abs(s[:-1] - want)[150:]
+  assert err.max() < 0.03, f'set-points leave the tripod by {err.max(0)} rad'
+  freq = np.mean(np.diff(psi[150:])) / (2 * np.pi) / TRIPOD_GAIT.dt
+  assert abs(freq - TRIPOD_GAIT.freq) < 0.1 * TRIPOD_GAIT.freq, freq
+  swings = s[150:, 0::2]
+  t0 = [robot.LEGS.index(leg) for leg in robot.TRIPODS[0]]
+  t1 = [robot.LEGS.index(leg) for leg in robot.TRIPODS[1]]
+  assert np.corrcoef(swings[:, t0[0]], swings[:, t1[0]])[0, 1] < -0.99  # the tripods in antiphase
+  assert np.corrcoef(swings[:, t0[0]], swings[:, t0[1]])[0, 1] > 0.99   # one tripod together
+  assert np.all(y[:, 12:] < 0.5)                                          # LEDs off
+  assert np.all(np.abs(y[:, :12]) < 1.0)
+
+
+def test_elman_tripod_genome_feedback_pulls_a_displaced_set_point_back(tripod_run):
+  """A set-point knocked 0.3 rad off the cycle returns to it (the direct joint-angle link)."""
+  genome = tripod_run[0]
+  cfg, ranges = C.ElmanConfig(), robot.RobotConfig().ranges
+  ctrl = C.make_elman(cfg)
+  params = ctrl.unflatten(jp.asarray(genome))
+  per_step = TRIPOD_GAIT.max_joint_speed * TRIPOD_GAIT.dt
+  h = ctrl.init_carry(1)
+  obs = np.zeros((1, 56), np.float32)
+  obs[0, COMPASS_COS_AT] = 1.0
+  set_point = np.zeros(12)
+  gaps = []
+  amp, phase = TRIPOD_GAIT.tables()
+  apply = jax.jit(ctrl.apply)
+  for t in range(400):
+    if t == 250:
+      set_point[0] += 0.3
+    obs[0, JOINT_ANGLE_AT:JOINT_ANGLE_AT + 12] = (2 * (set_point - ranges[:, 0])
+                                                  / (ranges[:, 1] - ranges[:, 0]) - 1)
+    y, h = apply(params, h, jp.asarray(obs))
+    set_point = np.clip(set_point + np.asarray(y[0, :12]) * per_step, ranges[:, 0], ranges[:, 1])
+    hid = np.asarray(h.hidden[0])
+    gaps.append((set_point[0], np.arctan2(hid[1], hid[0])))
+  sp, ps = np.asarray(gaps).T
+  # the set-point after step t against the tripod at the phase of step t + 1
+  gaps = np.abs(sp[:-1] - amp[0] * np.sin(ps[1:] + 2 * np.pi * phase[0]))
+  assert gaps[200:249].max() < 0.03
+  assert gaps[250] > 0.2                             # knocked off
+  assert gaps[320:].max() < 0.03, gaps[320:].max()   # and back on the cycle
+
+
+def test_elman_tripod_genome_bad_arguments_name_the_field():
+  cfg, ranges = C.ElmanConfig(), robot.RobotConfig().ranges
+  kw = dict(latch_input=COMPASS_COS_AT, joint_angle_offset=JOINT_ANGLE_AT)
+  with pytest.raises(ValueError, match='gain'):
+    C.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, gain=1.0, **kw)
+  with pytest.raises(ValueError, match='n_hidden'):
+    C.elman_tripod_genome(C.ElmanConfig(n_hidden=16), TRIPOD_GAIT, ranges, **kw)
+  with pytest.raises(ValueError, match='latch_input'):
+    C.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, latch_input=56, joint_angle_offset=28)
+  with pytest.raises(ValueError, match='joint_angle_offset'):
+    C.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, latch_input=55, joint_angle_offset=50)
+  with pytest.raises(ValueError, match='joint_range'):
+    C.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges[:6], **kw)
+  with pytest.raises(ValueError, match='activations'):
+    C.elman_tripod_genome(C.ElmanConfig(activation='relu'), TRIPOD_GAIT, ranges, **kw)

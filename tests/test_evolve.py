@@ -316,3 +316,30 @@ def test_cli_sweep_error_exits_before_compiling(tmp_path):
   assert run.returncode == 2
   assert 'argument --sweep' in run.stderr and 'steps' in run.stderr
   assert not (tmp_path / 'x').exists()
+
+
+@pytest.mark.slow
+def test_tripod_genome_walks_forward_on_the_flat_field_with_a_steady_torso():
+  """The hand-set Elman tripod, in Exp-0's own scene, sensors and controller, walks > 3 m
+  along +x in 10 s with the torso within the hand tripod's yardstick (roll SD <= 5.5°, pitch
+  SD <= 3.5° after the first 2 s), and its fitness terms say so (posture δ3 at its top)."""
+  config = evolve.apply_overrides(presets.preset('ch4-exp0', '0-C'),
+                                  ['trials=1', 'steps=300', 'physics.impl=jax'])
+  genome = evolve.tripod_genome(config)
+  qpos, _, terms, flags = evolve.replay(config, genome, jax.random.key(0))
+  assert flags == 0
+  w, x, y, z = qpos[60:, 3], qpos[60:, 4], qpos[60:, 5], qpos[60:, 6]
+  roll = np.degrees(np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y)))
+  pitch = np.degrees(np.arcsin(np.clip(2 * (w * y - z * x), -1, 1)))
+  assert qpos[-1, 0] > 3.0, f'walked {qpos[-1, 0]:.2f} m along +x'
+  assert roll.std() < 5.5 and pitch.std() < 3.5, (roll.std(), pitch.std())
+  assert np.all(qpos[:, 2] > 0.1)  # the torso stays up on its legs
+  assert terms['delta1'] > 0.8      # walking towards its front
+  assert terms['total'] > 0.0
+
+
+def test_tripod_genome_needs_an_elman_network():
+  config = dataclasses.replace(presets.preset('ch4-exp0', '0-C'), controller='mlp',
+                               controller_kwargs=())
+  with pytest.raises(ValueError, match='EvolveConfig.controller'):
+    evolve.tripod_genome(config)
