@@ -64,15 +64,17 @@ def trace(args):
     pitch = np.degrees(np.arcsin(np.clip(2 * (w * y - z * x), -1, 1)))
     t = np.arange(len(q)) * args.control_dt
     name = path.rsplit('/', 1)[-1].removesuffix('.npz')
-    a.plot(q[:, 0], q[:, 1], label=name)
-    b.plot(t, roll, lw=0.8, label=f'{name} roll')
-    b.plot(t, pitch, lw=0.8, ls='--', label=f'{name} pitch')
+    line, = a.plot(q[:, 0], q[:, 1], label=name)
+    b.plot(t, roll, lw=0.8, color=line.get_color(), label=f'{name} roll')
+    b.plot(t, pitch, lw=0.8, ls='--', color=line.get_color(), label=f'{name} pitch')
     print(json.dumps(dict(npz=path, x_end=float(q[-1, 0]), y_end=float(q[-1, 1]),
                           roll_sd_deg=float(roll.std()), pitch_sd_deg=float(pitch.std()),
                           max_tilt_deg=float(np.max(np.hypot(roll, pitch))))))
   a.set(xlabel='x (m)', ylabel='y (m)', title='torso path (top view)', aspect='equal')
   a.legend(fontsize=7)
   b.set(xlabel='time (s)', ylabel='degrees', title='torso roll (solid) and pitch (dashed)')
+  if args.t_max is not None:
+    b.set_xlim(0, args.t_max)
   fig.tight_layout()
   fig.savefig(args.out, dpi=110)
 
@@ -85,15 +87,18 @@ def render(args):
   env = physics.Env(sc, physics.PhysicsConfig(impl='jax'))
   z = np.load(args.npz)
   qpos, leds = z['qpos'], z['leds']
+  stop = len(qpos) if args.stop is None else min(args.stop, len(qpos))
+  if not 0 <= args.start < stop:
+    raise SystemExit(f'--start {args.start} / --stop {args.stop}: allowed 0 <= start < stop <= {len(qpos)}')
   m = env.mj_model
   frames = []
   ix = sc.index
   with rnd.SwarmRenderer(env, width=args.width, height=args.height) as r:
-    for k in range(0, len(qpos), args.every):
+    for k in range(args.start, stop, args.every):
       state = _pose(qpos[k], leds[k], m)
       kw = {}
       if args.camera.startswith('track'):
-        kw = dict(azimuth=args.azimuth, elevation=-15.0, distance=args.distance)
+        kw = dict(azimuth=args.azimuth, elevation=args.elevation, distance=args.distance)
       frames.append(r.frame(state, camera=args.camera, **kw))
   per_row = args.per_row
   strip = frames[:len(frames) - len(frames) % per_row] if len(frames) >= per_row else frames
@@ -104,7 +109,7 @@ def render(args):
     gif_every = args.gif_every or args.every
     with rnd.SwarmRenderer(env, width=args.width, height=args.height) as r:
       imgs = [Image.fromarray(r.frame(_pose(qpos[k], leds[k], m), camera=args.camera, **kw))
-              for k in range(0, len(qpos), gif_every)]
+              for k in range(args.start, stop, gif_every)]
     imgs[0].save(args.gif, save_all=True, append_images=imgs[1:],
                  duration=int(1000 * gif_every * physics.CONTROL_DT / args.speed), loop=0)
   x = qpos[:, ix.root_qpos]
@@ -119,6 +124,7 @@ def main():
   tr = sub.add_parser('trace')
   tr.add_argument('npz', nargs='+')
   tr.add_argument("--control-dt", type=float, default=1 / 30, help="seconds per recorded step (physics.CONTROL_DT)")
+  tr.add_argument('--t-max', type=float, default=None, help='seconds shown in the angle panel (default: all)')
   tr.add_argument('--out', required=True)
   for name in ('record', 'render'):
     q = sub.add_parser(name)
@@ -137,6 +143,9 @@ def main():
   ren.add_argument('--npz', required=True)
   ren.add_argument('--camera', default='swarm')
   ren.add_argument('--every', type=int, default=30)
+  ren.add_argument('--start', type=int, default=0, help='first recorded step to render')
+  ren.add_argument('--stop', type=int, default=None, help='recorded step to stop before (default: all)')
+  ren.add_argument('--elevation', type=float, default=-15.0)
   ren.add_argument('--per-row', type=int, default=4)
   ren.add_argument('--width', type=int, default=400)
   ren.add_argument('--height', type=int, default=300)
