@@ -596,13 +596,18 @@ def elman_tripod_genome(config: ElmanConfig, gait: OscillatorConfig, joint_range
   normalised to [-1, 1] over ``joint_range``) pulls a drifting set-point back; the fit
   target includes its expected value, so on the cycle the commands are unchanged.  Every
   other weight is 0: the gait is open loop apart from that feedback.  LED outputs are 0
-  (off).  Returns the genome (``config.weight_count``,) float32.
+  (off).  ``gait.ramp_steps`` is not used: the kick puts the oscillator on its limit cycle
+  at once (step 2), and the robot starts at full amplitude.  Returns the genome (``config.weight_count``,) float32.
   """
   n_in, n_hidden, n_out = config.n_in, config.n_hidden, config.n_out
   if (config.activation, config.output_activation) != ('tanh', 'tanh'):
     raise ValueError(f'elman_tripod_genome config activations {config.activation!r}, '
                      f"{config.output_activation!r}; allowed: 'tanh' for both")
   _check_int('elman_tripod_genome', 'features', features)
+  _check_int('elman_tripod_genome', 'fit_steps', fit_steps, low=100)
+  for name, v in (('feedback', feedback), ('ridge', ridge)):
+    if not v >= 0:
+      raise ValueError(f'elman_tripod_genome {name}={v!r}; must be >= 0')
   if n_hidden < 5 + features:
     raise ValueError(f'elman_tripod_genome: ElmanConfig.n_hidden={n_hidden} < 5 + '
                      f'features={features}')

@@ -441,5 +441,9 @@ def test_elman_tripod_genome_bad_arguments_name_the_field():
     C.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, latch_input=55, joint_angle_offset=50)
   with pytest.raises(ValueError, match='joint_range'):
     C.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges[:6], **kw)
+  with pytest.raises(ValueError, match='feedback'):
+    C.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, feedback=-0.1, **kw)
+  with pytest.raises(ValueError, match='fit_steps'):
+    C.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, fit_steps=10, **kw)
   with pytest.raises(ValueError, match='activations'):
     C.elman_tripod_genome(C.ElmanConfig(activation='relu'), TRIPOD_GAIT, ranges, **kw)
