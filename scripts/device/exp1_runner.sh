@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# On the GPU machine, after ../shared/device's stage scripts: Ch4 Exp-1 setting 1-A for $1
+# minutes, seeded with Exp-0 run 5's steady runner (trial 4's best genome, 55.8 m in 33 s),
+# T = 1000 (33 s) with χ rescaled to 5000 steps and the thesis's I = 40 m, which that runner
+# reaches in about 24 s. A second call resumes $R.
+# Outputs into $OUT: exp1r.tgz (config, metrics, best genomes, fitness plot; no checkpoint).
+#   bash scripts/device/exp1_runner.sh 8
+export PYTHONPATH=/tmp/site:$PWD PYTHONUNBUFFERED=1
+R=${R:-/tmp/runs/exp1r}
+SETS=${SETS:-"--set steps=1000 --set fitness.delta.chi_reference_steps=5000 --set chunk=5"}
+RES="--init-genome ${INIT:-docs/data/ch4_exp0_0C_h100_T1000_chi5000_tripod_seed_best_genomes.npy:4}"
+[ -f $R/checkpoint.msgpack ] && RES="--resume"
+set -o pipefail
+python -m mjxswarm.cli evolve ch4-exp1 --setting 1-A --trials ${TRIALS:-5} $SETS \
+  --max-minutes $1 --out $R --no-progress $RES 2>&1 | grep -v "^Module " | tail -20
+RC=$?
+mkdir -p $OUT/exp1r && cp $R/*.json $R/metrics.csv $R/best_genomes.npy $R/best_fitness.npy $R/fitness.png $OUT/exp1r/ || RC=1
+tar czf $OUT/exp1r.tgz -C $OUT exp1r && rm -r $OUT/exp1r; ls -la $OUT
+exit $RC
