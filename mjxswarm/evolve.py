@@ -745,6 +745,32 @@ def load_population(run_dir: os.PathLike, config: EvolveConfig):
   return strategies.forget_best(state)
 
 
+def torso_roll_pitch(qpos: np.ndarray, robot: int = 0, root: int = 0) -> np.ndarray:
+  """(T, 2) roll and pitch (degrees) of a robot's torso in a recorded qpos (T, nq).
+
+  The sensors' definition (:func:`sensors.roll_pitch_of`: roll about the robot's front axis,
+  body +y, right side down > 0; pitch the front's elevation, nose up > 0), computed from the
+  free joint's quaternion at ``qpos[:, root + 7 robot + 3 : ... + 7]`` (``root``: the
+  robot-0 free joint's first qpos index)."""
+  q = np.asarray(qpos)[:, root + 7 * robot: root + 7 * robot + 7]
+  w, x, y, z = q[:, 3], q[:, 4], q[:, 5], q[:, 6]
+  right_z, front_z, up_z = 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)
+  roll = np.arctan2(-right_z, up_z)
+  pitch = np.arcsin(np.clip(front_z, -1.0, 1.0))
+  return np.degrees(np.stack([roll, pitch], axis=-1))
+
+
+def torso_stats(qpos: np.ndarray, robot: int = 0, root: int = 0, skip: int = 0) -> dict:
+  """Path end and torso steadiness of a recorded replay, from step ``skip`` on: end x, y (m),
+  roll and pitch SD, peak tilt hypot(roll, pitch) and mean |roll| + |pitch| (degrees)."""
+  rp = torso_roll_pitch(qpos, robot, root)[skip:]
+  q = np.asarray(qpos)[:, root + 7 * robot:]
+  return dict(x_end=float(q[-1, 0]), y_end=float(q[-1, 1]),
+              roll_sd_deg=float(rp[:, 0].std()), pitch_sd_deg=float(rp[:, 1].std()),
+              max_tilt_deg=float(np.max(np.hypot(rp[:, 0], rp[:, 1]))),
+              mean_abs_tilt_deg=float(np.mean(np.abs(rp).sum(-1))))
+
+
 def tripod_genome(config: EvolveConfig, stage: int = 0, *, freq: float = 2.0,
                   swing: float = 0.55, lift: float = 0.3) -> np.ndarray:
   """The hand-set Elman tripod (:func:`controllers.elman_tripod_genome`) for a config's

@@ -16,17 +16,6 @@ import json
 import numpy as np
 
 
-def tilt_stats(qpos: np.ndarray) -> dict:
-  """Torso path end and roll/pitch statistics (degrees) of a recorded qpos (T+1, nq), robot 0."""
-  q = qpos[:, :7]
-  w, x, y, z = q[:, 3], q[:, 4], q[:, 5], q[:, 6]
-  roll = np.degrees(np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y)))
-  pitch = np.degrees(np.arcsin(np.clip(2 * (w * y - z * x), -1, 1)))
-  return dict(x_end=float(q[-1, 0]), y_end=float(q[-1, 1]), roll_sd_deg=float(roll.std()),
-              pitch_sd_deg=float(pitch.std()),
-              mean_abs_tilt_deg=float(np.mean(np.abs(roll) + np.abs(pitch))))
-
-
 def main(argv=None):
   p = argparse.ArgumentParser(description=__doc__.split('\n')[0])
   p.add_argument('preset')
@@ -50,7 +39,7 @@ def main(argv=None):
   if args.replay:
     qpos, leds, terms, flags = evolve.replay(config, genome, jax.random.key(args.seed))
     np.savez_compressed(args.replay, qpos=qpos, leds=leds, terms=json.dumps(terms), flags=flags)
-    out.update(replay=args.replay, flags=flags, **tilt_stats(qpos),
+    out.update(replay=args.replay, flags=flags, **evolve.torso_stats(qpos),
                **{k: terms[k] for k in sorted(terms)})
   print(json.dumps(out))
 

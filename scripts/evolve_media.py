@@ -52,24 +52,22 @@ def _pose(qpos, leds, m):
 
 
 def trace(args):
-  """Top-down path and torso roll/pitch over time of recorded replays (robot 0)."""
+  """Top-down path and torso roll/pitch over time of recorded replays (robot 0; roll about
+  its front axis, pitch nose up, as the sensors define them)."""
+  from mjxswarm import evolve
   import matplotlib
   matplotlib.use('Agg')
   import matplotlib.pyplot as plt
   fig, (a, b) = plt.subplots(1, 2, figsize=(11, 3.6))
   for path in args.npz:
-    q = np.load(path)['qpos'][:, :7]
-    w, x, y, z = q[:, 3], q[:, 4], q[:, 5], q[:, 6]
-    roll = np.degrees(np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y)))
-    pitch = np.degrees(np.arcsin(np.clip(2 * (w * y - z * x), -1, 1)))
+    q = np.load(path)['qpos']
+    roll, pitch = evolve.torso_roll_pitch(q).T
     t = np.arange(len(q)) * args.control_dt
     name = path.rsplit('/', 1)[-1].removesuffix('.npz')
     line, = a.plot(q[:, 0], q[:, 1], label=name)
     b.plot(t, roll, lw=0.8, color=line.get_color(), label=f'{name} roll')
     b.plot(t, pitch, lw=0.8, ls='--', color=line.get_color(), label=f'{name} pitch')
-    print(json.dumps(dict(npz=path, x_end=float(q[-1, 0]), y_end=float(q[-1, 1]),
-                          roll_sd_deg=float(roll.std()), pitch_sd_deg=float(pitch.std()),
-                          max_tilt_deg=float(np.max(np.hypot(roll, pitch))))))
+    print(json.dumps(dict(npz=path, **evolve.torso_stats(q))))
   a.set(xlabel='x (m)', ylabel='y (m)', title='torso path (top view)', aspect='equal')
   a.legend(fontsize=7)
   b.set(xlabel='time (s)', ylabel='degrees', title='torso roll (solid) and pitch (dashed)')

@@ -321,18 +321,16 @@ def test_cli_sweep_error_exits_before_compiling(tmp_path):
 @pytest.mark.slow
 def test_tripod_genome_walks_forward_on_the_flat_field_with_a_steady_torso():
   """The hand-set Elman tripod, in Exp-0's own scene, sensors and controller, walks > 3 m
-  along +x in 10 s with the torso within the hand tripod's yardstick (roll SD <= 5.5°, pitch
-  SD <= 3.5° after the first 2 s), and its fitness terms say so (posture δ3 at its top)."""
+  along +x in 10 s with the torso within the hand tripod's yardstick (roll SD <= 3.5°, pitch
+  SD <= 5.5° after the first 2 s), and its fitness terms say so (posture δ3 at its top)."""
   config = evolve.apply_overrides(presets.preset('ch4-exp0', '0-C'),
                                   ['trials=1', 'steps=300', 'physics.impl=jax'])
   genome = evolve.tripod_genome(config)
   qpos, _, terms, flags = evolve.replay(config, genome, jax.random.key(0))
   assert flags == 0
-  w, x, y, z = qpos[60:, 3], qpos[60:, 4], qpos[60:, 5], qpos[60:, 6]
-  roll = np.degrees(np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y)))
-  pitch = np.degrees(np.arcsin(np.clip(2 * (w * y - z * x), -1, 1)))
-  assert qpos[-1, 0] > 3.0, f'walked {qpos[-1, 0]:.2f} m along +x'
-  assert roll.std() < 5.5 and pitch.std() < 3.5, (roll.std(), pitch.std())
+  st = evolve.torso_stats(qpos, skip=60)
+  assert st['x_end'] > 3.0, st
+  assert st['roll_sd_deg'] < 3.5 and st['pitch_sd_deg'] < 5.5, st
   assert np.all(qpos[:, 2] > 0.1)  # the torso stays up on its legs
   assert terms['delta1'] > 0.8      # walking towards its front
   assert terms['total'] > 0.0
@@ -343,3 +341,23 @@ def test_tripod_genome_needs_an_elman_network():
                                controller_kwargs=())
   with pytest.raises(ValueError, match='EvolveConfig.controller'):
     evolve.tripod_genome(config)
+
+
+def test_torso_roll_pitch_is_the_sensors_definition():
+  """Replay statistics use the sensors' roll and pitch (about the robot's front, nose up)."""
+  from mjxswarm import sensors
+  rng = np.random.default_rng(0)
+  quats = rng.normal(size=(50, 4))
+  quats /= np.linalg.norm(quats, axis=1, keepdims=True)
+  mats = np.stack([np.zeros(9) for _ in quats])
+  for m, q in zip(mats, quats):
+    mujoco.mju_quat2Mat(m, q)
+  want = np.degrees(np.asarray(sensors.roll_pitch_of(mats.reshape(-1, 3, 3))))
+  qpos = np.concatenate([np.zeros((50, 3)), quats, np.zeros((50, 12))], axis=1)
+  np.testing.assert_allclose(evolve.torso_roll_pitch(qpos), want, atol=1e-4)
+  # a 10° turn about the robot's front (body +y) is roll; about its right (+x), nose up, pitch
+  half = np.radians(10.0) / 2
+  about_y = np.r_[0, 0, 0, np.cos(half), 0, np.sin(half), 0]
+  about_x = np.r_[0, 0, 0, np.cos(half), np.sin(half), 0, 0]
+  np.testing.assert_allclose(evolve.torso_roll_pitch(np.stack([about_y, about_x])),
+                             [[10.0, 0.0], [0.0, 10.0]], atol=1e-6)
