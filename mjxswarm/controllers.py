@@ -580,8 +580,9 @@ def elman_tripod_genome(config: ElmanConfig, gait: OscillatorConfig, joint_range
 
   * 0, 1: an oscillator, ``h <- tanh(gain R(2π f dt) h)`` (a rotation with gain > 1 has a
     limit cycle near ``gait.freq``);
-  * 2: a latch, ``tanh(20 x[latch_input] + 20 h2)``: 1 from the first step on while that
-    input is positive (the compass cosine at a +x start) and then held; it serves as a bias;
+  * 2: a latch, ``tanh(20 x[latch_input] + 20 h2)``: ±1 from the first step on, the sign
+    of that input then (the compass cosine: +1 at a +x start), and then held whatever the
+    input does; it serves as a bias (at -1 the joint offsets are mirrored);
   * 3: the latch one step late; 4: a pulse ``tanh(3 (h2 - h3))`` at step 1 only, which
     kicks the oscillator out of its fixed point at 0;
   * 5 .. 5 + features: ``tanh(u_k · (h0, h1))`` with fixed random directions ``u_k``;

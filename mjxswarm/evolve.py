@@ -745,14 +745,14 @@ def load_population(run_dir: os.PathLike, config: EvolveConfig):
   return strategies.forget_best(state)
 
 
-def torso_roll_pitch(qpos: np.ndarray, robot: int = 0, root: int = 0) -> np.ndarray:
+def torso_roll_pitch(qpos: np.ndarray, root: int = 0) -> np.ndarray:
   """(T, 2) roll and pitch (degrees) of a robot's torso in a recorded qpos (T, nq).
 
   The sensors' definition (:func:`sensors.roll_pitch_of`: roll about the robot's front axis,
   body +y, right side down > 0; pitch the front's elevation, nose up > 0), computed from the
-  free joint's quaternion at ``qpos[:, root + 7 robot + 3 : ... + 7]`` (``root``: the
-  robot-0 free joint's first qpos index)."""
-  q = np.asarray(qpos)[:, root + 7 * robot: root + 7 * robot + 7]
+  quaternion of the free joint whose qpos starts at ``root`` (``scene.index.root_qpos[r]``
+  for robot r; 0 for the first robot of the flat and corridor scenes)."""
+  q = np.asarray(qpos)[:, root: root + 7]
   w, x, y, z = q[:, 3], q[:, 4], q[:, 5], q[:, 6]
   right_z, front_z, up_z = 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)
   roll = np.arctan2(-right_z, up_z)
@@ -760,12 +760,13 @@ def torso_roll_pitch(qpos: np.ndarray, robot: int = 0, root: int = 0) -> np.ndar
   return np.degrees(np.stack([roll, pitch], axis=-1))
 
 
-def torso_stats(qpos: np.ndarray, robot: int = 0, root: int = 0, skip: int = 0) -> dict:
-  """Path end and torso steadiness of a recorded replay, from step ``skip`` on: end x, y (m),
-  roll and pitch SD, peak tilt hypot(roll, pitch) and mean |roll| + |pitch| (degrees)."""
-  rp = torso_roll_pitch(qpos, robot, root)[skip:]
-  q = np.asarray(qpos)[:, root + 7 * robot:]
-  return dict(x_end=float(q[-1, 0]), y_end=float(q[-1, 1]),
+def torso_stats(qpos: np.ndarray, root: int = 0, skip: int = 0) -> dict:
+  """Path end and torso steadiness of a recorded replay (the robot whose free joint's qpos
+  starts at ``root``), from step ``skip`` on: end x, y (m), roll and pitch SD, peak tilt
+  hypot(roll, pitch) and mean |roll| + |pitch| (degrees)."""
+  rp = torso_roll_pitch(qpos, root)[skip:]
+  q = np.asarray(qpos)
+  return dict(x_end=float(q[-1, root]), y_end=float(q[-1, root + 1]),
               roll_sd_deg=float(rp[:, 0].std()), pitch_sd_deg=float(rp[:, 1].std()),
               max_tilt_deg=float(np.max(np.hypot(rp[:, 0], rp[:, 1]))),
               mean_abs_tilt_deg=float(np.mean(np.abs(rp).sum(-1))))
@@ -777,8 +778,9 @@ def tripod_genome(config: EvolveConfig, stage: int = 0, *, freq: float = 2.0,
   network, sensors and robot: a steady walker to seed a run with (``--init-genome``).
 
   ``freq``, ``swing``, ``lift`` default to ``demo.tripod_gait``'s, the open-loop gait the
-  evolved ones are compared with.  The latch reads the compass cosine, so the robots must
-  start facing within 90° of +x (Exp-0's start does)."""
+  evolved ones are compared with.  The latch reads the compass cosine: a robot that starts
+  facing away from +x latches to -1, which mirrors the joint offsets, and still walks
+  (replays at 1.2, 2.5 and -2.0 rad in docs/evolution.md, run 5)."""
   stg = config.stages[stage % len(config.stages)]
   if config.controller != 'elman':
     raise ValueError(f'tripod_genome: EvolveConfig.controller={config.controller!r}; allowed: elman')
