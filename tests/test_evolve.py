@@ -2,8 +2,10 @@
 vmap over trials, NaN ranking, stages, presets against the thesis tables, CLI errors."""
 from __future__ import annotations
 
+import contextlib
 import csv
 import dataclasses
+import io
 import json
 import subprocess
 import sys
@@ -144,9 +146,22 @@ def test_two_stages_continue_the_population(tmp_path):
 
 
 # ----------------------------------------------------------------------------- presets, CLI
+def run_cli(*argv):
+  """``mjxswarm.cli.main(argv)`` in this process (a subprocess per call costs ~7 s of imports;
+  the subprocess entry point itself is tested in test_cli.py and below): (code, out, err)."""
+  from mjxswarm import cli
+  out, err = io.StringIO(), io.StringIO()
+  with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+    try:
+      code = cli.main(list(argv))
+    except SystemExit as e:
+      code = e.code
+  return code, out.getvalue(), err.getvalue()
+
+
 def info(*args):
-  out = subprocess.run([sys.executable, '-m', 'mjxswarm.cli', 'info', *args, '--json'],
-                       capture_output=True, text=True, check=True).stdout
+  code, out, err = run_cli('info', *args, '--json')
+  assert code in (0, None), err
   return json.loads(out)
 
 
@@ -246,10 +261,9 @@ def test_evolve_cli_rejects_a_bad_init_genome_before_compiling(tmp_path):
                        (f'{tmp_path}/g.npy:0,9', "row '0,9': allowed 0..1, or a comma list"),
                        (f'{tmp_path}/h.npy:0,1,0', '3 rows for 5 trials'),
                        (f'{tmp_path}/missing.npy', 'No such file')):
-    r = subprocess.run([sys.executable, '-m', 'mjxswarm.cli', 'evolve', 'ch4-exp0', '--init-genome', spec,
-                        '--out', str(tmp_path / 'x')], capture_output=True, text=True, timeout=120)
-    assert r.returncode == 2, r.stderr
-    assert needle in r.stderr and '--init-genome' in r.stderr
+    code, _, err = run_cli('evolve', 'ch4-exp0', '--init-genome', spec, '--out', str(tmp_path / 'x'))
+    assert code == 2, err
+    assert needle in err and '--init-genome' in err
     assert not (tmp_path / 'x').exists()
 
 
