@@ -336,7 +336,7 @@ def test_cli_sweep_error_exits_before_compiling(tmp_path):
 def test_tripod_genome_walks_forward_on_the_flat_field_with_a_steady_torso():
   """The hand-set Elman tripod, in Exp-0's own scene, sensors and controller, walks > 3 m
   along +x in 10 s with the torso within the hand tripod's yardstick (roll SD <= 3.5°, pitch
-  SD <= 5.5° after the first 2 s), and its fitness terms say so (posture δ3 at its top)."""
+  SD <= 5.5° after the first 2 s), its torso up and δ1 (walking towards its front) > 0.8."""
   config = evolve.apply_overrides(presets.preset('ch4-exp0', '0-C'),
                                   ['trials=1', 'steps=300', 'physics.impl=jax'])
   genome = evolve.tripod_genome(config)
@@ -369,6 +369,10 @@ def test_torso_roll_pitch_is_the_sensors_definition():
   want = np.degrees(np.asarray(sensors.roll_pitch_of(mats.reshape(-1, 3, 3))))
   qpos = np.concatenate([np.zeros((50, 3)), quats, np.zeros((50, 12))], axis=1)
   np.testing.assert_allclose(evolve.torso_roll_pitch(qpos), want, atol=1e-4)
+  # the second robot of a scene: its free joint's qpos starts at 19 (7 + 12 joints of the first)
+  two = np.concatenate([np.zeros((50, 19)), qpos], axis=1)
+  np.testing.assert_allclose(evolve.torso_roll_pitch(two, root=19), want, atol=1e-4)
+  assert evolve.torso_stats(two, root=19)['roll_sd_deg'] == pytest.approx(want[:, 0].std(), abs=1e-3)
   # a 10° turn about the robot's front (body +y) is roll; about its right (+x), nose up, pitch
   half = np.radians(10.0) / 2
   about_y = np.r_[0, 0, 0, np.cos(half), 0, np.sin(half), 0]
