@@ -746,18 +746,17 @@ def load_population(run_dir: os.PathLike, config: EvolveConfig):
 
 
 def torso_roll_pitch(qpos: np.ndarray, root: int = 0) -> np.ndarray:
-  """(T, 2) roll and pitch (degrees) of a robot's torso in a recorded qpos (T, nq).
-
-  The sensors' definition (:func:`sensors.roll_pitch_of`: roll about the robot's front axis,
-  body +y, right side down > 0; pitch the front's elevation, nose up > 0), computed from the
-  quaternion of the free joint whose qpos starts at ``root`` (``scene.index.root_qpos[r]``
-  for robot r; 0 for the first robot of the flat and corridor scenes)."""
-  q = np.asarray(qpos)[:, root: root + 7]
-  w, x, y, z = q[:, 3], q[:, 4], q[:, 5], q[:, 6]
-  right_z, front_z, up_z = 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)
-  roll = np.arctan2(-right_z, up_z)
-  pitch = np.arcsin(np.clip(front_z, -1.0, 1.0))
-  return np.degrees(np.stack([roll, pitch], axis=-1))
+  """(T, 2) roll and pitch (degrees) of a robot's torso in a recorded qpos (T, nq), as the
+  sensors define them (:func:`sensors.roll_pitch_of`: roll about the robot's front axis,
+  pitch nose up), from the quaternion of the free joint whose qpos starts at ``root``
+  (``scene.index.root_qpos[r]`` for robot r; 0 for the first robot of the flat and corridor
+  scenes)."""
+  w, x, y, z = np.moveaxis(np.asarray(qpos)[:, root + 3: root + 7], -1, 0)
+  mat = np.stack([  # the rotation matrix of a unit quaternion, rows
+      np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+      np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+      np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1)], -2)
+  return np.degrees(np.asarray(sensors.roll_pitch_of(mat)))
 
 
 def torso_stats(qpos: np.ndarray, root: int = 0, skip: int = 0) -> dict:
@@ -785,20 +784,17 @@ def tripod_genome(config: EvolveConfig, stage: int = 0, *, freq: float = 2.0,
   if config.controller != 'elman':
     raise ValueError(f'tripod_genome: EvolveConfig.controller={config.controller!r}; allowed: elman')
   ctrl = config.make_controller()
-  offsets, off = {}, 0
-  for name, size in sensors.LAYOUTS[stg.sensors.layout]:
-    offsets[name] = off
-    off += size
-  if 'compass' not in offsets or 'joint_angle' not in offsets:
+  parts = sensors.layout_slices(stg.sensors.layout)
+  if 'compass' not in parts or 'joint_angle' not in parts:
+    allowed = [k for k in sensors.LAYOUTS if {'compass', 'joint_angle'} <= set(sensors.layout_slices(k))]
     raise ValueError(f'tripod_genome: SensorConfig.layout={stg.sensors.layout!r} has no compass '
-                     f'or joint_angle part; allowed: {[k for k, v in sensors.LAYOUTS.items() if "compass" in dict(v)]}')
-  sc = scene_lib.build_scene(stg.scene)
+                     f'or joint_angle part; allowed: {allowed}')
+  bot = stg.scene.robot  # the joint ranges and servo speed the scene builds the robot with
   gait = controllers.OscillatorConfig(freq=freq, swing=swing, lift=lift,
-                                      max_joint_speed=sc.config.robot.max_joint_speed,
-                                      dt=physics.CONTROL_DT)
+                                      max_joint_speed=bot.max_joint_speed, dt=physics.CONTROL_DT)
   return controllers.elman_tripod_genome(
-      ctrl.config, gait, np.asarray(sc.index.joint_range[0]),
-      latch_input=offsets['compass'] + 1, joint_angle_offset=offsets['joint_angle'])
+      ctrl.config, gait, bot.ranges.astype(np.float32),  # float32 as the scene index holds them
+      latch_input=parts['compass'][0] + 1, joint_angle_offset=parts['joint_angle'][0])
 
 
 def population_from_genomes(config: EvolveConfig, genomes, params: Optional[Params] = None):

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from mjxswarm import controllers as C
-from mjxswarm import robot
+from mjxswarm import robot, sensors
 
 KEY = jax.random.key(0)
 
@@ -349,13 +349,16 @@ def test_bad_names_and_sizes_raise_naming_the_field():
 
 # ---------------------------------------------------------------------------- hand-set Elman tripod
 TRIPOD_GAIT = C.OscillatorConfig(swing=0.55, lift=0.3)
-JOINT_ANGLE_AT, COMPASS_COS_AT = 28, 55  # the ch4 layout: camera 12, ir 10, touch 6, joint_angle ...
+_CH4 = sensors.layout_slices('ch4')
+JOINT_ANGLE_AT, COMPASS_COS_AT = _CH4['joint_angle'][0], _CH4['compass'][0] + 1
+KNOCK_AT = 250
 
 
 @pytest.fixture(scope='module')
 def tripod_run():
-  """The genome's controller in closed loop with ideal servos (each joint at its set-point):
-  600 steps of (set-points (600, 12), oscillator phase ψ (600,), actions (600, 14))."""
+  """The genome's controller in closed loop with ideal servos (each joint at its set-point),
+  600 steps, once as it is and once with joint 0's set-point knocked 0.3 rad at step
+  KNOCK_AT: (genome, {run: (set-points (600, 12), oscillator phase ψ (600,), actions (600, 14))})."""
   cfg = C.ElmanConfig()
   ranges = robot.RobotConfig().ranges
   genome = C.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, latch_input=COMPASS_COS_AT,
@@ -365,26 +368,35 @@ def tripod_run():
   lo, hi = jp.asarray(ranges[:, 0]), jp.asarray(ranges[:, 1])
   per_step = TRIPOD_GAIT.max_joint_speed * TRIPOD_GAIT.dt
 
-  def step(carry, _):
-    h, s = carry
-    obs = jp.zeros((1, 56)).at[0, COMPASS_COS_AT].set(1.0)
-    obs = obs.at[0, JOINT_ANGLE_AT:JOINT_ANGLE_AT + 12].set(2 * (s - lo) / (hi - lo) - 1)
-    y, h = ctrl.apply(params, h, obs)
-    s = jp.clip(s + y[0, :12] * per_step, lo, hi)
-    return (h, s), (s, jp.arctan2(h.hidden[0, 1], h.hidden[0, 0]), y[0])
+  def closed_loop(knock):
+    def step(carry, t):
+      h, s = carry
+      s = s + jp.where(t == KNOCK_AT, knock, 0.0)
+      obs = jp.zeros((1, cfg.n_in)).at[0, COMPASS_COS_AT].set(1.0)
+      obs = obs.at[0, JOINT_ANGLE_AT:JOINT_ANGLE_AT + 12].set(2 * (s - lo) / (hi - lo) - 1)
+      y, h = ctrl.apply(params, h, obs)
+      s = jp.clip(s + y[0, :12] * per_step, lo, hi)
+      return (h, s), (s, jp.arctan2(h.hidden[0, 1], h.hidden[0, 0]), y[0])
+    _, out = jax.lax.scan(step, (ctrl.init_carry(1), jp.zeros(12)), jp.arange(600))
+    return out
 
-  _, (s, psi, y) = jax.jit(lambda: jax.lax.scan(step, (ctrl.init_carry(1), jp.zeros(12)), None,
-                                                length=600))()
-  return genome, np.asarray(s), np.unwrap(np.asarray(psi)), np.asarray(y)
+  runs = jax.jit(jax.vmap(closed_loop))(jp.zeros((2, 12)).at[1, 0].set(0.3))
+  s, psi, y = (np.asarray(a) for a in runs)
+  psi = np.unwrap(psi, axis=-1)
+  return genome, {'plain': (s[0], psi[0], y[0]), 'knocked': (s[1], psi[1], y[1])}
+
+
+def _gap_to_tripod(s, psi):
+  """|set-point after step t - the tripod at the phase of step t + 1| (T - 1, 12)."""
+  amp, phase = TRIPOD_GAIT.tables()
+  return np.abs(s[:-1] - amp * np.sin(psi[1:, None] + 2 * np.pi * phase))
 
 
 def test_elman_tripod_genome_drives_the_set_points_along_the_tripod(tripod_run):
-  genome, s, psi, y = tripod_run
+  genome, runs = tripod_run
+  s, psi, y = runs['plain']
   assert genome.shape == (9360,) and genome.dtype == np.float32
-  amp, phase = TRIPOD_GAIT.tables()
-  # after the start-up, the set-point after step t is the tripod at the phase of step t + 1
-  want = amp * np.sin(psi[1:, None] + 2 * np.pi * phase)
-  err = np.abs(s[:-1] - want)[150:]
+  err = _gap_to_tripod(s, psi)[150:]  # after the start-up
   assert err.max() < 0.03, f'set-points leave the tripod by {err.max(0)} rad'
   freq = np.mean(np.diff(psi[150:])) / (2 * np.pi) / TRIPOD_GAIT.dt
   assert abs(freq - TRIPOD_GAIT.freq) < 0.1 * TRIPOD_GAIT.freq, freq
@@ -399,33 +411,10 @@ def test_elman_tripod_genome_drives_the_set_points_along_the_tripod(tripod_run):
 
 def test_elman_tripod_genome_feedback_pulls_a_displaced_set_point_back(tripod_run):
   """A set-point knocked 0.3 rad off the cycle returns to it (the direct joint-angle link)."""
-  genome = tripod_run[0]
-  cfg, ranges = C.ElmanConfig(), robot.RobotConfig().ranges
-  ctrl = C.make_elman(cfg)
-  params = ctrl.unflatten(jp.asarray(genome))
-  per_step = TRIPOD_GAIT.max_joint_speed * TRIPOD_GAIT.dt
-  h = ctrl.init_carry(1)
-  obs = np.zeros((1, 56), np.float32)
-  obs[0, COMPASS_COS_AT] = 1.0
-  set_point = np.zeros(12)
-  gaps = []
-  amp, phase = TRIPOD_GAIT.tables()
-  apply = jax.jit(ctrl.apply)
-  for t in range(400):
-    if t == 250:
-      set_point[0] += 0.3
-    obs[0, JOINT_ANGLE_AT:JOINT_ANGLE_AT + 12] = (2 * (set_point - ranges[:, 0])
-                                                  / (ranges[:, 1] - ranges[:, 0]) - 1)
-    y, h = apply(params, h, jp.asarray(obs))
-    set_point = np.clip(set_point + np.asarray(y[0, :12]) * per_step, ranges[:, 0], ranges[:, 1])
-    hid = np.asarray(h.hidden[0])
-    gaps.append((set_point[0], np.arctan2(hid[1], hid[0])))
-  sp, ps = np.asarray(gaps).T
-  # the set-point after step t against the tripod at the phase of step t + 1
-  gaps = np.abs(sp[:-1] - amp[0] * np.sin(ps[1:] + 2 * np.pi * phase[0]))
-  assert gaps[200:249].max() < 0.03
-  assert gaps[250] > 0.2                             # knocked off
-  assert gaps[320:].max() < 0.03, gaps[320:].max()   # and back on the cycle
+  gaps = _gap_to_tripod(*tripod_run[1]['knocked'][:2])[:, 0]
+  assert gaps[200:KNOCK_AT - 1].max() < 0.03
+  assert gaps[KNOCK_AT] > 0.2                                   # knocked off
+  assert gaps[KNOCK_AT + 70:].max() < 0.03, gaps[KNOCK_AT + 70:].max()  # and back on the cycle
 
 
 def test_elman_tripod_genome_bad_arguments_name_the_field():

@@ -379,3 +379,12 @@ def test_torso_roll_pitch_is_the_sensors_definition():
   about_x = np.r_[0, 0, 0, np.cos(half), np.sin(half), 0, 0]
   np.testing.assert_allclose(evolve.torso_roll_pitch(np.stack([about_y, about_x])),
                              [[10.0, 0.0], [0.0, 10.0]], atol=1e-6)
+
+
+def test_tripod_genome_is_the_seed_run_5_started_from():
+  """evolve.tripod_genome rebuilds docs/data/elman_tripod_genome.npy (built on the GPU host for
+  Exp-0 run 5) from the preset alone."""
+  import pathlib
+  stored = np.load(pathlib.Path(__file__).parents[1] / 'docs' / 'data' / 'elman_tripod_genome.npy')
+  np.testing.assert_allclose(evolve.tripod_genome(presets.preset('ch4-exp0', '0-C')), stored,
+                             rtol=0, atol=1e-6)
