@@ -37,7 +37,7 @@ import jax.numpy as jp
 import numpy as np
 from flax import struct
 
-from mjxswarm import controllers, fitness as fitness_lib, physics, runio, scene as scene_lib, sensors
+from mjxswarm import controllers, fitness as fitness_lib, physics, robot, runio, scene as scene_lib, sensors
 from mjxswarm import sharding, strategies
 
 FITNESS = {'ch3': fitness_lib.ch3_fitness, 'ch4': fitness_lib.ch4_fitness, 'ch5': fitness_lib.ch5_fitness}
@@ -772,29 +772,41 @@ def torso_stats(qpos: np.ndarray, root: int = 0, skip: int = 0) -> dict:
 
 
 def tripod_genome(config: EvolveConfig, stage: int = 0, *, freq: float = 2.0,
-                  swing: float = 0.55, lift: float = 0.3) -> np.ndarray:
+                  swing: float = 0.55, lift: float = 0.3, steer: float = 0.0,
+                  leds: bool = False) -> np.ndarray:
   """The hand-set Elman tripod (:func:`controllers.elman_tripod_genome`) for a config's
   network, sensors and robot: a steady walker to seed a run with (``--init-genome``).
 
   ``freq``, ``swing``, ``lift`` default to ``demo.tripod_gait``'s, the open-loop gait the
-  evolved ones are compared with.  The latch reads the compass cosine: a robot that starts
-  facing away from +x latches to -1, which mirrors the joint offsets, and still walks
-  (replays at 1.2, 2.5 and -2.0 rad in docs/evolution.md, run 5)."""
+  evolved ones are compared with.  With ``steer = 0`` and ``leds = False`` (run 5's seed)
+  the latch reads the compass cosine: a robot that starts facing away from +x latches to
+  -1, which mirrors the joint offsets, and still walks, straight on in its start heading
+  (replays at 1.2, 2.5 and -2.0 rad in docs/evolution.md, run 5).  Otherwise the latch
+  reads the bottom IR ray's floor channel (``sensors.PART_DOCS['ir']``), +1 for every
+  robot standing on the floor; ``steer`` > 0 scales the swing amplitudes by the compass
+  sine, sin(heading), so that the robot turns towards +x from any start heading (Exp-1's
+  corridor starts robots at random headings), and ``leds`` lights both LEDs, which
+  Exp-1's fitness_2 needs (robots that see an LED ahead)."""
   stg = config.stages[stage % len(config.stages)]
   if config.controller != 'elman':
     raise ValueError(f'tripod_genome: EvolveConfig.controller={config.controller!r}; allowed: elman')
   ctrl = config.make_controller()
   parts = sensors.layout_slices(stg.sensors.layout)
-  if 'compass' not in parts or 'joint_angle' not in parts:
-    allowed = [k for k in sensors.LAYOUTS if {'compass', 'joint_angle'} <= set(sensors.layout_slices(k))]
-    raise ValueError(f'tripod_genome: SensorConfig.layout={stg.sensors.layout!r} has no compass '
-                     f'or joint_angle part; allowed: {allowed}')
+  need = {'compass', 'joint_angle', 'ir'}
+  if not need <= set(parts):
+    allowed = [k for k in sensors.LAYOUTS if need <= set(sensors.layout_slices(k))]
+    raise ValueError(f'tripod_genome: SensorConfig.layout={stg.sensors.layout!r} lacks one of '
+                     f'the parts {sorted(need)}; allowed: {allowed}')
   bot = stg.scene.robot  # the joint ranges and servo speed the scene builds the robot with
   gait = controllers.OscillatorConfig(freq=freq, swing=swing, lift=lift,
                                       max_joint_speed=bot.max_joint_speed, dt=physics.CONTROL_DT)
+  floor = parts['ir'][0] + 2 * robot.IR_SITES.index('ir_bottom') + 1   # (ray, channel) order
+  plain = steer == 0.0 and not leds
   return controllers.elman_tripod_genome(
       ctrl.config, gait, bot.ranges.astype(np.float32),  # float32 as the scene index holds them
-      latch_input=parts['compass'][0] + 1, joint_angle_offset=parts['joint_angle'][0])
+      latch_input=parts['compass'][0] + 1 if plain else floor,
+      joint_angle_offset=parts['joint_angle'][0], leds=leds,
+      steer_input=None if steer == 0.0 else parts['compass'][0], steer=steer)
 
 
 def population_from_genomes(config: EvolveConfig, genomes, params: Optional[Params] = None):
