@@ -417,6 +417,44 @@ def test_elman_tripod_genome_feedback_pulls_a_displaced_set_point_back(tripod_ru
   assert gaps[KNOCK_AT + 70:].max() < 0.03, gaps[KNOCK_AT + 70:].max()  # and back on the cycle
 
 
+FLOOR_AT = _CH4['ir'][0] + 2 * robot.IR_SITES.index('ir_bottom') + 1
+COMPASS_SIN_AT = _CH4['compass'][0]
+
+
+def test_elman_tripod_genome_steers_by_scaling_the_swing_amplitudes_and_lights_its_leds():
+  """With ``steer``, a constant steering input s scales the left swings by 1 + steer s and
+  the right ones by 1 - steer s (ideal servos, latch on a positive input as the floor IR
+  gives); the lifts keep their amplitude, and ``leds`` lights both LEDs from the start."""
+  cfg, ranges, steer = C.ElmanConfig(), robot.RobotConfig().ranges, 0.5
+  genome = C.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, latch_input=FLOOR_AT,
+                                 joint_angle_offset=JOINT_ANGLE_AT, steer_input=COMPASS_SIN_AT,
+                                 steer=steer, leds=True)
+  ctrl = C.make_elman(cfg)
+  params = ctrl.unflatten(jp.asarray(genome))
+  lo, hi = jp.asarray(ranges[:, 0]), jp.asarray(ranges[:, 1])
+  per_step = TRIPOD_GAIT.max_joint_speed * TRIPOD_GAIT.dt
+
+  def closed_loop(sin_heading):
+    def step(carry, _):
+      h, s = carry
+      obs = jp.zeros((1, cfg.n_in)).at[0, FLOOR_AT].set(0.52).at[0, COMPASS_SIN_AT].set(sin_heading)
+      obs = obs.at[0, JOINT_ANGLE_AT:JOINT_ANGLE_AT + 12].set(2 * (s - lo) / (hi - lo) - 1)
+      y, h = ctrl.apply(params, h, obs)
+      s = jp.clip(s + y[0, :12] * per_step, lo, hi)
+      return (h, s), (s, y[0])
+    return jax.lax.scan(step, (ctrl.init_carry(1), jp.zeros(12)), None, length=500)[1]
+
+  sins = jp.asarray([-0.6, 0.0, 0.6])
+  s, y = (np.asarray(a) for a in jax.jit(jax.vmap(closed_loop))(sins))
+  amp = (s[:, 200:].max(1) - s[:, 200:].min(1)) / 2          # (3, 12)
+  left = np.arange(12) < 6
+  for k, sin_heading in enumerate(np.asarray(sins)):
+    want = np.where(left, 1 + steer * sin_heading, 1 - steer * sin_heading) * TRIPOD_GAIT.swing
+    np.testing.assert_allclose(amp[k, 0::2], want[0::2], rtol=0.1, err_msg=f's={sin_heading}')
+    np.testing.assert_allclose(amp[k, 1::2], TRIPOD_GAIT.lift, rtol=0.1, err_msg=f's={sin_heading}')
+  assert np.all(y[:, 1:, 12:] > 0.5)                                     # LEDs lit
+
+
 def test_elman_tripod_genome_bad_arguments_name_the_field():
   cfg, ranges = C.ElmanConfig(), robot.RobotConfig().ranges
   kw = dict(latch_input=COMPASS_COS_AT, joint_angle_offset=JOINT_ANGLE_AT)
@@ -436,3 +474,9 @@ def test_elman_tripod_genome_bad_arguments_name_the_field():
     C.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, fit_steps=10, **kw)
   with pytest.raises(ValueError, match='activations'):
     C.elman_tripod_genome(C.ElmanConfig(activation='relu'), TRIPOD_GAIT, ranges, **kw)
+  with pytest.raises(ValueError, match='steer_input'):
+    C.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, steer_input=COMPASS_COS_AT, **kw)
+  with pytest.raises(ValueError, match='steer='):
+    C.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, steer_input=COMPASS_SIN_AT, steer=1.0, **kw)
+  with pytest.raises(ValueError, match='leds'):
+    C.elman_tripod_genome(C.ElmanConfig(n_out=12), TRIPOD_GAIT, ranges, leds=True, **kw)

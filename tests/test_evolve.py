@@ -350,6 +350,29 @@ def test_tripod_genome_walks_forward_on_the_flat_field_with_a_steady_torso():
   assert terms['total'] > 0.0
 
 
+@pytest.mark.slow
+def test_steering_tripod_genome_turns_to_plus_x_and_lights_its_leds():
+  """The steering seed (``steer=0.5, leds=True``, docs/data/elman_tripod_steer_genome.npy),
+  started facing 2.5 rad (143°) from +x in Exp-0's scene, turns to within 20° of +x in 5 s,
+  stays within 25° and walks along +x, torso up, with both LEDs lit throughout; the plain
+  seed from the same start keeps its heading (it cannot steer)."""
+  config = evolve.apply_overrides(presets.preset('ch4-exp0', '0-C'),
+                                  ['trials=1', 'steps=300', 'physics.impl=jax',
+                                   'scene.placement.heading=2.5'])
+  steer = evolve.tripod_genome(config, steer=0.5, leds=True)
+  qpos, leds, _, flags = evolve.replay(config, steer, jax.random.key(0))
+  assert flags == 0
+  heading = evolve.torso_heading(qpos)
+  assert heading[0] == pytest.approx(np.degrees(2.5), abs=1.0)
+  assert np.abs(heading[150:]).max() < 25.0, np.abs(heading[150:]).max()
+  assert qpos[-1, 0] - qpos[150, 0] > 1.5       # 5 s walking along +x
+  assert np.all(qpos[:, 2] > 0.1)
+  assert leds[1:].all()
+  qpos, leds, _, _ = evolve.replay(config, evolve.tripod_genome(config), jax.random.key(0))
+  assert np.abs(evolve.torso_heading(qpos)[150:]).min() > 90.0  # still facing away from +x
+  assert not leds.any()
+
+
 def test_tripod_genome_needs_an_elman_network():
   config = dataclasses.replace(presets.preset('ch4-exp0', '0-C'), controller='mlp',
                                controller_kwargs=())
@@ -379,12 +402,19 @@ def test_torso_roll_pitch_is_the_sensors_definition():
   about_x = np.r_[0, 0, 0, np.cos(half), np.sin(half), 0, 0]
   np.testing.assert_allclose(evolve.torso_roll_pitch(np.stack([about_y, about_x])),
                              [[10.0, 0.0], [0.0, 10.0]], atol=1e-6)
+  # the front is the body's +y: 90° with no turn, 90° + 30° after a 30° turn about +z
+  about_z = np.r_[0, 0, 0, np.cos(np.radians(15)), 0, 0, np.sin(np.radians(15))]
+  np.testing.assert_allclose(evolve.torso_heading(np.stack([np.r_[0, 0, 0, 1, 0, 0, 0], about_z])),
+                             [90.0, 120.0], atol=1e-6)
 
 
-def test_tripod_genome_is_the_seed_run_5_started_from():
-  """evolve.tripod_genome rebuilds docs/data/elman_tripod_genome.npy (built on the GPU host for
-  Exp-0 run 5) from the preset alone."""
+@pytest.mark.parametrize('name, kw', [('elman_tripod_genome.npy', {}),
+                                      ('elman_tripod_steer_genome.npy', dict(steer=0.5, leds=True))])
+def test_tripod_genome_is_the_stored_seed(name, kw):
+  """evolve.tripod_genome rebuilds the stored seeds from the preset alone:
+  docs/data/elman_tripod_genome.npy (built on the GPU host, Exp-0 run 5) and
+  elman_tripod_steer_genome.npy (Exp-1 run 6)."""
   import pathlib
-  stored = np.load(pathlib.Path(__file__).parents[1] / 'docs' / 'data' / 'elman_tripod_genome.npy')
-  np.testing.assert_allclose(evolve.tripod_genome(presets.preset('ch4-exp0', '0-C')), stored,
-                             rtol=0, atol=1e-6)
+  stored = np.load(pathlib.Path(__file__).parents[1] / 'docs' / 'data' / name)
+  np.testing.assert_allclose(evolve.tripod_genome(presets.preset('ch4-exp0', '0-C'), **kw),
+                             stored, rtol=0, atol=1e-6)
