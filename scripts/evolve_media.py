@@ -9,6 +9,8 @@ an animated GIF).
       --camera track:0 --every 30 --out docs/img/ch4_exp0_gait.png --gif docs/img/ch4_exp0_gait.gif
   # top-down path and torso roll/pitch of one or more recordings:
   python scripts/evolve_media.py trace runs/exp0/best_s0.npz runs/exp0/best_s2.npz --out trace.png
+  # every robot's path in swarm recordings (Exp-1), one panel each:
+  python scripts/evolve_media.py swarm ch4-exp1 --setting 1-A --set steps=1000 runs/exp1/best.npz --out swarm.png
 
 ``record`` replays the genome with ``mjxswarm.evolve.replay`` (same scene, sensors,
 controller and fitness as the run) and stores qpos, LEDs and the fitness terms.
@@ -77,6 +79,46 @@ def trace(args):
   fig.savefig(args.out, dpi=110)
 
 
+def swarm(args):
+  """Top view of every robot's torso path in recorded swarm replays, one panel each, with
+  markers at --marks steps (as the thesis's Fig 4.9) and the corridor's walls."""
+  from mjxswarm import arenas, evolve, scene
+  import matplotlib
+  matplotlib.use('Agg')
+  import matplotlib.pyplot as plt
+  config = _config(args)
+  stage = config.stages[-1]
+  root = scene.build_scene(stage.scene).index.root_qpos
+  marks = [int(v) for v in args.marks.split(',')] if args.marks else []
+  fig, axes = plt.subplots(len(args.npz), 1, figsize=(11, 2.2 * len(args.npz) + 0.4), squeeze=False)
+  for ax, path in zip(axes[:, 0], args.npz):
+    z = np.load(path)
+    q = z['qpos']
+    terms = json.loads(str(z['terms']))
+    flipped = 0
+    for r, k in enumerate(root):
+      tilt = np.abs(evolve.torso_roll_pitch(q, int(k))).max()
+      flipped += int(tilt > 90.0)
+      line, = ax.plot(q[:, k], q[:, k + 1], lw=0.9)
+      ax.plot(q[0, k], q[0, k + 1], 'x', color=line.get_color(), ms=4)
+      for m, mk in zip(marks, 'o^sv'):
+        if m < len(q):
+          ax.plot(q[m, k], q[m, k + 1], mk, color=line.get_color(), ms=5, mfc='none' if mk != 'o' else None)
+    arena = stage.scene.arena
+    if isinstance(arena, arenas.Corridor):
+      for y in (-arena.width / 2, arena.width / 2):
+        ax.axhline(y, color='0.3', lw=2)
+    name = path.rsplit('/', 1)[-1].removesuffix('.npz')
+    ax.set(ylabel='y (m)', aspect='equal',
+           title=f'{name}: fitness_1 {terms["fitness_1"]:.3f}, fitness_2 {terms["fitness_2"]:.0f}, '
+                 f'x mean {np.mean(q[-1, root]):.1f} m, {flipped} flipped')
+    print(json.dumps(dict(npz=path, x_end=np.round(q[-1, root], 2).tolist(), flipped=flipped,
+                          **{k: terms[k] for k in ('fitness_1', 'fitness_2', 'total')})))
+  axes[-1, 0].set_xlabel('x (m)' + (f'; markers at steps {marks} (x: start)' if marks else ''))
+  fig.tight_layout()
+  fig.savefig(args.out, dpi=110)
+
+
 def render(args):
   from mjxswarm import physics, render as rnd, scene
   config = _config(args)
@@ -124,7 +166,7 @@ def main():
   tr.add_argument("--control-dt", type=float, default=1 / 30, help="seconds per recorded step (physics.CONTROL_DT)")
   tr.add_argument('--t-max', type=float, default=None, help='seconds shown in the angle panel (default: all)')
   tr.add_argument('--out', required=True)
-  for name in ('record', 'render'):
+  for name in ('record', 'render', 'swarm'):
     q = sub.add_parser(name)
     q.add_argument('preset')
     q.add_argument('--setting', default=None)
@@ -138,6 +180,9 @@ def main():
                    "pass that point's value with --set)")
   rec.add_argument('--steps', type=int, default=None)
   rec.add_argument('--seed', type=int, default=0)
+  sw = sub.choices['swarm']
+  sw.add_argument('npz', nargs='+')
+  sw.add_argument('--marks', default='400,800', help='steps to mark on every path (comma-separated)')
   ren.add_argument('--npz', required=True)
   ren.add_argument('--camera', default='swarm')
   ren.add_argument('--every', type=int, default=30)
@@ -157,6 +202,8 @@ def main():
     record(args)
   elif args.cmd == 'trace':
     trace(args)
+  elif args.cmd == 'swarm':
+    swarm(args)
   else:
     from mjxswarm import render as rnd
     rnd.choose_gl_backend()
