@@ -850,9 +850,16 @@ def population_from_genomes(config: EvolveConfig, genomes, params: Optional[Para
 
 def plot_fitness(csv_path: pathlib.Path, png_path: pathlib.Path, title: str = '') -> None:
   """Best and mean fitness per generation, mean ± sd over trials, one panel per term group."""
+  import csv
+  with open(csv_path, newline='') as f:  # fitness_2 gets its own panel where it is ever > 0
+    follow = any(float(r.get(c) or 0) > 0 for r in csv.DictReader(f)
+                 for c in ('fitness_2_max', 'fitness_2_best', 'fitness_2_mean'))
+
   def panels(cols):
     return [('total fitness', ['best', 'mean']), ('x of the best (m)', ['x_final_best']),
-            ('fitness parts of the best', [c for c in ('fitness_1_best', 'fitness_2_best') if c in cols]),
+            ('fitness_1 of the best', [c for c in ('fitness_1_best',) if c in cols]),
+            ('fitness_2 (robot-steps following)',
+             [c for c in ('fitness_2_best', 'fitness_2_mean') if follow and c in cols]),
             ('δ of the best', [c for c in cols if c.startswith('delta') and c.endswith('_best')]),
             ('χ3 (tilt sum, Eq A.2) of the best', [c for c in ('chi3_best',) if c in cols])]
   def short(label):  # 'fitness.delta.posture.c5=1e-4' -> 'c5=1e-4'
