@@ -4,6 +4,8 @@ for a preset's own network, scene and sensors: a steady seed for evolution.
   python scripts/elman_tripod.py ch4-exp0 --setting 0-C --out runs/tripod_genome.npy \
       --replay runs/tripod.npz --set steps=1000 --set fitness.delta.chi_reference_steps=5000
   mjxswarm evolve ch4-exp0 --setting 0-C --init-genome runs/tripod_genome.npy ...
+  # Exp-1's seed: steers towards +x from any start heading, LEDs lit
+  python scripts/elman_tripod.py ch4-exp1 --setting 1-A --steer 0.5 --leds --out runs/steer.npy
 
 It writes the genome (genome_size,) as .npy and, with ``--replay``, evaluates it once with
 ``evolve.replay`` (same scene, sensors, controller and fitness as the run), stores the
@@ -24,6 +26,9 @@ def main(argv=None):
   p.add_argument('--freq', type=float, default=2.0, help='gait frequency (Hz)')
   p.add_argument('--swing', type=float, default=0.55, help='swing amplitude (rad)')
   p.add_argument('--lift', type=float, default=0.3, help='lift amplitude (rad)')
+  p.add_argument('--steer', type=float, default=0.0,
+                 help='swing amplitude change per unit of the compass sine: turns towards +x (Exp-1: 0.5)')
+  p.add_argument('--leds', action='store_true', help='light both LEDs (Exp-1 fitness_2)')
   p.add_argument('--out', required=True, metavar='FILE.npy')
   p.add_argument('--replay', default=None, metavar='FILE.npz')
   p.add_argument('--seed', type=int, default=0, help='reset key of the replay')
@@ -33,7 +38,8 @@ def main(argv=None):
   from mjxswarm import evolve, presets
   config = evolve.apply_overrides(presets.preset(args.preset, args.setting, seeded=False),
                                   ['trials=1'] + list(args.set))
-  genome = evolve.tripod_genome(config, freq=args.freq, swing=args.swing, lift=args.lift)
+  genome = evolve.tripod_genome(config, freq=args.freq, swing=args.swing, lift=args.lift,
+                                steer=args.steer, leds=args.leds)
   np.save(args.out, genome)
   out = dict(out=args.out, genome_size=int(genome.size))
   if args.replay:
