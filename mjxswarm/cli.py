@@ -414,12 +414,30 @@ def _run_dir(args, parser, default: str):
   return out
 
 
+def _begun_seeded(args, presets) -> bool:
+  """Whether the run that ``--resume`` continues has the preset's seeding stages: a run
+  begun with ``--init-genome`` or ``--init-from`` has only the later ones (its config.json
+  says which), and resumes as it was begun without repeating that flag."""
+  import json
+  import pathlib
+  cfg = pathlib.Path(args.out or f'runs/{args.preset}-{args.setting or "default"}') / 'config.json'
+  try:
+    names = [st['name'] for st in json.loads(cfg.read_text())['stages']]
+  except (OSError, ValueError, KeyError, TypeError):
+    return True  # _run_dir and check_resume report what is wrong with the directory
+  later = [st.name for st in presets.preset(args.preset, args.setting, seeded=False).stages]
+  return names != later
+
+
 def _cmd_evolve(args, parser) -> int:
   from mjxswarm import evolve, presets  # pylint: disable=import-outside-toplevel
   if args.preset not in presets.PRESETS:
     parser.error(f'argument preset: unknown preset {args.preset!r}; allowed: {sorted(presets.PRESETS)}')
   try:
-    config = presets.preset(args.preset, args.setting, seeded=args.init_from is None and args.init_genome is None)
+    seeded = args.init_from is None and args.init_genome is None
+    if args.resume and seeded:
+      seeded = _begun_seeded(args, presets)
+    config = presets.preset(args.preset, args.setting, seeded=seeded)
     if args.trials is not None:
       config = dataclasses.replace(config, trials=args.trials)
     items = list(args.set)

@@ -159,6 +159,27 @@ def run_cli(*argv):
   return code, out.getvalue(), err.getvalue()
 
 
+def test_cli_resume_of_a_run_begun_from_a_genome_needs_no_init_flag(tmp_path):
+  """A run begun with --init-genome has only the preset's later stages; --resume alone
+  continues it (the CLI reads which stages the run has from its config.json)."""
+  genome = tmp_path / 'g.npy'
+  np.save(genome, evolve.tripod_genome(presets.preset('ch4-exp0', '0-C'), steer=0.5, leds=True))
+  common = ['evolve', 'ch4-exp1', '--setting', '1-A', '--trials', '1', '--set', 'scene.robots=2',
+            '--set', 'steps=3', '--set', 'population=4', '--set', 'parents=2', '--set',
+            'generations=2', '--set', 'chunk=1', '--set', 'physics.impl=jax',
+            '--out', str(tmp_path / 'run'), '--no-progress']
+  code, _, err = run_cli(*common, '--init-genome', str(genome), '--max-minutes', '0')
+  assert code in (0, None), err
+  stages = json.loads((tmp_path / 'run' / 'config.json').read_text())['stages']
+  assert [st['name'] for st in stages] == ['exp1-1-A']
+  with open(tmp_path / 'run' / 'metrics.csv') as f:
+    assert [r['generation'] for r in csv.DictReader(f)] == ['0']   # stopped after one chunk
+  code, _, err = run_cli(*common, '--resume')
+  assert code in (0, None), err
+  with open(tmp_path / 'run' / 'metrics.csv') as f:
+    assert [r['generation'] for r in csv.DictReader(f)] == ['0', '1']
+
+
 def info(*args):
   code, out, err = run_cli('info', *args, '--json')
   assert code in (0, None), err

@@ -1,0 +1,81 @@
+"""Evaluate saved genomes on fresh placements of a preset's last stage: each genome's fitness
+terms, mean and sd over M evaluations (the same M placements for every genome), as JSON lines.
+
+  python scripts/evaluate_genomes.py ch4-exp1 --setting 1-A --set steps=1000 \
+      --genomes docs/data/elman_tripod_steer_genome.npy runs/exp1/best_genomes.npy:0,3 \
+      --evaluations 6 --out runs/exp1/evaluation.jsonl
+
+Every (genome, placement) pair is one scene of a single jitted, vmapped program (the run's
+own rollout: ``evolve.make_stage(...).rollout``); placements come from ``--seed``, not from
+the run's generation keys, so a genome selected on its own lucky evaluation is re-tested.
+"""
+import argparse
+import json
+
+import numpy as np
+
+
+def load_rows(spec: str):
+  """'FILE.npy' (one genome or every row) or 'FILE.npy:ROW[,ROW...]' -> [(label, genome)]."""
+  path, _, rows = spec.partition(':')
+  g = np.load(path)
+  if g.ndim == 1:
+    if rows:
+      raise SystemExit(f'--genomes {spec}: {path} holds one genome; no :ROW allowed')
+    return [(path, g)]
+  picks = [int(r) for r in rows.split(',')] if rows else range(g.shape[0])
+  for r in picks:
+    if not 0 <= r < g.shape[0]:
+      raise SystemExit(f'--genomes {spec}: row {r}; allowed 0..{g.shape[0] - 1}')
+  return [(f'{path}:{r}', g[r]) for r in picks]
+
+
+def main(argv=None):
+  p = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+  p.add_argument('preset')
+  p.add_argument('--setting', default=None)
+  p.add_argument('--set', action='append', default=[], metavar='KEY=VALUE')
+  p.add_argument('--genomes', nargs='+', required=True, metavar='FILE.npy[:ROWS]')
+  p.add_argument('--evaluations', type=int, default=4, help='placements per genome (M)')
+  p.add_argument('--seed', type=int, default=0, help='key of the placements')
+  p.add_argument('--out', default=None, metavar='FILE.jsonl')
+  args = p.parse_args(argv)
+  if args.evaluations < 1:
+    p.error(f'argument --evaluations: {args.evaluations}; must be >= 1')
+  genomes = [row for spec in args.genomes for row in load_rows(spec)]
+
+  import jax
+  import jax.numpy as jp
+  from mjxswarm import evolve, presets
+  config = presets.preset(args.preset, args.setting, seeded=False)
+  config = evolve.apply_overrides(config, ['trials=1', f'population={len(genomes)}',
+                                           f'parents={max(1, len(genomes) // 2)}',
+                                           f'evaluations={args.evaluations}'] + list(args.set))
+  dim = config.make_controller().genome_size
+  for label, g in genomes:
+    if g.shape != (dim,):
+      raise SystemExit(f'--genomes {label}: shape {g.shape}; this preset\'s genome is ({dim},)')
+  s = len(config.stages) - 1
+  prog = evolve.make_stage(config, s)
+  fparams = config.stages[s].fitness_params
+  keys = jax.random.split(jax.random.key(args.seed), args.evaluations)
+  per = jax.jit(jax.vmap(lambda g: jax.vmap(lambda k: prog.rollout(g, k, fparams))(keys)))(
+      jp.asarray(np.stack([g for _, g in genomes])))
+  per = {k: np.asarray(v) for k, v in per.items()}
+  lines = []
+  for i, (label, _) in enumerate(genomes):
+    line = dict(genome=label, evaluations=args.evaluations, seed=args.seed)
+    for k in sorted(per):
+      line[k] = float(np.mean(per[k][i]))
+      line[k + '_sd'] = float(np.std(per[k][i]))
+    line['total_each'] = [float(v) for v in per['total'][i]]
+    line['fitness_2_each'] = [float(v) for v in per['fitness_2'][i]] if 'fitness_2' in per else None
+    lines.append(line)
+    print(json.dumps(line))
+  if args.out:
+    with open(args.out, 'w') as f:
+      f.writelines(json.dumps(l) + '\n' for l in lines)
+
+
+if __name__ == '__main__':
+  main()
