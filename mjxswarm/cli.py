@@ -414,13 +414,17 @@ def _run_dir(args, parser, default: str):
   return out
 
 
+def _evolve_default_out(args) -> str:
+  return f'runs/{args.preset}-{args.setting or "default"}'
+
+
 def _begun_seeded(args, presets) -> bool:
   """Whether the run that ``--resume`` continues has the preset's seeding stages: a run
   begun with ``--init-genome`` or ``--init-from`` has only the later ones (its config.json
   says which), and resumes as it was begun without repeating that flag."""
   import json
   import pathlib
-  cfg = pathlib.Path(args.out or f'runs/{args.preset}-{args.setting or "default"}') / 'config.json'
+  cfg = pathlib.Path(args.out or _evolve_default_out(args)) / 'config.json'
   try:
     names = [st['name'] for st in json.loads(cfg.read_text())['stages']]
   except (OSError, ValueError, KeyError, TypeError):
@@ -474,7 +478,7 @@ def _cmd_evolve(args, parser) -> int:
       init_state = evolve.population_from_genomes(config, genomes)
     except (OSError, ValueError) as e:
       parser.error(f'argument --init-genome: {e}')
-  out = _run_dir(args, parser, f'runs/{args.preset}-{args.setting or "default"}')
+  out = _run_dir(args, parser, _evolve_default_out(args))
   if args.init_from is not None:
     try:
       init_state = evolve.load_population(args.init_from, config)

@@ -609,8 +609,9 @@ def elman_tripod_genome(config: ElmanConfig, gait: OscillatorConfig, joint_range
   normalised to [-1, 1] over ``joint_range``) pulls a drifting set-point back; the fit
   target includes its expected value, so on the cycle the commands are unchanged.  Every
   other weight is 0: the gait is open loop apart from that feedback and the steering.  LED
-  outputs are 0 (off) unless ``leds``.  ``gait.ramp_steps`` is not used: the kick puts the oscillator on its limit cycle
-  at once (step 2), and the robot starts at full amplitude.  Returns the genome (``config.weight_count``,) float32.
+  outputs are 0 (off) unless ``leds``.  ``gait.ramp_steps`` is not used: the kick puts the
+  oscillator on its limit cycle at once (step 2), and the robot starts at full amplitude.
+  Returns the genome (``config.weight_count``,) float32.
   """
   n_in, n_hidden, n_out = config.n_in, config.n_hidden, config.n_out
   if (config.activation, config.output_activation) != ('tanh', 'tanh'):
@@ -633,6 +634,9 @@ def elman_tripod_genome(config: ElmanConfig, gait: OscillatorConfig, joint_range
                      f'0..{n_in - 1} other than latch_input={latch_input}')
   if not 0.0 <= steer < 1.0:
     raise ValueError(f'elman_tripod_genome steer={steer!r}; allowed: 0 <= steer < 1')
+  if steer > 0.0 and steer_input is None:
+    raise ValueError(f'elman_tripod_genome steer={steer!r} needs a steer_input (the input the '
+                     'swing amplitudes follow); allowed: steer=0 without one')
   if leds and n_out <= N_JOINTS:
     raise ValueError(f'elman_tripod_genome leds=True: ElmanConfig.n_out={n_out} has no LED '
                      f'outputs (must be > {N_JOINTS})')

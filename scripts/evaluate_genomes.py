@@ -48,8 +48,9 @@ def main(argv=None):
   import jax.numpy as jp
   from mjxswarm import evolve, presets
   config = presets.preset(args.preset, args.setting, seeded=False)
-  config = evolve.apply_overrides(config, ['trials=1', f'population={len(genomes)}',
-                                           f'parents={max(1, len(genomes) // 2)}',
+  # population sizes the scene batch (>= the G genomes vmapped below; the ES needs >= 2)
+  config = evolve.apply_overrides(config, ['trials=1', f'population={max(2, len(genomes))}',
+                                           'parents=1',
                                            f'evaluations={args.evaluations}'] + list(args.set))
   dim = config.make_controller().genome_size
   for label, g in genomes:

@@ -478,5 +478,7 @@ def test_elman_tripod_genome_bad_arguments_name_the_field():
     C.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, steer_input=COMPASS_COS_AT, **kw)
   with pytest.raises(ValueError, match='steer='):
     C.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, steer_input=COMPASS_SIN_AT, steer=1.0, **kw)
+  with pytest.raises(ValueError, match='needs a steer_input'):
+    C.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, steer=0.5, **kw)
   with pytest.raises(ValueError, match='leds'):
     C.elman_tripod_genome(C.ElmanConfig(n_out=12), TRIPOD_GAIT, ranges, leds=True, **kw)

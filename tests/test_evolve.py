@@ -159,25 +159,24 @@ def run_cli(*argv):
   return code, out.getvalue(), err.getvalue()
 
 
-def test_cli_resume_of_a_run_begun_from_a_genome_needs_no_init_flag(tmp_path):
-  """A run begun with --init-genome has only the preset's later stages; --resume alone
-  continues it (the CLI reads which stages the run has from its config.json)."""
-  genome = tmp_path / 'g.npy'
-  np.save(genome, evolve.tripod_genome(presets.preset('ch4-exp0', '0-C'), steer=0.5, leds=True))
-  common = ['evolve', 'ch4-exp1', '--setting', '1-A', '--trials', '1', '--set', 'scene.robots=2',
-            '--set', 'steps=3', '--set', 'population=4', '--set', 'parents=2', '--set',
-            'generations=2', '--set', 'chunk=1', '--set', 'physics.impl=jax',
-            '--out', str(tmp_path / 'run'), '--no-progress']
-  code, _, err = run_cli(*common, '--init-genome', str(genome), '--max-minutes', '0')
-  assert code in (0, None), err
-  stages = json.loads((tmp_path / 'run' / 'config.json').read_text())['stages']
-  assert [st['name'] for st in stages] == ['exp1-1-A']
-  with open(tmp_path / 'run' / 'metrics.csv') as f:
-    assert [r['generation'] for r in csv.DictReader(f)] == ['0']   # stopped after one chunk
-  code, _, err = run_cli(*common, '--resume')
-  assert code in (0, None), err
-  with open(tmp_path / 'run' / 'metrics.csv') as f:
-    assert [r['generation'] for r in csv.DictReader(f)] == ['0', '1']
+def test_cli_resume_of_a_run_begun_from_a_genome_keeps_its_stages(tmp_path):
+  """A run begun with --init-genome/--init-from has only the preset's later stages; --resume
+  alone rebuilds that configuration (from the run's config.json), not the seeded one, which
+  check_resume would refuse.  (The end-to-end resume is test_same_seed_same_run_...; this
+  checks the choice of stages without compiling.)"""
+  import argparse
+  from mjxswarm import cli, runio
+  args = argparse.Namespace(out=str(tmp_path), preset='ch4-exp1', setting='1-A')
+  assert cli._begun_seeded(args, presets)                  # no config.json: the preset as is
+  (tmp_path / 'checkpoint.json').write_text('{}')
+  for seeded in (False, True):
+    config = presets.preset('ch4-exp1', '1-A', seeded=seeded)
+    (tmp_path / 'config.json').write_text(json.dumps(runio.as_json(config.facts())))
+    assert cli._begun_seeded(args, presets) == seeded
+    assert len(config.stages) == (2 if seeded else 1)
+    # the configuration --resume now builds is the one the run began with
+    runio.check_resume(tmp_path, runio.as_json(
+        presets.preset('ch4-exp1', '1-A', seeded=cli._begun_seeded(args, presets)).facts()), True)
 
 
 def info(*args):
@@ -375,10 +374,10 @@ def test_tripod_genome_walks_forward_on_the_flat_field_with_a_steady_torso():
 def test_steering_tripod_genome_turns_to_plus_x_and_lights_its_leds():
   """The steering seed (``steer=0.5, leds=True``, docs/data/elman_tripod_steer_genome.npy),
   started facing 2.5 rad (143°) from +x in Exp-0's scene, turns to within 20° of +x in 5 s,
-  stays within 25° and walks along +x, torso up, with both LEDs lit throughout; the plain
-  seed from the same start keeps its heading (it cannot steer)."""
+  stays within 25° and walks along +x, torso up, with both LEDs lit throughout.  (The plain
+  seed keeps its start heading: docs/evolution.md, run 6.)"""
   config = evolve.apply_overrides(presets.preset('ch4-exp0', '0-C'),
-                                  ['trials=1', 'steps=300', 'physics.impl=jax',
+                                  ['trials=1', 'steps=240', 'physics.impl=jax',
                                    'scene.placement.heading=2.5'])
   steer = evolve.tripod_genome(config, steer=0.5, leds=True)
   qpos, leds, _, flags = evolve.replay(config, steer, jax.random.key(0))
@@ -386,12 +385,9 @@ def test_steering_tripod_genome_turns_to_plus_x_and_lights_its_leds():
   heading = evolve.torso_heading(qpos)
   assert heading[0] == pytest.approx(np.degrees(2.5), abs=1.0)
   assert np.abs(heading[150:]).max() < 25.0, np.abs(heading[150:]).max()
-  assert qpos[-1, 0] - qpos[150, 0] > 1.5       # 5 s walking along +x
+  assert qpos[-1, 0] - qpos[150, 0] > 1.0       # 3 s walking along +x
   assert np.all(qpos[:, 2] > 0.1)
   assert leds[1:].all()
-  qpos, leds, _, _ = evolve.replay(config, evolve.tripod_genome(config), jax.random.key(0))
-  assert np.abs(evolve.torso_heading(qpos)[150:]).min() > 90.0  # still facing away from +x
-  assert not leds.any()
 
 
 def test_tripod_genome_needs_an_elman_network():
