@@ -37,7 +37,7 @@ import jax.numpy as jp
 import numpy as np
 from flax import struct
 
-from mjxswarm import controllers, fitness as fitness_lib, physics, robot, runio, scene as scene_lib, sensors
+from mjxswarm import controllers, fitness as fitness_lib, physics, runio, scene as scene_lib, sensors
 from mjxswarm import sharding, strategies
 
 FITNESS = {'ch3': fitness_lib.ch3_fitness, 'ch4': fitness_lib.ch4_fitness, 'ch5': fitness_lib.ch5_fitness}
@@ -811,11 +811,10 @@ def tripod_genome(config: EvolveConfig, stage: int = 0, *, freq: float = 2.0,
   bot = stg.scene.robot  # the joint ranges and servo speed the scene builds the robot with
   gait = controllers.OscillatorConfig(freq=freq, swing=swing, lift=lift,
                                       max_joint_speed=bot.max_joint_speed, dt=physics.CONTROL_DT)
-  floor = parts['ir'][0] + 2 * robot.IR_SITES.index('ir_bottom') + 1   # (ray, channel) order
   plain = steer == 0.0 and not leds
   return controllers.elman_tripod_genome(
       ctrl.config, gait, bot.ranges.astype(np.float32),  # float32 as the scene index holds them
-      latch_input=parts['compass'][0] + 1 if plain else floor,
+      latch_input=parts['compass'][0] + 1 if plain else sensors.ir_input(stg.sensors.layout),
       joint_angle_offset=parts['joint_angle'][0], leds=leds,
       steer_input=None if steer == 0.0 else parts['compass'][0], steer=steer)
 

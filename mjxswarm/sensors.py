@@ -75,6 +75,20 @@ def layout_slices(layout: str) -> Dict[str, Tuple[int, int]]:
   return out
 
 
+def ir_input(layout: str, site: str = 'ir_bottom', channel: str = 'other') -> int:
+  """Index in the observation of one IR ray's channel (``PART_DOCS['ir']``): ``site`` one of
+  ``robot.IR_SITES``, ``channel`` ``'robot'`` or ``'other'`` (any other object, e.g. the
+  floor under the bottom ray)."""
+  if site not in robot.IR_SITES:
+    raise ValueError(f'ir_input site={site!r}; allowed: {list(robot.IR_SITES)}')
+  if channel not in ('robot', 'other'):
+    raise ValueError(f"ir_input channel={channel!r}; allowed: ['other', 'robot']")
+  parts = layout_slices(layout)
+  if 'ir' not in parts:
+    raise ValueError(f'ir_input: layout={layout!r} has no ir part')
+  return parts['ir'][0] + 2 * robot.IR_SITES.index(site) + (channel == 'other')
+
+
 def obs_size(layout: str) -> int:
   return max(stop for _, stop in layout_slices(layout).values())
 

@@ -96,7 +96,7 @@ def swarm(args):
     q = z['qpos']
     terms = json.loads(str(z['terms']))
     flipped = 0
-    for r, k in enumerate(root):
+    for k in root:
       tilt = np.abs(evolve.torso_roll_pitch(q, int(k))).max()
       flipped += int(tilt > 90.0)
       line, = ax.plot(q[:, k], q[:, k + 1], lw=0.9)

@@ -417,7 +417,7 @@ def test_elman_tripod_genome_feedback_pulls_a_displaced_set_point_back(tripod_ru
   assert gaps[KNOCK_AT + 70:].max() < 0.03, gaps[KNOCK_AT + 70:].max()  # and back on the cycle
 
 
-FLOOR_AT = _CH4['ir'][0] + 2 * robot.IR_SITES.index('ir_bottom') + 1
+FLOOR_AT = sensors.ir_input('ch4')   # the bottom ray's floor channel
 COMPASS_SIN_AT = _CH4['compass'][0]
 
 

@@ -469,6 +469,11 @@ def test_sensors_read_warp_data_like_jax_data():
   # Warp's kinematic fields lag qpos by the last substep; compare loosely, then exactly touch
   np.testing.assert_allclose(obs[:, other], ref[:, other], atol=0.03)
   assert np.asarray(parts['ir_bottom']) == pytest.approx(sensors.B_IRB, abs=0.05)
+  # sensors.ir_input names that reading's place in the observation: the floor is 'other'
+  np.testing.assert_array_equal(obs[:, sensors.ir_input('ch4')], np.asarray(parts['ir_bottom']))
+  assert np.all(obs[:, sensors.ir_input('ch4', channel='robot')] == 0)
+  with pytest.raises(ValueError, match='site'):
+    sensors.ir_input('ch4', site='ir_top')
   touch = obs[:, slice(*sl['touch'])]
   for i in range(2):
     for f, g in enumerate(sc.index.foot_geom[i]):
