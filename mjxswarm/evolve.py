@@ -766,8 +766,7 @@ def torso_roll_pitch(qpos: np.ndarray, root: int = 0) -> np.ndarray:
 def torso_heading(qpos: np.ndarray, root: int = 0) -> np.ndarray:
   """(T,) heading (degrees, 0 = +x, counter-clockwise) of a robot's front in a recorded qpos,
   as the compass sensor defines it; ``root`` as :func:`torso_roll_pitch`."""
-  front = _torso_mat(qpos, root)[..., :, 1]      # the body's +y axis in the world
-  return np.degrees(np.arctan2(front[..., 1], front[..., 0]))
+  return np.degrees(np.asarray(sensors.heading_of(_torso_mat(qpos, root))))
 
 
 def torso_stats(qpos: np.ndarray, root: int = 0, skip: int = 0) -> dict:
@@ -849,10 +848,9 @@ def population_from_genomes(config: EvolveConfig, genomes, params: Optional[Para
 
 def plot_fitness(csv_path: pathlib.Path, png_path: pathlib.Path, title: str = '') -> None:
   """Best and mean fitness per generation, mean ± sd over trials, one panel per term group."""
-  import csv
-  with open(csv_path, newline='') as f:  # fitness_2 gets its own panel where it is ever > 0
-    follow = any(float(r.get(c) or 0) > 0 for r in csv.DictReader(f)
-                 for c in ('fitness_2_max', 'fitness_2_best', 'fitness_2_mean'))
+  # fitness_2 gets its own panel where it is ever > 0
+  follow = any(float(r.get(c) or 0) > 0 for r in runio.read_csv(pathlib.Path(csv_path))
+               for c in ('fitness_2_max', 'fitness_2_best', 'fitness_2_mean'))
 
   def panels(cols):
     return [('total fitness', ['best', 'mean']), ('x of the best (m)', ['x_final_best']),

@@ -57,7 +57,7 @@ def as_json(obj) -> dict:
   return json.loads(json.dumps(obj, default=str))
 
 
-def _read_csv(path: pathlib.Path) -> list:
+def read_csv(path: pathlib.Path) -> list:
   if not path.exists():
     return []
   with open(path) as f:
@@ -89,13 +89,13 @@ def append_csv(path: pathlib.Path, rows: list) -> None:
     with open(path, 'a', newline='') as f:
       csv.DictWriter(f, fieldnames=header).writerows(rows)
   else:
-    _rewrite_csv(path, _read_csv(path) + rows)
+    _rewrite_csv(path, read_csv(path) + rows)
 
 
 def truncate_csv(path: pathlib.Path, column: str, before: int) -> None:
   """Keeps the rows whose ``column`` is < ``before`` (rows written after the checkpoint a
   run resumes from are dropped, so the resumed run writes them again)."""
-  rows = _read_csv(path)
+  rows = read_csv(path)
   kept = [r for r in rows if int(r[column]) < before]
   if len(kept) != len(rows):
     _rewrite_csv(path, kept) if kept else path.unlink()
@@ -163,7 +163,7 @@ def plot_curves(csv_path: os.PathLike, png_path: os.PathLike, step_col: str, run
   import matplotlib
   matplotlib.use('Agg')
   import matplotlib.pyplot as plt
-  rows = _read_csv(pathlib.Path(csv_path))
+  rows = read_csv(pathlib.Path(csv_path))
   if not rows:
     return
   steps = sorted({int(r[step_col]) for r in rows})
