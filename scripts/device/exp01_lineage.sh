@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# On the GPU machine, after ../shared/device's stage scripts: the thesis's Exp-0 -> Exp-1 lineage
+# (setting 1-A continues 0-C's population) from the steering, lit Elman tripod
+# (docs/data/elman_tripod_steer_genome.npy), in two device calls on one warm machine (run 7):
+#   bash scripts/device/exp01_lineage.sh exp0 6   # Exp-0 0-C, start headings spread ±3.14 rad
+#   bash scripts/device/exp01_lineage.sh exp1 8   # Exp-1 1-A --init-from that run's population
+# Exp-0: $TRIALS (4) trials around the seed, one robot on the flat field, each starting at a
+# random heading (Exp-1's corridor does too, so the walker must keep turning to +x).
+# Exp-1: the same trials, each from its own Exp-0 trial's final population (ES mean and step
+# sizes), as a two-point sweep of K2 (Table B.1's 4e-4 and 0.1, run 6), $EVALS (2) placements
+# per individual and generation (Eq 4.7's M). Both T = 1000 with χ rescaled to 5000 steps;
+# Exp-1 I = 8 m. A repeated call resumes its run's checkpoint. Outputs into $OUT:
+# exp0h.tgz / exp1h.tgz (config, metrics, best genomes, fitness plot), and with CKPT=1 the
+# checkpoint in 15 MB parts (files come back only up to 16 MiB each).
+export PYTHONPATH=/tmp/site:$PWD PYTHONUNBUFFERED=1
+R0=${R0:-/tmp/runs/exp0h}
+R1=${R1:-/tmp/runs/exp1h}
+TRIALS=${TRIALS:-4}
+T="--set steps=1000 --set fitness.delta.chi_reference_steps=5000"
+set -o pipefail  # a failed run makes this script fail (after returning what it left)
+case "$1" in
+  exp0)
+    R=$R0; N=exp0h
+    RES="--init-genome ${INIT:-docs/data/elman_tripod_steer_genome.npy}"
+    [ -f $R/checkpoint.msgpack ] && RES="--resume"
+    python -m mjxswarm.cli evolve ch4-exp0 --setting 0-C --trials $TRIALS $T \
+      --set scene.placement.heading_spread=3.14 --set chunk=10 --generations 1000 \
+      --max-minutes $2 --out $R --no-progress $RES 2>&1 | grep -v "^Module " | tail -20 ;;
+  exp1)
+    R=$R1; N=exp1h
+    P=$((TRIALS / 2))  # trials per K2 point: Exp-1 trial i continues Exp-0 trial i
+    RES="--init-from $R0"
+    [ -f $R/checkpoint.msgpack ] && RES="--resume"
+    python -m mjxswarm.cli evolve ch4-exp1 --setting 1-A --trials $P --sweep fitness.k2=4e-4,0.1 $T \
+      --set fitness.follow_x=8 --set evaluations=${EVALS:-2} --set chunk=5 --generations 1000 \
+      --max-minutes $2 --out $R --no-progress $RES 2>&1 | grep -v "^Module " | tail -20 ;;
+  *) echo "usage: $0 exp0|exp1 MINUTES"; exit 2 ;;
+esac
+RC=$?
+mkdir -p $OUT/$N && cp $R/*.json $R/metrics.csv $R/best_genomes.npy $R/best_fitness.npy $R/fitness.png $OUT/$N/ || RC=1
+tar czf $OUT/$N.tgz -C $OUT $N && rm -r $OUT/$N
+[ "${CKPT:-0}" = 1 ] && { cp $R/checkpoint.json $OUT/; split -b 15M $R/checkpoint.msgpack $OUT/ckpt.part.; }
+ls -la $OUT
+nvidia-smi --query-gpu=name,memory.used,memory.total --format=csv
+exit $RC
