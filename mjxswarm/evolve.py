@@ -745,6 +745,19 @@ def load_population(run_dir: os.PathLike, config: EvolveConfig):
   return strategies.forget_best(state)
 
 
+def final_population(run_dir: os.PathLike, config: EvolveConfig) -> np.ndarray:
+  """(trials, population, dim) genomes of an earlier run's final population: what its
+  checkpoint's next ``ask`` hands out (the ES's θ^(i), the GA's population), e.g. to re-test
+  every individual on fresh placements.  ``config`` is the run's preset with its overrides;
+  trials and population are taken from the run's config.json."""
+  run_dir = pathlib.Path(run_dir)
+  saved = json.loads((run_dir / 'config.json').read_text())
+  config = dataclasses.replace(config, trials=saved['trials'], population=saved['population'],
+                               parents=saved['parents'])
+  state = load_population(run_dir, config)
+  return np.asarray(state.theta if isinstance(state, strategies.ESState) else state.population)
+
+
 def _torso_mat(qpos: np.ndarray, root: int) -> np.ndarray:
   """(T, 3, 3) rotation matrices of the free joint's quaternion whose qpos starts at ``root``."""
   w, x, y, z = np.moveaxis(np.asarray(qpos)[:, root + 3: root + 7], -1, 0)

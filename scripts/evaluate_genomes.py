@@ -4,6 +4,12 @@ terms, mean and sd over M evaluations (the same M placements for every genome), 
   python scripts/evaluate_genomes.py ch4-exp1 --setting 1-A --set steps=1000 \
       --genomes docs/data/elman_tripod_steer_genome.npy runs/exp1/best_genomes.npy:0,3 \
       --evaluations 6 --out runs/exp1/evaluation.jsonl
+  python scripts/evaluate_genomes.py ch4-exp1 --setting 1-A --set steps=1000 \
+      --population runs/exp1:0,1 --evaluations 8 --batch 64 --out runs/exp1/population.jsonl
+
+``--population RUN_DIR[:TRIAL,...]`` adds every individual of a run's final population (the
+genomes its checkpoint's next ``ask`` would hand out: the ES's θ^(i), the GA's population), of
+every trial or the listed ones, labelled ``RUN_DIR:TRIAL:I``.
 
 Every (genome, placement) pair is one scene of a single jitted, vmapped program (the run's
 own rollout: ``evolve.make_stage(...).rollout``); placements come from ``--seed``, not from
@@ -30,26 +36,56 @@ def load_rows(spec: str):
   return [(f'{path}:{r}', g[r]) for r in picks]
 
 
+def population_rows(spec: str, config):
+  """'RUN_DIR' or 'RUN_DIR:TRIAL[,TRIAL...]' -> [(label, genome)]: the final population of
+  those trials (all without :TRIAL) from the run's checkpoint, ``config`` being the preset
+  with the user's overrides (the run's own trials and population are read from its
+  config.json)."""
+  from mjxswarm import evolve
+  run, _, trials = spec.partition(':')
+  try:
+    pop = evolve.final_population(run, config)
+  except (OSError, ValueError) as e:
+    raise SystemExit(f'--population {spec}: {e}') from e
+  picks = [int(t) for t in trials.split(',')] if trials else range(pop.shape[0])
+  for t in picks:
+    if not 0 <= t < pop.shape[0]:
+      raise SystemExit(f'--population {spec}: trial {t}; allowed 0..{pop.shape[0] - 1}')
+  return [(f'{run}:{t}:{i}', pop[t, i]) for t in picks for i in range(pop.shape[1])]
+
+
 def main(argv=None):
   p = argparse.ArgumentParser(description=__doc__.split('\n')[0])
   p.add_argument('preset')
   p.add_argument('--setting', default=None)
   p.add_argument('--set', action='append', default=[], metavar='KEY=VALUE')
-  p.add_argument('--genomes', nargs='+', required=True, metavar='FILE.npy[:ROWS]')
+  p.add_argument('--genomes', nargs='+', default=[], metavar='FILE.npy[:ROWS]')
+  p.add_argument('--population', nargs='+', default=[], metavar='RUN_DIR[:TRIALS]',
+                 help="every individual of a run's final population (its checkpoint)")
+  p.add_argument('--batch', type=int, default=None,
+                 help='genomes per jitted call (default: all in one)')
   p.add_argument('--evaluations', type=int, default=4, help='placements per genome (M)')
   p.add_argument('--seed', type=int, default=0, help='key of the placements')
   p.add_argument('--out', default=None, metavar='FILE.jsonl')
   args = p.parse_args(argv)
   if args.evaluations < 1:
     p.error(f'argument --evaluations: {args.evaluations}; must be >= 1')
+  if args.batch is not None and args.batch < 1:
+    p.error(f'argument --batch: {args.batch}; must be >= 1')
+  if not args.genomes and not args.population:
+    p.error('one of the arguments --genomes --population is required')
   genomes = [row for spec in args.genomes for row in load_rows(spec)]
 
   import jax
   import jax.numpy as jp
   from mjxswarm import evolve, presets
   config = presets.preset(args.preset, args.setting, seeded=False)
-  # population sizes the scene batch (>= the G genomes vmapped below; the ES needs >= 2)
-  config = evolve.apply_overrides(config, ['trials=1', f'population={max(2, len(genomes))}',
+  if args.population:
+    run_config = evolve.apply_overrides(config, list(args.set))
+    genomes += [row for spec in args.population for row in population_rows(spec, run_config)]
+  batch = len(genomes) if args.batch is None else min(args.batch, len(genomes))
+  # population sizes the scene batch (>= the genomes of one call below; the ES needs >= 2)
+  config = evolve.apply_overrides(config, ['trials=1', f'population={max(2, batch)}',
                                            'parents=1',
                                            f'evaluations={args.evaluations}'] + list(args.set))
   dim = config.make_controller().genome_size
@@ -57,12 +93,18 @@ def main(argv=None):
     if g.shape != (dim,):
       raise SystemExit(f'--genomes {label}: shape {g.shape}; this preset\'s genome is ({dim},)')
   s = len(config.stages) - 1
-  prog = evolve.make_stage(config, s)
   fparams = config.stages[s].fitness_params
   keys = jax.random.split(jax.random.key(args.seed), args.evaluations)
-  per = jax.jit(jax.vmap(lambda g: jax.vmap(lambda k: prog.rollout(g, k, fparams))(keys)))(
-      jp.asarray(np.stack([g for _, g in genomes])))
-  per = {k: np.asarray(v) for k, v in per.items()}
+  prog = evolve.make_stage(config, s)
+  run = jax.jit(jax.vmap(lambda g: jax.vmap(lambda k: prog.rollout(g, k, fparams))(keys)))
+  stack = np.stack([g for _, g in genomes])
+  parts = []
+  for i in range(0, len(stack), batch):
+    chunk = stack[i:i + batch]
+    pad = batch - len(chunk)  # the last call keeps the compiled shape
+    out = run(jp.asarray(np.concatenate([chunk, np.repeat(chunk[-1:], pad, 0)])))
+    parts.append({k: np.asarray(v)[:len(chunk)] for k, v in out.items()})
+  per = {k: np.concatenate([q[k] for q in parts]) for k in parts[0]}
   lines = []
   for i, (label, _) in enumerate(genomes):
     line = dict(genome=label, evaluations=args.evaluations, seed=args.seed)

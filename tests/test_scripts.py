@@ -3,6 +3,7 @@ import importlib.util
 import json
 import pathlib
 
+import jax.numpy as jnp
 import numpy as np
 import pytest
 
@@ -40,17 +41,40 @@ def test_evaluate_genomes_rows(tmp_path):
     EVAL.main(['ch4-exp0', '--genomes', f'{tmp_path}/one.npy', '--evaluations', '0'])
 
 
-def test_evaluate_genomes_tests_every_genome_on_the_same_placements(tmp_path, capsys):
-  """Two copies of one genome get identical terms on each of the M placements, and the
-  placements differ from each other (the robot starts elsewhere, so the path differs)."""
-  config = presets.preset('ch4-exp0', '0-C')
-  np.save(tmp_path / 'seed.npy', np.stack([evolve.tripod_genome(config)] * 2))
+def _hand_run(run_dir, config, theta):
+  """A run directory holding a final population ``theta`` (trials, population, dim), as an
+  evolution's checkpoint and config.json would (no evolution runs)."""
+  from mjxswarm import runio
+  state = evolve.population_from_genomes(config, theta[:, 0])
+  runio.save_tree(run_dir / 'checkpoint.msgpack', state.replace(theta=jnp.asarray(theta)))
+  (run_dir / 'config.json').write_text(json.dumps(runio.as_json(config.facts())))
+
+
+def test_evaluate_genomes_tests_every_genome_on_the_same_placements(tmp_path):
+  """A run's final population, re-tested in calls of 3 genomes: equal genomes get identical
+  terms on each of the M placements whichever call they fall in (the last one is padded),
+  different ones differ, and the placements differ from each other."""
+  config = evolve.apply_overrides(presets.preset('ch4-exp0', '0-C'),
+                                  ['trials=2', 'population=2', 'parents=1'])
+  g = evolve.tripod_genome(config)
+  h = 0.8 * g  # a smaller-stepping gait
+  run = tmp_path / 'run'
+  run.mkdir()
+  _hand_run(run, config, np.stack([[g, h], [h, g]]).astype(np.float32))
+  np.testing.assert_array_equal(evolve.final_population(run, config)[1, 0], h.astype(np.float32))
   out = tmp_path / 'e.jsonl'
   EVAL.main(['ch4-exp0', '--setting', '0-C', '--set', 'steps=20', '--set', 'physics.impl=jax',
-             '--set', 'scene.placement.heading_spread=1.0', '--genomes', f'{tmp_path}/seed.npy',
-             '--evaluations', '2', '--out', str(out)])
-  a, b = [json.loads(line) for line in out.read_text().splitlines()]
-  assert a['total_each'] == b['total_each'] and len(a['total_each']) == 2
+             '--set', 'scene.placement.heading_spread=1.0', '--population', str(run),
+             '--evaluations', '2', '--batch', '3', '--out', str(out)])
+  lines = [json.loads(line) for line in out.read_text().splitlines()]
+  assert [l['genome'] for l in lines] == [f'{run}:{t}:{i}' for t in (0, 1) for i in (0, 1)]
+  a, b, c, d = lines  # g, h, h, g; d is alone in the second, padded call
+  assert a['total_each'] == d['total_each'] and b['total_each'] == c['total_each']
+  assert a['total_each'] != b['total_each'] and len(a['total_each']) == 2
   assert a['total_each'][0] != a['total_each'][1]
   assert a['physics_ok'] == 1.0 and np.isfinite(a['total'])
   assert 'fitness_1' in a and 'fitness_1_sd' in a
+  with pytest.raises(SystemExit, match=r'trial 2; allowed 0\.\.1'):
+    EVAL.population_rows(f'{run}:2', config)
+  with pytest.raises(SystemExit, match='--population'):
+    EVAL.population_rows(str(tmp_path / 'none'), config)
