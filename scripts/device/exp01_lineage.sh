@@ -37,14 +37,14 @@ case "$1" in
       --max-minutes $2 --out $R --no-progress $RES 2>&1 | grep -v "^Module " | tail -20 ;;
   retest)
     # every individual of Exp-1's final population, the seed and both runs' best-so-far
-    # genomes on the same 8 placements (key 0); then the 2 that follow most (fitness_2) of
-    # each trial's final population again on 16 other placements (key 1), next to the seed
+    # genomes on the same $PICK_M (8) placements (key 0); then the 2 that follow most (fitness_2) of
+    # each trial's final population again on $FINAL_M (16) other placements (key 1), next to the seed
     # and the best-so-far genomes, so that the picked ones are not scored on the placements
     # they were picked on
     E="python scripts/evaluate_genomes.py ch4-exp1 --setting 1-A $T --set fitness.follow_x=8 --batch 64"
     G="docs/data/elman_tripod_steer_genome.npy $R0/best_genomes.npy $R1/best_genomes.npy"
     mkdir -p $OUT/retest
-    $E --genomes $G --population $R1 --evaluations 8 --seed 0 --out $OUT/retest/pick.jsonl > /dev/null || exit 1
+    $E --genomes $G --population $R1 --evaluations ${PICK_M:-8} --seed 0 --out $OUT/retest/pick.jsonl > /dev/null || exit 1
     python - $OUT/retest/pick.jsonl $OUT/retest/picked.npy $R1 <<'PY' || exit 1
 import json, sys
 import numpy as np
@@ -62,7 +62,7 @@ pop_arr = evolve.final_population(sys.argv[3], config)
 np.save(sys.argv[2], np.stack([pop_arr[int(l['genome'].split(':')[-2]), int(l['genome'].split(':')[-1])] for l in picks]))
 json.dump([l['genome'] for l in picks], open(sys.argv[2] + '.json', 'w'))
 PY
-    $E --genomes $G $OUT/retest/picked.npy --evaluations 16 --seed 1 --out $OUT/retest/final.jsonl > /dev/null || exit 1
+    $E --genomes $G $OUT/retest/picked.npy --evaluations ${FINAL_M:-16} --seed 1 --out $OUT/retest/final.jsonl > /dev/null || exit 1
     python -c "
 import json, sys
 for l in map(json.loads, open('$OUT/retest/final.jsonl')):
