@@ -31,6 +31,9 @@ case "$1" in
     R=$R1; N=exp1h
     P=$((TRIALS / 2))  # trials per K2 point: Exp-1 trial i continues Exp-0 trial i
     RES="--init-from $R0"
+    # INIT1=FILE.npy: around Exp-0's best genomes instead (one row per trial), for a machine
+    # that no longer holds Exp-0's checkpoint (run 7's was taken back between the calls)
+    [ -n "$INIT1" ] && RES="--init-genome $INIT1"
     [ -f $R/checkpoint.msgpack ] && RES="--resume"
     python -m mjxswarm.cli evolve ch4-exp1 --setting 1-A --trials $P --sweep fitness.k2=4e-4,0.1 $T \
       --set fitness.follow_x=8 --set evaluations=${EVALS:-2} --set chunk=5 --generations 1000 \
