@@ -36,7 +36,7 @@ case "$1" in
     [ -n "$INIT1" ] && RES="--init-genome $INIT1"
     [ -f $R/checkpoint.msgpack ] && RES="--resume"
     python -m mjxswarm.cli evolve ch4-exp1 --setting 1-A --trials $P --sweep fitness.k2=4e-4,0.1 $T \
-      --set fitness.follow_x=8 --set evaluations=${EVALS:-2} --set chunk=5 --generations 1000 \
+      --set fitness.follow_x=8 --set evaluations=${EVALS:-2} --set chunk=${CHUNK:-5} --generations 1000 \
       --max-minutes $2 --out $R --no-progress $RES 2>&1 | grep -v "^Module " | tail -20 ;;
   retest)
     # every individual of Exp-1's final population, the seed and both runs' best-so-far
