@@ -11,8 +11,8 @@
 # sizes), as a two-point sweep of K2 (Table B.1's 4e-4 and 0.1, run 6), $EVALS (2) placements
 # per individual and generation (Eq 4.7's M). Both T = 1000 with χ rescaled to 5000 steps;
 # Exp-1 I = 8 m. A repeated call resumes its run's checkpoint. Outputs into $OUT:
-# exp0h.tgz / exp1h.tgz (config, metrics, best genomes, fitness plot), and with CKPT=1 the
-# checkpoint in 15 MB parts (files come back only up to 16 MiB each).
+# exp0h.tgz / exp1h.tgz (config, metrics, best genomes, fitness plot), and the checkpoint in
+# 15 MB parts (files come back only up to 16 MiB each): always for exp0, with CKPT=1 for exp1.
 export PYTHONPATH=/tmp/site:$PWD PYTHONUNBUFFERED=1
 R0=${R0:-/tmp/runs/exp0h}
 R1=${R1:-/tmp/runs/exp1h}
@@ -76,7 +76,12 @@ esac
 RC=$?
 mkdir -p $OUT/$N && cp $R/*.json $R/metrics.csv $R/best_genomes.npy $R/best_fitness.npy $R/fitness.png $OUT/$N/ || RC=1
 tar czf $OUT/$N.tgz -C $OUT $N && rm -r $OUT/$N
-[ "${CKPT:-0}" = 1 ] && { cp $R/checkpoint.json $OUT/; split -b 15M $R/checkpoint.msgpack $OUT/ckpt.part.; }
+# Exp-0's checkpoint always comes back (4 trials: about 19 MB), so that a machine taken back
+# before Exp-1 does not take Exp-0's population with it (run 7's was). To continue on a fresh
+# machine: here, tar xzf exp0h.tgz -C runs && cat ckpt.part.* > runs/exp0h/checkpoint.msgpack;
+# there, after the two stage calls, a third call with carry ["runs/exp0h"] and R0=runs/exp0h.
+[ "$1" = exp0 ] && CKPT=${CKPT:-1}
+[ "${CKPT:-0}" = 1 ] && { split -b 15M $R/checkpoint.msgpack $OUT/ckpt.part.; }
 ls -la $OUT
 nvidia-smi --query-gpu=name,memory.used,memory.total --format=csv
 exit $RC
