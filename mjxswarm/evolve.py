@@ -752,8 +752,11 @@ def final_population(run_dir: os.PathLike, config: EvolveConfig) -> np.ndarray:
   trials and population are taken from the run's config.json."""
   run_dir = pathlib.Path(run_dir)
   saved = json.loads((run_dir / 'config.json').read_text())
-  config = dataclasses.replace(config, trials=saved['trials'], population=saved['population'],
-                               parents=saved['parents'])
+  if saved.get('strategy') != config.strategy:
+    raise ValueError(f"{run_dir} was evolved with strategy {saved.get('strategy')!r}; this "
+                     f'configuration has {config.strategy!r}')
+  sizes = ('trials', 'population', 'parents', 'tournament', 'elite')
+  config = dataclasses.replace(config, **{k: saved[k] for k in sizes if k in saved})
   state = load_population(run_dir, config)
   return np.asarray(state.theta if isinstance(state, strategies.ESState) else state.population)
 

@@ -78,3 +78,7 @@ def test_evaluate_genomes_tests_every_genome_on_the_same_placements(tmp_path):
     EVAL.population_rows(f'{run}:2', config)
   with pytest.raises(SystemExit, match='--population'):
     EVAL.population_rows(str(tmp_path / 'none'), config)
+  saved = json.loads((run / 'config.json').read_text())
+  (run / 'config.json').write_text(json.dumps(dict(saved, strategy='ga')))
+  with pytest.raises(SystemExit, match="strategy 'ga'; this configuration has 'es'"):
+    EVAL.population_rows(str(run), config)
