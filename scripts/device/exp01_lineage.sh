@@ -1,14 +1,14 @@
 #!/usr/bin/env bash
 # On the GPU machine, after ../shared/device's stage scripts: the thesis's Exp-0 -> Exp-1 lineage
 # (setting 1-A continues 0-C's population) from the steering, lit Elman tripod
-# (docs/data/elman_tripod_steer_genome.npy), in two device calls on one warm machine (run 7):
+# (docs/data/elman_tripod_steer_genome.npy), in device calls on one warm machine (run 7):
 #   bash scripts/device/exp01_lineage.sh exp0 6   # Exp-0 0-C, start headings spread ±3.14 rad
 #   bash scripts/device/exp01_lineage.sh exp1 8   # Exp-1 1-A --init-from that run's population
 #   bash scripts/device/exp01_lineage.sh retest   # re-test on fresh placements (below)
 # Exp-0: $TRIALS (4) trials around the seed, one robot on the flat field, each starting at a
 # random heading (Exp-1's corridor does too, so the walker must keep turning to +x).
-# Exp-1: the same trials, each from its own Exp-0 trial's final population (ES mean and step
-# sizes), as a two-point sweep of K2 (Table B.1's 4e-4 and 0.1, run 6), $EVALS (2) placements
+# Exp-1: the same trials, each from its own Exp-0 trial's final population (the ES's θ^(i) and
+# step sizes), as a two-point sweep of K2 (Table B.1's 4e-4 and 0.1, run 6), $EVALS (2) placements
 # per individual and generation (Eq 4.7's M). Both T = 1000 with χ rescaled to 5000 steps;
 # Exp-1 I = 8 m. A repeated call resumes its run's checkpoint. Outputs into $OUT:
 # exp0h.tgz / exp1h.tgz (config, metrics, best genomes, fitness plot), and the checkpoint in
