@@ -758,7 +758,8 @@ def final_population(run_dir: os.PathLike, config: EvolveConfig) -> np.ndarray:
   sizes = ('trials', 'population', 'parents', 'tournament', 'elite')
   config = dataclasses.replace(config, **{k: saved[k] for k in sizes if k in saved})
   state = load_population(run_dir, config)
-  return np.asarray(state.theta if isinstance(state, strategies.ESState) else state.population)
+  ask = _program(config, 0)[0].strategy.ask  # it needs neither key nor params
+  return np.asarray(jax.vmap(lambda st: ask(None, st, None)[0])(state))
 
 
 def _torso_mat(qpos: np.ndarray, root: int) -> np.ndarray:

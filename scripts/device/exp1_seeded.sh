@@ -23,6 +23,6 @@ mkdir -p $OUT/exp1s && cp $R/*.json $R/metrics.csv $R/best_genomes.npy $R/best_f
 tar czf $OUT/exp1s.tgz -C $OUT exp1s && rm -r $OUT/exp1s
 # CKPT=1: the checkpoint too, in 15 MB parts (files come back only up to 16 MiB each), to
 # continue in a later session (docs/evolution.md, "Continuing a GPU run across device sessions")
-[ "${CKPT:-0}" = 1 ] && { cp $R/checkpoint.json $OUT/; split -b 15M $R/checkpoint.msgpack $OUT/ckpt.part.; }
+[ "${CKPT:-0}" = 1 ] && split -b 15M $R/checkpoint.msgpack $OUT/ckpt.part.   # checkpoint.json is in the tgz
 ls -la $OUT
 exit $RC
