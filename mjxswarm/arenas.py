@@ -3,10 +3,19 @@
 | name       | thesis                          | content |
 |------------|---------------------------------|---------|
 | `flat`     | Ch4 Env-0, Ch5 preliminary      | a plane |
-| `corridor` | Ch3 Env-1, Ch4 Env-1, Ch7       | two walls from x = -5 to x = 45 m |
-| `step`     | Ch3 Env-2, Ch6                  | the corridor with a step (0.36/0.45/0.54 m; vertical, acute or obtuse face, Ch3 Fig 3.10) |
+| `corridor` | Ch3 Env-1, Ch4 Env-1, Ch7       | closed by four 1 m walls: sides along x from x = -5 to x = 45 m, ends across the width |
+| `step`     | Ch3 Env-2, Ch6                  | the corridor with a step (0.36/0.45/0.54 m; vertical, acute or obtuse face, Ch3 Fig 3.10); walls >= step + 0.6 m |
 | `rough`    | Ch5 Env-2, Ch7 §7.5             | cuboid blocks on a sine surface (height field), Δh and ω |
-| `arena`    | Ch5                             | square field with walls, two target areas with LED landmarks |
+| `arena`    | Ch5                             | square field closed by 1 m walls, two target areas with LED landmarks |
+
+Wall heights are ours.  Robots climb onto each other (in the step arena, Ch3 Env-2 and
+Ch6, and in the Ch5 field), and a robot standing on another reaches
+0.21 m (its own shell top) + 0.21 m (the lower shell) + ~0.1 m (a raised foot) above the
+surface the lower one stands on.  So every wall rises at least ``CLIMB_CLEARANCE`` = 0.6 m
+above the highest surface a robot can stand on (floor, step top, terrain top); the default
+is ``DEFAULT_WALL_HEIGHT`` = 1.0 m, and the step's default is
+``max(1.0, height + 0.6)`` (1.0/1.05/1.14 m for the thesis's 0.36/0.45/0.54 m).  A lower
+explicit ``wall_height`` is refused at construction.
 
 Every static collision geom is in contype bit 1 ("world", see xml/README.md).  Decorative
 geoms (target discs, landmark poles) have contype 0 and live in geom group 3, which rays
@@ -23,6 +32,43 @@ import numpy as np
 
 WORLD_BITS = dict(contype=1, conaffinity=0)
 DECOR_GROUP = 3
+CLIMB_CLEARANCE = 0.6
+"""Least wall height above the highest standing surface (m): two stacked robots and a foot."""
+DEFAULT_WALL_HEIGHT = 1.0
+"""Default wall height of the corridor and the target arena (m)."""
+
+
+def _finite(owner: str, field: str, value, lo=None, *, strict=True, hi=None, allowed=''):
+  """Raises ValueError unless ``value`` is a finite real (> lo or >= lo; < hi)."""
+  ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+  if ok and lo is not None:
+    ok = value > lo if strict else value >= lo
+  if ok and hi is not None:
+    ok = value < hi
+  if not ok:
+    if not allowed:
+      allowed = 'a finite number'
+      if lo is not None:
+        allowed += f" {'>' if strict else '>='} {lo}"
+      if hi is not None:
+        allowed += f' and < {hi}'
+    raise ValueError(f'{owner}.{field}={value!r}; allowed: {allowed}')
+
+
+def _check_name(cfg):
+  default = type(cfg).name  # the class attribute holds the field's default
+  if cfg.name != default:
+    raise ValueError(f'{type(cfg).__name__}.name={cfg.name!r}; must be {default!r} '
+                     '(the name selects the arena\'s kernels and start layout)')
+
+
+def _check_wall(owner: str, wall_height, floor_top: float, what: str):
+  need = floor_top + CLIMB_CLEARANCE
+  _finite(owner, 'wall_height', wall_height, 0.0)
+  if wall_height < need - 1e-9:
+    raise ValueError(f'{owner}.wall_height={wall_height!r}; must be >= {need:.3g} m '
+                     f'({what} {floor_top:.3g} m + CLIMB_CLEARANCE {CLIMB_CLEARANCE} m: robots '
+                     'climb onto each other)')
 
 
 @dataclasses.dataclass(frozen=True)
@@ -43,13 +89,19 @@ class Terrain:
   samples_per_block: int = 4
 
   def __post_init__(self):
+    if len(self.region) != 4 or not all(
+        isinstance(v, (int, float)) and math.isfinite(v) for v in self.region):
+      raise ValueError(f'Terrain.region={self.region}; need 4 finite numbers (x0, x1, y0, y1)')
     x0, x1, y0, y1 = self.region
     if not (x1 > x0 and y1 > y0):
       raise ValueError(f'Terrain.region={self.region}; need x0 < x1 and y0 < y1')
     if self.delta_h < 0:
       raise ValueError(f'Terrain.delta_h={self.delta_h}; must be >= 0')
+    _finite('Terrain', 'delta_h', self.delta_h, 0.0, strict=False)
+    _finite('Terrain', 'omega', self.omega)
     if self.block <= 0 or self.samples_per_block < 2:
       raise ValueError('Terrain.block must be > 0 and Terrain.samples_per_block >= 2')
+    _finite('Terrain', 'block', self.block, 0.0)
 
   @property
   def shape(self) -> Tuple[int, int]:
@@ -88,16 +140,53 @@ class Flat:
   name: str = 'flat'
   size: float = 100.0
 
+  def __post_init__(self):
+    _check_name(self)
+    _finite('Flat', 'size', self.size, 0.0)
+
 
 @dataclasses.dataclass(frozen=True)
 class Corridor:
-  """Two walls parallel to x (Ch3/Ch4 Env-1, Ch7).  Width is ours (thesis: figures only)."""
+  """A closed corridor along x (Ch3/Ch4 Env-1, Ch7).  Sizes are ours (thesis: figures only).
+
+  Inner faces: the side walls ``wall_left``/``wall_right`` at y = ±``width``/2, the end walls
+  ``wall_back`` at x = ``x_start`` (behind the start) and ``wall_front`` at x = ``x_end``.
+  The end walls span the width and both side walls' thickness, the side walls run on to the
+  end walls' outer faces, so the corners are closed.  ``wall_height``: at least
+  ``CLIMB_CLEARANCE`` (0.6 m) above the floor, since robots climb onto each other (module
+  docstring).
+  """
   name: str = 'corridor'
   width: float = 4.0
   x_start: float = -5.0
   x_end: float = 45.0
-  wall_height: float = 0.5
+  wall_height: float = DEFAULT_WALL_HEIGHT
   wall_thickness: float = 0.2
+
+  def __post_init__(self):
+    self._check_corridor()
+
+  def _check_corridor(self):
+    owner = type(self).__name__
+    _check_name(self)
+    _finite(owner, 'width', self.width, 0.0)
+    _finite(owner, 'x_start', self.x_start)
+    _finite(owner, 'x_end', self.x_end)
+    if not self.x_start < self.x_end:
+      raise ValueError(f'{owner}.x_start={self.x_start!r}, {owner}.x_end={self.x_end!r}; '
+                       'need x_start < x_end')
+    _finite(owner, 'wall_thickness', self.wall_thickness, 0.0)
+    _check_wall(owner, self.wall_top, self.floor_top, 'step top' if hasattr(self, 'height') else 'floor')
+
+  @property
+  def floor_top(self) -> float:
+    """Height of the highest surface a robot can stand on (m)."""
+    return 0.0
+
+  @property
+  def wall_top(self) -> float:
+    """Height of the walls' tops (m): ``wall_height``."""
+    return self.wall_height
 
 
 @dataclasses.dataclass(frozen=True)
@@ -107,9 +196,14 @@ class Step(Corridor):
   ``face``: ``'vertical'``; ``'acute'`` (the top edge overhangs the face: the angle between
   the top surface and the face is ``face_angle`` < 90°); ``'obtuse'`` (the face leans back
   like a ramp: angle 180° - ``face_angle``).  Robots past ``x_step`` count as climbed
-  (Ch3 Table 3.2) and are re-placed ``replace_back`` metres before the face.
+  (Ch3 Table 3.2) and are re-placed ``replace_back`` metres before the face.  The step runs
+  from the face to the front wall.  ``wall_height`` None (the default) gives
+  ``max(DEFAULT_WALL_HEIGHT, height + CLIMB_CLEARANCE)`` = 1.0/1.05/1.14 m for the thesis's
+  0.36/0.45/0.54 m steps; an explicit value must be >= ``height + CLIMB_CLEARANCE`` (a robot
+  on a robot on the step top must not get over the walls).
   """
   name: str = 'step'
+  wall_height: Optional[float] = None
   height: float = 0.36
   x_face: float = 15.0
   x_step: float = 16.5
@@ -120,14 +214,56 @@ class Step(Corridor):
   def __post_init__(self):
     if self.height not in (0.36, 0.45, 0.54):
       # The thesis studies these three; others are allowed but must be positive.
-      if self.height <= 0:
-        raise ValueError(f'Step.height={self.height}; must be > 0 (thesis: 0.36, 0.45, 0.54)')
+      if not (isinstance(self.height, (int, float)) and math.isfinite(self.height)
+              and self.height > 0):
+        raise ValueError(f'Step.height={self.height}; must be > 0 and finite '
+                         '(thesis: 0.36, 0.45, 0.54)')
     if self.face not in ('vertical', 'acute', 'obtuse'):
       raise ValueError(f"Step.face={self.face!r}; allowed: ['acute', 'obtuse', 'vertical']")
-    if not 10.0 <= self.face_angle < 90.0:
+    if not (isinstance(self.face_angle, (int, float)) and 10.0 <= self.face_angle < 90.0):
       raise ValueError(f'Step.face_angle={self.face_angle}; allowed: 10 <= angle < 90 degrees')
+    for field in ('x_face', 'x_step'):
+      _finite('Step', field, getattr(self, field))
+    _finite('Step', 'replace_back', self.replace_back, 0.0)
+    self._check_corridor()
     if not self.x_face < self.x_step < self.x_end:
-      raise ValueError('Step needs x_face < x_step < x_end')
+      raise ValueError(f'Step.x_face={self.x_face}, Step.x_step={self.x_step}, '
+                       f'Step.x_end={self.x_end}; Step needs x_face < x_step < x_end')
+    if not self.x_start < self.face_foot:
+      raise ValueError(f'Step.x_face={self.x_face} (face foot at x = {self.face_foot:.3g}); '
+                       f'the face must stand inside the corridor, past x_start={self.x_start}')
+    if not self.x_start < self.x_face - self.replace_back:
+      raise ValueError(f'Step.replace_back={self.replace_back}; robots are re-placed at '
+                       f'x = {self.x_face - self.replace_back:.3g}, which must be past '
+                       f'x_start={self.x_start}')
+
+  @property
+  def floor_top(self) -> float:
+    return self.height
+
+  @property
+  def wall_top(self) -> float:
+    """Height of the walls' tops (m): ``wall_height``, or if None the rule above."""
+    if self.wall_height is not None:
+      return self.wall_height
+    return max(DEFAULT_WALL_HEIGHT, round(self.height + CLIMB_CLEARANCE, 9))
+
+  @property
+  def face_run(self) -> float:
+    """Horizontal run of a slanted face (m); 0 for a vertical one."""
+    if self.face == 'vertical':
+      return 0.0
+    return self.height / math.tan(math.radians(self.face_angle))
+
+  @property
+  def face_foot(self) -> float:
+    """x where the face meets the floor."""
+    return self.x_face + {'vertical': 0.0, 'acute': 1.0, 'obtuse': -1.0}[self.face] * self.face_run
+
+  @property
+  def face_front(self) -> float:
+    """Smallest x of the step at any height (robots start before it)."""
+    return min(self.x_face, self.face_foot)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -137,21 +273,54 @@ class Rough:
   terrain: Terrain = Terrain()
   size: float = 200.0
 
+  def __post_init__(self):
+    _check_name(self)
+    if not isinstance(self.terrain, Terrain):
+      raise ValueError(f'Rough.terrain={self.terrain!r}; must be a Terrain')
+    _finite('Rough', 'size', self.size, 0.0)
+
 
 @dataclasses.dataclass(frozen=True)
 class TargetArena:
-  """Square field with walls and two target areas with LED landmarks (Ch5).
+  """Square field closed by four walls, two target areas with LED landmarks (Ch5).
 
   Sizes are ours (the thesis shows them in Fig 5.1 only).  ``terrain`` makes it Ch5 Env-2.
+  ``wall_height``: at least ``CLIMB_CLEARANCE`` (0.6 m) above the floor or the terrain's
+  highest block, since robots climb onto each other (module docstring).
   """
   name: str = 'arena'
   side: float = 20.0
   targets: Tuple[Tuple[float, float], ...] = ((-6.0, 0.0), (6.0, 0.0))
   target_radius: float = 1.5
   landmark_height: float = 0.3
-  wall_height: float = 0.5
+  wall_height: float = DEFAULT_WALL_HEIGHT
   wall_thickness: float = 0.2
   terrain: Optional[Terrain] = None
+
+  def __post_init__(self):
+    _check_name(self)
+    _finite('TargetArena', 'side', self.side, 0.0)
+    _finite('TargetArena', 'target_radius', self.target_radius, 0.0)
+    _finite('TargetArena', 'landmark_height', self.landmark_height, 0.0)
+    _finite('TargetArena', 'wall_thickness', self.wall_thickness, 0.0)
+    if self.terrain is not None and not isinstance(self.terrain, Terrain):
+      raise ValueError(f'TargetArena.terrain={self.terrain!r}; must be a Terrain or None')
+    for t in self.targets:
+      if not (len(t) == 2 and all(isinstance(v, (int, float)) and math.isfinite(v) for v in t)
+              and max(abs(t[0]), abs(t[1])) + self.target_radius <= 0.5 * self.side):
+        raise ValueError(f'TargetArena.targets={self.targets}; each must be a finite (x, y) whose '
+                         f'disc (radius {self.target_radius}) lies inside the field '
+                         f'|x|, |y| <= {0.5 * self.side}')
+    _check_wall('TargetArena', self.wall_height, self.floor_top, 'highest floor')
+
+  @property
+  def floor_top(self) -> float:
+    """Height of the highest surface a robot can stand on (m): the terrain's top or 0."""
+    return 0.0 if self.terrain is None else self.terrain.delta_h
+
+  @property
+  def wall_top(self) -> float:
+    return self.wall_height
 
 
 ArenaConfig = Union[Flat, Corridor, Step, Rough, TargetArena]
@@ -202,12 +371,18 @@ def _box(spec, name, center, half, material='wall'):
 
 
 def _walls(spec, cfg: Corridor):
-  xc = 0.5 * (cfg.x_start + cfg.x_end)
-  hx = 0.5 * (cfg.x_end - cfg.x_start)
-  t, h = cfg.wall_thickness, cfg.wall_height
+  """Four walls of height ``cfg.wall_top`` whose inner faces bound the corridor.
+
+  The side walls run from the back wall's outer face to the front wall's; the end walls span
+  the width plus both side walls, so the four overlap at the corners and leave no gap.
+  """
+  t, h = cfg.wall_thickness, cfg.wall_top
+  x0, x1, hw = cfg.x_start - t, cfg.x_end + t, 0.5 * cfg.width
   for side, name in ((+1, 'wall_left'), (-1, 'wall_right')):
-    y = side * (0.5 * cfg.width + 0.5 * t)
-    _box(spec, name, (xc, y, 0.5 * h), (hx, 0.5 * t, 0.5 * h))
+    _box(spec, name, (0.5 * (x0 + x1), side * (hw + 0.5 * t), 0.5 * h),
+         (0.5 * (x1 - x0), 0.5 * t, 0.5 * h))
+  for x, name in ((cfg.x_start - 0.5 * t, 'wall_back'), (cfg.x_end + 0.5 * t, 'wall_front')):
+    _box(spec, name, (x, 0.0, 0.5 * h), (0.5 * t, hw + t, 0.5 * h))
 
 
 def _step(spec, cfg: Step):
@@ -217,10 +392,9 @@ def _step(spec, cfg: Step):
   if cfg.face == 'vertical':
     _box(spec, 'step', (0.5 * (x0 + x1), 0.0, 0.5 * h), (0.5 * (x1 - x0), 0.5 * w, 0.5 * h), 'step')
     return
-  run = h / math.tan(math.radians(cfg.face_angle))
   # Cross-section in x-z: top edge at (x0, h); the foot of the face is at x0 + run (acute,
   # the top overhangs) or x0 - run (obtuse, a ramp-like face).
-  xb = x0 + run if cfg.face == 'acute' else x0 - run
+  xb = cfg.face_foot
   section = [(xb, 0.0), (x1, 0.0), (x1, h), (x0, h)]
   verts = [(x, y, z) for (x, z) in section for y in (-0.5 * w, 0.5 * w)]
   spec.add_mesh(name='step_mesh', uservert=np.asarray(verts, dtype=float).ravel().tolist())
@@ -251,7 +425,7 @@ def _terrain(spec, terrain: Terrain):
 
 
 def _target_arena(spec, cfg: TargetArena):
-  s, t, h = 0.5 * cfg.side, cfg.wall_thickness, cfg.wall_height
+  s, t, h = 0.5 * cfg.side, cfg.wall_thickness, cfg.wall_top
   for name, c, half in (('wall_north', (0, s + t / 2, h / 2), (s + t, t / 2, h / 2)),
                         ('wall_south', (0, -s - t / 2, h / 2), (s + t, t / 2, h / 2)),
                         ('wall_east', (s + t / 2, 0, h / 2), (t / 2, s, h / 2)),
@@ -282,11 +456,13 @@ def add_arena(spec: mujoco.MjSpec, cfg: ArenaConfig) -> dict:
     _walls(spec, cfg)
     _step(spec, cfg)
     info.update(step_height=cfg.height, x_face=cfg.x_face, x_step=cfg.x_step,
-                replace_x=cfg.x_face - cfg.replace_back, half_width=0.5 * cfg.width)
+                replace_x=cfg.x_face - cfg.replace_back, half_width=0.5 * cfg.width,
+                x_start=cfg.x_start, x_end=cfg.x_end, wall_height=cfg.wall_top)
   elif isinstance(cfg, Corridor):
     _floor(spec, 100.0)
     _walls(spec, cfg)
-    info.update(half_width=0.5 * cfg.width, x_end=cfg.x_end)
+    info.update(half_width=0.5 * cfg.width, x_start=cfg.x_start, x_end=cfg.x_end,
+                wall_height=cfg.wall_top)
   elif isinstance(cfg, Rough):
     _floor(spec, cfg.size)
     _terrain(spec, cfg.terrain)
@@ -298,7 +474,7 @@ def add_arena(spec: mujoco.MjSpec, cfg: ArenaConfig) -> dict:
       info.update(delta_h=cfg.terrain.delta_h, omega=cfg.terrain.omega)
     _target_arena(spec, cfg)
     info.update(targets=[list(t) for t in cfg.targets], target_radius=cfg.target_radius,
-                half_side=0.5 * cfg.side)
+                half_side=0.5 * cfg.side, wall_height=cfg.wall_top)
   else:
     raise TypeError(f'unknown arena config {type(cfg).__name__}; allowed: {sorted(ARENAS)}')
   return info

@@ -62,12 +62,70 @@ class Placement:
       raise ValueError(f'Placement.heading_spread={self.heading_spread}; allowed: 0 .. pi')
 
 
+ROBOT_REACH = 0.4
+"""How far a robot reaches from its torso centre in any heading (m): half the 0.8 m span."""
+
+
+def start_area(arena: arenas.ArenaConfig) -> Optional[tuple]:
+  """(x0, x1, y0, y1) that every robot must start inside, walls' inner faces; None: open.
+
+  Corridor (Ch3/Ch4 Env-1): between the back and front walls and the side walls.  Step
+  (Ch3 Env-2, Ch6): the same, but before the step's face (its foot, for an obtuse face).
+  Target arena (Ch5): inside its four walls.
+  """
+  if isinstance(arena, arenas.Step):
+    hw = 0.5 * arena.width
+    return arena.x_start, arena.face_front, -hw, hw
+  if isinstance(arena, arenas.Corridor):
+    hw = 0.5 * arena.width
+    return arena.x_start, arena.x_end, -hw, hw
+  if isinstance(arena, arenas.TargetArena):
+    s = 0.5 * arena.side
+    return -s, s, -s, s
+  return None
+
+
 def default_placement(arena: arenas.ArenaConfig, robots: int) -> Placement:
+  """The arena's default layout (``_DEFAULT_PLACEMENT``) for ``robots`` robots.
+
+  In a corridor, rows are as wide as the walls allow (reach + jitter clear of both side
+  walls); a grid that would reach the back wall behind the start (more than 40 robots in
+  the default corridor) is moved forward along +x until its last row clears that wall.
+  """
   layout, spacing, spread = _DEFAULT_PLACEMENT[arena.name]
+  jitter = Placement.jitter
   columns = None
   if isinstance(arena, arenas.Corridor):
-    columns = max(1, int((arena.width - 0.8) // spacing) + 1)
-  return Placement(layout=layout, spacing=spacing, columns=columns, heading_spread=spread)
+    clear = 2.0 * (ROBOT_REACH + jitter)
+    columns = max(1, int((arena.width - clear + 1e-9) // spacing) + 1)
+  p = Placement(layout=layout, spacing=spacing, columns=columns, heading_spread=spread)
+  area = start_area(arena)
+  if area is not None:
+    back = _grid_slots(robots, p)[:, 0].min() - ROBOT_REACH - jitter
+    if back < area[0]:
+      p = dataclasses.replace(p, origin=(float(p.origin[0] + area[0] - back), p.origin[1]))
+  return p
+
+
+def check_placement(config: 'SceneConfig') -> None:
+  """Raises ValueError unless every start slot keeps the robot (reach + jitter) inside the
+  arena's walls (:func:`start_area`); open arenas accept any placement."""
+  area = start_area(config.arena)
+  if area is None:
+    return
+  p = config.placement
+  slots = _grid_slots(config.robots, p)
+  reach = ROBOT_REACH + p.jitter
+  lo, hi = slots.min(0) - reach, slots.max(0) + reach
+  x0, x1, y0, y1 = area
+  tol = 1e-9
+  if lo[0] < x0 - tol or hi[0] > x1 + tol or lo[1] < y0 - tol or hi[1] > y1 + tol:
+    raise ValueError(
+        f'SceneConfig.placement={p}: the {config.robots} robots (reach {ROBOT_REACH} m + jitter '
+        f'{p.jitter} m) would start over x {lo[0]:.3g}..{hi[0]:.3g}, y {lo[1]:.3g}..{hi[1]:.3g} m, '
+        f'outside the {config.arena.name} arena\'s start area x {x0:.3g}..{x1:.3g}, '
+        f'y {y0:.3g}..{y1:.3g} m (inside its walls); use fewer robots (SceneConfig.robots), '
+        'another origin, spacing or columns')
 
 
 @dataclasses.dataclass(frozen=True)
@@ -118,6 +176,9 @@ class SceneConfig:
       raise ValueError(f'SceneConfig.arena={self.arena!r}; allowed: configs of {sorted(arenas.ARENAS)}')
     if self.placement is None:
       object.__setattr__(self, 'placement', default_placement(self.arena, self.robots))
+    if not isinstance(self.placement, Placement):
+      raise ValueError(f'SceneConfig.placement={self.placement!r}; must be a Placement or None')
+    check_placement(self)
 
 
 @dataclasses.dataclass(frozen=True)

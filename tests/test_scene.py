@@ -5,12 +5,14 @@ Only C MuJoCo here (no MJX compile), so the whole module runs in a few seconds.
 from __future__ import annotations
 
 import math
+import types
 
 import mujoco
 import numpy as np
 import pytest
 
 from mjxswarm import arenas, physics, robot, scene
+from simtools import collision_extent
 
 ARENA_NAMES = ('flat', 'corridor', 'step', 'rough', 'arena')
 PER_ROBOT_SHAPES = {  # IndexTable field -> per-robot shape
@@ -147,6 +149,205 @@ def test_corridor_walls_inner_faces():
     assert dist == -1
 
 
+# ---------------------------------------------------------------------- closed arenas
+CLOSED_CORRIDORS = {
+    'corridor': arenas.Corridor(),
+    'step-0.36': arenas.Step(height=0.36),
+    'step-0.45': arenas.Step(height=0.45),
+    'step-0.54': arenas.Step(height=0.54),
+    'step-0.54-obtuse': arenas.Step(height=0.54, face='obtuse'),
+}
+CORRIDOR_WALLS = ('wall_back', 'wall_front', 'wall_left', 'wall_right')
+ARENA_WALLS = ('wall_north', 'wall_south', 'wall_east', 'wall_west')
+NO_DECOR = np.array([1, 1, 1, 0, 1, 1], np.uint8)  # rays skip decor (group 3), as the IR rays do
+
+
+def _static(cfg):
+  """(scene, model, data) of ``cfg``, its one robot moved far outside, out of the rays' way."""
+  s = _build(cfg, 1)
+  m = s.model
+  d = mujoco.MjData(m)
+  d.qpos[s.index.root_qpos[0]:s.index.root_qpos[0] + 2] = 1000.0
+  mujoco.mj_forward(m, d)
+  return s, m, d
+
+
+def _heights(lo, top):
+  """Heights from just above ``lo`` up to just under the wall top ``top``."""
+  return list(np.linspace(lo + 0.02, top - 0.01, 6)) + [top - 0.002]
+
+
+def _fan(k=24):
+  a = 2 * np.pi * np.arange(k) / k
+  return np.stack([np.cos(a), np.sin(a), np.zeros(k)], 1)
+
+
+def _assert_closed(m, d, points, box, allowed):
+  """Every horizontal ray from ``points`` (a fan, and one at each inner corner of ``box``)
+  hits a geom of ``allowed`` no farther out than ``box`` = (x0, x1, y0, y1), the walls'
+  inner faces."""
+  x0, x1, y0, y1 = box
+  corners = [(x, y) for x in (x0, x1) for y in (y0, y1)]
+  for p in points:
+    p = np.asarray(p, float)
+    dirs = list(_fan())
+    for c in corners:
+      v = np.array([c[0] - p[0], c[1] - p[1], 0.0])
+      dirs.append(v / np.linalg.norm(v))
+    for v in dirs:
+      dist, g = _ray(m, d, p, v, NO_DECOR)
+      assert dist >= 0, f'ray from {p} along {np.round(v, 3)} escapes'
+      name = _name(m, mujoco.mjtObj.mjOBJ_GEOM, g)
+      assert name in allowed, (p, v, name)
+      hit = p + dist * v
+      assert x0 - 1e-6 <= hit[0] <= x1 + 1e-6 and y0 - 1e-6 <= hit[1] <= y1 + 1e-6, (p, v, hit)
+
+
+@pytest.mark.parametrize('key', list(CLOSED_CORRIDORS))
+def test_corridor_closed_at_both_ends_and_sides(key):
+  """Rays from inside at any height up to the wall top hit a wall in +x, -x, +y, -y (and a
+  fan of directions, and the corners); just above the top they pass."""
+  cfg = CLOSED_CORRIDORS[key]
+  s, m, d = _static(cfg)
+  top, hw = cfg.wall_top, 0.5 * cfg.width
+  assert s.info['wall_height'] == top and s.info['x_start'] == cfg.x_start
+  step_h = getattr(cfg, 'height', 0.0)
+  front_x = cfg.face_front if isinstance(cfg, arenas.Step) else cfg.x_end  # the floor ends there
+  for name in CORRIDOR_WALLS:  # standing on the floor, as tall as wall_top
+    g = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, name)
+    assert g >= 0 and m.geom_contype[g] == 1, name
+    assert m.geom_pos[g, 2] + m.geom_size[g, 2] == pytest.approx(top, abs=1e-12), name
+    assert m.geom_pos[g, 2] - m.geom_size[g, 2] == pytest.approx(0.0, abs=1e-12), name
+  box = (cfg.x_start, cfg.x_end, -hw, hw)
+  walls = set(CORRIDOR_WALLS)
+  for z in _heights(0.0, top):
+    # the four axis directions, from 1 m in front of the back wall
+    p = np.array([cfg.x_start + 1.0, 0.3, z])
+    for v, name, dist in (((-1, 0, 0), 'wall_back', 1.0), ((0, 1, 0), 'wall_left', hw - 0.3),
+                          ((0, -1, 0), 'wall_right', hw + 0.3)):
+      got, g = _ray(m, d, p, v, NO_DECOR)
+      assert _name(m, mujoco.mjtObj.mjOBJ_GEOM, g) == name and got == pytest.approx(dist, abs=1e-9), (z, v)
+    got, g = _ray(m, d, p, (1, 0, 0), NO_DECOR)
+    if z > step_h:  # a plain corridor, or above the step: the front wall
+      assert _name(m, mujoco.mjtObj.mjOBJ_GEOM, g) == 'wall_front', z
+      assert p[0] + got == pytest.approx(cfg.x_end, abs=1e-9)
+    else:           # below the step's top the step runs on to the front wall
+      assert _name(m, mujoco.mjtObj.mjOBJ_GEOM, g) == 'step', z
+    points = [(cfg.x_start + 0.5, 0.0, z), (0.5 * (cfg.x_start + front_x), hw - 0.3, z),
+              (front_x - 0.5, -hw + 0.3, z)]
+    if z > step_h + 0.01:  # on top of the step (or far down a plain corridor)
+      points.append((cfg.x_end - 0.5, hw - 0.3, z))
+    _assert_closed(m, d, points, box, walls | {'step'})
+  # just above the wall top, the same rays pass (the walls are no taller than wall_top)
+  for v in _fan(8):
+    assert _ray(m, d, [cfg.x_end - 0.5, 0.0, top + 0.01], v, NO_DECOR)[0] == -1
+    assert _ray(m, d, [cfg.x_start + 0.5, 0.0, top + 0.01], v, NO_DECOR)[0] == -1
+
+
+@pytest.mark.parametrize('height', [0.36, 0.45, 0.54])
+def test_step_walls_rise_climb_clearance_above_the_step(height):
+  """Wall top >= step height + 0.6 m (module docstring of arenas): a robot on a robot on the
+  step top (h + 0.21 + 0.21 + 0.1 m) stays below it.  Lower explicit walls are refused."""
+  cfg = arenas.Step(height=height)
+  assert cfg.wall_top >= height + arenas.CLIMB_CLEARANCE - 1e-12
+  assert cfg.wall_top == pytest.approx(max(arenas.DEFAULT_WALL_HEIGHT, height + 0.6), abs=1e-12)
+  _, m, d = _static(cfg)
+  for z in (height + 0.21 + 0.21 + 0.1, height + arenas.CLIMB_CLEARANCE - 0.005):
+    p = [0.5 * (cfg.x_step + cfg.x_end), 0.0, z]
+    for v, name in (((1, 0, 0), 'wall_front'), ((-1, 0, 0), 'wall_back'),
+                    ((0, 1, 0), 'wall_left'), ((0, -1, 0), 'wall_right')):
+      _, g = _ray(m, d, p, v, NO_DECOR)
+      assert _name(m, mujoco.mjtObj.mjOBJ_GEOM, g) == name, (z, v)
+  with pytest.raises(ValueError, match='Step.wall_height'):
+    arenas.Step(height=height, wall_height=height + 0.59)
+  assert arenas.Step(height=height, wall_height=2.0).wall_top == 2.0
+
+
+@pytest.mark.parametrize('terrain', [None, 'ch5'])
+def test_target_arena_closed(terrain):
+  t = None if terrain is None else arenas.ROUGH_REGIONS[terrain]
+  cfg = arenas.TargetArena(terrain=t)
+  s, m, d = _static(cfg)
+  top, half = cfg.wall_top, 0.5 * cfg.side
+  assert top == arenas.DEFAULT_WALL_HEIGHT and top >= cfg.floor_top + arenas.CLIMB_CLEARANCE
+  assert s.info['wall_height'] == top
+  for name in ARENA_WALLS:
+    g = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, name)
+    assert m.geom_pos[g, 2] + m.geom_size[g, 2] == pytest.approx(top, abs=1e-12), name
+  for z in _heights(cfg.floor_top, top):
+    p = np.array([1.0, -2.0, z])
+    for v, name, dist in (((1, 0, 0), 'wall_east', half - 1.0), ((-1, 0, 0), 'wall_west', half + 1.0),
+                          ((0, 1, 0), 'wall_north', half + 2.0), ((0, -1, 0), 'wall_south', half - 2.0)):
+      got, g = _ray(m, d, p, v, NO_DECOR)
+      assert _name(m, mujoco.mjtObj.mjOBJ_GEOM, g) == name and got == pytest.approx(dist, abs=1e-9), (z, v)
+    _assert_closed(m, d, [(0.0, 0.0, z), (half - 0.5, half - 0.5, z), (-half + 0.5, 3.0, z)],
+                   (-half, half, -half, half), set(ARENA_WALLS))
+  for v in _fan(8):
+    assert _ray(m, d, [0.0, 0.0, top + 0.01], v, NO_DECOR)[0] == -1
+
+
+def test_start_slots_keep_clear_of_the_walls():
+  """10 robots (the Ch3/Ch4 swarm) start in rows at x = 1, 0, -1, 3.5 m in front of the back
+  wall; longer grids move forward, and placements that reach a wall are refused."""
+  reach = scene.ROBOT_REACH + scene.Placement().jitter
+  for cfg in (arenas.Corridor(), arenas.Step()):
+    sc = scene.SceneConfig(arena=cfg, robots=10)
+    xy = scene.start_slots(sc)
+    assert sc.placement.origin == (0.0, 0.0)
+    np.testing.assert_array_equal(np.unique(xy[:, 0]), [-1.0, 0.0, 1.0])
+    assert xy[:, 0].min() - reach == pytest.approx(cfg.x_start + 3.5)
+    assert np.abs(xy[:, 1]).max() + reach <= 0.5 * cfg.width + 1e-9
+  assert scene.start_slots(scene.SceneConfig(arena=arenas.Step(), robots=10))[:, 0].max() + reach < 15.0 - 13.0
+  # 100 robots in 25 rows: moved forward so the last row's reach ends at the back wall
+  sc = scene.SceneConfig(arena=arenas.Corridor(), robots=100)
+  xy = scene.start_slots(sc)
+  assert xy[:, 0].min() - reach == pytest.approx(-5.0) and sc.placement.origin[0] > 0
+  with pytest.raises(ValueError, match='SceneConfig.placement'):  # 25 rows run into the step
+    scene.SceneConfig(arena=arenas.Step(), robots=100)
+  with pytest.raises(ValueError, match='SceneConfig.placement'):  # a line of 11 reaches x = -5.5
+    scene.SceneConfig(arena=arenas.Corridor(), robots=11, placement=scene.Placement(layout='line'))
+  with pytest.raises(ValueError, match='SceneConfig.placement'):  # 6 columns in a 4 m corridor
+    scene.SceneConfig(arena=arenas.Corridor(), robots=6, placement=scene.Placement(columns=6))
+  scene.SceneConfig(arena=arenas.Flat(), robots=11, placement=scene.Placement(layout='line'))
+
+
+THROWS = {  # arena, start (x, z), launch velocity (vx, vz): into an end wall at 3 m/s
+    'back-low': (arenas.Corridor(), (-4.0, 0.3), (-3.0, 1.0)),
+    # above the former 0.5 m walls, as if thrown off a robot standing on a robot
+    'back-high': (arenas.Corridor(), (-4.0, 0.75), (-3.0, 0.5)),
+    'step-back-high': (arenas.Step(height=0.54), (-4.0, 0.75), (-3.0, 0.5)),
+    # off the 0.54 m step top, from 0.45 m above it, at the front wall
+    'step-front-top': (arenas.Step(height=0.54), (44.0, 0.54 + 0.45), (3.0, 0.5)),
+}
+
+
+@pytest.mark.parametrize('key', list(THROWS))
+def test_robot_thrown_at_an_end_wall_stays_inside(key):
+  """C MuJoCo (mj_step) with the physics' model options: a robot thrown at 3 m/s at the back
+  (or front) wall hits it and stays inside x_start < x < x_end for 1.5 s."""
+  cfg, (x, z), (vx, vz) = THROWS[key]
+  s = _build(cfg, 1)
+  m = physics.Env(s, physics.PhysicsConfig(impl='jax')).mj_model
+  d = mujoco.MjData(m)
+  ix = s.index
+  q, v = ix.root_qpos[0], ix.root_dof[0]
+  d.qpos[q:q + 3] = [x, 0.0, z]
+  d.qvel[v:v + 3] = [vx, 0.0, vz]
+  mujoco.mj_forward(m, d)
+  wall = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, 'wall_back' if vx < 0 else 'wall_front')
+  probe = types.SimpleNamespace(index=ix, model=m)
+  hit, reach = False, []
+  for _ in range(int(round(1.5 / m.opt.timestep))):
+    mujoco.mj_step(m, d)
+    lo, hi = collision_extent(probe, d, 0, axis=0)
+    reach.append(lo if vx < 0 else hi)
+    assert cfg.x_start < d.qpos[q] < cfg.x_end, d.qpos[q:q + 3]
+    assert lo > cfg.x_start - 0.03 and hi < cfg.x_end + 0.03, (lo, hi)
+    hit |= any(wall in (c.geom1, c.geom2) for c in d.contact[:d.ncon])
+  assert hit, f'{key}: never reached the wall (reach {min(reach) if vx < 0 else max(reach):.3f})'
+  assert np.isfinite(d.qpos).all()
+
+
 # ------------------------------------------------------------------------------- step
 @pytest.mark.parametrize('face', ['vertical', 'acute', 'obtuse'])
 @pytest.mark.parametrize('height', [0.36, 0.45, 0.54])
@@ -247,6 +448,26 @@ BAD_CONFIGS = [
     (lambda: arenas.arena_config('step', height=-0.1), 'Step.height'),
     (lambda: arenas.arena_config('step', face_angle=90.0), 'Step.face_angle'),
     (lambda: arenas.arena_config('step', x_step=14.0), 'x_step'),
+    (lambda: arenas.Corridor(width=0.0), 'Corridor.width'),
+    (lambda: arenas.Corridor(width=float('inf')), 'Corridor.width'),
+    (lambda: arenas.Corridor(x_start=45.0), 'Corridor.x_start'),
+    (lambda: arenas.Corridor(wall_height=0.5), 'Corridor.wall_height'),
+    (lambda: arenas.Corridor(wall_height=float('nan')), 'Corridor.wall_height'),
+    (lambda: arenas.Corridor(wall_thickness=0.0), 'Corridor.wall_thickness'),
+    (lambda: arenas.Corridor(name='step'), 'Corridor.name'),
+    (lambda: arenas.Step(height=0.54, wall_height=1.0), 'Step.wall_height'),
+    (lambda: arenas.Step(width=-1.0), 'Step.width'),
+    (lambda: arenas.Step(x_start=20.0, x_end=60.0), 'Step.x_face'),
+    (lambda: arenas.Step(replace_back=30.0), 'Step.replace_back'),
+    (lambda: arenas.Step(height=float('inf')), 'Step.height'),
+    (lambda: arenas.TargetArena(wall_height=0.5), 'TargetArena.wall_height'),
+    (lambda: arenas.TargetArena(terrain=arenas.Terrain(delta_h=0.5)), 'TargetArena.wall_height'),
+    (lambda: arenas.TargetArena(side=0.0), 'TargetArena.side'),
+    (lambda: arenas.TargetArena(targets=((9.0, 0.0),)), 'TargetArena.targets'),
+    (lambda: arenas.TargetArena(target_radius=0.0), 'TargetArena.target_radius'),
+    (lambda: arenas.Flat(size=0.0), 'Flat.size'),
+    (lambda: arenas.Rough(size=-1.0), 'Rough.size'),
+    (lambda: scene.SceneConfig(arena=arenas.Step(), robots=100), 'SceneConfig.placement'),
     (lambda: arenas.Terrain(delta_h=-0.1), 'Terrain.delta_h'),
     (lambda: arenas.Terrain(region=(1.0, 0.0, 0.0, 1.0)), 'Terrain.region'),
     (lambda: arenas.Terrain(samples_per_block=1), 'Terrain.samples_per_block'),
