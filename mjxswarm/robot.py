@@ -30,8 +30,8 @@ TRIPODS = (('lf', 'rm', 'lr'), ('rf', 'lm', 'rr'))
 # Joint ranges in radians: (swing_lo, swing_hi, lift_lo, lift_hi).  The thesis shows the
 # ranges only in figures (Ch3 Fig 3.3 narrow, Ch4 Fig 4.2 wider); these values are ours.
 JOINT_RANGES = {
-    'narrow': (-0.436, 0.436, -0.349, 0.524),  # +-25 deg swing, -20..30 deg lift
-    'wide': (-0.698, 0.698, -0.524, 0.785),    # +-40 deg swing, -30..45 deg lift
+    'narrow': (-0.524, 0.524, -0.436, 1.309),  # +-30 deg swing, -25..75 deg lift
+    'wide': (-0.785, 0.785, -0.611, 1.396),    # +-45 deg swing, -35..80 deg lift
 }
 # Shell capsules: (radius, centre height).  `thick` keeps the underside where it is and
 # raises the top by 3 cm (Ch6: "a thicker shell ... for more stable simulation").

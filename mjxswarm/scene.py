@@ -261,7 +261,7 @@ def build_scene(config: SceneConfig) -> Scene:
                                      quat=quat0)
     spec.attach(rspec.copy(), prefix=f'r{i}/', frame=frame)
   model = spec.compile()
-  return Scene(config=config, model=model, index=_index(model, config), info=info)
+  return Scene(config=config, model=model, index=index_table(model, config), info=info)
 
 
 def _ids(model, kind, names):
@@ -272,7 +272,7 @@ def _ids(model, kind, names):
   return np.asarray(out, dtype=np.int32)
 
 
-def _index(m: mujoco.MjModel, config: SceneConfig) -> IndexTable:
+def index_table(m: mujoco.MjModel, config: SceneConfig) -> IndexTable:
   n = config.robots
   p = [f'r{i}/' for i in range(n)]
   per = lambda kind, names: np.stack([_ids(m, kind, [q + s for s in names]) for q in p])

@@ -190,7 +190,7 @@ def test_step_face_blocks_robots(step2):
   sim = step2
   info = sim.scene.info
   x_face, h = info['x_face'], info['step_height']
-  state = sim.place(sim.blank(), [(14.0, -1.0), (14.0, 1.0)], [STAND_Z] * 2, [0.0, 0.0])
+  state = sim.place(sim.blank(), [(14.3, -1.0), (14.3, 1.0)], [STAND_Z] * 2, [0.0, 0.0])
   state = sim.set_root_qvel(state, 0, [3.0, 0, 0, 0, 0, 0])
   state = sim.set_root_qvel(state, 1, [5.0, 0, 0, 0, 0, 0])
   ix, m = sim.index, sim.model

@@ -43,13 +43,13 @@
         <geom type="capsule" size="0.015" mass="0.05"/>
       </default>
       <default class="swing">
-        <joint axis="0 0 1" range="-0.698 0.698"/>
+        <joint axis="0 0 1" range="-0.785 0.785"/>
       </default>
       <default class="lift">
-        <joint axis="0 1 0" range="-0.524 0.785"/>
+        <joint axis="0 1 0" range="-0.611 1.396"/>
       </default>
       <default class="servo">
-        <intvelocity kp="40" ctrlrange="-5 5" forcerange="-8 8" actrange="-0.698 0.698"/>
+        <intvelocity kp="40" ctrlrange="-5 5" forcerange="-8 8" actrange="-0.785 0.785"/>
       </default>
     </default>
   </default>
@@ -78,66 +78,73 @@
       <site name="ir_shell_f" pos="0 0.12 0.056" zaxis="0 0.5 0.866" size="0.008"/>
       <site name="ir_shell_r" pos="0 -0.12 0.056" zaxis="0 -0.5 0.866" size="0.008"/>
 
-      <!-- Left legs (-x side).  swing axis -z and lift axis +y make + forward / + up. -->
-      <body name="lf_coxa" pos="-0.09 0.15 0">
+      <!-- Legs: each hip (the swing joint) sits 0.03 m above the torso centre, inside the shell,
+           at y = +-0.17 (front/rear) and 0 (middle), x = +-0.09.  Front and rear coxae are
+           turned 30 deg towards the front/rear (a radial hexapod), so a front foot reaches
+           0.41 m ahead of the centre, 0.16 m past the shell's nose.  The lift link is
+           0.22 m long and points 46.7 deg below the horizontal at lift 0, which puts the foot
+           0.155 m below the torso centre; lift + raises the foot, to 0.15 m above the centre
+           at the `wide` limit of 80 deg (a foot can step onto another robot's shell top).
+           Left legs (-x side): swing axis -z and lift axis +y make + forward / + up; right
+           legs (+x side): swing axis +z and lift axis -y.  Geometry: xml/README.md. -->
+      <body name="lf_coxa" pos="-0.09 0.17 0.03" euler="0 0 -0.523599">
         <joint name="lf_swing" class="swing" axis="0 0 -1"/>
         <geom class="leg_vis" fromto="0 0 0 -0.04 0 0"/>
         <body name="lf_leg" pos="-0.04 0 0">
           <joint name="lf_lift" class="lift" axis="0 1 0"/>
-          <geom class="leg_vis" fromto="0 0 0 -0.1 0 -0.13"/>
-          <geom name="lf_foot" class="foot_col" pos="-0.1 0 -0.13"/>
-          <site name="lf_touch" type="sphere" pos="-0.1 0 -0.13" size="0.03"/>
+          <geom class="leg_vis" fromto="0 0 0 -0.15100 0 -0.16000"/>
+          <geom name="lf_foot" class="foot_col" pos="-0.15100 0 -0.16000"/>
+          <site name="lf_touch" type="sphere" pos="-0.15100 0 -0.16000" size="0.03"/>
         </body>
       </body>
-      <body name="lm_coxa" pos="-0.09 0 0">
+      <body name="lm_coxa" pos="-0.09 0 0.03" euler="0 0 -0.000000">
         <joint name="lm_swing" class="swing" axis="0 0 -1"/>
         <geom class="leg_vis" fromto="0 0 0 -0.04 0 0"/>
         <body name="lm_leg" pos="-0.04 0 0">
           <joint name="lm_lift" class="lift" axis="0 1 0"/>
-          <geom class="leg_vis" fromto="0 0 0 -0.1 0 -0.13"/>
-          <geom name="lm_foot" class="foot_col" pos="-0.1 0 -0.13"/>
-          <site name="lm_touch" type="sphere" pos="-0.1 0 -0.13" size="0.03"/>
+          <geom class="leg_vis" fromto="0 0 0 -0.15100 0 -0.16000"/>
+          <geom name="lm_foot" class="foot_col" pos="-0.15100 0 -0.16000"/>
+          <site name="lm_touch" type="sphere" pos="-0.15100 0 -0.16000" size="0.03"/>
         </body>
       </body>
-      <body name="lr_coxa" pos="-0.09 -0.15 0">
+      <body name="lr_coxa" pos="-0.09 -0.17 0.03" euler="0 0 0.523599">
         <joint name="lr_swing" class="swing" axis="0 0 -1"/>
         <geom class="leg_vis" fromto="0 0 0 -0.04 0 0"/>
         <body name="lr_leg" pos="-0.04 0 0">
           <joint name="lr_lift" class="lift" axis="0 1 0"/>
-          <geom class="leg_vis" fromto="0 0 0 -0.1 0 -0.13"/>
-          <geom name="lr_foot" class="foot_col" pos="-0.1 0 -0.13"/>
-          <site name="lr_touch" type="sphere" pos="-0.1 0 -0.13" size="0.03"/>
+          <geom class="leg_vis" fromto="0 0 0 -0.15100 0 -0.16000"/>
+          <geom name="lr_foot" class="foot_col" pos="-0.15100 0 -0.16000"/>
+          <site name="lr_touch" type="sphere" pos="-0.15100 0 -0.16000" size="0.03"/>
         </body>
       </body>
-      <!-- Right legs (+x side).  swing axis +z and lift axis -y make + forward / + up. -->
-      <body name="rf_coxa" pos="0.09 0.15 0">
+      <body name="rf_coxa" pos="0.09 0.17 0.03" euler="0 0 0.523599">
         <joint name="rf_swing" class="swing" axis="0 0 1"/>
         <geom class="leg_vis" fromto="0 0 0 0.04 0 0"/>
         <body name="rf_leg" pos="0.04 0 0">
           <joint name="rf_lift" class="lift" axis="0 -1 0"/>
-          <geom class="leg_vis" fromto="0 0 0 0.1 0 -0.13"/>
-          <geom name="rf_foot" class="foot_col" pos="0.1 0 -0.13"/>
-          <site name="rf_touch" type="sphere" pos="0.1 0 -0.13" size="0.03"/>
+          <geom class="leg_vis" fromto="0 0 0 0.15100 0 -0.16000"/>
+          <geom name="rf_foot" class="foot_col" pos="0.15100 0 -0.16000"/>
+          <site name="rf_touch" type="sphere" pos="0.15100 0 -0.16000" size="0.03"/>
         </body>
       </body>
-      <body name="rm_coxa" pos="0.09 0 0">
+      <body name="rm_coxa" pos="0.09 0 0.03" euler="0 0 0.000000">
         <joint name="rm_swing" class="swing" axis="0 0 1"/>
         <geom class="leg_vis" fromto="0 0 0 0.04 0 0"/>
         <body name="rm_leg" pos="0.04 0 0">
           <joint name="rm_lift" class="lift" axis="0 -1 0"/>
-          <geom class="leg_vis" fromto="0 0 0 0.1 0 -0.13"/>
-          <geom name="rm_foot" class="foot_col" pos="0.1 0 -0.13"/>
-          <site name="rm_touch" type="sphere" pos="0.1 0 -0.13" size="0.03"/>
+          <geom class="leg_vis" fromto="0 0 0 0.15100 0 -0.16000"/>
+          <geom name="rm_foot" class="foot_col" pos="0.15100 0 -0.16000"/>
+          <site name="rm_touch" type="sphere" pos="0.15100 0 -0.16000" size="0.03"/>
         </body>
       </body>
-      <body name="rr_coxa" pos="0.09 -0.15 0">
+      <body name="rr_coxa" pos="0.09 -0.17 0.03" euler="0 0 -0.523599">
         <joint name="rr_swing" class="swing" axis="0 0 1"/>
         <geom class="leg_vis" fromto="0 0 0 0.04 0 0"/>
         <body name="rr_leg" pos="0.04 0 0">
           <joint name="rr_lift" class="lift" axis="0 -1 0"/>
-          <geom class="leg_vis" fromto="0 0 0 0.1 0 -0.13"/>
-          <geom name="rr_foot" class="foot_col" pos="0.1 0 -0.13"/>
-          <site name="rr_touch" type="sphere" pos="0.1 0 -0.13" size="0.03"/>
+          <geom class="leg_vis" fromto="0 0 0 0.15100 0 -0.16000"/>
+          <geom name="rr_foot" class="foot_col" pos="0.15100 0 -0.16000"/>
+          <site name="rr_touch" type="sphere" pos="0.15100 0 -0.16000" size="0.03"/>
         </body>
       </body>
     </body>
@@ -154,17 +161,17 @@
 
   <actuator>
     <intvelocity name="lf_swing" joint="lf_swing" class="servo"/>
-    <intvelocity name="lf_lift" joint="lf_lift" class="servo" actrange="-0.524 0.785"/>
+    <intvelocity name="lf_lift" joint="lf_lift" class="servo" actrange="-0.611 1.396"/>
     <intvelocity name="lm_swing" joint="lm_swing" class="servo"/>
-    <intvelocity name="lm_lift" joint="lm_lift" class="servo" actrange="-0.524 0.785"/>
+    <intvelocity name="lm_lift" joint="lm_lift" class="servo" actrange="-0.611 1.396"/>
     <intvelocity name="lr_swing" joint="lr_swing" class="servo"/>
-    <intvelocity name="lr_lift" joint="lr_lift" class="servo" actrange="-0.524 0.785"/>
+    <intvelocity name="lr_lift" joint="lr_lift" class="servo" actrange="-0.611 1.396"/>
     <intvelocity name="rf_swing" joint="rf_swing" class="servo"/>
-    <intvelocity name="rf_lift" joint="rf_lift" class="servo" actrange="-0.524 0.785"/>
+    <intvelocity name="rf_lift" joint="rf_lift" class="servo" actrange="-0.611 1.396"/>
     <intvelocity name="rm_swing" joint="rm_swing" class="servo"/>
-    <intvelocity name="rm_lift" joint="rm_lift" class="servo" actrange="-0.524 0.785"/>
+    <intvelocity name="rm_lift" joint="rm_lift" class="servo" actrange="-0.611 1.396"/>
     <intvelocity name="rr_swing" joint="rr_swing" class="servo"/>
-    <intvelocity name="rr_lift" joint="rr_lift" class="servo" actrange="-0.524 0.785"/>
+    <intvelocity name="rr_lift" joint="rr_lift" class="servo" actrange="-0.611 1.396"/>
   </actuator>
 
   <!-- Touch: one contact sensor per foot counting the foot's penetrating contacts (both MJX

@@ -1,0 +1,250 @@
+"""Scripted climbing probes: what the robot's body allows, before any controller is evolved.
+
+A controller can only evolve a climb that the robot's geometry and servos permit.  These
+probes bound it on the CPU with C MuJoCo (the scene model with the options a
+:class:`mjxswarm.physics.Env` puts on it): a scripted gait with torso-pitch feedback drives
+one climber; other robots stand as stepping stones (their servos hold joints at 0).  Each
+scenario is run over randomised placements and reports the fraction that reach the goal
+(``docs/climbing.md`` records the measured fractions; ``scripts/climb_feasibility.py``
+sweeps them).
+
+Scenarios (the step's face at ``x_face``, thesis Ch3 §3.1.1, Ch6 §6.1):
+
+| name       | robots | goal |
+|------------|--------|------|
+| `onto`     | climber behind one standing robot on flat ground | torso over the stone's and above 0.30 m |
+| `alone`    | climber 1 m before the 0.36 m face | torso on the step top |
+| `platform` | climber on a 0.21 m box (a stone's shell-top height) at the face | torso on the step top |
+| `stones-2` | two stones side by side at the face, climber 1.6 m behind | torso on the step top |
+| `stones-4` | 2 × 2 stones at the face, climber 2.2 m behind | torso on the step top |
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Sequence
+
+import mujoco
+import numpy as np
+
+from mjxswarm import arenas, robot, scene
+from mjxswarm.physics import Env, PhysicsConfig
+
+SCENARIOS = ('onto', 'alone', 'platform', 'stones-2', 'stones-4')
+GAITS = ('tripod', 'bound')
+
+
+@dataclasses.dataclass(frozen=True)
+class ClimbGait:
+  """A scripted gait as joint set-points, with torso-pitch feedback on the stance legs.
+
+  Each leg's swing set-point is ``swing · sin φ``; its lift set-point is
+  ``lift_up · min(1, sharp · cos φ)`` while the foot swings forward (cos φ > 0) and
+  ``lift_stance + k_pitch · pitch · (+1 front, 0 middle, -1 rear)`` while it pushes back,
+  so a nose-up torso folds the front legs and extends the rear ones.  ``kind='tripod'``
+  alternates the two tripods (``robot.TRIPODS``); ``'bound'`` moves the left and right legs
+  of a pair together, front and rear pairs against the middle pair.
+  """
+  kind: str = 'tripod'
+  swing: float = 0.6
+  lift_up: float = 1.2
+  lift_stance: float = -0.3
+  freq: float = 0.75
+  k_pitch: float = 0.0
+  sharp: float = 1.0
+  max_speed: float = 10.0
+
+  def __post_init__(self):
+    if self.kind not in GAITS:
+      raise ValueError(f'ClimbGait.kind={self.kind!r}; allowed: {list(GAITS)}')
+    for name in ('swing', 'lift_up', 'freq', 'sharp', 'max_speed'):
+      v = getattr(self, name)
+      if not (math.isfinite(v) and v > 0):
+        raise ValueError(f'ClimbGait.{name}={v!r}; must be finite and > 0')
+    for name in ('lift_stance', 'k_pitch'):
+      if not math.isfinite(getattr(self, name)):
+        raise ValueError(f'ClimbGait.{name}={getattr(self, name)!r}; must be finite')
+
+  def setpoints(self, t: float, pitch: float) -> np.ndarray:
+    """(12,) joint set-points (rad) in controller order at time ``t`` (s)."""
+    out = np.zeros(len(robot.JOINTS))
+    for k, leg in enumerate(robot.LEGS):
+      if self.kind == 'tripod':
+        half = 0.0 if leg in robot.TRIPODS[0] else math.pi
+      else:
+        half = math.pi if leg[1] == 'm' else 0.0
+      phi = 2 * math.pi * self.freq * t + half
+      c = math.cos(phi)
+      along = {'f': 1.0, 'm': 0.0, 'r': -1.0}[leg[1]]
+      out[2 * k] = self.swing * math.sin(phi)
+      out[2 * k + 1] = (self.lift_up * min(1.0, self.sharp * c) if c > 0
+                        else self.lift_stance + self.k_pitch * pitch * along)
+    return out
+
+
+def pitch_of(xmat: np.ndarray) -> float:
+  """Nose-up pitch (rad) of a torso from its rotation matrix (front = local +y)."""
+  return math.asin(float(np.clip(xmat.reshape(3, 3)[2, 1], -1.0, 1.0)))
+
+
+@dataclasses.dataclass(frozen=True)
+class Probe:
+  """One scenario's scene: the configured ``MjModel`` and who is who."""
+  name: str
+  scene: scene.Scene
+  model: mujoco.MjModel
+  climber: int
+  stones: tuple
+  x_face: float
+  step_height: float
+
+
+def build_probe(name: str, robot_config: robot.RobotConfig = robot.RobotConfig(),
+                face: str = 'vertical', physics: PhysicsConfig = PhysicsConfig(impl='jax')) -> Probe:
+  """The scene of scenario ``name`` (``SCENARIOS``) with the Env's physics options."""
+  if name not in SCENARIOS:
+    raise ValueError(f'scenario={name!r}; allowed: {list(SCENARIOS)}')
+  robots = {'onto': 2, 'alone': 1, 'platform': 1, 'stones-2': 3, 'stones-4': 5}[name]
+  arena = arenas.Flat() if name == 'onto' else arenas.Step(height=0.36, face=face)
+  cfg = scene.SceneConfig(arena=arena, robots=robots, robot=robot_config,
+                          placement=scene.Placement(spacing=1.0, jitter=0.0))
+  if name == 'platform':
+    sc = _platform_scene(cfg, top=robot.STAND_HEIGHT + 0.055)
+  else:
+    sc = scene.build_scene(cfg)
+  model = Env(sc, physics).mj_model
+  x_face = getattr(arena, 'x_face', 0.0)
+  return Probe(name=name, scene=sc, model=model, climber=robots - 1,
+               stones=tuple(range(robots - 1)), x_face=x_face,
+               step_height=getattr(arena, 'height', 0.0))
+
+
+def _platform_scene(cfg: scene.SceneConfig, top: float) -> scene.Scene:
+  """The step arena with a flat box of height ``top`` before the face (an ideal stone)."""
+  spec = mujoco.MjSpec()
+  spec.compiler.degree = False
+  info = arenas.add_arena(spec, cfg.arena)
+  x_face = cfg.arena.x_face
+  spec.worldbody.add_geom(name='platform', type=mujoco.mjtGeom.mjGEOM_BOX,
+                          pos=[x_face - 0.5, 0.0, 0.5 * top], size=[0.5, 1.0, 0.5 * top],
+                          material='step', **arenas.WORLD_BITS)
+  spec.add_numeric(name='max_contact_points', data=[cfg.budget.resolve(cfg.robots)['contacts']])
+  frame = spec.worldbody.add_frame(pos=[0.0, 0.0, robot.STAND_HEIGHT + 0.005])
+  spec.attach(robot.robot_spec(cfg.robot), prefix='r0/', frame=frame)
+  model = spec.compile()
+  return scene.Scene(config=cfg, model=model, index=scene.index_table(model, cfg), info=info)
+
+
+def _yaw_quat(heading: float):
+  yaw = heading - 0.5 * math.pi
+  return [math.cos(0.5 * yaw), 0.0, 0.0, math.sin(0.5 * yaw)]
+
+
+def _place(probe: Probe, d: mujoco.MjData, i: int, x: float, y: float, z: float, heading: float):
+  a = probe.scene.index.root_qpos[i]
+  d.qpos[a:a + 7] = [x, y, z] + _yaw_quat(heading)
+
+
+def start(probe: Probe, rng: np.random.Generator) -> mujoco.MjData:
+  """A randomised start of ``probe``'s scenario (every robot at rest, joints at 0)."""
+  d = mujoco.MjData(probe.model)
+  z = robot.STAND_HEIGHT + 0.005
+  xf = probe.x_face
+  # a stone at the face: its front feet (0.29 m ahead of its centre) clear the face
+  at_face = xf - 0.31 - (probe.step_height / math.tan(math.radians(60.0))
+                         if isinstance(probe.scene.config.arena, arenas.Step)
+                         and probe.scene.config.arena.face == 'acute' else 0.0)
+  heading = lambda s: rng.uniform(-s, s)
+  if probe.name == 'onto':
+    _place(probe, d, 0, 0.0, 0.0, z, heading(0.2))
+    _place(probe, d, 1, -1.0 + rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), z, heading(0.2))
+  elif probe.name == 'alone':
+    _place(probe, d, 0, xf - 1.0, rng.uniform(-0.3, 0.3), z, heading(0.2))
+  elif probe.name == 'platform':
+    _place(probe, d, 0, xf - 0.7 + rng.uniform(-0.1, 0.1), rng.uniform(-0.2, 0.2),
+           z + robot.STAND_HEIGHT + 0.055, heading(0.2))
+  else:
+    rows = 1 if probe.name == 'stones-2' else 2
+    k = 0
+    for row in range(rows):
+      x = at_face - row * rng.uniform(0.6, 0.7)
+      # side by side: a stone's feet (0.31 m to each side) clear its neighbour's shell
+      half_gap = 0.5 * rng.uniform(0.46, 0.52)
+      for side in (1, -1):
+        _place(probe, d, k, x + rng.uniform(0.0, 0.05), side * half_gap, z, heading(0.1))
+        k += 1
+    _place(probe, d, probe.climber, at_face - 1.3 - 0.6 * (rows - 1) + rng.uniform(-0.2, 0.2),
+           rng.uniform(-0.1, 0.1), z, heading(0.2))
+  mujoco.mj_forward(probe.model, d)
+  return d
+
+
+def _ctrl(probe: Probe, d: mujoco.MjData, i: int, setpoints: np.ndarray, max_speed: float):
+  """Target joint velocities that bring robot ``i``'s servo set-points to ``setpoints``."""
+  m, act = probe.model, probe.scene.index.actuator[i]
+  lo, hi = m.actuator_actrange[act].T
+  err = np.clip(setpoints, lo, hi) - d.act[m.actuator_actadr[act]]
+  return np.clip(err * 30.0, -max_speed, max_speed)
+
+
+def succeeded(probe: Probe, xyz: np.ndarray) -> bool:
+  """Whether a climber torso track (T, 3) reached the scenario's goal."""
+  x, z = xyz[:, 0], xyz[:, 2]
+  if probe.name == 'onto':
+    return bool(((z > 0.30) & (np.abs(x) < 0.3)).any())
+  return bool(((x > probe.x_face + 0.3) & (z > probe.step_height + 0.03)).any())
+
+
+def attempt(probe: Probe, gait: ClimbGait, seed: int, steps: int = 600) -> dict:
+  """One randomised attempt: the climber walks ``gait`` for ``steps`` control steps (30 Hz)."""
+  d = start(probe, np.random.default_rng(seed))
+  m, ix = probe.model, probe.scene.index
+  torso = ix.torso_body[probe.climber]
+  hold = np.zeros(len(robot.JOINTS))
+  substeps = int(round((1.0 / 30.0) / m.opt.timestep))
+  track, flipped = [], False
+  for k in range(steps):
+    for i in probe.stones:
+      d.ctrl[ix.actuator[i]] = _ctrl(probe, d, i, hold, gait.max_speed)
+    sp = gait.setpoints(k / 30.0, pitch_of(d.xmat[torso]))
+    d.ctrl[ix.actuator[probe.climber]] = _ctrl(probe, d, probe.climber, sp, gait.max_speed)
+    for _ in range(substeps):
+      mujoco.mj_step(m, d)
+    if not np.isfinite(d.qpos).all():
+      return dict(ok=False, nonfinite=True, flipped=flipped, z_max=float('nan'))
+    track.append(d.xpos[torso].copy())
+    flipped |= bool(d.xmat[torso].reshape(3, 3)[2, 2] < 0)
+  track = np.asarray(track)
+  return dict(ok=succeeded(probe, track), nonfinite=False, flipped=flipped,
+              z_max=float(track[:, 2].max()), x_max=float(track[:, 0].max()))
+
+
+def gait_grid(kind: str = 'tripod') -> Sequence[ClimbGait]:
+  """The gait settings a feasibility sweep tries (72 per kind)."""
+  out = []
+  for swing in (0.5, 0.7):
+    for lift_up in (0.9, 1.2, 1.4):
+      for lift_stance in (-0.5, -0.2):
+        for freq in (0.75, 1.25):
+          for k_pitch in (0.0, 1.5, 3.0):
+            out.append(ClimbGait(kind=kind, swing=swing, lift_up=lift_up, lift_stance=lift_stance,
+                                 freq=freq, k_pitch=k_pitch))
+  return out
+
+
+def feasibility(probe: Probe, gaits: Sequence[ClimbGait], seeds: Sequence[int], steps: int = 600) -> dict:
+  """Every gait × seed attempt of ``probe``: counts of successes, flips and NaNs."""
+  ok = flips = nans = 0
+  per_gait = []
+  for g in gaits:
+    n_ok = 0
+    for s in seeds:
+      r = attempt(probe, g, s, steps)
+      n_ok += r['ok']
+      flips += r['flipped']
+      nans += r['nonfinite']
+    ok += n_ok
+    per_gait.append(n_ok)
+  n = len(gaits) * len(seeds)
+  return dict(scenario=probe.name, attempts=n, succeeded=ok, fraction=ok / n, flipped=flips,
+              nonfinite=nans, best_gait_successes=max(per_gait), seeds=len(seeds))

@@ -1,0 +1,94 @@
+"""The robot's body allows climbing onto robots; a lone robot cannot climb the 0.36 m step.
+
+C MuJoCo probes of mjxswarm.climbing (the scene model with the Env's physics options), so
+each attempt costs well under a second on the CPU.  Thesis Ch3 §3.1, Ch6 §6.1: robots use
+other robots as stepping stones to get up a step almost twice their height.
+"""
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from mjxswarm import arenas, climbing, robot, scene
+
+
+def _front_foot_reach(joint_range: str) -> np.ndarray:
+  """(K, 3) front-left foot centres relative to the torso centre over the joint ranges."""
+  s = scene.build_scene(scene.SceneConfig(arena=arenas.Flat(), robots=1,
+                                          robot=robot.RobotConfig(joint_range=joint_range)))
+  m, ix = s.model, s.index
+  d = mujoco.MjData(m)
+  d.qpos[ix.root_qpos[0]:ix.root_qpos[0] + 7] = [0, 0, 0, 1, 0, 0, 0]
+  qs, ql = m.jnt_qposadr[ix.joint[0][0]], m.jnt_qposadr[ix.joint[0][1]]
+  pts = []
+  for sw in np.linspace(*m.jnt_range[ix.joint[0][0]], 21):
+    for li in np.linspace(*m.jnt_range[ix.joint[0][1]], 21):
+      d.qpos[qs], d.qpos[ql] = sw, li
+      mujoco.mj_kinematics(m, d)
+      pts.append(d.geom_xpos[ix.foot_geom[0][0]].copy())
+  return np.asarray(pts)
+
+
+@pytest.mark.parametrize('joint_range', ['wide', 'narrow'])
+def test_front_foot_reaches_a_shell_top_ahead_and_the_step_top_from_stones(joint_range):
+  """A front foot can rest on a standing robot's shell top (0.21 m) ahead of the climber's
+  nose, and, from a climber lying on stones (torso at 0.21 + 0.055 m), on the 0.36 m step top
+  past its nose; joints at 0 keep the documented stance (torso 0.155 m up)."""
+  pts = _front_foot_reach(joint_range)
+  r = 0.025  # foot radius
+  nose = 0.2 + 0.055
+  z_stand = robot.STAND_HEIGHT
+  on_shell = (pts[:, 2] + z_stand >= 0.21 + r) & (pts[:, 1] >= nose + 0.1)
+  assert on_shell.any(), 'no front-foot position above a shell top ahead of the nose'
+  z_on_stones = 0.21 + 0.055
+  on_step = (pts[:, 2] + z_on_stones >= 0.36 + r) & (pts[:, 1] >= nose + r)
+  assert on_step.any(), 'no front-foot position above the step top from a pair of stones'
+  # the variants keep their relation: Ch4's ranges are wider, and reach further up
+  wide, narrow = robot.JOINT_RANGES['wide'], robot.JOINT_RANGES['narrow']
+  assert wide[0] < narrow[0] < 0 < narrow[1] < wide[1] and wide[2] < narrow[2] < 0 < narrow[3] < wide[3]
+
+
+def test_a_lone_robot_never_climbs_the_step():
+  """Without stepping stones no scripted gait gets a robot up the 0.36 m step."""
+  probe = climbing.build_probe('alone')
+  gaits = climbing.gait_grid('tripod')[::18] + climbing.gait_grid('bound')[::18]
+  r = climbing.feasibility(probe, gaits, seeds=[0], steps=300)
+  assert r['attempts'] == 8 and r['succeeded'] == 0 and r['nonfinite'] == 0, r
+
+
+def test_a_robot_climbs_onto_a_standing_robot():
+  """From behind, a scripted tripod with pitch feedback gets onto another robot's back."""
+  probe = climbing.build_probe('onto')
+  gait = climbing.ClimbGait('tripod', swing=0.7, lift_up=1.2, lift_stance=-0.2, freq=0.75, k_pitch=3.0)
+  results = [climbing.attempt(probe, gait, seed, steps=300) for seed in range(3)]
+  assert sum(r['ok'] for r in results) >= 2, results
+  assert not any(r['nonfinite'] for r in results)
+
+
+def test_the_step_is_climbable_from_a_shell_top_high_platform():
+  """From a flat platform as high as a robot's shell top, the 0.36 m step top is reached."""
+  probe = climbing.build_probe('platform')
+  gait = climbing.ClimbGait('bound', swing=0.5, lift_up=0.9, lift_stance=-0.2, freq=0.75)
+  results = [climbing.attempt(probe, gait, seed, steps=450) for seed in range(4)]
+  assert sum(r['ok'] for r in results) >= 2, results
+
+
+def test_climb_success_is_judged_on_the_step_top_only():
+  probe = climbing.build_probe('alone')
+  xf, h = probe.x_face, probe.step_height
+  before = np.array([[xf - 0.5, 0.0, 0.155]] * 3)
+  against_face = np.array([[xf - 0.3, 0.0, 0.5]])
+  on_top = np.array([[xf - 0.5, 0.0, 0.155], [xf + 0.4, 0.0, h + 0.06]])
+  assert not climbing.succeeded(probe, before)
+  assert not climbing.succeeded(probe, against_face)
+  assert climbing.succeeded(probe, on_top)
+
+
+def test_bad_gait_and_scenario_are_refused():
+  with pytest.raises(ValueError, match='ClimbGait.kind'):
+    climbing.ClimbGait(kind='gallop')
+  with pytest.raises(ValueError, match='ClimbGait.freq'):
+    climbing.ClimbGait(freq=float('nan'))
+  with pytest.raises(ValueError, match='scenario'):
+    climbing.build_probe('ladder')
