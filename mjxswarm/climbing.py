@@ -31,6 +31,10 @@ from mjxswarm import arenas, robot, scene
 from mjxswarm.physics import Env, PhysicsConfig
 
 SCENARIOS = ('onto', 'alone', 'platform', 'stones-2', 'stones-4')
+STONE_SPACING = (0.46, 0.52)
+"""Centre distances (m) of two stones side by side: a stone's feet (0.31 m to each side) stay
+clear of its neighbour's shell.  With a carapace the stones stand 0.01-0.07 m further apart than
+its width, so the plates nearly touch."""
 GAITS = ('tripod', 'bound')
 
 
@@ -41,7 +45,9 @@ class ClimbGait:
   Each leg's swing set-point is ``swing · sin φ``; its lift set-point is
   ``lift_up · min(1, sharp · cos φ)`` while the foot swings forward (cos φ > 0) and
   ``lift_stance + k_pitch · pitch · (+1 front, 0 middle, -1 rear)`` while it pushes back,
-  so a nose-up torso folds the front legs and extends the rear ones.  ``kind='tripod'``
+  so a nose-up torso folds the front legs and extends the rear ones; past ``pitch_limit``
+  (rad) nose-up the swings and the front legs' lift shrink to 0 (the climber stops pushing
+  itself over backwards) and come back as the nose drops.  ``kind='tripod'``
   alternates the two tripods (``robot.TRIPODS``); ``'bound'`` moves the left and right legs
   of a pair together, front and rear pairs against the middle pair.
   """
@@ -52,6 +58,7 @@ class ClimbGait:
   freq: float = 0.75
   k_pitch: float = 0.0
   sharp: float = 1.0
+  pitch_limit: float = math.inf
   max_speed: float = 10.0
 
   def __post_init__(self):
@@ -61,6 +68,8 @@ class ClimbGait:
       v = getattr(self, name)
       if not (math.isfinite(v) and v > 0):
         raise ValueError(f'ClimbGait.{name}={v!r}; must be finite and > 0')
+    if not self.pitch_limit > 0:
+      raise ValueError(f'ClimbGait.pitch_limit={self.pitch_limit!r}; must be > 0 (inf: no limit)')
     for name in ('lift_stance', 'k_pitch'):
       if not math.isfinite(getattr(self, name)):
         raise ValueError(f'ClimbGait.{name}={getattr(self, name)!r}; must be finite')
@@ -68,6 +77,7 @@ class ClimbGait:
   def setpoints(self, t: float, pitch: float) -> np.ndarray:
     """(12,) joint set-points (rad) in controller order at time ``t`` (s)."""
     out = np.zeros(len(robot.JOINTS))
+    ease = min(1.0, max(0.0, 1.0 - pitch / self.pitch_limit))
     for k, leg in enumerate(robot.LEGS):
       if self.kind == 'tripod':
         half = 0.0 if leg in robot.TRIPODS[0] else math.pi
@@ -76,8 +86,9 @@ class ClimbGait:
       phi = 2 * math.pi * self.freq * t + half
       c = math.cos(phi)
       along = {'f': 1.0, 'm': 0.0, 'r': -1.0}[leg[1]]
-      out[2 * k] = self.swing * math.sin(phi)
-      out[2 * k + 1] = (self.lift_up * min(1.0, self.sharp * c) if c > 0
+      up = self.lift_up * (ease if leg[1] == 'f' else 1.0)
+      out[2 * k] = ease * self.swing * math.sin(phi)
+      out[2 * k + 1] = (up * min(1.0, self.sharp * c) if c > 0
                         else self.lift_stance + self.k_pitch * pitch * along)
     return out
 
@@ -169,7 +180,9 @@ def start(probe: Probe, rng: np.random.Generator) -> mujoco.MjData:
     for row in range(rows):
       x = at_face - row * rng.uniform(0.6, 0.7)
       # side by side: a stone's feet (0.31 m to each side) clear its neighbour's shell
-      half_gap = 0.5 * rng.uniform(0.46, 0.52)
+      c = probe.scene.config.robot.carapace
+      lo, hi = STONE_SPACING if not c else (2 * c + 0.01, 2 * c + 0.07)
+      half_gap = 0.5 * rng.uniform(lo, hi)
       for side in (1, -1):
         _place(probe, d, k, x + rng.uniform(0.0, 0.05), side * half_gap, z, heading(0.1))
         k += 1

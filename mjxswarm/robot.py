@@ -8,6 +8,7 @@ attaches an already-configured robot N times.
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import mujoco
 import numpy as np
@@ -37,6 +38,11 @@ JOINT_RANGES = {
 # raises the top by 3 cm (Ch6: "a thicker shell ... for more stable simulation").
 SHELLS = {'normal': (0.055, 0.0), 'thick': (0.07, 0.015)}
 
+CARAPACE_CLIMB = 0.3
+"""A carapace half-width wider than the stance (feet 0.26-0.28 m to each side): for climbing."""
+CARAPACE_THICKNESS = 0.04
+CARAPACE_MASS = 0.4
+
 STAND_HEIGHT = 0.155
 """Torso-centre height above the floor when standing with all joints at 0 (m)."""
 BODY_CLEARANCE = 0.10
@@ -53,12 +59,18 @@ class RobotConfig:
     max_joint_speed: joint speed (rad/s) that a controller output of +-1 commands (ours).
     servo_kp: stiffness (N m/rad) of the servo that tracks the integrated target angle.
     max_torque: actuator torque limit (N m).
+    carapace: half-width (m) of a flat plate laid on the shell top (ours), 0 for none.  A
+      carapace wider than a climber's stance (``CARAPACE_CLIMB`` = 0.3 m) turns robots
+      standing side by side into one flat platform that another robot stands on with its
+      feet (docs/climbing.md); the plate spans the shell's length, its top is the shell top,
+      and it takes 0.4 kg of the shell's mass (the total stays 2.68 kg).
   """
   joint_range: str = 'wide'
   shell: str = 'normal'
   max_joint_speed: float = 10.0
   servo_kp: float = 40.0
   max_torque: float = 8.0
+  carapace: float = 0.0
 
   def __post_init__(self):
     if self.joint_range not in JOINT_RANGES:
@@ -66,8 +78,17 @@ class RobotConfig:
     if self.shell not in SHELLS:
       raise ValueError(f'RobotConfig.shell={self.shell!r}; allowed: {sorted(SHELLS)}')
     for name in ('max_joint_speed', 'servo_kp', 'max_torque'):
-      if not getattr(self, name) > 0:
-        raise ValueError(f'RobotConfig.{name}={getattr(self, name)!r}; must be > 0')
+      v = getattr(self, name)
+      if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+        raise ValueError(f'RobotConfig.{name}={v!r}; must be finite and > 0')
+    c = self.carapace
+    if isinstance(c, bool) or not isinstance(c, (int, float)) or not (c == 0 or 0.1 <= c <= 0.4):
+      raise ValueError(f'RobotConfig.carapace={c!r}; allowed: 0 (none) or a half-width in 0.1 .. 0.4 m')
+
+  @property
+  def body_geoms(self) -> tuple:
+    """Names of the robot's colliding body geoms (``BODY_GEOMS`` plus the carapace)."""
+    return BODY_GEOMS + (('carapace',) if self.carapace else ())
 
   @property
   def ranges(self) -> np.ndarray:
@@ -93,4 +114,16 @@ def robot_spec(config: RobotConfig = RobotConfig()) -> mujoco.MjSpec:
     x = geom.fromto[0]
     geom.fromto = [x, -0.2, z, x, 0.2, z]
     geom.size[0] = radius
+  if config.carapace:
+    shell = spec.geom('shell_l')
+    half_len = 0.2 + radius
+    plate = spec.body('torso').add_geom(
+        name='carapace', type=mujoco.mjtGeom.mjGEOM_BOX,
+        pos=[0.0, 0.0, z + radius - CARAPACE_THICKNESS / 2],
+        size=[config.carapace, half_len, CARAPACE_THICKNESS / 2], mass=CARAPACE_MASS,
+        contype=shell.contype, conaffinity=shell.conaffinity, condim=shell.condim,
+        friction=shell.friction, rgba=shell.rgba, group=shell.group)
+    del plate
+    for name in ('shell_l', 'shell_r'):
+      spec.geom(name).mass -= CARAPACE_MASS / 2
   return spec

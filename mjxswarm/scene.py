@@ -194,7 +194,7 @@ class IndexTable:
   actuator: np.ndarray       # (N, 12)
   act: np.ndarray            # (N, 12) activation addresses (integrated targets)
   foot_geom: np.ndarray      # (N, 6)
-  body_geom: np.ndarray      # (N, 3) shell_l, shell_r, tail
+  body_geom: np.ndarray      # (N, 3 or 4) shell_l, shell_r, tail[, carapace]
   touch_site: np.ndarray     # (N, 6)
   touch_sensor: np.ndarray   # (N, 6) sensordata addresses of the feet's contact sensors
   led_site: np.ndarray       # (N, 2) front, rear
@@ -303,7 +303,7 @@ def index_table(m: mujoco.MjModel, config: SceneConfig) -> IndexTable:
       actuator=actuator,
       act=m.actuator_actadr[actuator].astype(np.int32),
       foot_geom=per('geom', robot.FEET),
-      body_geom=per('geom', robot.BODY_GEOMS),
+      body_geom=per('geom', config.robot.body_geoms),
       touch_site=per('site', robot.TOUCH_SITES),
       touch_sensor=m.sensor_adr[per('sensor', robot.CONTACT_SENSORS)].astype(np.int32),
       led_site=per('site', robot.LED_SITES),

@@ -23,6 +23,8 @@ def main(argv=None):
   p.add_argument('--faces', nargs='+', default=['vertical', 'acute'], choices=['vertical', 'acute', 'obtuse'])
   p.add_argument('--shells', nargs='+', default=sorted(robot.SHELLS), choices=sorted(robot.SHELLS))
   p.add_argument('--joint-range', default='wide', choices=sorted(robot.JOINT_RANGES))
+  p.add_argument('--carapace', type=float, nargs='+', default=[0.0],
+                 help='RobotConfig.carapace half-widths to sweep (0: none; 0.3 = CARAPACE_CLIMB)')
   p.add_argument('--kinds', nargs='+', default=list(climbing.GAITS), choices=climbing.GAITS)
   p.add_argument('--every', type=int, default=1, help='use every k-th gait of the grid')
   p.add_argument('--seeds', type=int, default=3, help='placements per gait')
@@ -33,14 +35,14 @@ def main(argv=None):
   out = pathlib.Path(a.out)
   out.mkdir(parents=True, exist_ok=True)
   path = out / 'feasibility.jsonl'
-  for name, shell, kind in itertools.product(a.scenarios, a.shells, a.kinds):
+  for name, carapace, shell, kind in itertools.product(a.scenarios, a.carapace, a.shells, a.kinds):
     for face in (['-'] if name == 'onto' else a.faces):
       t0 = time.time()
-      probe = climbing.build_probe(name, robot.RobotConfig(shell=shell, joint_range=a.joint_range),
-                                   face='vertical' if face == '-' else face)
+      rc = robot.RobotConfig(shell=shell, joint_range=a.joint_range, carapace=carapace)
+      probe = climbing.build_probe(name, rc, face='vertical' if face == '-' else face)
       gaits = climbing.gait_grid(kind)[::a.every]
       r = climbing.feasibility(probe, gaits, seeds=range(a.seeds), steps=a.steps)
-      r.update(face=face, shell=shell, joint_range=a.joint_range, gait=kind, gaits=len(gaits),
+      r.update(face=face, shell=shell, carapace=carapace, joint_range=a.joint_range, gait=kind, gaits=len(gaits),
                steps=a.steps, seconds=round(time.time() - t0, 1))
       with path.open('a') as f:
         f.write(json.dumps(r) + '\n')

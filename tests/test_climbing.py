@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from mjxswarm import arenas, climbing, robot, scene
+from mjxswarm.physics import Env, PhysicsConfig
 
 
 def _front_foot_reach(joint_range: str) -> np.ndarray:
@@ -92,3 +93,53 @@ def test_bad_gait_and_scenario_are_refused():
     climbing.ClimbGait(freq=float('nan'))
   with pytest.raises(ValueError, match='scenario'):
     climbing.build_probe('ladder')
+
+
+def _rest_on_two_stones(carapace: float):
+  """A robot dropped onto two robots standing side by side; after 2 s: (torso z, feet contacts
+  on the stones, body contacts on the stones)."""
+  rc = robot.RobotConfig(carapace=carapace)
+  sc = scene.build_scene(scene.SceneConfig(arena=arenas.Flat(), robots=3, robot=rc,
+                                           placement=scene.Placement(spacing=1.0, jitter=0.0)))
+  m = Env(sc, PhysicsConfig(impl="jax")).mj_model
+  d = mujoco.MjData(m)
+  half = (carapace + 0.01) if carapace else 0.25  # stones as close as their feet allow
+  for i, (y, z) in enumerate([(half, 0.16), (-half, 0.16), (0.0, 0.16 + 0.21 + 0.01)]):
+    a = sc.index.root_qpos[i]
+    d.qpos[a:a + 7] = [0.0, y, z, 1, 0, 0, 0]
+  for _ in range(120):
+    mujoco.mj_step(m, d)
+  ix = sc.index
+  feet, body = set(ix.foot_geom[2]), set(ix.body_geom[2])
+  on = lambda mine: sum(1 for c in d.contact[:d.ncon] for a, b in ((c.geom1, c.geom2), (c.geom2, c.geom1))
+                        if a in mine and ix.geom_robot[b] in (0, 1))
+  return float(d.xpos[ix.torso_body[2], 2]), on(feet), on(body)
+
+
+def test_a_carapace_makes_two_stones_a_floor_to_stand_on():
+  """With a carapace wider than the stance, a robot on two stones stands on its feet; with the
+  bare 0.19 m shell it lies on its belly with its feet beside the stones."""
+  z, feet, body = _rest_on_two_stones(robot.CARAPACE_CLIMB)
+  assert feet >= 3 and body == 0 and z > 0.21 + 0.12, (z, feet, body)
+  z, feet, body = _rest_on_two_stones(0.0)
+  assert feet == 0 and body > 0 and z < 0.21 + 0.08, (z, feet, body)
+
+
+@pytest.mark.parametrize('shell', ['normal', 'thick'])
+def test_carapace_geometry(shell):
+  """The plate's top is the shell top, it spans the shell's length, the mass stays 2.68 kg."""
+  rc = robot.RobotConfig(shell=shell, carapace=0.3)
+  sc = scene.build_scene(scene.SceneConfig(arena=arenas.Flat(), robots=1, robot=rc))
+  m, ix = sc.model, sc.index
+  d = mujoco.MjData(m)
+  d.qpos[ix.root_qpos[0] + 2] = robot.STAND_HEIGHT
+  mujoco.mj_forward(m, d)
+  shell_g, plate = ix.body_geom[0][0], ix.body_geom[0][3]
+  assert m.geom(plate).name.endswith('carapace')
+  top = d.geom_xpos[shell_g, 2] + m.geom_size[shell_g, 0]
+  assert d.geom_xpos[plate, 2] + m.geom_size[plate, 2] == pytest.approx(top, abs=1e-9)
+  assert m.geom_size[plate, 0] == pytest.approx(0.3) and m.geom_size[plate, 1] == pytest.approx(0.2 + m.geom_size[shell_g, 0])
+  assert m.body_subtreemass[ix.torso_body[0]] == pytest.approx(2.68)
+  for bad in (-0.1, 0.05, 0.5, float('nan'), True):
+    with pytest.raises(ValueError, match='RobotConfig.carapace'):
+      robot.RobotConfig(carapace=bad)
