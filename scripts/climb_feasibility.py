@@ -1,19 +1,34 @@
 """Scripted-climb feasibility sweep (C MuJoCo, CPU): what fraction of randomised placements a
 scripted gait with pitch feedback gets onto a robot or up the 0.36 m step, per scenario,
-step face, shell and gait kind (mjxswarm.climbing).  Writes one JSON line per case.
+step face, shell, carapace and gait kind (mjxswarm.climbing).  Writes one JSON line per case.
 
-  python scripts/climb_feasibility.py --out runs/climb            # the full sweep
+  python scripts/climb_feasibility.py --out runs/climb --jobs 16                # every gait, 3 seeds
   python scripts/climb_feasibility.py --out runs/climb --every 3 --seeds 2 --scenarios alone stones-2
+  python scripts/climb_feasibility.py --out runs/climb --carapace 0 0.3         # with and without
 """
 from __future__ import annotations
 
 import argparse
 import itertools
 import json
+import multiprocessing
 import pathlib
 import time
 
 from mjxswarm import climbing, robot
+
+_PROBES = {}
+
+
+def _attempts(task):
+  """Worker: every seed of one gait in one case; the probe is built once per process."""
+  case, gait_index, seeds, steps, every = task
+  name, carapace, shell, kind, face, joint_range = case
+  if case not in _PROBES:
+    rc = robot.RobotConfig(shell=shell, joint_range=joint_range, carapace=carapace)
+    _PROBES[case] = climbing.build_probe(name, rc, face='vertical' if face == '-' else face)
+  gait = climbing.gait_grid(kind)[::every][gait_index]
+  return case, [climbing.attempt(_PROBES[case], gait, s, steps) for s in range(seeds)]
 
 
 def main(argv=None):
@@ -22,31 +37,58 @@ def main(argv=None):
   p.add_argument('--scenarios', nargs='+', default=list(climbing.SCENARIOS), choices=climbing.SCENARIOS)
   p.add_argument('--faces', nargs='+', default=['vertical', 'acute'], choices=['vertical', 'acute', 'obtuse'])
   p.add_argument('--shells', nargs='+', default=sorted(robot.SHELLS), choices=sorted(robot.SHELLS))
-  p.add_argument('--joint-range', default='wide', choices=sorted(robot.JOINT_RANGES))
   p.add_argument('--carapace', type=float, nargs='+', default=[0.0],
-                 help='RobotConfig.carapace half-widths to sweep (0: none; 0.3 = CARAPACE_CLIMB)')
+                 help='RobotConfig.carapace half-widths (0: none; 0.3 = robot.CARAPACE_CLIMB)')
+  p.add_argument('--joint-range', default='wide', choices=sorted(robot.JOINT_RANGES))
   p.add_argument('--kinds', nargs='+', default=list(climbing.GAITS), choices=climbing.GAITS)
   p.add_argument('--every', type=int, default=1, help='use every k-th gait of the grid')
   p.add_argument('--seeds', type=int, default=3, help='placements per gait')
   p.add_argument('--steps', type=int, default=600, help='control steps per attempt (30 Hz)')
+  p.add_argument('--jobs', type=int, default=1, help='worker processes')
   a = p.parse_args(argv)
-  if a.every < 1 or a.seeds < 1 or a.steps < 1:
-    p.error('--every, --seeds and --steps must be >= 1')
+  if min(a.every, a.seeds, a.steps, a.jobs) < 1:
+    p.error('--every, --seeds, --steps and --jobs must be >= 1')
+  for c in a.carapace:
+    robot.RobotConfig(carapace=c)  # refuse a bad value before any work
   out = pathlib.Path(a.out)
   out.mkdir(parents=True, exist_ok=True)
   path = out / 'feasibility.jsonl'
-  for name, carapace, shell, kind in itertools.product(a.scenarios, a.carapace, a.shells, a.kinds):
-    for face in (['-'] if name == 'onto' else a.faces):
-      t0 = time.time()
-      rc = robot.RobotConfig(shell=shell, joint_range=a.joint_range, carapace=carapace)
-      probe = climbing.build_probe(name, rc, face='vertical' if face == '-' else face)
-      gaits = climbing.gait_grid(kind)[::a.every]
-      r = climbing.feasibility(probe, gaits, seeds=range(a.seeds), steps=a.steps)
-      r.update(face=face, shell=shell, carapace=carapace, joint_range=a.joint_range, gait=kind, gaits=len(gaits),
-               steps=a.steps, seconds=round(time.time() - t0, 1))
+  cases = [(name, c, shell, kind, face, a.joint_range)
+           for name, c, shell, kind in itertools.product(a.scenarios, a.carapace, a.shells, a.kinds)
+           for face in (['-'] if name == 'onto' else a.faces)]
+  n_gaits = len(climbing.gait_grid()[::a.every])
+  tasks = [(case, g, a.seeds, a.steps, a.every) for case in cases for g in range(n_gaits)]
+  results = {case: [] for case in cases}
+  t0 = time.time()
+  with multiprocessing.get_context('spawn').Pool(a.jobs) if a.jobs > 1 else _Serial() as pool:
+    for case, rs in pool.imap_unordered(_attempts, tasks):
+      results[case].append(rs)
+      if len(results[case]) < n_gaits:
+        continue
+      name, c, shell, kind, face, jr = case
+      flat = [r for rs in results[case] for r in rs]
+      row = dict(scenario=name, face=face, shell=shell, carapace=c, joint_range=jr, gait=kind,
+                 gaits=n_gaits, seeds=a.seeds, steps=a.steps, attempts=len(flat),
+                 succeeded=sum(r['ok'] for r in flat), flipped=sum(r['flipped'] for r in flat),
+                 nonfinite=sum(r['nonfinite'] for r in flat),
+                 best_gait_successes=max(sum(r['ok'] for r in rs) for rs in results[case]),
+                 elapsed_s=round(time.time() - t0, 1))
+      row['fraction'] = row['succeeded'] / row['attempts']
       with path.open('a') as f:
-        f.write(json.dumps(r) + '\n')
-      print(json.dumps(r), flush=True)
+        f.write(json.dumps(row) + '\n')
+      print(json.dumps(row), flush=True)
+
+
+class _Serial:
+  """``Pool``'s imap_unordered in this process (``--jobs 1``)."""
+  def __enter__(self):
+    return self
+
+  def __exit__(self, *exc):
+    return False
+
+  def imap_unordered(self, fn, tasks):
+    return map(fn, tasks)
 
 
 if __name__ == '__main__':
