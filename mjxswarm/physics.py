@@ -72,9 +72,17 @@ class PhysicsConfig:
     impl: ``'warp'`` (MuJoCo Warp through MJX), ``'jax'`` or None (``default_impl()``).
     substeps: physics steps per 30 Hz control step; dt = (1/30) / substeps.
     solver: ``'newton'`` or ``'cg'``.
-    iterations, ls_iterations: constraint-solver and line-search iterations.  Newton 3/5
-      is the cheapest setting that keeps gaits intact: a gait evolved under 4/6 walks
-      4.9 m of its 5.2 m under 3/5 but not at all under 2/4 or CG 4/6 (docs/benchmarks.md).
+    iterations, ls_iterations: constraint-solver and line-search iterations.  Newton 5/5:
+      fewer Newton iterations stop unconverged when several feet strike at once (a fast
+      leg is first seen up to v*dt = 4 m/s * 1/60 s deep), and the unconverged foot forces
+      throw the robot: 3 iterations added up to 11.7 J in one step over the converged
+      solve (an upside-down robot flailing its legs was thrown at 3.6 m/s), 4
+      up to 4.5 J, 5 at most 0.94 J (600 flailing runs, tests/test_drop.py).  The line
+      search is not the limit (3/10 behaves as 3/5).  Cost: Warp's step went from 654k to
+      576k control-steps/s for 3/5 -> 4/6 (docs/benchmarks.md), so expect ~20 % less for
+      5/5 than 3/5 (not yet timed on the GPU).  Gaits need >= 3/5: a gait evolved
+      under 4/6 walks 4.9 m of its 5.2 m under 3/5 but not at all under 2/4 or CG 4/6
+      (docs/benchmarks.md).
     cone: friction cone, ``'pyramidal'`` or ``'elliptic'``.
     batch: scenes stepped together; Warp's contact budget is a total over them
       (``naconmax = contacts × batch``), so set it to the vmapped batch size.
@@ -84,7 +92,7 @@ class PhysicsConfig:
   impl: Optional[str] = None
   substeps: int = 2
   solver: str = 'newton'
-  iterations: int = 3
+  iterations: int = 5
   ls_iterations: int = 5
   cone: str = 'pyramidal'
   batch: int = 1

@@ -342,7 +342,10 @@ def test_robot_thrown_at_an_end_wall_stays_inside(key):
     lo, hi = collision_extent(probe, d, 0, axis=0)
     reach.append(lo if vx < 0 else hi)
     assert cfg.x_start < d.qpos[q] < cfg.x_end, d.qpos[q:q + 3]
-    assert lo > cfg.x_start - 0.03 and hi < cfg.x_end + 0.03, (lo, hi)
+    # a contact is first seen once the geoms overlap: up to speed * dt deep (5 cm for a foot
+    # at 3 m/s and dt = 1/60 s), then the wall must stop it there
+    slack = math.hypot(vx, vz) * m.opt.timestep + 0.01
+    assert lo > cfg.x_start - slack and hi < cfg.x_end + slack, (lo, hi)
     hit |= any(wall in (c.geom1, c.geom2) for c in d.contact[:d.ncon])
   assert hit, f'{key}: never reached the wall (reach {min(reach) if vx < 0 else max(reach):.3f})'
   assert np.isfinite(d.qpos).all()
