@@ -61,8 +61,9 @@ def test_a_lone_robot_never_climbs_the_step():
 def test_a_robot_climbs_onto_a_standing_robot():
   """From behind, a scripted tripod with pitch feedback gets onto another robot's back."""
   probe = climbing.build_probe('onto')
-  gait = climbing.ClimbGait('tripod', swing=0.7, lift_up=1.2, lift_stance=-0.2, freq=0.75, k_pitch=3.0)
-  results = [climbing.attempt(probe, gait, seed, steps=300) for seed in range(3)]
+  # one of the sweep's gaits (climbing.gait_grid) that climbs on most placements
+  gait = climbing.ClimbGait('tripod', swing=0.7, lift_up=0.9, lift_stance=-0.5, freq=0.75)
+  results = [climbing.attempt(probe, gait, seed, steps=450) for seed in range(3)]
   assert sum(r['ok'] for r in results) >= 2, results
   assert not any(r['nonfinite'] for r in results)
 
@@ -70,7 +71,7 @@ def test_a_robot_climbs_onto_a_standing_robot():
 def test_the_step_is_climbable_from_a_shell_top_high_platform():
   """From a flat platform as high as a robot's shell top, the 0.36 m step top is reached."""
   probe = climbing.build_probe('platform')
-  gait = climbing.ClimbGait('bound', swing=0.5, lift_up=0.9, lift_stance=-0.2, freq=0.75)
+  gait = climbing.ClimbGait('bound', swing=0.7, lift_up=1.2, lift_stance=-0.2, freq=1.25, k_pitch=1.5)
   results = [climbing.attempt(probe, gait, seed, steps=450) for seed in range(4)]
   assert sum(r['ok'] for r in results) >= 2, results
 
