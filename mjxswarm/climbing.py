@@ -12,8 +12,8 @@ Scenarios (the step's face at ``x_face``, thesis Ch3 §3.1.1, Ch6 §6.1):
 
 | name       | robots | goal |
 |------------|--------|------|
-| `onto`     | climber behind one standing robot on flat ground | torso over the stone's and above 0.30 m |
-| `alone`    | climber 1 m before the 0.36 m face | torso on the step top |
+| `onto`     | climber behind one standing robot on flat ground | torso over the stone's and above 0.30 m, upright |
+| `alone`    | climber 1 m before the 0.36 m face | torso on the step top, upright |
 | `platform` | climber on a 0.21 m box (a stone's shell-top height) at the face | torso on the step top |
 | `stones-2` | two stones side by side at the face, climber 1.6 m behind | torso on the step top |
 | `stones-4` | 2 × 2 stones at the face, climber 2.2 m behind | torso on the step top |
@@ -200,12 +200,17 @@ def _ctrl(probe: Probe, d: mujoco.MjData, i: int, setpoints: np.ndarray, max_spe
   return np.clip(err * 30.0, -max_speed, max_speed)
 
 
-def succeeded(probe: Probe, xyz: np.ndarray) -> bool:
-  """Whether a climber torso track (T, 3) reached the scenario's goal."""
+def succeeded(probe: Probe, xyz: np.ndarray, up: np.ndarray) -> bool:
+  """Whether a climber torso track (T, 3) reached the scenario's goal, upright there.
+
+  ``up`` (T,) is the z component of the torso's up axis: a robot that lands upside down on
+  the step top has not climbed it.
+  """
   x, z = xyz[:, 0], xyz[:, 2]
+  upright = np.asarray(up) > 0.5
   if probe.name == 'onto':
-    return bool(((z > 0.30) & (np.abs(x) < 0.3)).any())
-  return bool(((x > probe.x_face + 0.3) & (z > probe.step_height + 0.03)).any())
+    return bool(((z > 0.30) & (np.abs(x) < 0.3) & upright).any())
+  return bool(((x > probe.x_face + 0.3) & (z > probe.step_height + 0.03) & upright).any())
 
 
 def attempt(probe: Probe, gait: ClimbGait, seed: int, steps: int = 600) -> dict:
@@ -215,7 +220,7 @@ def attempt(probe: Probe, gait: ClimbGait, seed: int, steps: int = 600) -> dict:
   torso = ix.torso_body[probe.climber]
   hold = np.zeros(len(robot.JOINTS))
   substeps = int(round((1.0 / 30.0) / m.opt.timestep))
-  track, flipped = [], False
+  track, up, flipped = [], [], False
   for k in range(steps):
     for i in probe.stones:
       d.ctrl[ix.actuator[i]] = _ctrl(probe, d, i, hold, gait.max_speed)
@@ -226,9 +231,10 @@ def attempt(probe: Probe, gait: ClimbGait, seed: int, steps: int = 600) -> dict:
     if not np.isfinite(d.qpos).all():
       return dict(ok=False, nonfinite=True, flipped=flipped, z_max=float('nan'))
     track.append(d.xpos[torso].copy())
-    flipped |= bool(d.xmat[torso].reshape(3, 3)[2, 2] < 0)
+    up.append(d.xmat[torso].reshape(3, 3)[2, 2])
+    flipped |= bool(up[-1] < 0)
   track = np.asarray(track)
-  return dict(ok=succeeded(probe, track), nonfinite=False, flipped=flipped,
+  return dict(ok=succeeded(probe, track, np.asarray(up)), nonfinite=False, flipped=flipped,
               z_max=float(track[:, 2].max()), x_max=float(track[:, 0].max()))
 
 

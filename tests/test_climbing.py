@@ -76,15 +76,16 @@ def test_the_step_is_climbable_from_a_shell_top_high_platform():
   assert sum(r['ok'] for r in results) >= 2, results
 
 
-def test_climb_success_is_judged_on_the_step_top_only():
+def test_climb_success_is_judged_on_the_step_top_upright():
   probe = climbing.build_probe('alone')
   xf, h = probe.x_face, probe.step_height
   before = np.array([[xf - 0.5, 0.0, 0.155]] * 3)
   against_face = np.array([[xf - 0.3, 0.0, 0.5]])
   on_top = np.array([[xf - 0.5, 0.0, 0.155], [xf + 0.4, 0.0, h + 0.06]])
-  assert not climbing.succeeded(probe, before)
-  assert not climbing.succeeded(probe, against_face)
-  assert climbing.succeeded(probe, on_top)
+  assert not climbing.succeeded(probe, before, np.ones(3))
+  assert not climbing.succeeded(probe, against_face, np.ones(1))
+  assert climbing.succeeded(probe, on_top, np.ones(2))
+  assert not climbing.succeeded(probe, on_top, np.array([1.0, -1.0]))  # landed upside down
 
 
 def test_bad_gait_and_scenario_are_refused():
