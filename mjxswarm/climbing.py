@@ -28,7 +28,7 @@ import mujoco
 import numpy as np
 
 from mjxswarm import arenas, robot, scene
-from mjxswarm.physics import Env, PhysicsConfig
+from mjxswarm.physics import Env, PhysicsConfig, yaw_quat
 
 SCENARIOS = ('onto', 'alone', 'platform', 'stones-2', 'stones-4')
 STONE_SPACING = (0.46, 0.52)
@@ -94,7 +94,8 @@ class ClimbGait:
 
 
 def pitch_of(xmat: np.ndarray) -> float:
-  """Nose-up pitch (rad) of a torso from its rotation matrix (front = local +y)."""
+  """Nose-up pitch (rad) of a torso from its rotation matrix (front = local +y): the pitch of
+  ``sensors.roll_pitch_of`` in numpy, for the C-MuJoCo control loop (no JAX dispatch per step)."""
   return math.asin(float(np.clip(xmat.reshape(3, 3)[2, 1], -1.0, 1.0)))
 
 
@@ -146,14 +147,9 @@ def _platform_scene(cfg: scene.SceneConfig, top: float) -> scene.Scene:
   return scene.Scene(config=cfg, model=model, index=scene.index_table(model, cfg), info=info)
 
 
-def _yaw_quat(heading: float):
-  yaw = heading - 0.5 * math.pi
-  return [math.cos(0.5 * yaw), 0.0, 0.0, math.sin(0.5 * yaw)]
-
-
 def _place(probe: Probe, d: mujoco.MjData, i: int, x: float, y: float, z: float, heading: float):
   a = probe.scene.index.root_qpos[i]
-  d.qpos[a:a + 7] = [x, y, z] + _yaw_quat(heading)
+  d.qpos[a:a + 7] = [x, y, z] + np.asarray(yaw_quat(heading)).tolist()
 
 
 def start(probe: Probe, rng: np.random.Generator) -> mujoco.MjData:
@@ -162,9 +158,10 @@ def start(probe: Probe, rng: np.random.Generator) -> mujoco.MjData:
   z = robot.STAND_HEIGHT + 0.005
   xf = probe.x_face
   # a stone at the face: its front feet (0.29 m ahead of its centre) clear the face
-  at_face = xf - 0.31 - (probe.step_height / math.tan(math.radians(60.0))
-                         if isinstance(probe.scene.config.arena, arenas.Step)
-                         and probe.scene.config.arena.face == 'acute' else 0.0)
+  arena = probe.scene.config.arena
+  overhang = (probe.step_height / math.tan(math.radians(arena.face_angle))
+              if isinstance(arena, arenas.Step) and arena.face == 'acute' else 0.0)
+  at_face = xf - 0.31 - overhang
   heading = lambda s: rng.uniform(-s, s)
   if probe.name == 'onto':
     _place(probe, d, 0, 0.0, 0.0, z, heading(0.2))

@@ -154,7 +154,7 @@ def describe_flags(flags) -> list:
   return [name for bit, name in FLAG_NAMES.items() if int(flags) & bit]
 
 
-def _yaw_quat(heading):
+def yaw_quat(heading):
   """Quaternion turning the robot's front (+y) to world heading (rad, 0 = +x)."""
   yaw = heading - 0.5 * jp.pi
   return jp.stack([jp.cos(0.5 * yaw), jp.zeros_like(yaw), jp.zeros_like(yaw), jp.sin(0.5 * yaw)], -1)
@@ -244,7 +244,7 @@ class Env:
     ix = self.scene.index
     qpos, qvel, act = data.qpos, data.qvel, data.act
     root = np.asarray(ix.root_qpos)[:, None] + np.arange(7)[None]
-    pose = jp.concatenate([xy, z[:, None], _yaw_quat(heading)], axis=1)
+    pose = jp.concatenate([xy, z[:, None], yaw_quat(heading)], axis=1)
     qpos = qpos.at[root].set(jp.where(mask[:, None], pose, qpos[root]))
     qpos = qpos.at[ix.joint_qpos].set(jp.where(mask[:, None], 0.0, qpos[ix.joint_qpos]))
     dofs = np.concatenate([np.asarray(ix.root_dof)[:, None] + np.arange(6)[None], ix.joint_dof], 1)

@@ -117,13 +117,12 @@ def robot_spec(config: RobotConfig = RobotConfig()) -> mujoco.MjSpec:
   if config.carapace:
     shell = spec.geom('shell_l')
     half_len = 0.2 + radius
-    plate = spec.body('torso').add_geom(
+    spec.body('torso').add_geom(
         name='carapace', type=mujoco.mjtGeom.mjGEOM_BOX,
         pos=[0.0, 0.0, z + radius - CARAPACE_THICKNESS / 2],
         size=[config.carapace, half_len, CARAPACE_THICKNESS / 2], mass=CARAPACE_MASS,
         contype=shell.contype, conaffinity=shell.conaffinity, condim=shell.condim,
         friction=shell.friction, rgba=shell.rgba, group=shell.group)
-    del plate
     for name in ('shell_l', 'shell_r'):
       spec.geom(name).mass -= CARAPACE_MASS / 2
   return spec

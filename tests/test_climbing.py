@@ -145,3 +145,16 @@ def test_carapace_geometry(shell):
   for bad in (-0.1, 0.05, 0.5, float('nan'), True):
     with pytest.raises(ValueError, match='RobotConfig.carapace'):
       robot.RobotConfig(carapace=bad)
+
+
+def test_pitch_is_the_sensors_pitch():
+  """climbing.pitch_of (numpy, for the C loop) equals the pitch of sensors.roll_pitch_of."""
+  from mjxswarm import sensors
+  rng = np.random.default_rng(0)
+  for _ in range(20):
+    q = rng.normal(size=4)
+    q /= np.linalg.norm(q)
+    mat = np.zeros(9)
+    mujoco.mju_quat2Mat(mat, q)
+    expected = float(sensors.roll_pitch_of(mat.reshape(3, 3))[1])
+    assert climbing.pitch_of(mat) == pytest.approx(expected, abs=1e-6)
