@@ -17,6 +17,8 @@ Scenarios (the step's face at ``x_face``, thesis Ch3 §3.1.1, Ch6 §6.1):
 | `platform` | climber on a 0.21 m box (a stone's shell-top height) at the face | torso on the step top |
 | `stones-2` | two stones side by side at the face, climber 1.6 m behind | torso on the step top |
 | `stones-4` | 2 × 2 stones at the face, climber 2.2 m behind | torso on the step top |
+| `on-stones-2` | as `stones-2`, the climber standing on the two stones | torso on the step top |
+| `on-stones-4` | as `stones-4`, the climber standing on the rear row | torso on the step top |
 """
 from __future__ import annotations
 
@@ -30,12 +32,14 @@ import numpy as np
 from mjxswarm import arenas, robot, scene
 from mjxswarm.physics import Env, PhysicsConfig, yaw_quat
 
-SCENARIOS = ('onto', 'alone', 'platform', 'stones-2', 'stones-4')
+SCENARIOS = ('onto', 'alone', 'platform', 'stones-2', 'stones-4', 'on-stones-2', 'on-stones-4')
 STONE_SPACING = (0.46, 0.52)
 """Centre distances (m) of two stones side by side: a stone's feet (0.31 m to each side) stay
 clear of its neighbour's shell.  With a carapace the stones stand 0.01-0.07 m further apart than
 its width, so the plates nearly touch."""
 GAITS = ('tripod', 'bound')
+SHELL_TOP = robot.STAND_HEIGHT + 0.055
+"""Height (m) of a standing stone's shell top (and of its carapace's top)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -116,12 +120,13 @@ def build_probe(name: str, robot_config: robot.RobotConfig = robot.RobotConfig()
   """The scene of scenario ``name`` (``SCENARIOS``) with the Env's physics options."""
   if name not in SCENARIOS:
     raise ValueError(f'scenario={name!r}; allowed: {list(SCENARIOS)}')
-  robots = {'onto': 2, 'alone': 1, 'platform': 1, 'stones-2': 3, 'stones-4': 5}[name]
+  robots = {'onto': 2, 'alone': 1, 'platform': 1, 'stones-2': 3, 'stones-4': 5,
+            'on-stones-2': 3, 'on-stones-4': 5}[name]
   arena = arenas.Flat() if name == 'onto' else arenas.Step(height=0.36, face=face)
   cfg = scene.SceneConfig(arena=arena, robots=robots, robot=robot_config,
                           placement=scene.Placement(spacing=1.0, jitter=0.0))
   if name == 'platform':
-    sc = _platform_scene(cfg, top=robot.STAND_HEIGHT + 0.055)
+    sc = _platform_scene(cfg, top=SHELL_TOP)
   else:
     sc = scene.build_scene(cfg)
   model = Env(sc, physics).mj_model
@@ -170,9 +175,9 @@ def start(probe: Probe, rng: np.random.Generator) -> mujoco.MjData:
     _place(probe, d, 0, xf - 1.0, rng.uniform(-0.3, 0.3), z, heading(0.2))
   elif probe.name == 'platform':
     _place(probe, d, 0, xf - 0.7 + rng.uniform(-0.1, 0.1), rng.uniform(-0.2, 0.2),
-           z + robot.STAND_HEIGHT + 0.055, heading(0.2))
+           z + SHELL_TOP, heading(0.2))
   else:
-    rows = 1 if probe.name == 'stones-2' else 2
+    rows = 1 if probe.name.endswith('stones-2') else 2
     k = 0
     for row in range(rows):
       x = at_face - row * rng.uniform(0.6, 0.7)
@@ -183,8 +188,14 @@ def start(probe: Probe, rng: np.random.Generator) -> mujoco.MjData:
       for side in (1, -1):
         _place(probe, d, k, x + rng.uniform(0.0, 0.05), side * half_gap, z, heading(0.1))
         k += 1
-    _place(probe, d, probe.climber, at_face - 1.3 - 0.6 * (rows - 1) + rng.uniform(-0.2, 0.2),
-           rng.uniform(-0.1, 0.1), z, heading(0.2))
+    if probe.name.startswith('on-'):
+      # standing on the (rear row of) stones, its feet on their shell tops
+      x_rear = min(d.qpos[probe.scene.index.root_qpos[i]] for i in probe.stones)
+      _place(probe, d, probe.climber, x_rear + rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1),
+             SHELL_TOP + z + 0.015, heading(0.2))
+    else:
+      _place(probe, d, probe.climber, at_face - 1.3 - 0.6 * (rows - 1) + rng.uniform(-0.2, 0.2),
+             rng.uniform(-0.1, 0.1), z, heading(0.2))
   mujoco.mj_forward(probe.model, d)
   return d
 
@@ -246,6 +257,16 @@ def gait_grid(kind: str = 'tripod') -> Sequence[ClimbGait]:
             out.append(ClimbGait(kind=kind, swing=swing, lift_up=lift_up, lift_stance=lift_stance,
                                  freq=freq, k_pitch=k_pitch))
   return out
+
+
+def gait_sample(kind: str = 'tripod', every: int = 1) -> Sequence[ClimbGait]:
+  """Every ``every``-th gait of ``gait_grid(kind)`` in a fixed shuffled order, so that a
+  sub-sample covers each grid axis (a plain stride of 3 or 6 would keep one ``k_pitch``)."""
+  if not (isinstance(every, int) and every >= 1):
+    raise ValueError(f'every={every!r}; must be an int >= 1')
+  grid = gait_grid(kind)
+  order = np.random.default_rng(0).permutation(len(grid))[::every]
+  return [grid[i] for i in sorted(order)]
 
 
 def feasibility(probe: Probe, gaits: Sequence[ClimbGait], seeds: Sequence[int], steps: int = 600) -> dict:

@@ -3,7 +3,7 @@ scripted gait with pitch feedback gets onto a robot or up the 0.36 m step, per s
 step face, shell, carapace and gait kind (mjxswarm.climbing).  Writes one JSON line per case.
 
   python scripts/climb_feasibility.py --out runs/climb --jobs 16                # every gait, 3 seeds
-  python scripts/climb_feasibility.py --out runs/climb --every 3 --seeds 2 --scenarios alone stones-2
+  python scripts/climb_feasibility.py --out runs/climb --every 3 --seeds 2 --scenarios alone stones-2 on-stones-2
   python scripts/climb_feasibility.py --out runs/climb --carapace 0 0.3         # with and without
 """
 from __future__ import annotations
@@ -27,7 +27,7 @@ def _attempts(task):
   if case not in _PROBES:
     rc = robot.RobotConfig(shell=shell, joint_range=joint_range, carapace=carapace)
     _PROBES[case] = climbing.build_probe(name, rc, face='vertical' if face == '-' else face)
-  gait = climbing.gait_grid(kind)[::every][gait_index]
+  gait = climbing.gait_sample(kind, every)[gait_index]
   return case, [climbing.attempt(_PROBES[case], gait, s, steps) for s in range(seeds)]
 
 
@@ -41,7 +41,7 @@ def main(argv=None):
                  help='RobotConfig.carapace half-widths (0: none; 0.3 = robot.CARAPACE_CLIMB)')
   p.add_argument('--joint-range', default='wide', choices=sorted(robot.JOINT_RANGES))
   p.add_argument('--kinds', nargs='+', default=list(climbing.GAITS), choices=climbing.GAITS)
-  p.add_argument('--every', type=int, default=1, help='use every k-th gait of the grid')
+  p.add_argument('--every', type=int, default=1, help='use every k-th gait of the grid (climbing.gait_sample: a shuffled order)')
   p.add_argument('--seeds', type=int, default=3, help='placements per gait')
   p.add_argument('--steps', type=int, default=600, help='control steps per attempt (30 Hz)')
   p.add_argument('--jobs', type=int, default=1, help='worker processes')
@@ -56,7 +56,7 @@ def main(argv=None):
   cases = [(name, c, shell, kind, face, a.joint_range)
            for name, c, shell, kind in itertools.product(a.scenarios, a.carapace, a.shells, a.kinds)
            for face in (['-'] if name == 'onto' else a.faces)]
-  n_gaits = len(climbing.gait_grid()[::a.every])
+  n_gaits = len(climbing.gait_sample('tripod', a.every))
   tasks = [(case, g, a.seeds, a.steps, a.every) for case in cases for g in range(n_gaits)]
   results = {case: [] for case in cases}
   t0 = time.time()

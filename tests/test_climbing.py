@@ -76,6 +76,28 @@ def test_the_step_is_climbable_from_a_shell_top_high_platform():
   assert sum(r['ok'] for r in results) >= 2, results
 
 
+def test_two_carapace_stones_carry_a_climber_up_the_step():
+  """Standing on two carapace robots at the face, a scripted tripod gets onto the 0.36 m step
+  top, upright, from a good share of randomised placements; the same gait from the same
+  distance without stones never does (docs/climbing.md: 8 of 20 placements)."""
+  gait = climbing.ClimbGait('tripod', swing=0.7, lift_up=0.9, lift_stance=-0.2, freq=1.25)
+  on = climbing.build_probe('on-stones-2', robot.RobotConfig(carapace=robot.CARAPACE_CLIMB))
+  ok = [climbing.attempt(on, gait, seed, steps=300)['ok'] for seed in range(8)]
+  assert sum(ok) >= 2, ok
+  alone = climbing.build_probe('alone')
+  assert not any(climbing.attempt(alone, gait, seed, steps=300)['ok'] for seed in range(4))
+
+
+def test_gait_sample_covers_every_axis_of_the_grid():
+  """A sub-sample of the gait grid keeps every value of every axis (a plain stride would not)."""
+  grid, sample = climbing.gait_grid('bound'), climbing.gait_sample('bound', 3)
+  assert len(sample) == len(grid) // 3 and all(g.kind == 'bound' for g in sample)
+  for axis in ('swing', 'lift_up', 'lift_stance', 'freq', 'k_pitch'):
+    assert {getattr(g, axis) for g in sample} == {getattr(g, axis) for g in grid}, axis
+  with pytest.raises(ValueError, match='every'):
+    climbing.gait_sample('tripod', 0)
+
+
 def test_climb_success_is_judged_on_the_step_top_upright():
   probe = climbing.build_probe('alone')
   xf, h = probe.x_face, probe.step_height
