@@ -2,7 +2,8 @@
 
 Public API (imported lazily, so ``import mjxswarm`` is cheap and has no side effects)::
 
-    from mjxswarm import SceneConfig, build_scene, Env, PhysicsConfig, arenas
+    from mjxswarm import SceneConfig, build_scene, Env, PhysicsConfig
+    from mjxswarm.sim import arenas
     scene = build_scene(SceneConfig(arena=arenas.Step(), robots=10))
     env = Env(scene, PhysicsConfig(batch=320))
     state = jax.vmap(env.reset)(jax.random.split(jax.random.key(0), 320))
@@ -15,46 +16,46 @@ import importlib
 __version__ = '0.1.0'
 
 _EXPORTS = {
-    'RobotConfig': 'mjxswarm.robot',
-    'robot_spec': 'mjxswarm.robot',
-    'SceneConfig': 'mjxswarm.scene',
-    'Placement': 'mjxswarm.scene',
-    'ContactBudget': 'mjxswarm.scene',
-    'Scene': 'mjxswarm.scene',
-    'IndexTable': 'mjxswarm.scene',
-    'build_scene': 'mjxswarm.scene',
-    'Env': 'mjxswarm.physics',
-    'EnvState': 'mjxswarm.physics',
-    'PhysicsConfig': 'mjxswarm.physics',
-    'ok': 'mjxswarm.physics',
-    'Sensors': 'mjxswarm.sensors',
-    'SensorConfig': 'mjxswarm.sensors',
-    'SensorMask': 'mjxswarm.sensors',
-    'CameraConfig': 'mjxswarm.sensors',
-    'IRConfig': 'mjxswarm.sensors',
-    'ablation': 'mjxswarm.sensors',
-    'make_controller': 'mjxswarm.controllers',
-    'make_es': 'mjxswarm.strategies',
-    'make_ga': 'mjxswarm.strategies',
-    'EvolveConfig': 'mjxswarm.evolve',
-    'Stage': 'mjxswarm.evolve',
-    'make_stage': 'mjxswarm.evolve',
-    'PPOConfig': 'mjxswarm.ppo',
-    'make_train': 'mjxswarm.ppo',
-    'SwarmEnv': 'mjxswarm.rl',
-    'SwarmTask': 'mjxswarm.rl',
-    'TrainConfig': 'mjxswarm.train',
+    'RobotConfig': 'mjxswarm.sim.robot',
+    'robot_spec': 'mjxswarm.sim.robot',
+    'SceneConfig': 'mjxswarm.sim.scene',
+    'Placement': 'mjxswarm.sim.scene',
+    'ContactBudget': 'mjxswarm.sim.scene',
+    'Scene': 'mjxswarm.sim.scene',
+    'IndexTable': 'mjxswarm.sim.scene',
+    'build_scene': 'mjxswarm.sim.scene',
+    'Env': 'mjxswarm.sim.physics',
+    'EnvState': 'mjxswarm.sim.physics',
+    'PhysicsConfig': 'mjxswarm.sim.physics',
+    'ok': 'mjxswarm.sim.physics',
+    'Sensors': 'mjxswarm.sim.sensors',
+    'SensorConfig': 'mjxswarm.sim.sensors',
+    'SensorMask': 'mjxswarm.sim.sensors',
+    'CameraConfig': 'mjxswarm.sim.sensors',
+    'IRConfig': 'mjxswarm.sim.sensors',
+    'ablation': 'mjxswarm.sim.sensors',
+    'make_controller': 'mjxswarm.evo.controllers',
+    'make_es': 'mjxswarm.evo.strategies',
+    'make_ga': 'mjxswarm.evo.strategies',
+    'EvolveConfig': 'mjxswarm.evo.evolve',
+    'Stage': 'mjxswarm.evo.evolve',
+    'make_stage': 'mjxswarm.evo.evolve',
+    'PPOConfig': 'mjxswarm.rl.ppo',
+    'make_train': 'mjxswarm.rl.ppo',
+    'SwarmEnv': 'mjxswarm.rl.swarm_env',
+    'SwarmTask': 'mjxswarm.rl.swarm_env',
+    'TrainConfig': 'mjxswarm.rl.train',
 }
-_MODULES = ('arenas', 'robot', 'scene', 'physics', 'sensors', 'controllers', 'strategies',
-            'fitness', 'evolve', 'presets', 'rewards', 'ppo', 'rl', 'train', 'swarm_metrics',
-            'render', 'assets')
+_SUBPACKAGES = ('sim', 'evo', 'rl', 'analysis', 'experiments')
+"""The layers, bottom up: ``sim`` <- ``evo``, ``rl`` <- ``analysis`` <- ``experiments``
+(``mjxswarm.cli`` on top; ``sharding`` and ``runio`` are utilities any layer may use)."""
 
-__all__ = sorted(_EXPORTS) + list(_MODULES)
+__all__ = sorted(_EXPORTS) + list(_SUBPACKAGES)
 
 
 def __getattr__(name):
   if name in _EXPORTS:
     return getattr(importlib.import_module(_EXPORTS[name]), name)
-  if name in _MODULES:
+  if name in _SUBPACKAGES:
     return importlib.import_module(f'mjxswarm.{name}')
   raise AttributeError(f'module mjxswarm has no attribute {name!r}')

@@ -3,7 +3,7 @@
 ``mjxswarm info --arena step --robots 10 --json`` prints a scene's facts without compiling
 any JAX code; ``mjxswarm render step --robots 10 --steps 15 --out step.png`` settles a
 swarm with zero action and saves a picture; ``mjxswarm demo ...`` hands its arguments to
-``mjxswarm.demo.main``.
+``mjxswarm.experiments.demo.main``.
 
 A scene is named by an arena (``--arena`` or the positional ``preset``) or by a preset of
 :data:`PRESETS`, which experiment modules fill (:func:`register_preset`).  Bad input exits
@@ -32,7 +32,7 @@ PRESET_HELP: Dict[str, str] = {}
 
 def register_preset(name: str, factory: Callable[[], Any], help: str = '') -> None:  # pylint: disable=redefined-builtin
   """Adds ``name`` to :data:`PRESETS` (names must not shadow an arena)."""
-  from mjxswarm import arenas
+  from mjxswarm.sim import arenas
   if name in arenas.ARENAS:
     raise ValueError(f'preset name {name!r} is an arena name; arenas: {sorted(arenas.ARENAS)}')
   if name in PRESETS and PRESETS[name] is not factory:
@@ -43,7 +43,7 @@ def register_preset(name: str, factory: Callable[[], Any], help: str = '') -> No
 
 def _thesis_preset(name: str):
   def factory(setting: Optional[str] = None):
-    from mjxswarm import presets  # pylint: disable=import-outside-toplevel
+    from mjxswarm.experiments import presets  # pylint: disable=import-outside-toplevel
     return presets.preset(name, setting)
   return factory
 
@@ -54,7 +54,7 @@ for _name, _help in (('ch4-exp0', 'Ch4 Exp-0: one robot evolves a gait on the fl
 
 
 def _ch7_preset(setting: Optional[str] = None):
-  from mjxswarm import train  # pylint: disable=import-outside-toplevel
+  from mjxswarm.rl import train  # pylint: disable=import-outside-toplevel
   return train.ch7_line(setting or 'D')
 
 
@@ -97,7 +97,7 @@ def _vec3(text: str) -> tuple:
 
 
 def _scene_args(p: argparse.ArgumentParser, *, positional_help: str):
-  from mjxswarm import arenas, robot
+  from mjxswarm.sim import arenas, robot
   p.add_argument('preset', nargs='?', default=None, metavar='preset',
                  help=positional_help)
   p.add_argument('--arena', choices=sorted(arenas.ARENAS), default=None,
@@ -113,7 +113,7 @@ def _scene_args(p: argparse.ArgumentParser, *, positional_help: str):
 
 
 def build_parser() -> argparse.ArgumentParser:
-  from mjxswarm import arenas, render
+  from mjxswarm.sim import arenas, render
   parser = argparse.ArgumentParser(
       prog='mjxswarm', description='Swarms of hexapod robots on MuJoCo MJX.')
   parser.add_argument('--version', action='version', version=f'mjxswarm {_version("mjxswarm")}')
@@ -207,7 +207,7 @@ def build_parser() -> argparse.ArgumentParser:
   trn.add_argument('--no-progress', action='store_true')
   trn.set_defaults(handler=_cmd_train, parser=trn)
 
-  demo = sub.add_parser('demo', help='run the demo (arguments go to mjxswarm.demo)',
+  demo = sub.add_parser('demo', help='run the demo (arguments go to mjxswarm.experiments.demo)',
                         add_help=False)
   demo.add_argument('args', nargs=argparse.REMAINDER)
   demo.set_defaults(handler=_cmd_demo, parser=demo)
@@ -216,7 +216,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 # --------------------------------------------------------------------------- scenes
 def _preset_error(parser, name: str):
-  from mjxswarm import arenas
+  from mjxswarm.sim import arenas
   presets = sorted(PRESETS) or ['(none yet)']
   parser.error(f'argument preset: unknown preset {name!r}; allowed: arenas {sorted(arenas.ARENAS)}, '
                f'presets {presets}')
@@ -224,7 +224,7 @@ def _preset_error(parser, name: str):
 
 def _resolve(args, parser):
   """(SceneConfig, PhysicsConfig) from the positional preset and the explicit flags."""
-  from mjxswarm import arenas, physics, scene
+  from mjxswarm.sim import arenas, physics, scene
   scene_cfg, physics_cfg = None, None
   arena_name = args.arena
   if args.preset is not None:
@@ -299,7 +299,7 @@ def _jsonable(x):
 def scene_facts(scene_cfg, physics_cfg, impl: str) -> dict:
   """Facts of a scene and its physics settings; builds the MjModel only (no JAX)."""
   import jax
-  from mjxswarm import physics, scene
+  from mjxswarm.sim import physics, scene
   sc = scene.build_scene(scene_cfg)
   facts = dict(sc.facts())
   facts.update(
@@ -325,7 +325,7 @@ def scene_facts(scene_cfg, physics_cfg, impl: str) -> dict:
 
 # --------------------------------------------------------------------------- commands
 def _cmd_info(args, parser) -> int:
-  from mjxswarm import arenas
+  from mjxswarm.sim import arenas
   if args.list:
     print('arenas: ' + ', '.join(sorted(arenas.ARENAS)))
     print('presets: ' + (', '.join(sorted(PRESETS)) or '(none yet)'))
@@ -334,7 +334,7 @@ def _cmd_info(args, parser) -> int:
         print(f'  {name}: {PRESET_HELP[name]}')
     return 0
   if args.layout is not None:
-    from mjxswarm import sensors
+    from mjxswarm.sim import sensors
     if args.layout not in sensors.LAYOUTS:
       parser.error(f'argument --layout: {args.layout!r}; allowed: {sorted(sensors.LAYOUTS)}')
     facts = sensors.layout_info(args.layout)
@@ -378,7 +378,7 @@ def _cmd_render(args, parser) -> int:
   import time
   import jax
   import jax.numpy as jp
-  from mjxswarm import physics, render, scene
+  from mjxswarm.sim import physics, render, scene
   t0 = time.time()
   env = physics.Env(scene.build_scene(scene_cfg), dataclasses.replace(physics_cfg, impl=impl))
   leds = {'off': (0.0, 0.0), 'front': (1.0, 0.0), 'rear': (0.0, 1.0), 'both': (1.0, 1.0)}[args.leds]
@@ -434,7 +434,8 @@ def _begun_seeded(args, presets) -> bool:
 
 
 def _cmd_evolve(args, parser) -> int:
-  from mjxswarm import evolve, presets  # pylint: disable=import-outside-toplevel
+  from mjxswarm.evo import evolve  # pylint: disable=import-outside-toplevel
+  from mjxswarm.experiments import presets
   if args.preset not in presets.PRESETS:
     parser.error(f'argument preset: unknown preset {args.preset!r}; allowed: {sorted(presets.PRESETS)}')
   try:
@@ -497,7 +498,7 @@ def _cmd_evolve(args, parser) -> int:
 
 
 def _cmd_train(args, parser) -> int:
-  from mjxswarm import train  # pylint: disable=import-outside-toplevel
+  from mjxswarm.rl import train  # pylint: disable=import-outside-toplevel
   if args.preset != 'ch7-line':
     parser.error(f"argument preset: {args.preset!r}; allowed: ['ch7-line']")
   try:
@@ -520,7 +521,7 @@ def _cmd_train(args, parser) -> int:
 
 
 def _run_demo(argv: List[str]) -> int:
-  from mjxswarm import demo  # pylint: disable=import-outside-toplevel
+  from mjxswarm.experiments import demo  # pylint: disable=import-outside-toplevel
   return int(demo.main(list(argv)) or 0)
 
 
@@ -531,11 +532,11 @@ def _cmd_demo(args, parser) -> int:
 
 # --------------------------------------------------------------------------- entry
 def main(argv: Optional[List[str]] = None) -> int:
-  from mjxswarm import render
+  from mjxswarm.sim import render
   render.choose_gl_backend()  # before anything imports mujoco
   argv = list(sys.argv[1:] if argv is None else argv)
   if argv and argv[0] == 'demo':
-    # everything after `demo`, --help included, belongs to mjxswarm.demo
+    # everything after `demo`, --help included, belongs to mjxswarm.experiments.demo
     return _run_demo(argv[1:])
   parser = build_parser()
   args = parser.parse_args(argv)

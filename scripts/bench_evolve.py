@@ -19,7 +19,8 @@ import jax.numpy as jp
 sys.path.insert(0, os.path.join(os.path.dirname(__file__)))
 from bench_physics import emit, quiet_warp, versions  # pylint: disable=wrong-import-position
 
-from mjxswarm import evolve, presets  # pylint: disable=wrong-import-position
+from mjxswarm.evo import evolve  # pylint: disable=wrong-import-position
+from mjxswarm.experiments import presets
 
 
 def main(argv=None):

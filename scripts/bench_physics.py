@@ -43,7 +43,7 @@ import mujoco
 import numpy as np
 from mujoco import rollout as mj_rollout
 
-from mjxswarm import arenas, physics, robot, scene, sensors
+from mjxswarm.sim import arenas, physics, robot, scene, sensors
 
 GAIT_HZ, SWING, LIFT, RAMP_S = 1.0, 0.4, 0.4, 0.3  # rad amplitudes; ramp keeps act(0) = 0
 

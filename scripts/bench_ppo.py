@@ -22,7 +22,7 @@ import jax
 sys.path.insert(0, os.path.join(os.path.dirname(__file__)))
 from bench_physics import emit, quiet_warp, versions  # pylint: disable=wrong-import-position
 
-from mjxswarm import train  # pylint: disable=wrong-import-position
+from mjxswarm.rl import train  # pylint: disable=wrong-import-position
 
 
 def main(argv=None):

@@ -11,9 +11,8 @@ import json
 import pathlib
 
 import jax
-import numpy as np
 
-from mjxswarm import train
+from mjxswarm.rl import train
 
 
 def main():

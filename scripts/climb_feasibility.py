@@ -1,6 +1,6 @@
 """Scripted-climb feasibility sweep (C MuJoCo, CPU): what fraction of randomised placements a
 scripted gait with pitch feedback gets onto a robot or up the 0.36 m step, per scenario,
-step face, shell, carapace and gait kind (mjxswarm.climbing).  Writes one JSON line per case.
+step face, shell, carapace and gait kind (mjxswarm.analysis.climbing).  Writes one JSON line per case.
 
   python scripts/climb_feasibility.py --out runs/climb --jobs 16                # every gait, 3 seeds
   python scripts/climb_feasibility.py --out runs/climb --every 3 --seeds 2 --scenarios alone stones-2 on-stones-2
@@ -15,7 +15,8 @@ import multiprocessing
 import pathlib
 import time
 
-from mjxswarm import climbing, robot
+from mjxswarm.analysis import climbing
+from mjxswarm.sim import robot
 
 _PROBES = {}
 

@@ -35,7 +35,8 @@ def main(argv=None):
   args = p.parse_args(argv)
 
   import jax
-  from mjxswarm import evolve, presets
+  from mjxswarm.evo import evolve
+  from mjxswarm.experiments import presets
   config = evolve.apply_overrides(presets.preset(args.preset, args.setting, seeded=False),
                                   ['trials=1'] + list(args.set))
   genome = evolve.tripod_genome(config, freq=args.freq, swing=args.swing, lift=args.lift,

@@ -41,7 +41,7 @@ def population_rows(spec: str, config):
   those trials (all without :TRIAL) from the run's checkpoint, ``config`` being the preset
   with the user's overrides (the run's own trials and population are read from its
   config.json)."""
-  from mjxswarm import evolve
+  from mjxswarm.evo import evolve
   run, _, trials = spec.partition(':')
   try:
     pop = evolve.final_population(run, config)
@@ -78,7 +78,8 @@ def main(argv=None):
 
   import jax
   import jax.numpy as jp
-  from mjxswarm import evolve, presets
+  from mjxswarm.evo import evolve
+  from mjxswarm.experiments import presets
   config = presets.preset(args.preset, args.setting, seeded=False)
   if args.population:
     run_config = evolve.apply_overrides(config, list(args.set))

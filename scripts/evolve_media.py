@@ -12,7 +12,7 @@ an animated GIF).
   # every robot's path in swarm recordings (Exp-1), one panel each:
   python scripts/evolve_media.py swarm ch4-exp1 --setting 1-A --set steps=1000 runs/exp1/best.npz --out swarm.png
 
-``record`` replays the genome with ``mjxswarm.evolve.replay`` (same scene, sensors,
+``record`` replays the genome with ``mjxswarm.evo.evolve.replay`` (same scene, sensors,
 controller and fitness as the run) and stores qpos, LEDs and the fitness terms.
 """
 import argparse
@@ -23,14 +23,15 @@ import numpy as np
 
 
 def _config(args):
-  from mjxswarm import evolve, presets
+  from mjxswarm.evo import evolve
+  from mjxswarm.experiments import presets
   config = presets.preset(args.preset, args.setting, seeded=False)
   return evolve.apply_overrides(config, ['trials=1'] + list(args.set))
 
 
 def record(args):
   import jax
-  from mjxswarm import evolve
+  from mjxswarm.evo import evolve
   config = _config(args)
   genomes = np.load(args.genomes)
   trial = args.trial
@@ -56,7 +57,7 @@ def _pose(qpos, leds, m):
 def trace(args):
   """Top-down path and torso roll/pitch over time of recorded replays (robot 0; roll about
   its front axis, pitch nose up, as the sensors define them)."""
-  from mjxswarm import evolve
+  from mjxswarm.evo import evolve
   import matplotlib
   matplotlib.use('Agg')
   import matplotlib.pyplot as plt
@@ -82,7 +83,8 @@ def trace(args):
 def swarm(args):
   """Top view of every robot's torso path in recorded swarm replays, one panel each, with
   markers at --marks steps (as the thesis's Fig 4.9) and the corridor's walls."""
-  from mjxswarm import arenas, evolve, scene
+  from mjxswarm.sim import arenas, scene
+  from mjxswarm.evo import evolve
   import matplotlib
   matplotlib.use('Agg')
   import matplotlib.pyplot as plt
@@ -120,7 +122,7 @@ def swarm(args):
 
 
 def render(args):
-  from mjxswarm import physics, render as rnd, scene
+  from mjxswarm.sim import physics, render as rnd, scene
   config = _config(args)
   stage = config.stages[-1]
   sc = scene.build_scene(stage.scene)
@@ -205,7 +207,7 @@ def main():
   elif args.cmd == 'swarm':
     swarm(args)
   else:
-    from mjxswarm import render as rnd
+    from mjxswarm.sim import render as rnd
     rnd.choose_gl_backend()
     render(args)
 

@@ -7,13 +7,13 @@ One robot on the flat arena, the demo's controller, a frame every ``--every`` co
 seen from the side with a tracking camera; prints the distance walked.
 """
 import argparse
-import os
 
 import jax
 import jax.numpy as jp
 import numpy as np
 
-from mjxswarm import demo, physics, render
+from mjxswarm.experiments import demo
+from mjxswarm.sim import physics, render
 
 
 def main():

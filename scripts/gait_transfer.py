@@ -13,7 +13,8 @@ import jax
 import jax.numpy as jp
 import numpy as np
 
-from mjxswarm import arenas, demo, physics, scene
+from mjxswarm.sim import arenas, physics, scene
+from mjxswarm.experiments import demo
 
 SETTINGS = (('newton', 4, 6), ('newton', 3, 5), ('newton', 2, 4), ('cg', 4, 6), ('cg', 8, 8))
 

@@ -1,4 +1,4 @@
-"""Trains PPO (mjxswarm/ppo.py) on the built-in pendulum swing-up and plots the learning curve.
+"""Trains PPO (mjxswarm/rl/ppo.py) on the built-in pendulum swing-up and plots the learning curve.
 
   python scripts/ppo_pendulum.py --out docs/img/ppo_pendulum.png
 
@@ -17,7 +17,7 @@ import jax
 import jax.numpy as jp
 import numpy as np
 
-from mjxswarm import ppo
+from mjxswarm.rl import ppo
 
 GOOD = -200.0
 
@@ -77,7 +77,7 @@ def plot(steps, returns, random, path):
   ax.axhline(GOOD, color='tab:green', ls=':', lw=1.2, label=f'good policy ({GOOD:.0f})')
   ax.set_xlabel('environment steps')
   ax.set_ylabel('episode return (200 steps)')
-  ax.set_title('PPO on the pendulum swing-up (mjxswarm.ppo)')
+  ax.set_title('PPO on the pendulum swing-up (mjxswarm.rl.ppo)')
   ax.legend(loc='lower right', fontsize=8)
   ax.grid(alpha=0.3)
   fig.tight_layout()

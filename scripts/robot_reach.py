@@ -16,7 +16,7 @@ import numpy as np
 from matplotlib.patches import FancyBboxPatch, Polygon
 from scipy.spatial import ConvexHull
 
-from mjxswarm import arenas, robot, scene
+from mjxswarm.sim import arenas, robot, scene
 
 
 def front_foot_envelope(joint_range: str, leg: str = 'lf', n: int = 25) -> np.ndarray:

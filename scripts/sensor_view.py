@@ -12,7 +12,7 @@ import mujoco
 import numpy as np
 from mujoco import mjx
 
-from mjxswarm import arenas, robot, scene, sensors
+from mjxswarm.sim import arenas, robot, scene, sensors
 
 
 def main():

@@ -1,4 +1,4 @@
-"""The hand-set alternating tripod (``mjxswarm.demo.tripod_gait``) on the flat arena, recorded
+"""The hand-set alternating tripod (``mjxswarm.experiments.demo.tripod_gait``) on the flat arena, recorded
 like ``evolve_media.py record`` does, as a reference for how steady a torso this robot can
 have while walking (its roll/pitch spread is the yardstick for an evolved gait's).
 
@@ -15,7 +15,7 @@ import jax
 import jax.numpy as jp
 import numpy as np
 
-from mjxswarm import demo, physics
+from mjxswarm.experiments import demo
 
 
 def main(argv=None):

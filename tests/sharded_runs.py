@@ -14,7 +14,8 @@ if os.environ.get('MJXSWARM_TEST_XLA_OPT', '0') != '1':  # as tests/conftest.py
 
 
 def evolution(devices):
-  from mjxswarm import evolve, presets
+  from mjxswarm.evo import evolve
+  from mjxswarm.experiments import presets
   config = evolve.apply_overrides(presets.ch4_exp0('0-C'), [
       'trials=2', 'population=8', 'parents=2', 'generations=2', 'steps=4', 'chunk=2',
       f'devices={devices}'])
@@ -26,10 +27,11 @@ def evolution(devices):
 
 
 def ppo_run(devices):
-  from mjxswarm import arenas, ppo, rl, scene, train
+  from mjxswarm.sim import arenas, scene
+  from mjxswarm.rl import ppo, swarm_env, train
   # the flat field compiles faster than the corridor; the sharding does not depend on it
-  flat = scene.SceneConfig(arena=arenas.Flat(), robots=2, placement=rl.ch7_scene(2).placement)
-  task = rl.SwarmTask(scene=flat, episode_steps=6, setting='D')
+  flat = scene.SceneConfig(arena=arenas.Flat(), robots=2, placement=swarm_env.ch7_scene(2).placement)
+  task = swarm_env.SwarmTask(scene=flat, episode_steps=6, setting='D')
   cfg = ppo.PPOConfig(horizon=4, actors=4, total_steps=32, epochs=1, minibatch_size=8,
                       auto_reset=False, devices=devices)
   config = train.TrainConfig(name='tiny', task=task, ppo=cfg, seeds=2, chunk=2, seed=1)

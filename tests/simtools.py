@@ -10,7 +10,7 @@ import mujoco
 import numpy as np
 from mujoco import mjx
 
-from mjxswarm import physics, scene
+from mjxswarm.sim import physics, scene
 
 JAX_PHYSICS = physics.PhysicsConfig(impl='jax', substeps=2)
 

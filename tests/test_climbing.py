@@ -1,6 +1,6 @@
 """The robot's body allows climbing onto robots; a lone robot cannot climb the 0.36 m step.
 
-C MuJoCo probes of mjxswarm.climbing (the scene model with the Env's physics options), so
+C MuJoCo probes of mjxswarm.analysis.climbing (the scene model with the Env's physics options), so
 each attempt costs well under a second on the CPU.  Thesis Ch3 §3.1, Ch6 §6.1: robots use
 other robots as stepping stones to get up a step almost twice their height.
 """
@@ -10,8 +10,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from mjxswarm import arenas, climbing, robot, scene
-from mjxswarm.physics import Env, PhysicsConfig
+from mjxswarm.sim import arenas, robot, scene
+from mjxswarm.analysis import climbing
+from mjxswarm.sim.physics import Env, PhysicsConfig
 
 
 def _front_foot_reach(joint_range: str) -> np.ndarray:
@@ -171,7 +172,7 @@ def test_carapace_geometry(shell):
 
 def test_pitch_is_the_sensors_pitch():
   """climbing.pitch_of (numpy, for the C loop) equals the pitch of sensors.roll_pitch_of."""
-  from mjxswarm import sensors
+  from mjxswarm.sim import sensors
   rng = np.random.default_rng(0)
   for _ in range(20):
     q = rng.normal(size=4)

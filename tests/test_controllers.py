@@ -1,4 +1,4 @@
-"""Controllers (mjxswarm.controllers): weight counts, genome codec, forward passes checked
+"""Controllers (mjxswarm.evo.controllers): weight counts, genome codec, forward passes checked
 against hand-written numpy, per-robot state, the Ch3 oscillator/FSM and settings A-D."""
 import math
 
@@ -7,8 +7,8 @@ import jax.numpy as jp
 import numpy as np
 import pytest
 
-from mjxswarm import controllers as C
-from mjxswarm import robot, sensors
+from mjxswarm.evo import controllers as C
+from mjxswarm.sim import robot, sensors
 
 KEY = jax.random.key(0)
 

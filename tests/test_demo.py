@@ -1,4 +1,4 @@
-"""The built-in demo (mjxswarm/demo.py): a tiny run end to end, determinism, the ES, and a
+"""The built-in demo (mjxswarm/experiments/demo.py): a tiny run end to end, determinism, the ES, and a
 physics check that a hand-set tripod gait really walks.
 
 Two XLA compiles (one generation, one tripod rollout) dominate the runtime: about a minute
@@ -12,7 +12,7 @@ import jax.numpy as jp
 import numpy as np
 import pytest
 
-from mjxswarm import demo
+from mjxswarm.experiments import demo
 
 TINY = dict(generations=3, population=6, parents=2, steps=40, seed=1)
 TINY_ARGS = ['--generations', '3', '--population', '6', '--parents', '2', '--steps', '40',

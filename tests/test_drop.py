@@ -50,7 +50,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from mjxswarm import arenas, physics, scene
+from mjxswarm.sim import arenas, physics, scene
 
 PASSIVE_GAIN = 0.05   # J
 BOUNCE = 0.5          # upward COM speed after first contact / impact speed

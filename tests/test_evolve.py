@@ -16,7 +16,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from mjxswarm import evolve, presets, strategies
+from mjxswarm.evo import evolve, strategies
+from mjxswarm.experiments import presets
 
 
 def tiny_config(**kw) -> evolve.EvolveConfig:
@@ -238,7 +239,7 @@ def test_evolve_cli_rejects_bad_input_before_compiling(args, needle, tmp_path):
 
 def test_optional_string_fields_take_text_overrides():
   # `evolve --impl warp` becomes `--set physics.impl=warp`; physics.impl defaults to None
-  from mjxswarm import presets
+  from mjxswarm.experiments import presets
   config = evolve.apply_overrides(presets.ch4_exp0('0-C'), ['physics.impl=jax', 'steps=7'])
   assert [s.physics.impl for s in config.stages] == ['jax']
   assert config.stages[0].steps == 7
@@ -399,7 +400,7 @@ def test_tripod_genome_needs_an_elman_network():
 
 def test_torso_roll_pitch_is_the_sensors_definition():
   """Replay statistics use the sensors' roll and pitch (about the robot's front, nose up)."""
-  from mjxswarm import sensors
+  from mjxswarm.sim import sensors
   rng = np.random.default_rng(0)
   quats = rng.normal(size=(50, 4))
   quats /= np.linalg.norm(quats, axis=1, keepdims=True)

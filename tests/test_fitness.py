@@ -1,4 +1,4 @@
-"""Fitness kernels (mjxswarm.fitness) against the thesis formulas written out in plain Python.
+"""Fitness kernels (mjxswarm.evo.fitness) against the thesis formulas written out in plain Python.
 
 Every reference below re-implements the printed equation (Ch3 Eq 3.2-3.5, Ch4 Eq 4.1-4.7,
 App. A.1 Eq A.1-A.4, Ch5 Eq 5.1-5.5) with loops over robots, joints and steps on numpy
@@ -14,7 +14,7 @@ import jax.numpy as jp
 import numpy as np
 import pytest
 
-from mjxswarm import fitness as F
+from mjxswarm.evo import fitness as F
 
 N, T, J = 3, 12, 12
 RANGE = np.array([[-0.7, 0.7], [-0.5, 0.8]] * 6)  # (12, 2) lo, hi

@@ -14,7 +14,7 @@ import jax.numpy as jp
 import numpy as np
 import pytest
 
-from mjxswarm import arenas, physics, robot, scene
+from mjxswarm.sim import arenas, physics, robot, scene
 from simtools import Sim, collision_extent, up_z
 
 STAND_Z = robot.STAND_HEIGHT + 0.005  # where _place / reset put a torso on flat ground
@@ -479,7 +479,7 @@ def test_select_takes_fields_per_scene_and_keeps_derived_buffers(flat3_walk):
   """physics.select (episode restarts, rl and the PPO learner alike) with a per-actor cond on
   a batched state: every state field per actor from its side, data._impl (contacts, derived)
   always from the running state."""
-  from mjxswarm import ppo
+  from mjxswarm.rl import ppo
   s0, final, _ = flat3_walk
   fresh, now = _stack([s0, s0]), _stack([final, final])
   done = jp.array([True, False])

@@ -1,4 +1,4 @@
-"""PPO core (mjxswarm/ppo.py, Ch7 §7.3.2 Eq 7.2-7.4, Table B.2) against hand computations.
+"""PPO core (mjxswarm/rl/ppo.py, Ch7 §7.3.2 Eq 7.2-7.4, Table B.2) against hand computations.
 
 GAE and the clipped surrogate against plain-Python loops and literal numbers; the Gaussian
 against scipy; the observation normaliser against numpy; then training: PPO learns the
@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from mjxswarm import ppo
+from mjxswarm.rl import ppo
 
 
 # ---------------------------------------------------------------------------- estimators

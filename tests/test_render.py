@@ -1,10 +1,9 @@
 """Rendering: the picture shows the robot, and the LEDs follow the controller's switches."""
 import jax
 import jax.numpy as jp
-import numpy as np
 import pytest
 
-from mjxswarm import arenas, physics, render, scene
+from mjxswarm.sim import arenas, physics, render, scene
 
 
 @pytest.fixture(scope='module')

@@ -1,4 +1,4 @@
-"""Ch7 per-step rewards (mjxswarm.rewards) against the thesis formulas written out in Python.
+"""Ch7 per-step rewards (mjxswarm.rl.rewards) against the thesis formulas written out in Python.
 
 The reference below re-implements Eq 7.5-7.8 and App. A.2 (Eq A.5-A.11) with loops over
 robots, joints and steps: at every step t it slices the last T_r1 = 50 thesis timesteps
@@ -16,8 +16,8 @@ import jax.numpy as jp
 import numpy as np
 import pytest
 
-from mjxswarm import fitness as F
-from mjxswarm import rewards as R
+from mjxswarm.evo import fitness as F
+from mjxswarm.rl import rewards as R
 
 N, T, J, W = 3, 80, 12, 50
 DT = 1.0 / 30.0

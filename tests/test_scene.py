@@ -11,7 +11,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from mjxswarm import arenas, physics, robot, scene
+from mjxswarm.sim import arenas, physics, robot, scene
 from simtools import collision_extent
 
 ARENA_NAMES = ('flat', 'corridor', 'step', 'rough', 'arena')

@@ -7,7 +7,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from mjxswarm import evolve, presets
+from mjxswarm.evo import evolve
+from mjxswarm.experiments import presets
 
 ROOT = pathlib.Path(__file__).parents[1]
 

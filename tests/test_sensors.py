@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from mujoco import mjx
 
-from mjxswarm import arenas, physics, robot, scene, sensors
+from mjxswarm.sim import arenas, physics, robot, scene, sensors
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -305,7 +305,7 @@ def test_surface_height_equals_mj_ray_on_the_hfield():
 
 # ----------------------------------------------------------------------------- touch
 def test_touch_equals_c_mujoco_contacts():
-  from mjxswarm import demo
+  from mjxswarm.experiments import demo
   sc = scene.build_scene(scene.SceneConfig(arena=arenas.Flat(), robots=2))
   env = physics.Env(sc, physics.PhysicsConfig(impl='jax'))
   m = env.mj_model

@@ -7,7 +7,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mjxswarm import evolve, presets, sharding
+from mjxswarm.evo import evolve
+from mjxswarm.experiments import presets
+from mjxswarm import sharding
 
 
 @pytest.mark.slow
@@ -48,7 +50,7 @@ def test_sharded_ppo_equals_unsharded(sharded):
 
 
 def test_ppo_actors_not_divisible_by_devices_is_refused():
-  from mjxswarm import ppo
+  from mjxswarm.rl import ppo
   with pytest.raises(ValueError, match=r'PPOConfig.actors=16 is not divisible by devices=3'):
     ppo.PPOConfig(devices=3)
   with pytest.raises(ValueError, match=r'PPOConfig.devices=8 but JAX sees 1 device'):

@@ -1,4 +1,4 @@
-"""GA and (μ,λ)-ES (mjxswarm/strategies.py): they optimise, one generation equals a hand
+"""GA and (μ,λ)-ES (mjxswarm/evo/strategies.py): they optimise, one generation equals a hand
 computation in numpy, non-finite fitness never wins, σ respects its bounds, and the
 functions vmap over trials and over Params.
 
@@ -12,7 +12,7 @@ import jax.numpy as jp
 import numpy as np
 import pytest
 
-from mjxswarm import strategies as st
+from mjxswarm.evo import strategies as st
 
 
 def sphere(x):

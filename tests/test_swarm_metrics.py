@@ -1,4 +1,4 @@
-"""Swarm measurement factors (mjxswarm/swarm_metrics.py, Ch7 §7.3.4) against independent truth.
+"""Swarm measurement factors (mjxswarm/analysis/swarm_metrics.py, Ch7 §7.3.4) against independent truth.
 
 Largest cluster against a breadth-first search in plain Python; the enclosing ellipse
 against a brute-force minimum enclosing circle, scipy's SLSQP on the Löwner-John problem,
@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from scipy import optimize
 
-from mjxswarm import swarm_metrics as sm
+from mjxswarm.analysis import swarm_metrics as sm
 
 LINK = sm.LINK_DISTANCE
 

@@ -10,13 +10,14 @@ import jax.numpy as jp
 import numpy as np
 import pytest
 
-from mjxswarm import physics, ppo, rl, train
+from mjxswarm.sim import physics
+from mjxswarm.rl import ppo, swarm_env, train
 
 
 def tiny_task(**kw):
-  base = dict(scene=rl.ch7_scene(2), episode_steps=6, setting='D')
+  base = dict(scene=swarm_env.ch7_scene(2), episode_steps=6, setting='D')
   base.update(kw)
-  return rl.SwarmTask(**base)
+  return swarm_env.SwarmTask(**base)
 
 
 def _physics(impl):
@@ -33,7 +34,7 @@ def test_swarm_env_protocol_and_episodes(impl):
   kernel), keeping the episode counter, and its next step is the start's own next step; until
   then the episode goes on.  ``advance`` (the evaluation's step) never restarts.  Under both
   physics backends (Warp's batch-shared contact buffers once leaked a tracer on restart)."""
-  env = rl.SwarmEnv(tiny_task(physics=_physics(impl)), actors=1)
+  env = swarm_env.SwarmEnv(tiny_task(physics=_physics(impl)), actors=1)
   state, obs = jax.jit(env.reset)(jax.random.key(0))
   assert obs.shape == (2, 68)
   np.testing.assert_array_equal(state.start.obs, obs)   # reset: the pool holds its own start
@@ -112,9 +113,9 @@ def test_train_cli_rejects_bad_input(args, needle, tmp_path):
 
 
 def test_evaluate_policy_factors_and_plots(tmp_path):
-  from mjxswarm import swarm_metrics
+  from mjxswarm.analysis import swarm_metrics
   config = tiny_config()
-  env = rl.SwarmEnv(config.task, actors=1)
+  env = swarm_env.SwarmEnv(config.task, actors=1)
   trainer = ppo.make_trainer(config.ppo, env)
   state = jax.jit(trainer.init)(jax.random.key(0))
   # the whole 6-step episode: its last step ends it on the time limit, inside the loop
@@ -142,9 +143,9 @@ def test_train_resume_equals_uninterrupted_across_the_task_switch(tmp_path):
   switch the second task runs with the policy, optimiser and obs statistics carried over.
   (The second task is the flat field: the mechanism does not depend on the terrain, and a
   height field would triple the compile time.)"""
-  from mjxswarm import arenas, scene
+  from mjxswarm.sim import arenas, scene
   second = tiny_task(scene=scene.SceneConfig(arena=arenas.Flat(), robots=2,
-                                             placement=rl.ch7_scene(2).placement))
+                                             placement=swarm_env.ch7_scene(2).placement))
   # 6-step episodes, horizon 4: episode 1 ends within update 1, so the switch is update 2 of 3
   config = tiny_config(rough_task=second, switch_episode=1)
   assert config.switch_update == 2 and TINY.updates == 3
@@ -171,7 +172,7 @@ def test_train_resume_equals_uninterrupted_across_the_task_switch(tmp_path):
     jax.tree.map(np.testing.assert_array_equal, full_state.net, rest_state.net)
     assert (out / 'metrics.csv').read_text() == a
   # the final env state is the second scene's (the corridor's walls are gone)
-  assert rest_state.env_state.env.data.geom_xpos.shape[-2] == rl.SwarmEnv(second).scene.model.ngeom
+  assert rest_state.env_state.env.data.geom_xpos.shape[-2] == swarm_env.SwarmEnv(second).scene.model.ngeom
 
 
 @pytest.mark.slow

@@ -51,7 +51,8 @@ case "$1" in
     python - $OUT/retest/pick.jsonl $OUT/retest/picked.npy $R1 <<'PY' || exit 1
 import json, sys
 import numpy as np
-from mjxswarm import evolve, presets
+from mjxswarm.evo import evolve
+from mjxswarm.experiments import presets
 lines = [json.loads(l) for l in open(sys.argv[1])]
 pop = [l for l in lines if l['genome'].startswith(sys.argv[3] + ':')]
 picks = []

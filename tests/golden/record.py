@@ -39,7 +39,8 @@ def _flat(prefix: str, tree) -> dict:
 
 
 def evolve_run(name: str) -> dict:
-  from mjxswarm import evolve, presets
+  from mjxswarm.evo import evolve
+  from mjxswarm.experiments import presets
   setting, items = EVOLVE_RUNS[name]
   config = evolve.apply_overrides(presets.preset(name, setting), items)
   result = evolve.evolve(config, None, progress=False)
@@ -51,7 +52,7 @@ def evolve_run(name: str) -> dict:
 
 
 def train_run(name: str) -> dict:
-  from mjxswarm import train
+  from mjxswarm.rl import train
   setting, items = TRAIN_RUNS[name]
   config = train.apply_overrides(train.ch7_line(setting), items)
   state, metrics = train.train(config, None, progress=False)

@@ -1,4 +1,4 @@
-"""Named thesis experiments as :class:`~mjxswarm.evolve.EvolveConfig` factories (SPEC §8).
+"""Named thesis experiments as :class:`~mjxswarm.evo.evolve.EvolveConfig` factories (SPEC §8).
 
 ``ch4-exp0`` — Ch4 Exp-0 in Env-0: one robot on the flat field learns to walk along +x
 (settings 0-A, 0-B, 0-C: fitness_1 = f1; f1 δ1 δ2; f1 δ1 δ2 · g).  ``ch4-exp1`` — Ch4 Exp-1
@@ -6,19 +6,18 @@ in Env-1: ten robots in the corridor learn to walk and form a line (1-A: seeded 
 evolved population, i.e. the two stages 0-C -> 1-A; 1-B: the same from a fresh population;
 1-C: seeded, without fitness_2).  Values: Table 4.1 ((μ, λ) = (20, 64), σ0 = 0.005,
 σ ∈ [0.0005, 0.15], (c, c') = (0.5, 2.5), G_max = 1000) and Table B.1 (T = 5000, M = 1, the
-fitness constants, in mjxswarm.fitness.ch4_params).  Five trials per setting (Fig 4.4).
+fitness constants, in mjxswarm.evo.fitness.ch4_params).  Five trials per setting (Fig 4.4).
 
 Ours: in Env-0 the robot starts facing +x (the thesis: it "is evolved to walk in a direction
 along the x-axis"); in Env-1 robots start in a grid at random headings (Ch3/Ch4 Env-1).
 """
 from __future__ import annotations
 
-import dataclasses
-import math
 from typing import Callable, Dict
 
-from mjxswarm import arenas, fitness, scene, sensors, strategies
-from mjxswarm.evolve import EvolveConfig, Stage
+from mjxswarm.sim import arenas, scene, sensors
+from mjxswarm.evo import fitness, strategies
+from mjxswarm.evo.evolve import EvolveConfig, Stage
 
 CH4_EXP0_SETTINGS = ('0-A', '0-B', '0-C')
 CH4_EXP1_SETTINGS = ('1-A', '1-B', '1-C')

@@ -2,7 +2,7 @@
 
 A controller can only evolve a climb that the robot's geometry and servos permit.  These
 probes bound it on the CPU with C MuJoCo (the scene model with the options a
-:class:`mjxswarm.physics.Env` puts on it): a scripted gait with torso-pitch feedback drives
+:class:`mjxswarm.sim.physics.Env` puts on it): a scripted gait with torso-pitch feedback drives
 one climber; other robots stand as stepping stones (their servos hold joints at 0).  Each
 scenario is run over randomised placements and reports the fraction that reach the goal
 (``docs/climbing.md`` records the measured fractions; ``scripts/climb_feasibility.py``
@@ -29,8 +29,8 @@ from typing import Sequence
 import mujoco
 import numpy as np
 
-from mjxswarm import arenas, robot, scene
-from mjxswarm.physics import Env, PhysicsConfig, yaw_quat
+from mjxswarm.sim import arenas, robot, scene
+from mjxswarm.sim.physics import Env, PhysicsConfig, yaw_quat
 
 SCENARIOS = ('onto', 'alone', 'platform', 'stones-2', 'stones-4', 'on-stones-2', 'on-stones-4')
 STONE_SPACING = (0.46, 0.52)

@@ -1,6 +1,6 @@
 """PPO training of a shared swarm policy (thesis Ch7; CLI ``mjxswarm train``).
 
-``TrainConfig`` = a :class:`~mjxswarm.rl.SwarmTask` + a :class:`~mjxswarm.ppo.PPOConfig` +
+``TrainConfig`` = a :class:`~mjxswarm.rl.swarm_env.SwarmTask` + a :class:`~mjxswarm.rl.ppo.PPOConfig` +
 the number of seeds.  :func:`train` runs all seeds as one vmapped program, the updates in
 jitted chunks (``Trainer.run``), with metrics.csv (per update and seed), atomic checkpoints,
 exact ``resume`` and a progress bar.  Setting D″ (``'D2'``) trains on the flat corridor and
@@ -21,7 +21,8 @@ import jax
 import jax.numpy as jp
 import numpy as np
 
-from mjxswarm import ppo, rl, runio
+from mjxswarm.rl import ppo, swarm_env
+from mjxswarm import runio
 
 SETTINGS = ('A', 'B', 'C', 'D', 'D1', 'D2')
 
@@ -39,12 +40,12 @@ class TrainConfig:
     rough_task: for D″, the task used after ``switch_episode`` episodes.
   """
   name: str
-  task: rl.SwarmTask
+  task: swarm_env.SwarmTask
   ppo: ppo.PPOConfig
   seeds: int = 1
   chunk: int = 10
   seed: int = 0
-  rough_task: Optional[rl.SwarmTask] = None
+  rough_task: Optional[swarm_env.SwarmTask] = None
   switch_episode: int = 70
 
   def __post_init__(self):
@@ -91,7 +92,7 @@ def apply_overrides(config: TrainConfig, items) -> TrainConfig:
   ``switch_episode``; ``ppo.<field>`` (``ppo.total_steps=200000``); ``episode_steps``,
   ``robots``; ``reward.<field>``; ``physics.<field>`` (``physics.impl=jax``).  All are
   applied together, then validated."""
-  from mjxswarm.evolve import _coerce  # pylint: disable=import-outside-toplevel
+  from mjxswarm.evo.evolve import _coerce  # pylint: disable=import-outside-toplevel
   top, ppo_changes, task_changes, scene_changes, reward_changes, physics_changes = {}, {}, {}, {}, {}, {}
 
   def check(obj, name, key):
@@ -139,8 +140,8 @@ def ch7_line(setting: str = 'D') -> TrainConfig:
   PPO, 10 learning trials."""
   if setting not in SETTINGS:
     raise ValueError(f'ch7-line --setting={setting!r}; allowed: {list(SETTINGS)}')
-  task = rl.SwarmTask(scene=rl.ch7_scene(10, terrain=setting == 'D1'), setting=setting)
-  rough = rl.SwarmTask(scene=rl.ch7_scene(10, terrain=True), setting=setting) if setting == 'D2' else None
+  task = swarm_env.SwarmTask(scene=swarm_env.ch7_scene(10, terrain=setting == 'D1'), setting=setting)
+  rough = swarm_env.SwarmTask(scene=swarm_env.ch7_scene(10, terrain=True), setting=setting) if setting == 'D2' else None
   return TrainConfig(name='ch7-line', task=task, ppo=ppo.PPOConfig(auto_reset=False), seeds=10,
                      rough_task=rough)
 
@@ -160,10 +161,10 @@ _PROGRAMS = {}
 nothing else, so train() calls in one process (resume, D''s two tasks) reuse them."""
 
 
-def _programs(config: TrainConfig, task: rl.SwarmTask):
+def _programs(config: TrainConfig, task: swarm_env.SwarmTask):
   key = (config.ppo, config.seeds, task)
   if key not in _PROGRAMS:
-    env = rl.SwarmEnv(task, actors=config.ppo.actors * config.seeds)
+    env = swarm_env.SwarmEnv(task, actors=config.ppo.actors * config.seeds)
     trainer = ppo.make_trainer(config.ppo, env)
     _PROGRAMS[key] = (env, trainer, {'init': jax.jit(jax.vmap(trainer.init))})
   return _PROGRAMS[key]
@@ -182,7 +183,7 @@ def _on_rough(config: TrainConfig, update: int) -> bool:
   return config.switch_update is not None and update >= config.switch_update
 
 
-def _task_at(config: TrainConfig, update: int) -> rl.SwarmTask:
+def _task_at(config: TrainConfig, update: int) -> swarm_env.SwarmTask:
   return config.rough_task if _on_rough(config, update) else config.task
 
 
@@ -305,12 +306,12 @@ def evaluate_policy(config: TrainConfig, net, obs_stats, key, episodes: int = 50
   An episode never restarts inside (``SwarmEnv.advance``): its last step, the time limit
   when ``steps`` is the episode length, is recorded as it ended, and a flagged scene goes
   on flagged."""
-  from mjxswarm import swarm_metrics  # pylint: disable=import-outside-toplevel
+  from mjxswarm.analysis import swarm_metrics  # pylint: disable=import-outside-toplevel
   task = config.rough_task if (rough and config.rough_task is not None) else config.task
   steps = task.episode_steps if steps is None else steps
   if steps > task.episode_steps:
     raise ValueError(f'evaluate_policy steps={steps}; at most the episode length {task.episode_steps}')
-  env = rl.SwarmEnv(task, actors=episodes)
+  env = swarm_env.SwarmEnv(task, actors=episodes)
   act = ppo.make_policy(config.ppo, env.action_size)
   torso = env.scene.index.torso_body
 

@@ -48,7 +48,7 @@ import jax.numpy as jp
 import numpy as np
 from flax import struct
 
-from mjxswarm import arenas, physics, robot, scene
+from mjxswarm.sim import arenas, physics, robot, scene
 
 GENOME_SIZE = 1 + 3 * len(robot.JOINTS)
 """Frequency, then 12 amplitudes, 12 phases, 12 offsets (joints in ``robot.JOINTS`` order)."""

@@ -13,7 +13,7 @@ import math
 import mujoco
 import numpy as np
 
-from mjxswarm import assets
+from mjxswarm.sim import assets
 
 LEGS = ('lf', 'lm', 'lr', 'rf', 'rm', 'rr')
 """Leg names: left (-x) front/middle/rear, right (+x) front/middle/rear."""

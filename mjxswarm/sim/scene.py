@@ -14,7 +14,7 @@ from typing import Optional
 import mujoco
 import numpy as np
 
-from mjxswarm import arenas, robot
+from mjxswarm.sim import arenas, robot
 
 # Default start layouts per arena: (layout, spacing, heading spread in rad).  The thesis:
 # random directions (Ch3/4 Env-1, Ch5), a smaller spread before the step (Ch3 Env-2), robots

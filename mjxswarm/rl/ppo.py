@@ -14,7 +14,7 @@ parameters Table B.2).  It knows nothing about robots: an environment is anythin
 * optionally ``prepare(env_state, key) -> env_state``, called once per update before the
   rollout (vmapped over actors, fresh keys): an env that restarts its own episodes
   (``PPOConfig.auto_reset=False``) draws the next episodes' starts there instead of in every
-  ``step`` (:class:`mjxswarm.rl.SwarmEnv` does).
+  ``step`` (:class:`mjxswarm.rl.swarm_env.SwarmEnv` does).
 
 An env with several agents (a swarm of robots) gives several samples per step; they share
 one policy and each acts on its own observation: centralised training, decentralised
@@ -44,7 +44,8 @@ import jax.numpy as jp
 import optax
 from flax import struct
 
-from mjxswarm import physics, sharding
+from mjxswarm.sim import physics
+from mjxswarm import sharding
 
 AGENT_SAMPLING = ('one', 'all')
 ACTIVATIONS = {'tanh': jp.tanh, 'relu': jax.nn.relu}

@@ -8,7 +8,7 @@ rollout's ``lax.scan``::
     st = init(robots, reference=info0, params=p)   # info0: the t = 0 (reset) StepInfo
     st, r, terms = step(st, info, p, episode)       # r: (N,), terms: {name: (N,)}
 
-``info`` is a :class:`mjxswarm.fitness.StepInfo` (robot axis first).  ``episode`` may be a
+``info`` is a :class:`mjxswarm.evo.fitness.StepInfo` (robot axis first).  ``episode`` may be a
 traced int, so Setting C's switch works inside ``lax.scan``; ``init``/``step`` vmap over
 scenes and over stacked :class:`RewardParams`.
 
@@ -56,7 +56,7 @@ Where the thesis is silent (all "(ours)"):
   cosine is 0 (as the padded v = 0).
 * f_s's sign of a zero joint velocity: |θ̇| <= ``sign_eps`` has no direction and keeps the
   joint's last direction, so + 0 − is one reversal and a joint's first move is none (the
-  convention of :mod:`mjxswarm.fitness`).  The reference's velocity seeds the direction.
+  convention of :mod:`mjxswarm.evo.fitness`).  The reference's velocity seeds the direction.
 * |φ| = 0 (no joint moved in the window) gives δ2 = 0 (its cosine is 0/0 there).
 * Episode index: 0-based, the caller's counter.  The printed C condition ``episode <
   E_r_change`` is applied literally, so with E_r_change = 50 the first 50 episodes
@@ -75,9 +75,9 @@ import jax
 import jax.numpy as jp
 from flax import struct
 
-from mjxswarm.fitness import CONTROL_DT, N_JOINTS, DeltaCurve, StepInfo, speed_trapezoid
+from mjxswarm.evo.fitness import CONTROL_DT, N_JOINTS, DeltaCurve, StepInfo, speed_trapezoid
 # Same finiteness test and zero-sign rule as the Ch4-6 fitness kernels.
-from mjxswarm.fitness import _finite, _sign
+from mjxswarm.evo.fitness import _finite, _sign
 
 SETTINGS = ('A', 'B', 'C', 'D', 'D1', 'D2')
 """Ch7 reward settings: §7.4's A-D, §7.5's D′ ('D1', rough terrain) and D″ ('D2', flat then rough)."""

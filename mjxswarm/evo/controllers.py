@@ -39,7 +39,7 @@ import numpy as np
 from flax import struct
 from jax.flatten_util import ravel_pytree
 
-from mjxswarm import robot
+from mjxswarm.sim import robot
 
 N_JOINTS = len(robot.JOINTS)
 """Joint outputs of an action (12); the 2 LED outputs follow."""

@@ -28,8 +28,8 @@ import numpy as np
 from flax import struct
 from mujoco import mjx
 
-from mjxswarm import robot
-from mjxswarm.scene import Scene, start_slots
+from mjxswarm.sim import robot
+from mjxswarm.sim.scene import Scene, start_slots
 
 CONTROL_DT = 1.0 / 30.0
 """The thesis's control step: 5000 steps = 166 s (Ch7 §7.2.1), i.e. 30 Hz."""

@@ -1,7 +1,7 @@
 """The Ch7 swarm as a PPO environment (thesis Ch7 §7.2-§7.3, Algorithm 3; SPEC §5, §6).
 
 :class:`SwarmEnv` wraps one scene (``Env`` + ``Sensors``) and the per-step Ch7 reward
-(:mod:`mjxswarm.rewards`) in the protocol of :mod:`mjxswarm.ppo`: ``reset(key) -> (state,
+(:mod:`mjxswarm.rl.rewards`) in the protocol of :mod:`mjxswarm.rl.ppo`: ``reset(key) -> (state,
 obs (robots, 68))`` and ``step(state, action, key) -> (state, obs, reward (robots,), done,
 info)``.  Every robot is an agent with its own observation; the policy is shared
 (centralised training, decentralised execution).  An episode is ``episode_steps`` control
@@ -28,8 +28,9 @@ import jax
 import jax.numpy as jp
 from flax import struct
 
-from mjxswarm import arenas, physics, rewards, scene as scene_lib, sensors
-from mjxswarm.evolve import step_info
+from mjxswarm.sim import arenas, physics, scene as scene_lib, sensors
+from mjxswarm.rl import rewards
+from mjxswarm.evo.evolve import step_info
 
 
 @dataclasses.dataclass(frozen=True)
@@ -78,7 +79,7 @@ class SwarmState:
 
 
 class SwarmEnv:
-  """The protocol :func:`mjxswarm.ppo.make_train` needs (with ``prepare``); pure methods."""
+  """The protocol :func:`mjxswarm.rl.ppo.make_train` needs (with ``prepare``); pure methods."""
 
   action_size = 14
 

@@ -31,8 +31,8 @@ import jax.numpy as jp
 import mujoco
 import numpy as np
 
-from mjxswarm import arenas, robot
-from mjxswarm.scene import Scene
+from mjxswarm.sim import arenas, robot
+from mjxswarm.sim.scene import Scene
 
 # ----------------------------------------------------------------------------- layouts
 

@@ -37,8 +37,11 @@ import jax.numpy as jp
 import numpy as np
 from flax import struct
 
-from mjxswarm import controllers, fitness as fitness_lib, physics, runio, scene as scene_lib, sensors
-from mjxswarm import sharding, strategies
+from mjxswarm.evo import controllers, fitness as fitness_lib
+from mjxswarm.sim import physics, scene as scene_lib, sensors
+from mjxswarm import runio
+from mjxswarm import sharding
+from mjxswarm.evo import strategies
 
 FITNESS = {'ch3': fitness_lib.ch3_fitness, 'ch4': fitness_lib.ch4_fitness, 'ch5': fitness_lib.ch5_fitness}
 STRATEGIES = ('es', 'ga')
@@ -52,7 +55,7 @@ class Stage:
   Attributes:
     name: label used in logs (e.g. ``'exp0-0C'``).
     scene: the scene (arena, robots, placement).
-    fitness: ``'ch3'``, ``'ch4'`` or ``'ch5'`` (mjxswarm.fitness).
+    fitness: ``'ch3'``, ``'ch4'`` or ``'ch5'`` (mjxswarm.evo.fitness).
     fitness_params: that fitness's Params pytree (weights K_j and constants).
     generations: generations of this stage.
     steps: control steps T per evaluation (Table B.1: 5000 = 166 s).

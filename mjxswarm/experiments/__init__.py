@@ -1,0 +1,1 @@
+"""Named experiments: the thesis presets (``presets``) and the built-in demo (``demo``)."""
