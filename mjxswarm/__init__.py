@@ -46,9 +46,10 @@ _EXPORTS = {
     'SwarmTask': 'mjxswarm.rl.swarm_env',
     'TrainConfig': 'mjxswarm.rl.train',
 }
-_SUBPACKAGES = ('sim', 'evo', 'rl', 'analysis', 'experiments')
-"""The layers, bottom up: ``sim`` <- ``evo``, ``rl`` <- ``analysis`` <- ``experiments``
-(``mjxswarm.cli`` on top; ``sharding`` and ``runio`` are utilities any layer may use)."""
+_SUBPACKAGES = ('sim', 'measures', 'evo', 'rl', 'analysis', 'experiments')
+"""The layers, bottom up: ``sim`` <- ``measures`` <- ``evo``, ``rl`` (neither imports the
+other) <- ``analysis`` <- ``experiments`` <- ``cli``; ``config``, ``runio`` and ``sharding``
+are utilities any layer may use (tests/test_layers.py holds the package to it)."""
 
 __all__ = sorted(_EXPORTS) + list(_SUBPACKAGES)
 

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from scipy import optimize
 
-from mjxswarm.analysis import swarm_metrics as sm
+from mjxswarm.measures import swarm_metrics as sm
 
 LINK = sm.LINK_DISTANCE
 

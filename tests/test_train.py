@@ -113,7 +113,7 @@ def test_train_cli_rejects_bad_input(args, needle, tmp_path):
 
 
 def test_evaluate_policy_factors_and_plots(tmp_path):
-  from mjxswarm.analysis import swarm_metrics
+  from mjxswarm.measures import swarm_metrics
   config = tiny_config()
   env = swarm_env.SwarmEnv(config.task, actors=1)
   trainer = ppo.make_trainer(config.ppo, env)

@@ -1,2 +1,1 @@
-"""Analysis of swarms and robots: swarm metrics (``swarm_metrics``: clusters, ellipses)
-and the scripted climbing probes (``climbing``)."""
+"""Analysis of robots and swarms: the scripted climbing probes (``climbing``)."""

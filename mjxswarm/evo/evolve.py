@@ -37,11 +37,10 @@ import jax.numpy as jp
 import numpy as np
 from flax import struct
 
-from mjxswarm.evo import controllers, fitness as fitness_lib
+from mjxswarm import config as config_lib, runio, sharding
+from mjxswarm.evo import controllers, fitness as fitness_lib, strategies
+from mjxswarm.measures import stepinfo
 from mjxswarm.sim import physics, scene as scene_lib, sensors
-from mjxswarm import runio
-from mjxswarm import sharding
-from mjxswarm.evo import strategies
 
 FITNESS = {'ch3': fitness_lib.ch3_fitness, 'ch4': fitness_lib.ch4_fitness, 'ch5': fitness_lib.ch5_fitness}
 STRATEGIES = ('es', 'ga')
@@ -203,48 +202,6 @@ class EvolveConfig:
 
 
 # ----------------------------------------------------------------------------- overrides
-def _coerce(old, text: str, key: str):
-  if isinstance(old, bool):
-    if text.lower() in ('1', 'true', 'yes'):
-      return True
-    if text.lower() in ('0', 'false', 'no'):
-      return False
-    raise ValueError(f'--set {key}={text}: expected true/false')
-  if isinstance(old, int):
-    return int(text)
-  if isinstance(old, float):
-    return float(text)
-  if isinstance(old, tuple):
-    return tuple(float(v) for v in text.split(','))
-  if old is None:  # an optional field (e.g. physics.impl): a number if it reads as one
-    for kind in (int, float):
-      try:
-        return kind(text)
-      except ValueError:
-        pass
-  return text
-
-
-def _set_path(obj, path: Sequence[str], text: str, key: str):
-  if not path:
-    raise ValueError(f'--set {key}: empty path')
-  name = path[0]
-  fields = {f.name for f in dataclasses.fields(obj)}
-  if name not in fields:
-    raise ValueError(f'--set {key}: {type(obj).__name__} has no field {name!r}; allowed: {sorted(fields)}')
-  old = getattr(obj, name)
-  if len(path) == 1:
-    try:
-      new = _coerce(old, text, key)
-    except ValueError as e:
-      raise ValueError(f'--set {key}={text}: {e}') from None
-  else:
-    if not dataclasses.is_dataclass(old):
-      raise ValueError(f'--set {key}: {name!r} is a value, not a group')
-    new = _set_path(old, path[1:], text, key)
-  return dataclasses.replace(obj, **{name: new})
-
-
 STAGE_KEYS = ('generations', 'steps', 'evaluations', 'robots')
 
 
@@ -274,14 +231,14 @@ def apply_overrides(config: EvolveConfig, items: Sequence[str]) -> EvolveConfig:
     elif path[0] in ('es', 'ga'):
       if path[0] != config.strategy:
         raise ValueError(f'--set {key}: the strategy is {config.strategy!r}, not {path[0]!r}')
-      config = dataclasses.replace(config, strategy_params=_set_path(config.strategy_params, path[1:], text, key))
+      config = dataclasses.replace(config, strategy_params=config_lib.set_path(config.strategy_params, path[1:], text, key))
       continue
     elif len(path) == 1 and path[0] not in STAGE_KEYS:
       if path[0] not in fields or path[0] in ('stages', 'strategy_params', 'sweep'):
         allowed = sorted(set(fields) - {'stages', 'strategy_params', 'sweep'}) + list(STAGE_KEYS)
         raise ValueError(f'--set {key}: no such setting; allowed: {allowed}, or es.*, ga.*, '
                          'fitness.*, physics.*, sensors.*, stage<k>.*')
-      top[path[0]] = _coerce(getattr(config, path[0]), text, key)
+      top[path[0]] = config_lib.coerce(getattr(config, path[0]), text, key)
       continue
     new_stages = list(config.stages)
     for k in stages:
@@ -289,11 +246,11 @@ def apply_overrides(config: EvolveConfig, items: Sequence[str]) -> EvolveConfig:
       if path[0] == 'robots':
         s = dataclasses.replace(s, scene=dataclasses.replace(s.scene, robots=int(text)))
       elif path[0] == 'fitness':
-        s = dataclasses.replace(s, fitness_params=_set_path(s.fitness_params, path[1:], text, key))
+        s = dataclasses.replace(s, fitness_params=config_lib.set_path(s.fitness_params, path[1:], text, key))
       elif path[0] in ('physics', 'sensors', 'scene'):
-        s = dataclasses.replace(s, **{path[0]: _set_path(getattr(s, path[0]), path[1:], text, key)})
+        s = dataclasses.replace(s, **{path[0]: config_lib.set_path(getattr(s, path[0]), path[1:], text, key)})
       else:
-        s = _set_path(s, path, text, key)
+        s = config_lib.set_path(s, path, text, key)
       new_stages[k] = s
     config = dataclasses.replace(config, stages=tuple(new_stages))
   if top:
@@ -396,19 +353,6 @@ def _trial_entry(config: EvolveConfig, trial: int):
   return points[trial // (config.trials // len(points))]
 
 
-def step_info(env: physics.Env, state: physics.EnvState, parts: dict) -> fitness_lib.StepInfo:
-  """The fitness kernels' per-step view of a scene (robot axis first)."""
-  ix = env.scene.index
-  d = state.data
-  return fitness_lib.StepInfo(
-      pos=d.xpos[ix.torso_body], vel=d.qvel[np.asarray(ix.root_dof)[:, None] + np.arange(3)],
-      front=d.xmat[ix.torso_body][:, :, 1], roll=parts['roll_pitch'][:, 0],
-      pitch=parts['roll_pitch'][:, 1], ir_bottom=parts['ir_bottom'],
-      joint_angle=d.qpos[ix.joint_qpos], joint_range=jp.asarray(ix.joint_range[0]),
-      joint_vel=d.qvel[ix.joint_dof], sees_led_front=parts['follow'], climbs=state.climbs,
-      target=parts['target'], step=state.step)
-
-
 class StageProgram(NamedTuple):
   stage: Stage
   env: physics.Env
@@ -431,14 +375,14 @@ def episode(env, sense, ctrl, fit, steps: int, genome, key, fparams, record: boo
   cparams = ctrl.unflatten(genome)
   state = env.reset(key)
   obs, parts = sense.observe(state)
-  acc = fit.init(n, reference=step_info(env, state, parts))
+  acc = fit.init(n, reference=stepinfo.step_info(env, state, parts))
 
   def body(carry, t):
     state, ccarry, acc, obs = carry
     action, ccarry = ctrl.apply(cparams, ccarry, obs, t)
     state = env.step(state, action)
     obs, parts = sense.observe(state)
-    acc = fit.update(acc, step_info(env, state, parts), fparams)
+    acc = fit.update(acc, stepinfo.step_info(env, state, parts), fparams)
     return (state, ccarry, acc, obs), ((state.data.qpos, state.leds) if record else None)
 
   start = state

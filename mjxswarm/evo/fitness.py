@@ -43,64 +43,11 @@ import jax
 import jax.numpy as jp
 from flax import struct
 
-N_JOINTS = 12
-"""N_J of Eq A.1/A.4: 6 legs × 2 hinge joints."""
-CONTROL_DT = 1.0 / 30.0
-"""Seconds per control step (the thesis's timestep; v_max is in m per such step)."""
-
-
-# ---------------------------------------------------------------------------- inputs
-@struct.dataclass
-class StepInfo:
-  """What the evaluation loop hands the fitness each control step (one scene, N robots).
-
-  Attributes:
-    pos: (N, 3) torso position (m).
-    vel: (N, 3) torso linear velocity (m/s, world frame).
-    front: (N, 3) unit front axis (robot local +y) in world coordinates; f of Eq 4.2.
-    roll, pitch: (N,) torso roll and pitch (rad).
-    ir_bottom: (N,) bottom IR value in [0, 1] (0.5224 at 0.1 m clearance, App. A.1).
-    joint_angle: (N, 12) joint angles (rad).
-    joint_range: (12, 2) joint (lo, hi) ranges (rad).
-    joint_vel: (N, 12) joint angular velocities (rad/s).
-    sees_led_front: (N,) bool, an LED seen in the front two camera sectors (Eq 3.3 / 4.6).
-    climbs: (N,) int32 cumulative times each robot passed x_step and was re-placed.
-    target: (N,) int32 index of the Ch5 target area the robot is in, -1 if none.
-    step: () int32 control step (not used by these kernels; kept for callers).
-  """
-  pos: jax.Array
-  vel: jax.Array
-  front: jax.Array
-  roll: jax.Array
-  pitch: jax.Array
-  ir_bottom: jax.Array
-  joint_angle: jax.Array
-  joint_range: jax.Array
-  joint_vel: jax.Array
-  sees_led_front: jax.Array
-  climbs: jax.Array
-  target: jax.Array
-  step: jax.Array
-
-
-def _finite(info: StepInfo) -> jax.Array:
-  leaves = (info.pos, info.vel, info.front, info.roll, info.pitch, info.ir_bottom,
-            info.joint_angle, info.joint_range, info.joint_vel)
-  return jp.all(jp.stack([jp.isfinite(x).all() for x in leaves]))
-
+from mjxswarm.measures import stepinfo
+from mjxswarm.measures.stepinfo import (CONTROL_DT, N_JOINTS, DeltaCurve, StepInfo, delta_curve,
+                                   legs_size_cos, speed_trapezoid)
 
 # ---------------------------------------------------------------------------- params
-@struct.dataclass
-class DeltaCurve:
-  """Constants of Ch4 Eq 4.4 for one δ_j, j ∈ {3, 4, 5}:
-  δ_j = mean_i [min(c4 / (1 + c5 χ_i^γ), 1) · a + b]."""
-  c4: float
-  c5: float
-  gamma: float
-  a: float
-  b: float
-
-
 @struct.dataclass
 class DeltaParams:
   """δ1-δ5 constants (Ch4 Eq 4.2-4.4, App. A.1; defaults Table B.1, shared by Ch5/Ch6).
@@ -295,15 +242,11 @@ def _gait_init(robots: int, reference: Optional[StepInfo]) -> GaitAcc:
   z = jp.zeros(robots)
   zj = jp.zeros((robots, N_JOINTS))
   prev = zj if reference is None else jp.asarray(reference.joint_angle, zj.dtype)
-  finite = jp.asarray(True) if reference is None else _finite(reference)
+  finite = jp.asarray(True) if reference is None else stepinfo.finite(reference)
   return GaitAcc(steps=jp.zeros((), jp.int32), forward=z, speed=z, last_forward=z,
                  last_speed=z, phi=zj, chi_posture=z, chi_height=z, reversals=zj,
                  direction=jp.zeros((robots, N_JOINTS), jp.int32), prev_angle=prev,
                  started=jp.asarray(reference is not None), finite=finite)
-
-
-def _sign(x, eps):
-  return jp.where(x > eps, 1, jp.where(x < -eps, -1, 0)).astype(jp.int32)
 
 
 def _gait_update(g: GaitAcc, info: StepInfo, d: DeltaParams) -> GaitAcc:
@@ -313,7 +256,7 @@ def _gait_update(g: GaitAcc, info: StepInfo, d: DeltaParams) -> GaitAcc:
   cos = jp.where(moving, (info.front * info.vel).sum(-1) / jp.where(moving, fnorm * speed, 1.0), 0.0)
   prev = jp.where(g.started, g.prev_angle, info.joint_angle)
   span = info.joint_range[:, 1] - info.joint_range[:, 0]
-  sign = _sign(info.joint_vel, d.sign_eps)
+  sign = stepinfo.sign(info.joint_vel, d.sign_eps)
   reversed_ = (sign != 0) & (g.direction != 0) & (sign != g.direction)
   return g.replace(
       steps=g.steps + 1,
@@ -328,7 +271,7 @@ def _gait_update(g: GaitAcc, info: StepInfo, d: DeltaParams) -> GaitAcc:
       direction=jp.where(sign != 0, sign, g.direction),
       prev_angle=info.joint_angle,
       started=jp.asarray(True),
-      finite=g.finite & _finite(info))
+      finite=g.finite & stepinfo.finite(info))
 
 
 def _robot_cos(g: GaitAcc, config: FitnessConfig):
@@ -358,18 +301,13 @@ def delta_legs(g: GaitAcc, d: DeltaParams):
 
   A robot whose joints never moved (φ_i = 0) scores 0 (the cosine is 0/0 there).
   """
-  phi = g.phi * _rescale(g, d)
-  norm = jp.linalg.norm(phi, axis=-1)
-  moved = norm > 0
-  safe = jp.where(moved, norm, 1.0)
-  size = jp.where(moved, norm / (safe + d.c3), 0.0)
-  cos = jp.where(moved, phi.sum(-1) / (safe * jp.sqrt(float(phi.shape[-1]))), 0.0)
+  size, cos = legs_size_cos(g.phi * _rescale(g, d), d.c3)
   return d.k_legs * (size * cos ** d.beta).mean()
 
 
 def _curve(chi, c: DeltaCurve):
   """Ch4 Eq 4.4 for one robot state χ (N,) -> mean over robots."""
-  return (jp.minimum(c.c4 / (1.0 + c.c5 * chi ** c.gamma), 1.0) * c.a + c.b).mean()
+  return delta_curve(chi, c).mean()
 
 
 def chi_reversal(g: GaitAcc):
@@ -417,14 +355,6 @@ def theoretical_x_max(params: Ch4Params, robots: int):
 def gate(x, y, threshold):
   """g(x, y) = y if x >= threshold else 1 (Ch4 Eq 4.5 with threshold ρ x_max; Ch5 Eq 5.3, α)."""
   return jp.where(x >= threshold, y, 1.0)
-
-
-def speed_trapezoid(v_bar, a, v_max):
-  """f_v = min(a v̄, a (2 v_max - v̄), v_max), Ch5 Eq 5.2 (v̄, v_max in m/step).
-
-  As printed there is no floor: v̄ > 2 v_max gives f_v < 0.
-  """
-  return jp.minimum(jp.minimum(a * v_bar, a * (2.0 * v_max - v_bar)), v_max)
 
 
 # ---------------------------------------------------------------------------- accumulators

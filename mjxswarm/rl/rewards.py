@@ -8,7 +8,7 @@ rollout's ``lax.scan``::
     st = init(robots, reference=info0, params=p)   # info0: the t = 0 (reset) StepInfo
     st, r, terms = step(st, info, p, episode)       # r: (N,), terms: {name: (N,)}
 
-``info`` is a :class:`mjxswarm.evo.fitness.StepInfo` (robot axis first).  ``episode`` may be a
+``info`` is a :class:`mjxswarm.measures.stepinfo.StepInfo` (robot axis first).  ``episode`` may be a
 traced int, so Setting C's switch works inside ``lax.scan``; ``init``/``step`` vmap over
 scenes and over stacked :class:`RewardParams`.
 
@@ -56,7 +56,7 @@ Where the thesis is silent (all "(ours)"):
   cosine is 0 (as the padded v = 0).
 * f_s's sign of a zero joint velocity: |θ̇| <= ``sign_eps`` has no direction and keeps the
   joint's last direction, so + 0 − is one reversal and a joint's first move is none (the
-  convention of :mod:`mjxswarm.evo.fitness`).  The reference's velocity seeds the direction.
+  convention of :mod:`mjxswarm.measures.stepinfo`).  The reference's velocity seeds the direction.
 * |φ| = 0 (no joint moved in the window) gives δ2 = 0 (its cosine is 0/0 there).
 * Episode index: 0-based, the caller's counter.  The printed C condition ``episode <
   E_r_change`` is applied literally, so with E_r_change = 50 the first 50 episodes
@@ -75,9 +75,9 @@ import jax
 import jax.numpy as jp
 from flax import struct
 
-from mjxswarm.evo.fitness import CONTROL_DT, N_JOINTS, DeltaCurve, StepInfo, speed_trapezoid
-# Same finiteness test and zero-sign rule as the Ch4-6 fitness kernels.
-from mjxswarm.evo.fitness import _finite, _sign
+# The same step view, finiteness test, zero-sign rule and δ kernels as the Ch4-6 fitness.
+from mjxswarm.measures import stepinfo
+from mjxswarm.measures.stepinfo import CONTROL_DT, N_JOINTS, DeltaCurve, StepInfo, delta_curve, speed_trapezoid
 
 SETTINGS = ('A', 'B', 'C', 'D', 'D1', 'D2')
 """Ch7 reward settings: §7.4's A-D, §7.5's D′ ('D1', rough terrain) and D″ ('D2', flat then rough)."""
@@ -215,8 +215,8 @@ def init(robots: int, reference: StepInfo, params: RewardParams = RewardParams()
       t=jp.zeros((), jp.int32), forward=z, joint_move=jp.zeros((w, robots, N_JOINTS)),
       posture=z, height=z, reversal=z,
       prev_angle=jp.asarray(reference.joint_angle, jp.float32),
-      direction=_sign(jp.asarray(reference.joint_vel), params.sign_eps),
-      prev_pos=jp.asarray(reference.pos, jp.float32), finite=_finite(reference))
+      direction=stepinfo.sign(jp.asarray(reference.joint_vel), params.sign_eps),
+      prev_pos=jp.asarray(reference.pos, jp.float32), finite=stepinfo.finite(reference))
 
 
 # ---------------------------------------------------------------------------- terms
@@ -225,18 +225,9 @@ def f_vx(v_x, params: RewardParams):
   return speed_trapezoid(v_x, params.a, params.v_max)
 
 
-def delta_curve(chi, c: DeltaCurve):
-  """δk = min(c' / (1 + c'' χ^γ), 1) · a + b per robot, Eq A.8; ``chi`` (N,)."""
-  return jp.minimum(c.c4 / (1.0 + c.c5 * chi ** c.gamma), 1.0) * c.a + c.b
-
-
 def delta_legs(phi, params: RewardParams):
   """δ2 = K_δ2 · |φ| / (|φ| + c) · (φ·1 / (|φ| |1|))^β, Eq A.6; ``phi`` (N, J) -> (N,)."""
-  norm = jp.linalg.norm(phi, axis=-1)
-  moved = norm > 0
-  safe = jp.where(moved, norm, 1.0)
-  size = jp.where(moved, norm / (safe + params.c), 0.0)
-  cos = jp.where(moved, phi.sum(-1) / (safe * jp.sqrt(float(phi.shape[-1]))), 0.0)
+  size, cos = stepinfo.legs_size_cos(phi, params.c)
   return params.k_legs * size * cos ** params.beta
 
 
@@ -280,7 +271,7 @@ def _step(state: RewardState, info: StepInfo, params: RewardParams, episode,
   cos = jp.where(jp.isnan(speed), jp.nan, cos)
 
   span = info.joint_range[:, 1] - info.joint_range[:, 0]
-  sign = _sign(info.joint_vel, params.sign_eps)
+  sign = stepinfo.sign(info.joint_vel, params.sign_eps)
   reversed_ = (sign != 0) & (state.direction != 0) & (sign != state.direction)
   state = state.replace(
       t=t,
@@ -293,7 +284,7 @@ def _step(state: RewardState, info: StepInfo, params: RewardParams, episode,
       prev_angle=info.joint_angle,
       direction=jp.where(sign != 0, sign, state.direction),
       prev_pos=info.pos,
-      finite=state.finite & _finite(info))
+      finite=state.finite & stepinfo.finite(info))
 
   # Summing the buffer each step (not a running sum) keeps the window exact: no drift,
   # and a value that left the window is gone.

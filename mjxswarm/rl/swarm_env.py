@@ -30,7 +30,7 @@ from flax import struct
 
 from mjxswarm.sim import arenas, physics, scene as scene_lib, sensors
 from mjxswarm.rl import rewards
-from mjxswarm.evo.evolve import step_info
+from mjxswarm.measures.stepinfo import step_info
 
 
 @dataclasses.dataclass(frozen=True)

@@ -22,7 +22,7 @@ import jax.numpy as jp
 import numpy as np
 
 from mjxswarm.rl import ppo, swarm_env
-from mjxswarm import runio
+from mjxswarm import config as config_lib, runio
 
 SETTINGS = ('A', 'B', 'C', 'D', 'D1', 'D2')
 
@@ -92,7 +92,6 @@ def apply_overrides(config: TrainConfig, items) -> TrainConfig:
   ``switch_episode``; ``ppo.<field>`` (``ppo.total_steps=200000``); ``episode_steps``,
   ``robots``; ``reward.<field>``; ``physics.<field>`` (``physics.impl=jax``).  All are
   applied together, then validated."""
-  from mjxswarm.evo.evolve import _coerce  # pylint: disable=import-outside-toplevel
   top, ppo_changes, task_changes, scene_changes, reward_changes, physics_changes = {}, {}, {}, {}, {}, {}
 
   def check(obj, name, key):
@@ -107,18 +106,18 @@ def apply_overrides(config: TrainConfig, items) -> TrainConfig:
     key, text = item.split('=', 1)
     path = key.strip().split('.')
     if len(path) == 1 and path[0] in ('seeds', 'chunk', 'seed', 'switch_episode'):
-      top[path[0]] = _coerce(getattr(config, path[0]), text, key)
+      top[path[0]] = config_lib.coerce(getattr(config, path[0]), text, key)
     elif len(path) == 2 and path[0] == 'ppo':
-      ppo_changes[path[1]] = _coerce(check(config.ppo, path[1], key), text, key)
+      ppo_changes[path[1]] = config_lib.coerce(check(config.ppo, path[1], key), text, key)
     elif key == 'episode_steps':
       task_changes['episode_steps'] = int(text)
     elif key == 'robots':
       scene_changes['robots'] = int(text)
     elif len(path) == 2 and path[0] == 'reward':
-      reward_changes[path[1]] = _coerce(check(config.task.reward_params, path[1], key), text, key)
+      reward_changes[path[1]] = config_lib.coerce(check(config.task.reward_params, path[1], key), text, key)
     elif len(path) == 2 and path[0] == 'physics':
       old = check(config.task.physics, path[1], key)
-      physics_changes[path[1]] = _coerce(old, text, key)
+      physics_changes[path[1]] = config_lib.coerce(old, text, key)
     else:
       raise ValueError(f'--set {key}: unknown; allowed: seeds, chunk, seed, switch_episode, '
                        'episode_steps, robots, ppo.<field>, reward.<field>, physics.<field>')
@@ -306,7 +305,7 @@ def evaluate_policy(config: TrainConfig, net, obs_stats, key, episodes: int = 50
   An episode never restarts inside (``SwarmEnv.advance``): its last step, the time limit
   when ``steps`` is the episode length, is recorded as it ended, and a flagged scene goes
   on flagged."""
-  from mjxswarm.analysis import swarm_metrics  # pylint: disable=import-outside-toplevel
+  from mjxswarm.measures import swarm_metrics  # pylint: disable=import-outside-toplevel
   task = config.rough_task if (rough and config.rough_task is not None) else config.task
   steps = task.episode_steps if steps is None else steps
   if steps > task.episode_steps:
