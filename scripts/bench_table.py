@@ -12,8 +12,8 @@ import os
 MARKER = '<!-- table -->'
 PROSE = """# Benchmarks
 
-Units and what we report: ../shared/PERF.md.  Lines come from `scripts/bench_physics.py`
-(docs/benchmarks.jsonl holds every field); compare numbers only within one device call.
+Lines come from `scripts/bench_physics.py` (docs/benchmarks.jsonl holds every field);
+compare numbers only within one measurement (one process on one machine).
 """
 COLUMNS = ('date', 'device', 'pipeline', 'backend', 'N', 'B', 'dt', 'substeps', 'solver it/ls',
            'control-steps/s', 'robot-steps/s', 'compile s', 'peak GPU GB', 'flagged', 'GPU/CPU',
