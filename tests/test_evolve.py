@@ -376,7 +376,7 @@ def test_steering_tripod_genome_turns_to_plus_x_and_lights_its_leds():
   """The steering seed (``steer=0.5, leds=True``, docs/data/elman_tripod_steer_genome.npy),
   started facing 2.5 rad (143°) from +x in Exp-0's scene, turns to within 20° of +x in 5 s,
   stays within 25° and walks along +x, torso up, with both LEDs lit throughout.  (The plain
-  seed keeps its start heading: docs/evolution.md, run 6.)"""
+  seed keeps its start heading: docs/results/ch4.md, Exp-1 from the steering seed.)"""
   config = evolve.apply_overrides(presets.preset('ch4-exp0', '0-C'),
                                   ['trials=1', 'steps=240', 'physics.impl=jax',
                                    'scene.placement.heading=2.5'])
@@ -430,8 +430,8 @@ def test_torso_roll_pitch_is_the_sensors_definition():
                                       ('elman_tripod_steer_genome.npy', dict(steer=0.5, leds=True))])
 def test_tripod_genome_is_the_stored_seed(name, kw):
   """evolve.tripod_genome rebuilds the stored seeds from the preset alone:
-  docs/data/elman_tripod_genome.npy (built on the GPU host, Exp-0 run 5) and
-  elman_tripod_steer_genome.npy (Exp-1 run 6)."""
+  docs/data/elman_tripod_genome.npy (the seed of Exp-0 from the hand-set Elman tripod) and
+  elman_tripod_steer_genome.npy (the seed of Exp-1 from the steering seed; docs/results/ch4.md)."""
   import pathlib
   stored = np.load(pathlib.Path(__file__).parents[1] / 'docs' / 'data' / name)
   np.testing.assert_allclose(evolve.tripod_genome(presets.preset('ch4-exp0', '0-C'), **kw),

@@ -752,10 +752,10 @@ def tripod_genome(config: EvolveConfig, stage: int = 0, *, freq: float = 2.0,
   network, sensors and robot: a steady walker to seed a run with (``--init-genome``).
 
   ``freq``, ``swing``, ``lift`` default to ``demo.tripod_gait``'s, the open-loop gait the
-  evolved ones are compared with.  With ``steer = 0`` and ``leds = False`` (run 5's seed)
+  evolved ones are compared with.  With ``steer = 0`` and ``leds = False`` (the seed of Exp-0)
   the latch reads the compass cosine: a robot that starts facing away from +x latches to
   -1, which mirrors the joint offsets, and still walks, straight on in its start heading
-  (replays at 1.2, 2.5 and -2.0 rad in docs/evolution.md, run 5).  Otherwise the latch
+  (replays at 1.2, 2.5 and -2.0 rad in docs/results/ch4.md, Exp-0 from the hand-set Elman tripod).  Otherwise the latch
   reads the bottom IR ray's floor channel (``sensors.PART_DOCS['ir']``), +1 for every
   robot standing on the floor; ``steer`` > 0 scales the swing amplitudes by the compass
   sine, sin(heading), so that the robot turns towards +x from any start heading (Exp-1's
