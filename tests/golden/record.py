@@ -64,6 +64,8 @@ def run(name: str) -> dict:
 
 
 def main(names=()):
+  # the suite's compiler setting (tests/conftest.py): the golden numbers are those of the test
+  jax.config.update('jax_disable_most_optimizations', True)
   for name in names or [*EVOLVE_RUNS, *TRAIN_RUNS]:
     arrays = run(name)
     np.savez_compressed(HERE / f'{name}.npz', **arrays)
