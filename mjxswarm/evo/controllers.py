@@ -40,9 +40,8 @@ from flax import struct
 from jax.flatten_util import ravel_pytree
 
 from mjxswarm.sim import robot
+from mjxswarm.sim.robot import N_JOINTS  # joint outputs of an action; the 2 LED outputs follow
 
-N_JOINTS = len(robot.JOINTS)
-"""Joint outputs of an action (12); the 2 LED outputs follow."""
 N_ACTION = N_JOINTS + 2
 """Controller outputs of one robot: 12 joint target velocities, LED front, LED rear."""
 

@@ -11,10 +11,9 @@ import jax.numpy as jp
 import numpy as np
 from flax import struct
 
-from mjxswarm.sim import physics, robot
+from mjxswarm.sim import physics
+from mjxswarm.sim.robot import N_JOINTS  # noqa: F401  (fitness and rewards read it here too)
 
-N_JOINTS = len(robot.JOINTS)
-"""N_J of Eq A.1/A.4: 6 legs × 2 hinge joints."""
 CONTROL_DT = physics.CONTROL_DT
 """Seconds per control step (the thesis's timestep; v_max is in m per such step)."""
 

@@ -19,6 +19,8 @@ LEGS = ('lf', 'lm', 'lr', 'rf', 'rm', 'rr')
 """Leg names: left (-x) front/middle/rear, right (+x) front/middle/rear."""
 JOINTS = tuple(f'{leg}_{j}' for leg in LEGS for j in ('swing', 'lift'))
 """The 12 joints in controller order: for each leg its swing then its lift joint."""
+N_JOINTS = len(JOINTS)
+"""N_J of Eq A.1/A.4: 6 legs × 2 hinge joints."""
 FEET = tuple(f'{leg}_foot' for leg in LEGS)
 TOUCH_SITES = tuple(f'{leg}_touch' for leg in LEGS)
 CONTACT_SENSORS = tuple(f'{leg}_contact' for leg in LEGS)
