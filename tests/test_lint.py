@@ -1,0 +1,21 @@
+"""The package, its tests and scripts pass the lint configured in pyproject.toml (ruff:
+undefined and unused names and imports, syntax errors)."""
+from __future__ import annotations
+
+import pathlib
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+ROOT = pathlib.Path(__file__).parents[1]
+
+
+def test_ruff_check_is_clean():
+  if shutil.which('ruff') is None and subprocess.run([sys.executable, '-m', 'ruff', '--version'],
+                                                     capture_output=True).returncode != 0:
+    pytest.fail("ruff is not installed; it is in the test extra: pip install -e '.[test]'")
+  r = subprocess.run([sys.executable, '-m', 'ruff', 'check', '--output-format', 'concise',
+                      'mjxswarm', 'tests', 'scripts'], cwd=ROOT, capture_output=True, text=True)
+  assert r.returncode == 0, r.stdout + r.stderr
