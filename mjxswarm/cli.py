@@ -1,4 +1,4 @@
-"""The ``mjxswarm`` command: ``info``, ``render``, ``evolve`` and ``demo`` (SPEC §8).
+"""The ``mjxswarm`` command: ``info``, ``render``, ``evolve`` and ``demo``.
 
 ``mjxswarm info --arena step --robots 10 --json`` prints a scene's facts without compiling
 any JAX code; ``mjxswarm render step --robots 10 --steps 15 --out step.png`` settles a

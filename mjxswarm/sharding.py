@@ -1,4 +1,4 @@
-"""Sharding the population axis over devices with JAX's own machinery (SPEC §8; issue 6).
+"""Sharding the population axis over devices with JAX's own machinery.
 
 A 1-D :class:`jax.sharding.Mesh` with axis ``'pop'`` over the first ``devices`` devices;
 :func:`over_population` wraps a batched function in :func:`jax.shard_map` so that each device

@@ -3,17 +3,16 @@
 Times a jitted ``lax.scan`` of T control steps of ``jax.vmap(env.step)`` for B scenes of N
 hexapods walking an open-loop tripod gait (no controller), and optionally the
 identical model and controls in C MuJoCo (``mujoco.rollout``, os.cpu_count() threads).
-Units and what to report: ../shared/PERF.md.  One JSON line per configuration goes to
+Units: control steps per second (robot-steps: × N).  One JSON line per configuration goes to
 stdout and is appended to ``--out``; a table follows at the end (``scripts/bench_table.py``
 turns the JSON lines into docs/benchmarks.md).
 
 Here (CPU, a smoke test):
   python scripts/bench_physics.py --backends jax warp --robots 1 2 --batch 2 4 --steps 5 \
       --repeats 1 --cpu-rollout --out /tmp/bench_test.jsonl
-On the GPU (device tool; MuJoCo/Warp staged as in ../shared/device/README.md; the working
-tree there is a copy, so write under $OUT and append that file to docs/benchmarks.jsonl):
-  export PYTHONPATH=/tmp/site && python scripts/bench_physics.py --backends warp \
-      --robots 1 10 20 --batch 64 320 1024 4096 --cpu-rollout --out $OUT/benchmarks.jsonl
+On a GPU (MuJoCo Warp installed: pip install -e '.[warp,cuda]'):
+  python scripts/bench_physics.py --backends warp \
+      --robots 1 10 20 --batch 64 320 1024 4096 --cpu-rollout --out runs/bench/benchmarks.jsonl
 Lists given to --substeps, --solver and the paired --iterations/--ls-iterations are swept
 (substeps x solver x (iterations, ls_iterations) pairs), e.g. the levers at N=10, B=320:
   ... --backends warp --robots 10 --batch 320 --substeps 2 3 4 --iterations 4 2 1 \
@@ -22,8 +21,8 @@ Lists given to --substeps, --solver and the paired --iterations/--ls-iterations 
 physics followed by every sensor kernel of ``--layout`` (the observation is reduced into the
 carry so XLA cannot drop it); the second line carries ``sensor_overhead`` = its time over
 the first's, minus 1.
-Keep one call under the device's 10-minute limit with --time-budget (configurations not
-started by then are listed as skipped) and --skip jax:20:4096 for known OOMs.
+--time-budget bounds a call's length (configurations not started by then are listed as
+skipped) and --skip jax:20:4096 for known OOMs.
 """
 import argparse
 import copy

@@ -1,4 +1,4 @@
-"""PPO benchmark (issue 5): whole PPO updates of a ch7-line setting — the swarm env (Warp or
+"""PPO benchmark: whole PPO updates of a ch7-line setting — the swarm env (Warp or
 JAX physics, the ch7 sensors, the Ch7 reward), the policy and value MLPs, GAE and the epochs
 of minibatch steps — timed after compilation, for each number of vmapped seeds.  One JSON
 line per configuration (``pipeline: "ppo"``) goes to stdout and to ``--out``.

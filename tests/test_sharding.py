@@ -1,4 +1,4 @@
-"""Sharding the population axis (issue 6): on 4 forced host devices a sharded evolution
+"""Sharding the population axis: on 4 forced host devices a sharded evolution
 and a sharded PPO run give the unsharded runs' results with the same keys (the runs are
 tests/sharded_runs.py, started in the background by tests/conftest.py: fixture `sharded`);
 bad device counts are refused before anything compiles."""

@@ -52,7 +52,7 @@ ACTIVATIONS = {
     'linear': lambda x: x,
 }
 
-# Observation layout of Ch3/4/6 (SPEC §2): camera 12, then IR 10 = 5 sensors (robot.IR_SITES
+# Observation layout of Ch3/4/6: camera 12, then IR 10 = 5 sensors (robot.IR_SITES
 # order) x 2 channels (robot hit, other object hit).  Ch5's 55 inputs keep the IR block here.
 IR_OFFSET = 12
 IR_CHANNELS = ('robot', 'other')

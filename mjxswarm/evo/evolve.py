@@ -1,6 +1,6 @@
 """The neuroevolution engine: one jitted program evaluates trials × λ individuals × M
 evaluations × robots; generations run in ``lax.scan`` chunks (thesis Ch3 §3.2, Ch4 §4.2,
-Ch5 §5.2; SPEC §4-§6, §8).
+Ch5 §5.2).
 
 ``EvolveConfig`` is a list of :class:`Stage` s (incremental evolution, Ch4 Exp-0 -> Exp-1):
 each stage has its scene, sensors, fitness and number of generations, and starts from the
@@ -12,7 +12,7 @@ previous stage's population.  For one stage::
 
 ``run`` is pure: a ``lax.scan`` over generations whose body vmaps one generation over
 trials; a generation asks the strategy for λ genomes, rolls each out M times (the same M
-reset keys for every individual: common random numbers, STYLE 9) for T control steps with
+reset keys for every individual: common random numbers) for T control steps with
 the fitness accumulated inside the time scan (O(1) memory in T), averages the named terms
 over M and tells the strategy the mean ``total``.  A scene whose physics flagged NaN or a
 budget overflow gets NaN fitness, which ranks worst and never becomes the best.  Keys are

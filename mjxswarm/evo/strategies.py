@@ -7,7 +7,7 @@
   σ' = e^{τ' N(0,1)} σ ⊙ e^{τ N_n(0,I)} with τ = c/√(2√n), τ' = c'/√(2n), σ clipped to
   [σ_min, σ_max].  The parents die every generation (comma selection).
 
-Both are a :class:`Strategy` of three pure functions (STYLE §2)::
+Both are a :class:`Strategy` of three pure functions::
 
     state = strategy.init(key, params, mean)                     # mean: (dim,)
     genomes, state = strategy.ask(key, state, params)            # (pop, dim)
@@ -15,7 +15,7 @@ Both are a :class:`Strategy` of three pure functions (STYLE §2)::
 
 Higher fitness is better.  A non-finite fitness (NaN, +inf or -inf: a diverged rollout) ranks
 below every finite one, is never a parent or an elite and never becomes the best-so-far
-genome (STYLE §8).  The state always holds the population that the next ``ask`` hands out:
+genome.  The state always holds the population that the next ``ask`` hands out:
 ``init`` samples the first one (Algorithm 2 lines 8-11) and ``tell`` breeds the next one
 from the evaluated one, so ``ask`` draws nothing (its key only keeps the shared signature).
 Static shapes live in :class:`GAConfig` / :class:`ESConfig`; the numbers a sweep varies live
@@ -23,7 +23,7 @@ in the :class:`GAParams` / :class:`ESParams` pytrees, so ``jax.vmap`` over a sta
 pytree sweeps them (e.g. σ_max) in one program.  Everything is jittable, vmappable and runs
 inside ``lax.scan``.
 
-A later stage of an incremental run (SPEC §5) continues from the previous stage's state;
+A later stage of an incremental run continues from the previous stage's state;
 :func:`forget_best` clears the best-so-far record when the fitness function changes.
 Termination (G_max = 1000 in Tables 3.1, 4.1, 5.1: :data:`GENERATIONS`) belongs to the
 caller's loop.

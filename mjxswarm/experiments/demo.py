@@ -18,7 +18,7 @@ RNN, GA, self-adaptive (μ,λ)-ES: a later issue).  What evolves here is deliber
 * **Fitness**: distance of the torso along world +x (the robot's front at heading 0) after
   ``steps`` control steps.  A scene that physics flags (``physics.ok`` false: non-finite
   state or a contact/constraint budget overflow) or a non-finite distance scores ``-inf``,
-  ranks last and can never become the best (STYLE §8).
+  ranks last and can never become the best.
 * **Optimiser**: a (μ/μ_I, λ)-ES with log-normal self-adaptation of one global step size
   (Beyer & Schwefel 2002): each offspring mutates its own σ_i = σ·exp(τ N(0,1)) and is
   x_i = m + σ_i z_i; the new mean is the centroid of the μ best offspring and the new σ

@@ -1,4 +1,4 @@
-"""Named thesis experiments as :class:`~mjxswarm.evo.evolve.EvolveConfig` factories (SPEC §8).
+"""Named thesis experiments as :class:`~mjxswarm.evo.evolve.EvolveConfig` factories.
 
 ``ch4-exp0`` — Ch4 Exp-0 in Env-0: one robot on the flat field learns to walk along +x
 (settings 0-A, 0-B, 0-C: fitness_1 = f1; f1 δ1 δ2; f1 δ1 δ2 · g).  ``ch4-exp1`` — Ch4 Exp-1

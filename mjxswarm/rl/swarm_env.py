@@ -1,4 +1,4 @@
-"""The Ch7 swarm as a PPO environment (thesis Ch7 §7.2-§7.3, Algorithm 3; SPEC §5, §6).
+"""The Ch7 swarm as a PPO environment (thesis Ch7 §7.2-§7.3, Algorithm 3).
 
 :class:`SwarmEnv` wraps one scene (``Env`` + ``Sensors``) and the per-step Ch7 reward
 (:mod:`mjxswarm.rl.rewards`) in the protocol of :mod:`mjxswarm.rl.ppo`: ``reset(key) -> (state,

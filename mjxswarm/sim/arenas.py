@@ -1,4 +1,4 @@
-"""Thesis arenas, composed into a ``mujoco.MjSpec`` (SPEC §3).
+"""Thesis arenas, composed into a ``mujoco.MjSpec``.
 
 | name       | thesis                          | content |
 |------------|---------------------------------|---------|
@@ -19,7 +19,7 @@ explicit ``wall_height`` is refused at construction.
 
 Every static collision geom is in contype bit 1 ("world", see xml/README.md).  Decorative
 geoms (target discs, landmark poles) have contype 0 and live in geom group 3, which rays
-(issue 3) skip.  Dimensions the thesis gives only in figures are ours and are config fields.
+skip.  Dimensions the thesis gives only in figures are ours and are config fields.
 """
 from __future__ import annotations
 
@@ -346,7 +346,7 @@ def arena_config(name: str, **overrides) -> ArenaConfig:
 
 
 def _add_assets(spec: mujoco.MjSpec):
-  # mjx.ray needs at least one material (MJX_NOTES.md); these also colour the scene.
+  # mjx.ray needs at least one material; these also colour the scene.
   spec.add_texture(name='grid', type=mujoco.mjtTexture.mjTEXTURE_2D,
                    builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, width=256, height=256,
                    rgb1=[0.42, 0.45, 0.48], rgb2=[0.36, 0.39, 0.42])

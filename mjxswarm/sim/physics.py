@@ -66,7 +66,7 @@ def default_impl() -> str:
 
 @dataclasses.dataclass(frozen=True)
 class PhysicsConfig:
-  """Physics options (defaults are ours; the levers of ../shared/PERF.md).
+  """Physics options (defaults are ours; docs/benchmarks.md measures the levers).
 
   Attributes:
     impl: ``'warp'`` (MuJoCo Warp through MJX), ``'jax'`` or None (``default_impl()``).

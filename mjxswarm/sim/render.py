@@ -1,4 +1,4 @@
-"""Pictures of a swarm: one ``EnvState`` to a PNG with MuJoCo's OpenGL renderer (SPEC §7).
+"""Pictures of a swarm: one ``EnvState`` to a PNG with MuJoCo's OpenGL renderer.
 
 ``render_state(env, state, 'swarm.png')`` draws one scene (the first of a batch unless
 ``scene=`` says otherwise) with its LEDs lit or dark as ``state.leds`` says.  The default

@@ -1,4 +1,4 @@
-"""Scene builder: N hexapods attached into an arena with ``mujoco.MjSpec`` (SPEC §3).
+"""Scene builder: N hexapods attached into an arena with ``mujoco.MjSpec``.
 
 ``build_scene(SceneConfig(...))`` returns a :class:`Scene`: the compiled ``MjModel`` (one
 model per experiment), an :class:`IndexTable` of numpy id arrays per robot (names are
@@ -130,7 +130,7 @@ def check_placement(config: 'SceneConfig') -> None:
 
 @dataclasses.dataclass(frozen=True)
 class ContactBudget:
-  """Contact and constraint budgets per scene (SPEC §1, MJX_NOTES.md).
+  """Contact and constraint budgets per scene.
 
   None derives a value from the number of robots N: ``contacts = 12 N + 8`` (six feet per
   robot plus bodies touching each other and the world) and

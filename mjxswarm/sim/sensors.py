@@ -1,4 +1,4 @@
-"""Jitted sensor kernels and the thesis's observation layouts (SPEC §2; Ch3 §3.1.2, §3.4;
+"""Jitted sensor kernels and the thesis's observation layouts (Ch3 §3.1.2, §3.4;
 Ch5 §5.1.2; Ch7 §7.2.2; App. A).
 
 :class:`Sensors` is built once per scene (names resolved to index arrays, the ray targets
