@@ -1,5 +1,5 @@
 """Fixed-seed tiny runs of ch4-exp0, ch4-exp1 (both stages) and ch7-line reproduce their
-golden files bit for bit on the CPU (tests/golden/record.py says how they are made).
+golden files bit for bit on the CPU (tests/golden_runs.py says how they are made).
 
 They guard refactors of the machinery: a move or a merge that changes any number of a
 registered preset's run fails here.  The three runs compile three programs (about eight
@@ -9,14 +9,9 @@ minutes on a 2-core CPU), so they are marked ``golden`` and run on demand:
 """
 from __future__ import annotations
 
-import pathlib
-import sys
-
+import golden_runs as record
 import numpy as np
 import pytest
-
-sys.path.insert(0, str(pathlib.Path(__file__).parent / 'golden'))
-import record  # noqa: E402  pylint: disable=wrong-import-position
 
 pytestmark = pytest.mark.golden
 

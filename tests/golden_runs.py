@@ -5,7 +5,7 @@ seconds on the CPU; the golden file keeps its metrics and its final genomes / pa
 A change of the library that alters any number of these runs fails the test; re-record only
 for an intended change of behaviour, and say so in the commit:
 
-    python tests/golden/record.py          # writes tests/golden/*.npz
+    python tests/golden_runs.py            # writes tests/golden/*.npz
 """
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ import pathlib
 import jax
 import numpy as np
 
-HERE = pathlib.Path(__file__).parent
+HERE = pathlib.Path(__file__).parent / 'golden'
 
 EVOLVE_RUNS = {
     'ch4-exp0': ('0-C', ['steps=12', 'generations=2', 'population=6', 'parents=2', 'trials=1',
