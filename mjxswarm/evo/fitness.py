@@ -44,7 +44,9 @@ import jax.numpy as jp
 from flax import struct
 
 from mjxswarm.measures import stepinfo
-from mjxswarm.measures.stepinfo import (CONTROL_DT, N_JOINTS, DeltaCurve, StepInfo, delta_curve,
+from mjxswarm.sim.physics import CONTROL_DT
+from mjxswarm.sim.robot import N_JOINTS
+from mjxswarm.measures.stepinfo import (DeltaCurve, StepInfo, delta_curve,
                                    legs_size_cos, speed_trapezoid)
 
 # ---------------------------------------------------------------------------- params

@@ -12,10 +12,6 @@ import numpy as np
 from flax import struct
 
 from mjxswarm.sim import physics
-from mjxswarm.sim.robot import N_JOINTS  # noqa: F401  (fitness and rewards read it here too)
-
-CONTROL_DT = physics.CONTROL_DT
-"""Seconds per control step (the thesis's timestep; v_max is in m per such step)."""
 
 
 @struct.dataclass

@@ -77,7 +77,9 @@ from flax import struct
 
 # The same step view, finiteness test, zero-sign rule and δ kernels as the Ch4-6 fitness.
 from mjxswarm.measures import stepinfo
-from mjxswarm.measures.stepinfo import CONTROL_DT, N_JOINTS, DeltaCurve, StepInfo, delta_curve, speed_trapezoid
+from mjxswarm.measures.stepinfo import DeltaCurve, StepInfo, delta_curve, speed_trapezoid
+from mjxswarm.sim.physics import CONTROL_DT
+from mjxswarm.sim.robot import N_JOINTS
 
 SETTINGS = ('A', 'B', 'C', 'D', 'D1', 'D2')
 """Ch7 reward settings: §7.4's A-D, §7.5's D′ ('D1', rough terrain) and D″ ('D2', flat then rough)."""
