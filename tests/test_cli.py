@@ -48,7 +48,7 @@ def test_installed_package_finds_its_assets_from_any_directory(tmp_path):
   assert build.returncode == 0, build.stderr
   work = tmp_path / 'elsewhere'
   work.mkdir()
-  code = ('import mjxswarm, mujoco; from mjxswarm import assets, robot; '
+  code = ('import mjxswarm, mujoco; from mjxswarm.sim import assets, robot; '
           'p = assets.xml_path("hexapod.xml"); print(p); '
           'm = robot.robot_spec().compile(); print(m.nu)')
   env = dict(os.environ, PYTHONPATH=str(target))
