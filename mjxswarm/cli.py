@@ -1,13 +1,14 @@
-"""The ``mjxswarm`` command: ``info``, ``render``, ``evolve`` and ``demo``.
+"""The ``mjxswarm`` command: ``info``, ``render``, ``evolve``, ``train`` and ``demo``.
 
 ``mjxswarm info --arena step --robots 10 --json`` prints a scene's facts without compiling
 any JAX code; ``mjxswarm render step --robots 10 --steps 15 --out step.png`` settles a
-swarm with zero action and saves a picture; ``mjxswarm demo ...`` hands its arguments to
-``mjxswarm.experiments.demo.main``.
+swarm with zero action and saves a picture; ``mjxswarm evolve PRESET`` / ``mjxswarm train
+PRESET`` run an experiment; ``mjxswarm demo ...`` hands its arguments to
+``mjxswarm.experiments.demo.main`` (the ``demo`` preset through the evolution engine).
 
 A scene is named by an arena (``--arena`` or the positional ``preset``) or by a preset of
-:data:`PRESETS`, which experiment modules fill (:func:`register_preset`).  Bad input exits
-with code 2 before anything is compiled, naming the argument and the allowed values.
+the one registry ``mjxswarm.experiments.presets.EXPERIMENTS``.  Bad input exits with code 2
+before anything is compiled, naming the argument and the allowed values.
 """
 from __future__ import annotations
 
@@ -16,54 +17,13 @@ import dataclasses
 import json
 import math
 import sys
-from typing import Any, Callable, Dict, List, Optional
+from typing import Callable, List, Optional
 
 import numpy as np
 
-PRESETS: Dict[str, Callable[[], Any]] = {}
-"""Named scenes/experiments: name -> zero-argument factory.
-
-A factory returns a ``scene.SceneConfig``, or an object with an attribute ``scene`` (a
-``SceneConfig``) and optionally ``physics`` (a ``physics.PhysicsConfig``).  Command-line
-flags given explicitly (``--robots``, ``--impl``...) override the preset's values.
-"""
-PRESET_HELP: Dict[str, str] = {}
-
-
-def register_preset(name: str, factory: Callable[[], Any], help: str = '') -> None:  # pylint: disable=redefined-builtin
-  """Adds ``name`` to :data:`PRESETS` (names must not shadow an arena)."""
-  from mjxswarm.sim import arenas
-  if name in arenas.ARENAS:
-    raise ValueError(f'preset name {name!r} is an arena name; arenas: {sorted(arenas.ARENAS)}')
-  if name in PRESETS and PRESETS[name] is not factory:
-    raise ValueError(f'preset {name!r} is already registered')
-  PRESETS[name] = factory
-  PRESET_HELP[name] = help
-
-
-def _thesis_preset(name: str):
-  def factory(setting: Optional[str] = None):
-    from mjxswarm.experiments import presets  # pylint: disable=import-outside-toplevel
-    return presets.preset(name, setting)
-  return factory
-
-
-for _name, _help in (('ch4-exp0', 'Ch4 Exp-0: one robot evolves a gait on the flat field (settings 0-A/0-B/0-C)'),
-                     ('ch4-exp1', 'Ch4 Exp-1: ten robots walk and form a line in the corridor (1-A/1-B/1-C)')):
-  register_preset(_name, _thesis_preset(_name), _help)
-
-
-def _ch7_preset(setting: Optional[str] = None):
-  from mjxswarm.rl import train  # pylint: disable=import-outside-toplevel
-  return train.ch7_line(setting or 'D')
-
-
-register_preset('ch7-line', _ch7_preset, 'Ch7: PPO, ten robots walk along x and form a line '
-                '(reward settings A/B/C/D/D1/D2)')
-
-
-def _make_preset(name: str, setting: Optional[str]):
-  return PRESETS[name](setting) if setting is not None else PRESETS[name]()
+def _experiments():
+  from mjxswarm.experiments import presets  # pylint: disable=import-outside-toplevel
+  return presets
 
 
 # --------------------------------------------------------------------------- arguments
@@ -195,7 +155,8 @@ def build_parser() -> argparse.ArgumentParser:
                        'in jitted chunks, a run directory with config.json, metrics.csv and '
                        'checkpoints.')
   trn.add_argument('preset', help='a PPO preset (ch7-line)')
-  trn.add_argument('--setting', default='D', help='reward setting A, B, C, D, D1 (D′), D2 (D″)')
+  trn.add_argument('--setting', default=None,
+                   help='the preset\'s setting (ch7-line: reward setting A, B, C, D, D1 (D′), D2 (D″); default D)')
   trn.add_argument('--seeds', type=_int_in(1), default=None, help='learning trials (vmapped)')
   trn.add_argument('--set', action='append', default=[], metavar='KEY=VALUE',
                    help='override, e.g. ppo.total_steps=200000, episode_steps=500, reward.k2=0.5')
@@ -217,9 +178,8 @@ def build_parser() -> argparse.ArgumentParser:
 # --------------------------------------------------------------------------- scenes
 def _preset_error(parser, name: str):
   from mjxswarm.sim import arenas
-  presets = sorted(PRESETS) or ['(none yet)']
   parser.error(f'argument preset: unknown preset {name!r}; allowed: arenas {sorted(arenas.ARENAS)}, '
-               f'presets {presets}')
+               f'presets {sorted(_experiments().EXPERIMENTS)}')
 
 
 def _resolve(args, parser):
@@ -233,9 +193,9 @@ def _resolve(args, parser):
         parser.error(f'argument --arena: {arena_name!r} contradicts the positional arena '
                      f'{args.preset!r}; give one of them')
       arena_name = args.preset
-    elif args.preset in PRESETS:
+    elif args.preset in _experiments().EXPERIMENTS:
       try:
-        made = _make_preset(args.preset, getattr(args, 'setting', None))
+        made = _experiments().preset(args.preset, getattr(args, 'setting', None))
       except ValueError as e:
         parser.error(str(e))
       if isinstance(made, scene.SceneConfig):
@@ -328,10 +288,11 @@ def _cmd_info(args, parser) -> int:
   from mjxswarm.sim import arenas
   if args.list:
     print('arenas: ' + ', '.join(sorted(arenas.ARENAS)))
-    print('presets: ' + (', '.join(sorted(PRESETS)) or '(none yet)'))
-    for name in sorted(PRESETS):
-      if PRESET_HELP.get(name):
-        print(f'  {name}: {PRESET_HELP[name]}')
+    experiments = _experiments().EXPERIMENTS
+    print('presets: ' + ', '.join(sorted(experiments)))
+    for name, e in sorted(experiments.items()):
+      settings = f" [settings {', '.join(e.settings)}; default {e.default}]" if e.settings else ''
+      print(f'  {name} ({e.kind}): {e.help}{settings}')
     return 0
   if args.layout is not None:
     from mjxswarm.sim import sensors
@@ -348,8 +309,8 @@ def _cmd_info(args, parser) -> int:
     return 0
   scene_cfg, physics_cfg, impl = _resolve(args, parser)
   facts = scene_facts(scene_cfg, physics_cfg, impl)
-  if args.preset is not None and args.preset in PRESETS:
-    made = _make_preset(args.preset, args.setting)
+  if args.preset is not None and args.preset in _experiments().EXPERIMENTS:
+    made = _experiments().preset(args.preset, args.setting)
     extra = made.facts() if hasattr(made, 'facts') else {}
     facts = {'preset': args.preset, **_jsonable(extra), **facts}
   if args.json:
@@ -436,8 +397,10 @@ def _begun_seeded(args, presets) -> bool:
 def _cmd_evolve(args, parser) -> int:
   from mjxswarm.evo import evolve  # pylint: disable=import-outside-toplevel
   from mjxswarm.experiments import presets
-  if args.preset not in presets.PRESETS:
-    parser.error(f'argument preset: unknown preset {args.preset!r}; allowed: {sorted(presets.PRESETS)}')
+  try:
+    presets.get(args.preset, 'evolve')
+  except ValueError as e:
+    parser.error(f'argument preset: {e}')
   try:
     seeded = args.init_from is None and args.init_genome is None
     if args.resume and seeded:
@@ -499,17 +462,20 @@ def _cmd_evolve(args, parser) -> int:
 
 def _cmd_train(args, parser) -> int:
   from mjxswarm.rl import train  # pylint: disable=import-outside-toplevel
-  if args.preset != 'ch7-line':
-    parser.error(f"argument preset: {args.preset!r}; allowed: ['ch7-line']")
+  presets = _experiments()
   try:
-    config = train.ch7_line(args.setting)
+    presets.get(args.preset, 'train')
+  except ValueError as e:
+    parser.error(f'argument preset: {e}')
+  try:
+    config = presets.preset(args.preset, args.setting)
     if args.seeds is not None:
       config = dataclasses.replace(config, seeds=args.seeds)
     impl = [] if args.impl is None else [f'physics.impl={args.impl}']
     config = train.apply_overrides(config, list(args.set) + impl)
   except ValueError as e:
     parser.error(str(e))
-  out = _run_dir(args, parser, f'runs/{args.preset}-{args.setting}')
+  out = _run_dir(args, parser, f'runs/{args.preset}-{args.setting or presets.get(args.preset).default}')
   state, metrics = train.train(config, out, resume=args.resume, progress=not args.no_progress,
                                time_limit_s=None if args.max_minutes is None else 60.0 * args.max_minutes)
   done = int(np.asarray(state.update).reshape(-1)[0])

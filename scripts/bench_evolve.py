@@ -25,7 +25,7 @@ from mjxswarm.experiments import presets
 
 def main(argv=None):
   p = argparse.ArgumentParser(description=__doc__.split('\n')[0])
-  p.add_argument('preset', choices=sorted(presets.PRESETS))
+  p.add_argument('preset', choices=sorted(n for n, e in presets.EXPERIMENTS.items() if e.kind == 'evolve'))
   p.add_argument('--setting', default=None)
   p.add_argument('--trials', type=int, default=5)
   p.add_argument('--generations', type=int, default=2, help='generations per timed run')

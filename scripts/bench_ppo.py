@@ -23,6 +23,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__)))
 from bench_physics import emit, quiet_warp, versions  # pylint: disable=wrong-import-position
 
 from mjxswarm.rl import train  # pylint: disable=wrong-import-position
+from mjxswarm.experiments import presets  # pylint: disable=wrong-import-position
 
 
 def main(argv=None):
@@ -35,7 +36,7 @@ def main(argv=None):
   p.add_argument('--out', default='docs/benchmarks.jsonl')
   args = p.parse_args(argv)
   quiet_warp()
-  base = train.apply_overrides(train.ch7_line(args.setting), args.set)
+  base = train.apply_overrides(presets.ch7_line(args.setting), args.set)
   for seeds in args.seeds:
     config = dataclasses.replace(base, seeds=seeds)
     env, trainer, cache = train._programs(config, config.task)  # pylint: disable=protected-access

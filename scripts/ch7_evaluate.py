@@ -13,6 +13,7 @@ import pathlib
 import jax
 
 from mjxswarm.rl import train
+from mjxswarm.experiments import presets
 
 
 def main():
@@ -26,7 +27,7 @@ def main():
   p.add_argument('--steps', type=int, default=None)
   p.add_argument('--rough', action='store_true', help="D'' : evaluate on the rough task")
   args = p.parse_args()
-  config = train.ch7_line(args.setting)
+  config = presets.ch7_line(args.setting)
   if args.seeds is not None:
     import dataclasses
     config = dataclasses.replace(config, seeds=args.seeds)

@@ -17,7 +17,6 @@ controller and fitness as the run) and stores qpos, LEDs and the fitness terms.
 """
 import argparse
 import json
-import types
 
 import numpy as np
 
@@ -46,12 +45,6 @@ def record(args):
   qpos, leds, terms, flags = evolve.replay(config, genome, jax.random.key(args.seed), steps=args.steps)
   np.savez_compressed(args.out, qpos=qpos, leds=leds, terms=json.dumps(terms), flags=flags)
   print(json.dumps(dict(out=args.out, trial=trial, flags=flags, **{k: terms[k] for k in sorted(terms)})))
-
-
-def _pose(qpos, leds, m):
-  return types.SimpleNamespace(
-      data=types.SimpleNamespace(qpos=qpos, qvel=np.zeros(m.nv), act=np.zeros(m.na), ctrl=np.zeros(m.nu)),
-      leds=leds)
 
 
 def trace(args):
@@ -132,16 +125,14 @@ def render(args):
   stop = len(qpos) if args.stop is None else min(args.stop, len(qpos))
   if not 0 <= args.start < stop:
     raise SystemExit(f'--start {args.start} / --stop {args.stop}: allowed 0 <= start < stop <= {len(qpos)}')
-  m = env.mj_model
   frames = []
   ix = sc.index
   with rnd.SwarmRenderer(env, width=args.width, height=args.height) as r:
     for k in range(args.start, stop, args.every):
-      state = _pose(qpos[k], leds[k], m)
       kw = {}
       if args.camera.startswith('track'):
         kw = dict(azimuth=args.azimuth, elevation=args.elevation, distance=args.distance)
-      frames.append(r.frame(state, camera=args.camera, **kw))
+      frames.append(r.pose_frame(qpos[k], leds[k], camera=args.camera, **kw))
   per_row = args.per_row
   strip = frames[:len(frames) - len(frames) % per_row] if len(frames) >= per_row else frames
   rows = [np.concatenate(strip[i:i + per_row], axis=1) for i in range(0, len(strip), per_row)]
@@ -150,7 +141,7 @@ def render(args):
     from PIL import Image
     gif_every = args.gif_every or args.every
     with rnd.SwarmRenderer(env, width=args.width, height=args.height) as r:
-      imgs = [Image.fromarray(r.frame(_pose(qpos[k], leds[k], m), camera=args.camera, **kw))
+      imgs = [Image.fromarray(r.pose_frame(qpos[k], leds[k], camera=args.camera, **kw))
               for k in range(args.start, stop, gif_every)]
     imgs[0].save(args.gif, save_all=True, append_images=imgs[1:],
                  duration=int(1000 * gif_every * physics.CONTROL_DT / args.speed), loop=0)

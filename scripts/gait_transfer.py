@@ -9,33 +9,29 @@ the reference is too coarse to evolve in (docs/benchmarks.md, "gait check").
 """
 import argparse
 
-import jax
-import jax.numpy as jp
 import numpy as np
 
-from mjxswarm.sim import arenas, physics, scene
+from mjxswarm.evo import evolve
 from mjxswarm.experiments import demo
 
-SETTINGS = (('newton', 4, 6), ('newton', 3, 5), ('newton', 2, 4), ('cg', 4, 6), ('cg', 8, 8))
+SETTINGS = (('newton', 5, 5), ('newton', 4, 6), ('newton', 3, 5), ('newton', 2, 4), ('cg', 4, 6), ('cg', 8, 8))
 
 
-def main():
-  p = argparse.ArgumentParser(description=__doc__)
+def main(argv=None):
+  p = argparse.ArgumentParser(description=__doc__.split('\n')[0])
   p.add_argument('--genome', required=True, help='best_genome.npy from mjxswarm demo')
   p.add_argument('--steps', type=int, default=150)
   p.add_argument('--impl', default='jax', choices=['jax', 'warp'])
-  args = p.parse_args()
-  genomes = jp.stack([jp.asarray(demo.encode(demo.tripod_gait())), jp.asarray(np.load(args.genome))])
-  placement = scene.Placement(heading=0.0, heading_spread=0.0, jitter=0.0)
-  s = scene.build_scene(scene.SceneConfig(arena=arenas.Flat(), robots=1, placement=placement))
-  keys = jax.random.split(jax.random.key(0), 2)
+  args = p.parse_args(argv)
+  evolved = np.load(args.genome)
   for solver, it, ls in SETTINGS:
-    env = physics.Env(s, physics.PhysicsConfig(impl=args.impl, solver=solver, iterations=it,
-                                               ls_iterations=ls, batch=2))
-    out = jax.jit(jax.vmap(demo.make_evaluate(env, args.steps)))(genomes, keys)
-    f, l, ok = (np.asarray(out[k]) for k in ('forward', 'lateral', 'ok'))
-    print(f'{solver} {it}/{ls}: tripod {f[0]:+.2f} m forward ({l[0]:+.2f} lateral) | '
-          f'evolved {f[1]:+.2f} m forward ({l[1]:+.2f} lateral) | ok {ok.tolist()}', flush=True)
+    config = demo.make_config(steps=args.steps, impl=args.impl, overrides=[
+        f'physics.solver={solver}', f'physics.iterations={it}', f'physics.ls_iterations={ls}'])
+    replay = evolve.Replay(config)
+    tri, evo = (demo.walk(replay, g) for g in (demo.tripod_genome(config), evolved))
+    print(f"{solver} {it}/{ls}: tripod {tri['terms']['forward']:+.2f} m forward ({tri['terms']['lateral']:+.2f} "
+          f"lateral) | evolved {evo['terms']['forward']:+.2f} m forward ({evo['terms']['lateral']:+.2f} lateral) | "
+          f"flags {[tri['flags'], evo['flags']]}", flush=True)
 
 
 if __name__ == '__main__':

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from mjxswarm.evo import controllers as C
+from mjxswarm.evo import controllers
 from mjxswarm.sim import robot, sensors
 
 KEY = jax.random.key(0)
@@ -482,3 +483,46 @@ def test_elman_tripod_genome_bad_arguments_name_the_field():
     C.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, steer=0.5, **kw)
   with pytest.raises(ValueError, match='leds'):
     C.elman_tripod_genome(C.ElmanConfig(n_out=12), TRIPOD_GAIT, ranges, leds=True, **kw)
+
+
+# ----------------------------------------------------------------------------- sine gait
+def test_sine_genome_inverts_sine_gait_and_bounds_hold():
+  cfg = controllers.SineConfig()
+  gait = controllers.tripod_sine(cfg, controllers.OscillatorConfig(freq=1.7, swing=0.4, lift=0.2))
+  back = jax.device_get(controllers.sine_gait(cfg, jp.asarray(controllers.sine_genome(cfg, gait))))
+  for name in ('freq', 'amplitude', 'phase', 'offset'):
+    np.testing.assert_allclose(getattr(back, name), getattr(gait, name), rtol=1e-5, atol=1e-6, err_msg=name)
+  g = controllers.sine_gait(cfg, jp.asarray(np.random.default_rng(0).normal(0, 10, 37), jp.float32))
+  assert cfg.freq_range[0] <= float(g.freq) <= cfg.freq_range[1]
+  assert (np.abs(np.asarray(g.offset)) <= cfg.offset_max).all()
+  assert (np.asarray(g.amplitude) <= np.tile(cfg.amplitude_max, 6) + 1e-6).all()
+  with pytest.raises(ValueError, match='bound'):
+    controllers.sine_genome(cfg, gait.replace(freq=np.float32(3.0)))
+
+
+def test_sine_commands_integrate_onto_the_sine_within_speed_and_range():
+  """Unclipped, the set-point the commands integrate to is the sine's angle at every step;
+  a target outside the joint range or beyond the servo speed is clipped, never overshot."""
+  cfg = controllers.SineConfig()
+  ctrl = controllers.make_sine(cfg)
+  tripod = controllers.tripod_sine(cfg, controllers.OscillatorConfig(freq=1.0, swing=0.3, lift=0.2))
+  genome = jp.asarray(controllers.sine_genome(cfg, tripod))
+  gait = controllers.sine_gait(cfg, genome)
+  obs = jp.zeros((3, cfg.n_in))
+  carry = ctrl.init_carry(3)
+  # from a set-point of 0 the first targets (up to 0.3 rad) need at most one step of speed 1/3 rad
+  for t in range(40):
+    action, carry = ctrl.apply(genome, carry, obs, t)
+    assert action.shape == (3, controllers.N_ACTION) and (np.abs(action) <= 1).all()
+    assert (np.asarray(action[:, 12:]) == 0).all()  # LEDs off
+    want = gait.offset + gait.amplitude * jp.sin(2 * jp.pi * gait.freq * (t + 1) * cfg.dt + gait.phase)
+    np.testing.assert_allclose(carry.setpoint, np.broadcast_to(want, (3, 12)), atol=1e-5)
+  fast = controllers.sine_genome(cfg, tripod.replace(freq=np.float32(2.9), amplitude=np.full(12, 0.45, np.float32),
+                                                     offset=np.full(12, 0.24, np.float32)))
+  carry = ctrl.init_carry(1)
+  lo = np.tile([-0.785, -0.611], 6)
+  hi = np.tile([0.785, 1.396], 6)
+  for t in range(60):
+    action, carry = ctrl.apply(jp.asarray(fast), carry, obs[:1], t)
+    sp = np.asarray(carry.setpoint[0])
+    assert (sp >= lo - 1e-6).all() and (sp <= hi + 1e-6).all()

@@ -305,18 +305,18 @@ def test_surface_height_equals_mj_ray_on_the_hfield():
 
 # ----------------------------------------------------------------------------- touch
 def test_touch_equals_c_mujoco_contacts():
-  from mjxswarm.experiments import demo
+  from mjxswarm.evo import controllers
   sc = scene.build_scene(scene.SceneConfig(arena=arenas.Flat(), robots=2))
   env = physics.Env(sc, physics.PhysicsConfig(impl='jax'))
   m = env.mj_model
   s = sensors.Sensors(sc, sensors.SensorConfig('ch4'))
   d = c_state(sc, [(0, 0, robot.STAND_HEIGHT + 0.003, 0.0), (2, 0, robot.STAND_HEIGHT + 0.003, 1.0)])
-  gait = demo.tripod_gait()
+  gait = controllers.OscillatorConfig(freq=2.0, swing=0.55, lift=0.3, ramp_steps=0)
   fwd = jax.jit(lambda dx: s.touch(mjx.forward(env.model, dx)))
   agree = checked = 0
   patterns = set()
   for t in range(90):
-    target = np.asarray(demo.gait_angles(gait, jp.asarray((t + 1) * physics.CONTROL_DT)))
+    target = np.asarray(controllers.oscillator_angles(gait, t + 1))
     cur = d.qpos[sc.index.joint_qpos[0]]
     cmd = np.clip((target - cur) / physics.CONTROL_DT / 10.0, -1, 1)
     d.ctrl[:] = np.tile(cmd, 2) * 10.0

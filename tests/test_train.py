@@ -12,6 +12,7 @@ import pytest
 
 from mjxswarm.sim import physics
 from mjxswarm.rl import ppo, swarm_env, train
+from mjxswarm.experiments import presets
 
 
 def tiny_task(**kw):
@@ -82,19 +83,19 @@ def tiny_config(**kw):
 
 
 def test_ch7_line_preset():
-  c = train.ch7_line('D')
+  c = presets.ch7_line('D')
   f = c.facts()
   assert (f['obs_size'], f['robots'], f['actors'], f['horizon'], f['episode_steps']) == (68, 10, 16, 128, 5000)
   assert f['total_steps'] == 16_000_000 and f['seeds'] == 10
   assert c.ppo.lr == 3e-4 and c.ppo.epochs == 10 and c.ppo.gamma == 0.995 and c.ppo.clip_eps == 0.05
   assert c.task.scene.placement.layout == 'line'
   assert f['ppo']['auto_reset'] is False and f['ppo']['reset_pool'] is True  # printed by `info`
-  d2 = train.ch7_line('D2')
+  d2 = presets.ch7_line('D2')
   assert d2.rough_task is not None and d2.task.scene.arena.name == 'corridor'
   assert d2.rough_task.scene.arena.name == 'rough' and d2.switch_update == int(np.ceil(70 * 5000 / 128))
-  assert train.ch7_line('D1').task.scene.arena.name == 'rough'
+  assert presets.ch7_line('D1').task.scene.arena.name == 'rough'
   with pytest.raises(ValueError, match="allowed: \\['A', 'B', 'C', 'D', 'D1', 'D2'\\]"):
-    train.ch7_line('E')
+    presets.ch7_line('E')
 
 
 @pytest.mark.parametrize('args,needle', [

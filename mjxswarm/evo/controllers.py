@@ -1,6 +1,6 @@
 """Robot controllers: one parameter set shared by a swarm, recurrent state per robot.
 
-Three controllers share one interface (:class:`Controller`):
+Four controllers share one interface (:class:`Controller`):
 
 * ``'elman'`` -- the Elman recurrent network of Ch4 §4.2.1 (Fig 4.3) and Ch5 §5.2.1
   (Fig 5.4): one recurrent hidden layer plus direct input->output connections, no biases,
@@ -11,6 +11,8 @@ Three controllers share one interface (:class:`Controller`):
 * ``'cpg'`` -- the Ch3 §3.2.1 controller (Fig 3.4): a 56->14 perceptron whose 12 joint
   outputs multiply a hand-tuned tripod-gait oscillator, inside a finite-state machine with
   a walking and a bridge state; Ch3 §3.2.4 settings A-D are :func:`ch3_setting`.
+* ``'sine'`` -- an open-loop sine gait with an evolvable frequency and per-joint amplitude,
+  phase and offset (ours; the built-in ``demo`` experiment's controller).
 
 The robot axis is an array axis: ``apply(params, carry, obs (robots, n_in), t)`` runs the
 network on every robot at once (flax ``Dense`` maps over leading axes) and returns
@@ -72,7 +74,7 @@ class Controller(NamedTuple):
   """A controller as pure functions (no state lives here; build it once, jit its users).
 
   Attributes:
-    name: registry name (``'elman'``, ``'mlp'``, ``'cpg'``).
+    name: registry name (:data:`CONTROLLERS`).
     config: the frozen config it was built from.
     n_in, n_out: observation and action sizes of one robot.
     genome_size: number of evolvable parameters.
@@ -347,6 +349,142 @@ def oscillator(config: OscillatorConfig, t) -> jax.Array:
   return jp.clip(dq / (config.dt * config.max_joint_speed), -1.0, 1.0)
 
 
+# ---------------------------------------------------------------------------- sine gait
+@dataclasses.dataclass(frozen=True)
+class SineConfig:
+  """An open-loop sine gait whose every number evolves (ours: the built-in demo's controller).
+
+  Joint j follows ``q_j(t) = o_j + A_j sin(2π f t dt + φ_j)``.  The genome (37,) is raw and
+  unbounded, ``[f, A (12), φ (12), o (12)]`` in ``robot.JOINTS`` order, and
+  :func:`sine_gait` maps it into safe ranges (f in ``freq_range`` through a sigmoid, A_j in
+  (0, ``amplitude_max`` of a swing / lift joint) through a sigmoid, φ_j in radians as is,
+  o_j in (-``offset_max``, ``offset_max``) through tanh), so every genome is a valid gait
+  and the ES needs no bounds.  The all-zero genome moves every joint in phase at half the
+  largest amplitude and the middle frequency.
+
+  Each control step commands the velocity that moves the servo's set-point onto the
+  sine's next angle (clipped to the joint range), normalised by ``max_joint_speed`` and
+  clipped to [-1, 1].  The set-point is the controller's own integral of its commands
+  (the carry; it starts at 0, where ``Env.reset`` puts the servos), so the gait reads no
+  sensor; the observation only has to have ``n_in`` columns.  LEDs are off.
+
+  Attributes:
+    n_in: observation size of the layout it runs with (not read).
+    freq_range: (lo, hi) gait frequency (Hz); slower barely moves, faster outruns the servos.
+    amplitude_max: largest amplitude (rad) of a (swing, lift) joint.
+    offset_max: largest sine centre (rad), either sign.
+    joint_range: ``robot.JOINT_RANGES`` name the targets are clipped to.
+    max_joint_speed: joint speed (rad/s) of a command of 1 (``RobotConfig.max_joint_speed``).
+    dt: control step (s), ``physics.CONTROL_DT``.
+  """
+  n_in: int = 56
+  freq_range: Tuple[float, float] = (0.5, 3.0)
+  amplitude_max: Tuple[float, float] = (0.6, 0.5)
+  offset_max: float = 0.25
+  joint_range: str = 'wide'
+  max_joint_speed: float = 10.0
+  dt: float = 1.0 / 30.0
+
+  def __post_init__(self):
+    _check_int('SineConfig', 'n_in', self.n_in)
+    lo, hi = self.freq_range
+    if not 0 < lo < hi < 0.5 / self.dt:
+      raise ValueError(f'SineConfig.freq_range={self.freq_range!r}; must be 0 < lo < hi < '
+                       f'1/(2 dt) = {0.5 / self.dt:g} Hz')
+    if len(self.amplitude_max) != 2 or not all(a > 0 for a in self.amplitude_max):
+      raise ValueError(f'SineConfig.amplitude_max={self.amplitude_max!r}; must be (swing, lift) > 0')
+    if not self.offset_max >= 0:
+      raise ValueError(f'SineConfig.offset_max={self.offset_max!r}; must be >= 0')
+    if self.joint_range not in robot.JOINT_RANGES:
+      raise ValueError(f'SineConfig.joint_range={self.joint_range!r}; allowed: {sorted(robot.JOINT_RANGES)}')
+    for name in ('max_joint_speed', 'dt'):
+      if not getattr(self, name) > 0:
+        raise ValueError(f'SineConfig.{name}={getattr(self, name)!r}; must be > 0')
+
+  @property
+  def genome_size(self) -> int:
+    return 1 + 3 * N_JOINTS
+
+
+@struct.dataclass
+class SineGait:
+  """A decoded sine genome: ``q_j(t) = offset_j + amplitude_j sin(2π freq t + phase_j)``, t in s."""
+  freq: jax.Array       # () Hz
+  amplitude: jax.Array  # (12,) rad
+  phase: jax.Array      # (12,) rad
+  offset: jax.Array     # (12,) rad
+
+
+def sine_gait(config: SineConfig, genome: jax.Array) -> SineGait:
+  """Raw genome (37,) -> :class:`SineGait` inside the config's bounds."""
+  n, (lo, hi) = N_JOINTS, config.freq_range
+  amp_max = jp.tile(jp.asarray(config.amplitude_max, jp.float32), len(robot.LEGS))
+  return SineGait(freq=lo + (hi - lo) * jax.nn.sigmoid(genome[0]),
+                  amplitude=amp_max * jax.nn.sigmoid(genome[1:1 + n]),
+                  phase=genome[1 + n:1 + 2 * n],
+                  offset=config.offset_max * jp.tanh(genome[1 + 2 * n:1 + 3 * n]))
+
+
+def sine_genome(config: SineConfig, gait: SineGait) -> np.ndarray:
+  """Inverse of :func:`sine_gait` (numpy); every value must lie strictly inside its bounds."""
+  lo, hi = config.freq_range
+  amp_max = np.tile(np.asarray(config.amplitude_max, np.float64), len(robot.LEGS))
+  logit = lambda p: np.log(p) - np.log1p(-p)
+  with np.errstate(divide='ignore', invalid='ignore'):  # a value on a bound: caught below
+    parts = [[logit((float(gait.freq) - lo) / (hi - lo))],
+             logit(np.asarray(gait.amplitude, np.float64) / amp_max),
+             np.asarray(gait.phase, np.float64),
+             np.arctanh(np.asarray(gait.offset, np.float64) / config.offset_max if config.offset_max
+                        else np.zeros(N_JOINTS))]
+  out = np.concatenate(parts).astype(np.float32)
+  if not np.isfinite(out).all():
+    raise ValueError('sine_genome: a frequency, amplitude or offset lies on or outside its bound')
+  return out
+
+
+def tripod_sine(config: SineConfig, gait: OscillatorConfig) -> SineGait:
+  """The alternating tripod of ``gait`` (:meth:`OscillatorConfig.tables`: amplitudes and
+  phases) as a :class:`SineGait` (no offsets, no amplitude ramp)."""
+  amp, phase = gait.tables()
+  return SineGait(freq=np.float32(gait.freq), amplitude=amp, phase=(2.0 * np.pi * phase).astype(np.float32),
+                  offset=np.zeros(N_JOINTS, np.float32))
+
+
+@struct.dataclass
+class SineCarry:
+  setpoint: jax.Array  # (robots, 12) servo set-points (rad) implied by the commands so far
+
+
+def make_sine(config: SineConfig = SineConfig()) -> Controller:
+  """The sine-gait controller; params are the raw genome (37,) itself."""
+  lo, hi = (np.asarray(robot.JOINT_RANGES[config.joint_range], np.float32).reshape(2, 2).T[k]
+            for k in (0, 1))
+  lo, hi = np.tile(lo, len(robot.LEGS)), np.tile(hi, len(robot.LEGS))  # (12,) swing, lift, ...
+  per_step = config.max_joint_speed * config.dt  # set-point change of a command of 1
+
+  def init(key):
+    del key  # the search starts from the all-zero genome
+    return jp.zeros(config.genome_size, jp.float32)
+
+  def init_carry(robots: int) -> SineCarry:
+    return SineCarry(setpoint=jp.zeros((robots, N_JOINTS), jp.float32))
+
+  def apply(params, carry: SineCarry, obs, t=0):
+    _check_obs('sine', obs, config.n_in)
+    gait = sine_gait(config, params)
+    t_next = (jp.asarray(t, jp.float32) + 1.0) * config.dt
+    target = jp.clip(gait.offset + gait.amplitude * jp.sin(2.0 * jp.pi * gait.freq * t_next + gait.phase), lo, hi)
+    command = jp.clip((target - carry.setpoint) / per_step, -1.0, 1.0)
+    setpoint = carry.setpoint + command * per_step
+    leds = jp.zeros(command.shape[:-1] + (N_ACTION - N_JOINTS,), command.dtype)
+    return jp.concatenate([command, leds], axis=-1), SineCarry(setpoint=setpoint)
+
+  flatten = lambda params: jp.asarray(params, jp.float32).reshape(-1)
+  unflatten = lambda genome: genome
+  return Controller('sine', config, config.n_in, N_ACTION, config.genome_size, init, init_carry,
+                    apply, flatten, unflatten)
+
+
 _SHELL_ROBOT = (ir_index('ir_shell_f', 'robot'), ir_index('ir_shell_r', 'robot'))
 
 
@@ -521,7 +659,10 @@ _REGISTRY = {
     'elman': (ElmanConfig, make_elman),
     'mlp': (MlpConfig, make_mlp),
     'cpg': (CpgConfig, make_cpg),
+    'sine': (SineConfig, make_sine),
 }
+CONTROLLERS = tuple(_REGISTRY)
+"""Controller names :func:`make_controller` builds."""
 
 
 def _build_config(cls, kwargs: dict):

@@ -42,7 +42,6 @@ from mjxswarm.evo import controllers, fitness as fitness_lib, strategies
 from mjxswarm.measures import stepinfo
 from mjxswarm.sim import physics, scene as scene_lib, sensors
 
-FITNESS = {'ch3': fitness_lib.ch3_fitness, 'ch4': fitness_lib.ch4_fitness, 'ch5': fitness_lib.ch5_fitness}
 STRATEGIES = ('es', 'ga')
 
 
@@ -54,7 +53,8 @@ class Stage:
   Attributes:
     name: label used in logs (e.g. ``'exp0-0C'``).
     scene: the scene (arena, robots, placement).
-    fitness: ``'ch3'``, ``'ch4'`` or ``'ch5'`` (mjxswarm.evo.fitness).
+    fitness: a ``fitness.FITNESSES`` name (``'ch3'``, ``'ch4'``, ``'ch5'``, ``'distance'``
+      or one added with ``fitness.register``).
     fitness_params: that fitness's Params pytree (weights K_j and constants).
     generations: generations of this stage.
     steps: control steps T per evaluation (Table B.1: 5000 = 166 s).
@@ -73,8 +73,8 @@ class Stage:
   physics: physics.PhysicsConfig = physics.PhysicsConfig()
 
   def __post_init__(self):
-    if self.fitness not in FITNESS:
-      raise ValueError(f'Stage.fitness={self.fitness!r}; allowed: {sorted(FITNESS)}')
+    if self.fitness not in fitness_lib.FITNESSES:
+      raise ValueError(f'Stage.fitness={self.fitness!r}; allowed: {sorted(fitness_lib.FITNESSES)}')
     for name in ('generations', 'steps', 'evaluations'):
       v = getattr(self, name)
       if isinstance(v, bool) or not isinstance(v, int) or v < 1:
@@ -88,7 +88,7 @@ class EvolveConfig:
   Attributes:
     name: preset name (or any label).
     stages: one or more :class:`Stage`; every stage's layout must give the controller's inputs.
-    controller: ``'elman'``, ``'mlp'`` or ``'cpg'``; ``controller_kwargs`` its config
+    controller: a :data:`controllers.CONTROLLERS` name; ``controller_kwargs`` its config
       fields as (name, value) pairs (``n_in`` comes from the layout).
     strategy: ``'es'`` ((μ,λ)-ES, Ch4 Algorithm 2) or ``'ga'`` (Ch3 Table 3.1).
     population: λ (ES) or the GA's population; ``parents``: μ (ES only);
@@ -127,8 +127,8 @@ class EvolveConfig:
       raise ValueError('EvolveConfig.stages is empty; give at least one Stage')
     if self.strategy not in STRATEGIES:
       raise ValueError(f'EvolveConfig.strategy={self.strategy!r}; allowed: {list(STRATEGIES)}')
-    if self.controller not in ('elman', 'mlp', 'cpg'):
-      raise ValueError(f"EvolveConfig.controller={self.controller!r}; allowed: ['cpg', 'elman', 'mlp']")
+    if self.controller not in controllers.CONTROLLERS:
+      raise ValueError(f'EvolveConfig.controller={self.controller!r}; allowed: {sorted(controllers.CONTROLLERS)}')
     for name in ('population', 'trials', 'chunk', 'parents', 'tournament'):
       v = getattr(self, name)
       if isinstance(v, bool) or not isinstance(v, int) or v < 1:
@@ -401,7 +401,7 @@ def _stage_parts(config: EvolveConfig, index: int, batch: int):
   stage = config.stages[index]
   sc = scene_lib.build_scene(stage.scene)
   env = physics.Env(sc, dataclasses.replace(stage.physics, batch=batch))
-  return sc, env, sensors.Sensors(sc, stage.sensors), config.make_controller(), FITNESS[stage.fitness]()
+  return sc, env, sensors.Sensors(sc, stage.sensors), config.make_controller(), fitness_lib.FITNESSES[stage.fitness]()
 
 
 def make_stage(config: EvolveConfig, index: int) -> StageProgram:
@@ -648,25 +648,39 @@ def evolve(config: EvolveConfig, run_dir: Optional[os.PathLike] = None, params: 
   return result
 
 
+class Replay:
+  """One recorded evaluation of a genome in a stage, compiled once per object: call it with
+  ``(genome, key)`` for ``(qpos (T+1, nq), leds (T+1, N, 2), terms, flags)``, for pictures
+  and videos of an evolved behaviour (batch 1, the stage's scene, sensors and fitness).
+  A config with a sweep must be narrowed to the genome's trial first (:func:`trial_config`)."""
+
+  def __init__(self, config: EvolveConfig, stage: int = -1, steps: Optional[int] = None):
+    if config.sweep:
+      raise ValueError('replay: config.sweep is set; pass trial_config(config, trial) for the '
+                       "genome's trial, whose fitness params it was evolved with")
+    s = stage % len(config.stages)
+    stg = config.stages[s]
+    _, self.env, sense, ctrl, fit = _stage_parts(config, s, batch=1)
+    self.steps = stg.steps if steps is None else steps
+    if isinstance(self.steps, bool) or not isinstance(self.steps, int) or self.steps < 1:
+      raise ValueError(f'replay steps={self.steps!r}; must be an int >= 1')
+
+    def run(genome, key):
+      state, acc, (qpos, leds) = episode(self.env, sense, ctrl, fit, self.steps, genome, key,
+                                         stg.fitness_params, record=True)
+      return qpos, leds, fit.finalize(acc, stg.fitness_params), state.flags
+
+    self._run = jax.jit(run)
+
+  def __call__(self, genome, key):
+    qpos, leds, terms, flags = self._run(jp.asarray(genome), key)
+    return np.asarray(qpos), np.asarray(leds), {k: float(v) for k, v in terms.items()}, int(flags)
+
+
 def replay(config: EvolveConfig, genome, key, stage: int = -1, steps: Optional[int] = None):
-  """One evaluation of ``genome`` in a stage, recording (qpos (T+1, nq), leds (T+1, N, 2),
-  terms): for pictures and videos of an evolved behaviour.  A config with a sweep must be
-  narrowed to the genome's trial first (:func:`trial_config`)."""
-  if config.sweep:
-    raise ValueError('replay: config.sweep is set; pass trial_config(config, trial) for the '
-                     "genome's trial, whose fitness params it was evolved with")
-  s = stage % len(config.stages)
-  stg = config.stages[s]
-  _, env, sense, ctrl, fit = _stage_parts(config, s, batch=1)
-  steps = stg.steps if steps is None else steps
-
-  def run(genome, key):
-    state, acc, (qpos, leds) = episode(env, sense, ctrl, fit, steps, genome, key,
-                                       stg.fitness_params, record=True)
-    return qpos, leds, fit.finalize(acc, stg.fitness_params), state.flags
-
-  qpos, leds, terms, flags = jax.jit(run)(jp.asarray(genome), key)
-  return np.asarray(qpos), np.asarray(leds), {k: float(v) for k, v in terms.items()}, int(flags)
+  """``Replay(config, stage, steps)(genome, key)``: one recorded evaluation (compiles each
+  call; keep a :class:`Replay` to replay several genomes)."""
+  return Replay(config, stage, steps)(genome, key)
 
 
 def _save_best(run_dir: pathlib.Path, state):
@@ -751,7 +765,7 @@ def tripod_genome(config: EvolveConfig, stage: int = 0, *, freq: float = 2.0,
   """The hand-set Elman tripod (:func:`controllers.elman_tripod_genome`) for a config's
   network, sensors and robot: a steady walker to seed a run with (``--init-genome``).
 
-  ``freq``, ``swing``, ``lift`` default to ``demo.tripod_gait``'s, the open-loop gait the
+  ``freq``, ``swing``, ``lift`` default to the demo's hand-set tripod (``demo.tripod_genome``), the open-loop gait the
   evolved ones are compared with.  With ``steer = 0`` and ``leds = False`` (the seed of Exp-0)
   the latch reads the compass cosine: a robot that starts facing away from +x latches to
   -1, which mirrors the joint offsets, and still walks, straight on in its start heading

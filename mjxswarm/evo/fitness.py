@@ -499,6 +499,73 @@ def ch5_fitness(config: FitnessConfig = FitnessConfig()) -> Fitness:
   return Fitness(_target_init, _target_update, finalize)
 
 
+@struct.dataclass
+class DistanceParams:
+  """Distance walked (ours: the built-in demo's fitness, not a thesis formula).
+
+  Attributes:
+    heading: direction of travel (rad, 0 = world +x).
+    lateral_weight: ``total = forward - lateral_weight |lateral|``.
+  """
+  heading: float = 0.0
+  lateral_weight: float = 0.0
+
+
+@struct.dataclass
+class DistanceAcc:
+  start: jax.Array    # (N, 3) torso position at the reference step
+  pos: jax.Array      # (N, 3) latest torso position
+  started: jax.Array  # () bool: ``start`` is set
+  finite: jax.Array   # () bool: every position so far was finite
+
+
+def _distance_init(robots: int, reference: Optional[StepInfo] = None) -> DistanceAcc:
+  start = jp.zeros((robots, 3)) if reference is None else jp.asarray(reference.pos, jp.float32)
+  return DistanceAcc(start=start, pos=start, started=jp.asarray(reference is not None),
+                     finite=jp.isfinite(start).all())
+
+
+def _distance_update(acc: DistanceAcc, info: StepInfo, p: DistanceParams) -> DistanceAcc:
+  del p
+  start = jp.where(acc.started, acc.start, info.pos)
+  return DistanceAcc(start=start, pos=info.pos, started=jp.asarray(True),
+                     finite=acc.finite & jp.isfinite(info.pos).all())
+
+
+def distance_fitness(config: FitnessConfig = FitnessConfig()) -> Fitness:
+  """Mean torso displacement of the robots along ``heading`` (:class:`DistanceParams`).
+
+  Terms: ``forward`` and ``lateral`` (m, along and to the left of ``heading``), ``total``,
+  ``valid`` (NaN terms for a non-finite position, as the thesis fitnesses)."""
+  del config
+
+  def finalize(acc: DistanceAcc, p: DistanceParams) -> dict:
+    d = (acc.pos - acc.start)[:, :2]
+    c, s = jp.cos(p.heading), jp.sin(p.heading)
+    forward = (d[:, 0] * c + d[:, 1] * s).mean()
+    lateral = (-d[:, 0] * s + d[:, 1] * c).mean()
+    terms = dict(forward=forward, lateral=lateral, total=forward - p.lateral_weight * jp.abs(lateral))
+    return _mark_invalid(terms, acc.finite)
+
+  return Fitness(_distance_init, _distance_update, finalize)
+
+
+FITNESSES = {'ch3': ch3_fitness, 'ch4': ch4_fitness, 'ch5': ch5_fitness, 'distance': distance_fitness}
+"""Fitness name -> factory ``(FitnessConfig) -> Fitness``; :func:`register` adds one."""
+
+
+def register(name: str, factory: Callable[..., Fitness]) -> None:
+  """Adds a fitness under ``name`` (then ``Stage(fitness=name, ...)`` evolves on it).
+  ``factory()`` must return a :class:`Fitness`; a name is registered once."""
+  if not isinstance(name, str) or not name:
+    raise ValueError(f'register name={name!r}; must be a non-empty string')
+  if name in FITNESSES and FITNESSES[name] is not factory:
+    raise ValueError(f'register: fitness {name!r} is already registered; names taken: {sorted(FITNESSES)}')
+  if not callable(factory):
+    raise ValueError(f'register factory={factory!r}; must be callable, returning a Fitness')
+  FITNESSES[name] = factory
+
+
 def accumulate(fitness: Fitness, infos: StepInfo, params, reference: Optional[StepInfo] = None) -> dict:
   """Runs ``fitness`` over a stacked trajectory (every StepInfo leaf has a leading T axis)
   with ``lax.scan``; returns the finalized terms.  Pure: vmap it over scenes or params."""

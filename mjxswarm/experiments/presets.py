@@ -1,4 +1,13 @@
-"""Named thesis experiments as :class:`~mjxswarm.evo.evolve.EvolveConfig` factories.
+"""Every named experiment, in one registry (:data:`EXPERIMENTS`): a name, a kind (``evolve``
+or ``train``), its settings and a config factory.  ``mjxswarm evolve NAME``, ``mjxswarm
+train NAME``, ``mjxswarm info NAME`` and ``mjxswarm demo`` all look names up here, and a new
+experiment is one :func:`register` call with a factory that returns an
+:class:`~mjxswarm.evo.evolve.EvolveConfig` or a :class:`~mjxswarm.rl.train.TrainConfig`.
+
+``demo`` (ours) — one robot on the flat field evolves an open-loop sine gait (controller
+``'sine'``) for the distance it walks along +x in 5 s; a (μ,λ)-ES with self-adaptive
+step sizes (Ch4 Algorithm 2's strategy, step sizes scaled for the gait's 37 raw numbers),
+λ = 16, μ = 4, 50 generations: a few minutes on a laptop CPU.
 
 ``ch4-exp0`` — Ch4 Exp-0 in Env-0: one robot on the flat field learns to walk along +x
 (settings 0-A, 0-B, 0-C: fitness_1 = f1; f1 δ1 δ2; f1 δ1 δ2 · g).  ``ch4-exp1`` — Ch4 Exp-1
@@ -7,17 +16,23 @@ evolved population, i.e. the two stages 0-C -> 1-A; 1-B: the same from a fresh p
 1-C: seeded, without fitness_2).  Values: Table 4.1 ((μ, λ) = (20, 64), σ0 = 0.005,
 σ ∈ [0.0005, 0.15], (c, c') = (0.5, 2.5), G_max = 1000) and Table B.1 (T = 5000, M = 1, the
 fitness constants, in mjxswarm.evo.fitness.ch4_params).  Five trials per setting (Fig 4.4).
-
 Ours: in Env-0 the robot starts facing +x (the thesis: it "is evolved to walk in a direction
 along the x-axis"); in Env-1 robots start in a grid at random headings (Ch3/Ch4 Env-1).
+
+``ch7-line`` — Ch7 line forming with PPO: 10 robots aligned along x with random headings in
+the corridor (rough region for D′), 5000-step episodes, reward setting A/B/C/D/D1 (D′)/D2
+(D″), Table B.2 PPO, 10 learning trials.
 """
 from __future__ import annotations
 
-from typing import Callable, Dict
+import dataclasses
+from typing import Any, Callable, Dict, Optional, Tuple
 
 from mjxswarm.sim import arenas, scene, sensors
 from mjxswarm.evo import fitness, strategies
 from mjxswarm.evo.evolve import EvolveConfig, Stage
+from mjxswarm.rl import ppo, rewards, swarm_env
+from mjxswarm.rl.train import TrainConfig
 
 CH4_EXP0_SETTINGS = ('0-A', '0-B', '0-C')
 CH4_EXP1_SETTINGS = ('1-A', '1-B', '1-C')
@@ -68,15 +83,117 @@ def ch4_exp1(setting: str = '1-A', seeded: bool = True) -> EvolveConfig:
   return _ch4('ch4-exp1', stages)
 
 
-PRESETS: Dict[str, Callable[..., EvolveConfig]] = {'ch4-exp0': ch4_exp0, 'ch4-exp1': ch4_exp1}
-SETTINGS = {'ch4-exp0': CH4_EXP0_SETTINGS, 'ch4-exp1': CH4_EXP1_SETTINGS}
+CH7_SETTINGS = rewards.SETTINGS
 
 
-def preset(name: str, setting: str = None, seeded: bool = True) -> EvolveConfig:
-  """The preset ``name`` (its default setting if ``setting`` is None).  ``seeded=False``:
-  a staged preset (ch4-exp1 1-A/1-C) without its first stage, for a run that brings its
-  own population (``--init-from``); single-stage presets are unaffected."""
-  if name not in PRESETS:
-    raise ValueError(f'preset={name!r}; allowed: {sorted(PRESETS)}')
-  args = () if setting is None else (setting,)
-  return ch4_exp1(*args, seeded=seeded) if name == 'ch4-exp1' else PRESETS[name](*args)
+def ch7_line(setting: str = 'D') -> TrainConfig:
+  """Ch7 line forming (PPO): reward setting A/B/C/D/D1 (D′, rough region)/D2 (D″: flat,
+  then rough after 70 episodes), Table B.2 PPO, 10 learning trials."""
+  if setting not in CH7_SETTINGS:
+    raise ValueError(f'ch7-line --setting={setting!r}; allowed: {list(CH7_SETTINGS)}')
+  task = swarm_env.SwarmTask(scene=swarm_env.ch7_scene(10, terrain=setting == 'D1'), setting=setting)
+  rough = swarm_env.SwarmTask(scene=swarm_env.ch7_scene(10, terrain=True), setting=setting) if setting == 'D2' else None
+  return TrainConfig(name='ch7-line', task=task, ppo=ppo.PPOConfig(auto_reset=False), seeds=10,
+                     rough_task=rough)
+
+
+DEMO_GENERATIONS = 50
+DEMO_STEPS = 150  # 5 s at 30 Hz
+
+
+def demo() -> EvolveConfig:
+  """The built-in demo (ours): a sine gait evolved for distance along +x, one robot, flat."""
+  placement = scene.Placement(layout='grid', heading=0.0, heading_spread=0.0, jitter=0.0)
+  stage = Stage(name='demo', scene=scene.SceneConfig(arena=arenas.Flat(), robots=1, placement=placement),
+                fitness='distance', fitness_params=fitness.DistanceParams(),
+                generations=DEMO_GENERATIONS, steps=DEMO_STEPS, evaluations=1,
+                sensors=sensors.SensorConfig('ch4'))
+  # Step sizes for raw gait numbers of order 1 (Table 4.1's 0.005 suits network weights).
+  es = strategies.ESParams(sigma_init=0.3, sigma_min=0.01, sigma_max=1.0)
+  return EvolveConfig(name='demo', stages=(stage,), controller='sine', controller_kwargs=(),
+                      strategy='es', population=16, parents=4, strategy_params=es, trials=1,
+                      chunk=5)
+
+
+# ----------------------------------------------------------------------------- registry
+KINDS = ('evolve', 'train')
+
+
+@dataclasses.dataclass(frozen=True)
+class Experiment:
+  """One named experiment.
+
+  Attributes:
+    name: the CLI name (``ch4-exp0``).
+    kind: ``'evolve'`` (factory returns an EvolveConfig) or ``'train'`` (a TrainConfig).
+    factory: ``factory()`` or, with ``settings``, ``factory(setting)`` -> config; with
+      ``staged``, it also takes ``seeded=`` (whether the seeding stages are included).
+    settings: allowed settings (empty: none); ``default`` the one used when none is given.
+    staged: the factory takes ``seeded``.
+    help: one line for ``mjxswarm info --list``.
+  """
+  name: str
+  kind: str
+  factory: Callable[..., Any]
+  settings: Tuple[str, ...] = ()
+  default: Optional[str] = None
+  staged: bool = False
+  help: str = ''
+
+  def __post_init__(self):
+    if self.kind not in KINDS:
+      raise ValueError(f'Experiment({self.name}).kind={self.kind!r}; allowed: {list(KINDS)}')
+    if self.settings and self.default not in self.settings:
+      raise ValueError(f'Experiment({self.name}).default={self.default!r}; allowed: {list(self.settings)}')
+    if not self.settings and self.default is not None:
+      raise ValueError(f'Experiment({self.name}).default={self.default!r}; it has no settings')
+
+  def make(self, setting: Optional[str] = None, seeded: bool = True):
+    """The config of ``setting`` (the default if None); ``seeded`` as in :func:`preset`."""
+    if not self.settings:
+      if setting is not None:
+        raise ValueError(f'{self.name} --setting={setting!r}; {self.name} has no settings')
+      return self.factory()
+    setting = self.default if setting is None else setting
+    if setting not in self.settings:
+      raise ValueError(f'{self.name} --setting={setting!r}; allowed: {list(self.settings)}')
+    return self.factory(setting, seeded=seeded) if self.staged else self.factory(setting)
+
+
+EXPERIMENTS: Dict[str, Experiment] = {}
+"""Name -> :class:`Experiment`; filled by :func:`register`."""
+
+
+def register(experiment: Experiment) -> Experiment:
+  """Adds ``experiment`` (a name is registered once and must not be an arena's)."""
+  if experiment.name in arenas.ARENAS:
+    raise ValueError(f'register: {experiment.name!r} is an arena name; arenas: {sorted(arenas.ARENAS)}')
+  if experiment.name in EXPERIMENTS and EXPERIMENTS[experiment.name] != experiment:
+    raise ValueError(f'register: experiment {experiment.name!r} is already registered')
+  EXPERIMENTS[experiment.name] = experiment
+  return experiment
+
+
+register(Experiment('demo', 'evolve', demo,
+                    help='one robot evolves an open-loop sine gait on the flat field (minutes on a CPU)'))
+register(Experiment('ch4-exp0', 'evolve', ch4_exp0, CH4_EXP0_SETTINGS, '0-C',
+                    help='Ch4 Exp-0: one robot evolves a gait on the flat field (settings 0-A/0-B/0-C)'))
+register(Experiment('ch4-exp1', 'evolve', ch4_exp1, CH4_EXP1_SETTINGS, '1-A', staged=True,
+                    help='Ch4 Exp-1: ten robots walk and form a line in the corridor (1-A/1-B/1-C)'))
+register(Experiment('ch7-line', 'train', ch7_line, CH7_SETTINGS, 'D',
+                    help='Ch7: PPO, ten robots walk along x and form a line (reward settings A/B/C/D/D1/D2)'))
+
+
+def get(name: str, kind: Optional[str] = None) -> Experiment:
+  """The experiment ``name`` (of ``kind`` if given); ``ValueError`` names the allowed ones."""
+  allowed = sorted(n for n, e in EXPERIMENTS.items() if kind is None or e.kind == kind)
+  if name not in allowed:
+    raise ValueError(f'unknown {kind + " " if kind else ""}preset {name!r}; allowed: {allowed}')
+  return EXPERIMENTS[name]
+
+
+def preset(name: str, setting: Optional[str] = None, seeded: bool = True):
+  """The config of preset ``name`` (its default setting if ``setting`` is None).
+  ``seeded=False``: a staged preset (ch4-exp1 1-A/1-C) without its first stage, for a run
+  that brings its own population (``--init-from``); other presets are unaffected."""
+  return get(name).make(setting, seeded=seeded)

@@ -24,9 +24,6 @@ import numpy as np
 from mjxswarm.rl import ppo, swarm_env
 from mjxswarm import config as config_lib, runio
 
-SETTINGS = ('A', 'B', 'C', 'D', 'D1', 'D2')
-
-
 @dataclasses.dataclass(frozen=True)
 class TrainConfig:
   """Attributes:
@@ -131,18 +128,6 @@ def apply_overrides(config: TrainConfig, items) -> TrainConfig:
 
   return dataclasses.replace(config, ppo=dataclasses.replace(config.ppo, **ppo_changes),
                              task=task(config.task), rough_task=task(config.rough_task), **top)
-
-
-def ch7_line(setting: str = 'D') -> TrainConfig:
-  """Ch7 line forming: 10 robots aligned along x with random headings, corridor (rough
-  region for D′), 5000-step episodes, reward setting A/B/C/D/D1 (D′)/D2 (D″), Table B.2
-  PPO, 10 learning trials."""
-  if setting not in SETTINGS:
-    raise ValueError(f'ch7-line --setting={setting!r}; allowed: {list(SETTINGS)}')
-  task = swarm_env.SwarmTask(scene=swarm_env.ch7_scene(10, terrain=setting == 'D1'), setting=setting)
-  rough = swarm_env.SwarmTask(scene=swarm_env.ch7_scene(10, terrain=True), setting=setting) if setting == 'D2' else None
-  return TrainConfig(name='ch7-line', task=task, ppo=ppo.PPOConfig(auto_reset=False), seeds=10,
-                     rough_task=rough)
 
 
 # ----------------------------------------------------------------------------- driver

@@ -19,7 +19,7 @@ import ctypes.util
 import math
 import os
 import platform
-from typing import Optional, Sequence
+from typing import NamedTuple, Optional, Sequence
 
 import numpy as np
 
@@ -242,6 +242,49 @@ class SwarmRenderer:
     cam = self.camera(camera, **camera_overrides)
     self._renderer.update_scene(self.data, camera=cam, scene_option=self.option)
     return self._renderer.render().copy()
+
+  def pose_frame(self, qpos: np.ndarray, leds: np.ndarray, camera: str = 'swarm',
+                 **camera_overrides) -> np.ndarray:
+    """(height, width, 3) uint8 image of a recorded pose: ``qpos`` (nq,) and ``leds`` (N, 2)
+    of one step (e.g. of ``evolve.replay``'s trajectory), at rest (velocities, servo
+    set-points and controls 0: they do not change the picture)."""
+    m = self.model
+    pose = Pose(data=PoseData(qpos=np.asarray(qpos), qvel=np.zeros(m.nv), act=np.zeros(m.na),
+                              ctrl=np.zeros(m.nu)), leds=np.asarray(leds))
+    return self.frame(pose, camera, **camera_overrides)
+
+
+class PoseData(NamedTuple):
+  """The ``MjData`` fields :meth:`SwarmRenderer.set_state` reads, for a recorded pose."""
+  qpos: np.ndarray
+  qvel: np.ndarray
+  act: np.ndarray
+  ctrl: np.ndarray
+
+
+class Pose(NamedTuple):
+  """A recorded pose in the shape of an ``EnvState`` for the renderer (``data``, ``leds``)."""
+  data: PoseData
+  leds: np.ndarray
+
+
+def trajectory_strip(env, qpos: np.ndarray, leds: np.ndarray, path=None, *, every: int = 15,
+                     per_row: int = 4, camera: str = 'swarm', width: int = 400, height: int = 300,
+                     **camera_overrides) -> np.ndarray:
+  """A grid of frames of a recorded trajectory (``qpos`` (T, nq), ``leds`` (T, N, 2)): one
+  every ``every`` steps from step 0, ``per_row`` frames a row (a last partial row dropped
+  when there is a full one); saves a PNG if ``path``."""
+  qpos, leds = np.asarray(qpos), np.asarray(leds)
+  if qpos.ndim != 2 or leds.shape[:1] != qpos.shape[:1]:
+    raise ValueError(f'trajectory_strip: qpos {qpos.shape}, leds {leds.shape}; expected (T, nq), (T, N, 2)')
+  if every < 1 or per_row < 1:
+    raise ValueError(f'trajectory_strip every={every}, per_row={per_row}; both must be >= 1')
+  with SwarmRenderer(env, width, height) as r:
+    frames = [r.pose_frame(qpos[k], leds[k], camera, **camera_overrides) for k in range(0, len(qpos), every)]
+  if len(frames) >= per_row:
+    frames = frames[:len(frames) - len(frames) % per_row]
+  rows = [np.concatenate(frames[i:i + per_row], axis=1) for i in range(0, len(frames), per_row)]
+  return render_strip(rows, path, axis=0)
 
 
 def save_png(image: np.ndarray, path) -> None:
