@@ -30,7 +30,8 @@ import mujoco
 import numpy as np
 
 from mjxswarm.sim import arenas, robot, scene
-from mjxswarm.sim.physics import Env, PhysicsConfig, yaw_quat
+from mjxswarm.sim.physics import Env, PhysicsConfig
+from mjxswarm.sim.robot import yaw_quat
 
 SCENARIOS = ('onto', 'alone', 'platform', 'stones-2', 'stones-4', 'on-stones-2', 'on-stones-4')
 STONE_SPACING = (0.46, 0.52)

@@ -40,7 +40,8 @@ from flax import struct
 from mjxswarm import config as config_lib, runio, sharding
 from mjxswarm.evo import controllers, fitness as fitness_lib, strategies
 from mjxswarm.measures import stepinfo
-from mjxswarm.sim import physics, scene as scene_lib, sensors
+from mjxswarm.measures.stats import finite_stats
+from mjxswarm.sim import physics, robot, scene as scene_lib, sensors
 
 STRATEGIES = ('es', 'ga')
 
@@ -472,11 +473,8 @@ def _term_stats(terms: dict) -> dict:
   best = jp.argmax(jp.where(jp.isfinite(total), total, -jp.inf))
   out = {}
   for name, v in terms.items():
-    fin = jp.isfinite(v)
-    cnt = jp.maximum(fin.sum(), 1)
-    mean = jp.where(fin, v, 0.0).sum() / cnt
-    var = jp.where(fin, (v - mean) ** 2, 0.0).sum() / cnt
-    out[name] = dict(max=jp.where(fin, v, -jp.inf).max(), mean=mean, std=jp.sqrt(var), best=v[best])
+    s = finite_stats(v)
+    out[name] = dict(max=s['max'], mean=s['mean'], std=s['std'], best=v[best])
   return out
 
 
@@ -744,7 +742,7 @@ def torso_roll_pitch(qpos: np.ndarray, root: int = 0) -> np.ndarray:
 def torso_heading(qpos: np.ndarray, root: int = 0) -> np.ndarray:
   """(T,) heading (degrees, 0 = +x, counter-clockwise) of a robot's front in a recorded qpos,
   as the compass sensor defines it; ``root`` as :func:`torso_roll_pitch`."""
-  return np.degrees(np.asarray(sensors.heading_of(_torso_mat(qpos, root))))
+  return np.degrees(np.asarray(robot.heading_of(_torso_mat(qpos, root))))
 
 
 def torso_stats(qpos: np.ndarray, root: int = 0, skip: int = 0) -> dict:

@@ -38,6 +38,8 @@ import jax
 import jax.numpy as jp
 from flax import struct
 
+from mjxswarm.measures.stats import finite_stats
+
 GENERATIONS = 1000
 """G_max of Tables 3.1, 4.1 and 5.1 (the caller's loop length)."""
 
@@ -197,17 +199,12 @@ def sanitize(fitness: jax.Array) -> jax.Array:
 def fitness_metrics(fitness: jax.Array) -> dict:
   """Scalars over the finite values of ``fitness`` (pop,): ``best``, ``mean``, ``std``
   (population std), ``min`` (all NaN when none is finite) and ``nonfinite`` (a count)."""
-  finite = jp.isfinite(fitness)
-  n = finite.sum()
-  safe = jp.where(finite, fitness, 0.0)
-  mean = safe.sum() / jp.maximum(n, 1)
-  std = jp.sqrt(jp.where(finite, (safe - mean) ** 2, 0.0).sum() / jp.maximum(n, 1))
-  none = n == 0
-  nan = jp.asarray(jp.nan, safe.dtype)
-  return dict(best=jp.where(none, nan, jp.where(finite, fitness, -jp.inf).max()),
-              mean=jp.where(none, nan, mean), std=jp.where(none, nan, std),
-              min=jp.where(none, nan, jp.where(finite, fitness, jp.inf).min()),
-              nonfinite=(~finite).sum())
+  s = finite_stats(fitness)
+  none = s['n'] == 0
+  nan = jp.asarray(jp.nan, s['mean'].dtype)
+  return dict(best=jp.where(none, nan, s['max']), mean=jp.where(none, nan, s['mean']),
+              std=jp.where(none, nan, s['std']), min=jp.where(none, nan, s['min']),
+              nonfinite=fitness.size - s['n'])
 
 
 def _best_of(genomes, clean, best_genome, best_fitness):

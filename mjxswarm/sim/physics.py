@@ -154,21 +154,6 @@ def describe_flags(flags) -> list:
   return [name for bit, name in FLAG_NAMES.items() if int(flags) & bit]
 
 
-def yaw_quat(heading):
-  """Quaternion turning the robot's front (+y) to world heading (rad, 0 = +x)."""
-  yaw = heading - 0.5 * jp.pi
-  return jp.stack([jp.cos(0.5 * yaw), jp.zeros_like(yaw), jp.zeros_like(yaw), jp.sin(0.5 * yaw)], -1)
-
-
-def heading_of(quat):
-  """World heading (rad, 0 = +x) of the robot's front for torso quaternions (..., 4)."""
-  w, x, y, z = quat[..., 0], quat[..., 1], quat[..., 2], quat[..., 3]
-  # second column of the rotation matrix: the front axis in world coordinates
-  fx = 2 * (x * y - w * z)
-  fy = 1 - 2 * (x * x + z * z)
-  return jp.arctan2(fy, fx)
-
-
 class Env:
   """Physics of one scene.  ``reset`` and ``step`` are pure and vmappable."""
 
@@ -244,7 +229,7 @@ class Env:
     ix = self.scene.index
     qpos, qvel, act = data.qpos, data.qvel, data.act
     root = np.asarray(ix.root_qpos)[:, None] + np.arange(7)[None]
-    pose = jp.concatenate([xy, z[:, None], yaw_quat(heading)], axis=1)
+    pose = jp.concatenate([xy, z[:, None], robot.yaw_quat(heading)], axis=1)
     qpos = qpos.at[root].set(jp.where(mask[:, None], pose, qpos[root]))
     qpos = qpos.at[ix.joint_qpos].set(jp.where(mask[:, None], 0.0, qpos[ix.joint_qpos]))
     dofs = np.concatenate([np.asarray(ix.root_dof)[:, None] + np.arange(6)[None], ix.joint_dof], 1)
@@ -268,7 +253,7 @@ class Env:
     y = jp.clip(root[:, 1], -info['half_width'] + 0.45, info['half_width'] - 0.45)
     xy = jp.stack([jp.full_like(y, info['replace_x']), y], axis=1)
     z = jp.full_like(y, robot.STAND_HEIGHT + 0.005)
-    data = self._place(state.data, mask, xy, z, heading_of(root[:, 3:]))
+    data = self._place(state.data, mask, xy, z, robot.heading_of(root[:, 3:]))
     return state.replace(data=data, climbs=state.climbs + mask.astype(jp.int32))
 
   def past_step(self, state: EnvState) -> jax.Array:

@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import jax.numpy as jp
 import mujoco
 import numpy as np
 
@@ -128,3 +129,28 @@ def robot_spec(config: RobotConfig = RobotConfig()) -> mujoco.MjSpec:
     for name in ('shell_l', 'shell_r'):
       spec.geom(name).mass -= CARAPACE_MASS / 2
   return spec
+
+
+# ----------------------------------------------------------------------------- heading
+# The robot's front is its torso's +y axis; a heading is the world angle of that axis
+# (rad, 0 = +x, counter-clockwise), the angle the compass reads (Ch3 §3.2, Ch7 §7.2.2).
+def yaw_quat(heading):
+  """Torso quaternion (..., 4) that turns the robot's front (+y) to world ``heading``."""
+  yaw = jp.asarray(heading) - 0.5 * jp.pi
+  return jp.stack([jp.cos(0.5 * yaw), jp.zeros_like(yaw), jp.zeros_like(yaw), jp.sin(0.5 * yaw)], -1)
+
+
+def heading_of(frame):
+  """World heading (rad, 0 = +x) of the robot's front from torso orientations: unit
+  quaternions (..., 4) (w, x, y, z, as in ``qpos``) or rotation matrices (..., 3, 3) (as
+  ``xmat``).  Tilted robots: the heading of the front axis's horizontal projection."""
+  frame = jp.asarray(frame)
+  if frame.shape[-2:] == (3, 3):
+    fx, fy = frame[..., 0, 1], frame[..., 1, 1]  # second column: the front axis in world
+  elif frame.shape[-1:] == (4,):
+    w, x, y, z = frame[..., 0], frame[..., 1], frame[..., 2], frame[..., 3]
+    fx, fy = 2 * (x * y - w * z), 1 - 2 * (x * x + z * z)
+  else:
+    raise ValueError(f'heading_of: frame shape {frame.shape}; expected (..., 4) quaternions or '
+                     '(..., 3, 3) rotation matrices')
+  return jp.arctan2(fy, fx)

@@ -308,12 +308,6 @@ def roll_pitch_of(xmat: jax.Array) -> jax.Array:
   return jp.stack([roll, pitch], axis=-1)
 
 
-def heading_of(xmat: jax.Array) -> jax.Array:
-  """(...,) heading (rad, 0 = +x, counter-clockwise) of the robot's front, the body's +y
-  axis, from torso rotation matrices (..., 3, 3): the compass's angle."""
-  return jp.arctan2(xmat[..., 1, 1], xmat[..., 0, 1])
-
-
 def hfield_surface(terrain: arenas.Terrain):
   """The terrain's exact surface as MuJoCo builds it: (heights (nrow, ncol), x0, y0, dx, dy).
 
@@ -574,7 +568,7 @@ class Sensors:
 
   def compass(self, data) -> jax.Array:
     """(N, 2) sin, cos of the heading of the robot's front (0 = +x)."""
-    heading = heading_of(data.xmat[self.scene.index.torso_body])
+    heading = robot.heading_of(data.xmat[self.scene.index.torso_body])
     return jp.stack([jp.sin(heading), jp.cos(heading)], axis=-1)
 
   # ------------------------------------------------------------------ assembly
