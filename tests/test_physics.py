@@ -30,7 +30,7 @@ def _scene_of(batch, i):
 
 
 def _heading(sim, state):
-  return np.asarray(physics.heading_of(jp.asarray(sim.root(state)[:, 3:])))
+  return np.asarray(robot.heading_of(jp.asarray(sim.root(state)[:, 3:])))
 
 
 def _angle_diff(a, b):

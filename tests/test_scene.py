@@ -112,7 +112,7 @@ def test_start_frames_match_start_slots():
     q = s.model.qpos0[s.index.root_qpos[i]:s.index.root_qpos[i] + 7]
     np.testing.assert_allclose(q[:2], slots[i], atol=1e-9)
     assert q[2] == pytest.approx(robot.STAND_HEIGHT + 0.005)
-    assert float(physics.heading_of(np.asarray(q[3:]))) == pytest.approx(0.0, abs=1e-6)
+    assert float(robot.heading_of(np.asarray(q[3:]))) == pytest.approx(0.0, abs=1e-6)
 
 
 def test_robot_geometry_matches_documented_heights():
