@@ -429,16 +429,9 @@ def _cmd_evolve(args, parser) -> int:
   if args.init_from is not None and args.init_genome is not None:
     parser.error('argument --init-genome: not allowed with --init-from')
   if args.init_genome is not None:
-    path, _, row = args.init_genome.partition(':')
+    from mjxswarm import runio  # pylint: disable=import-outside-toplevel
     try:
-      genomes = np.load(path)
-      if row:
-        if genomes.ndim != 2:
-          raise ValueError(f'row {row!r}: a row needs a (rows, genome) array; this one has shape {genomes.shape}')
-        picks = row.split(',')
-        if not all(r.isdigit() and int(r) < genomes.shape[0] for r in picks):
-          raise ValueError(f'row {row!r}: allowed 0..{genomes.shape[0] - 1}, or a comma list of them')
-        genomes = genomes[int(row)] if len(picks) == 1 else genomes[[int(r) for r in picks]]
+      genomes, _ = runio.load_genomes(args.init_genome)
       init_state = evolve.population_from_genomes(config, genomes)
     except (OSError, ValueError) as e:
       parser.error(f'argument --init-genome: {e}')

@@ -8,7 +8,7 @@ import dataclasses
 import json
 import os
 import pathlib
-from typing import Optional
+from typing import List, Optional, Tuple
 
 import jax
 import jax.numpy as jp
@@ -201,3 +201,23 @@ def plot_curves(csv_path: os.PathLike, png_path: os.PathLike, step_col: str, run
   fig.tight_layout()
   fig.savefig(png_path, dpi=110)
   plt.close(fig)
+
+
+def load_genomes(spec: str) -> Tuple[np.ndarray, List[str]]:
+  """``'FILE.npy'`` or ``'FILE.npy:ROW[,ROW...]'`` (rows of a (rows, genome) array, e.g. a
+  run's best_genomes.npy) -> ``(genomes, labels)``: the saved array as it is without rows,
+  one row as a (genome,) vector, several as (k, genome); a label per genome (``FILE:ROW``,
+  or ``FILE`` for a single saved genome).  ``ValueError``/``OSError`` say what is wrong."""
+  path, _, row = spec.partition(':')
+  genomes = np.load(path)
+  if not row:
+    if genomes.ndim == 1:
+      return genomes, [path]
+    return genomes, [f'{path}:{r}' for r in range(genomes.shape[0])]
+  if genomes.ndim != 2:
+    raise ValueError(f'row {row!r}: a row needs a (rows, genome) array; this one has shape {genomes.shape}')
+  picks = row.split(',')
+  if not all(r.isdigit() and int(r) < genomes.shape[0] for r in picks):
+    raise ValueError(f'row {row!r}: allowed 0..{genomes.shape[0] - 1}, or a comma list of them')
+  rows = [int(r) for r in picks]
+  return (genomes[rows[0]] if len(rows) == 1 else genomes[rows]), [f'{path}:{r}' for r in rows]

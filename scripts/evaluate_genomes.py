@@ -23,17 +23,12 @@ import numpy as np
 
 def load_rows(spec: str):
   """'FILE.npy' (one genome or every row) or 'FILE.npy:ROW[,ROW...]' -> [(label, genome)]."""
-  path, _, rows = spec.partition(':')
-  g = np.load(path)
-  if g.ndim == 1:
-    if rows:
-      raise SystemExit(f'--genomes {spec}: {path} holds one genome; no :ROW allowed')
-    return [(path, g)]
-  picks = [int(r) for r in rows.split(',')] if rows else range(g.shape[0])
-  for r in picks:
-    if not 0 <= r < g.shape[0]:
-      raise SystemExit(f'--genomes {spec}: row {r}; allowed 0..{g.shape[0] - 1}')
-  return [(f'{path}:{r}', g[r]) for r in picks]
+  from mjxswarm import runio
+  try:
+    genomes, labels = runio.load_genomes(spec)
+  except (OSError, ValueError) as e:
+    raise SystemExit(f'--genomes {spec}: {e}') from e
+  return list(zip(labels, genomes.reshape(len(labels), -1)))
 
 
 def population_rows(spec: str, config):
