@@ -396,6 +396,7 @@ def _begun_seeded(args, presets) -> bool:
 
 def _cmd_evolve(args, parser) -> int:
   from mjxswarm.evo import evolve  # pylint: disable=import-outside-toplevel
+  from mjxswarm.evo import configs, seeding
   from mjxswarm.experiments import presets
   try:
     presets.get(args.preset, 'evolve')
@@ -413,7 +414,7 @@ def _cmd_evolve(args, parser) -> int:
       items.insert(0, f'generations={args.generations}')
     if args.impl is not None:
       items.append(f'physics.impl={args.impl}')
-    config = evolve.apply_overrides(config, items)
+    config = configs.apply_overrides(config, items)
     if args.sweep:
       sweep = []
       for item in args.sweep:
@@ -432,13 +433,13 @@ def _cmd_evolve(args, parser) -> int:
     from mjxswarm import runio  # pylint: disable=import-outside-toplevel
     try:
       genomes, _ = runio.load_genomes(args.init_genome)
-      init_state = evolve.population_from_genomes(config, genomes)
+      init_state = seeding.population_from_genomes(config, genomes)
     except (OSError, ValueError) as e:
       parser.error(f'argument --init-genome: {e}')
   out = _run_dir(args, parser, _evolve_default_out(args))
   if args.init_from is not None:
     try:
-      init_state = evolve.load_population(args.init_from, config)
+      init_state = seeding.load_population(args.init_from, config)
     except (OSError, ValueError) as e:
       parser.error(f'argument --init-from: {e}')
   result = evolve.evolve(config, out, resume=args.resume, progress=not args.no_progress,

@@ -8,6 +8,7 @@ import dataclasses
 import json
 import os
 import pathlib
+import time
 from typing import List, Optional, Tuple
 
 import jax
@@ -221,3 +222,85 @@ def load_genomes(spec: str) -> Tuple[np.ndarray, List[str]]:
     raise ValueError(f'row {row!r}: allowed 0..{genomes.shape[0] - 1}, or a comma list of them')
   rows = [int(r) for r in picks]
   return (genomes[rows[0]] if len(rows) == 1 else genomes[rows]), [f'{path}:{r}' for r in rows]
+
+
+class Runner:
+  """The one chunked host loop of every driver (``evolve``, ``train``, and so the demo): a
+  progress bar, a stop after ``stop_after`` units or once ``time_limit_s`` has passed
+  (checked between chunks, so at least one chunk runs), and per chunk the metrics.csv rows
+  and an atomic checkpoint in ``run_dir`` (if given).  The compiled programs stay with the
+  driver; the runner only does the host side.
+
+      with Runner(run_dir, total=G, initial=g0, desc='ch4-exp0', unit='gen') as loop:
+        while g < G and loop.more():
+          state, metrics = chunk(state)              # the jitted chunk
+          loop.record(length, seconds, rows, state, generation=g + length)
+
+  ``advance`` moves the bar by units finished inside a chunk (a host callback per
+  generation); ``record`` then does not move it again when ``advanced_inside`` is set.
+  """
+
+  def __init__(self, run_dir: Optional[pathlib.Path], *, total: int, initial: int = 0, desc: str = '',
+               unit: str = 'it', progress: bool = True, stop_after: Optional[int] = None,
+               time_limit_s: Optional[float] = None, advanced_inside: bool = False):
+    self.run_dir = run_dir
+    self.stop_after, self.time_limit_s = stop_after, time_limit_s
+    self.advanced_inside = advanced_inside
+    self.done = 0                  # units run by this call
+    self.chunk_times: list = []    # (units, seconds) per chunk, compilation excluded
+    self._t0 = time.perf_counter()
+    self._rate_t0 = self._t0       # start of the clock of the rate shown (compiles excluded)
+    self._rate_done = 0
+    self.bar = None
+    if progress:
+      from tqdm.auto import tqdm  # pylint: disable=import-outside-toplevel
+      self.bar = tqdm(total=total, initial=initial, desc=desc, unit=unit, dynamic_ncols=True)
+
+  def __enter__(self) -> 'Runner':
+    return self
+
+  def __exit__(self, *exc) -> None:
+    self.close()
+
+  def close(self) -> None:
+    if self.bar is not None:
+      self.bar.close()
+      self.bar = None
+
+  @property
+  def wall_s(self) -> float:
+    """Seconds since the runner started (compilation included)."""
+    return time.perf_counter() - self._t0
+
+  def more(self) -> bool:
+    """Whether another chunk may start (``stop_after`` / ``time_limit_s`` not reached)."""
+    if self.stop_after is not None and self.done >= self.stop_after:
+      return False
+    return not (self.time_limit_s is not None and self.done > 0 and self.wall_s > self.time_limit_s)
+
+  def compiled(self, seconds: float) -> None:
+    """Leaves ``seconds`` of compilation out of the rate the bar shows."""
+    self._rate_t0 += seconds
+
+  def advance(self, units: int = 1, postfix: str = '') -> None:
+    """Moves the bar by ``units`` with ``postfix`` and the rate per minute (no-op without a bar)."""
+    self._rate_done += units
+    if self.bar is None:
+      return
+    self.bar.update(units)
+    rate = 60.0 * self._rate_done / max(time.perf_counter() - self._rate_t0, 1e-9)
+    self.bar.set_postfix_str(f'{postfix}  {rate:.1f} {self.bar.unit}/min'.strip(), refresh=False)
+
+  def record(self, units: int, seconds: float, rows: Optional[list] = None, checkpoint=None,
+             postfix: str = '', **meta) -> None:
+    """A chunk of ``units`` finished in ``seconds``: appends ``rows`` to metrics.csv and writes
+    ``checkpoint`` (a pytree) with ``meta`` (where the run resumes) to ``run_dir``."""
+    self.chunk_times.append((units, seconds))
+    self.done += units
+    if self.run_dir is not None:
+      if rows:
+        append_csv(self.run_dir / 'metrics.csv', rows)
+      if checkpoint is not None:
+        save_checkpoint(self.run_dir, checkpoint, **meta)
+    if not self.advanced_inside:
+      self.advance(units, postfix)

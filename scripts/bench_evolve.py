@@ -19,7 +19,7 @@ import jax.numpy as jp
 sys.path.insert(0, os.path.join(os.path.dirname(__file__)))
 from bench_physics import emit, quiet_warp, versions  # pylint: disable=wrong-import-position
 
-from mjxswarm.evo import evolve  # pylint: disable=wrong-import-position
+from mjxswarm.evo import configs, program
 from mjxswarm.experiments import presets
 
 
@@ -35,10 +35,10 @@ def main(argv=None):
   args = p.parse_args(argv)
   quiet_warp()
   config = presets.preset(args.preset, args.setting, seeded=False)
-  config = evolve.apply_overrides(config, [f'trials={args.trials}'] + args.set)
+  config = configs.apply_overrides(config, [f'trials={args.trials}'] + args.set)
   stage = config.stages[-1]
-  prog = evolve.make_stage(config, len(config.stages) - 1)
-  params = evolve.default_params(config)
+  prog = program.make_stage(config, len(config.stages) - 1)
+  params = configs.default_params(config)
   key = jax.random.key(0)
   state = jax.jit(prog.init)(key, params)
   run = jax.jit(prog.run, static_argnums=2)

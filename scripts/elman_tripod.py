@@ -8,7 +8,7 @@ for a preset's own network, scene and sensors: a steady seed for evolution.
   python scripts/elman_tripod.py ch4-exp1 --setting 1-A --steer 0.5 --leds --out runs/steer.npy
 
 It writes the genome (genome_size,) as .npy and, with ``--replay``, evaluates it once with
-``evolve.replay`` (same scene, sensors, controller and fitness as the run), stores the
+``program.replay`` (same scene, sensors, controller and fitness as the run), stores the
 recording like ``evolve_media.py record`` and prints the fitness terms with the torso's roll
 and pitch spread.
 """
@@ -35,18 +35,19 @@ def main(argv=None):
   args = p.parse_args(argv)
 
   import jax
-  from mjxswarm.evo import evolve
+  from mjxswarm.evo import configs, program, seeding
+  from mjxswarm.analysis import torso
   from mjxswarm.experiments import presets
-  config = evolve.apply_overrides(presets.preset(args.preset, args.setting, seeded=False),
+  config = configs.apply_overrides(presets.preset(args.preset, args.setting, seeded=False),
                                   ['trials=1'] + list(args.set))
-  genome = evolve.tripod_genome(config, freq=args.freq, swing=args.swing, lift=args.lift,
+  genome = seeding.tripod_genome(config, freq=args.freq, swing=args.swing, lift=args.lift,
                                 steer=args.steer, leds=args.leds)
   np.save(args.out, genome)
   out = dict(out=args.out, genome_size=int(genome.size))
   if args.replay:
-    qpos, leds, terms, flags = evolve.replay(config, genome, jax.random.key(args.seed))
+    qpos, leds, terms, flags = program.replay(config, genome, jax.random.key(args.seed))
     np.savez_compressed(args.replay, qpos=qpos, leds=leds, terms=json.dumps(terms), flags=flags)
-    out.update(replay=args.replay, flags=flags, **evolve.torso_stats(qpos),
+    out.update(replay=args.replay, flags=flags, **torso.torso_stats(qpos),
                **{k: terms[k] for k in sorted(terms)})
   print(json.dumps(out))
 

@@ -12,7 +12,7 @@ genomes its checkpoint's next ``ask`` would hand out: the ES's θ^(i), the GA's 
 every trial or the listed ones, labelled ``RUN_DIR:TRIAL:I``.
 
 Every (genome, placement) pair is one scene of a single jitted, vmapped program (the run's
-own rollout: ``evolve.make_stage(...).rollout``); placements come from ``--seed``, not from
+own rollout: ``program.make_stage(...).rollout``); placements come from ``--seed``, not from
 the run's generation keys, so a genome selected on its own lucky evaluation is re-tested.
 """
 import argparse
@@ -36,10 +36,10 @@ def population_rows(spec: str, config):
   those trials (all without :TRIAL) from the run's checkpoint, ``config`` being the preset
   with the user's overrides (the run's own trials and population are read from its
   config.json)."""
-  from mjxswarm.evo import evolve
+  from mjxswarm.evo import seeding
   run, _, trials = spec.partition(':')
   try:
-    pop = evolve.final_population(run, config)
+    pop = seeding.final_population(run, config)
   except (OSError, ValueError) as e:
     raise SystemExit(f'--population {spec}: {e}') from e
   picks = [int(t) for t in trials.split(',')] if trials else range(pop.shape[0])
@@ -73,15 +73,15 @@ def main(argv=None):
 
   import jax
   import jax.numpy as jp
-  from mjxswarm.evo import evolve
+  from mjxswarm.evo import configs, program
   from mjxswarm.experiments import presets
   config = presets.preset(args.preset, args.setting, seeded=False)
   if args.population:
-    run_config = evolve.apply_overrides(config, list(args.set))
+    run_config = configs.apply_overrides(config, list(args.set))
     genomes += [row for spec in args.population for row in population_rows(spec, run_config)]
   batch = len(genomes) if args.batch is None else min(args.batch, len(genomes))
   # population sizes the scene batch (>= the genomes of one call below; the ES needs >= 2)
-  config = evolve.apply_overrides(config, ['trials=1', f'population={max(2, batch)}',
+  config = configs.apply_overrides(config, ['trials=1', f'population={max(2, batch)}',
                                            'parents=1',
                                            f'evaluations={args.evaluations}'] + list(args.set))
   dim = config.make_controller().genome_size
@@ -91,7 +91,7 @@ def main(argv=None):
   s = len(config.stages) - 1
   fparams = config.stages[s].fitness_params
   keys = jax.random.split(jax.random.key(args.seed), args.evaluations)
-  prog = evolve.make_stage(config, s)
+  prog = program.make_stage(config, s)
   run = jax.jit(jax.vmap(lambda g: jax.vmap(lambda k: prog.rollout(g, k, fparams))(keys)))
   stack = np.stack([g for _, g in genomes])
   parts = []

@@ -12,7 +12,7 @@ an animated GIF).
   # every robot's path in swarm recordings (Exp-1), one panel each:
   python scripts/evolve_media.py swarm ch4-exp1 --setting 1-A --set steps=1000 runs/exp1/best.npz --out swarm.png
 
-``record`` replays the genome with ``mjxswarm.evo.evolve.replay`` (same scene, sensors,
+``record`` replays the genome with ``mjxswarm.evo.program.replay`` (same scene, sensors,
 controller and fitness as the run) and stores qpos, LEDs and the fitness terms.
 """
 import argparse
@@ -20,17 +20,19 @@ import json
 
 import numpy as np
 
+from mjxswarm.analysis import torso
+from mjxswarm.evo import program
+
 
 def _config(args):
-  from mjxswarm.evo import evolve
+  from mjxswarm.evo import configs
   from mjxswarm.experiments import presets
   config = presets.preset(args.preset, args.setting, seeded=False)
-  return evolve.apply_overrides(config, ['trials=1'] + list(args.set))
+  return configs.apply_overrides(config, ['trials=1'] + list(args.set))
 
 
 def record(args):
   import jax
-  from mjxswarm.evo import evolve
   config = _config(args)
   genomes = np.load(args.genomes)
   trial = args.trial
@@ -42,7 +44,7 @@ def record(args):
     lo, hi = (int(v) for v in args.among.split(':')) if args.among else (0, len(best))
     trial = lo + int(np.nanargmax(best[lo:hi]))
   genome = genomes[trial] if genomes.ndim == 2 else genomes
-  qpos, leds, terms, flags = evolve.replay(config, genome, jax.random.key(args.seed), steps=args.steps)
+  qpos, leds, terms, flags = program.replay(config, genome, jax.random.key(args.seed), steps=args.steps)
   np.savez_compressed(args.out, qpos=qpos, leds=leds, terms=json.dumps(terms), flags=flags)
   print(json.dumps(dict(out=args.out, trial=trial, flags=flags, **{k: terms[k] for k in sorted(terms)})))
 
@@ -50,20 +52,19 @@ def record(args):
 def trace(args):
   """Top-down path and torso roll/pitch over time of recorded replays (robot 0; roll about
   its front axis, pitch nose up, as the sensors define them)."""
-  from mjxswarm.evo import evolve
   import matplotlib
   matplotlib.use('Agg')
   import matplotlib.pyplot as plt
   fig, (a, b) = plt.subplots(1, 2, figsize=(11, 3.6))
   for path in args.npz:
     q = np.load(path)['qpos']
-    roll, pitch = evolve.torso_roll_pitch(q).T
+    roll, pitch = torso.torso_roll_pitch(q).T
     t = np.arange(len(q)) * args.control_dt
     name = path.rsplit('/', 1)[-1].removesuffix('.npz')
     line, = a.plot(q[:, 0], q[:, 1], label=name)
     b.plot(t, roll, lw=0.8, color=line.get_color(), label=f'{name} roll')
     b.plot(t, pitch, lw=0.8, ls='--', color=line.get_color(), label=f'{name} pitch')
-    print(json.dumps(dict(npz=path, **evolve.torso_stats(q))))
+    print(json.dumps(dict(npz=path, **torso.torso_stats(q))))
   a.set(xlabel='x (m)', ylabel='y (m)', title='torso path (top view)', aspect='equal')
   a.legend(fontsize=7)
   b.set(xlabel='time (s)', ylabel='degrees', title='torso roll (solid) and pitch (dashed)')
@@ -77,7 +78,6 @@ def swarm(args):
   """Top view of every robot's torso path in recorded swarm replays, one panel each, with
   markers at --marks steps (as the thesis's Fig 4.9) and the corridor's walls."""
   from mjxswarm.sim import arenas, scene
-  from mjxswarm.evo import evolve
   import matplotlib
   matplotlib.use('Agg')
   import matplotlib.pyplot as plt
@@ -92,7 +92,7 @@ def swarm(args):
     terms = json.loads(str(z['terms']))
     flipped = 0
     for k in root:
-      tilt = np.abs(evolve.torso_roll_pitch(q, int(k))).max()
+      tilt = np.abs(torso.torso_roll_pitch(q, int(k))).max()
       flipped += int(tilt > 90.0)
       line, = ax.plot(q[:, k], q[:, k + 1], lw=0.9)
       ax.plot(q[0, k], q[0, k + 1], 'x', color=line.get_color(), ms=4)

@@ -11,7 +11,7 @@ import argparse
 
 import numpy as np
 
-from mjxswarm.evo import evolve
+from mjxswarm.evo import program
 from mjxswarm.experiments import demo
 
 SETTINGS = (('newton', 5, 5), ('newton', 4, 6), ('newton', 3, 5), ('newton', 2, 4), ('cg', 4, 6), ('cg', 8, 8))
@@ -27,7 +27,7 @@ def main(argv=None):
   for solver, it, ls in SETTINGS:
     config = demo.make_config(steps=args.steps, impl=args.impl, overrides=[
         f'physics.solver={solver}', f'physics.iterations={it}', f'physics.ls_iterations={ls}'])
-    replay = evolve.Replay(config)
+    replay = program.Replay(config)
     tri, evo = (demo.walk(replay, g) for g in (demo.tripod_genome(config), evolved))
     print(f"{solver} {it}/{ls}: tripod {tri['terms']['forward']:+.2f} m forward ({tri['terms']['lateral']:+.2f} "
           f"lateral) | evolved {evo['terms']['forward']:+.2f} m forward ({evo['terms']['lateral']:+.2f} lateral) | "

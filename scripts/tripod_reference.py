@@ -14,7 +14,8 @@ import json
 
 import numpy as np
 
-from mjxswarm.evo import controllers, evolve
+from mjxswarm.evo import controllers
+from mjxswarm.evo import program
 from mjxswarm.experiments import demo
 
 
@@ -28,7 +29,7 @@ def main(argv=None):
   args = p.parse_args(argv)
   config = demo.make_config(steps=args.steps, impl=args.impl)
   genome = demo.tripod_genome(config, controllers.OscillatorConfig(freq=args.freq, swing=0.55, ramp_steps=0))
-  out = demo.walk(evolve.Replay(config), genome, seed=args.seed)
+  out = demo.walk(program.Replay(config), genome, seed=args.seed)
   qpos = out['qpos']
   np.savez_compressed(args.out, qpos=qpos, leds=out['leds'], terms=json.dumps(out['terms']), flags=out['flags'])
   print(json.dumps(dict(out=args.out, steps=args.steps, freq=args.freq, flags=out['flags'],

@@ -40,9 +40,10 @@ def _flat(prefix: str, tree) -> dict:
 
 def evolve_run(name: str) -> dict:
   from mjxswarm.evo import evolve
+  from mjxswarm.evo import configs
   from mjxswarm.experiments import presets
   setting, items = EVOLVE_RUNS[name]
-  config = evolve.apply_overrides(presets.preset(name, setting), items)
+  config = configs.apply_overrides(presets.preset(name, setting), items)
   result = evolve.evolve(config, None, progress=False)
   out = {}
   for k, (state, metrics) in enumerate(zip(result.states, result.metrics)):

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from mjxswarm.evo import controllers, evolve
+from mjxswarm.evo import program
 from mjxswarm.experiments import demo, presets
 
 TINY = dict(generations=3, population=6, parents=2, steps=40, seed=1)
@@ -67,10 +68,11 @@ def test_best_so_far_is_running_max(tiny_out):
 
 def test_same_seed_same_result(tiny_out):
   config = demo.make_config(**TINY)
-  a = evolve.evolve(config, progress=False)  # reuses the chunk compiled by the CLI run
+  ev = evolve.Evolver(config)  # one compiled program for both seeds
+  a = ev.run(config, progress=False)
   np.testing.assert_array_equal(a.metrics[0]['strategy']['best'][:, 0], _read_metrics(tiny_out)['best'])
   np.testing.assert_array_equal(np.asarray(a.states[0].best_genome)[0], np.load(tiny_out / 'best_genome.npy'))
-  other = evolve.evolve(demo.make_config(**{**TINY, 'seed': 2}), progress=False)
+  other = ev.run(demo.make_config(**{**TINY, 'seed': 2}), progress=False)
   assert not np.array_equal(a.metrics[0]['strategy']['best'], other.metrics[0]['strategy']['best'])
 
 
@@ -78,7 +80,7 @@ def test_tripod_gait_walks():
   """The hand-set alternating tripod walks > 1 m forward in 3 s on its legs; reversing its
   lift phase walks it back."""
   config = demo.make_config(steps=90)
-  replay = evolve.Replay(config)
+  replay = program.Replay(config)
   fwd = demo.walk(replay, demo.tripod_genome(config))
   back = demo.walk(replay, demo.tripod_genome(config, controllers.OscillatorConfig(swing=0.55, lift_lead=-0.25)))
   assert fwd['flags'] == 0 and back['flags'] == 0

@@ -7,8 +7,6 @@ import csv
 import dataclasses
 import io
 import json
-import subprocess
-import sys
 
 import jax
 import jax.numpy as jp
@@ -17,23 +15,29 @@ import numpy as np
 import pytest
 
 from mjxswarm.evo import evolve, strategies
+from mjxswarm.evo import configs, program, seeding
+from mjxswarm.analysis import torso
 from mjxswarm.experiments import presets
 
 
-def tiny_config(**kw) -> evolve.EvolveConfig:
+def tiny_config(**kw) -> configs.EvolveConfig:
   stage = dataclasses.replace(presets._exp0_stage('0-A'), generations=12, steps=40)  # pylint: disable=protected-access
   base = dict(name='tiny', stages=(stage,), controller='mlp', controller_kwargs=(('hidden', (16,)),),
               population=12, parents=4,
               strategy_params=strategies.ESParams(sigma_init=0.1, sigma_max=0.3),
               trials=2, chunk=4, seed=0)
   base.update(kw)
-  return evolve.EvolveConfig(**base)
+  return configs.EvolveConfig(**base)
+
+
+EV = evolve.Evolver(tiny_config())
+"""The compiled programs of tiny_config's shape, shared by this file's runs."""
 
 
 @pytest.fixture(scope='module')
 def run_a(tmp_path_factory):
   out = tmp_path_factory.mktemp('run_a')
-  return evolve.evolve(tiny_config(), out, progress=False), out
+  return EV.run(tiny_config(), out, progress=False), out
 
 
 def read_csv(path):
@@ -64,11 +68,11 @@ def test_short_evolution_improves_walking(run_a):
 
 def test_same_seed_same_run_and_resume_equals_uninterrupted(run_a, tmp_path):
   result, out_a = run_a
-  again = evolve.evolve(tiny_config(), tmp_path / 'b', progress=False)
+  again = EV.run(tiny_config(), tmp_path / 'b', progress=False)
   jax.tree.map(np.testing.assert_array_equal, result.metrics, again.metrics)
   # stop after 4 generations (one chunk), resume, compare with the uninterrupted run
   out_c = tmp_path / 'c'
-  part = evolve.evolve(tiny_config(), out_c, progress=False, stop_after=4)
+  part = EV.run(tiny_config(), out_c, progress=False, stop_after=4)
   assert json.loads((out_c / 'checkpoint.json').read_text()) == dict(stage=0, generation=4)
   summary = json.loads((out_c / 'summary.json').read_text())
   assert (summary['generations_done'], summary['generations']) == (4, 12)
@@ -76,15 +80,15 @@ def test_same_seed_same_run_and_resume_equals_uninterrupted(run_a, tmp_path):
   assert summary['environment']['versions']['mujoco'] == mujoco.__version__
   # a time limit stops after the chunk that passes it: 0 s still runs one chunk
   out_d = tmp_path / 'd'
-  evolve.evolve(tiny_config(), out_d, progress=False, time_limit_s=0.0)
+  EV.run(tiny_config(), out_d, progress=False, time_limit_s=0.0)
   assert json.loads((out_d / 'checkpoint.json').read_text()) == dict(stage=0, generation=4)
   assert len(read_csv(out_c / 'metrics.csv')) == 4 * 2
-  rest = evolve.evolve(tiny_config(), out_c, progress=False, resume=True)
+  rest = EV.run(tiny_config(), out_c, progress=False, resume=True)
   jax.tree.map(np.testing.assert_array_equal, jax.device_get(result.states[0]), jax.device_get(rest.states[0]))
   assert read_csv(out_c / 'metrics.csv') == read_csv(out_a / 'metrics.csv')
   del part
   # a different seed gives a different run
-  other = evolve.evolve(tiny_config(seed=1), None, progress=False)
+  other = EV.run(tiny_config(seed=1), None, progress=False)
   assert not np.array_equal(other.metrics[0]['strategy']['best'], result.metrics[0]['strategy']['best'])
 
 
@@ -97,8 +101,8 @@ def test_resume_refuses_a_different_config(run_a):
 @pytest.fixture(scope='module')
 def one_generation():
   config = tiny_config()
-  prog = evolve._program(config, 0)[0]  # pylint: disable=protected-access
-  params = evolve.default_params(config)
+  prog = EV.stage(0)[0]
+  params = configs.default_params(config)
   return config, prog, params, jax.jit(prog.generation)
 
 
@@ -149,7 +153,7 @@ def test_two_stages_continue_the_population(tmp_path):
 # ----------------------------------------------------------------------------- presets, CLI
 def run_cli(*argv):
   """``mjxswarm.cli.main(argv)`` in this process (a subprocess per call costs ~7 s of imports;
-  the subprocess entry point itself is tested in test_cli.py and below): (code, out, err)."""
+  the subprocess entry point itself is tested in test_cli.py): (code, out, err)."""
   from mjxswarm import cli
   out, err = io.StringIO(), io.StringIO()
   with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
@@ -230,21 +234,20 @@ def test_ch4_presets_match_tables_4_1_and_b_1():
     (['nope'], 'unknown preset'),
 ])
 def test_evolve_cli_rejects_bad_input_before_compiling(args, needle, tmp_path):
-  r = subprocess.run([sys.executable, '-m', 'mjxswarm.cli', 'evolve', *args, '--out', str(tmp_path / 'x')],
-                     capture_output=True, text=True, timeout=120)
-  assert r.returncode == 2, r.stderr
-  assert needle in r.stderr
+  code, _, err = run_cli('evolve', *args, '--out', str(tmp_path / 'x'))
+  assert code == 2, err
+  assert needle in err
   assert not (tmp_path / 'x').exists()
 
 
 def test_optional_string_fields_take_text_overrides():
   # `evolve --impl warp` becomes `--set physics.impl=warp`; physics.impl defaults to None
   from mjxswarm.experiments import presets
-  config = evolve.apply_overrides(presets.ch4_exp0('0-C'), ['physics.impl=jax', 'steps=7'])
+  config = configs.apply_overrides(presets.ch4_exp0('0-C'), ['physics.impl=jax', 'steps=7'])
   assert [s.physics.impl for s in config.stages] == ['jax']
   assert config.stages[0].steps == 7
   with pytest.raises(ValueError, match='impl'):
-    evolve.apply_overrides(presets.ch4_exp0('0-C'), ['physics.impl=cuda'])
+    configs.apply_overrides(presets.ch4_exp0('0-C'), ['physics.impl=cuda'])
 
 
 def test_population_from_genomes_centres_every_trial_on_its_genome(run_a):
@@ -253,7 +256,7 @@ def test_population_from_genomes_centres_every_trial_on_its_genome(run_a):
   saved = np.load(out / 'best_genomes.npy')
   dim = config.make_controller().genome_size
   assert saved.shape == (config.trials, dim)
-  state = evolve.population_from_genomes(config, saved)
+  state = seeding.population_from_genomes(config, saved)
   sigma = strategies.ESParams(sigma_init=0.1, sigma_max=0.3).sigma_init
   theta = np.asarray(state.theta)                      # (trials, λ, dim)
   assert theta.shape == (config.trials, config.population, dim)
@@ -262,17 +265,17 @@ def test_population_from_genomes_centres_every_trial_on_its_genome(run_a):
     dev = (theta[t] - saved[t]) / sigma
     assert abs(dev.mean()) < 0.05 and 0.9 < dev.std() < 1.1
     np.testing.assert_array_equal(np.asarray(state.best_genome[t]), saved[t])
-  one = evolve.population_from_genomes(config, saved[1])  # one genome for all trials
+  one = seeding.population_from_genomes(config, saved[1])  # one genome for all trials
   np.testing.assert_array_equal(np.asarray(one.best_genome), np.stack([saved[1]] * config.trials))
   # a run started there is better from its first generation than a fresh run's first one
-  seeded = evolve.evolve(dataclasses.replace(config, stages=(dataclasses.replace(config.stages[0], generations=4),)),
+  seeded = EV.run(dataclasses.replace(config, stages=(dataclasses.replace(config.stages[0], generations=4),)),
                          None, progress=False, init_state=one)
   fresh_first = result.metrics[0]['strategy']['best'][0]
   assert np.nanmax(seeded.metrics[0]['strategy']['best'][0]) > np.nanmax(fresh_first)
   with pytest.raises(ValueError, match=r'expected \(%d,\)' % dim):
-    evolve.population_from_genomes(config, saved[:, :10])
+    seeding.population_from_genomes(config, saved[:, :10])
   with pytest.raises(ValueError, match='3 rows for 2 trials'):
-    evolve.population_from_genomes(config, np.concatenate([saved, saved[:1]]))
+    seeding.population_from_genomes(config, np.concatenate([saved, saved[:1]]))
 
 
 def test_evolve_cli_rejects_a_bad_init_genome_before_compiling(tmp_path):
@@ -296,9 +299,9 @@ def test_sweep_runs_each_trial_with_its_point(run_a, tmp_path):
   base, out_a = run_a
   k1 = tiny_config().stages[0].fitness_params.k1
   cfg = tiny_config(sweep=(('fitness.k1', (str(k1), str(3 * k1))),))
-  assert [p for p, _ in evolve.sweep_points(cfg)] == [{'fitness.k1': str(k1)}, {'fitness.k1': str(3 * k1)}]
-  assert evolve.trial_config(cfg, 1).stages[0].fitness_params.k1 == 3 * k1
-  swept = evolve.evolve(cfg, tmp_path / 'sweep', progress=False)
+  assert [p for p, _ in configs.sweep_points(cfg)] == [{'fitness.k1': str(k1)}, {'fitness.k1': str(3 * k1)}]
+  assert configs.trial_config(cfg, 1).stages[0].fitness_params.k1 == 3 * k1
+  swept = EV.run(cfg, tmp_path / 'sweep', progress=False)
   a, b = base.metrics[0]['strategy'], swept.metrics[0]['strategy']
   for name, scale in (('best', 3.0), ('mean', 3.0), ('sigma_mean', 1.0)):
     np.testing.assert_allclose(b[name][:, 0], a[name][:, 0], rtol=1e-5, err_msg=name)
@@ -312,19 +315,19 @@ def test_sweep_runs_each_trial_with_its_point(run_a, tmp_path):
   facts = json.loads((tmp_path / 'sweep' / 'config.json').read_text())
   assert facts['sweep'] == {'fitness.k1': [str(k1), str(3 * k1)]}
   with pytest.raises(ValueError, match='trial_config'):
-    evolve.replay(cfg, np.zeros(swept.states[0].theta.shape[-1]), jax.random.key(0))
+    program.replay(cfg, np.zeros(swept.states[0].theta.shape[-1]), jax.random.key(0))
 
 
 def test_sweep_of_strategy_params_reaches_each_trials_population():
   """σ_init swept over trials: each trial's first population has its own step sizes, from
   a fresh init and from given genomes alike."""
   cfg = tiny_config(trials=4, sweep=(('es.sigma_init', ('0.05', '0.2')),))
-  params = evolve.trial_params(cfg)
+  params = configs.trial_params(cfg)
   assert params.per_trial and params.strategy.sigma_init.shape == (4,)
-  prog, cache = evolve._program(cfg, 0)  # pylint: disable=protected-access
+  prog, cache = evolve.Evolver(cfg).stage(0)
   state = cache['init'](jax.random.key(0), params)
   dim = state.theta.shape[-1]
-  fresh = evolve.population_from_genomes(cfg, np.zeros((4, dim)))
+  fresh = seeding.population_from_genomes(cfg, np.zeros((4, dim)))
   for st in (state, fresh):
     sigma = np.asarray(st.sigma).reshape(4, -1).mean(axis=1)
     np.testing.assert_allclose(sigma, [0.05, 0.05, 0.2, 0.2], rtol=0.05)
@@ -345,11 +348,10 @@ def test_sweep_errors_name_the_field_before_compiling(sweep, trials, match):
 
 
 def test_cli_sweep_error_exits_before_compiling(tmp_path):
-  run = subprocess.run([sys.executable, '-m', 'mjxswarm.cli', 'evolve', 'ch4-exp0', '--setting', '0-C',
-                        '--sweep', 'steps=10,20', '--out', str(tmp_path / 'x'), '--no-progress'],
-                       capture_output=True, text=True, timeout=120)
-  assert run.returncode == 2
-  assert 'argument --sweep' in run.stderr and 'steps' in run.stderr
+  code, _, err = run_cli('evolve', 'ch4-exp0', '--setting', '0-C', '--sweep', 'steps=10,20',
+                         '--out', str(tmp_path / 'x'), '--no-progress')
+  assert code == 2
+  assert 'argument --sweep' in err and 'steps' in err
   assert not (tmp_path / 'x').exists()
 
 
@@ -358,12 +360,12 @@ def test_tripod_genome_walks_forward_on_the_flat_field_with_a_steady_torso():
   """The hand-set Elman tripod, in Exp-0's own scene, sensors and controller, walks > 3 m
   along +x in 10 s with the torso within the hand tripod's yardstick (roll SD <= 3.5°, pitch
   SD <= 5.5° after the first 2 s), its torso up and δ1 (walking towards its front) > 0.8."""
-  config = evolve.apply_overrides(presets.preset('ch4-exp0', '0-C'),
+  config = configs.apply_overrides(presets.preset('ch4-exp0', '0-C'),
                                   ['trials=1', 'steps=300', 'physics.impl=jax'])
-  genome = evolve.tripod_genome(config)
-  qpos, _, terms, flags = evolve.replay(config, genome, jax.random.key(0))
+  genome = seeding.tripod_genome(config)
+  qpos, _, terms, flags = program.replay(config, genome, jax.random.key(0))
   assert flags == 0
-  st = evolve.torso_stats(qpos, skip=60)
+  st = torso.torso_stats(qpos, skip=60)
   assert st['x_end'] > 3.0, st
   assert st['roll_sd_deg'] < 3.5 and st['pitch_sd_deg'] < 5.5, st
   assert np.all(qpos[:, 2] > 0.1)  # the torso stays up on its legs
@@ -377,13 +379,13 @@ def test_steering_tripod_genome_turns_to_plus_x_and_lights_its_leds():
   started facing 2.5 rad (143°) from +x in Exp-0's scene, turns to within 20° of +x in 5 s,
   stays within 25° and walks along +x, torso up, with both LEDs lit throughout.  (The plain
   seed keeps its start heading: docs/results/ch4.md, Exp-1 from the steering seed.)"""
-  config = evolve.apply_overrides(presets.preset('ch4-exp0', '0-C'),
+  config = configs.apply_overrides(presets.preset('ch4-exp0', '0-C'),
                                   ['trials=1', 'steps=240', 'physics.impl=jax',
                                    'scene.placement.heading=2.5'])
-  steer = evolve.tripod_genome(config, steer=0.5, leds=True)
-  qpos, leds, _, flags = evolve.replay(config, steer, jax.random.key(0))
+  steer = seeding.tripod_genome(config, steer=0.5, leds=True)
+  qpos, leds, _, flags = program.replay(config, steer, jax.random.key(0))
   assert flags == 0
-  heading = evolve.torso_heading(qpos)
+  heading = torso.torso_heading(qpos)
   assert heading[0] == pytest.approx(np.degrees(2.5), abs=1.0)
   assert np.abs(heading[150:]).max() < 25.0, np.abs(heading[150:]).max()
   assert qpos[-1, 0] - qpos[150, 0] > 1.0       # 3 s walking along +x
@@ -395,7 +397,7 @@ def test_tripod_genome_needs_an_elman_network():
   config = dataclasses.replace(presets.preset('ch4-exp0', '0-C'), controller='mlp',
                                controller_kwargs=())
   with pytest.raises(ValueError, match='EvolveConfig.controller'):
-    evolve.tripod_genome(config)
+    seeding.tripod_genome(config)
 
 
 def test_torso_roll_pitch_is_the_sensors_definition():
@@ -409,30 +411,30 @@ def test_torso_roll_pitch_is_the_sensors_definition():
     mujoco.mju_quat2Mat(m, q)
   want = np.degrees(np.asarray(sensors.roll_pitch_of(mats.reshape(-1, 3, 3))))
   qpos = np.concatenate([np.zeros((50, 3)), quats, np.zeros((50, 12))], axis=1)
-  np.testing.assert_allclose(evolve.torso_roll_pitch(qpos), want, atol=1e-4)
+  np.testing.assert_allclose(torso.torso_roll_pitch(qpos), want, atol=1e-4)
   # the second robot of a scene: its free joint's qpos starts at 19 (7 + 12 joints of the first)
   two = np.concatenate([np.zeros((50, 19)), qpos], axis=1)
-  np.testing.assert_allclose(evolve.torso_roll_pitch(two, root=19), want, atol=1e-4)
-  assert evolve.torso_stats(two, root=19)['roll_sd_deg'] == pytest.approx(want[:, 0].std(), abs=1e-3)
+  np.testing.assert_allclose(torso.torso_roll_pitch(two, root=19), want, atol=1e-4)
+  assert torso.torso_stats(two, root=19)['roll_sd_deg'] == pytest.approx(want[:, 0].std(), abs=1e-3)
   # a 10° turn about the robot's front (body +y) is roll; about its right (+x), nose up, pitch
   half = np.radians(10.0) / 2
   about_y = np.r_[0, 0, 0, np.cos(half), 0, np.sin(half), 0]
   about_x = np.r_[0, 0, 0, np.cos(half), np.sin(half), 0, 0]
-  np.testing.assert_allclose(evolve.torso_roll_pitch(np.stack([about_y, about_x])),
+  np.testing.assert_allclose(torso.torso_roll_pitch(np.stack([about_y, about_x])),
                              [[10.0, 0.0], [0.0, 10.0]], atol=1e-6)
   # the front is the body's +y: 90° with no turn, 90° + 30° after a 30° turn about +z
   about_z = np.r_[0, 0, 0, np.cos(np.radians(15)), 0, 0, np.sin(np.radians(15))]
-  np.testing.assert_allclose(evolve.torso_heading(np.stack([np.r_[0, 0, 0, 1, 0, 0, 0], about_z])),
+  np.testing.assert_allclose(torso.torso_heading(np.stack([np.r_[0, 0, 0, 1, 0, 0, 0], about_z])),
                              [90.0, 120.0], atol=1e-6)
 
 
 @pytest.mark.parametrize('name, kw', [('elman_tripod_genome.npy', {}),
                                       ('elman_tripod_steer_genome.npy', dict(steer=0.5, leds=True))])
 def test_tripod_genome_is_the_stored_seed(name, kw):
-  """evolve.tripod_genome rebuilds the stored seeds from the preset alone:
+  """seeding.tripod_genome rebuilds the stored seeds from the preset alone:
   docs/data/elman_tripod_genome.npy (the seed of Exp-0 from the hand-set Elman tripod) and
   elman_tripod_steer_genome.npy (the seed of Exp-1 from the steering seed; docs/results/ch4.md)."""
   import pathlib
   stored = np.load(pathlib.Path(__file__).parents[1] / 'docs' / 'data' / name)
-  np.testing.assert_allclose(evolve.tripod_genome(presets.preset('ch4-exp0', '0-C'), **kw),
+  np.testing.assert_allclose(seeding.tripod_genome(presets.preset('ch4-exp0', '0-C'), **kw),
                              stored, rtol=0, atol=1e-6)

@@ -7,7 +7,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from mjxswarm.evo import evolve
+from mjxswarm.evo import configs, seeding
 from mjxswarm.experiments import presets
 
 ROOT = pathlib.Path(__file__).parents[1]
@@ -46,7 +46,7 @@ def _hand_run(run_dir, config, theta):
   """A run directory holding a final population ``theta`` (trials, population, dim), as an
   evolution's checkpoint and config.json would (no evolution runs)."""
   from mjxswarm import runio
-  state = evolve.population_from_genomes(config, theta[:, 0])
+  state = seeding.population_from_genomes(config, theta[:, 0])
   runio.save_tree(run_dir / 'checkpoint.msgpack', state.replace(theta=jnp.asarray(theta)))
   (run_dir / 'config.json').write_text(json.dumps(runio.as_json(config.facts())))
 
@@ -55,14 +55,14 @@ def test_evaluate_genomes_tests_every_genome_on_the_same_placements(tmp_path):
   """A run's final population, re-tested in calls of 3 genomes: equal genomes get identical
   terms on each of the M placements whichever call they fall in (the last one is padded),
   different ones differ, and the placements differ from each other."""
-  config = evolve.apply_overrides(presets.preset('ch4-exp0', '0-C'),
+  config = configs.apply_overrides(presets.preset('ch4-exp0', '0-C'),
                                   ['trials=2', 'population=2', 'parents=1'])
-  g = evolve.tripod_genome(config)
+  g = seeding.tripod_genome(config)
   h = 0.8 * g  # a smaller-stepping gait
   run = tmp_path / 'run'
   run.mkdir()
   _hand_run(run, config, np.stack([[g, h], [h, g]]).astype(np.float32))
-  np.testing.assert_array_equal(evolve.final_population(run, config)[1, 0], h.astype(np.float32))
+  np.testing.assert_array_equal(seeding.final_population(run, config)[1, 0], h.astype(np.float32))
   out = tmp_path / 'e.jsonl'
   EVAL.main(['ch4-exp0', '--setting', '0-C', '--set', 'steps=20', '--set', 'physics.impl=jax',
              '--set', 'scene.placement.heading_spread=1.0', '--population', str(run),

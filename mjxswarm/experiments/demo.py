@@ -1,7 +1,7 @@
 """``mjxswarm demo``: the ``demo`` preset evolved end to end in minutes on a CPU, with pictures.
 
 Nothing here is a second engine.  The preset (:func:`mjxswarm.experiments.presets.demo`) is
-an :class:`~mjxswarm.evo.evolve.EvolveConfig` like every thesis experiment: one robot on the
+an :class:`~mjxswarm.evo.configs.EvolveConfig` like every thesis experiment: one robot on the
 flat field, the open-loop sine-gait controller (``controllers.make_sine``: a frequency and
 per-joint amplitude, phase and offset, 37 raw numbers), the distance fitness
 (``fitness.distance_fitness``: metres walked along +x in 5 s), the self-adaptive (μ,λ)-ES of
@@ -24,7 +24,7 @@ from typing import Optional, Sequence
 import jax
 import numpy as np
 
-from mjxswarm.evo import controllers, evolve
+from mjxswarm.evo import configs, controllers, evolve, program
 from mjxswarm.experiments import presets
 from mjxswarm.sim import physics
 
@@ -34,7 +34,7 @@ FLAGS = ('generations', 'population', 'parents', 'steps', 'seed')
 
 def make_config(generations: Optional[int] = None, population: Optional[int] = None,
                 parents: Optional[int] = None, steps: Optional[int] = None, seed: Optional[int] = None,
-                impl: Optional[str] = None, overrides: Sequence[str] = ()) -> evolve.EvolveConfig:
+                impl: Optional[str] = None, overrides: Sequence[str] = ()) -> configs.EvolveConfig:
   """The demo preset with these values (None keeps the preset's) and ``--set`` overrides;
   validated (``ValueError`` naming the field) before anything compiles."""
   given = dict(generations=generations, population=population, parents=parents, steps=steps, seed=seed)
@@ -46,10 +46,10 @@ def make_config(generations: Optional[int] = None, population: Optional[int] = N
       raise ValueError(f'demo {k}={v!r}; must be an int')
   if seed is not None and seed < 0:
     raise ValueError(f'EvolveConfig.seed={seed!r}; must be an int >= 0')
-  return evolve.apply_overrides(presets.demo(), items + list(overrides))
+  return configs.apply_overrides(presets.demo(), items + list(overrides))
 
 
-def tripod_genome(config: Optional[evolve.EvolveConfig] = None,
+def tripod_genome(config: Optional[configs.EvolveConfig] = None,
                   gait: controllers.OscillatorConfig = controllers.OscillatorConfig(swing=0.55, ramp_steps=0)) -> np.ndarray:
   """The hand-set alternating tripod of ``gait`` as a genome of the demo's sine controller
   (a reference, not evolved; ``lift_lead=-0.25`` walks it backwards)."""
@@ -57,7 +57,7 @@ def tripod_genome(config: Optional[evolve.EvolveConfig] = None,
   return controllers.sine_genome(ctrl.config, controllers.tripod_sine(ctrl.config, gait))
 
 
-def walk(replay: evolve.Replay, genome, seed: int = 0) -> dict:
+def walk(replay: program.Replay, genome, seed: int = 0) -> dict:
   """Replays ``genome`` once: the fitness terms (``forward``, ``lateral`` m) plus ``qpos``
   (T+1, nq), ``leds``, ``flags`` and ``torso_z`` (min, max) of robot 0."""
   qpos, leds, terms, flags = replay(genome, jax.random.key(seed))
@@ -65,18 +65,18 @@ def walk(replay: evolve.Replay, genome, seed: int = 0) -> dict:
   return dict(terms=terms, qpos=qpos, leds=leds, flags=flags, torso_z=(float(z.min()), float(z.max())))
 
 
-def gait_strip(config: evolve.EvolveConfig, genome, path: pathlib.Path, every: int = 15) -> dict:
+def gait_strip(config: configs.EvolveConfig, genome, path: pathlib.Path, every: int = 15) -> dict:
   """Renders a replay of ``genome`` as a strip (a side view tracking robot 0, a frame every
   ``every`` control steps) to ``path``; returns :func:`walk`'s numbers."""
   from mjxswarm.sim import render  # pylint: disable=import-outside-toplevel
-  replay = evolve.Replay(config)
+  replay = program.Replay(config)
   out = walk(replay, genome)
   render.trajectory_strip(replay.env, out['qpos'], out['leds'], path, every=every, camera='track:0',
                           azimuth=90.0, elevation=-10.0, distance=1.6)
   return out
 
 
-def summary_line(config: evolve.EvolveConfig, result: evolve.EvolveResult) -> str:
+def summary_line(config: configs.EvolveConfig, result: evolve.EvolveResult) -> str:
   best = result.metrics[-1]['strategy']['best_so_far'][:, 0]
   seconds = config.stages[0].steps * physics.CONTROL_DT
   return (f'best distance in {seconds:.1f} s: {best[0]:.2f} m (generation 1) -> {best[-1]:.2f} m '

@@ -2,7 +2,7 @@
 or ``train``), its settings and a config factory.  ``mjxswarm evolve NAME``, ``mjxswarm
 train NAME``, ``mjxswarm info NAME`` and ``mjxswarm demo`` all look names up here, and a new
 experiment is one :func:`register` call with a factory that returns an
-:class:`~mjxswarm.evo.evolve.EvolveConfig` or a :class:`~mjxswarm.rl.train.TrainConfig`.
+:class:`~mjxswarm.evo.configs.EvolveConfig` or a :class:`~mjxswarm.rl.train.TrainConfig`.
 
 ``demo`` (ours) — one robot on the flat field evolves an open-loop sine gait (controller
 ``'sine'``) for the distance it walks along +x in 5 s; a (μ,λ)-ES with self-adaptive
@@ -30,7 +30,7 @@ from typing import Any, Callable, Dict, Optional, Tuple
 
 from mjxswarm.sim import arenas, scene, sensors
 from mjxswarm.evo import fitness, strategies
-from mjxswarm.evo.evolve import EvolveConfig, Stage
+from mjxswarm.evo.configs import EvolveConfig, Stage
 from mjxswarm.rl import ppo, rewards, swarm_env
 from mjxswarm.rl.train import TrainConfig
 
@@ -188,7 +188,7 @@ def get(name: str, kind: Optional[str] = None) -> Experiment:
   """The experiment ``name`` (of ``kind`` if given); ``ValueError`` names the allowed ones."""
   allowed = sorted(n for n, e in EXPERIMENTS.items() if kind is None or e.kind == kind)
   if name not in allowed:
-    raise ValueError(f'unknown {kind + " " if kind else ""}preset {name!r}; allowed: {allowed}')
+    raise ValueError(f'unknown preset {name!r}; allowed{" " + kind if kind else ""} presets: {allowed}')
   return EXPERIMENTS[name]
 
 

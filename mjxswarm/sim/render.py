@@ -246,7 +246,7 @@ class SwarmRenderer:
   def pose_frame(self, qpos: np.ndarray, leds: np.ndarray, camera: str = 'swarm',
                  **camera_overrides) -> np.ndarray:
     """(height, width, 3) uint8 image of a recorded pose: ``qpos`` (nq,) and ``leds`` (N, 2)
-    of one step (e.g. of ``evolve.replay``'s trajectory), at rest (velocities, servo
+    of one step (e.g. of ``evo.program.Replay``'s trajectory), at rest (velocities, servo
     set-points and controls 0: they do not change the picture)."""
     m = self.model
     pose = Pose(data=PoseData(qpos=np.asarray(qpos), qvel=np.zeros(m.nv), act=np.zeros(m.na),

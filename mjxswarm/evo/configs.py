@@ -1,0 +1,337 @@
+"""Configuration of an evolution (thesis Ch3 §3.2, Ch4 §4.2, Ch5 §5.2): :class:`Stage` (one
+scene, sensors, fitness and number of generations), :class:`EvolveConfig` (controller,
+strategy, stages, trials), the ``--set`` overrides and sweeps, and :class:`Params` -- what a
+sweep varies without recompiling (strategy and per-stage fitness params, per trial).
+
+Frozen dataclasses, validated at construction: a bad value raises ``ValueError`` naming the
+field and the allowed values before anything compiles.
+"""
+from __future__ import annotations
+
+import dataclasses
+import itertools
+from typing import Any, Sequence, Tuple
+
+import jax
+import jax.numpy as jp
+from flax import struct
+
+from mjxswarm import config as config_lib, runio, sharding
+from mjxswarm.evo import controllers, fitness as fitness_lib, strategies
+from mjxswarm.sim import physics, scene as scene_lib, sensors
+
+STRATEGIES = ('es', 'ga')
+
+
+@dataclasses.dataclass(frozen=True)
+class Stage:
+  """One stage of an incremental evolution.
+
+  Attributes:
+    name: label used in logs (e.g. ``'exp0-0C'``).
+    scene: the scene (arena, robots, placement).
+    fitness: a ``fitness.FITNESSES`` name (``'ch3'``, ``'ch4'``, ``'ch5'``, ``'distance'``
+      or one added with ``fitness.register``).
+    fitness_params: that fitness's Params pytree (weights K_j and constants).
+    generations: generations of this stage.
+    steps: control steps T per evaluation (Table B.1: 5000 = 166 s).
+    evaluations: M evaluations per individual, averaged (Table B.1: 1).
+    sensors: observation layout, camera, IR, ablation mask.
+    physics: physics options (``batch`` is set by the engine to trials × λ × M).
+  """
+  name: str
+  scene: scene_lib.SceneConfig
+  fitness: str
+  fitness_params: Any
+  generations: int
+  steps: int = 5000
+  evaluations: int = 1
+  sensors: sensors.SensorConfig = sensors.SensorConfig('ch4')
+  physics: physics.PhysicsConfig = physics.PhysicsConfig()
+
+  def __post_init__(self):
+    if self.fitness not in fitness_lib.FITNESSES:
+      raise ValueError(f'Stage.fitness={self.fitness!r}; allowed: {sorted(fitness_lib.FITNESSES)}')
+    for name in ('generations', 'steps', 'evaluations'):
+      v = getattr(self, name)
+      if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+        raise ValueError(f'Stage({self.name}).{name}={v!r}; must be an int >= 1')
+
+
+@dataclasses.dataclass(frozen=True)
+class EvolveConfig:
+  """A whole evolution: controller, strategy, stages, trials.
+
+  Attributes:
+    name: preset name (or any label).
+    stages: one or more :class:`Stage`; every stage's layout must give the controller's inputs.
+    controller: a :data:`controllers.CONTROLLERS` name; ``controller_kwargs`` its config
+      fields as (name, value) pairs (``n_in`` comes from the layout).
+    strategy: ``'es'`` ((μ,λ)-ES, Ch4 Algorithm 2) or ``'ga'`` (Ch3 Table 3.1).
+    population: λ (ES) or the GA's population; ``parents``: μ (ES only);
+      ``tournament``, ``elite``: GA only.
+    strategy_params: ``strategies.ESParams`` or ``GAParams`` (sweepable).
+    trials: independent evolutions run as one vmapped program.
+    chunk: generations per jitted chunk (checkpoints and logs between chunks).
+    seed: root PRNG seed.
+    devices: devices the population axis of every evaluation is sharded over
+      (:mod:`mjxswarm.sharding`; 1 = none); ``population`` must be divisible by it.  The
+      strategy update stays replicated.
+    sweep: ``((key, (value, ...)), ...)``: hyperparameters varied across trials in the same
+      vmapped program, keys as in :func:`apply_overrides` but only ones that change
+      ``Params`` (``es.*``/``ga.*`` and ``fitness.*``; not shapes, steps or scenes).  The
+      points are the product of the value lists; ``trials`` is split evenly over them,
+      trial ``t`` running point ``t // (trials // points)`` (:func:`sweep_points`).
+  """
+  name: str
+  stages: Tuple[Stage, ...]
+  controller: str = 'elman'
+  controller_kwargs: Tuple[Tuple[str, Any], ...] = (('n_hidden', 64),)
+  strategy: str = 'es'
+  population: int = 64
+  parents: int = 20
+  tournament: int = 2
+  elite: int = 1
+  strategy_params: Any = strategies.ESParams()
+  trials: int = 1
+  chunk: int = 10
+  seed: int = 0
+  devices: int = 1
+  sweep: Tuple[Tuple[str, Tuple[str, ...]], ...] = ()
+
+  def __post_init__(self):
+    if not self.stages:
+      raise ValueError('EvolveConfig.stages is empty; give at least one Stage')
+    if self.strategy not in STRATEGIES:
+      raise ValueError(f'EvolveConfig.strategy={self.strategy!r}; allowed: {list(STRATEGIES)}')
+    if self.controller not in controllers.CONTROLLERS:
+      raise ValueError(f'EvolveConfig.controller={self.controller!r}; allowed: {sorted(controllers.CONTROLLERS)}')
+    for name in ('population', 'trials', 'chunk', 'parents', 'tournament'):
+      v = getattr(self, name)
+      if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+        raise ValueError(f'EvolveConfig.{name}={v!r}; must be an int >= 1')
+    want = strategies.ESParams if self.strategy == 'es' else strategies.GAParams
+    if not isinstance(self.strategy_params, want):
+      raise ValueError(f'EvolveConfig.strategy_params is {type(self.strategy_params).__name__}; '
+                       f"strategy {self.strategy!r} needs {want.__name__}")
+    sizes = {s.sensors.obs_size for s in self.stages}
+    if len(sizes) != 1:
+      raise ValueError(f'EvolveConfig.stages have observation sizes {sorted(sizes)}; '
+                       'one genome needs one layout size across stages')
+    self.strategy_config  # validates μ < λ, tournament, elite
+    sharding.check('EvolveConfig', 'population', self.population, self.devices)
+    if self.sweep:
+      sweep_points(self)  # validates keys, values and trials before anything compiles
+
+  @property
+  def obs_size(self) -> int:
+    return self.stages[0].sensors.obs_size
+
+  @property
+  def strategy_config(self):
+    dim = self.make_controller().genome_size
+    if self.strategy == 'es':
+      return strategies.ESConfig(dim=dim, mu=self.parents, lam=self.population)
+    return strategies.GAConfig(dim=dim, population=self.population, tournament=self.tournament,
+                               elite=self.elite)
+
+  def make_strategy(self) -> strategies.Strategy:
+    """The strategy of this config (:func:`strategies.make_es` / :func:`strategies.make_ga`)."""
+    scfg = self.strategy_config
+    return strategies.make_es(scfg) if self.strategy == 'es' else strategies.make_ga(scfg)
+
+  def make_controller(self) -> controllers.Controller:
+    return controllers.make_controller(self.controller, n_in=self.obs_size, **dict(self.controller_kwargs))
+
+  @property
+  def generations(self) -> int:
+    return sum(s.generations for s in self.stages)
+
+  # used by `mjxswarm info <preset>` (it shows the last stage's scene)
+  @property
+  def scene(self) -> scene_lib.SceneConfig:
+    return self.stages[-1].scene
+
+  @property
+  def physics(self) -> physics.PhysicsConfig:
+    return self.stages[-1].physics
+
+  def facts(self) -> dict:
+    """JSON-able summary: sizes and every parameter (no compilation)."""
+    ctrl = self.make_controller()
+    out = dict(name=self.name, obs_size=self.obs_size, genome_size=ctrl.genome_size,
+               controller=self.controller, controller_config=dataclasses.asdict(ctrl.config),
+               strategy=self.strategy, population=self.population, trials=self.trials, devices=self.devices,
+               generations=self.generations, robots=self.stages[-1].scene.robots,
+               strategy_params=runio.plain(self.strategy_params))
+    if self.sweep:
+      out['sweep'] = {k: list(v) for k, v in self.sweep}
+      out['sweep_points'] = [p for p, _ in sweep_points(self)]
+    if self.strategy == 'es':
+      out['parents'] = self.parents
+      out['tau'] = float(strategies.tau(self.strategy_params, ctrl.genome_size))
+      out['tau_prime'] = float(strategies.tau_prime(self.strategy_params, ctrl.genome_size))
+    else:
+      out.update(tournament=self.tournament, elite=self.elite)
+    out['stages'] = [dict(name=s.name, arena=s.scene.arena.name, robots=s.scene.robots,
+                          generations=s.generations, steps=s.steps, evaluations=s.evaluations,
+                          layout=s.sensors.layout, fitness=s.fitness,
+                          fitness_params=runio.plain(s.fitness_params),
+                          heading_spread=s.scene.placement.heading_spread,
+                          physics=dataclasses.asdict(s.physics))
+                     for s in self.stages]
+    return out
+
+
+STAGE_KEYS = ('generations', 'steps', 'evaluations', 'robots')
+
+
+def apply_overrides(config: EvolveConfig, items: Sequence[str]) -> EvolveConfig:
+  """``key=value`` overrides (CLI ``--set``).  Keys:
+
+  * an EvolveConfig field (``trials``, ``population``, ``parents``, ``chunk``, ``seed``...);
+  * ``es.<field>`` / ``ga.<field>``: strategy params (``es.sigma_max=0.1``);
+  * ``fitness.<field>[.<field>]``: fitness params of every stage (``fitness.k2=0``,
+    ``fitness.delta.c3=100``); ``physics.<field>``, ``sensors.<field>``: every stage;
+  * ``steps``, ``generations``, ``evaluations``, ``robots``: every stage; prefix
+    ``stage<k>.`` for one stage (``stage0.generations=20``, ``stage1.fitness.k2=0``).
+  """
+  top = {}  # EvolveConfig fields, applied together (population and parents constrain each other)
+  fields = {f.name: f for f in dataclasses.fields(config)}
+  for item in items:
+    if '=' not in item:
+      raise ValueError(f'--set {item!r}: expected key=value')
+    key, text = item.split('=', 1)
+    path = key.strip().split('.')
+    stages = range(len(config.stages))
+    if path[0].startswith('stage') and path[0][5:].isdigit():
+      k = int(path[0][5:])
+      if k >= len(config.stages):
+        raise ValueError(f'--set {key}: no stage {k}; stages 0..{len(config.stages) - 1}')
+      stages, path = [k], path[1:]
+    elif path[0] in ('es', 'ga'):
+      if path[0] != config.strategy:
+        raise ValueError(f'--set {key}: the strategy is {config.strategy!r}, not {path[0]!r}')
+      config = dataclasses.replace(config, strategy_params=config_lib.set_path(config.strategy_params, path[1:], text, key))
+      continue
+    elif len(path) == 1 and path[0] not in STAGE_KEYS:
+      if path[0] not in fields or path[0] in ('stages', 'strategy_params', 'sweep'):
+        allowed = sorted(set(fields) - {'stages', 'strategy_params', 'sweep'}) + list(STAGE_KEYS)
+        raise ValueError(f'--set {key}: no such setting; allowed: {allowed}, or es.*, ga.*, '
+                         'fitness.*, physics.*, sensors.*, stage<k>.*')
+      top[path[0]] = config_lib.coerce(getattr(config, path[0]), text, key)
+      continue
+    new_stages = list(config.stages)
+    for k in stages:
+      s = new_stages[k]
+      if path[0] == 'robots':
+        s = dataclasses.replace(s, scene=dataclasses.replace(s.scene, robots=int(text)))
+      elif path[0] == 'fitness':
+        s = dataclasses.replace(s, fitness_params=config_lib.set_path(s.fitness_params, path[1:], text, key))
+      elif path[0] in ('physics', 'sensors', 'scene'):
+        s = dataclasses.replace(s, **{path[0]: config_lib.set_path(getattr(s, path[0]), path[1:], text, key)})
+      else:
+        s = config_lib.set_path(s, path, text, key)
+      new_stages[k] = s
+    config = dataclasses.replace(config, stages=tuple(new_stages))
+  if top:
+    config = dataclasses.replace(config, **top)
+  return config
+
+
+def with_params(config: EvolveConfig, strategy_params, fitness_params: Sequence[Any]) -> EvolveConfig:
+  """``config`` with these strategy and per-stage fitness params (what :class:`Params` carries)."""
+  stages = tuple(dataclasses.replace(s, fitness_params=f) for s, f in zip(config.stages, fitness_params))
+  return dataclasses.replace(config, strategy_params=strategy_params, stages=stages)
+
+
+def sweep_points(config: EvolveConfig) -> list:
+  """``[(point, config), ...]``: each point of ``config.sweep`` (a ``{key: value}`` dict, the
+  product of the value lists) and the sweep-free config it runs.  Raises ``ValueError``
+  naming the key for a bad key or value, a key that changes more than ``Params``, or
+  ``trials`` not divisible by the number of points."""
+  base = dataclasses.replace(config, sweep=())
+  keys = []
+  for entry in config.sweep:
+    if not (isinstance(entry, tuple) and len(entry) == 2 and isinstance(entry[1], tuple) and entry[1]):
+      raise ValueError(f'EvolveConfig.sweep entry {entry!r}: expected (key, (value, ...)) with '
+                       'at least one value')
+    keys.append(entry[0])
+  if len(set(keys)) != len(keys):
+    raise ValueError(f'EvolveConfig.sweep: key given twice in {keys}')
+  points = []
+  for values in itertools.product(*(v for _, v in config.sweep)):
+    point = dict(zip(keys, (str(v) for v in values)))
+    try:
+      cfg = apply_overrides(base, [f'{k}={v}' for k, v in point.items()])
+    except ValueError as e:
+      raise ValueError(f'EvolveConfig.sweep: {e}') from None
+    if with_params(cfg, base.strategy_params, [s.fitness_params for s in base.stages]) != base:
+      raise ValueError(f'EvolveConfig.sweep: {sorted(point)} change more than the strategy/fitness '
+                       'params; a sweep may only vary es.*, ga.* and fitness.* values (one program '
+                       'for every trial)')
+    points.append((point, cfg))
+  if config.trials % len(points):
+    raise ValueError(f'EvolveConfig.trials={config.trials} does not split over the sweep\'s '
+                     f'{len(points)} points; use a multiple of {len(points)}')
+  return points
+
+
+@struct.dataclass
+class Params:
+  """What a sweep may vary without recompiling: strategy and per-stage fitness params.
+
+  ``per_trial``: every leaf has a leading trial axis (one value per trial, a sweep), instead
+  of one value shared by all trials."""
+  strategy: Any
+  fitness: Tuple[Any, ...]
+  per_trial: bool = struct.field(pytree_node=False, default=False)
+
+
+def default_params(config: EvolveConfig) -> Params:
+  """The config's own params, shared by every trial (``config.sweep`` is not applied)."""
+  return Params(strategy=config.strategy_params, fitness=tuple(s.fitness_params for s in config.stages))
+
+
+def trial_params(config: EvolveConfig) -> Params:
+  """The params :func:`evolve` runs with: per-trial (leading axis ``trials``), trial ``t``
+  holding sweep point ``t // (trials // points)``, or the config's own params in every trial
+  without a sweep.  Runs with and without a sweep therefore share one compiled program."""
+  if not config.sweep:
+    return broadcast_params(default_params(config), config.trials)
+  points = [default_params(cfg) for _, cfg in sweep_points(config)]
+  each = config.trials // len(points)
+  stacked = jax.tree.map(lambda *xs: jp.repeat(jp.stack([jp.asarray(x) for x in xs]), each, axis=0),
+                         *points)
+  return stacked.replace(per_trial=True)
+
+
+def broadcast_params(params: Params, trials: int) -> Params:
+  """Shared params as per-trial ones (every trial the same): one compiled program serves both."""
+  return jax.tree.map(lambda x: jp.broadcast_to(jp.asarray(x), (trials,) + jp.shape(x)),
+                      params).replace(per_trial=True)
+
+
+def trial_point(config: EvolveConfig, trial: int) -> dict:
+  """The sweep point ``{key: value}`` of ``trial`` (``{}`` without a sweep)."""
+  return _trial_entry(config, trial)[0]
+
+
+def trial_config(config: EvolveConfig, trial: int) -> EvolveConfig:
+  """The sweep-free config that ``trial`` runs (``config`` itself without a sweep): e.g. to
+  :func:`replay` that trial's genome with its own fitness params."""
+  return _trial_entry(config, trial)[1]
+
+
+def _trial_entry(config: EvolveConfig, trial: int):
+  if not 0 <= trial < config.trials:
+    raise ValueError(f'trial={trial}; allowed 0..{config.trials - 1}')
+  if not config.sweep:
+    return {}, config
+  points = sweep_points(config)
+  return points[trial // (config.trials // len(points))]
+
+
+def sweep_label(point: dict) -> str:
+  """``'key=value key2=value2'``: a sweep point as metrics.csv's ``sweep`` column holds it."""
+  return ' '.join(f'{k}={v}' for k, v in point.items())
