@@ -39,7 +39,7 @@ def main(argv=None):
   base = train.apply_overrides(presets.ch7_line(args.setting), args.set)
   for seeds in args.seeds:
     config = dataclasses.replace(base, seeds=seeds)
-    env, trainer, cache = train._programs(config, config.task)  # pylint: disable=protected-access
+    env, trainer, cache = train.Programs(config).task(config.task)
     state = cache['init'](jax.random.split(jax.random.key(0), seeds))
     run = jax.jit(jax.vmap(lambda s: trainer.run(s, args.updates)))
     t0 = time.perf_counter()

@@ -102,7 +102,7 @@ def test_ch7_line_preset():
     (['ch7-line', '--setting', 'E'], "allowed: ['A', 'B', 'C', 'D', 'D1', 'D2']"),
     (['ch7-line', '--set', 'ppo.bogus=1'], "no field 'bogus'"),
     (['ch7-line', '--set', 'ppo.minibatch_size=1000'], 'minibatch_size'),
-    (['ch4-exp0'], "allowed: ['ch7-line']"),
+    (['ch4-exp0'], "allowed train presets: ['ch7-line']"),
 ])
 def test_train_cli_rejects_bad_input(args, needle, tmp_path):
   import subprocess
@@ -150,10 +150,11 @@ def test_train_resume_equals_uninterrupted_across_the_task_switch(tmp_path):
   # 6-step episodes, horizon 4: episode 1 ends within update 1, so the switch is update 2 of 3
   config = tiny_config(rough_task=second, switch_episode=1)
   assert config.switch_update == 2 and TINY.updates == 3
-  full_state, full = train.train(config, tmp_path / 'a', progress=False)
+  programs = train.Programs(config)  # every call below reuses the compiled programs
+  full_state, full = train.train(config, tmp_path / 'a', progress=False, programs=programs)
   assert full['policy_loss'].shape == (2, TINY.updates)
   assert np.isfinite(full['policy_loss']).all() and np.isfinite(full['reward']).all()
-  _, again = train.train(config, None, progress=False)
+  _, again = train.train(config, None, progress=False, programs=programs)
   np.testing.assert_array_equal(full['policy_loss'], again['policy_loss'])
   a = (tmp_path / 'a' / 'metrics.csv').read_text()
   assert a.count('\n') == 1 + 2 * TINY.updates
@@ -167,9 +168,9 @@ def test_train_resume_equals_uninterrupted_across_the_task_switch(tmp_path):
     out = tmp_path / f'stop{stop}'
     # stop 1 by the time limit (stop after the chunk that passes 0 s), stop 2 by the count
     limit = dict(time_limit_s=0.0) if stop == 1 else dict(stop_after=stop)
-    train.train(config, out, progress=False, **limit)
+    train.train(config, out, progress=False, programs=programs, **limit)
     assert json.loads((out / 'checkpoint.json').read_text()) == dict(update=stop)
-    rest_state, _ = train.train(config, out, progress=False, resume=True)
+    rest_state, _ = train.train(config, out, progress=False, resume=True, programs=programs)
     jax.tree.map(np.testing.assert_array_equal, full_state.net, rest_state.net)
     assert (out / 'metrics.csv').read_text() == a
   # the final env state is the second scene's (the corridor's walls are gone)

@@ -140,18 +140,25 @@ def _with_key(state):
   return state.replace(key=jax.random.wrap_key_data(state.key))
 
 
-_PROGRAMS = {}
-"""(PPO config, seeds, task) -> (env, trainer, {'init': jitted init, length: jitted run}): a program depends on
-nothing else, so train() calls in one process (resume, D''s two tasks) reuse them."""
+class Programs:
+  """The compiled programs of one training's shape (PPO config, seeds, task): per task the
+  swarm env, the PPO trainer and its jitted ``init`` and chunk runs, built on first use and
+  kept for the object's lifetime (a resume, or D″'s two tasks, reuse them)."""
 
+  def __init__(self, config: TrainConfig):
+    self.ppo, self.seeds = config.ppo, config.seeds
+    self._tasks: dict = {}
 
-def _programs(config: TrainConfig, task: swarm_env.SwarmTask):
-  key = (config.ppo, config.seeds, task)
-  if key not in _PROGRAMS:
-    env = swarm_env.SwarmEnv(task, actors=config.ppo.actors * config.seeds)
-    trainer = ppo.make_trainer(config.ppo, env)
-    _PROGRAMS[key] = (env, trainer, {'init': jax.jit(jax.vmap(trainer.init))})
-  return _PROGRAMS[key]
+  def compatible(self, config: TrainConfig) -> bool:
+    return (config.ppo, config.seeds) == (self.ppo, self.seeds)
+
+  def task(self, task: swarm_env.SwarmTask):
+    """(env, trainer, cache) of ``task``; cache: ``'init'`` and compiled runs by chunk length."""
+    if task not in self._tasks:
+      env = swarm_env.SwarmEnv(task, actors=self.ppo.actors * self.seeds)
+      trainer = ppo.make_trainer(self.ppo, env)
+      self._tasks[task] = (env, trainer, {'init': jax.jit(jax.vmap(trainer.init))})
+    return self._tasks[task]
 
 
 def _rows(metrics, u0: int) -> list:
@@ -175,21 +182,26 @@ def _seed_keys(config: TrainConfig):
   return jax.random.split(jax.random.key(config.seed), config.seeds)
 
 
-def _load(config: TrainConfig, run_dir: pathlib.Path):
+def _load(config: TrainConfig, programs: Programs, run_dir: pathlib.Path):
   """(next update, seeds-stacked TrainState) of a run directory's checkpoint."""
   u = runio.checkpoint_meta(run_dir)['update']
-  _, tr, _ = _programs(config, _task_at(config, u - 1))  # the task the saved state ran on
+  _, tr, _ = programs.task(_task_at(config, u - 1))  # the task the saved state ran on
   tmpl = jax.eval_shape(lambda k: _key_free(jax.vmap(tr.init)(k)), _seed_keys(config))
   return u, _with_key(runio.load_tree(run_dir / 'checkpoint.msgpack', tmpl))
 
 
 def train(config: TrainConfig, run_dir: Optional[os.PathLike] = None, resume: bool = False,
           progress: bool = True, stop_after: Optional[int] = None,
-          time_limit_s: Optional[float] = None):
+          time_limit_s: Optional[float] = None, programs: Optional[Programs] = None):
   """All seeds, all updates; returns (final TrainState (seeds-stacked), metrics dict of
   (seeds, updates) arrays of this call).  ``stop_after``: stop after that many updates of this
   call; ``time_limit_s``: stop after the chunk that passes this wall time (compilation
-  included); both leave a checkpoint to ``resume`` from."""
+  included); both leave a checkpoint to ``resume`` from.  ``programs``: compiled programs of
+  an earlier call with the same PPO config and seeds (:class:`Programs`), to compile nothing
+  again."""
+  programs = Programs(config) if programs is None else programs
+  if not programs.compatible(config):
+    raise ValueError('train: programs were built for another PPO config or number of seeds')
   run_dir = None if run_dir is None else pathlib.Path(run_dir)
   total = config.ppo.updates
   keys = _seed_keys(config)
@@ -198,23 +210,15 @@ def train(config: TrainConfig, run_dir: Optional[os.PathLike] = None, resume: bo
     run_dir.mkdir(parents=True, exist_ok=True)
     runio.check_resume(run_dir, runio.as_json(config.facts()), resume)
   if resume:
-    u, state = _load(config, run_dir)
+    u, state = _load(config, programs, run_dir)
     runio.truncate_csv(run_dir / 'metrics.csv', 'update', u)
   else:
-    state = _programs(config, _task_at(config, 0))[2]['init'](keys)
-  bar = None
-  if progress:
-    from tqdm.auto import tqdm
-    bar = tqdm(total=total, initial=u, desc=f'{config.name} {config.task.setting}', unit='update')
-  all_metrics, done, chunk_s = [], 0, []
-  t0 = time.perf_counter()
-  try:
-    while u < total:
-      if stop_after is not None and done >= stop_after:
-        break
-      if time_limit_s is not None and done > 0 and time.perf_counter() - t0 > time_limit_s:
-        break
-      _, tr, cache = _programs(config, _task_at(config, u))
+    state = programs.task(_task_at(config, 0))[2]['init'](keys)
+  all_metrics = []
+  with runio.Runner(run_dir, total=total, initial=u, desc=f'{config.name} {config.task.setting}', unit='update',
+                    progress=progress, stop_after=stop_after, time_limit_s=time_limit_s) as loop:
+    while u < total and loop.more():
+      _, tr, cache = programs.task(_task_at(config, u))
       if u > 0 and u == config.switch_update:  # D'': fresh episodes on the rough task
         fresh = cache['init'](keys)
         state = fresh.replace(net=state.net, opt_state=state.opt_state, obs_stats=state.obs_stats,
@@ -226,32 +230,24 @@ def train(config: TrainConfig, run_dir: Optional[os.PathLike] = None, resume: bo
       t_chunk = time.perf_counter()
       state, metrics = cache[length](state)
       metrics = jax.tree.map(np.asarray, metrics)  # waits for the chunk
-      chunk_s.append((length, time.perf_counter() - t_chunk))
       all_metrics.append(metrics)
-      if run_dir is not None:
-        runio.append_csv(run_dir / 'metrics.csv', _rows(metrics, u))
-        runio.save_checkpoint(run_dir, _key_free(state), update=u + length)
+      r = metrics['episode_return']
+      loop.record(length, time.perf_counter() - t_chunk, _rows(metrics, u), _key_free(state), update=u + length,
+                  postfix=f'reward {np.nanmean(metrics["reward"]):.4g}  '
+                          f'return {np.nanmean(r) if np.isfinite(r).any() else float("nan"):.4g}')
       u += length
-      done += length
-      if bar is not None:
-        r = metrics['episode_return']
-        bar.update(length)
-        bar.set_postfix_str(f'reward {np.nanmean(metrics["reward"]):.4g}  '
-                            f'return {np.nanmean(r) if np.isfinite(r).any() else float("nan"):.4g}')
-  finally:
-    if bar is not None:
-      bar.close()
-  wall = time.perf_counter() - t0
+  wall = loop.wall_s
   merged = jax.tree.map(lambda *x: np.concatenate(x, axis=1), *all_metrics) if all_metrics else {}
   if run_dir is not None:
     per_update = config.ppo.horizon * config.ppo.actors * config.seeds
-    steps = done * per_update
+    steps = loop.done * per_update
     # the steady rate: chunks after the first (which compiles), each timed to its results
+    chunk_s = loop.chunk_times
     later = chunk_s[1:]
     later_n, later_s = sum(n for n, _ in later), sum(t for _, t in later)
     runio.atomic_write(run_dir / 'summary.json', json.dumps(dict(
         updates_done=u, updates=total, wall_s=wall, env_steps_this_call=steps,
-        environment=runio.environment(_programs(config, _task_at(config, max(u - 1, 0)))[0].env.impl),
+        environment=runio.environment(programs.task(_task_at(config, max(u - 1, 0)))[0].env.impl),
         env_steps_per_s=steps / wall if wall > 0 else None,
         first_chunk_s=chunk_s[0][1] if chunk_s else None,
         env_steps_per_s_after_first_chunk=later_n * per_update / later_s if later_s > 0 else None,
