@@ -1,10 +1,15 @@
 """The one ``--set key=value`` language of every config (evolution, PPO): values are read as
 the type of the field they replace, nested dataclass fields are reached by dotted paths, and
-an unknown field is refused with the allowed names before anything is compiled."""
+an unknown field is refused with the allowed names before anything is compiled; and the one
+set of field checks (:func:`check_int`, :func:`check_positive`, :func:`check_choice`) that
+every config's ``__post_init__`` uses."""
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Sequence
+
+import numpy as np
 
 
 def coerce(old, text: str, key: str):
@@ -51,3 +56,32 @@ def set_path(obj, path: Sequence[str], text: str, key: str):
       raise ValueError(f'--set {key}: {name!r} is a value, not a group')
     new = set_path(old, path[1:], text, key)
   return dataclasses.replace(obj, **{name: new})
+
+
+# ----------------------------------------------------------------------------- validation
+# One set of checks for every config's __post_init__: a bad value raises ValueError naming
+# ``Owner.field``, the value and what is allowed, before anything compiles.
+def check_int(owner: str, name: str, value, low: int = 1, note: str = '') -> None:
+  """``value`` is an int (not a bool) >= ``low``."""
+  if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+    raise ValueError(f'{owner}.{name}={value!r}; must be an int >= {low}{note}')
+
+
+def check_ints(owner: str, obj, names: Sequence[str], low: int = 1) -> None:
+  """:func:`check_int` on each field ``names`` of ``obj``."""
+  for name in names:
+    check_int(owner, name, getattr(obj, name), low)
+
+
+def check_positive(owner: str, name: str, value, note: str = '') -> None:
+  """``value`` is a finite number > 0."""
+  if isinstance(value, bool) or not isinstance(value, (int, float, np.number)) or not (
+      math.isfinite(value) and value > 0):
+    raise ValueError(f'{owner}.{name}={value!r}; must be finite and > 0{note}')
+
+
+def check_choice(owner: str, name: str, value, allowed) -> None:
+  """``value`` is one of ``allowed``."""
+  if value not in allowed:
+    shown = sorted(allowed, key=str) if not isinstance(allowed, (list, tuple)) else list(allowed)
+    raise ValueError(f'{owner}.{name}={value!r}; allowed: {shown}')

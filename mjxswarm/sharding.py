@@ -16,6 +16,8 @@ from typing import Callable, Optional, Sequence
 import jax
 from jax.sharding import Mesh, PartitionSpec as P
 
+from mjxswarm.config import check_int
+
 AXIS = 'pop'
 
 
@@ -23,8 +25,7 @@ def check(config: str, axis: str, size: int, devices: int) -> None:
   """Static check of ``<config>.devices`` (no device query) and of the sharded axis
   ``<config>.<axis>`` of ``size``: it must split evenly.  We refuse rather than pad: a padded
   individual would cost a whole evaluation and need masking in the strategy."""
-  if isinstance(devices, bool) or not isinstance(devices, int) or devices < 1:
-    raise ValueError(f'{config}.devices={devices!r}; must be an int >= 1 (1 = no sharding)')
+  check_int(config, 'devices', devices, note=' (1 = no sharding)')
   if size % devices:
     options = [d for d in range(1, size + 1) if size % d == 0]
     raise ValueError(f'{config}.{axis}={size} is not divisible by devices={devices}; '

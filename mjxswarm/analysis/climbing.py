@@ -29,6 +29,7 @@ from typing import Sequence
 import mujoco
 import numpy as np
 
+from mjxswarm.config import check_int
 from mjxswarm.sim import arenas, robot, scene
 from mjxswarm.sim.physics import Env, PhysicsConfig
 from mjxswarm.sim.robot import yaw_quat
@@ -263,8 +264,7 @@ def gait_grid(kind: str = 'tripod') -> Sequence[ClimbGait]:
 def gait_sample(kind: str = 'tripod', every: int = 1) -> Sequence[ClimbGait]:
   """Every ``every``-th gait of ``gait_grid(kind)`` in a fixed shuffled order, so that a
   sub-sample covers each grid axis (a plain stride of 3 or 6 would keep one ``k_pitch``)."""
-  if not (isinstance(every, int) and every >= 1):
-    raise ValueError(f'every={every!r}; must be an int >= 1')
+  check_int('gait_sample', 'every', every)
   grid = gait_grid(kind)
   order = np.random.default_rng(0).permutation(len(grid))[::every]
   return [grid[i] for i in sorted(order)]

@@ -52,10 +52,7 @@ class Stage:
   def __post_init__(self):
     if self.fitness not in fitness_lib.FITNESSES:
       raise ValueError(f'Stage.fitness={self.fitness!r}; allowed: {sorted(fitness_lib.FITNESSES)}')
-    for name in ('generations', 'steps', 'evaluations'):
-      v = getattr(self, name)
-      if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-        raise ValueError(f'Stage({self.name}).{name}={v!r}; must be an int >= 1')
+    config_lib.check_ints(f'Stage({self.name})', self, ('generations', 'steps', 'evaluations'))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -106,10 +103,7 @@ class EvolveConfig:
       raise ValueError(f'EvolveConfig.strategy={self.strategy!r}; allowed: {list(STRATEGIES)}')
     if self.controller not in controllers.CONTROLLERS:
       raise ValueError(f'EvolveConfig.controller={self.controller!r}; allowed: {sorted(controllers.CONTROLLERS)}')
-    for name in ('population', 'trials', 'chunk', 'parents', 'tournament'):
-      v = getattr(self, name)
-      if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-        raise ValueError(f'EvolveConfig.{name}={v!r}; must be an int >= 1')
+    config_lib.check_ints('EvolveConfig', self, ('population', 'trials', 'chunk', 'parents', 'tournament'))
     want = strategies.ESParams if self.strategy == 'es' else strategies.GAParams
     if not isinstance(self.strategy_params, want):
       raise ValueError(f'EvolveConfig.strategy_params is {type(self.strategy_params).__name__}; '

@@ -41,6 +41,7 @@ import numpy as np
 from flax import struct
 from jax.flatten_util import ravel_pytree
 
+from mjxswarm.config import check_choice, check_int
 from mjxswarm.sim import robot
 from mjxswarm.sim.robot import N_JOINTS  # joint outputs of an action; the 2 LED outputs follow
 
@@ -97,14 +98,8 @@ class Controller(NamedTuple):
   unflatten: Callable[[jax.Array], Any]
 
 
-def _check_int(owner: str, name: str, v, low: int = 1):
-  if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or v < low:
-    raise ValueError(f'{owner}.{name}={v!r}; must be an int >= {low}')
-
-
 def _check_activation(owner: str, name: str, v):
-  if v not in ACTIVATIONS:
-    raise ValueError(f'{owner}.{name}={v!r}; allowed: {sorted(ACTIVATIONS)}')
+  check_choice(owner, name, v, sorted(ACTIVATIONS))
 
 
 def _check_obs(name: str, obs: jax.Array, n_in: int):
@@ -139,7 +134,7 @@ class ElmanConfig:
 
   def __post_init__(self):
     for name in ('n_in', 'n_hidden', 'n_out'):
-      _check_int('ElmanConfig', name, getattr(self, name))
+      check_int('ElmanConfig', name, getattr(self, name))
     _check_activation('ElmanConfig', 'activation', self.activation)
     _check_activation('ElmanConfig', 'output_activation', self.output_activation)
 
@@ -210,12 +205,12 @@ class MlpConfig:
   output_activation: str = 'tanh'
 
   def __post_init__(self):
-    _check_int('MlpConfig', 'n_in', self.n_in)
-    _check_int('MlpConfig', 'n_out', self.n_out)
+    check_int('MlpConfig', 'n_in', self.n_in)
+    check_int('MlpConfig', 'n_out', self.n_out)
     if not isinstance(self.hidden, tuple):
       raise ValueError(f'MlpConfig.hidden={self.hidden!r}; must be a tuple of ints >= 1')
     for n in self.hidden:
-      _check_int('MlpConfig', 'hidden', n)
+      check_int('MlpConfig', 'hidden', n)
     _check_activation('MlpConfig', 'activation', self.activation)
     _check_activation('MlpConfig', 'output_activation', self.output_activation)
 
@@ -301,7 +296,7 @@ class OscillatorConfig:
     for name in ('swing', 'lift'):
       if not getattr(self, name) >= 0:
         raise ValueError(f'OscillatorConfig.{name}={getattr(self, name)!r}; must be >= 0')
-    _check_int('OscillatorConfig', 'ramp_steps', self.ramp_steps, low=0)
+    check_int('OscillatorConfig', 'ramp_steps', self.ramp_steps, low=0)
 
   def tables(self):
     """``(amplitude (12,), phase (12,) in cycles)`` in controller order."""
@@ -386,7 +381,7 @@ class SineConfig:
   dt: float = 1.0 / 30.0
 
   def __post_init__(self):
-    _check_int('SineConfig', 'n_in', self.n_in)
+    check_int('SineConfig', 'n_in', self.n_in)
     lo, hi = self.freq_range
     if not 0 < lo < hi < 0.5 / self.dt:
       raise ValueError(f'SineConfig.freq_range={self.freq_range!r}; must be 0 < lo < hi < '
@@ -516,7 +511,7 @@ class BridgeConfig:
         or not all(isinstance(i, int) and i >= 0 for i in self.trigger_inputs)):
       raise ValueError(f'BridgeConfig.trigger_inputs={self.trigger_inputs!r}; must be a '
                        'non-empty tuple of observation indices (ints >= 0)')
-    _check_int('BridgeConfig', 'exit_steps', self.exit_steps)
+    check_int('BridgeConfig', 'exit_steps', self.exit_steps)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -548,7 +543,7 @@ class CpgConfig:
   bridge: BridgeConfig = BridgeConfig()
 
   def __post_init__(self):
-    _check_int('CpgConfig', 'n_in', self.n_in)
+    check_int('CpgConfig', 'n_in', self.n_in)
     for name in ('use_oscillator', 'use_bridge', 'use_bias'):
       if not isinstance(getattr(self, name), bool):
         raise ValueError(f'CpgConfig.{name}={getattr(self, name)!r}; allowed: [True, False]')
@@ -757,8 +752,8 @@ def elman_tripod_genome(config: ElmanConfig, gait: OscillatorConfig, joint_range
   if (config.activation, config.output_activation) != ('tanh', 'tanh'):
     raise ValueError(f'elman_tripod_genome config activations {config.activation!r}, '
                      f"{config.output_activation!r}; allowed: 'tanh' for both")
-  _check_int('elman_tripod_genome', 'features', features)
-  _check_int('elman_tripod_genome', 'fit_steps', fit_steps, low=100)
+  check_int('elman_tripod_genome', 'features', features)
+  check_int('elman_tripod_genome', 'fit_steps', fit_steps, low=100)
   for name, v in (('feedback', feedback), ('ridge', ridge)):
     if not v >= 0:
       raise ValueError(f'elman_tripod_genome {name}={v!r}; must be >= 0')

@@ -25,6 +25,7 @@ import jax
 import jax.numpy as jp
 import numpy as np
 
+from mjxswarm.config import check_int
 from mjxswarm import sharding
 from mjxswarm.evo import controllers, fitness as fitness_lib, strategies
 from mjxswarm.evo.configs import EvolveConfig, Params, Stage
@@ -173,8 +174,7 @@ class Replay:
     stg = config.stages[s]
     _, self.env, sense, ctrl, fit = stage_parts(config, s, batch=1)
     self.steps = stg.steps if steps is None else steps
-    if isinstance(self.steps, bool) or not isinstance(self.steps, int) or self.steps < 1:
-      raise ValueError(f'replay steps={self.steps!r}; must be an int >= 1')
+    check_int('Replay', 'steps', self.steps)
 
     def run(genome, key):
       state, acc, (qpos, leds) = episode(self.env, sense, ctrl, fit, self.steps, genome, key,

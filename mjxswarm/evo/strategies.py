@@ -38,6 +38,7 @@ import jax
 import jax.numpy as jp
 from flax import struct
 
+from mjxswarm.config import check_int
 from mjxswarm.measures.stats import finite_stats
 
 GENERATIONS = 1000
@@ -63,11 +64,6 @@ class Strategy(NamedTuple):
 
 
 # ---------------------------------------------------------------------------- configs
-def _check_int(owner: str, name: str, value, low: int):
-  if not isinstance(value, int) or isinstance(value, bool) or value < low:
-    raise ValueError(f'{owner}.{name}={value!r}; must be an int >= {low}')
-
-
 @dataclasses.dataclass(frozen=True)
 class GAConfig:
   """Shapes of the GA (Table 3.1).
@@ -84,10 +80,10 @@ class GAConfig:
   elite: int = 1
 
   def __post_init__(self):
-    _check_int('GAConfig', 'dim', self.dim, 1)
-    _check_int('GAConfig', 'population', self.population, 1)
-    _check_int('GAConfig', 'tournament', self.tournament, 1)
-    _check_int('GAConfig', 'elite', self.elite, 0)
+    check_int('GAConfig', 'dim', self.dim, 1)
+    check_int('GAConfig', 'population', self.population, 1)
+    check_int('GAConfig', 'tournament', self.tournament, 1)
+    check_int('GAConfig', 'elite', self.elite, 0)
     if self.tournament > self.population:
       raise ValueError(f'GAConfig.tournament={self.tournament}; must be <= '
                        f'population={self.population}')
@@ -110,9 +106,9 @@ class ESConfig:
   lam: int = 64
 
   def __post_init__(self):
-    _check_int('ESConfig', 'dim', self.dim, 1)
-    _check_int('ESConfig', 'mu', self.mu, 1)
-    _check_int('ESConfig', 'lam', self.lam, 2)
+    check_int('ESConfig', 'dim', self.dim, 1)
+    check_int('ESConfig', 'mu', self.mu, 1)
+    check_int('ESConfig', 'lam', self.lam, 2)
     if self.mu >= self.lam:
       raise ValueError(f'ESConfig.mu={self.mu}; a (μ,λ)-ES needs mu < lam={self.lam}')
 

@@ -188,9 +188,9 @@ def get(name: str, kind: Optional[str] = None) -> Experiment:
   """The experiment ``name`` (of ``kind`` if given); ``ValueError`` names the allowed ones."""
   allowed = sorted(n for n, e in EXPERIMENTS.items() if kind is None or e.kind == kind)
   if name not in allowed:
-    what = (f'preset {name!r} is a {EXPERIMENTS[name].kind} preset (mjxswarm {EXPERIMENTS[name].kind})'
-            if name in EXPERIMENTS else f'unknown preset {name!r}')
-    raise ValueError(f'{what}; allowed{" " + kind if kind else ""} presets: {allowed}')
+    other = EXPERIMENTS[name].kind if name in EXPERIMENTS else None
+    what = f'preset {name!r} is for `mjxswarm {other}`' if other else f'unknown preset {name!r}'
+    raise ValueError(f'{what}; allowed: {allowed}' + (f' ({kind} presets)' if kind else ''))
   return EXPERIMENTS[name]
 
 

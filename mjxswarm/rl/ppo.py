@@ -44,6 +44,7 @@ import jax.numpy as jp
 import optax
 from flax import struct
 
+from mjxswarm.config import check_ints
 from mjxswarm.sim import physics
 from mjxswarm import sharding
 
@@ -165,10 +166,7 @@ class PPOConfig:
   max_grad_norm: float = math.inf
 
   def __post_init__(self):
-    for name in ('horizon', 'actors', 'total_steps', 'epochs', 'minibatch_size'):
-      v = getattr(self, name)
-      if not isinstance(v, int) or isinstance(v, bool) or v < 1:
-        raise ValueError(f'PPOConfig.{name}={v!r}; must be an int >= 1')
+    check_ints('PPOConfig', self, ('horizon', 'actors', 'total_steps', 'epochs', 'minibatch_size'))
     sharding.check('PPOConfig', 'actors', self.actors, self.devices)
     if self.total_steps < self.horizon * self.actors:
       raise ValueError(f'PPOConfig.total_steps={self.total_steps}; must be >= horizon × actors '
@@ -655,10 +653,7 @@ class Pendulum:
   l: float = 1.0
 
   def __post_init__(self):
-    for name in ('agents', 'max_steps'):
-      v = getattr(self, name)
-      if not isinstance(v, int) or v < 1:
-        raise ValueError(f'Pendulum.{name}={v!r}; must be an int >= 1')
+    check_ints('Pendulum', self, ('agents', 'max_steps'))
     if self.action_size != 1:
       raise ValueError(f'Pendulum.action_size={self.action_size!r}; must be 1 (one torque)')
 

@@ -28,6 +28,7 @@ import jax
 import jax.numpy as jp
 from flax import struct
 
+from mjxswarm.config import check_choice, check_int
 from mjxswarm.sim import arenas, physics, scene as scene_lib, sensors
 from mjxswarm.rl import rewards
 from mjxswarm.measures.stepinfo import step_info
@@ -53,10 +54,8 @@ class SwarmTask:
   reward_params: Any = None
 
   def __post_init__(self):
-    if self.setting not in rewards.SETTINGS:
-      raise ValueError(f'SwarmTask.setting={self.setting!r}; allowed: {list(rewards.SETTINGS)}')
-    if isinstance(self.episode_steps, bool) or not isinstance(self.episode_steps, int) or self.episode_steps < 1:
-      raise ValueError(f'SwarmTask.episode_steps={self.episode_steps!r}; must be an int >= 1')
+    check_choice('SwarmTask', 'setting', self.setting, rewards.SETTINGS)
+    check_int('SwarmTask', 'episode_steps', self.episode_steps)
     if self.reward_params is None:
       object.__setattr__(self, 'reward_params', rewards.reward_params(self.setting))
 

@@ -46,10 +46,7 @@ class TrainConfig:
   switch_episode: int = 70
 
   def __post_init__(self):
-    for name in ('seeds', 'chunk'):
-      v = getattr(self, name)
-      if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-        raise ValueError(f'TrainConfig.{name}={v!r}; must be an int >= 1')
+    config_lib.check_ints('TrainConfig', self, ('seeds', 'chunk'))
     if self.ppo.auto_reset:
       raise ValueError('TrainConfig.ppo.auto_reset=True; the swarm env restarts its own episodes: use False')
     p = self.ppo

@@ -28,6 +28,7 @@ import numpy as np
 from flax import struct
 from mujoco import mjx
 
+from mjxswarm.config import check_choice, check_int, check_ints
 from mjxswarm.sim import robot
 from mjxswarm.sim.scene import Scene, start_slots
 
@@ -99,18 +100,13 @@ class PhysicsConfig:
   replace_past_step: bool = True
 
   def __post_init__(self):
-    if self.impl not in (None, 'warp', 'jax'):
-      raise ValueError(f"PhysicsConfig.impl={self.impl!r}; allowed: ['jax', 'warp', None]")
-    if not isinstance(self.substeps, int) or self.substeps < 1:
-      raise ValueError(f'PhysicsConfig.substeps={self.substeps!r}; must be an int >= 1')
+    check_choice('PhysicsConfig', 'impl', self.impl, ['jax', 'warp', None])
+    check_int('PhysicsConfig', 'substeps', self.substeps)
     if self.solver not in _SOLVERS:
       raise ValueError(f'PhysicsConfig.solver={self.solver!r}; allowed: {sorted(_SOLVERS)}')
     if self.cone not in _CONES:
       raise ValueError(f'PhysicsConfig.cone={self.cone!r}; allowed: {sorted(_CONES)}')
-    for name in ('iterations', 'ls_iterations', 'batch'):
-      v = getattr(self, name)
-      if not isinstance(v, int) or v < 1:
-        raise ValueError(f'PhysicsConfig.{name}={v!r}; must be an int >= 1')
+    check_ints('PhysicsConfig', self, ('iterations', 'ls_iterations', 'batch'))
 
   @property
   def timestep(self) -> float:

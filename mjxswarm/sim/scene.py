@@ -14,6 +14,7 @@ from typing import Optional
 import mujoco
 import numpy as np
 
+from mjxswarm.config import check_int
 from mjxswarm.sim import arenas, robot
 
 # Default start layouts per arena: (layout, spacing, heading spread in rad).  The thesis:
@@ -170,8 +171,7 @@ class SceneConfig:
   budget: ContactBudget = ContactBudget()
 
   def __post_init__(self):
-    if isinstance(self.robots, bool) or not isinstance(self.robots, int) or self.robots < 1:
-      raise ValueError(f'SceneConfig.robots={self.robots!r}; must be an int >= 1')
+    check_int('SceneConfig', 'robots', self.robots)
     if not isinstance(self.arena, tuple(arenas.ARENAS.values())):
       raise ValueError(f'SceneConfig.arena={self.arena!r}; allowed: configs of {sorted(arenas.ARENAS)}')
     if self.placement is None:

@@ -31,6 +31,7 @@ import jax.numpy as jp
 import mujoco
 import numpy as np
 
+from mjxswarm.config import check_int, check_positive
 from mjxswarm.sim import arenas, robot
 from mjxswarm.sim.scene import Scene
 
@@ -133,8 +134,7 @@ class CameraConfig:
     if not isinstance(self.sectors, int) or self.sectors < 2 or self.sectors % 2:
       raise ValueError(f'CameraConfig.sectors={self.sectors!r}; must be an even int >= 2'
                        ' (the follow predicate uses the two central sectors)')
-    if not isinstance(self.radial_bins, int) or self.radial_bins < 1:
-      raise ValueError(f'CameraConfig.radial_bins={self.radial_bins!r}; must be an int >= 1')
+    check_int('CameraConfig', 'radial_bins', self.radial_bins)
     if self.landmark_channel not in ('both', 'front', 'rear'):
       raise ValueError(f"CameraConfig.landmark_channel={self.landmark_channel!r}; allowed: ['both', 'front', 'rear']")
     if self.follow_bins not in ('inner', 'all'):
@@ -175,8 +175,7 @@ class IRConfig:
 
   def __post_init__(self):
     for name in ('front_range', 'shell_range'):
-      if not getattr(self, name) > 0:
-        raise ValueError(f'IRConfig.{name}={getattr(self, name)}; must be > 0')
+      check_positive('IRConfig', name, getattr(self, name))
     d, v = self.bottom_at
     if not (d > 0 and 0 < v < 1):
       raise ValueError(f'IRConfig.bottom_at={self.bottom_at}; need distance > 0 and 0 < value < 1')
