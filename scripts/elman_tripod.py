@@ -1,4 +1,4 @@
-"""A hand-set Elman genome that walks the alternating tripod (``controllers.elman_tripod_genome``),
+"""A hand-set Elman genome that walks the alternating tripod (``seeding.elman_tripod_genome``),
 for a preset's own network, scene and sensors: a steady seed for evolution.
 
   python scripts/elman_tripod.py ch4-exp0 --setting 0-C --out runs/tripod_genome.npy \

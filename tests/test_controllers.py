@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from mjxswarm.evo import controllers as C
-from mjxswarm.evo import controllers
+from mjxswarm.evo import controllers, seeding
 from mjxswarm.sim import robot, sensors
 
 KEY = jax.random.key(0)
@@ -362,7 +362,7 @@ def tripod_run():
   KNOCK_AT: (genome, {run: (set-points (600, 12), oscillator phase ψ (600,), actions (600, 14))})."""
   cfg = C.ElmanConfig()
   ranges = robot.RobotConfig().ranges
-  genome = C.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, latch_input=COMPASS_COS_AT,
+  genome = seeding.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, latch_input=COMPASS_COS_AT,
                                  joint_angle_offset=JOINT_ANGLE_AT)
   ctrl = C.make_elman(cfg)
   params = ctrl.unflatten(jp.asarray(genome))
@@ -427,7 +427,7 @@ def test_elman_tripod_genome_steers_by_scaling_the_swing_amplitudes_and_lights_i
   the right ones by 1 - steer s (ideal servos, latch on a positive input as the floor IR
   gives); the lifts keep their amplitude, and ``leds`` lights both LEDs from the start."""
   cfg, ranges, steer = C.ElmanConfig(), robot.RobotConfig().ranges, 0.5
-  genome = C.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, latch_input=FLOOR_AT,
+  genome = seeding.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, latch_input=FLOOR_AT,
                                  joint_angle_offset=JOINT_ANGLE_AT, steer_input=COMPASS_SIN_AT,
                                  steer=steer, leds=True)
   ctrl = C.make_elman(cfg)
@@ -460,29 +460,29 @@ def test_elman_tripod_genome_bad_arguments_name_the_field():
   cfg, ranges = C.ElmanConfig(), robot.RobotConfig().ranges
   kw = dict(latch_input=COMPASS_COS_AT, joint_angle_offset=JOINT_ANGLE_AT)
   with pytest.raises(ValueError, match='gain'):
-    C.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, gain=1.0, **kw)
+    seeding.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, gain=1.0, **kw)
   with pytest.raises(ValueError, match='n_hidden'):
-    C.elman_tripod_genome(C.ElmanConfig(n_hidden=16), TRIPOD_GAIT, ranges, **kw)
+    seeding.elman_tripod_genome(C.ElmanConfig(n_hidden=16), TRIPOD_GAIT, ranges, **kw)
   with pytest.raises(ValueError, match='latch_input'):
-    C.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, latch_input=56, joint_angle_offset=28)
+    seeding.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, latch_input=56, joint_angle_offset=28)
   with pytest.raises(ValueError, match='joint_angle_offset'):
-    C.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, latch_input=55, joint_angle_offset=50)
+    seeding.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, latch_input=55, joint_angle_offset=50)
   with pytest.raises(ValueError, match='joint_range'):
-    C.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges[:6], **kw)
+    seeding.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges[:6], **kw)
   with pytest.raises(ValueError, match='feedback'):
-    C.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, feedback=-0.1, **kw)
+    seeding.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, feedback=-0.1, **kw)
   with pytest.raises(ValueError, match='fit_steps'):
-    C.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, fit_steps=10, **kw)
+    seeding.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, fit_steps=10, **kw)
   with pytest.raises(ValueError, match='activations'):
-    C.elman_tripod_genome(C.ElmanConfig(activation='relu'), TRIPOD_GAIT, ranges, **kw)
+    seeding.elman_tripod_genome(C.ElmanConfig(activation='relu'), TRIPOD_GAIT, ranges, **kw)
   with pytest.raises(ValueError, match='steer_input'):
-    C.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, steer_input=COMPASS_COS_AT, **kw)
+    seeding.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, steer_input=COMPASS_COS_AT, **kw)
   with pytest.raises(ValueError, match='steer='):
-    C.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, steer_input=COMPASS_SIN_AT, steer=1.0, **kw)
+    seeding.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, steer_input=COMPASS_SIN_AT, steer=1.0, **kw)
   with pytest.raises(ValueError, match='needs a steer_input'):
-    C.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, steer=0.5, **kw)
+    seeding.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, steer=0.5, **kw)
   with pytest.raises(ValueError, match='leds'):
-    C.elman_tripod_genome(C.ElmanConfig(n_out=12), TRIPOD_GAIT, ranges, leds=True, **kw)
+    seeding.elman_tripod_genome(C.ElmanConfig(n_out=12), TRIPOD_GAIT, ranges, leds=True, **kw)
 
 
 # ----------------------------------------------------------------------------- sine gait
