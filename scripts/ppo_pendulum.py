@@ -17,7 +17,7 @@ import jax
 import jax.numpy as jp
 import numpy as np
 
-from mjxswarm.rl import ppo
+from mjxswarm.rl import pendulum, ppo
 
 GOOD = -200.0
 
@@ -27,7 +27,7 @@ def config(steps: int) -> ppo.PPOConfig:
                        lr=1e-3, gamma=0.95, gae_lambda=0.95, clip_eps=0.2)
 
 
-def random_return(env: ppo.Pendulum, episodes: int = 1024) -> float:
+def random_return(env: pendulum.Pendulum, episodes: int = 1024) -> float:
   """Mean return of uniform random actions in [-1, 1]."""
   def episode(key):
     k0, k1 = jax.random.split(key)
@@ -44,7 +44,7 @@ def random_return(env: ppo.Pendulum, episodes: int = 1024) -> float:
   return float(jax.jit(jax.vmap(episode))(jax.random.split(jax.random.key(123), episodes)).mean())
 
 
-def greedy_return(cfg: ppo.PPOConfig, env: ppo.Pendulum, net, obs_stats,
+def greedy_return(cfg: ppo.PPOConfig, env: pendulum.Pendulum, net, obs_stats,
                   episodes: int = 128) -> jax.Array:
   """Mean return of the trained policy's clipped mean action (no exploration noise)."""
   act = ppo.make_policy(cfg, env.action_size)
@@ -92,7 +92,7 @@ def main():
   p.add_argument('--seeds', type=int, default=3)
   p.add_argument('--steps', type=int, default=600_000, help='env steps per seed')
   args = p.parse_args()
-  env = ppo.Pendulum()
+  env = pendulum.Pendulum()
   cfg = config(args.steps)
   train = jax.jit(jax.vmap(ppo.make_train(cfg, env)))
   keys = jax.random.split(jax.random.key(0), args.seeds)

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from mjxswarm.rl import ppo
+from mjxswarm.rl import pendulum, ppo
 
 
 # ---------------------------------------------------------------------------- estimators
@@ -116,8 +116,8 @@ def test_obs_stats_pool_batches():
 
 
 def test_pendulum_step_matches_gym_formula():
-  env = ppo.Pendulum(agents=2)
-  s = ppo.PendulumState(theta=jp.array([0.3, 3.0]), omega=jp.array([-0.5, 7.9]),
+  env = pendulum.Pendulum(agents=2)
+  s = pendulum.PendulumState(theta=jp.array([0.3, 3.0]), omega=jp.array([-0.5, 7.9]),
                         t=jp.zeros((), jp.int32))
   s2, obs, r, done, info = env.step(s, jp.array([[0.4], [1.0]]), jax.random.key(0))
   for i, (th, om, a) in enumerate([(0.3, -0.5, 0.4), (3.0, 7.9, 1.0)]):
@@ -190,7 +190,7 @@ def test_table_b2_defaults():
 def test_minibatch_must_divide_batch():
   c = ppo.PPOConfig(horizon=10, actors=2, total_steps=20, minibatch_size=7)
   with pytest.raises(ValueError, match='minibatch_size'):
-    ppo.make_train(c, ppo.Pendulum())
+    ppo.make_train(c, pendulum.Pendulum())
 
 
 # ---------------------------------------------------------------------------- training
@@ -221,7 +221,7 @@ def random_batch_means(env, episodes=512, per_batch=8, seed=7):
 
 
 def test_ppo_learns_pendulum():
-  env = ppo.Pendulum(agents=2)
+  env = pendulum.Pendulum(agents=2)
   _, metrics = jax.jit(ppo.make_train(LEARN, env))(jax.random.key(0))
   ret = np.asarray(metrics['episode_return'])
   finished = ret[np.isfinite(ret)]
@@ -241,7 +241,7 @@ TINY = ppo.PPOConfig(horizon=8, actors=4, total_steps=64, epochs=2, minibatch_si
 
 @pytest.fixture(scope='module')
 def tiny():
-  env = ppo.Pendulum(agents=3, max_steps=5)  # episodes end inside the rollout
+  env = pendulum.Pendulum(agents=3, max_steps=5)  # episodes end inside the rollout
   return env, jax.jit(ppo.make_train(TINY, env))
 
 

@@ -50,8 +50,8 @@ def test_sharded_ppo_equals_unsharded(sharded):
 
 
 def test_ppo_actors_not_divisible_by_devices_is_refused():
-  from mjxswarm.rl import ppo
+  from mjxswarm.rl import pendulum, ppo
   with pytest.raises(ValueError, match=r'PPOConfig.actors=16 is not divisible by devices=3'):
     ppo.PPOConfig(devices=3)
   with pytest.raises(ValueError, match=r'PPOConfig.devices=8 but JAX sees 1 device'):
-    ppo.make_trainer(ppo.PPOConfig(actors=8, devices=8, total_steps=8 * 128), ppo.Pendulum())
+    ppo.make_trainer(ppo.PPOConfig(actors=8, devices=8, total_steps=8 * 128), pendulum.Pendulum())
