@@ -17,9 +17,13 @@ import dataclasses
 import json
 import math
 import sys
-from typing import Callable, List, Optional
+from typing import TYPE_CHECKING, Callable, List, Optional
 
 import numpy as np
+
+if TYPE_CHECKING:  # the CLI imports the package lazily, per command
+  from mjxswarm.sim.physics import PhysicsConfig
+  from mjxswarm.sim.scene import SceneConfig
 
 def _experiments():
   from mjxswarm.experiments import presets  # pylint: disable=import-outside-toplevel
@@ -256,7 +260,7 @@ def _jsonable(x):
   return x
 
 
-def scene_facts(scene_cfg, physics_cfg, impl: str) -> dict:
+def scene_facts(scene_cfg: SceneConfig, physics_cfg: PhysicsConfig, impl: str) -> dict:
   """Facts of a scene and its physics settings; builds the MjModel only (no JAX)."""
   import jax
   from mjxswarm.sim import physics, scene

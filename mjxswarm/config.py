@@ -7,12 +7,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Sequence
+from typing import Any, Collection, Sequence, TypeVar
 
 import numpy as np
 
+_Config = TypeVar('_Config')
 
-def coerce(old, text: str, key: str):
+
+def coerce(old: Any, text: str, key: str) -> Any:
   """``text`` read as the type of the field's current value ``old`` (bool, int, float, a
   tuple of floats as ``a,b,c``; a number or text for an optional field)."""
   if isinstance(old, bool):
@@ -36,7 +38,7 @@ def coerce(old, text: str, key: str):
   return text
 
 
-def set_path(obj, path: Sequence[str], text: str, key: str):
+def set_path(obj: _Config, path: Sequence[str], text: str, key: str) -> _Config:
   """``obj`` (a frozen dataclass) with the field at ``path`` (nested names) set from ``text``;
   an unknown name is refused with the allowed ones, naming ``key``."""
   if not path:
@@ -61,26 +63,26 @@ def set_path(obj, path: Sequence[str], text: str, key: str):
 # ----------------------------------------------------------------------------- validation
 # One set of checks for every config's __post_init__: a bad value raises ValueError naming
 # ``Owner.field``, the value and what is allowed, before anything compiles.
-def check_int(owner: str, name: str, value, low: int = 1, note: str = '') -> None:
+def check_int(owner: str, name: str, value: Any, low: int = 1, note: str = '') -> None:
   """``value`` is an int (not a bool) >= ``low``."""
   if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
     raise ValueError(f'{owner}.{name}={value!r}; must be an int >= {low}{note}')
 
 
-def check_ints(owner: str, obj, names: Sequence[str], low: int = 1) -> None:
+def check_ints(owner: str, obj: Any, names: Sequence[str], low: int = 1) -> None:
   """:func:`check_int` on each field ``names`` of ``obj``."""
   for name in names:
     check_int(owner, name, getattr(obj, name), low)
 
 
-def check_positive(owner: str, name: str, value, note: str = '') -> None:
+def check_positive(owner: str, name: str, value: Any, note: str = '') -> None:
   """``value`` is a finite number > 0."""
   if isinstance(value, bool) or not isinstance(value, (int, float, np.number)) or not (
       math.isfinite(value) and value > 0):
     raise ValueError(f'{owner}.{name}={value!r}; must be finite and > 0{note}')
 
 
-def check_choice(owner: str, name: str, value, allowed) -> None:
+def check_choice(owner: str, name: str, value: Any, allowed: Collection[Any]) -> None:
   """``value`` is one of ``allowed``."""
   if value not in allowed:
     shown = sorted(allowed, key=str) if not isinstance(allowed, (list, tuple)) else list(allowed)

@@ -9,7 +9,7 @@ import json
 import os
 import pathlib
 import time
-from typing import List, Optional, Tuple
+from typing import Any, Callable, Collection, Iterable, List, Optional, Sequence, Tuple, Union
 
 import jax
 import jax.numpy as jp
@@ -17,7 +17,7 @@ import numpy as np
 from flax import serialization
 
 
-def atomic_write(path: pathlib.Path, data) -> None:
+def atomic_write(path: pathlib.Path, data: Union[bytes, str]) -> None:
   """Writes ``data`` (bytes or str) to ``path`` through a temporary file and a rename, so a
   reader (or a resume after a crash) sees the old file or the new one, never half of one."""
   tmp = path.with_name(path.name + '.tmp')
@@ -42,7 +42,7 @@ def environment(physics_backend: str) -> dict:
               device_count=jax.device_count(), physics_backend=physics_backend, versions=versions)
 
 
-def plain(tree):
+def plain(tree: Any) -> Any:
   """A dataclass / flax struct (nested) as plain Python values, for JSON."""
   if dataclasses.is_dataclass(tree):
     return {f.name: plain(getattr(tree, f.name)) for f in dataclasses.fields(tree)}
@@ -53,7 +53,7 @@ def plain(tree):
   return tree
 
 
-def as_json(obj) -> dict:
+def as_json(obj: Any) -> dict:
   """``obj`` as it reads back from JSON (what config.json holds, for resume checks)."""
   return json.loads(json.dumps(obj, default=str))
 
@@ -102,7 +102,7 @@ def truncate_csv(path: pathlib.Path, column: str, before: int) -> None:
     _rewrite_csv(path, kept) if kept else path.unlink()
 
 
-def save_tree(path: pathlib.Path, tree) -> None:
+def save_tree(path: pathlib.Path, tree: Any) -> None:
   """Atomic msgpack of a pytree's leaves in flatten order.  Works for any pytree (mjx.Data
   included, which flax's state-dict serialisation does not know); the structure comes from a
   template on load.  Typed PRNG keys must be turned into key data first."""
@@ -110,7 +110,7 @@ def save_tree(path: pathlib.Path, tree) -> None:
   atomic_write(path, serialization.msgpack_serialize(leaves))
 
 
-def load_tree(path: pathlib.Path, template):
+def load_tree(path: pathlib.Path, template: Any) -> Any:
   """The pytree :func:`save_tree` wrote, with ``template``'s structure (arrays or
   ``jax.ShapeDtypeStruct`` s), checked leaf by leaf."""
   saved = serialization.msgpack_restore(path.read_bytes())
@@ -126,7 +126,7 @@ def load_tree(path: pathlib.Path, template):
   return jax.tree.unflatten(treedef, leaves)
 
 
-def save_checkpoint(run_dir: pathlib.Path, tree, **meta) -> None:
+def save_checkpoint(run_dir: pathlib.Path, tree: Any, **meta: Any) -> None:
   """checkpoint.msgpack (the tree) then checkpoint.json (where the run stands), both atomic;
   the JSON goes last, so it never points past the arrays."""
   save_tree(run_dir / 'checkpoint.msgpack', tree)
@@ -150,9 +150,11 @@ def check_resume(run_dir: pathlib.Path, facts: dict, resume: bool) -> None:
     atomic_write(cfg, json.dumps(facts, indent=2))
 
 
-def plot_curves(csv_path: os.PathLike, png_path: os.PathLike, step_col: str, run_col: str, panels,
-                xlabel: str, title: str = '', runs: str = 'trial(s)', x_of=None, symlog=(),
-                group_col: Optional[str] = None, group_label=str) -> None:
+def plot_curves(csv_path: os.PathLike, png_path: os.PathLike, step_col: str, run_col: str,
+                panels: Callable[[List[str]], Iterable[Tuple[str, Sequence[str]]]],
+                xlabel: str, title: str = '', runs: str = 'trial(s)',
+                x_of: Optional[Callable[[np.ndarray], np.ndarray]] = None, symlog: Collection[str] = (),
+                group_col: Optional[str] = None, group_label: Callable[[str], str] = str) -> None:
   """Learning curves of a per-(step, run) metrics.csv: one panel per ``(name, columns)`` of
   ``panels(header)``, each column as its mean ± sd over the runs (NaN cells left out).
 
@@ -291,8 +293,8 @@ class Runner:
     rate = 60.0 * self._rate_done / max(time.perf_counter() - self._rate_t0, 1e-9)
     self.bar.set_postfix_str(f'{postfix}  {rate:.1f} {self.bar.unit}/min'.strip(), refresh=False)
 
-  def record(self, units: int, seconds: float, rows: Optional[list] = None, checkpoint=None,
-             postfix: str = '', **meta) -> None:
+  def record(self, units: int, seconds: float, rows: Optional[list] = None, checkpoint: Any = None,
+             postfix: str = '', **meta: Any) -> None:
     """A chunk of ``units`` finished in ``seconds``: appends ``rows`` to metrics.csv and writes
     ``checkpoint`` (a pytree) with ``meta`` (where the run resumes) to ``run_dir``."""
     self.chunk_times.append((units, seconds))

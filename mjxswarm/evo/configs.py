@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
-from typing import Any, Sequence, Tuple
+from typing import Any, Sequence, Tuple, Union
 
 import jax
 import jax.numpy as jp
@@ -122,7 +122,7 @@ class EvolveConfig:
     return self.stages[0].sensors.obs_size
 
   @property
-  def strategy_config(self):
+  def strategy_config(self) -> Union[strategies.ESConfig, strategies.GAConfig]:
     dim = self.make_controller().genome_size
     if self.strategy == 'es':
       return strategies.ESConfig(dim=dim, mu=self.parents, lam=self.population)
@@ -233,7 +233,8 @@ def apply_overrides(config: EvolveConfig, items: Sequence[str]) -> EvolveConfig:
   return config
 
 
-def with_params(config: EvolveConfig, strategy_params, fitness_params: Sequence[Any]) -> EvolveConfig:
+def with_params(config: EvolveConfig, strategy_params: Union[strategies.ESParams, strategies.GAParams],
+                fitness_params: Sequence[Any]) -> EvolveConfig:
   """``config`` with these strategy and per-stage fitness params (what :class:`Params` carries)."""
   stages = tuple(dataclasses.replace(s, fitness_params=f) for s, f in zip(config.stages, fitness_params))
   return dataclasses.replace(config, strategy_params=strategy_params, stages=stages)

@@ -32,7 +32,7 @@ without clipping and lets an LED output cross 0.5 both ways.
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, Callable, NamedTuple, Optional, Tuple
+from typing import Any, Callable, NamedTuple, Optional, Tuple, Union
 
 import flax.linen as nn
 import jax
@@ -40,6 +40,7 @@ import jax.numpy as jp
 import numpy as np
 from flax import struct
 from jax.flatten_util import ravel_pytree
+from jax.typing import ArrayLike
 
 from mjxswarm.config import check_choice, check_int
 from mjxswarm.sim import robot
@@ -298,7 +299,7 @@ class OscillatorConfig:
         raise ValueError(f'OscillatorConfig.{name}={getattr(self, name)!r}; must be >= 0')
     check_int('OscillatorConfig', 'ramp_steps', self.ramp_steps, low=0)
 
-  def tables(self):
+  def tables(self) -> Tuple[np.ndarray, np.ndarray]:
     """``(amplitude (12,), phase (12,) in cycles)`` in controller order."""
     amp, phase = [], []
     for leg in robot.LEGS:
@@ -319,14 +320,14 @@ def _cycles(config: OscillatorConfig, t, phase):
   return c - jp.floor(c)
 
 
-def oscillator_angles(config: OscillatorConfig, t) -> jax.Array:
+def oscillator_angles(config: OscillatorConfig, t: ArrayLike) -> jax.Array:
   """Angle trajectory ``q(t)`` (12,) rad at control step ``t`` (int or float, may be traced)."""
   amp, phase = config.tables()
   t = jp.asarray(t, jp.float32)
   return _ramp(config, t) * amp * jp.sin(2.0 * jp.pi * _cycles(config, t, phase))
 
 
-def oscillator(config: OscillatorConfig, t) -> jax.Array:
+def oscillator(config: OscillatorConfig, t: ArrayLike) -> jax.Array:
   """Oscillator signal (12,) in [-1, 1]: the velocity command of ``q(t)`` at step ``t``.
 
   The derivative is the one-step difference ``(q(t+1) - q(t)) / dt`` (the exact discrete
@@ -628,7 +629,7 @@ class Ch3Setting(NamedTuple):
   description: str
 
 
-def ch3_setting(name: str, **overrides) -> Ch3Setting:
+def ch3_setting(name: str, **overrides: Any) -> Ch3Setting:
   """Ch3 §3.2.4 controller settings (Env-2; N_r = 10 from Table 3.2).
 
   A: all parts (oscillator, walking and bridge states).  B: without the oscillator.
@@ -668,7 +669,7 @@ def _build_config(cls, kwargs: dict):
   return cls(**kwargs)
 
 
-def make(config) -> Controller:
+def make(config: Union[ElmanConfig, MlpConfig, CpgConfig, SineConfig]) -> Controller:
   """Controller for a config object (:class:`ElmanConfig`, :class:`MlpConfig`, :class:`CpgConfig`)."""
   for cls, factory in _REGISTRY.values():
     if type(config) is cls:  # pylint: disable=unidiomatic-typecheck
@@ -677,7 +678,7 @@ def make(config) -> Controller:
                    f'{[cls.__name__ for cls, _ in _REGISTRY.values()]}')
 
 
-def make_controller(name: str, **kwargs) -> Controller:
+def make_controller(name: str, **kwargs: Any) -> Controller:
   """``make_controller('elman', n_in=55, n_hidden=32)``; kwargs are the config's fields."""
   if name not in _REGISTRY:
     raise ValueError(f'make_controller name={name!r}; allowed: {sorted(_REGISTRY)}')
@@ -685,18 +686,18 @@ def make_controller(name: str, **kwargs) -> Controller:
   return factory(_build_config(cls, kwargs))
 
 
-def elman(n_in: int = 56, n_hidden: int = 64, n_out: int = N_ACTION, **kwargs) -> Controller:
+def elman(n_in: int = 56, n_hidden: int = 64, n_out: int = N_ACTION, **kwargs: Any) -> Controller:
   """Elman controller (Ch4 defaults 56-64-14; Ch5: ``elman(55, 32)``)."""
   return make_controller('elman', n_in=n_in, n_hidden=n_hidden, n_out=n_out, **kwargs)
 
 
 def mlp(n_in: int = 56, hidden: Tuple[int, ...] = (64, 64), n_out: int = N_ACTION,
-        **kwargs) -> Controller:
+        **kwargs: Any) -> Controller:
   """MLP controller with biases."""
   return make_controller('mlp', n_in=n_in, hidden=tuple(hidden), n_out=n_out, **kwargs)
 
 
-def cpg(setting: Optional[str] = None, **kwargs) -> Controller:
+def cpg(setting: Optional[str] = None, **kwargs: Any) -> Controller:
   """Ch3 controller; ``cpg('B')`` builds setting B's controller (see :func:`ch3_setting`)."""
   if setting is not None:
     return make_cpg(ch3_setting(setting, **kwargs).controller)

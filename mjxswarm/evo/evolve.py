@@ -18,7 +18,7 @@ import math
 import os
 import pathlib
 import time
-from typing import Optional, Sequence
+from typing import Optional, Sequence, Tuple, Union
 
 import jax
 import jax.numpy as jp
@@ -28,7 +28,7 @@ from mjxswarm import runio
 from mjxswarm.evo import strategies
 from mjxswarm.evo.configs import (EvolveConfig, Params, broadcast_params, sweep_label, trial_params,
                                   trial_point, with_params)
-from mjxswarm.evo.program import make_stage
+from mjxswarm.evo.program import StageProgram, make_stage
 
 def program_key(config: EvolveConfig) -> EvolveConfig:
   """What fixes the compiled programs of a config: everything but the seed, chunk, name, sweep,
@@ -64,7 +64,7 @@ class Evolver:
     self._stages: dict = {}
     self._loop: Optional[runio.Runner] = None
 
-  def stage(self, s: int):
+  def stage(self, s: int) -> Tuple[StageProgram, dict]:
     """(StageProgram, cache) of stage ``s``: cache holds the jitted ``init``/``run`` and the
     compiled chunks by (length, per_trial)."""
     if s not in self._stages:
@@ -85,7 +85,8 @@ class Evolver:
                        'use an Evolver of that config')
 
   def run(self, config: Optional[EvolveConfig] = None, run_dir: Optional[os.PathLike] = None,
-          params: Optional[Params] = None, resume: bool = False, progress: bool = True, init_state=None,
+          params: Optional[Params] = None, resume: bool = False, progress: bool = True,
+          init_state: Optional[Union[strategies.GAState, strategies.ESState]] = None,
           stop_after: Optional[int] = None, time_limit_s: Optional[float] = None) -> EvolveResult:
     """Runs every stage of ``config`` (default: the Evolver's) in chunks; writes the run
     directory if given (see the module docstring).
@@ -174,7 +175,8 @@ class Evolver:
 
 
 def evolve(config: EvolveConfig, run_dir: Optional[os.PathLike] = None, params: Optional[Params] = None,
-           resume: bool = False, progress: bool = True, init_state=None,
+           resume: bool = False, progress: bool = True,
+           init_state: Optional[Union[strategies.GAState, strategies.ESState]] = None,
            stop_after: Optional[int] = None, time_limit_s: Optional[float] = None) -> EvolveResult:
   """``Evolver(config).run(config, ...)``: one run (it compiles its programs; keep an
   :class:`Evolver` to run several configs of one shape without compiling again)."""

@@ -37,11 +37,12 @@ Conventions where the thesis is silent (all "(ours)"):
 from __future__ import annotations
 
 import dataclasses
-from typing import Callable, NamedTuple, Optional, Tuple
+from typing import Any, Callable, NamedTuple, Optional, Sequence, Tuple
 
 import jax
 import jax.numpy as jp
 from flax import struct
+from jax.typing import ArrayLike
 
 from mjxswarm.measures import stepinfo
 from mjxswarm.sim.physics import CONTROL_DT
@@ -288,7 +289,7 @@ def _robot_speed(g: GaitAcc, config: FitnessConfig):
   return g.speed / jp.maximum(g.steps, 1)
 
 
-def delta_forward(g: GaitAcc, d: DeltaParams, config: FitnessConfig = FitnessConfig()):
+def delta_forward(g: GaitAcc, d: DeltaParams, config: FitnessConfig = FitnessConfig()) -> jax.Array:
   """δ1 = K_δ1 · max(mean_i cos(f, v_i), 0), Ch4 Eq 4.2."""
   return d.k_forward * jp.maximum(_robot_cos(g, config).mean(), 0.0)
 
@@ -298,7 +299,7 @@ def _rescale(g: GaitAcc, d: DeltaParams):
   return jp.where(d.chi_reference_steps > 0, d.chi_reference_steps / jp.maximum(g.steps, 1), 1.0)
 
 
-def delta_legs(g: GaitAcc, d: DeltaParams):
+def delta_legs(g: GaitAcc, d: DeltaParams) -> jax.Array:
   """δ2 = K_δ2 · mean_i |φ_i| / (|φ_i| + c3) · (φ_i·1 / (|φ_i| |1|))^β, Ch4 Eq 4.3.
 
   A robot whose joints never moved (φ_i = 0) scores 0 (the cosine is 0/0 there).
@@ -312,7 +313,7 @@ def _curve(chi, c: DeltaCurve):
   return delta_curve(chi, c).mean()
 
 
-def chi_reversal(g: GaitAcc):
+def chi_reversal(g: GaitAcc) -> jax.Array:
   """(N,) χ_i,δ5 = 1/N_J Σ_j Σ_t f_s(θ̇_t, θ̇_{t-1}), Eq A.4."""
   return g.reversals.mean(-1)
 
@@ -333,7 +334,8 @@ def _mark_invalid(terms: dict, finite) -> dict:
 
 
 # ---------------------------------------------------------------------------- shared parts
-def walk_base(pos, c1, c2, alpha, x_limit, x_target):
+def walk_base(pos: jax.Array, c1: ArrayLike, c2: ArrayLike, alpha: ArrayLike, x_limit: ArrayLike,
+              x_target: Sequence[ArrayLike]) -> jax.Array:
   """max(Σ_i 1 / (c1 + |x_t - x̃_i|^α) - c2, 0), x̃_i = (min(x_i, S), y_i, z_i); Eq 3.2 / 4.1.
 
   ``pos``: (N, 3) final positions (m).
@@ -343,7 +345,7 @@ def walk_base(pos, c1, c2, alpha, x_limit, x_target):
   return jp.maximum((1.0 / (c1 + dist ** alpha)).sum() - c2, 0.0)
 
 
-def theoretical_x_max(params: Ch4Params, robots: int):
+def theoretical_x_max(params: Ch4Params, robots: int) -> jax.Array:
   """Largest f1 δ1 δ2 (ours; Eq 4.5 says only "theoretical maximum of x").
 
   Every robot at the clamp point nearest x_t (distance max(x_t,x - S, 0)), δ1 = K_δ1 and
@@ -354,7 +356,7 @@ def theoretical_x_max(params: Ch4Params, robots: int):
   return f1 * params.delta.k_forward * params.delta.k_legs
 
 
-def gate(x, y, threshold):
+def gate(x: ArrayLike, y: ArrayLike, threshold: ArrayLike) -> jax.Array:
   """g(x, y) = y if x >= threshold else 1 (Ch4 Eq 4.5 with threshold ρ x_max; Ch5 Eq 5.3, α)."""
   return jp.where(x >= threshold, y, 1.0)
 
@@ -566,7 +568,7 @@ def register(name: str, factory: Callable[..., Fitness]) -> None:
   FITNESSES[name] = factory
 
 
-def accumulate(fitness: Fitness, infos: StepInfo, params, reference: Optional[StepInfo] = None) -> dict:
+def accumulate(fitness: Fitness, infos: StepInfo, params: Any, reference: Optional[StepInfo] = None) -> dict:
   """Runs ``fitness`` over a stacked trajectory (every StepInfo leaf has a leading T axis)
   with ``lax.scan``; returns the finalized terms.  Pure: vmap it over scenes or params."""
   acc = fitness.init(infos.pos.shape[1], reference)

@@ -19,11 +19,12 @@ resumed from a checkpoint, gives bit-for-bit the run it would have been in one p
 from __future__ import annotations
 
 import dataclasses
-from typing import Callable, NamedTuple, Optional
+from typing import Any, Callable, Dict, NamedTuple, Optional, Tuple
 
 import jax
 import jax.numpy as jp
 import numpy as np
+from jax.typing import ArrayLike
 
 from mjxswarm.config import check_int
 from mjxswarm import sharding
@@ -47,7 +48,9 @@ class StageProgram(NamedTuple):
   run: Callable       # (state, g0, length, key, params) -> (state, metrics (length, trials))
 
 
-def episode(env, sense, ctrl, fit, steps: int, genome, key, fparams, record: bool = False):
+def episode(env: physics.Env, sense: sensors.Sensors, ctrl: controllers.Controller, fit: fitness_lib.Fitness,
+            steps: int, genome: jax.Array, key: jax.Array, fparams: Any, record: bool = False
+            ) -> Tuple[physics.EnvState, Any, Optional[Tuple[jax.Array, jax.Array]]]:
   """One evaluation of ``genome``: reset, then ``steps`` × (controller -> physics -> sensors
   -> fitness update) in a ``lax.scan``.  Returns (final EnvState, fitness accumulator,
   (qpos (steps + 1, nq), leds (steps + 1, N, 2)) from the reset on if ``record`` else None)."""
@@ -76,7 +79,8 @@ def trial_keys(key: jax.Array, trials: int) -> jax.Array:
   return jax.vmap(lambda i: jax.random.fold_in(key, i))(jp.arange(trials))
 
 
-def stage_parts(config: EvolveConfig, index: int, batch: int):
+def stage_parts(config: EvolveConfig, index: int, batch: int) -> Tuple[
+    scene_lib.Scene, physics.Env, sensors.Sensors, controllers.Controller, fitness_lib.Fitness]:
   """(scene, env, sensors, controller, fitness) of stage ``index`` for ``batch`` scenes."""
   stage = config.stages[index]
   sc = scene_lib.build_scene(stage.scene)
@@ -145,7 +149,7 @@ def make_stage(config: EvolveConfig, index: int,
                       generation_key, init, run)
 
 
-def trial_axis(params: Params):
+def trial_axis(params: Params) -> Optional[int]:
   return 0 if params.per_trial else None
 
 
@@ -183,12 +187,13 @@ class Replay:
 
     self._run = jax.jit(run)
 
-  def __call__(self, genome, key):
+  def __call__(self, genome: ArrayLike, key: jax.Array) -> Tuple[np.ndarray, np.ndarray, Dict[str, float], int]:
     qpos, leds, terms, flags = self._run(jp.asarray(genome), key)
     return np.asarray(qpos), np.asarray(leds), {k: float(v) for k, v in terms.items()}, int(flags)
 
 
-def replay(config: EvolveConfig, genome, key, stage: int = -1, steps: Optional[int] = None):
+def replay(config: EvolveConfig, genome: ArrayLike, key: jax.Array, stage: int = -1,
+           steps: Optional[int] = None) -> Tuple[np.ndarray, np.ndarray, Dict[str, float], int]:
   """``Replay(config, stage, steps)(genome, key)``: one recorded evaluation (compiles each
   call; keep a :class:`Replay` to replay several genomes)."""
   return Replay(config, stage, steps)(genome, key)

@@ -9,11 +9,12 @@ import dataclasses
 import json
 import os
 import pathlib
-from typing import Optional
+from typing import Optional, Union
 
 import jax
 import jax.numpy as jp
 import numpy as np
+from jax.typing import ArrayLike
 
 from mjxswarm import runio
 from mjxswarm.config import check_int
@@ -23,7 +24,8 @@ from mjxswarm.evo.program import make_stage, trial_axis, trial_keys
 from mjxswarm.sim import physics, sensors
 from mjxswarm.sim.robot import N_JOINTS
 
-def load_population(run_dir: os.PathLike, config: EvolveConfig):
+def load_population(run_dir: os.PathLike,
+                    config: EvolveConfig) -> Union[strategies.GAState, strategies.ESState]:
   """The final strategy state of an earlier run (its checkpoint), to seed a new one.
 
   The earlier run must have the same genome size and strategy; a 1-trial population is
@@ -95,7 +97,8 @@ def tripod_genome(config: EvolveConfig, stage: int = 0, *, freq: float = 2.0,
       steer_input=None if steer == 0.0 else parts['compass'][0], steer=steer)
 
 
-def population_from_genomes(config: EvolveConfig, genomes, params: Optional[Params] = None):
+def population_from_genomes(config: EvolveConfig, genomes: ArrayLike,
+                            params: Optional[Params] = None) -> Union[strategies.GAState, strategies.ESState]:
   """A fresh first-stage strategy state centred on given genomes, to seed a new run.
 
   ``genomes``: (dim,) or (1, dim), one genome for every trial, or (trials, dim), one per
@@ -123,7 +126,8 @@ def population_from_genomes(config: EvolveConfig, genomes, params: Optional[Para
   return jax.jit(jax.vmap(init, in_axes=(0, 0, trial_axis(params))))(keys, jp.asarray(g), params.strategy)
 
 
-def elman_tripod_genome(config: controllers.ElmanConfig, gait: controllers.OscillatorConfig, joint_range, *,
+def elman_tripod_genome(config: controllers.ElmanConfig, gait: controllers.OscillatorConfig,
+                        joint_range: ArrayLike, *,
                         latch_input: int, joint_angle_offset: int, gain: float = 1.2,
                         feedback: float = 0.3, features: int = 24, fit_steps: int = 3000,
                         ridge: float = 1e-4, seed: int = 0, leds: bool = False,

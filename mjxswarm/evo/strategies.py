@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any, Callable, NamedTuple, Union
+from typing import Any, Callable, NamedTuple, TypeVar, Union
 
 import jax
 import jax.numpy as jp
@@ -212,7 +212,10 @@ def _best_of(genomes, clean, best_genome, best_fitness):
           jp.where(improved, clean[i], best_fitness))
 
 
-def forget_best(state):
+_State = TypeVar('_State', 'GAState', 'ESState')
+
+
+def forget_best(state: _State) -> _State:
   """The state with its best-so-far record cleared (a new stage's fitness is not comparable)."""
   return state.replace(best_fitness=jp.full_like(state.best_fitness, -jp.inf))
 

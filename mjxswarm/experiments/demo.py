@@ -23,6 +23,7 @@ from typing import Optional, Sequence
 
 import jax
 import numpy as np
+from jax.typing import ArrayLike
 
 from mjxswarm.evo import configs, controllers, evolve, program
 from mjxswarm.experiments import presets
@@ -57,7 +58,7 @@ def tripod_genome(config: Optional[configs.EvolveConfig] = None,
   return controllers.sine_genome(ctrl.config, controllers.tripod_sine(ctrl.config, gait))
 
 
-def walk(replay: program.Replay, genome, seed: int = 0) -> dict:
+def walk(replay: program.Replay, genome: ArrayLike, seed: int = 0) -> dict:
   """Replays ``genome`` once: the fitness terms (``forward``, ``lateral`` m) plus ``qpos``
   (T+1, nq), ``leds``, ``flags`` and ``torso_z`` (min, max) of robot 0."""
   qpos, leds, terms, flags = replay(genome, jax.random.key(seed))
@@ -65,7 +66,7 @@ def walk(replay: program.Replay, genome, seed: int = 0) -> dict:
   return dict(terms=terms, qpos=qpos, leds=leds, flags=flags, torso_z=(float(z.min()), float(z.max())))
 
 
-def gait_strip(config: configs.EvolveConfig, genome, path: pathlib.Path, every: int = 15) -> dict:
+def gait_strip(config: configs.EvolveConfig, genome: ArrayLike, path: pathlib.Path, every: int = 15) -> dict:
   """Renders a replay of ``genome`` as a strip (a side view tracking robot 0, a frame every
   ``every`` control steps) to ``path``; returns :func:`walk`'s numbers."""
   from mjxswarm.sim import render  # pylint: disable=import-outside-toplevel

@@ -26,7 +26,7 @@ the corridor (rough region for D′), 5000-step episodes, reward setting A/B/C/D
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, Callable, Dict, Optional, Tuple
+from typing import Any, Callable, Dict, Optional, Tuple, Union
 
 from mjxswarm.sim import arenas, scene, sensors
 from mjxswarm.evo import fitness, strategies
@@ -148,7 +148,7 @@ class Experiment:
     if not self.settings and self.default is not None:
       raise ValueError(f'Experiment({self.name}).default={self.default!r}; it has no settings')
 
-  def make(self, setting: Optional[str] = None, seeded: bool = True):
+  def make(self, setting: Optional[str] = None, seeded: bool = True) -> Union[EvolveConfig, TrainConfig]:
     """The config of ``setting`` (the default if None); ``seeded`` as in :func:`preset`."""
     if not self.settings:
       if setting is not None:
@@ -194,7 +194,7 @@ def get(name: str, kind: Optional[str] = None) -> Experiment:
   return EXPERIMENTS[name]
 
 
-def preset(name: str, setting: Optional[str] = None, seeded: bool = True):
+def preset(name: str, setting: Optional[str] = None, seeded: bool = True) -> Union[EvolveConfig, TrainConfig]:
   """The config of preset ``name`` (its default setting if ``setting`` is None).
   ``seeded=False``: a staged preset (ch4-exp1 1-A/1-C) without its first stage, for a run
   that brings its own population (``--init-from``); other presets are unaffected."""

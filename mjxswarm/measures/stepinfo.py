@@ -6,10 +6,13 @@ App. A: the δ curve, the legs' alignment, the speed trapezoid of Ch5 Eq 5.2 / C
 """
 from __future__ import annotations
 
+from typing import Tuple
+
 import jax
 import jax.numpy as jp
 import numpy as np
 from flax import struct
+from jax.typing import ArrayLike
 
 from mjxswarm.sim import physics
 
@@ -68,7 +71,7 @@ def step_info(env: physics.Env, state: physics.EnvState, parts: dict) -> StepInf
       target=parts['target'], step=state.step)
 
 
-def sign(x, eps):
+def sign(x: jax.Array, eps: ArrayLike) -> jax.Array:
   """Sign of ``x`` as int32, 0 where |x| <= ``eps`` (no direction; Eq A.4's reversals)."""
   return jp.where(x > eps, 1, jp.where(x < -eps, -1, 0)).astype(jp.int32)
 
@@ -84,12 +87,12 @@ class DeltaCurve:
   b: float
 
 
-def delta_curve(chi, c: DeltaCurve):
+def delta_curve(chi: jax.Array, c: DeltaCurve) -> jax.Array:
   """min(c4 / (1 + c5 χ^γ), 1) · a + b per robot (Ch4 Eq 4.4, App. A.8); ``chi`` (N,)."""
   return jp.minimum(c.c4 / (1.0 + c.c5 * chi ** c.gamma), 1.0) * c.a + c.b
 
 
-def legs_size_cos(phi, c):
+def legs_size_cos(phi: jax.Array, c: ArrayLike) -> Tuple[jax.Array, jax.Array]:
   """The two factors of the legs' δ (Ch4 Eq 4.3, App. A.6) per robot: |φ| / (|φ| + c) and the
   cosine φ·1 / (|φ| |1|) (raised to β by the caller); ``phi`` (N, J) -> two (N,); both 0 for
   a robot whose joints did not move (the cosine is 0/0 there)."""
@@ -101,7 +104,7 @@ def legs_size_cos(phi, c):
   return size, cos
 
 
-def speed_trapezoid(v_bar, a, v_max):
+def speed_trapezoid(v_bar: ArrayLike, a: ArrayLike, v_max: ArrayLike) -> jax.Array:
   """f_v = min(a v̄, a (2 v_max - v̄), v_max), Ch5 Eq 5.2 / Ch7 Eq 7.6 (v̄, v_max in m/step).
 
   As printed there is no floor: v̄ > 2 v_max gives f_v < 0.

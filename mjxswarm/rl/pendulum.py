@@ -46,14 +46,15 @@ class Pendulum:
   def _obs(self, s: PendulumState) -> jax.Array:
     return jp.stack([jp.cos(s.theta), jp.sin(s.theta), s.omega], -1)
 
-  def reset(self, key: jax.Array):
+  def reset(self, key: jax.Array) -> tuple[PendulumState, jax.Array]:
     k_th, k_om = jax.random.split(key)
     s = PendulumState(theta=jax.random.uniform(k_th, (self.agents,), minval=-jp.pi, maxval=jp.pi),
                       omega=jax.random.uniform(k_om, (self.agents,), minval=-1.0, maxval=1.0),
                       t=jp.zeros((), jp.int32))
     return s, self._obs(s)
 
-  def step(self, s: PendulumState, action: jax.Array, key: jax.Array):
+  def step(self, s: PendulumState, action: jax.Array,
+           key: jax.Array) -> tuple[PendulumState, jax.Array, jax.Array, jax.Array, dict]:
     del key  # deterministic dynamics
     u = jp.clip(action[:, 0], -1.0, 1.0) * self.max_torque
     wrapped = (s.theta + jp.pi) % (2 * jp.pi) - jp.pi

@@ -36,13 +36,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any, Callable, NamedTuple, Optional, Protocol
+from typing import Any, Callable, List, NamedTuple, Optional, Protocol, Sequence
 
 import flax.linen as nn
 import jax
 import jax.numpy as jp
 import optax
 from flax import struct
+from jax.typing import ArrayLike
 
 from mjxswarm.config import check_ints
 from mjxswarm.sim import physics
@@ -307,7 +308,7 @@ def normalize(stats: ObsStats, obs: jax.Array, clip: float, eps: float = 1e-2) -
 
 # ---------------------------------------------------------------------------- estimators
 def gae(rewards: jax.Array, values: jax.Array, dones: jax.Array, last_value: jax.Array,
-        gamma, lam) -> tuple[jax.Array, jax.Array]:
+        gamma: ArrayLike, lam: ArrayLike) -> tuple[jax.Array, jax.Array]:
   """Generalised advantage estimates and value targets (Schulman et al. 2016).
 
   ``rewards, values, dones``: (T, ...); ``dones[t]`` says the episode ended after step t,
@@ -329,7 +330,7 @@ def gae(rewards: jax.Array, values: jax.Array, dones: jax.Array, last_value: jax
 
 
 def clipped_surrogate(log_prob: jax.Array, old_log_prob: jax.Array, advantages: jax.Array,
-                      clip_eps) -> jax.Array:
+                      clip_eps: ArrayLike) -> jax.Array:
   """L^CLIP of Ch7 Eq 7.2 (higher is better), the mean over samples.
 
   r_t = π_θ(a_t|s_t) / π_θold(a_t|s_t) = exp(log_prob - old_log_prob) (Eq 7.3);
@@ -340,8 +341,8 @@ def clipped_surrogate(log_prob: jax.Array, old_log_prob: jax.Array, advantages: 
                             jp.clip(ratio, 1.0 - clip_eps, 1.0 + clip_eps) * advantages))
 
 
-def loss_terms(log_prob, old_log_prob, advantages, values, targets, entropy,
-               params: PPOParams) -> dict:
+def loss_terms(log_prob: jax.Array, old_log_prob: jax.Array, advantages: jax.Array, values: jax.Array,
+               targets: jax.Array, entropy: jax.Array, params: PPOParams) -> dict:
   """The minimised loss -(L^CLIP - c1 L^VF + c2 S) of Ch7 Eq 7.4 and its parts.
 
   ``L^VF = mean (V_θ(s_t) - V_t^targ)^2`` (§7.3.2; no 1/2, as PFRL), ``S`` the policy's
@@ -388,7 +389,8 @@ class Transition:
   info: dict
 
 
-def learning_samples(fields, done, selected, last_value, last_selected, sampling: str):
+def learning_samples(fields: Sequence[jax.Array], done: jax.Array, selected: jax.Array, last_value: jax.Array,
+                     last_selected: jax.Array, sampling: str) -> tuple[List[jax.Array], jax.Array, jax.Array]:
   """The rollout as learning sequences (T, B, ...) for GAE, per ``PPOConfig.agent_sampling``.
 
   ``fields``: arrays (T, actors, agents, ...); ``done`` (T, actors); ``selected`` (T,

@@ -69,11 +69,12 @@ Where the thesis is silent (all "(ours)"):
 from __future__ import annotations
 
 import dataclasses
-from typing import Callable, NamedTuple
+from typing import Any, Callable, Dict, NamedTuple, Tuple
 
 import jax
 import jax.numpy as jp
 from flax import struct
+from jax.typing import ArrayLike
 
 # The same step view, finiteness test, zero-sign rule and δ kernels as the Ch4-6 fitness.
 from mjxswarm.measures import stepinfo
@@ -135,7 +136,7 @@ class RewardParams:
   use_gate: float = 1.0
 
 
-def reward_params(setting: str, **overrides) -> RewardParams:
+def reward_params(setting: str, **overrides: Any) -> RewardParams:
   """Params of a Ch7 reward setting (§7.3.3, §7.5); ``overrides`` replace fields.
 
   'A': r1.  'B': r1 + r2.  'C': r1, then r1 + r2 from episode E_r_change.
@@ -154,7 +155,7 @@ def reward_params(setting: str, **overrides) -> RewardParams:
   return RewardParams(**values)
 
 
-def terrain_is_rough(setting: str, episode) -> jax.Array:
+def terrain_is_rough(setting: str, episode: ArrayLike) -> jax.Array:
   """Whether ``setting`` trains on the rough field in (0-based) ``episode`` (§7.5).
 
   D′ ('D1'): always; D″ ('D2'): from episode :data:`E_TERRAIN_CHANGE`; the others: never.
@@ -222,23 +223,24 @@ def init(robots: int, reference: StepInfo, params: RewardParams = RewardParams()
 
 
 # ---------------------------------------------------------------------------- terms
-def f_vx(v_x, params: RewardParams):
+def f_vx(v_x: jax.Array, params: RewardParams) -> jax.Array:
   """f_vx = min(v_max, a v_x, a (2 v_max - v_x)), Eq 7.6; ``v_x`` (N,) in m/step."""
   return speed_trapezoid(v_x, params.a, params.v_max)
 
 
-def delta_legs(phi, params: RewardParams):
+def delta_legs(phi: jax.Array, params: RewardParams) -> jax.Array:
   """δ2 = K_δ2 · |φ| / (|φ| + c) · (φ·1 / (|φ| |1|))^β, Eq A.6; ``phi`` (N, J) -> (N,)."""
   size, cos = stepinfo.legs_size_cos(phi, params.c)
   return params.k_legs * size * cos ** params.beta
 
 
-def gate(x, alpha):
+def gate(x: jax.Array, alpha: ArrayLike) -> jax.Array:
   """g(x) = 1 if x >= α else 0, Eq 7.8 (NaN x gives NaN, not a closed gate)."""
   return jp.where(jp.isnan(x), jp.nan, jp.where(x >= alpha, 1.0, 0.0))
 
 
-def combine(r1, r2, params: RewardParams, episode):
+def combine(r1: jax.Array, r2: jax.Array, params: RewardParams,
+            episode: ArrayLike) -> Tuple[jax.Array, jax.Array]:
   """Total reward of the setting encoded in ``params`` (§7.3.3) -> (r, w), r = r1 + w r2.
 
   w = use_r2 · [episode >= E_r_change if use_switch] · [g(r1) if use_gate]:
@@ -325,7 +327,8 @@ def ch7_reward(config: RewardConfig = RewardConfig()) -> Reward:
   return Reward(init, lambda state, info, params, episode: _step(state, info, params, episode, config))
 
 
-def step(state: RewardState, info: StepInfo, params: RewardParams, episode):
+def step(state: RewardState, info: StepInfo, params: RewardParams,
+         episode: ArrayLike) -> Tuple[RewardState, jax.Array, Dict[str, jax.Array]]:
   """One control step of the Ch7 reward (default :class:`RewardConfig`).
 
   Args:
@@ -342,7 +345,8 @@ def step(state: RewardState, info: StepInfo, params: RewardParams, episode):
   return _step(state, info, params, episode, RewardConfig())
 
 
-def rollout(reward: Reward, infos: StepInfo, reference: StepInfo, params: RewardParams, episode):
+def rollout(reward: Reward, infos: StepInfo, reference: StepInfo, params: RewardParams,
+            episode: ArrayLike) -> Dict[str, jax.Array]:
   """Runs ``reward`` over a stacked trajectory (StepInfo leaves with a leading T axis) with
   ``lax.scan``; returns per-step terms, each (T, N).  Pure: vmap over scenes or params."""
   state = reward.init(infos.pos.shape[1], reference, params)

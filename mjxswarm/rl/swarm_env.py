@@ -99,7 +99,7 @@ class SwarmEnv:
     obs, info = self._observe(env_state)
     return EpisodeStart(env=env_state, reward=rewards.init(self.robots, info), obs=obs)
 
-  def reset(self, key):
+  def reset(self, key: jax.Array) -> tuple[SwarmState, jax.Array]:
     """``(state, obs)`` of a fresh episode.  Its pool start is a copy of this episode's start
     (no second ``mjx.forward``): without a ``prepare`` an ended episode replays its start."""
     s = self._start(key)
@@ -107,12 +107,13 @@ class SwarmEnv:
                        episode=jp.zeros((), jp.int32), start=s)
     return state, s.obs
 
-  def prepare(self, state: SwarmState, key) -> SwarmState:
+  def prepare(self, state: SwarmState, key: jax.Array) -> SwarmState:
     """``state`` with a fresh start for its next episode (``ppo`` calls it once per rollout,
     so every restart within one rollout starts from this one start)."""
     return state.replace(start=self._start(key))
 
-  def advance(self, state: SwarmState, action):
+  def advance(self, state: SwarmState,
+              action: jax.Array) -> tuple[SwarmState, jax.Array, jax.Array, jax.Array, dict]:
     """One control step that never restarts: ``(state, obs, reward, done, info)``.
 
     ``done`` (the time limit, or physics flagged the scene) counts a finished episode in
@@ -130,7 +131,8 @@ class SwarmEnv:
                **{k: jp.where(ok, jp.mean(v), 0.0) for k, v in terms.items() if k in ('r1', 'r2')})
     return new, obs, reward, done, out
 
-  def step(self, state: SwarmState, action, key):
+  def step(self, state: SwarmState, action: jax.Array,
+           key: jax.Array) -> tuple[SwarmState, jax.Array, jax.Array, jax.Array, dict]:
     """One control step; an ended episode restarts here from ``state.start`` (use
     ``PPOConfig(auto_reset=False)``), keeping the actor's episode counter, with the last obs
     in ``info['final_obs']``.  ``key`` is unused (restarts are drawn by ``prepare``)."""

@@ -15,7 +15,7 @@ import math
 import os
 import pathlib
 import time
-from typing import Optional
+from typing import TYPE_CHECKING, Any, Iterable, Optional, Sequence, Tuple
 
 import jax
 import jax.numpy as jp
@@ -23,6 +23,10 @@ import numpy as np
 
 from mjxswarm.rl import ppo, swarm_env
 from mjxswarm import config as config_lib, runio
+
+if TYPE_CHECKING:
+  from mjxswarm.sim.physics import PhysicsConfig
+  from mjxswarm.sim.scene import SceneConfig
 
 @dataclasses.dataclass(frozen=True)
 class TrainConfig:
@@ -56,11 +60,11 @@ class TrainConfig:
                        f'samples of one update (horizon × actors{" × robots" if p.agent_sampling == "all" else ""})')
 
   @property
-  def scene(self):  # for `mjxswarm info <preset>`
+  def scene(self) -> SceneConfig:  # for `mjxswarm info <preset>`
     return self.task.scene
 
   @property
-  def physics(self):
+  def physics(self) -> PhysicsConfig:
     return self.task.physics
 
   @property
@@ -81,7 +85,7 @@ class TrainConfig:
                 rough_after_episode=self.switch_episode if self.rough_task is not None else None)
 
 
-def apply_overrides(config: TrainConfig, items) -> TrainConfig:
+def apply_overrides(config: TrainConfig, items: Iterable[str]) -> TrainConfig:
   """``key=value`` overrides (CLI ``--set``): ``seeds``, ``chunk``, ``seed``,
   ``switch_episode``; ``ppo.<field>`` (``ppo.total_steps=200000``); ``episode_steps``,
   ``robots``; ``reward.<field>``; ``physics.<field>`` (``physics.impl=jax``).  All are
@@ -149,7 +153,7 @@ class Programs:
   def compatible(self, config: TrainConfig) -> bool:
     return (config.ppo, config.seeds) == (self.ppo, self.seeds)
 
-  def task(self, task: swarm_env.SwarmTask):
+  def task(self, task: swarm_env.SwarmTask) -> Tuple[swarm_env.SwarmEnv, ppo.Trainer, dict]:
     """(env, trainer, cache) of ``task``; cache: ``'init'`` and compiled runs by chunk length."""
     if task not in self._tasks:
       env = swarm_env.SwarmEnv(task, actors=self.ppo.actors * self.seeds)
@@ -189,7 +193,8 @@ def _load(config: TrainConfig, programs: Programs, run_dir: pathlib.Path):
 
 def train(config: TrainConfig, run_dir: Optional[os.PathLike] = None, resume: bool = False,
           progress: bool = True, stop_after: Optional[int] = None,
-          time_limit_s: Optional[float] = None, programs: Optional[Programs] = None):
+          time_limit_s: Optional[float] = None,
+          programs: Optional[Programs] = None) -> Tuple[ppo.TrainState, dict]:
   """All seeds, all updates; returns (final TrainState (seeds-stacked), metrics dict of
   (seeds, updates) arrays of this call).  ``stop_after``: stop after that many updates of this
   call; ``time_limit_s``: stop after the chunk that passes this wall time (compilation
@@ -269,12 +274,12 @@ def plot_training(csv_path: os.PathLike, png_path: os.PathLike, steps_per_update
 
 
 # ----------------------------------------------------------------------------- evaluation
-def load_run(config: TrainConfig, run_dir: os.PathLike):
+def load_run(config: TrainConfig, run_dir: os.PathLike) -> ppo.TrainState:
   """The (seeds-stacked) TrainState of a run directory's checkpoint."""
   return _load(config, pathlib.Path(run_dir))[1]
 
 
-def evaluate_policy(config: TrainConfig, net, obs_stats, key, episodes: int = 50,
+def evaluate_policy(config: TrainConfig, net: Any, obs_stats: ppo.ObsStats, key: jax.Array, episodes: int = 50,
                     steps: Optional[int] = None, rough: bool = False) -> dict:
   """Re-evaluation of a trained policy (Ch7 §7.3.4: 50 episodes): the deterministic policy
   (clipped mean action) in ``episodes`` fresh episodes, with the swarm measurement factors
@@ -312,7 +317,7 @@ def evaluate_policy(config: TrainConfig, net, obs_stats, key, episodes: int = 50
   return jax.tree.map(np.asarray, out)
 
 
-def plot_evaluation(result: dict, out_dir: os.PathLike, snapshot_steps=(1000, 2500, 4000),
+def plot_evaluation(result: dict, out_dir: os.PathLike, snapshot_steps: Sequence[int] = (1000, 2500, 4000),
                     title: str = '') -> list:
   """Fig 7.7-like robot positions at ``snapshot_steps`` (episode 0) and Fig 7.8-like
   factors over time (mean ± sd over episodes); returns the PNG paths."""

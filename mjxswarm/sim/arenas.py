@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Optional, Tuple, Union
+from typing import Any, Optional, Tuple, Union
 
 import mujoco
 import numpy as np
@@ -334,7 +334,7 @@ ROUGH_REGIONS = {
 }
 
 
-def arena_config(name: str, **overrides) -> ArenaConfig:
+def arena_config(name: str, **overrides: Any) -> ArenaConfig:
   """An arena config by name (``flat``, ``corridor``, ``step``, ``rough``, ``arena``)."""
   if name not in ARENAS:
     raise ValueError(f'arena={name!r}; allowed: {sorted(ARENAS)}')

@@ -26,6 +26,7 @@ import jax.numpy as jp
 import mujoco
 import numpy as np
 from flax import struct
+from jax.typing import ArrayLike
 from mujoco import mjx
 
 from mjxswarm.config import check_choice, check_int, check_ints
@@ -128,7 +129,7 @@ def ok(state: EnvState) -> jax.Array:
   return state.flags == 0
 
 
-def select(cond, a: EnvState, b: EnvState) -> EnvState:
+def select(cond: ArrayLike, a: EnvState, b: EnvState) -> EnvState:
   """``a`` where ``cond`` else ``b``: an episode restart.  ``cond`` is a scalar per scene, or
   covers the leading (scene) axes of a batched state (e.g. ``(actors,)``).
 
@@ -145,7 +146,7 @@ def select(cond, a: EnvState, b: EnvState) -> EnvState:
   return rest.replace(data=data.replace(_impl=impl))
 
 
-def describe_flags(flags) -> list:
+def describe_flags(flags: ArrayLike) -> list:
   """Names of the bits set in one scene's ``flags``."""
   return [name for bit, name in FLAG_NAMES.items() if int(flags) & bit]
 

@@ -19,9 +19,15 @@ import ctypes.util
 import math
 import os
 import platform
-from typing import NamedTuple, Optional, Sequence
+from typing import TYPE_CHECKING, Any, NamedTuple, Optional, Sequence, Union
 
 import numpy as np
+
+if TYPE_CHECKING:  # mujoco is imported where it is used, after choose_gl_backend
+  import mujoco
+  from numpy.typing import ArrayLike
+
+  from mjxswarm.sim.physics import Env, EnvState
 
 CAMERAS = ('swarm', 'overview', 'track:<i>')
 _DEFAULT_SIZE = (960, 540)
@@ -83,7 +89,7 @@ class SwarmRenderer:
       (telephoto) flattens depth, e.g. a swarm and a step 15 m beyond it.
   """
 
-  def __init__(self, env, width: int = _DEFAULT_SIZE[0], height: int = _DEFAULT_SIZE[1],
+  def __init__(self, env: Env, width: int = _DEFAULT_SIZE[0], height: int = _DEFAULT_SIZE[1],
                fovy: Optional[float] = None):
     import mujoco
     if width < 1 or height < 1:
@@ -112,7 +118,7 @@ class SwarmRenderer:
     self.option.geomgroup[_DECOR_GROUP] = 1  # target discs, landmark poles
     self._renderer = mujoco.Renderer(m, height=self.height, width=self.width)
 
-  def close(self):
+  def close(self) -> None:
     if self._renderer is not None:
       self._renderer.close()
       self._renderer = None
@@ -123,7 +129,7 @@ class SwarmRenderer:
   def __exit__(self, *exc):
     self.close()
 
-  def set_state(self, state, scene: int = 0):
+  def set_state(self, state: Union[EnvState, Pose], scene: int = 0) -> None:
     """Copies one scene of ``state`` (batched or not) into the C ``MjData`` and LED colours."""
     import mujoco
     m, d = self.model, self.data
@@ -142,8 +148,8 @@ class SwarmRenderer:
     leds = pick(state.leds).astype(bool)  # (N, 2)
     m.site_rgba[self._led_site] = np.where(leds[..., None], self._led_rgba, self._led_off_rgba)
 
-  def camera(self, camera: str = 'swarm', *, lookat=None, distance=None, azimuth=None,
-             elevation=None):
+  def camera(self, camera: str = 'swarm', *, lookat: Optional[ArrayLike] = None, distance: Optional[float] = None,
+             azimuth: Optional[float] = None, elevation: Optional[float] = None) -> mujoco.MjvCamera:
     """An ``MjvCamera`` for the state last set; keyword values override the camera's.
 
     ``'swarm'``: the torsos' bounding box, seen from azimuth 135° and 30° above, at the
@@ -234,7 +240,8 @@ class SwarmRenderer:
     need = np.maximum(np.abs(v @ right) / tan_h, np.abs(v @ up) / tan_v) - depth
     return float(max(0.8, need.max()))
 
-  def frame(self, state, camera: str = 'swarm', scene: int = 0, **camera_overrides) -> np.ndarray:
+  def frame(self, state: Union[EnvState, Pose], camera: str = 'swarm', scene: int = 0,
+            **camera_overrides: Any) -> np.ndarray:
     """(height, width, 3) uint8 image of one scene of ``state``."""
     if self._renderer is None:
       raise RuntimeError('SwarmRenderer is closed')
@@ -244,7 +251,7 @@ class SwarmRenderer:
     return self._renderer.render().copy()
 
   def pose_frame(self, qpos: np.ndarray, leds: np.ndarray, camera: str = 'swarm',
-                 **camera_overrides) -> np.ndarray:
+                 **camera_overrides: Any) -> np.ndarray:
     """(height, width, 3) uint8 image of a recorded pose: ``qpos`` (nq,) and ``leds`` (N, 2)
     of one step (e.g. of ``evo.program.Replay``'s trajectory), at rest (velocities, servo
     set-points and controls 0: they do not change the picture)."""
@@ -268,9 +275,9 @@ class Pose(NamedTuple):
   leds: np.ndarray
 
 
-def trajectory_strip(env, qpos: np.ndarray, leds: np.ndarray, path=None, *, every: int = 15,
-                     per_row: int = 4, camera: str = 'swarm', width: int = 400, height: int = 300,
-                     **camera_overrides) -> np.ndarray:
+def trajectory_strip(env: Env, qpos: np.ndarray, leds: np.ndarray, path: Optional[Union[str, os.PathLike]] = None,
+                     *, every: int = 15, per_row: int = 4, camera: str = 'swarm', width: int = 400,
+                     height: int = 300, **camera_overrides: Any) -> np.ndarray:
   """A grid of frames of a recorded trajectory (``qpos`` (T, nq), ``leds`` (T, N, 2)): one
   every ``every`` steps from step 0, ``per_row`` frames a row (a last partial row dropped
   when there is a full one); saves a PNG if ``path``."""
@@ -287,15 +294,16 @@ def trajectory_strip(env, qpos: np.ndarray, leds: np.ndarray, path=None, *, ever
   return render_strip(rows, path, axis=0)
 
 
-def save_png(image: np.ndarray, path) -> None:
+def save_png(image: np.ndarray, path: Union[str, os.PathLike]) -> None:
   from PIL import Image
   os.makedirs(os.path.dirname(os.path.abspath(str(path))), exist_ok=True)
   Image.fromarray(np.asarray(image, dtype=np.uint8)).save(str(path), optimize=True)
 
 
-def render_state(env, state, path=None, *, width: int = _DEFAULT_SIZE[0],
-                 height: int = _DEFAULT_SIZE[1], camera: str = 'swarm', scene: int = 0,
-                 lookat=None, distance=None, azimuth=None, elevation=None,
+def render_state(env: Env, state: EnvState, path: Optional[Union[str, os.PathLike]] = None, *,
+                 width: int = _DEFAULT_SIZE[0], height: int = _DEFAULT_SIZE[1], camera: str = 'swarm',
+                 scene: int = 0, lookat: Optional[ArrayLike] = None, distance: Optional[float] = None,
+                 azimuth: Optional[float] = None, elevation: Optional[float] = None,
                  fovy: Optional[float] = None) -> np.ndarray:
   """Renders one scene of ``state`` (an ``EnvState``, batched or not); saves a PNG if ``path``.
 
@@ -318,7 +326,7 @@ def render_state(env, state, path=None, *, width: int = _DEFAULT_SIZE[0],
   return image
 
 
-def render_strip(frames: Sequence[np.ndarray], path=None, *, axis: int = 1,
+def render_strip(frames: Sequence[np.ndarray], path: Optional[Union[str, os.PathLike]] = None, *, axis: int = 1,
                  gap: int = 4) -> np.ndarray:
   """Frames of equal height (axis=1: side by side) or width (axis=0: stacked), white gaps."""
   frames = [np.asarray(f, dtype=np.uint8) for f in frames]

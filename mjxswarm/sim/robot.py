@@ -10,9 +10,11 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import jax
 import jax.numpy as jp
 import mujoco
 import numpy as np
+from jax.typing import ArrayLike
 
 from mjxswarm.sim import assets
 
@@ -134,13 +136,13 @@ def robot_spec(config: RobotConfig = RobotConfig()) -> mujoco.MjSpec:
 # ----------------------------------------------------------------------------- heading
 # The robot's front is its torso's +y axis; a heading is the world angle of that axis
 # (rad, 0 = +x, counter-clockwise), the angle the compass reads (Ch3 §3.2, Ch7 §7.2.2).
-def yaw_quat(heading):
+def yaw_quat(heading: ArrayLike) -> jax.Array:
   """Torso quaternion (..., 4) that turns the robot's front (+y) to world ``heading``."""
   yaw = jp.asarray(heading) - 0.5 * jp.pi
   return jp.stack([jp.cos(0.5 * yaw), jp.zeros_like(yaw), jp.zeros_like(yaw), jp.sin(0.5 * yaw)], -1)
 
 
-def heading_of(frame):
+def heading_of(frame: ArrayLike) -> jax.Array:
   """World heading (rad, 0 = +x) of the robot's front from torso orientations: unit
   quaternions (..., 4) (w, x, y, z, as in ``qpos``) or rotation matrices (..., 3, 3) (as
   ``xmat``).  Tilted robots: the heading of the front axis's horizontal projection."""

@@ -24,16 +24,22 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Dict, Optional, Tuple
+from typing import TYPE_CHECKING, Dict, Optional, Tuple
 
 import jax
 import jax.numpy as jp
 import mujoco
 import numpy as np
+from jax.typing import ArrayLike
 
 from mjxswarm.config import check_int, check_positive
 from mjxswarm.sim import arenas, robot
 from mjxswarm.sim.scene import Scene
+
+if TYPE_CHECKING:
+  from mujoco import mjx
+
+  from mjxswarm.sim.physics import EnvState
 
 # ----------------------------------------------------------------------------- layouts
 
@@ -307,7 +313,11 @@ def roll_pitch_of(xmat: jax.Array) -> jax.Array:
   return jp.stack([roll, pitch], axis=-1)
 
 
-def hfield_surface(terrain: arenas.Terrain):
+_Surface = Tuple[np.ndarray, float, float, float, float]
+"""An :func:`hfield_surface`: (heights (nrow, ncol), x0, y0, dx, dy)."""
+
+
+def hfield_surface(terrain: arenas.Terrain) -> _Surface:
   """The terrain's exact surface as MuJoCo builds it: (heights (nrow, ncol), x0, y0, dx, dy).
 
   MuJoCo places sample (r, c) at x = x0 + c·dx, y = y0 + r·dy and splits every cell into two
@@ -318,7 +328,7 @@ def hfield_surface(terrain: arenas.Terrain):
   return (terrain.samples().astype(np.float32), x0, y0, (x1 - x0) / (ncol - 1), (y1 - y0) / (nrow - 1))
 
 
-def surface_height(surface, x, y):
+def surface_height(surface: _Surface, x: jax.Array, y: jax.Array) -> jax.Array:
   """Height of an :func:`hfield_surface` at (x, y); -inf outside it (the floor is below)."""
   heights, x0, y0, dx, dy = surface
   nrow, ncol = heights.shape
@@ -334,7 +344,8 @@ def surface_height(surface, x, y):
   return jp.where(inside, jp.where(fc >= fr, upper, lower), -jp.inf)
 
 
-def ray_surface(surface, pnt, vec, max_dist, samples: int, bisections: int):
+def ray_surface(surface: _Surface, pnt: jax.Array, vec: jax.Array, max_dist: ArrayLike, samples: int,
+                bisections: int) -> jax.Array:
   """Distance along a unit ray to the terrain surface (inf if none within ``max_dist``).
 
   Marches ``samples`` points to find the first one below the surface, then bisects.  The
@@ -423,7 +434,7 @@ class Sensors:
     self._max_speed = float(scene.config.robot.max_joint_speed)
 
   # ------------------------------------------------------------------ camera
-  def camera(self, data, leds: jax.Array) -> jax.Array:
+  def camera(self, data: mjx.Data, leds: jax.Array) -> jax.Array:
     """(N, radial_bins, sectors, 2) float 0/1: an LED of colour c seen in (ring, sector).
 
     Geometric, without occlusion: an LED is seen when it is switched on, belongs to
@@ -478,12 +489,12 @@ class Sensors:
     return front.reshape(self.robots, -1).max(axis=-1) > 0
 
   # ------------------------------------------------------------------ IR
-  def ir_rays(self, data) -> Tuple[jax.Array, jax.Array]:
+  def ir_rays(self, data: mjx.Data) -> Tuple[jax.Array, jax.Array]:
     """(N, 5, 3) origins and unit directions of the IR rays (site +z axes)."""
     site = self.scene.index.ir_site
     return data.site_xpos[site], data.site_xmat[site][..., :, 2]
 
-  def ir_hits(self, data) -> Tuple[jax.Array, jax.Array]:
+  def ir_hits(self, data: mjx.Data) -> Tuple[jax.Array, jax.Array]:
     """(N, 5) distance of each ray's nearest hit (inf: none) and whether it is a robot.
 
     The robot's own geoms are skipped; the hit is the nearest colliding geom of the world,
@@ -527,7 +538,7 @@ class Sensors:
     best_robot = jp.take_along_axis(is_robot, k[:, None], axis=1)[:, 0]
     return best.reshape(n, 5), best_robot.reshape(n, 5)
 
-  def ir(self, data) -> jax.Array:
+  def ir(self, data: mjx.Data) -> jax.Array:
     """(N, 5, 2) IR values: channel 0 robot, channel 1 other object; 1 - d/R within range R."""
     dist, is_robot = self.ir_hits(data)
     value = jp.clip(1.0 - dist / jp.asarray(self._ir_range), 0.0, 1.0)
@@ -536,11 +547,11 @@ class Sensors:
     return out * jp.asarray(self._ir_keep)
 
   # ------------------------------------------------------------------ the rest
-  def touch(self, data) -> jax.Array:
+  def touch(self, data: mjx.Data) -> jax.Array:
     """(N, 6) float 0/1: the foot has at least one penetrating contact."""
     return (data.sensordata[self.scene.index.touch_sensor] > 0).astype(jp.float32)
 
-  def target(self, data) -> jax.Array:
+  def target(self, data: mjx.Data) -> jax.Array:
     """(N,) int32: index of the target area under the bottom IR sensor, -1 if none (Ch5)."""
     if self._targets is None:
       return jp.full(self.robots, -1, jp.int32)
@@ -549,29 +560,29 @@ class Sensors:
     inside = jp.linalg.norm(xy[:, None, :] - jp.asarray(centres)[None], axis=-1) <= radius
     return jp.where(inside.any(axis=1), jp.argmax(inside, axis=1), -1).astype(jp.int32)
 
-  def ground(self, data) -> jax.Array:
+  def ground(self, data: mjx.Data) -> jax.Array:
     """(N,) float: 1 while over a target area (Ch5 ground sensor)."""
     if not self.config.mask.ground:
       return jp.zeros(self.robots)
     return (self.target(data) >= 0).astype(jp.float32)
 
-  def joints(self, data) -> Tuple[jax.Array, jax.Array]:
+  def joints(self, data: mjx.Data) -> Tuple[jax.Array, jax.Array]:
     """(N, 12) joint angles mapped to [-1, 1] over their range, velocities / max speed."""
     ix = self.scene.index
     angle = 2.0 * (data.qpos[ix.joint_qpos] - self._jlo) / self._jspan - 1.0
     vel = jp.clip(data.qvel[ix.joint_dof] / self._max_speed, -1.0, 1.0)
     return angle, vel
 
-  def roll_pitch(self, data) -> jax.Array:
+  def roll_pitch(self, data: mjx.Data) -> jax.Array:
     return roll_pitch_of(data.xmat[self.scene.index.torso_body])
 
-  def compass(self, data) -> jax.Array:
+  def compass(self, data: mjx.Data) -> jax.Array:
     """(N, 2) sin, cos of the heading of the robot's front (0 = +x)."""
     heading = robot.heading_of(data.xmat[self.scene.index.torso_body])
     return jp.stack([jp.sin(heading), jp.cos(heading)], axis=-1)
 
   # ------------------------------------------------------------------ assembly
-  def readings(self, data, leds: jax.Array) -> Dict[str, jax.Array]:
+  def readings(self, data: mjx.Data, leds: jax.Array) -> Dict[str, jax.Array]:
     """Every part the layout needs (masked), plus ``follow`` (N,) and ``ir_bottom`` (N,)
     (the bottom IR value, either channel, for Ch4 δ4) and ``target`` (N,) for fitness."""
     parts = {}
@@ -596,7 +607,7 @@ class Sensors:
     return jp.concatenate([parts[name].astype(jp.float32).reshape(self.robots, size)
                            for name, size in LAYOUTS[self.layout]], axis=-1)
 
-  def observe(self, state) -> Tuple[jax.Array, Dict[str, jax.Array]]:
+  def observe(self, state: EnvState) -> Tuple[jax.Array, Dict[str, jax.Array]]:
     """Observation (N, obs_size) and the readings of an ``EnvState``."""
     parts = self.readings(state.data, state.leds)
     return self.assemble(parts), parts
