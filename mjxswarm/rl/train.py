@@ -274,9 +274,9 @@ def plot_training(csv_path: os.PathLike, png_path: os.PathLike, steps_per_update
 
 
 # ----------------------------------------------------------------------------- evaluation
-def load_run(config: TrainConfig, run_dir: os.PathLike) -> ppo.TrainState:
+def load_run(config: TrainConfig, run_dir: os.PathLike, programs: Optional[Programs] = None) -> ppo.TrainState:
   """The (seeds-stacked) TrainState of a run directory's checkpoint."""
-  return _load(config, pathlib.Path(run_dir))[1]
+  return _load(config, Programs(config) if programs is None else programs, pathlib.Path(run_dir))[1]
 
 
 def evaluate_policy(config: TrainConfig, net: Any, obs_stats: ppo.ObsStats, key: jax.Array, episodes: int = 50,
