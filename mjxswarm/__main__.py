@@ -1,4 +1,5 @@
 """``python -m mjxswarm ...``: the same command line as the ``mjxswarm`` script."""
+
 from mjxswarm.cli import main
 
 if __name__ == '__main__':

@@ -10,6 +10,7 @@ A scene is named by an arena (``--arena`` or the positional ``preset``) or by a 
 the one registry ``mjxswarm.experiments.presets.EXPERIMENTS``.  Bad input exits with code 2
 before anything is compiled, naming the argument and the allowed values.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -25,8 +26,10 @@ if TYPE_CHECKING:  # the CLI imports the package lazily, per command
   from mjxswarm.sim.physics import PhysicsConfig
   from mjxswarm.sim.scene import SceneConfig
 
+
 def _experiments():
   from mjxswarm.experiments import presets  # pylint: disable=import-outside-toplevel
+
   return presets
 
 
@@ -62,118 +65,187 @@ def _vec3(text: str) -> tuple:
 
 def _scene_args(p: argparse.ArgumentParser, *, positional_help: str):
   from mjxswarm.sim import arenas, robot
-  p.add_argument('preset', nargs='?', default=None, metavar='preset',
-                 help=positional_help)
-  p.add_argument('--arena', choices=sorted(arenas.ARENAS), default=None,
-                 help='arena (default: flat, or the preset\'s)')
-  p.add_argument('--robots', type=_robots, default=None, metavar='N',
-                 help='number of robots, >= 1 (default: 1, or the preset\'s)')
-  p.add_argument('--joint-range', choices=sorted(robot.JOINT_RANGES), default=None,
-                 help='joint-range variant (default: wide; narrow is Ch3)')
-  p.add_argument('--shell', choices=sorted(robot.SHELLS), default=None,
-                 help='shell variant (default: normal; thick is Ch6)')
-  p.add_argument('--impl', choices=['jax', 'warp'], default=None,
-                 help='physics backend (default: warp on a GPU with warp-lang, else jax)')
+
+  p.add_argument('preset', nargs='?', default=None, metavar='preset', help=positional_help)
+  p.add_argument('--arena', choices=sorted(arenas.ARENAS), default=None, help='arena (default: flat, or the preset\'s)')
+  p.add_argument(
+    '--robots', type=_robots, default=None, metavar='N', help='number of robots, >= 1 (default: 1, or the preset\'s)'
+  )
+  p.add_argument(
+    '--joint-range',
+    choices=sorted(robot.JOINT_RANGES),
+    default=None,
+    help='joint-range variant (default: wide; narrow is Ch3)',
+  )
+  p.add_argument(
+    '--shell', choices=sorted(robot.SHELLS), default=None, help='shell variant (default: normal; thick is Ch6)'
+  )
+  p.add_argument(
+    '--impl',
+    choices=['jax', 'warp'],
+    default=None,
+    help='physics backend (default: warp on a GPU with warp-lang, else jax)',
+  )
 
 
 def build_parser() -> argparse.ArgumentParser:
   from mjxswarm.sim import arenas, render
-  parser = argparse.ArgumentParser(
-      prog='mjxswarm', description='Swarms of hexapod robots on MuJoCo MJX.')
+
+  parser = argparse.ArgumentParser(prog='mjxswarm', description='Swarms of hexapod robots on MuJoCo MJX.')
   parser.add_argument('--version', action='version', version=f'mjxswarm {_version("mjxswarm")}')
   sub = parser.add_subparsers(dest='command', metavar='{info,render,evolve,train,demo}')
   sub.required = True
   names = f'an arena ({", ".join(sorted(arenas.ARENAS))}) or a preset'
 
-  info = sub.add_parser('info', help='print the facts of a scene (no compilation)',
-                        description='Print the facts of a scene: sizes, contact budget, '
-                        'physics backend and versions.  Compiles no JAX code.')
+  info = sub.add_parser(
+    'info',
+    help='print the facts of a scene (no compilation)',
+    description='Print the facts of a scene: sizes, contact budget, '
+    'physics backend and versions.  Compiles no JAX code.',
+  )
   _scene_args(info, positional_help=f'{names}; `mjxswarm info --list` lists them')
   info.add_argument('--json', action='store_true', help='print one JSON object')
   info.add_argument('--list', action='store_true', help='list the arenas and presets and exit')
   info.add_argument('--setting', default=None, help="a preset's setting (e.g. 0-A, 1-C)")
-  info.add_argument('--layout', default=None, metavar='NAME',
-                    help='print an observation layout instead (ch3, ch4, ch5, ch6, ch7): obs_size, '
-                    'the slice of every part, the camera')
+  info.add_argument(
+    '--layout',
+    default=None,
+    metavar='NAME',
+    help='print an observation layout instead (ch3, ch4, ch5, ch6, ch7): obs_size, the slice of every part, the camera',
+  )
   info.set_defaults(handler=_cmd_info, parser=info)
 
-  rnd = sub.add_parser('render', help='settle a swarm and save a PNG',
-                       description='Reset a scene with --seed, step it --steps control steps '
-                       'with zero action (the robots settle onto their feet), save a PNG.')
+  rnd = sub.add_parser(
+    'render',
+    help='settle a swarm and save a PNG',
+    description='Reset a scene with --seed, step it --steps control steps '
+    'with zero action (the robots settle onto their feet), save a PNG.',
+  )
   _scene_args(rnd, positional_help=names)
   rnd.add_argument('--out', required=True, metavar='FILE.png', help='output PNG path')
-  rnd.add_argument('--steps', type=_nonneg, default=15, metavar='K',
-                   help='control steps (30 Hz) with zero action before rendering (default 15)')
+  rnd.add_argument(
+    '--steps',
+    type=_nonneg,
+    default=15,
+    metavar='K',
+    help='control steps (30 Hz) with zero action before rendering (default 15)',
+  )
   rnd.add_argument('--seed', type=int, default=0, help='reset key seed (default 0)')
   rnd.add_argument('--width', type=_pixels, default=960, help='image width (default 960)')
   rnd.add_argument('--height', type=_pixels, default=540, help='image height (default 540)')
-  rnd.add_argument('--camera', default='overview', metavar='CAM',
-                   help=f'camera: {", ".join(render.CAMERAS)} (default overview: the swarm '
-                   'and the arena\'s targets or step)')
-  rnd.add_argument('--lookat', type=_vec3, default=None, metavar='X,Y,Z',
-                   help='override the camera target point (m)')
+  rnd.add_argument(
+    '--camera',
+    default='overview',
+    metavar='CAM',
+    help=f'camera: {", ".join(render.CAMERAS)} (default overview: the swarm and the arena\'s targets or step)',
+  )
+  rnd.add_argument('--lookat', type=_vec3, default=None, metavar='X,Y,Z', help='override the camera target point (m)')
   rnd.add_argument('--distance', type=float, default=None, help='override camera distance (m)')
   rnd.add_argument('--azimuth', type=float, default=None, help='override camera azimuth (deg)')
-  rnd.add_argument('--elevation', type=float, default=None,
-                   help='override camera elevation (deg, negative looks down)')
-  rnd.add_argument('--fovy', type=float, default=None,
-                   help='vertical field of view (deg, default 45); narrow (e.g. 12) is telephoto')
-  rnd.add_argument('--leds', choices=['off', 'front', 'rear', 'both'], default='off',
-                   help='LED switches held during the steps (default off)')
+  rnd.add_argument('--elevation', type=float, default=None, help='override camera elevation (deg, negative looks down)')
+  rnd.add_argument(
+    '--fovy', type=float, default=None, help='vertical field of view (deg, default 45); narrow (e.g. 12) is telephoto'
+  )
+  rnd.add_argument(
+    '--leds',
+    choices=['off', 'front', 'rear', 'both'],
+    default='off',
+    help='LED switches held during the steps (default off)',
+  )
   rnd.set_defaults(handler=_cmd_render, parser=rnd)
 
-  evo = sub.add_parser('evolve', help='run a thesis evolution preset',
-                       description='Evolve controllers with a preset (mjxswarm info --list): '
-                       'all trials in one vmapped program, generations in jitted chunks, a run '
-                       'directory with config.json, metrics.csv, checkpoints, best genomes, '
-                       'fitness.png.')
+  evo = sub.add_parser(
+    'evolve',
+    help='run a thesis evolution preset',
+    description='Evolve controllers with a preset (mjxswarm info --list): '
+    'all trials in one vmapped program, generations in jitted chunks, a run '
+    'directory with config.json, metrics.csv, checkpoints, best genomes, '
+    'fitness.png.',
+  )
   evo.add_argument('preset', help='a preset (ch4-exp0, ch4-exp1)')
   evo.add_argument('--setting', default=None, help='the preset setting (e.g. 0-C, 1-A)')
-  evo.add_argument('--trials', type=_int_in(1), default=None,
-                   help='independent trials (vmapped; per point with --sweep)')
-  evo.add_argument('--generations', type=_int_in(1), default=None,
-                   help='generations of every stage (default: the preset, 1000)')
-  evo.add_argument('--set', action='append', default=[], metavar='KEY=VALUE',
-                   help='override a config value, e.g. steps=300, es.sigma_max=0.1, '
-                   'fitness.k2=0, stage1.generations=50 (repeatable)')
-  evo.add_argument('--sweep', action='append', default=[], metavar='KEY=V1,V2,...',
-                   help='run these values of a strategy/fitness parameter side by side in the '
-                   'same vmapped program, --trials trials each (repeatable: the product), e.g. '
-                   'fitness.delta.posture.c5=1.5e-4,2.86e-5; metrics.csv gets a sweep column')
+  evo.add_argument(
+    '--trials', type=_int_in(1), default=None, help='independent trials (vmapped; per point with --sweep)'
+  )
+  evo.add_argument(
+    '--generations', type=_int_in(1), default=None, help='generations of every stage (default: the preset, 1000)'
+  )
+  evo.add_argument(
+    '--set',
+    action='append',
+    default=[],
+    metavar='KEY=VALUE',
+    help='override a config value, e.g. steps=300, es.sigma_max=0.1, fitness.k2=0, stage1.generations=50 (repeatable)',
+  )
+  evo.add_argument(
+    '--sweep',
+    action='append',
+    default=[],
+    metavar='KEY=V1,V2,...',
+    help='run these values of a strategy/fitness parameter side by side in the '
+    'same vmapped program, --trials trials each (repeatable: the product), e.g. '
+    'fitness.delta.posture.c5=1.5e-4,2.86e-5; metrics.csv gets a sweep column',
+  )
   evo.add_argument('--out', default=None, metavar='DIR', help='run directory (default runs/<preset>-<setting>)')
   evo.add_argument('--resume', action='store_true', help='continue the run in --out from its checkpoint')
-  evo.add_argument('--init-from', default=None, metavar='DIR',
-                   help="start from an earlier run's final population (e.g. Exp-1 from Exp-0)")
-  evo.add_argument('--init-genome', default=None, metavar='FILE.npy[:ROW[,ROW...]]',
-                   help='start every trial around a saved genome (a row of an earlier run\'s '
-                   'best_genomes.npy; without :ROW one row per trial, or a single genome; '
-                   ':4,3,7 picks those rows, one per trial)')
+  evo.add_argument(
+    '--init-from',
+    default=None,
+    metavar='DIR',
+    help="start from an earlier run's final population (e.g. Exp-1 from Exp-0)",
+  )
+  evo.add_argument(
+    '--init-genome',
+    default=None,
+    metavar='FILE.npy[:ROW[,ROW...]]',
+    help='start every trial around a saved genome (a row of an earlier run\'s '
+    'best_genomes.npy; without :ROW one row per trial, or a single genome; '
+    ':4,3,7 picks those rows, one per trial)',
+  )
   evo.add_argument('--impl', choices=['jax', 'warp'], default=None, help='physics backend')
-  evo.add_argument('--max-minutes', type=float, default=None,
-                   help='stop after the chunk that passes this wall time, leaving a checkpoint to --resume')
+  evo.add_argument(
+    '--max-minutes',
+    type=float,
+    default=None,
+    help='stop after the chunk that passes this wall time, leaving a checkpoint to --resume',
+  )
   evo.add_argument('--no-progress', action='store_true', help='no progress bar')
   evo.set_defaults(handler=_cmd_evolve, parser=evo)
 
-  trn = sub.add_parser('train', help='train a shared swarm policy with PPO (Ch7)',
-                       description='PPO for the swarm: all seeds in one vmapped program, updates '
-                       'in jitted chunks, a run directory with config.json, metrics.csv and '
-                       'checkpoints.')
+  trn = sub.add_parser(
+    'train',
+    help='train a shared swarm policy with PPO (Ch7)',
+    description='PPO for the swarm: all seeds in one vmapped program, updates '
+    'in jitted chunks, a run directory with config.json, metrics.csv and '
+    'checkpoints.',
+  )
   trn.add_argument('preset', help='a PPO preset (ch7-line)')
-  trn.add_argument('--setting', default=None,
-                   help='the preset\'s setting (ch7-line: reward setting A, B, C, D, D1 (D′), D2 (D″); default D)')
+  trn.add_argument(
+    '--setting',
+    default=None,
+    help='the preset\'s setting (ch7-line: reward setting A, B, C, D, D1 (D′), D2 (D″); default D)',
+  )
   trn.add_argument('--seeds', type=_int_in(1), default=None, help='learning trials (vmapped)')
-  trn.add_argument('--set', action='append', default=[], metavar='KEY=VALUE',
-                   help='override, e.g. ppo.total_steps=200000, episode_steps=500, reward.k2=0.5')
+  trn.add_argument(
+    '--set',
+    action='append',
+    default=[],
+    metavar='KEY=VALUE',
+    help='override, e.g. ppo.total_steps=200000, episode_steps=500, reward.k2=0.5',
+  )
   trn.add_argument('--out', default=None, metavar='DIR')
   trn.add_argument('--resume', action='store_true')
   trn.add_argument('--impl', choices=['jax', 'warp'], default=None)
-  trn.add_argument('--max-minutes', type=float, default=None,
-                   help='stop after the chunk that passes this wall time, leaving a checkpoint to --resume')
+  trn.add_argument(
+    '--max-minutes',
+    type=float,
+    default=None,
+    help='stop after the chunk that passes this wall time, leaving a checkpoint to --resume',
+  )
   trn.add_argument('--no-progress', action='store_true')
   trn.set_defaults(handler=_cmd_train, parser=trn)
 
-  demo = sub.add_parser('demo', help='run the demo (arguments go to mjxswarm.experiments.demo)',
-                        add_help=False)
+  demo = sub.add_parser('demo', help='run the demo (arguments go to mjxswarm.experiments.demo)', add_help=False)
   demo.add_argument('args', nargs=argparse.REMAINDER)
   demo.set_defaults(handler=_cmd_demo, parser=demo)
   return parser
@@ -182,20 +254,25 @@ def build_parser() -> argparse.ArgumentParser:
 # --------------------------------------------------------------------------- scenes
 def _preset_error(parser, name: str):
   from mjxswarm.sim import arenas
-  parser.error(f'argument preset: unknown preset {name!r}; allowed: arenas {sorted(arenas.ARENAS)}, '
-               f'presets {sorted(_experiments().EXPERIMENTS)}')
+
+  parser.error(
+    f'argument preset: unknown preset {name!r}; allowed: arenas {sorted(arenas.ARENAS)}, '
+    f'presets {sorted(_experiments().EXPERIMENTS)}'
+  )
 
 
 def _resolve(args, parser):
   """(SceneConfig, PhysicsConfig) from the positional preset and the explicit flags."""
   from mjxswarm.sim import arenas, physics, scene
+
   scene_cfg, physics_cfg = None, None
   arena_name = args.arena
   if args.preset is not None:
     if args.preset in arenas.ARENAS:
       if arena_name is not None and arena_name != args.preset:
-        parser.error(f'argument --arena: {arena_name!r} contradicts the positional arena '
-                     f'{args.preset!r}; give one of them')
+        parser.error(
+          f'argument --arena: {arena_name!r} contradicts the positional arena {args.preset!r}; give one of them'
+        )
       arena_name = args.preset
     elif args.preset in _experiments().EXPERIMENTS:
       try:
@@ -208,8 +285,10 @@ def _resolve(args, parser):
         scene_cfg = made.scene
         physics_cfg = getattr(made, 'physics', None)
       else:
-        raise TypeError(f'preset {args.preset!r} made {type(made).__name__}; expected a SceneConfig '
-                        'or an object with a .scene SceneConfig')
+        raise TypeError(
+          f'preset {args.preset!r} made {type(made).__name__}; expected a SceneConfig '
+          'or an object with a .scene SceneConfig'
+        )
     else:
       _preset_error(parser, args.preset)
   try:
@@ -234,13 +313,13 @@ def _resolve(args, parser):
     parser.error(str(e))
   impl = physics_cfg.impl or physics.default_impl()
   if impl == 'warp' and not physics.warp_available():
-    parser.error("argument --impl: 'warp' needs warp-lang (pip install 'mjxswarm[warp]'); "
-                 "allowed here: ['jax']")
+    parser.error("argument --impl: 'warp' needs warp-lang (pip install 'mjxswarm[warp]'); allowed here: ['jax']")
   return scene_cfg, physics_cfg, impl
 
 
 def _version(dist: str) -> str:
   from importlib import metadata
+
   try:
     return metadata.version(dist)
   except metadata.PackageNotFoundError:
@@ -249,6 +328,7 @@ def _version(dist: str) -> str:
 
 def _jsonable(x):
   import numpy as np
+
   if isinstance(x, dict):
     return {k: _jsonable(v) for k, v in x.items()}
   if isinstance(x, (list, tuple)):
@@ -264,23 +344,23 @@ def scene_facts(scene_cfg: SceneConfig, physics_cfg: PhysicsConfig, impl: str) -
   """Facts of a scene and its physics settings; builds the MjModel only (no JAX)."""
   import jax
   from mjxswarm.sim import physics, scene
+
   sc = scene.build_scene(scene_cfg)
   facts = dict(sc.facts())
   facts.update(
-      backend=impl,
-      jax_backend=jax.default_backend(),
-      warp_available=physics.warp_available(),
-      dt=physics_cfg.timestep,
-      control_dt=physics.CONTROL_DT,
-      substeps=physics_cfg.substeps,
-      solver=physics_cfg.solver,
-      iterations=physics_cfg.iterations,
-      ls_iterations=physics_cfg.ls_iterations,
-      cone=physics_cfg.cone,
+    backend=impl,
+    jax_backend=jax.default_backend(),
+    warp_available=physics.warp_available(),
+    dt=physics_cfg.timestep,
+    control_dt=physics.CONTROL_DT,
+    substeps=physics_cfg.substeps,
+    solver=physics_cfg.solver,
+    iterations=physics_cfg.iterations,
+    ls_iterations=physics_cfg.ls_iterations,
+    cone=physics_cfg.cone,
   )
   if impl == 'warp':
-    facts['warp_budget'] = dict(scene_cfg.budget.warp(scene_cfg.robots, physics_cfg.batch),
-                                batch=physics_cfg.batch)
+    facts['warp_budget'] = dict(scene_cfg.budget.warp(scene_cfg.robots, physics_cfg.batch), batch=physics_cfg.batch)
   facts['versions'] = {d: _version(d) for d in ('mjxswarm', 'mujoco', 'mujoco-mjx', 'jax', 'jaxlib')}
   if physics.warp_available():
     facts['versions']['warp-lang'] = _version('warp-lang')
@@ -290,6 +370,7 @@ def scene_facts(scene_cfg: SceneConfig, physics_cfg: PhysicsConfig, impl: str) -
 # --------------------------------------------------------------------------- commands
 def _cmd_info(args, parser) -> int:
   from mjxswarm.sim import arenas
+
   if args.list:
     print('arenas: ' + ', '.join(sorted(arenas.ARENAS)))
     experiments = _experiments().EXPERIMENTS
@@ -300,6 +381,7 @@ def _cmd_info(args, parser) -> int:
     return 0
   if args.layout is not None:
     from mjxswarm.sim import sensors
+
     if args.layout not in sensors.LAYOUTS:
       parser.error(f'argument --layout: {args.layout!r}; allowed: {sorted(sensors.LAYOUTS)}')
     facts = sensors.layout_info(args.layout)
@@ -344,6 +426,7 @@ def _cmd_render(args, parser) -> int:
   import jax
   import jax.numpy as jp
   from mjxswarm.sim import physics, render, scene
+
   t0 = time.time()
   env = physics.Env(scene.build_scene(scene_cfg), dataclasses.replace(physics_cfg, impl=impl))
   leds = {'off': (0.0, 0.0), 'front': (1.0, 0.0), 'rear': (0.0, 1.0), 'both': (1.0, 1.0)}[args.leds]
@@ -360,17 +443,29 @@ def _cmd_render(args, parser) -> int:
   bad = physics.describe_flags(state.flags)
   if bad:
     print(f'mjxswarm render: warning: scene flags {bad} after {steps} steps', file=sys.stderr)
-  render.render_state(env, state, args.out, width=args.width, height=args.height,
-                      camera=args.camera, lookat=args.lookat, distance=args.distance,
-                      azimuth=args.azimuth, elevation=args.elevation, fovy=args.fovy)
-  print(f'{args.out}: {scene_cfg.arena.name}, {env.robots} robots, {steps} steps, impl={env.impl}, '
-        f'{time.time() - t0:.1f} s')
+  render.render_state(
+    env,
+    state,
+    args.out,
+    width=args.width,
+    height=args.height,
+    camera=args.camera,
+    lookat=args.lookat,
+    distance=args.distance,
+    azimuth=args.azimuth,
+    elevation=args.elevation,
+    fovy=args.fovy,
+  )
+  print(
+    f'{args.out}: {scene_cfg.arena.name}, {env.robots} robots, {steps} steps, impl={env.impl}, {time.time() - t0:.1f} s'
+  )
   return 0
 
 
 def _run_dir(args, parser, default: str):
   """``--out`` (or ``default``), checked against ``--resume`` before anything compiles."""
   import pathlib
+
   out = pathlib.Path(args.out or default)
   if args.resume and not (out / 'checkpoint.json').exists():
     parser.error(f'argument --resume: no checkpoint in {out}')
@@ -389,6 +484,7 @@ def _begun_seeded(args, presets) -> bool:
   says which), and resumes as it was begun without repeating that flag."""
   import json
   import pathlib
+
   cfg = pathlib.Path(args.out or _evolve_default_out(args)) / 'config.json'
   try:
     names = [st['name'] for st in json.loads(cfg.read_text())['stages']]
@@ -402,6 +498,7 @@ def _cmd_evolve(args, parser) -> int:
   from mjxswarm.evo import evolve  # pylint: disable=import-outside-toplevel
   from mjxswarm.evo import configs, seeding
   from mjxswarm.experiments import presets
+
   try:
     presets.get(args.preset, 'evolve')
   except ValueError as e:
@@ -435,6 +532,7 @@ def _cmd_evolve(args, parser) -> int:
     parser.error('argument --init-genome: not allowed with --init-from')
   if args.init_genome is not None:
     from mjxswarm import runio  # pylint: disable=import-outside-toplevel
+
     try:
       genomes, _ = runio.load_genomes(args.init_genome)
       init_state = seeding.population_from_genomes(config, genomes)
@@ -446,20 +544,28 @@ def _cmd_evolve(args, parser) -> int:
       init_state = seeding.load_population(args.init_from, config)
     except (OSError, ValueError) as e:
       parser.error(f'argument --init-from: {e}')
-  result = evolve.evolve(config, out, resume=args.resume, progress=not args.no_progress,
-                         init_state=init_state,
-                         time_limit_s=None if args.max_minutes is None else 60.0 * args.max_minutes)
+  result = evolve.evolve(
+    config,
+    out,
+    resume=args.resume,
+    progress=not args.no_progress,
+    init_state=init_state,
+    time_limit_s=None if args.max_minutes is None else 60.0 * args.max_minutes,
+  )
   m = result.metrics[-1]
   best = float(np.nanmax(m['strategy']['best_so_far'][-1])) if m is not None else float('nan')
   done = sum(len(x['strategy']['best']) for x in result.metrics if x is not None)
-  print(f'{config.name}: {done} of {config.generations} generations x {config.trials} trials in '
-        f'{result.wall_s:.1f} s ({result.generation_s:.3f} s/generation); best fitness {best:.4g}; '
-        f'run directory {out}')
+  print(
+    f'{config.name}: {done} of {config.generations} generations x {config.trials} trials in '
+    f'{result.wall_s:.1f} s ({result.generation_s:.3f} s/generation); best fitness {best:.4g}; '
+    f'run directory {out}'
+  )
   return 0
 
 
 def _cmd_train(args, parser) -> int:
   from mjxswarm.rl import train  # pylint: disable=import-outside-toplevel
+
   presets = _experiments()
   try:
     presets.get(args.preset, 'train')
@@ -474,18 +580,26 @@ def _cmd_train(args, parser) -> int:
   except ValueError as e:
     parser.error(str(e))
   out = _run_dir(args, parser, f'runs/{args.preset}-{args.setting or presets.get(args.preset).default}')
-  state, metrics = train.train(config, out, resume=args.resume, progress=not args.no_progress,
-                               time_limit_s=None if args.max_minutes is None else 60.0 * args.max_minutes)
+  state, metrics = train.train(
+    config,
+    out,
+    resume=args.resume,
+    progress=not args.no_progress,
+    time_limit_s=None if args.max_minutes is None else 60.0 * args.max_minutes,
+  )
   done = int(np.asarray(state.update).reshape(-1)[0])
   del state
   r = metrics.get('reward')
-  print(f'{config.name} {config.task.setting}: {done} of {config.ppo.updates} updates x {config.seeds} seeds; '
-        f'last mean reward {float(np.nanmean(r[:, -1])) if r is not None else float("nan"):.4g}; run directory {out}')
+  print(
+    f'{config.name} {config.task.setting}: {done} of {config.ppo.updates} updates x {config.seeds} seeds; '
+    f'last mean reward {float(np.nanmean(r[:, -1])) if r is not None else float("nan"):.4g}; run directory {out}'
+  )
   return 0
 
 
 def _run_demo(argv: List[str]) -> int:
   from mjxswarm.experiments import demo  # pylint: disable=import-outside-toplevel
+
   return int(demo.main(list(argv)) or 0)
 
 
@@ -497,6 +611,7 @@ def _cmd_demo(args, parser) -> int:
 # --------------------------------------------------------------------------- entry
 def main(argv: Optional[List[str]] = None) -> int:
   from mjxswarm.sim import render
+
   render.choose_gl_backend()  # before anything imports mujoco
   argv = list(sys.argv[1:] if argv is None else argv)
   if argv and argv[0] == 'demo':

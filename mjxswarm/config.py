@@ -3,6 +3,7 @@ the type of the field they replace, nested dataclass fields are reached by dotte
 an unknown field is refused with the allowed names before anything is compiled; and the one
 set of field checks (:func:`check_int`, :func:`check_positive`, :func:`check_choice`) that
 every config's ``__post_init__`` uses."""
+
 from __future__ import annotations
 
 import dataclasses
@@ -77,8 +78,11 @@ def check_ints(owner: str, obj: Any, names: Sequence[str], low: int = 1) -> None
 
 def check_positive(owner: str, name: str, value: Any, note: str = '') -> None:
   """``value`` is a finite number > 0."""
-  if isinstance(value, bool) or not isinstance(value, (int, float, np.number)) or not (
-      math.isfinite(value) and value > 0):
+  if (
+    isinstance(value, bool)
+    or not isinstance(value, (int, float, np.number))
+    or not (math.isfinite(value) and value > 0)
+  ):
     raise ValueError(f'{owner}.{name}={value!r}; must be finite and > 0{note}')
 
 

@@ -1,6 +1,7 @@
 """Run-directory I/O shared by ``mjxswarm evolve`` and ``mjxswarm train``: atomic writes,
 the per-step metrics CSV (appended; truncated on resume), JSON-able configs, and pytree
 checkpoints."""
+
 from __future__ import annotations
 
 import csv
@@ -32,14 +33,20 @@ def environment(physics_backend: str) -> dict:
   """Where a run ran (for its summary.json): device, JAX platform, device count, the physics
   backend and package versions."""
   from importlib import metadata  # pylint: disable=import-outside-toplevel
+
   versions = {}
   for name in ('mjxswarm', 'jax', 'jaxlib', 'mujoco', 'mujoco-mjx', 'warp-lang'):
     try:
       versions[name] = metadata.version(name)
     except metadata.PackageNotFoundError:
       versions[name] = None
-  return dict(device=jax.devices()[0].device_kind, jax_backend=jax.default_backend(),
-              device_count=jax.device_count(), physics_backend=physics_backend, versions=versions)
+  return dict(
+    device=jax.devices()[0].device_kind,
+    jax_backend=jax.default_backend(),
+    device_count=jax.device_count(),
+    physics_backend=physics_backend,
+    versions=versions,
+  )
 
 
 def plain(tree: Any) -> Any:
@@ -144,17 +151,27 @@ def check_resume(run_dir: pathlib.Path, facts: dict, resume: bool) -> None:
     if not (run_dir / 'checkpoint.json').exists():
       raise ValueError(f'resume: no checkpoint in {run_dir}')
     if json.loads(cfg.read_text()) != facts:
-      raise ValueError(f'resume: {cfg} differs from this configuration; resume with the same '
-                       'preset, setting and --set values')
+      raise ValueError(
+        f'resume: {cfg} differs from this configuration; resume with the same preset, setting and --set values'
+      )
   else:
     atomic_write(cfg, json.dumps(facts, indent=2))
 
 
-def plot_curves(csv_path: os.PathLike, png_path: os.PathLike, step_col: str, run_col: str,
-                panels: Callable[[List[str]], Iterable[Tuple[str, Sequence[str]]]],
-                xlabel: str, title: str = '', runs: str = 'trial(s)',
-                x_of: Optional[Callable[[np.ndarray], np.ndarray]] = None, symlog: Collection[str] = (),
-                group_col: Optional[str] = None, group_label: Callable[[str], str] = str) -> None:
+def plot_curves(
+  csv_path: os.PathLike,
+  png_path: os.PathLike,
+  step_col: str,
+  run_col: str,
+  panels: Callable[[List[str]], Iterable[Tuple[str, Sequence[str]]]],
+  xlabel: str,
+  title: str = '',
+  runs: str = 'trial(s)',
+  x_of: Optional[Callable[[np.ndarray], np.ndarray]] = None,
+  symlog: Collection[str] = (),
+  group_col: Optional[str] = None,
+  group_label: Callable[[str], str] = str,
+) -> None:
   """Learning curves of a per-(step, run) metrics.csv: one panel per ``(name, columns)`` of
   ``panels(header)``, each column as its mean ± sd over the runs (NaN cells left out).
 
@@ -164,8 +181,10 @@ def plot_curves(csv_path: os.PathLike, png_path: os.PathLike, step_col: str, run
   ``group_label(value)``.  Nothing is written for an empty CSV."""
   import warnings
   import matplotlib
+
   matplotlib.use('Agg')
   import matplotlib.pyplot as plt
+
   rows = read_csv(pathlib.Path(csv_path))
   if not rows:
     return
@@ -242,20 +261,31 @@ class Runner:
   generation); ``record`` then does not move it again when ``advanced_inside`` is set.
   """
 
-  def __init__(self, run_dir: Optional[pathlib.Path], *, total: int, initial: int = 0, desc: str = '',
-               unit: str = 'it', progress: bool = True, stop_after: Optional[int] = None,
-               time_limit_s: Optional[float] = None, advanced_inside: bool = False):
+  def __init__(
+    self,
+    run_dir: Optional[pathlib.Path],
+    *,
+    total: int,
+    initial: int = 0,
+    desc: str = '',
+    unit: str = 'it',
+    progress: bool = True,
+    stop_after: Optional[int] = None,
+    time_limit_s: Optional[float] = None,
+    advanced_inside: bool = False,
+  ):
     self.run_dir = run_dir
     self.stop_after, self.time_limit_s = stop_after, time_limit_s
     self.advanced_inside = advanced_inside
-    self.done = 0                  # units run by this call
-    self.chunk_times: list = []    # (units, seconds) per chunk, compilation excluded
+    self.done = 0  # units run by this call
+    self.chunk_times: list = []  # (units, seconds) per chunk, compilation excluded
     self._t0 = time.perf_counter()
-    self._rate_t0 = self._t0       # start of the clock of the rate shown (compiles excluded)
+    self._rate_t0 = self._t0  # start of the clock of the rate shown (compiles excluded)
     self._rate_done = 0
     self.bar = None
     if progress:
       from tqdm.auto import tqdm  # pylint: disable=import-outside-toplevel
+
       self.bar = tqdm(total=total, initial=initial, desc=desc, unit=unit, dynamic_ncols=True)
 
   def __enter__(self) -> 'Runner':
@@ -293,8 +323,15 @@ class Runner:
     rate = 60.0 * self._rate_done / max(time.perf_counter() - self._rate_t0, 1e-9)
     self.bar.set_postfix_str(f'{postfix}  {rate:.1f} {self.bar.unit}/min'.strip(), refresh=False)
 
-  def record(self, units: int, seconds: float, rows: Optional[list] = None, checkpoint: Any = None,
-             postfix: str = '', **meta: Any) -> None:
+  def record(
+    self,
+    units: int,
+    seconds: float,
+    rows: Optional[list] = None,
+    checkpoint: Any = None,
+    postfix: str = '',
+    **meta: Any,
+  ) -> None:
     """A chunk of ``units`` finished in ``seconds``: appends ``rows`` to metrics.csv and writes
     ``checkpoint`` (a pytree) with ``meta`` (where the run resumes) to ``run_dir``."""
     self.chunk_times.append((units, seconds))

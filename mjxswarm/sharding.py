@@ -9,6 +9,7 @@ Several hosts: call ``jax.distributed.initialize()`` (one process per host) befo
 anything; ``jax.devices()`` then lists every host's devices and the same mesh spans them
 (docs/sharding.md).
 """
+
 from __future__ import annotations
 
 from typing import Callable, Optional, Sequence
@@ -28,8 +29,10 @@ def check(config: str, axis: str, size: int, devices: int) -> None:
   check_int(config, 'devices', devices, note=' (1 = no sharding)')
   if size % devices:
     options = [d for d in range(1, size + 1) if size % d == 0]
-    raise ValueError(f'{config}.{axis}={size} is not divisible by devices={devices}; '
-                     f'use a devices value that divides it ({options}) or change {axis}')
+    raise ValueError(
+      f'{config}.{axis}={size} is not divisible by devices={devices}; '
+      f'use a devices value that divides it ({options}) or change {axis}'
+    )
 
 
 def mesh(devices: int, name: str = 'devices') -> Optional[Mesh]:
@@ -38,12 +41,13 @@ def mesh(devices: int, name: str = 'devices') -> Optional[Mesh]:
     return None
   have = jax.devices()
   if devices > len(have):
-    raise ValueError(f'{name}={devices} but JAX sees {len(have)} device(s) ({have[0].platform}); '
-                     f'allowed: 1..{len(have)} (on CPU, XLA_FLAGS=--xla_force_host_platform_device_count=N)')
+    raise ValueError(
+      f'{name}={devices} but JAX sees {len(have)} device(s) ({have[0].platform}); '
+      f'allowed: 1..{len(have)} (on CPU, XLA_FLAGS=--xla_force_host_platform_device_count=N)'
+    )
   # Auto axes: XLA moves the replicated inputs onto the mesh (an Explicit mesh would demand
   # inputs already laid out as in_specs say)
-  return jax.make_mesh((devices,), (AXIS,), devices=have[:devices],
-                       axis_types=(jax.sharding.AxisType.Auto,))
+  return jax.make_mesh((devices,), (AXIS,), devices=have[:devices], axis_types=(jax.sharding.AxisType.Auto,))
 
 
 def over_population(fn: Callable, m: Optional[Mesh], sharded: Sequence[bool]) -> Callable:

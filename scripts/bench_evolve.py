@@ -7,6 +7,7 @@ preset's evolution, timed after compilation.  One JSON line per configuration
 
 B = trials × λ × M scenes of N robots; control-steps/s = B · N · T · generations / seconds.
 """
+
 import argparse
 import datetime
 import os
@@ -56,18 +57,36 @@ def main(argv=None):
   sec = min(times)
   n, b = stage.scene.robots, config.trials * config.population * stage.evaluations
   steps = b * n * stage.steps * args.generations
-  row = dict(date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds'),
-             versions=versions(), pipeline='full', device=jax.devices()[0].device_kind,
-             backend=prog.env.impl, preset=args.preset, setting=args.setting, arena=stage.scene.arena.name,
-             N=n, B=b, trials=config.trials, population=config.population, T=stage.steps,
-             generations=args.generations, layout=stage.sensors.layout, controller=config.controller,
-             genome_size=prog.controller.genome_size, dt=stage.physics.timestep,
-             substeps=stage.physics.substeps, solver=stage.physics.solver,
-             iterations=stage.physics.iterations, ls_iterations=stage.physics.ls_iterations,
-             xla_compile_s=round(xla_s, 2), compile_s=round(first_s - sec, 2),
-             generation_s=sec / args.generations,
-             control_steps_per_s=steps / sec, robot_steps_per_s=steps * stage.physics.substeps / sec,
-             command='python ' + ' '.join(sys.argv))
+  row = dict(
+    date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds'),
+    versions=versions(),
+    pipeline='full',
+    device=jax.devices()[0].device_kind,
+    backend=prog.env.impl,
+    preset=args.preset,
+    setting=args.setting,
+    arena=stage.scene.arena.name,
+    N=n,
+    B=b,
+    trials=config.trials,
+    population=config.population,
+    T=stage.steps,
+    generations=args.generations,
+    layout=stage.sensors.layout,
+    controller=config.controller,
+    genome_size=prog.controller.genome_size,
+    dt=stage.physics.timestep,
+    substeps=stage.physics.substeps,
+    solver=stage.physics.solver,
+    iterations=stage.physics.iterations,
+    ls_iterations=stage.physics.ls_iterations,
+    xla_compile_s=round(xla_s, 2),
+    compile_s=round(first_s - sec, 2),
+    generation_s=sec / args.generations,
+    control_steps_per_s=steps / sec,
+    robot_steps_per_s=steps * stage.physics.substeps / sec,
+    command='python ' + ' '.join(sys.argv),
+  )
   emit(row, args.out)
 
 

@@ -24,6 +24,7 @@ the first's, minus 1.
 --time-budget bounds a call's length (configurations not started by then are listed as
 skipped) and --skip jax:20:4096 for known OOMs.
 """
+
 import argparse
 import copy
 import datetime
@@ -51,11 +52,13 @@ def tripod_action(k, n: int, max_speed: float):
   """(n, 14) action at control step ``k``: velocity commands whose integral (the servos'
   set-points) follows swing = A sin(2 pi f t + phase), lift = L max(0, cos(...)), the two
   tripods half a period apart, faded in over RAMP_S so it starts at the rest pose."""
+
   def q(t):
     ramp = jp.clip(t / RAMP_S, 0.0, 1.0)
     phase = jp.where(jp.array([leg in robot.TRIPODS[0] for leg in robot.LEGS]), 0.0, jp.pi)
     th = 2 * jp.pi * GAIT_HZ * t + phase
     return ramp * jp.stack([SWING * jp.sin(th), LIFT * jp.maximum(0.0, jp.cos(th))], -1).reshape(12)
+
   dt = physics.CONTROL_DT
   vel = (q((k + 1) * dt) - q(k * dt)) / (dt * max_speed)  # exact per held control step
   return jp.broadcast_to(jp.concatenate([vel, jp.zeros(2)]), (n, 14))
@@ -113,6 +116,7 @@ def bench_gpu(env, n, b, args, key, sense=None):
         obs, _ = jax.vmap(sense.observe)(s)
         acc = acc + obs.sum(axis=(1, 2))
       return (s, acc), None
+
     (s, acc), _ = jax.lax.scan(body, (s, jp.zeros(b)), jp.arange(args.steps))
     return s.flags, s.data.qpos[:, z_ix], acc
 
@@ -131,14 +135,19 @@ def bench_gpu(env, n, b, args, key, sense=None):
     xla_bytes = None
   bad = flags != 0
   counts = {name: int(((flags & bit) != 0).sum()) for bit, name in physics.FLAG_NAMES.items()}
-  res = dict(setup_s=round(setup_s, 3), compile_s=round(compile_s, 3),
-             xla_compile_s=round(xla_compile_s, 3), seconds=sec,
-             # the process-wide peak is this configuration's only if it rose during it
-             peak_gpu_bytes=peak if peak is not None and peak != peak0 else None,
-             xla_bytes=xla_bytes, flagged_fraction=float(bad.mean()),
-             flag_counts={k: v for k, v in counts.items() if v},
-             mean_torso_z=float(z[~bad].mean()) if (~bad).any() else None,
-             min_torso_z=float(z[~bad].min()) if (~bad).any() else None)
+  res = dict(
+    setup_s=round(setup_s, 3),
+    compile_s=round(compile_s, 3),
+    xla_compile_s=round(xla_compile_s, 3),
+    seconds=sec,
+    # the process-wide peak is this configuration's only if it rose during it
+    peak_gpu_bytes=peak if peak is not None and peak != peak0 else None,
+    xla_bytes=xla_bytes,
+    flagged_fraction=float(bad.mean()),
+    flag_counts={k: v for k, v in counts.items() if v},
+    mean_torso_z=float(z[~bad].mean()) if (~bad).any() else None,
+    min_torso_z=float(z[~bad].min()) if (~bad).any() else None,
+  )
   return res, tuple(np.asarray(x) for x in jax.device_get((s0.data.qpos, s0.data.qvel, s0.data.act)))
 
 
@@ -174,11 +183,16 @@ def bench_cpu(env, n, b, args, init):
   for i in range(b):
     mujoco.mj_setState(m, d, out[i, -1], spec)
     z[i] = d.qpos[env.scene.index.root_qpos + 2]
-  return dict(compile_s=None, first_run_s=round(first_s, 3), seconds=sec, peak_gpu_bytes=None,
-              flagged_fraction=float((~finite).mean()),
-              flag_counts={'nonfinite': int((~finite).sum())} if (~finite).any() else {},
-              mean_torso_z=float(z[finite].mean()) if finite.any() else None,
-              min_torso_z=float(z[finite].min()) if finite.any() else None)
+  return dict(
+    compile_s=None,
+    first_run_s=round(first_s, 3),
+    seconds=sec,
+    peak_gpu_bytes=None,
+    flagged_fraction=float((~finite).mean()),
+    flag_counts={'nonfinite': int((~finite).sum())} if (~finite).any() else {},
+    mean_torso_z=float(z[finite].mean()) if finite.any() else None,
+    min_torso_z=float(z[finite].min()) if finite.any() else None,
+  )
 
 
 _DEFAULT = physics.PhysicsConfig()  # the library's defaults are the benchmark's
@@ -193,19 +207,33 @@ def parse_args(argv=None):
   p.add_argument('--repeats', type=int, default=3)
   p.add_argument('--substeps', nargs='+', type=int, default=[_DEFAULT.substeps])
   p.add_argument('--iterations', nargs='+', type=int, default=[_DEFAULT.iterations])
-  p.add_argument('--ls-iterations', nargs='+', type=int, default=[_DEFAULT.ls_iterations],
-                 help='paired with --iterations (one value: used for all)')
+  p.add_argument(
+    '--ls-iterations',
+    nargs='+',
+    type=int,
+    default=[_DEFAULT.ls_iterations],
+    help='paired with --iterations (one value: used for all)',
+  )
   p.add_argument('--solver', nargs='+', default=[_DEFAULT.solver], choices=['newton', 'cg'])
   p.add_argument('--cone', default='pyramidal', choices=['pyramidal', 'elliptic'])
   p.add_argument('--arena', default='corridor')
   p.add_argument('--pipelines', nargs='+', default=['physics'], choices=['physics', 'physics+sensors'])
-  p.add_argument('--layout', default='ch4', choices=sorted(sensors.LAYOUTS),
-                 help='observation layout of the physics+sensors pipeline')
+  p.add_argument(
+    '--layout',
+    default='ch4',
+    choices=sorted(sensors.LAYOUTS),
+    help='observation layout of the physics+sensors pipeline',
+  )
   p.add_argument('--cpu-rollout', action='store_true', help='also C MuJoCo, os.cpu_count() threads')
-  p.add_argument('--skip', nargs='*', default=[], metavar='BACKEND:N:B',
-                 help='configurations not to run, e.g. jax:20:4096')
-  p.add_argument('--time-budget', type=float, default=None,
-                 help='seconds; configurations not started by then are recorded as skipped')
+  p.add_argument(
+    '--skip', nargs='*', default=[], metavar='BACKEND:N:B', help='configurations not to run, e.g. jax:20:4096'
+  )
+  p.add_argument(
+    '--time-budget',
+    type=float,
+    default=None,
+    help='seconds; configurations not started by then are recorded as skipped',
+  )
   p.add_argument('--seed', type=int, default=0)
   p.add_argument('--out', default='docs/benchmarks.jsonl')
   args = p.parse_args(argv)
@@ -220,9 +248,15 @@ def main(argv=None):
   args = parse_args(argv)
   quiet_warp()
   start = time.perf_counter()
-  common = dict(date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds'),
-                versions=versions(), pipeline='physics', arena=args.arena, steps=args.steps,
-                repeats=args.repeats, command='python ' + ' '.join(sys.argv))
+  common = dict(
+    date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds'),
+    versions=versions(),
+    pipeline='physics',
+    arena=args.arena,
+    steps=args.steps,
+    repeats=args.repeats,
+    command='python ' + ' '.join(sys.argv),
+  )
   gpu_kind = jax.devices()[0].device_kind
   scenes, rows = {}, []
   sizes = sorted(itertools.product(args.robots, args.batch), key=lambda nb: (nb[0] * nb[1], nb))
@@ -237,12 +271,29 @@ def main(argv=None):
     pending = []
     jobs = [(bk, pl) for bk in backends for pl in (args.pipelines if bk != 'mujoco-c' else ['physics'])]
     for backend, pipeline in jobs:
-      cfg = physics.PhysicsConfig(impl='warp' if backend == 'warp' else 'jax', substeps=sub,
-                                  solver=solver, iterations=it, ls_iterations=ls,
-                                  cone=args.cone, batch=b)
-      row = dict(common, pipeline=pipeline, device=cpu_model() if backend == 'mujoco-c' else gpu_kind,
-                 backend=backend, N=n, B=b, dt=cfg.timestep, substeps=sub, solver=solver,
-                 iterations=it, ls_iterations=ls, cone=args.cone)
+      cfg = physics.PhysicsConfig(
+        impl='warp' if backend == 'warp' else 'jax',
+        substeps=sub,
+        solver=solver,
+        iterations=it,
+        ls_iterations=ls,
+        cone=args.cone,
+        batch=b,
+      )
+      row = dict(
+        common,
+        pipeline=pipeline,
+        device=cpu_model() if backend == 'mujoco-c' else gpu_kind,
+        backend=backend,
+        N=n,
+        B=b,
+        dt=cfg.timestep,
+        substeps=sub,
+        solver=solver,
+        iterations=it,
+        ls_iterations=ls,
+        cone=args.cone,
+      )
       if pipeline != 'physics':
         row['layout'] = args.layout
       if f'{backend}:{n}:{b}' in args.skip:
@@ -257,6 +308,7 @@ def main(argv=None):
         row['budgets'] = env.budget
         if backend == 'jax':
           from mujoco.mjx._src import collision_driver  # pinned mujoco-mjx==3.17.0
+
           row['contact_cap'] = env.budget['contacts']
           row['contact_slots'] = int(collision_driver.make_condim(env.mj_model).size)
         if backend == 'mujoco-c':
@@ -267,8 +319,9 @@ def main(argv=None):
             sense = sensors.Sensors(scenes[n], sensors.SensorConfig(args.layout))
           res, init = bench_gpu(env, n, b, args, key, sense)
         phys = args.steps * sub * n * b
-        row.update(res, robot_steps_per_s=phys / res['seconds'],
-                   control_steps_per_s=args.steps * n * b / res['seconds'])
+        row.update(
+          res, robot_steps_per_s=phys / res['seconds'], control_steps_per_s=args.steps * n * b / res['seconds']
+        )
         if res['flagged_fraction'] > 0:
           row['warning'] = f"{res['flagged_fraction']:.1%} of scenes flagged: {res['flag_counts']}"
       except Exception as e:  # pylint: disable=broad-except
@@ -277,8 +330,9 @@ def main(argv=None):
       gc.collect()
     cpu = next((r for r in pending if r['backend'] == 'mujoco-c' and 'seconds' in r), None)
     for row in pending:
-      base = next((r for r in pending if r['backend'] == row['backend'] and r['pipeline'] == 'physics'
-                   and 'seconds' in r), None)
+      base = next(
+        (r for r in pending if r['backend'] == row['backend'] and r['pipeline'] == 'physics' and 'seconds' in r), None
+      )
       if row['pipeline'] != 'physics' and base is not None and 'seconds' in row:
         row['sensor_overhead'] = row['seconds'] / base['seconds'] - 1.0
       if cpu is not None and row['backend'] != 'mujoco-c' and 'seconds' in row:
@@ -298,6 +352,7 @@ def quiet_warp():
   """Warp logs every kernel-module load to stdout; keep stdout for JSON lines."""
   try:
     import warp  # pylint: disable=import-outside-toplevel
+
     warp.config.log_level = warp.LOG_WARNING
   except ImportError:
     pass
@@ -319,13 +374,17 @@ def emit(row, path):
 
 
 def print_table(rows):
-  head = f"{'backend':9} {'N':>3} {'B':>5} {'sub':>3} {'solver':>10} {'ctrl-steps/s':>13} " \
-         f"{'robot-steps/s':>14} {'compile':>8} {'peak GB':>8} {'flagged':>8} {'torso z':>8} {'gpu/cpu':>7}"
+  head = (
+    f"{'backend':9} {'N':>3} {'B':>5} {'sub':>3} {'solver':>10} {'ctrl-steps/s':>13} "
+    f"{'robot-steps/s':>14} {'compile':>8} {'peak GB':>8} {'flagged':>8} {'torso z':>8} {'gpu/cpu':>7}"
+  )
   print('\n' + head + '\n' + '-' * len(head))
   for r in rows:
     name = r['backend'] + ('+sens' if r.get('pipeline') == 'physics+sensors' else '')
-    cfg = f"{name:9} {r['N']:>3} {r['B']:>5} {r['substeps']:>3} " \
-          f"{r['solver'] + ' ' + str(r['iterations']) + '/' + str(r['ls_iterations']):>10}"
+    cfg = (
+      f"{name:9} {r['N']:>3} {r['B']:>5} {r['substeps']:>3} "
+      f"{r['solver'] + ' ' + str(r['iterations']) + '/' + str(r['ls_iterations']):>10}"
+    )
     if 'error' in r or 'skipped' in r:
       print(f"{cfg} {r.get('error', 'skipped: ' + r.get('skipped', ''))[:70]}")
       continue
@@ -334,8 +393,10 @@ def print_table(rows):
     ratio = f"{r['ratio_gpu_over_cpu']:.2f}" if 'ratio_gpu_over_cpu' in r else '-'
     comp = f"{r['compile_s']:.1f}" if r.get('compile_s') is not None else '-'
     extra = f"  sensors +{r['sensor_overhead']:.1%}" if 'sensor_overhead' in r else ''
-    print(f"{cfg} {r['control_steps_per_s']:>13.4g} {r['robot_steps_per_s']:>14.4g} "
-          f"{comp:>8} {gb:>8} {r['flagged_fraction']:>8.1%} {z:>8} {ratio:>7}{extra}")
+    print(
+      f"{cfg} {r['control_steps_per_s']:>13.4g} {r['robot_steps_per_s']:>14.4g} "
+      f"{comp:>8} {gb:>8} {r['flagged_fraction']:>8.1%} {z:>8} {ratio:>7}{extra}"
+    )
 
 
 if __name__ == '__main__':

@@ -10,6 +10,7 @@ counts its 1.6e7); robot-control-steps multiply them by the robots per scene.
 ``wall_s_for_1.6e7_steps`` is extrapolated from the measured per-seed rate (each seed of a
 vmapped program runs its own 1.6e7 steps, so it is also the wall time of that whole program).
 """
+
 import argparse
 import dataclasses
 import datetime
@@ -59,20 +60,40 @@ def main(argv=None):
     per_seed = pc.horizon * pc.actors * args.updates / sec
     flagged = float(jax.numpy.mean(metrics['info']['flagged'])) if 'flagged' in metrics['info'] else None
     task = config.task
-    row = dict(date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds'),
-               versions=versions(), pipeline='ppo', device=jax.devices()[0].device_kind,
-               backend=env.env.impl, preset='ch7-line', setting=args.setting,
-               arena=task.scene.arena.name, N=task.scene.robots, seeds=seeds, actors=pc.actors,
-               B=seeds * pc.actors, horizon=pc.horizon, epochs=pc.epochs, minibatch_size=pc.minibatch_size,
-               agent_sampling=pc.agent_sampling, reset_pool=getattr(pc, 'reset_pool', None),
-               updates=args.updates, dt=task.physics.timestep, substeps=task.physics.substeps,
-               solver=task.physics.solver, iterations=task.physics.iterations,
-               ls_iterations=task.physics.ls_iterations,
-               xla_compile_s=round(xla_s, 2), compile_s=round(first_s - sec, 2), update_s=sec / args.updates,
-               env_steps_per_s_per_seed=per_seed, env_steps_per_s=per_seed * seeds,
-               robot_control_steps_per_s=per_seed * seeds * task.scene.robots,
-               **{'wall_s_for_1.6e7_steps': 1.6e7 / per_seed, 'wall_s_for_1.6e7_steps_kind': 'extrapolated'},
-               flagged_fraction=flagged, command='python ' + ' '.join(sys.argv))
+    row = dict(
+      date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds'),
+      versions=versions(),
+      pipeline='ppo',
+      device=jax.devices()[0].device_kind,
+      backend=env.env.impl,
+      preset='ch7-line',
+      setting=args.setting,
+      arena=task.scene.arena.name,
+      N=task.scene.robots,
+      seeds=seeds,
+      actors=pc.actors,
+      B=seeds * pc.actors,
+      horizon=pc.horizon,
+      epochs=pc.epochs,
+      minibatch_size=pc.minibatch_size,
+      agent_sampling=pc.agent_sampling,
+      reset_pool=getattr(pc, 'reset_pool', None),
+      updates=args.updates,
+      dt=task.physics.timestep,
+      substeps=task.physics.substeps,
+      solver=task.physics.solver,
+      iterations=task.physics.iterations,
+      ls_iterations=task.physics.ls_iterations,
+      xla_compile_s=round(xla_s, 2),
+      compile_s=round(first_s - sec, 2),
+      update_s=sec / args.updates,
+      env_steps_per_s_per_seed=per_seed,
+      env_steps_per_s=per_seed * seeds,
+      robot_control_steps_per_s=per_seed * seeds * task.scene.robots,
+      **{'wall_s_for_1.6e7_steps': 1.6e7 / per_seed, 'wall_s_for_1.6e7_steps_kind': 'extrapolated'},
+      flagged_fraction=flagged,
+      command='python ' + ' '.join(sys.argv),
+    )
     emit(row, args.out)
 
 

@@ -5,6 +5,7 @@ it is rewritten from the JSON lines that ``scripts/bench_physics.py`` appends.
 
   python scripts/bench_table.py [--jsonl docs/benchmarks.jsonl] [--md docs/benchmarks.md]
 """
+
 import argparse
 import json
 import os
@@ -15,9 +16,24 @@ PROSE = """# Benchmarks
 Lines come from `scripts/bench_physics.py` (docs/benchmarks.jsonl holds every field);
 compare numbers only within one measurement (one process on one machine).
 """
-COLUMNS = ('date', 'device', 'pipeline', 'backend', 'N', 'B', 'dt', 'substeps', 'solver it/ls',
-           'control-steps/s', 'robot-steps/s', 'compile s', 'peak GPU GB', 'flagged', 'GPU/CPU',
-           'command')
+COLUMNS = (
+  'date',
+  'device',
+  'pipeline',
+  'backend',
+  'N',
+  'B',
+  'dt',
+  'substeps',
+  'solver it/ls',
+  'control-steps/s',
+  'robot-steps/s',
+  'compile s',
+  'peak GPU GB',
+  'flagged',
+  'GPU/CPU',
+  'command',
+)
 
 
 def _si(x):
@@ -36,8 +52,17 @@ def _cell(text) -> str:
 def row_cells(r: dict) -> list:
   solver = f"{r.get('solver', '?')} {r.get('iterations', '?')}/{r.get('ls_iterations', '?')}"
   dt = f"{r['dt']:.4g}" if isinstance(r.get('dt'), (int, float)) else '–'
-  head = [r.get('date', '')[:10], r.get('device', ''), r.get('pipeline', ''), r.get('backend', ''),
-          r.get('N', ''), r.get('B', ''), dt, r.get('substeps', ''), solver]
+  head = [
+    r.get('date', '')[:10],
+    r.get('device', ''),
+    r.get('pipeline', ''),
+    r.get('backend', ''),
+    r.get('N', ''),
+    r.get('B', ''),
+    dt,
+    r.get('substeps', ''),
+    solver,
+  ]
   cmd = f"`{r.get('command', '')}`"
   if 'error' in r or 'skipped' in r:
     what = f"error: {r['error'][:120]}" if 'error' in r else f"skipped: {r['skipped']}"
@@ -52,9 +77,15 @@ def row_cells(r: dict) -> list:
   frac = r.get('flagged_fraction')
   flagged = '–' if frac is None else ('0' if frac == 0 else f"**{frac:.1%}** {r.get('flag_counts', '')}")
   comp, ratio = r.get('compile_s'), r.get('ratio_gpu_over_cpu')
-  return head + [_si(r.get('control_steps_per_s')), _si(r.get('robot_steps_per_s')),
-                 '–' if comp is None else f'{comp:.1f}', peak, flagged,
-                 '–' if ratio is None else f'{ratio:.2f}', cmd]
+  return head + [
+    _si(r.get('control_steps_per_s')),
+    _si(r.get('robot_steps_per_s')),
+    '–' if comp is None else f'{comp:.1f}',
+    peak,
+    flagged,
+    '–' if ratio is None else f'{ratio:.2f}',
+    cmd,
+  ]
 
 
 def table(rows: list) -> str:
@@ -75,11 +106,13 @@ def main(argv=None):
     with open(args.md) as f:
       text = f.read()
     prose = text.split(MARKER, 1)[0] if MARKER in text else text.rstrip('\n') + '\n\n'
-  note = ('\nrobot-steps/s = physics steps × N × B / s; control-steps/s = 30 Hz steps × N × B / s. '
-          'Peak GPU GB with ~: XLA\'s buffer count for the run (the process-wide peak was set by an '
-          'earlier configuration). Flagged: share of scenes with a NaN or an overflowed contact '
-          'budget (physics.EnvState.flags); such lines do not count. GPU/CPU: robot-steps/s over C '
-          'MuJoCo (mujoco.rollout, all host cores) for the same N, B and options in the same run.\n\n')
+  note = (
+    '\nrobot-steps/s = physics steps × N × B / s; control-steps/s = 30 Hz steps × N × B / s. '
+    'Peak GPU GB with ~: XLA\'s buffer count for the run (the process-wide peak was set by an '
+    'earlier configuration). Flagged: share of scenes with a NaN or an overflowed contact '
+    'budget (physics.EnvState.flags); such lines do not count. GPU/CPU: robot-steps/s over C '
+    'MuJoCo (mujoco.rollout, all host cores) for the same N, B and options in the same run.\n\n'
+  )
   with open(args.md, 'w') as f:
     f.write(prose.rstrip('\n') + '\n\n' + MARKER + '\n' + note + table(rows))
   print(f'{args.md}: {len(rows)} rows')

@@ -6,6 +6,7 @@ measurement factors over time, Fig 7.7/7.8-like PNGs and a JSON summary.
 
 Writes <run>/eval/{trajectories.png, factors.png, factors.json}.
 """
+
 import argparse
 import json
 import pathlib
@@ -30,19 +31,35 @@ def main():
   config = presets.ch7_line(args.setting)
   if args.seeds is not None:
     import dataclasses
+
     config = dataclasses.replace(config, seeds=args.seeds)
   config = train.apply_overrides(config, args.set)
   state = train.load_run(config, args.run)
   pick = lambda x: x[args.seed_index]
-  res = train.evaluate_policy(config, jax.tree.map(pick, state.net), jax.tree.map(pick, state.obs_stats),
-                              jax.random.key(123), episodes=args.episodes, steps=args.steps, rough=args.rough)
+  res = train.evaluate_policy(
+    config,
+    jax.tree.map(pick, state.net),
+    jax.tree.map(pick, state.obs_stats),
+    jax.random.key(123),
+    episodes=args.episodes,
+    steps=args.steps,
+    rough=args.rough,
+  )
   out = pathlib.Path(args.run) / 'eval'
   paths = train.plot_evaluation(res, out, title=f'ch7-line {args.setting}')
-  last = {k: dict(mean=float(res[k][:, -1].mean()), std=float(res[k][:, -1].std()))
-          for k in ('n_largest_cluster', 'mean_x', 'd_major', 'd_minor')}
-  summary = dict(episodes=args.episodes, steps=int(res['xy'].shape[1]), flagged=int(res['flagged'].sum()),
-                 final=last, mean_reward=float(res['reward'].mean()), mean_r1=float(res['r1'].mean()),
-                 mean_r2=float(res['r2'].mean()))
+  last = {
+    k: dict(mean=float(res[k][:, -1].mean()), std=float(res[k][:, -1].std()))
+    for k in ('n_largest_cluster', 'mean_x', 'd_major', 'd_minor')
+  }
+  summary = dict(
+    episodes=args.episodes,
+    steps=int(res['xy'].shape[1]),
+    flagged=int(res['flagged'].sum()),
+    final=last,
+    mean_reward=float(res['reward'].mean()),
+    mean_r1=float(res['r1'].mean()),
+    mean_r2=float(res['r2'].mean()),
+  )
   (out / 'factors.json').write_text(json.dumps(summary, indent=2))
   print(json.dumps(summary), *map(str, paths))
 

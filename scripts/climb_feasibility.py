@@ -6,6 +6,7 @@ step face, shell, carapace and gait kind (mjxswarm.analysis.climbing).  Writes o
   python scripts/climb_feasibility.py --out runs/climb --every 3 --seeds 2 --scenarios alone stones-2 on-stones-2
   python scripts/climb_feasibility.py --out runs/climb --carapace 0 0.3         # with and without
 """
+
 from __future__ import annotations
 
 import argparse
@@ -38,11 +39,18 @@ def main(argv=None):
   p.add_argument('--scenarios', nargs='+', default=list(climbing.SCENARIOS), choices=climbing.SCENARIOS)
   p.add_argument('--faces', nargs='+', default=['vertical', 'acute'], choices=['vertical', 'acute', 'obtuse'])
   p.add_argument('--shells', nargs='+', default=sorted(robot.SHELLS), choices=sorted(robot.SHELLS))
-  p.add_argument('--carapace', type=float, nargs='+', default=[0.0],
-                 help='RobotConfig.carapace half-widths (0: none; 0.3 = robot.CARAPACE_CLIMB)')
+  p.add_argument(
+    '--carapace',
+    type=float,
+    nargs='+',
+    default=[0.0],
+    help='RobotConfig.carapace half-widths (0: none; 0.3 = robot.CARAPACE_CLIMB)',
+  )
   p.add_argument('--joint-range', default='wide', choices=sorted(robot.JOINT_RANGES))
   p.add_argument('--kinds', nargs='+', default=list(climbing.GAITS), choices=climbing.GAITS)
-  p.add_argument('--every', type=int, default=1, help='use every k-th gait of the grid (climbing.gait_sample: a shuffled order)')
+  p.add_argument(
+    '--every', type=int, default=1, help='use every k-th gait of the grid (climbing.gait_sample: a shuffled order)'
+  )
   p.add_argument('--seeds', type=int, default=3, help='placements per gait')
   p.add_argument('--steps', type=int, default=600, help='control steps per attempt (30 Hz)')
   p.add_argument('--jobs', type=int, default=1, help='worker processes')
@@ -54,9 +62,11 @@ def main(argv=None):
   out = pathlib.Path(a.out)
   out.mkdir(parents=True, exist_ok=True)
   path = out / 'feasibility.jsonl'
-  cases = [(name, c, shell, kind, face, a.joint_range)
-           for name, c, shell, kind in itertools.product(a.scenarios, a.carapace, a.shells, a.kinds)
-           for face in (['-'] if name == 'onto' else a.faces)]
+  cases = [
+    (name, c, shell, kind, face, a.joint_range)
+    for name, c, shell, kind in itertools.product(a.scenarios, a.carapace, a.shells, a.kinds)
+    for face in (['-'] if name == 'onto' else a.faces)
+  ]
   n_gaits = len(climbing.gait_sample('tripod', a.every))
   tasks = [(case, g, a.seeds, a.steps, a.every) for case in cases for g in range(n_gaits)]
   results = {case: [] for case in cases}
@@ -68,12 +78,23 @@ def main(argv=None):
         continue
       name, c, shell, kind, face, jr = case
       flat = [r for rs in results[case] for r in rs]
-      row = dict(scenario=name, face=face, shell=shell, carapace=c, joint_range=jr, gait=kind,
-                 gaits=n_gaits, seeds=a.seeds, steps=a.steps, attempts=len(flat),
-                 succeeded=sum(r['ok'] for r in flat), flipped=sum(r['flipped'] for r in flat),
-                 nonfinite=sum(r['nonfinite'] for r in flat),
-                 best_gait_successes=max(sum(r['ok'] for r in rs) for rs in results[case]),
-                 elapsed_s=round(time.time() - t0, 1))
+      row = dict(
+        scenario=name,
+        face=face,
+        shell=shell,
+        carapace=c,
+        joint_range=jr,
+        gait=kind,
+        gaits=n_gaits,
+        seeds=a.seeds,
+        steps=a.steps,
+        attempts=len(flat),
+        succeeded=sum(r['ok'] for r in flat),
+        flipped=sum(r['flipped'] for r in flat),
+        nonfinite=sum(r['nonfinite'] for r in flat),
+        best_gait_successes=max(sum(r['ok'] for r in rs) for rs in results[case]),
+        elapsed_s=round(time.time() - t0, 1),
+      )
       row['fraction'] = row['succeeded'] / row['attempts']
       with path.open('a') as f:
         f.write(json.dumps(row) + '\n')
@@ -82,6 +103,7 @@ def main(argv=None):
 
 class _Serial:
   """``Pool``'s imap_unordered in this process (``--jobs 1``)."""
+
   def __enter__(self):
     return self
 

@@ -12,6 +12,7 @@ It writes the genome (genome_size,) as .npy and, with ``--replay``, evaluates it
 recording like ``evolve_media.py record`` and prints the fitness terms with the torso's roll
 and pitch spread.
 """
+
 import argparse
 import json
 
@@ -26,8 +27,12 @@ def main(argv=None):
   p.add_argument('--freq', type=float, default=2.0, help='gait frequency (Hz)')
   p.add_argument('--swing', type=float, default=0.55, help='swing amplitude (rad)')
   p.add_argument('--lift', type=float, default=0.3, help='lift amplitude (rad)')
-  p.add_argument('--steer', type=float, default=0.0,
-                 help='swing amplitude change per unit of the compass sine: turns towards +x (Exp-1: 0.5)')
+  p.add_argument(
+    '--steer',
+    type=float,
+    default=0.0,
+    help='swing amplitude change per unit of the compass sine: turns towards +x (Exp-1: 0.5)',
+  )
   p.add_argument('--leds', action='store_true', help='light both LEDs (Exp-1 fitness_2)')
   p.add_argument('--out', required=True, metavar='FILE.npy')
   p.add_argument('--replay', default=None, metavar='FILE.npz')
@@ -38,17 +43,19 @@ def main(argv=None):
   from mjxswarm.evo import configs, program, seeding
   from mjxswarm.analysis import torso
   from mjxswarm.experiments import presets
-  config = configs.apply_overrides(presets.preset(args.preset, args.setting, seeded=False),
-                                  ['trials=1'] + list(args.set))
-  genome = seeding.tripod_genome(config, freq=args.freq, swing=args.swing, lift=args.lift,
-                                steer=args.steer, leds=args.leds)
+
+  config = configs.apply_overrides(
+    presets.preset(args.preset, args.setting, seeded=False), ['trials=1'] + list(args.set)
+  )
+  genome = seeding.tripod_genome(
+    config, freq=args.freq, swing=args.swing, lift=args.lift, steer=args.steer, leds=args.leds
+  )
   np.save(args.out, genome)
   out = dict(out=args.out, genome_size=int(genome.size))
   if args.replay:
     qpos, leds, terms, flags = program.replay(config, genome, jax.random.key(args.seed))
     np.savez_compressed(args.replay, qpos=qpos, leds=leds, terms=json.dumps(terms), flags=flags)
-    out.update(replay=args.replay, flags=flags, **torso.torso_stats(qpos),
-               **{k: terms[k] for k in sorted(terms)})
+    out.update(replay=args.replay, flags=flags, **torso.torso_stats(qpos), **{k: terms[k] for k in sorted(terms)})
   print(json.dumps(out))
 
 

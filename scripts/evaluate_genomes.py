@@ -15,6 +15,7 @@ Every (genome, placement) pair is one scene of a single jitted, vmapped program 
 own rollout: ``program.make_stage(...).rollout``); placements come from ``--seed``, not from
 the run's generation keys, so a genome selected on its own lucky evaluation is re-tested.
 """
+
 import argparse
 import json
 
@@ -24,6 +25,7 @@ import numpy as np
 def load_rows(spec: str):
   """'FILE.npy' (one genome or every row) or 'FILE.npy:ROW[,ROW...]' -> [(label, genome)]."""
   from mjxswarm import runio
+
   try:
     genomes, labels = runio.load_genomes(spec)
   except (OSError, ValueError) as e:
@@ -37,6 +39,7 @@ def population_rows(spec: str, config):
   with the user's overrides (the run's own trials and population are read from its
   config.json)."""
   from mjxswarm.evo import seeding
+
   run, _, trials = spec.partition(':')
   try:
     pop = seeding.final_population(run, config)
@@ -55,10 +58,14 @@ def main(argv=None):
   p.add_argument('--setting', default=None)
   p.add_argument('--set', action='append', default=[], metavar='KEY=VALUE')
   p.add_argument('--genomes', nargs='+', default=[], metavar='FILE.npy[:ROWS]')
-  p.add_argument('--population', nargs='+', default=[], metavar='RUN_DIR[:TRIALS]',
-                 help="every individual of a run's final population (its checkpoint)")
-  p.add_argument('--batch', type=int, default=None,
-                 help='genomes per jitted call (default: all in one)')
+  p.add_argument(
+    '--population',
+    nargs='+',
+    default=[],
+    metavar='RUN_DIR[:TRIALS]',
+    help="every individual of a run's final population (its checkpoint)",
+  )
+  p.add_argument('--batch', type=int, default=None, help='genomes per jitted call (default: all in one)')
   p.add_argument('--evaluations', type=int, default=4, help='placements per genome (M)')
   p.add_argument('--seed', type=int, default=0, help='key of the placements')
   p.add_argument('--out', default=None, metavar='FILE.jsonl')
@@ -75,15 +82,16 @@ def main(argv=None):
   import jax.numpy as jp
   from mjxswarm.evo import configs, program
   from mjxswarm.experiments import presets
+
   config = presets.preset(args.preset, args.setting, seeded=False)
   if args.population:
     run_config = configs.apply_overrides(config, list(args.set))
     genomes += [row for spec in args.population for row in population_rows(spec, run_config)]
   batch = len(genomes) if args.batch is None else min(args.batch, len(genomes))
   # population sizes the scene batch (>= the genomes of one call below; the ES needs >= 2)
-  config = configs.apply_overrides(config, ['trials=1', f'population={max(2, batch)}',
-                                           'parents=1',
-                                           f'evaluations={args.evaluations}'] + list(args.set))
+  config = configs.apply_overrides(
+    config, ['trials=1', f'population={max(2, batch)}', 'parents=1', f'evaluations={args.evaluations}'] + list(args.set)
+  )
   dim = config.make_controller().genome_size
   for label, g in genomes:
     if g.shape != (dim,):
@@ -96,10 +104,10 @@ def main(argv=None):
   stack = np.stack([g for _, g in genomes])
   parts = []
   for i in range(0, len(stack), batch):
-    chunk = stack[i:i + batch]
+    chunk = stack[i : i + batch]
     pad = batch - len(chunk)  # the last call keeps the compiled shape
     out = run(jp.asarray(np.concatenate([chunk, np.repeat(chunk[-1:], pad, 0)])))
-    parts.append({k: np.asarray(v)[:len(chunk)] for k, v in out.items()})
+    parts.append({k: np.asarray(v)[: len(chunk)] for k, v in out.items()})
   per = {k: np.concatenate([q[k] for q in parts]) for k in parts[0]}
   lines = []
   for i, (label, _) in enumerate(genomes):

@@ -15,6 +15,7 @@ an animated GIF).
 ``record`` replays the genome with ``mjxswarm.evo.program.replay`` (same scene, sensors,
 controller and fitness as the run) and stores qpos, LEDs and the fitness terms.
 """
+
 import argparse
 import json
 
@@ -27,12 +28,14 @@ from mjxswarm.evo import program
 def _config(args):
   from mjxswarm.evo import configs
   from mjxswarm.experiments import presets
+
   config = presets.preset(args.preset, args.setting, seeded=False)
   return configs.apply_overrides(config, ['trials=1'] + list(args.set))
 
 
 def record(args):
   import jax
+
   config = _config(args)
   genomes = np.load(args.genomes)
   trial = args.trial
@@ -40,6 +43,7 @@ def record(args):
     raise SystemExit('--among picks the best trial of a range; it needs --trial -1')
   if trial < 0 and genomes.ndim == 2:  # the trial with the best fitness so far (within --among)
     import os
+
     best = np.load(os.path.join(os.path.dirname(args.genomes), 'best_fitness.npy'))
     lo, hi = (int(v) for v in args.among.split(':')) if args.among else (0, len(best))
     trial = lo + int(np.nanargmax(best[lo:hi]))
@@ -53,15 +57,17 @@ def trace(args):
   """Top-down path and torso roll/pitch over time of recorded replays (robot 0; roll about
   its front axis, pitch nose up, as the sensors define them)."""
   import matplotlib
+
   matplotlib.use('Agg')
   import matplotlib.pyplot as plt
+
   fig, (a, b) = plt.subplots(1, 2, figsize=(11, 3.6))
   for path in args.npz:
     q = np.load(path)['qpos']
     roll, pitch = torso.torso_roll_pitch(q).T
     t = np.arange(len(q)) * args.control_dt
     name = path.rsplit('/', 1)[-1].removesuffix('.npz')
-    line, = a.plot(q[:, 0], q[:, 1], label=name)
+    (line,) = a.plot(q[:, 0], q[:, 1], label=name)
     b.plot(t, roll, lw=0.8, color=line.get_color(), label=f'{name} roll')
     b.plot(t, pitch, lw=0.8, ls='--', color=line.get_color(), label=f'{name} pitch')
     print(json.dumps(dict(npz=path, **torso.torso_stats(q))))
@@ -79,8 +85,10 @@ def swarm(args):
   markers at --marks steps (as the thesis's Fig 4.9) and the corridor's walls."""
   from mjxswarm.sim import arenas, scene
   import matplotlib
+
   matplotlib.use('Agg')
   import matplotlib.pyplot as plt
+
   config = _config(args)
   stage = config.stages[-1]
   root = scene.build_scene(stage.scene).index.root_qpos
@@ -94,7 +102,7 @@ def swarm(args):
     for k in root:
       tilt = np.abs(torso.torso_roll_pitch(q, int(k))).max()
       flipped += int(tilt > 90.0)
-      line, = ax.plot(q[:, k], q[:, k + 1], lw=0.9)
+      (line,) = ax.plot(q[:, k], q[:, k + 1], lw=0.9)
       ax.plot(q[0, k], q[0, k + 1], 'x', color=line.get_color(), ms=4)
       for m, mk in zip(marks, 'o^sv'):
         if m < len(q):
@@ -104,11 +112,22 @@ def swarm(args):
       for y in (-arena.width / 2, arena.width / 2):
         ax.axhline(y, color='0.3', lw=2)
     name = path.rsplit('/', 1)[-1].removesuffix('.npz')
-    ax.set(ylabel='y (m)', aspect='equal',
-           title=f'{name}: fitness_1 {terms["fitness_1"]:.3f}, fitness_2 {terms["fitness_2"]:.0f}, '
-                 f'x mean {np.mean(q[-1, root]):.1f} m, {flipped} flipped')
-    print(json.dumps(dict(npz=path, x_end=np.round(q[-1, root], 2).tolist(), flipped=flipped,
-                          **{k: terms[k] for k in ('fitness_1', 'fitness_2', 'total')})))
+    ax.set(
+      ylabel='y (m)',
+      aspect='equal',
+      title=f'{name}: fitness_1 {terms["fitness_1"]:.3f}, fitness_2 {terms["fitness_2"]:.0f}, '
+      f'x mean {np.mean(q[-1, root]):.1f} m, {flipped} flipped',
+    )
+    print(
+      json.dumps(
+        dict(
+          npz=path,
+          x_end=np.round(q[-1, root], 2).tolist(),
+          flipped=flipped,
+          **{k: terms[k] for k in ('fitness_1', 'fitness_2', 'total')},
+        )
+      )
+    )
   axes[-1, 0].set_xlabel('x (m)' + (f'; markers at steps {marks} (x: start)' if marks else ''))
   fig.tight_layout()
   fig.savefig(args.out, dpi=110)
@@ -116,6 +135,7 @@ def swarm(args):
 
 def render(args):
   from mjxswarm.sim import physics, render as rnd, scene
+
   config = _config(args)
   stage = config.stages[-1]
   sc = scene.build_scene(stage.scene)
@@ -134,21 +154,31 @@ def render(args):
         kw = dict(azimuth=args.azimuth, elevation=args.elevation, distance=args.distance)
       frames.append(r.pose_frame(qpos[k], leds[k], camera=args.camera, **kw))
   per_row = args.per_row
-  strip = frames[:len(frames) - len(frames) % per_row] if len(frames) >= per_row else frames
-  rows = [np.concatenate(strip[i:i + per_row], axis=1) for i in range(0, len(strip), per_row)]
+  strip = frames[: len(frames) - len(frames) % per_row] if len(frames) >= per_row else frames
+  rows = [np.concatenate(strip[i : i + per_row], axis=1) for i in range(0, len(strip), per_row)]
   rnd.render_strip(rows, args.out, axis=0)
   if args.gif:
     from PIL import Image
+
     gif_every = args.gif_every or args.every
     with rnd.SwarmRenderer(env, width=args.width, height=args.height) as r:
-      imgs = [Image.fromarray(r.pose_frame(qpos[k], leds[k], camera=args.camera, **kw))
-              for k in range(args.start, stop, gif_every)]
-    imgs[0].save(args.gif, save_all=True, append_images=imgs[1:],
-                 duration=int(1000 * gif_every * physics.CONTROL_DT / args.speed), loop=0)
+      imgs = [
+        Image.fromarray(r.pose_frame(qpos[k], leds[k], camera=args.camera, **kw))
+        for k in range(args.start, stop, gif_every)
+      ]
+    imgs[0].save(
+      args.gif,
+      save_all=True,
+      append_images=imgs[1:],
+      duration=int(1000 * gif_every * physics.CONTROL_DT / args.speed),
+      loop=0,
+    )
   x = qpos[:, ix.root_qpos]
   zt = qpos[:, ix.root_qpos + 2]
-  print(f'{args.out}: {len(frames)} frames; torso x {x[0].mean():.2f} -> {x[-1].mean():.2f} m (mean over robots); '
-        f'torso z {zt.min():.3f}..{zt.max():.3f} m; terms {z["terms"]}')
+  print(
+    f'{args.out}: {len(frames)} frames; torso x {x[0].mean():.2f} -> {x[-1].mean():.2f} m (mean over robots); '
+    f'torso z {zt.min():.3f}..{zt.max():.3f} m; terms {z["terms"]}'
+  )
 
 
 def main():
@@ -168,9 +198,12 @@ def main():
   rec, ren = sub.choices['record'], sub.choices['render']
   rec.add_argument('--genomes', required=True)
   rec.add_argument('--trial', type=int, default=-1, help='which trial (-1: the best)')
-  rec.add_argument('--among', default=None, metavar='LO:HI',
-                   help='with --trial -1: the best of trials LO..HI-1 (one point of a sweep run; '
-                   "pass that point's value with --set)")
+  rec.add_argument(
+    '--among',
+    default=None,
+    metavar='LO:HI',
+    help='with --trial -1: the best of trials LO..HI-1 (one point of a sweep run; pass that point\'s value with --set)',
+  )
   rec.add_argument('--steps', type=int, default=None)
   rec.add_argument('--seed', type=int, default=0)
   sw = sub.choices['swarm']
@@ -199,6 +232,7 @@ def main():
     swarm(args)
   else:
     from mjxswarm.sim import render as rnd
+
     rnd.choose_gl_backend()
     render(args)
 

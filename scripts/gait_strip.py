@@ -5,6 +5,7 @@ hand-set tripod): one robot on the flat arena, a side view tracking it, a frame 
   python scripts/gait_strip.py --genome runs/demo/best_genome.npy --out docs/img/demo_gait.png
   python scripts/gait_strip.py --tripod --out docs/img/tripod_gait.png
 """
+
 import argparse
 
 import numpy as np
@@ -26,8 +27,10 @@ def main(argv=None):
   genome = demo.tripod_genome(config) if args.tripod else np.load(args.genome)
   out = demo.gait_strip(config, genome, args.out, every=args.every)
   dx, seconds = out['terms']['forward'], args.steps / 30
-  print(f'{args.out}: walked {dx:.2f} m in {seconds:.1f} s ({dx / seconds:.2f} m/s); torso height '
-        f"{out['torso_z'][0]:.3f}..{out['torso_z'][1]:.3f} m; flags {out['flags']}")
+  print(
+    f'{args.out}: walked {dx:.2f} m in {seconds:.1f} s ({dx / seconds:.2f} m/s); torso height '
+    f"{out['torso_z'][0]:.3f}..{out['torso_z'][1]:.3f} m; flags {out['flags']}"
+  )
 
 
 if __name__ == '__main__':

@@ -7,6 +7,7 @@ the flat arena under each (solver, iterations, ls_iterations) and prints the for
 lateral distance.  A setting whose physics changes the outcome of a gait that works under
 the reference is too coarse to evolve in (docs/benchmarks.md, "gait check").
 """
+
 import argparse
 
 import numpy as np
@@ -25,13 +26,19 @@ def main(argv=None):
   args = p.parse_args(argv)
   evolved = np.load(args.genome)
   for solver, it, ls in SETTINGS:
-    config = demo.make_config(steps=args.steps, impl=args.impl, overrides=[
-        f'physics.solver={solver}', f'physics.iterations={it}', f'physics.ls_iterations={ls}'])
+    config = demo.make_config(
+      steps=args.steps,
+      impl=args.impl,
+      overrides=[f'physics.solver={solver}', f'physics.iterations={it}', f'physics.ls_iterations={ls}'],
+    )
     replay = program.Replay(config)
     tri, evo = (demo.walk(replay, g) for g in (demo.tripod_genome(config), evolved))
-    print(f"{solver} {it}/{ls}: tripod {tri['terms']['forward']:+.2f} m forward ({tri['terms']['lateral']:+.2f} "
-          f"lateral) | evolved {evo['terms']['forward']:+.2f} m forward ({evo['terms']['lateral']:+.2f} lateral) | "
-          f"flags {[tri['flags'], evo['flags']]}", flush=True)
+    print(
+      f"{solver} {it}/{ls}: tripod {tri['terms']['forward']:+.2f} m forward ({tri['terms']['lateral']:+.2f} "
+      f"lateral) | evolved {evo['terms']['forward']:+.2f} m forward ({evo['terms']['lateral']:+.2f} lateral) | "
+      f"flags {[tri['flags'], evo['flags']]}",
+      flush=True,
+    )
 
 
 if __name__ == '__main__':

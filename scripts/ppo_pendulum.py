@@ -10,6 +10,7 @@ near optimal for Gym's Pendulum-v1).  The settings are pendulum ones, not Table 
 64 steps, 10 epochs of 4 minibatches, 600k env steps per seed.  About a minute on a
 2-core CPU.  It also prints the return of each trained policy without exploration noise.
 """
+
 import argparse
 import time
 
@@ -23,12 +24,22 @@ GOOD = -200.0
 
 
 def config(steps: int) -> ppo.PPOConfig:
-  return ppo.PPOConfig(horizon=64, actors=16, total_steps=steps, epochs=10, minibatch_size=256,
-                       lr=1e-3, gamma=0.95, gae_lambda=0.95, clip_eps=0.2)
+  return ppo.PPOConfig(
+    horizon=64,
+    actors=16,
+    total_steps=steps,
+    epochs=10,
+    minibatch_size=256,
+    lr=1e-3,
+    gamma=0.95,
+    gae_lambda=0.95,
+    clip_eps=0.2,
+  )
 
 
 def random_return(env: pendulum.Pendulum, episodes: int = 1024) -> float:
   """Mean return of uniform random actions in [-1, 1]."""
+
   def episode(key):
     k0, k1 = jax.random.split(key)
     s, _ = env.reset(k0)
@@ -44,8 +55,7 @@ def random_return(env: pendulum.Pendulum, episodes: int = 1024) -> float:
   return float(jax.jit(jax.vmap(episode))(jax.random.split(jax.random.key(123), episodes)).mean())
 
 
-def greedy_return(cfg: ppo.PPOConfig, env: pendulum.Pendulum, net, obs_stats,
-                  episodes: int = 128) -> jax.Array:
+def greedy_return(cfg: ppo.PPOConfig, env: pendulum.Pendulum, net, obs_stats, episodes: int = 128) -> jax.Array:
   """Mean return of the trained policy's clipped mean action (no exploration noise)."""
   act = ppo.make_policy(cfg, env.action_size)
 
@@ -65,8 +75,10 @@ def greedy_return(cfg: ppo.PPOConfig, env: pendulum.Pendulum, net, obs_stats,
 
 def plot(steps, returns, random, path):
   import matplotlib
+
   matplotlib.use('Agg')
   import matplotlib.pyplot as plt
+
   fig, ax = plt.subplots(figsize=(7.2, 4.3), dpi=100)
   for i, r in enumerate(returns):
     ok = np.isfinite(r)
@@ -86,8 +98,7 @@ def plot(steps, returns, random, path):
 
 
 def main():
-  p = argparse.ArgumentParser(description=__doc__,
-                              formatter_class=argparse.RawDescriptionHelpFormatter)
+  p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
   p.add_argument('--out', default='docs/img/ppo_pendulum.png')
   p.add_argument('--seeds', type=int, default=3)
   p.add_argument('--steps', type=int, default=600_000, help='env steps per seed')
@@ -107,12 +118,13 @@ def main():
   plot(steps, returns, random, args.out)
   final = [r[np.isfinite(r)][-3:].mean() for r in returns]
   greedy = jax.jit(jax.vmap(lambda n, o: greedy_return(cfg, env, n, o)))(state.net, state.obs_stats)
-  print(f'compile {t1 - t0:.1f} s, train {t2 - t1:.1f} s '
-        f'({args.seeds} seeds × {cfg.updates} updates)')
-  print(f'random actions {random:.0f}; final return per seed (last 3 evaluations): '
-        + ', '.join(f'{f:.0f}' for f in final))
-  print('trained policy without noise (mean action, 128 episodes) per seed: '
-        + ', '.join(f'{float(g):.0f}' for g in greedy))
+  print(f'compile {t1 - t0:.1f} s, train {t2 - t1:.1f} s ({args.seeds} seeds × {cfg.updates} updates)')
+  print(
+    f'random actions {random:.0f}; final return per seed (last 3 evaluations): ' + ', '.join(f'{f:.0f}' for f in final)
+  )
+  print(
+    'trained policy without noise (mean action, 128 episodes) per seed: ' + ', '.join(f'{float(g):.0f}' for g in greedy)
+  )
   print(f'wrote {args.out}')
 
 

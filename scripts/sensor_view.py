@@ -3,6 +3,7 @@ LED is seen) over the robots, their headings and their LEDs (filled = on).
 
   python scripts/sensor_view.py --layout ch7 --out docs/img/camera_sectors.png
 """
+
 import argparse
 import math
 
@@ -23,9 +24,11 @@ def main():
   p.add_argument('--out', required=True)
   args = p.parse_args()
   import matplotlib
+
   matplotlib.use('Agg')
   import matplotlib.pyplot as plt
   from matplotlib.patches import Wedge
+
   n = args.robots
   sc = scene.build_scene(scene.SceneConfig(arena=arenas.Flat(), robots=n))
   cfg = sensors.SensorConfig(args.layout)
@@ -39,7 +42,15 @@ def main():
     r = 0.0 if i == 0 else rng.uniform(0.8, cfg.camera.range * 1.1)
     b = 0.0 if i == 0 else rng.uniform(-1.3, 1.3)
     yaw = heads[i] - math.pi / 2
-    d.qpos[a:a + 7] = [r * math.cos(b), r * math.sin(b), robot.STAND_HEIGHT, math.cos(yaw / 2), 0, 0, math.sin(yaw / 2)]
+    d.qpos[a : a + 7] = [
+      r * math.cos(b),
+      r * math.sin(b),
+      robot.STAND_HEIGHT,
+      math.cos(yaw / 2),
+      0,
+      0,
+      math.sin(yaw / 2),
+    ]
   mujoco.mj_forward(sc.model, d)
   leds = rng.random((n, 2)) < 0.7
   cam = np.asarray(jax.jit(s.camera)(mjx.put_data(sc.model, d, impl='jax'), jp.asarray(leds)))[0]
@@ -53,8 +64,15 @@ def main():
       # sector 0 is the rightmost: bearings from -fov/2 (right) to +fov/2 (left) about +x
       th0 = -fov / 2 + k * width
       lit = cam[ring, k]
-      colour = (1, 0.2, 0.2, 0.35) if lit[1] and not lit[0] else (0.1, 0.8, 0.2, 0.35) if lit[0] and not lit[1] \
-          else (0.9, 0.8, 0.1, 0.45) if lit.all() else (0.85, 0.85, 0.85, 0.25)
+      colour = (
+        (1, 0.2, 0.2, 0.35)
+        if lit[1] and not lit[0]
+        else (0.1, 0.8, 0.2, 0.35)
+        if lit[0] and not lit[1]
+        else (0.9, 0.8, 0.1, 0.45)
+        if lit.all()
+        else (0.85, 0.85, 0.85, 0.25)
+      )
       ax.add_patch(Wedge((0, 0), r1, th0, th0 + width, width=r1 - r0, facecolor=colour, edgecolor='0.5'))
   for i in range(n):
     pos = d.xpos[sc.index.torso_body[i]][:2]

@@ -9,6 +9,7 @@ evolved gait's).
 Open loop: each 30 Hz step commands the servo velocity that moves its set-point onto the
 sine's next angle (``controllers.make_sine``), one robot facing +x.
 """
+
 import argparse
 import json
 
@@ -32,8 +33,18 @@ def main(argv=None):
   out = demo.walk(program.Replay(config), genome, seed=args.seed)
   qpos = out['qpos']
   np.savez_compressed(args.out, qpos=qpos, leds=out['leds'], terms=json.dumps(out['terms']), flags=out['flags'])
-  print(json.dumps(dict(out=args.out, steps=args.steps, freq=args.freq, flags=out['flags'],
-                        x_end=float(qpos[-1, 0]), y_end=float(qpos[-1, 1]))))
+  print(
+    json.dumps(
+      dict(
+        out=args.out,
+        steps=args.steps,
+        freq=args.freq,
+        flags=out['flags'],
+        x_end=float(qpos[-1, 0]),
+        y_end=float(qpos[-1, 1]),
+      )
+    )
+  )
 
 
 if __name__ == '__main__':

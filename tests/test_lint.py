@@ -1,5 +1,6 @@
 """The package, its tests and scripts pass the lint configured in pyproject.toml (ruff:
-undefined and unused names and imports, syntax errors)."""
+undefined and unused names and imports, syntax errors), and the package and scripts are
+formatted as ``ruff format`` writes them (2-space indent, 120 columns, quotes as written)."""
 from __future__ import annotations
 
 import pathlib
@@ -19,3 +20,9 @@ def test_ruff_check_is_clean():
   r = subprocess.run([sys.executable, '-m', 'ruff', 'check', '--output-format', 'concise',
                       'mjxswarm', 'tests', 'scripts'], cwd=ROOT, capture_output=True, text=True)
   assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_ruff_format_is_clean():
+  r = subprocess.run([sys.executable, '-m', 'ruff', 'format', '--check', 'mjxswarm', 'scripts'],
+                     cwd=ROOT, capture_output=True, text=True)
+  assert r.returncode == 0, 'run `ruff format mjxswarm scripts`:\n' + r.stdout + r.stderr

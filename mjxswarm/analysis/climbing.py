@@ -20,6 +20,7 @@ Scenarios (the step's face at ``x_face``, thesis Ch3 §3.1.1, Ch6 §6.1):
 | `on-stones-2` | as `stones-2`, the climber standing on the two stones | torso on the step top |
 | `on-stones-4` | as `stones-4`, the climber standing on the rear row | torso on the step top |
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -57,6 +58,7 @@ class ClimbGait:
   alternates the two tripods (``robot.TRIPODS``); ``'bound'`` moves the left and right legs
   of a pair together, front and rear pairs against the middle pair.
   """
+
   kind: str = 'tripod'
   swing: float = 0.6
   lift_up: float = 1.2
@@ -94,8 +96,7 @@ class ClimbGait:
       along = {'f': 1.0, 'm': 0.0, 'r': -1.0}[leg[1]]
       up = self.lift_up * (ease if leg[1] == 'f' else 1.0)
       out[2 * k] = ease * self.swing * math.sin(phi)
-      out[2 * k + 1] = (up * min(1.0, self.sharp * c) if c > 0
-                        else self.lift_stance + self.k_pitch * pitch * along)
+      out[2 * k + 1] = up * min(1.0, self.sharp * c) if c > 0 else self.lift_stance + self.k_pitch * pitch * along
     return out
 
 
@@ -108,6 +109,7 @@ def pitch_of(xmat: np.ndarray) -> float:
 @dataclasses.dataclass(frozen=True)
 class Probe:
   """One scenario's scene: the configured ``MjModel`` and who is who."""
+
   name: str
   scene: scene.Scene
   model: mujoco.MjModel
@@ -117,25 +119,37 @@ class Probe:
   step_height: float
 
 
-def build_probe(name: str, robot_config: robot.RobotConfig = robot.RobotConfig(),
-                face: str = 'vertical', physics: PhysicsConfig = PhysicsConfig(impl='jax')) -> Probe:
+def build_probe(
+  name: str,
+  robot_config: robot.RobotConfig = robot.RobotConfig(),
+  face: str = 'vertical',
+  physics: PhysicsConfig = PhysicsConfig(impl='jax'),
+) -> Probe:
   """The scene of scenario ``name`` (``SCENARIOS``) with the Env's physics options."""
   if name not in SCENARIOS:
     raise ValueError(f'scenario={name!r}; allowed: {list(SCENARIOS)}')
-  robots = {'onto': 2, 'alone': 1, 'platform': 1, 'stones-2': 3, 'stones-4': 5,
-            'on-stones-2': 3, 'on-stones-4': 5}[name]
+  robots = {'onto': 2, 'alone': 1, 'platform': 1, 'stones-2': 3, 'stones-4': 5, 'on-stones-2': 3, 'on-stones-4': 5}[
+    name
+  ]
   arena = arenas.Flat() if name == 'onto' else arenas.Step(height=0.36, face=face)
-  cfg = scene.SceneConfig(arena=arena, robots=robots, robot=robot_config,
-                          placement=scene.Placement(spacing=1.0, jitter=0.0))
+  cfg = scene.SceneConfig(
+    arena=arena, robots=robots, robot=robot_config, placement=scene.Placement(spacing=1.0, jitter=0.0)
+  )
   if name == 'platform':
     sc = _platform_scene(cfg, top=SHELL_TOP)
   else:
     sc = scene.build_scene(cfg)
   model = Env(sc, physics).mj_model
   x_face = getattr(arena, 'x_face', 0.0)
-  return Probe(name=name, scene=sc, model=model, climber=robots - 1,
-               stones=tuple(range(robots - 1)), x_face=x_face,
-               step_height=getattr(arena, 'height', 0.0))
+  return Probe(
+    name=name,
+    scene=sc,
+    model=model,
+    climber=robots - 1,
+    stones=tuple(range(robots - 1)),
+    x_face=x_face,
+    step_height=getattr(arena, 'height', 0.0),
+  )
 
 
 def _platform_scene(cfg: scene.SceneConfig, top: float) -> scene.Scene:
@@ -144,9 +158,14 @@ def _platform_scene(cfg: scene.SceneConfig, top: float) -> scene.Scene:
   spec.compiler.degree = False
   info = arenas.add_arena(spec, cfg.arena)
   x_face = cfg.arena.x_face
-  spec.worldbody.add_geom(name='platform', type=mujoco.mjtGeom.mjGEOM_BOX,
-                          pos=[x_face - 0.5, 0.0, 0.5 * top], size=[0.5, 1.0, 0.5 * top],
-                          material='step', **arenas.WORLD_BITS)
+  spec.worldbody.add_geom(
+    name='platform',
+    type=mujoco.mjtGeom.mjGEOM_BOX,
+    pos=[x_face - 0.5, 0.0, 0.5 * top],
+    size=[0.5, 1.0, 0.5 * top],
+    material='step',
+    **arenas.WORLD_BITS,
+  )
   spec.add_numeric(name='max_contact_points', data=[cfg.budget.resolve(cfg.robots)['contacts']])
   frame = spec.worldbody.add_frame(pos=[0.0, 0.0, robot.STAND_HEIGHT + 0.005])
   spec.attach(robot.robot_spec(cfg.robot), prefix='r0/', frame=frame)
@@ -156,7 +175,7 @@ def _platform_scene(cfg: scene.SceneConfig, top: float) -> scene.Scene:
 
 def _place(probe: Probe, d: mujoco.MjData, i: int, x: float, y: float, z: float, heading: float):
   a = probe.scene.index.root_qpos[i]
-  d.qpos[a:a + 7] = [x, y, z] + np.asarray(yaw_quat(heading)).tolist()
+  d.qpos[a : a + 7] = [x, y, z] + np.asarray(yaw_quat(heading)).tolist()
 
 
 def start(probe: Probe, rng: np.random.Generator) -> mujoco.MjData:
@@ -166,8 +185,11 @@ def start(probe: Probe, rng: np.random.Generator) -> mujoco.MjData:
   xf = probe.x_face
   # a stone at the face: its front feet (0.29 m ahead of its centre) clear the face
   arena = probe.scene.config.arena
-  overhang = (probe.step_height / math.tan(math.radians(arena.face_angle))
-              if isinstance(arena, arenas.Step) and arena.face == 'acute' else 0.0)
+  overhang = (
+    probe.step_height / math.tan(math.radians(arena.face_angle))
+    if isinstance(arena, arenas.Step) and arena.face == 'acute'
+    else 0.0
+  )
   at_face = xf - 0.31 - overhang
   heading = lambda s: rng.uniform(-s, s)
   if probe.name == 'onto':
@@ -176,8 +198,7 @@ def start(probe: Probe, rng: np.random.Generator) -> mujoco.MjData:
   elif probe.name == 'alone':
     _place(probe, d, 0, xf - 1.0, rng.uniform(-0.3, 0.3), z, heading(0.2))
   elif probe.name == 'platform':
-    _place(probe, d, 0, xf - 0.7 + rng.uniform(-0.1, 0.1), rng.uniform(-0.2, 0.2),
-           z + SHELL_TOP, heading(0.2))
+    _place(probe, d, 0, xf - 0.7 + rng.uniform(-0.1, 0.1), rng.uniform(-0.2, 0.2), z + SHELL_TOP, heading(0.2))
   else:
     rows = 1 if probe.name.endswith('stones-2') else 2
     k = 0
@@ -193,11 +214,25 @@ def start(probe: Probe, rng: np.random.Generator) -> mujoco.MjData:
     if probe.name.startswith('on-'):
       # standing on the (rear row of) stones, its feet on their shell tops
       x_rear = min(d.qpos[probe.scene.index.root_qpos[i]] for i in probe.stones)
-      _place(probe, d, probe.climber, x_rear + rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1),
-             SHELL_TOP + z + 0.015, heading(0.2))
+      _place(
+        probe,
+        d,
+        probe.climber,
+        x_rear + rng.uniform(-0.1, 0.1),
+        rng.uniform(-0.1, 0.1),
+        SHELL_TOP + z + 0.015,
+        heading(0.2),
+      )
     else:
-      _place(probe, d, probe.climber, at_face - 1.3 - 0.6 * (rows - 1) + rng.uniform(-0.2, 0.2),
-             rng.uniform(-0.1, 0.1), z, heading(0.2))
+      _place(
+        probe,
+        d,
+        probe.climber,
+        at_face - 1.3 - 0.6 * (rows - 1) + rng.uniform(-0.2, 0.2),
+        rng.uniform(-0.1, 0.1),
+        z,
+        heading(0.2),
+      )
   mujoco.mj_forward(probe.model, d)
   return d
 
@@ -244,8 +279,13 @@ def attempt(probe: Probe, gait: ClimbGait, seed: int, steps: int = 600) -> dict:
     up.append(d.xmat[torso].reshape(3, 3)[2, 2])
     flipped |= bool(up[-1] < 0)
   track = np.asarray(track)
-  return dict(ok=succeeded(probe, track, np.asarray(up)), nonfinite=False, flipped=flipped,
-              z_max=float(track[:, 2].max()), x_max=float(track[:, 0].max()))
+  return dict(
+    ok=succeeded(probe, track, np.asarray(up)),
+    nonfinite=False,
+    flipped=flipped,
+    z_max=float(track[:, 2].max()),
+    x_max=float(track[:, 0].max()),
+  )
 
 
 def gait_grid(kind: str = 'tripod') -> Sequence[ClimbGait]:
@@ -256,8 +296,9 @@ def gait_grid(kind: str = 'tripod') -> Sequence[ClimbGait]:
       for lift_stance in (-0.5, -0.2):
         for freq in (0.75, 1.25):
           for k_pitch in (0.0, 1.5, 3.0):
-            out.append(ClimbGait(kind=kind, swing=swing, lift_up=lift_up, lift_stance=lift_stance,
-                                 freq=freq, k_pitch=k_pitch))
+            out.append(
+              ClimbGait(kind=kind, swing=swing, lift_up=lift_up, lift_stance=lift_stance, freq=freq, k_pitch=k_pitch)
+            )
   return out
 
 
@@ -284,5 +325,13 @@ def feasibility(probe: Probe, gaits: Sequence[ClimbGait], seeds: Sequence[int], 
     ok += n_ok
     per_gait.append(n_ok)
   n = len(gaits) * len(seeds)
-  return dict(scenario=probe.name, attempts=n, succeeded=ok, fraction=ok / n, flipped=flips,
-              nonfinite=nans, best_gait_successes=max(per_gait), seeds=len(seeds))
+  return dict(
+    scenario=probe.name,
+    attempts=n,
+    succeeded=ok,
+    fraction=ok / n,
+    flipped=flips,
+    nonfinite=nans,
+    best_gait_successes=max(per_gait),
+    seeds=len(seeds),
+  )

@@ -6,6 +6,7 @@ sweep varies without recompiling (strategy and per-stage fitness params, per tri
 Frozen dataclasses, validated at construction: a bad value raises ``ValueError`` naming the
 field and the allowed values before anything compiles.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -39,6 +40,7 @@ class Stage:
     sensors: observation layout, camera, IR, ablation mask.
     physics: physics options (``batch`` is set by the engine to trials × λ × M).
   """
+
   name: str
   scene: scene_lib.SceneConfig
   fitness: str
@@ -80,6 +82,7 @@ class EvolveConfig:
       points are the product of the value lists; ``trials`` is split evenly over them,
       trial ``t`` running point ``t // (trials // points)`` (:func:`sweep_points`).
   """
+
   name: str
   stages: Tuple[Stage, ...]
   controller: str = 'elman'
@@ -106,12 +109,15 @@ class EvolveConfig:
     config_lib.check_ints('EvolveConfig', self, ('population', 'trials', 'chunk', 'parents', 'tournament'))
     want = strategies.ESParams if self.strategy == 'es' else strategies.GAParams
     if not isinstance(self.strategy_params, want):
-      raise ValueError(f'EvolveConfig.strategy_params is {type(self.strategy_params).__name__}; '
-                       f"strategy {self.strategy!r} needs {want.__name__}")
+      raise ValueError(
+        f'EvolveConfig.strategy_params is {type(self.strategy_params).__name__}; '
+        f"strategy {self.strategy!r} needs {want.__name__}"
+      )
     sizes = {s.sensors.obs_size for s in self.stages}
     if len(sizes) != 1:
-      raise ValueError(f'EvolveConfig.stages have observation sizes {sorted(sizes)}; '
-                       'one genome needs one layout size across stages')
+      raise ValueError(
+        f'EvolveConfig.stages have observation sizes {sorted(sizes)}; one genome needs one layout size across stages'
+      )
     self.strategy_config  # validates μ < λ, tournament, elite
     sharding.check('EvolveConfig', 'population', self.population, self.devices)
     if self.sweep:
@@ -126,8 +132,7 @@ class EvolveConfig:
     dim = self.make_controller().genome_size
     if self.strategy == 'es':
       return strategies.ESConfig(dim=dim, mu=self.parents, lam=self.population)
-    return strategies.GAConfig(dim=dim, population=self.population, tournament=self.tournament,
-                               elite=self.elite)
+    return strategies.GAConfig(dim=dim, population=self.population, tournament=self.tournament, elite=self.elite)
 
   def make_strategy(self) -> strategies.Strategy:
     """The strategy of this config (:func:`strategies.make_es` / :func:`strategies.make_ga`)."""
@@ -153,11 +158,20 @@ class EvolveConfig:
   def facts(self) -> dict:
     """JSON-able summary: sizes and every parameter (no compilation)."""
     ctrl = self.make_controller()
-    out = dict(name=self.name, obs_size=self.obs_size, genome_size=ctrl.genome_size,
-               controller=self.controller, controller_config=dataclasses.asdict(ctrl.config),
-               strategy=self.strategy, population=self.population, trials=self.trials, devices=self.devices,
-               generations=self.generations, robots=self.stages[-1].scene.robots,
-               strategy_params=runio.plain(self.strategy_params))
+    out = dict(
+      name=self.name,
+      obs_size=self.obs_size,
+      genome_size=ctrl.genome_size,
+      controller=self.controller,
+      controller_config=dataclasses.asdict(ctrl.config),
+      strategy=self.strategy,
+      population=self.population,
+      trials=self.trials,
+      devices=self.devices,
+      generations=self.generations,
+      robots=self.stages[-1].scene.robots,
+      strategy_params=runio.plain(self.strategy_params),
+    )
     if self.sweep:
       out['sweep'] = {k: list(v) for k, v in self.sweep}
       out['sweep_points'] = [p for p, _ in sweep_points(self)]
@@ -167,13 +181,22 @@ class EvolveConfig:
       out['tau_prime'] = float(strategies.tau_prime(self.strategy_params, ctrl.genome_size))
     else:
       out.update(tournament=self.tournament, elite=self.elite)
-    out['stages'] = [dict(name=s.name, arena=s.scene.arena.name, robots=s.scene.robots,
-                          generations=s.generations, steps=s.steps, evaluations=s.evaluations,
-                          layout=s.sensors.layout, fitness=s.fitness,
-                          fitness_params=runio.plain(s.fitness_params),
-                          heading_spread=s.scene.placement.heading_spread,
-                          physics=dataclasses.asdict(s.physics))
-                     for s in self.stages]
+    out['stages'] = [
+      dict(
+        name=s.name,
+        arena=s.scene.arena.name,
+        robots=s.scene.robots,
+        generations=s.generations,
+        steps=s.steps,
+        evaluations=s.evaluations,
+        layout=s.sensors.layout,
+        fitness=s.fitness,
+        fitness_params=runio.plain(s.fitness_params),
+        heading_spread=s.scene.placement.heading_spread,
+        physics=dataclasses.asdict(s.physics),
+      )
+      for s in self.stages
+    ]
     return out
 
 
@@ -206,13 +229,17 @@ def apply_overrides(config: EvolveConfig, items: Sequence[str]) -> EvolveConfig:
     elif path[0] in ('es', 'ga'):
       if path[0] != config.strategy:
         raise ValueError(f'--set {key}: the strategy is {config.strategy!r}, not {path[0]!r}')
-      config = dataclasses.replace(config, strategy_params=config_lib.set_path(config.strategy_params, path[1:], text, key))
+      config = dataclasses.replace(
+        config, strategy_params=config_lib.set_path(config.strategy_params, path[1:], text, key)
+      )
       continue
     elif len(path) == 1 and path[0] not in STAGE_KEYS:
       if path[0] not in fields or path[0] in ('stages', 'strategy_params', 'sweep'):
         allowed = sorted(set(fields) - {'stages', 'strategy_params', 'sweep'}) + list(STAGE_KEYS)
-        raise ValueError(f'--set {key}: no such setting; allowed: {allowed}, or es.*, ga.*, '
-                         'fitness.*, physics.*, sensors.*, stage<k>.*')
+        raise ValueError(
+          f'--set {key}: no such setting; allowed: {allowed}, or es.*, ga.*, '
+          'fitness.*, physics.*, sensors.*, stage<k>.*'
+        )
       top[path[0]] = config_lib.coerce(getattr(config, path[0]), text, key)
       continue
     new_stages = list(config.stages)
@@ -233,8 +260,9 @@ def apply_overrides(config: EvolveConfig, items: Sequence[str]) -> EvolveConfig:
   return config
 
 
-def with_params(config: EvolveConfig, strategy_params: Union[strategies.ESParams, strategies.GAParams],
-                fitness_params: Sequence[Any]) -> EvolveConfig:
+def with_params(
+  config: EvolveConfig, strategy_params: Union[strategies.ESParams, strategies.GAParams], fitness_params: Sequence[Any]
+) -> EvolveConfig:
   """``config`` with these strategy and per-stage fitness params (what :class:`Params` carries)."""
   stages = tuple(dataclasses.replace(s, fitness_params=f) for s, f in zip(config.stages, fitness_params))
   return dataclasses.replace(config, strategy_params=strategy_params, stages=stages)
@@ -249,8 +277,7 @@ def sweep_points(config: EvolveConfig) -> list:
   keys = []
   for entry in config.sweep:
     if not (isinstance(entry, tuple) and len(entry) == 2 and isinstance(entry[1], tuple) and entry[1]):
-      raise ValueError(f'EvolveConfig.sweep entry {entry!r}: expected (key, (value, ...)) with '
-                       'at least one value')
+      raise ValueError(f'EvolveConfig.sweep entry {entry!r}: expected (key, (value, ...)) with at least one value')
     keys.append(entry[0])
   if len(set(keys)) != len(keys):
     raise ValueError(f'EvolveConfig.sweep: key given twice in {keys}')
@@ -262,13 +289,17 @@ def sweep_points(config: EvolveConfig) -> list:
     except ValueError as e:
       raise ValueError(f'EvolveConfig.sweep: {e}') from None
     if with_params(cfg, base.strategy_params, [s.fitness_params for s in base.stages]) != base:
-      raise ValueError(f'EvolveConfig.sweep: {sorted(point)} change more than the strategy/fitness '
-                       'params; a sweep may only vary es.*, ga.* and fitness.* values (one program '
-                       'for every trial)')
+      raise ValueError(
+        f'EvolveConfig.sweep: {sorted(point)} change more than the strategy/fitness '
+        'params; a sweep may only vary es.*, ga.* and fitness.* values (one program '
+        'for every trial)'
+      )
     points.append((point, cfg))
   if config.trials % len(points):
-    raise ValueError(f'EvolveConfig.trials={config.trials} does not split over the sweep\'s '
-                     f'{len(points)} points; use a multiple of {len(points)}')
+    raise ValueError(
+      f'EvolveConfig.trials={config.trials} does not split over the sweep\'s '
+      f'{len(points)} points; use a multiple of {len(points)}'
+    )
   return points
 
 
@@ -278,6 +309,7 @@ class Params:
 
   ``per_trial``: every leaf has a leading trial axis (one value per trial, a sweep), instead
   of one value shared by all trials."""
+
   strategy: Any
   fitness: Tuple[Any, ...]
   per_trial: bool = struct.field(pytree_node=False, default=False)
@@ -296,15 +328,13 @@ def trial_params(config: EvolveConfig) -> Params:
     return broadcast_params(default_params(config), config.trials)
   points = [default_params(cfg) for _, cfg in sweep_points(config)]
   each = config.trials // len(points)
-  stacked = jax.tree.map(lambda *xs: jp.repeat(jp.stack([jp.asarray(x) for x in xs]), each, axis=0),
-                         *points)
+  stacked = jax.tree.map(lambda *xs: jp.repeat(jp.stack([jp.asarray(x) for x in xs]), each, axis=0), *points)
   return stacked.replace(per_trial=True)
 
 
 def broadcast_params(params: Params, trials: int) -> Params:
   """Shared params as per-trial ones (every trial the same): one compiled program serves both."""
-  return jax.tree.map(lambda x: jp.broadcast_to(jp.asarray(x), (trials,) + jp.shape(x)),
-                      params).replace(per_trial=True)
+  return jax.tree.map(lambda x: jp.broadcast_to(jp.asarray(x), (trials,) + jp.shape(x)), params).replace(per_trial=True)
 
 
 def trial_point(config: EvolveConfig, trial: int) -> dict:

@@ -29,6 +29,7 @@ Activations: the thesis names none for its networks (Ch2 §2.1 lists sigmoid, ta
 the usual choices).  We use tanh everywhere (ours): it keeps joint commands in [-1, 1]
 without clipping and lets an LED output cross 0.5 both ways.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -50,10 +51,10 @@ N_ACTION = N_JOINTS + 2
 """Controller outputs of one robot: 12 joint target velocities, LED front, LED rear."""
 
 ACTIVATIONS = {
-    'tanh': jp.tanh,
-    'sigmoid': jax.nn.sigmoid,
-    'relu': jax.nn.relu,
-    'linear': lambda x: x,
+  'tanh': jp.tanh,
+  'sigmoid': jax.nn.sigmoid,
+  'relu': jax.nn.relu,
+  'linear': lambda x: x,
 }
 
 # Observation layout of Ch3/4/6: camera 12, then IR 10 = 5 sensors (robot.IR_SITES
@@ -87,6 +88,7 @@ class Controller(NamedTuple):
     flatten: ``flatten(params) -> genome (genome_size,)``.
     unflatten: ``unflatten(genome (genome_size,)) -> params``; jittable and vmappable.
   """
+
   name: str
   config: Any
   n_in: int
@@ -127,6 +129,7 @@ class ElmanConfig:
     activation: hidden-layer activation (tanh, ours; the thesis names none).
     output_activation: output activation (tanh, ours).
   """
+
   n_in: int = 56
   n_hidden: int = 64
   n_out: int = N_ACTION
@@ -148,6 +151,7 @@ class ElmanConfig:
 
 class ElmanNet(nn.Module):
   """One Elman step: ``(h_{t-1} (..., H), x_t (..., I)) -> (h_t, y_t (..., O))``."""
+
   n_hidden: int
   n_out: int
   activation: str = 'tanh'
@@ -185,8 +189,7 @@ def make_elman(config: ElmanConfig = ElmanConfig()) -> Controller:
 
   size, flatten, unflatten = _genome_codec(init)
   assert size == config.weight_count, (size, config.weight_count)
-  return Controller('elman', config, config.n_in, config.n_out, size, init, init_carry,
-                    apply, flatten, unflatten)
+  return Controller('elman', config, config.n_in, config.n_out, size, init, init_carry, apply, flatten, unflatten)
 
 
 # ---------------------------------------------------------------------------- MLP
@@ -199,6 +202,7 @@ class MlpConfig:
     hidden: hidden-layer sizes (a tuple of ints >= 1; empty = a linear layer).
     activation, output_activation: tanh, ours.
   """
+
   n_in: int = 56
   hidden: Tuple[int, ...] = (64, 64)
   n_out: int = N_ACTION
@@ -218,6 +222,7 @@ class MlpConfig:
 
 class MlpNet(nn.Module):
   """``x (..., I) -> y (..., O)`` through ``hidden`` Dense+activation layers."""
+
   hidden: Tuple[int, ...]
   n_out: int
   activation: str = 'tanh'
@@ -252,8 +257,7 @@ def make_mlp(config: MlpConfig = MlpConfig()) -> Controller:
     return net.apply(params, obs), carry
 
   size, flatten, unflatten = _genome_codec(init)
-  return Controller('mlp', config, config.n_in, config.n_out, size, init, init_carry,
-                    apply, flatten, unflatten)
+  return Controller('mlp', config, config.n_in, config.n_out, size, init, init_carry, apply, flatten, unflatten)
 
 
 # ---------------------------------------------------------------------------- CPG
@@ -278,6 +282,7 @@ class OscillatorConfig:
     max_joint_speed: joint speed (rad/s) of a command of 1 (``RobotConfig.max_joint_speed``).
     dt: control step (s), ``physics.CONTROL_DT``.
   """
+
   freq: float = 2.0
   swing: float = 0.35
   lift: float = 0.3
@@ -292,8 +297,10 @@ class OscillatorConfig:
       if not getattr(self, name) > 0:
         raise ValueError(f'OscillatorConfig.{name}={getattr(self, name)!r}; must be > 0')
     if not self.freq < 0.5 / self.dt:
-      raise ValueError(f'OscillatorConfig.freq={self.freq!r}; must be below the control '
-                       f'Nyquist frequency 1/(2 dt) = {0.5 / self.dt:g} Hz')
+      raise ValueError(
+        f'OscillatorConfig.freq={self.freq!r}; must be below the control '
+        f'Nyquist frequency 1/(2 dt) = {0.5 / self.dt:g} Hz'
+      )
     for name in ('swing', 'lift'):
       if not getattr(self, name) >= 0:
         raise ValueError(f'OscillatorConfig.{name}={getattr(self, name)!r}; must be >= 0')
@@ -373,6 +380,7 @@ class SineConfig:
     max_joint_speed: joint speed (rad/s) of a command of 1 (``RobotConfig.max_joint_speed``).
     dt: control step (s), ``physics.CONTROL_DT``.
   """
+
   n_in: int = 56
   freq_range: Tuple[float, float] = (0.5, 3.0)
   amplitude_max: Tuple[float, float] = (0.6, 0.5)
@@ -385,8 +393,9 @@ class SineConfig:
     check_int('SineConfig', 'n_in', self.n_in)
     lo, hi = self.freq_range
     if not 0 < lo < hi < 0.5 / self.dt:
-      raise ValueError(f'SineConfig.freq_range={self.freq_range!r}; must be 0 < lo < hi < '
-                       f'1/(2 dt) = {0.5 / self.dt:g} Hz')
+      raise ValueError(
+        f'SineConfig.freq_range={self.freq_range!r}; must be 0 < lo < hi < 1/(2 dt) = {0.5 / self.dt:g} Hz'
+      )
     if len(self.amplitude_max) != 2 or not all(a > 0 for a in self.amplitude_max):
       raise ValueError(f'SineConfig.amplitude_max={self.amplitude_max!r}; must be (swing, lift) > 0')
     if not self.offset_max >= 0:
@@ -405,20 +414,23 @@ class SineConfig:
 @struct.dataclass
 class SineGait:
   """A decoded sine genome: ``q_j(t) = offset_j + amplitude_j sin(2π freq t + phase_j)``, t in s."""
-  freq: jax.Array       # () Hz
+
+  freq: jax.Array  # () Hz
   amplitude: jax.Array  # (12,) rad
-  phase: jax.Array      # (12,) rad
-  offset: jax.Array     # (12,) rad
+  phase: jax.Array  # (12,) rad
+  offset: jax.Array  # (12,) rad
 
 
 def sine_gait(config: SineConfig, genome: jax.Array) -> SineGait:
   """Raw genome (37,) -> :class:`SineGait` inside the config's bounds."""
   n, (lo, hi) = N_JOINTS, config.freq_range
   amp_max = jp.tile(jp.asarray(config.amplitude_max, jp.float32), len(robot.LEGS))
-  return SineGait(freq=lo + (hi - lo) * jax.nn.sigmoid(genome[0]),
-                  amplitude=amp_max * jax.nn.sigmoid(genome[1:1 + n]),
-                  phase=genome[1 + n:1 + 2 * n],
-                  offset=config.offset_max * jp.tanh(genome[1 + 2 * n:1 + 3 * n]))
+  return SineGait(
+    freq=lo + (hi - lo) * jax.nn.sigmoid(genome[0]),
+    amplitude=amp_max * jax.nn.sigmoid(genome[1 : 1 + n]),
+    phase=genome[1 + n : 1 + 2 * n],
+    offset=config.offset_max * jp.tanh(genome[1 + 2 * n : 1 + 3 * n]),
+  )
 
 
 def sine_genome(config: SineConfig, gait: SineGait) -> np.ndarray:
@@ -427,11 +439,12 @@ def sine_genome(config: SineConfig, gait: SineGait) -> np.ndarray:
   amp_max = np.tile(np.asarray(config.amplitude_max, np.float64), len(robot.LEGS))
   logit = lambda p: np.log(p) - np.log1p(-p)
   with np.errstate(divide='ignore', invalid='ignore'):  # a value on a bound: caught below
-    parts = [[logit((float(gait.freq) - lo) / (hi - lo))],
-             logit(np.asarray(gait.amplitude, np.float64) / amp_max),
-             np.asarray(gait.phase, np.float64),
-             np.arctanh(np.asarray(gait.offset, np.float64) / config.offset_max if config.offset_max
-                        else np.zeros(N_JOINTS))]
+    parts = [
+      [logit((float(gait.freq) - lo) / (hi - lo))],
+      logit(np.asarray(gait.amplitude, np.float64) / amp_max),
+      np.asarray(gait.phase, np.float64),
+      np.arctanh(np.asarray(gait.offset, np.float64) / config.offset_max if config.offset_max else np.zeros(N_JOINTS)),
+    ]
   out = np.concatenate(parts).astype(np.float32)
   if not np.isfinite(out).all():
     raise ValueError('sine_genome: a frequency, amplitude or offset lies on or outside its bound')
@@ -442,8 +455,12 @@ def tripod_sine(config: SineConfig, gait: OscillatorConfig) -> SineGait:
   """The alternating tripod of ``gait`` (:meth:`OscillatorConfig.tables`: amplitudes and
   phases) as a :class:`SineGait` (no offsets, no amplitude ramp)."""
   amp, phase = gait.tables()
-  return SineGait(freq=np.float32(gait.freq), amplitude=amp, phase=(2.0 * np.pi * phase).astype(np.float32),
-                  offset=np.zeros(N_JOINTS, np.float32))
+  return SineGait(
+    freq=np.float32(gait.freq),
+    amplitude=amp,
+    phase=(2.0 * np.pi * phase).astype(np.float32),
+    offset=np.zeros(N_JOINTS, np.float32),
+  )
 
 
 @struct.dataclass
@@ -453,8 +470,7 @@ class SineCarry:
 
 def make_sine(config: SineConfig = SineConfig()) -> Controller:
   """The sine-gait controller; params are the raw genome (37,) itself."""
-  lo, hi = (np.asarray(robot.JOINT_RANGES[config.joint_range], np.float32).reshape(2, 2).T[k]
-            for k in (0, 1))
+  lo, hi = (np.asarray(robot.JOINT_RANGES[config.joint_range], np.float32).reshape(2, 2).T[k] for k in (0, 1))
   lo, hi = np.tile(lo, len(robot.LEGS)), np.tile(hi, len(robot.LEGS))  # (12,) swing, lift, ...
   per_step = config.max_joint_speed * config.dt  # set-point change of a command of 1
 
@@ -477,8 +493,9 @@ def make_sine(config: SineConfig = SineConfig()) -> Controller:
 
   flatten = lambda params: jp.asarray(params, jp.float32).reshape(-1)
   unflatten = lambda genome: genome
-  return Controller('sine', config, config.n_in, N_ACTION, config.genome_size, init, init_carry,
-                    apply, flatten, unflatten)
+  return Controller(
+    'sine', config, config.n_in, N_ACTION, config.genome_size, init, init_carry, apply, flatten, unflatten
+  )
 
 
 _SHELL_ROBOT = (ir_index('ir_shell_f', 'robot'), ir_index('ir_shell_r', 'robot'))
@@ -503,15 +520,21 @@ class BridgeConfig:
     threshold: trigger level (IR values are in [0, 1]).
     exit_steps: trigger-free steps that end the bridge state (>= 1; 30 = 1 s).
   """
+
   trigger_inputs: Tuple[int, ...] = _SHELL_ROBOT
   threshold: float = 0.5
   exit_steps: int = 30
 
   def __post_init__(self):
-    if (not isinstance(self.trigger_inputs, tuple) or not self.trigger_inputs
-        or not all(isinstance(i, int) and i >= 0 for i in self.trigger_inputs)):
-      raise ValueError(f'BridgeConfig.trigger_inputs={self.trigger_inputs!r}; must be a '
-                       'non-empty tuple of observation indices (ints >= 0)')
+    if (
+      not isinstance(self.trigger_inputs, tuple)
+      or not self.trigger_inputs
+      or not all(isinstance(i, int) and i >= 0 for i in self.trigger_inputs)
+    ):
+      raise ValueError(
+        f'BridgeConfig.trigger_inputs={self.trigger_inputs!r}; must be a '
+        'non-empty tuple of observation indices (ints >= 0)'
+      )
     check_int('BridgeConfig', 'exit_steps', self.exit_steps)
 
 
@@ -535,6 +558,7 @@ class CpgConfig:
     oscillator: :class:`OscillatorConfig`.
     bridge: :class:`BridgeConfig`.
   """
+
   n_in: int = 56
   use_oscillator: bool = True
   use_bridge: bool = True
@@ -555,12 +579,15 @@ class CpgConfig:
       raise ValueError(f'CpgConfig.bridge={self.bridge!r}; must be a BridgeConfig')
     bad = [i for i in self.bridge.trigger_inputs if i >= self.n_in]
     if bad:
-      raise ValueError(f'CpgConfig.bridge.trigger_inputs={self.bridge.trigger_inputs!r}; '
-                       f'indices {bad} are outside the n_in={self.n_in} inputs')
+      raise ValueError(
+        f'CpgConfig.bridge.trigger_inputs={self.bridge.trigger_inputs!r}; '
+        f'indices {bad} are outside the n_in={self.n_in} inputs'
+      )
 
 
 class Perceptron(nn.Module):
   """``x (..., I) -> act(W x [+ b]) (..., 14)``; no hidden layer."""
+
   use_bias: bool = False
   activation: str = 'tanh'
 
@@ -602,8 +629,9 @@ def make_cpg(config: CpgConfig = CpgConfig()) -> Controller:
     return net.init(key, jp.zeros((1, config.n_in)))
 
   def init_carry(robots: int) -> CpgCarry:
-    return CpgCarry(state=jp.full((robots,), WALKING, jp.int32),
-                    quiet=jp.full((robots,), config.bridge.exit_steps, jp.int32))
+    return CpgCarry(
+      state=jp.full((robots,), WALKING, jp.int32), quiet=jp.full((robots,), config.bridge.exit_steps, jp.int32)
+    )
 
   def apply(params, carry: CpgCarry, obs, t=0):
     _check_obs('cpg', obs, config.n_in)
@@ -618,12 +646,12 @@ def make_cpg(config: CpgConfig = CpgConfig()) -> Controller:
     return jp.concatenate([joints, y[..., N_JOINTS:]], axis=-1), carry
 
   size, flatten, unflatten = _genome_codec(init)
-  return Controller('cpg', config, config.n_in, N_ACTION, size, init, init_carry, apply,
-                    flatten, unflatten)
+  return Controller('cpg', config, config.n_in, N_ACTION, size, init, init_carry, apply, flatten, unflatten)
 
 
 class Ch3Setting(NamedTuple):
   """One Ch3 §3.2.4 setting: the controller and the swarm size it runs with."""
+
   controller: CpgConfig
   robots: int
   description: str
@@ -639,10 +667,10 @@ def ch3_setting(name: str, **overrides: Any) -> Ch3Setting:
   ``overrides`` go to :class:`CpgConfig`.
   """
   table = {
-      'A': (dict(use_oscillator=True, use_bridge=True), 10, 'standard: oscillator + bridge'),
-      'B': (dict(use_oscillator=False, use_bridge=True), 10, 'without the oscillator'),
-      'C': (dict(use_oscillator=True, use_bridge=False), 10, 'walking state only'),
-      'D': (dict(use_oscillator=True, use_bridge=True), 1, 'setting A with one robot'),
+    'A': (dict(use_oscillator=True, use_bridge=True), 10, 'standard: oscillator + bridge'),
+    'B': (dict(use_oscillator=False, use_bridge=True), 10, 'without the oscillator'),
+    'C': (dict(use_oscillator=True, use_bridge=False), 10, 'walking state only'),
+    'D': (dict(use_oscillator=True, use_bridge=True), 1, 'setting A with one robot'),
   }
   if name not in table:
     raise ValueError(f'ch3_setting name={name!r}; allowed: {sorted(table)}')
@@ -652,10 +680,10 @@ def ch3_setting(name: str, **overrides: Any) -> Ch3Setting:
 
 # ---------------------------------------------------------------------------- registry
 _REGISTRY = {
-    'elman': (ElmanConfig, make_elman),
-    'mlp': (MlpConfig, make_mlp),
-    'cpg': (CpgConfig, make_cpg),
-    'sine': (SineConfig, make_sine),
+  'elman': (ElmanConfig, make_elman),
+  'mlp': (MlpConfig, make_mlp),
+  'cpg': (CpgConfig, make_cpg),
+  'sine': (SineConfig, make_sine),
 }
 CONTROLLERS = tuple(_REGISTRY)
 """Controller names :func:`make_controller` builds."""
@@ -674,8 +702,7 @@ def make(config: Union[ElmanConfig, MlpConfig, CpgConfig, SineConfig]) -> Contro
   for cls, factory in _REGISTRY.values():
     if type(config) is cls:  # pylint: disable=unidiomatic-typecheck
       return factory(config)
-  raise ValueError(f'make config={config!r}; allowed types: '
-                   f'{[cls.__name__ for cls, _ in _REGISTRY.values()]}')
+  raise ValueError(f'make config={config!r}; allowed types: {[cls.__name__ for cls, _ in _REGISTRY.values()]}')
 
 
 def make_controller(name: str, **kwargs: Any) -> Controller:
@@ -691,8 +718,7 @@ def elman(n_in: int = 56, n_hidden: int = 64, n_out: int = N_ACTION, **kwargs: A
   return make_controller('elman', n_in=n_in, n_hidden=n_hidden, n_out=n_out, **kwargs)
 
 
-def mlp(n_in: int = 56, hidden: Tuple[int, ...] = (64, 64), n_out: int = N_ACTION,
-        **kwargs: Any) -> Controller:
+def mlp(n_in: int = 56, hidden: Tuple[int, ...] = (64, 64), n_out: int = N_ACTION, **kwargs: Any) -> Controller:
   """MLP controller with biases."""
   return make_controller('mlp', n_in=n_in, hidden=tuple(hidden), n_out=n_out, **kwargs)
 

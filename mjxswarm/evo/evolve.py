@@ -10,6 +10,7 @@ term's max/mean/std/best), ``checkpoint.msgpack`` + ``checkpoint.json`` (the str
 after the last whole chunk), ``best_genomes.npy`` / ``best_fitness.npy`` (best so far per
 trial), ``fitness.png``, ``summary.json``.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -26,9 +27,17 @@ import numpy as np
 
 from mjxswarm import runio
 from mjxswarm.evo import strategies
-from mjxswarm.evo.configs import (EvolveConfig, Params, broadcast_params, sweep_label, trial_params,
-                                  trial_point, with_params)
+from mjxswarm.evo.configs import (
+  EvolveConfig,
+  Params,
+  broadcast_params,
+  sweep_label,
+  trial_params,
+  trial_point,
+  with_params,
+)
 from mjxswarm.evo.program import StageProgram, make_stage
+
 
 def program_key(config: EvolveConfig) -> EvolveConfig:
   """What fixes the compiled programs of a config: everything but the seed, chunk, name, sweep,
@@ -42,10 +51,10 @@ def program_key(config: EvolveConfig) -> EvolveConfig:
 @dataclasses.dataclass
 class EvolveResult:
   run_dir: Optional[pathlib.Path]
-  states: list           # final strategy state per stage (trial-stacked)
-  metrics: list          # per stage: metrics pytree with leading (generations, trials)
+  states: list  # final strategy state per stage (trial-stacked)
+  metrics: list  # per stage: metrics pytree with leading (generations, trials)
   wall_s: float
-  generation_s: float    # mean wall time per generation after compilation
+  generation_s: float  # mean wall time per generation after compilation
 
 
 class Evolver:
@@ -80,14 +89,23 @@ class Evolver:
 
   def _check(self, config: EvolveConfig):
     if program_key(config) != self.key:
-      raise ValueError(f'Evolver: config {config.name!r} needs another program than this Evolver '
-                       f'holds ({self.config.name!r}): sizes, stages, controller or physics differ; '
-                       'use an Evolver of that config')
+      raise ValueError(
+        f'Evolver: config {config.name!r} needs another program than this Evolver '
+        f'holds ({self.config.name!r}): sizes, stages, controller or physics differ; '
+        'use an Evolver of that config'
+      )
 
-  def run(self, config: Optional[EvolveConfig] = None, run_dir: Optional[os.PathLike] = None,
-          params: Optional[Params] = None, resume: bool = False, progress: bool = True,
-          init_state: Optional[Union[strategies.GAState, strategies.ESState]] = None,
-          stop_after: Optional[int] = None, time_limit_s: Optional[float] = None) -> EvolveResult:
+  def run(
+    self,
+    config: Optional[EvolveConfig] = None,
+    run_dir: Optional[os.PathLike] = None,
+    params: Optional[Params] = None,
+    resume: bool = False,
+    progress: bool = True,
+    init_state: Optional[Union[strategies.GAState, strategies.ESState]] = None,
+    stop_after: Optional[int] = None,
+    time_limit_s: Optional[float] = None,
+  ) -> EvolveResult:
     """Runs every stage of ``config`` (default: the Evolver's) in chunks; writes the run
     directory if given (see the module docstring).
 
@@ -101,8 +119,10 @@ class Evolver:
     self._check(config)
     params = trial_params(config) if params is None else params
     if config.sweep and not params.per_trial:
-      raise ValueError('evolve: config.sweep is set but params are shared by all trials; pass '
-                       'params=None or configs.trial_params(config)')
+      raise ValueError(
+        'evolve: config.sweep is set but params are shared by all trials; pass '
+        'params=None or configs.trial_params(config)'
+      )
     if not params.per_trial:  # one compiled program for shared and swept params
       params = broadcast_params(params, config.trials)
     labels = [sweep_label(trial_point(config, t)) for t in range(config.trials)] if config.sweep else []
@@ -122,9 +142,17 @@ class Evolver:
 
     all_metrics, states = [], []
     reached = int(offsets[start_stage] + start_gen)
-    loop = runio.Runner(run_dir, total=int(offsets[-1]), initial=reached, desc=config.name, unit='gen',
-                        progress=progress, stop_after=stop_after, time_limit_s=time_limit_s,
-                        advanced_inside=True)
+    loop = runio.Runner(
+      run_dir,
+      total=int(offsets[-1]),
+      initial=reached,
+      desc=config.name,
+      unit='gen',
+      progress=progress,
+      stop_after=stop_after,
+      time_limit_s=time_limit_s,
+      advanced_inside=True,
+    )
     self._loop = loop
     try:
       for s in range(start_stage, len(config.stages)):
@@ -148,8 +176,14 @@ class Evolver:
           jax.block_until_ready(state)
           metrics = jax.tree.map(np.asarray, metrics)
           stage_metrics.append(metrics)
-          loop.record(length, time.perf_counter() - t0, _flatten_metrics(metrics, s, g, int(offsets[s]), labels),
-                      state, stage=s, generation=g + length)
+          loop.record(
+            length,
+            time.perf_counter() - t0,
+            _flatten_metrics(metrics, s, g, int(offsets[s]), labels),
+            state,
+            stage=s,
+            generation=g + length,
+          )
           if run_dir is not None:
             _save_best(run_dir, state)
           g += length
@@ -167,17 +201,29 @@ class Evolver:
     result = EvolveResult(run_dir, states, all_metrics, loop.wall_s, float(np.mean(per_gen)) if per_gen else math.nan)
     if run_dir is not None:
       plot_fitness(run_dir / 'metrics.csv', run_dir / 'fitness.png', title=config.name)
-      summary = dict(name=config.name, wall_s=result.wall_s, generation_s=result.generation_s,
-                     generations=int(offsets[-1]), generations_done=reached, trials=config.trials,
-                     environment=runio.environment(self.stage(0)[0].env.impl))
+      summary = dict(
+        name=config.name,
+        wall_s=result.wall_s,
+        generation_s=result.generation_s,
+        generations=int(offsets[-1]),
+        generations_done=reached,
+        trials=config.trials,
+        environment=runio.environment(self.stage(0)[0].env.impl),
+      )
       runio.atomic_write(run_dir / 'summary.json', json.dumps(summary, indent=2))
     return result
 
 
-def evolve(config: EvolveConfig, run_dir: Optional[os.PathLike] = None, params: Optional[Params] = None,
-           resume: bool = False, progress: bool = True,
-           init_state: Optional[Union[strategies.GAState, strategies.ESState]] = None,
-           stop_after: Optional[int] = None, time_limit_s: Optional[float] = None) -> EvolveResult:
+def evolve(
+  config: EvolveConfig,
+  run_dir: Optional[os.PathLike] = None,
+  params: Optional[Params] = None,
+  resume: bool = False,
+  progress: bool = True,
+  init_state: Optional[Union[strategies.GAState, strategies.ESState]] = None,
+  stop_after: Optional[int] = None,
+  time_limit_s: Optional[float] = None,
+) -> EvolveResult:
   """``Evolver(config).run(config, ...)``: one run (it compiles its programs; keep an
   :class:`Evolver` to run several configs of one shape without compiling again)."""
   return Evolver(config).run(config, run_dir, params, resume, progress, init_state, stop_after, time_limit_s)
@@ -211,17 +257,25 @@ def _save_best(run_dir: pathlib.Path, state):
 def plot_fitness(csv_path: pathlib.Path, png_path: pathlib.Path, title: str = '') -> None:
   """Best and mean fitness per generation, mean ± sd over trials, one panel per term group."""
   # fitness_2 gets its own panel where it is ever > 0
-  follow = any(float(r.get(c) or 0) > 0 for r in runio.read_csv(pathlib.Path(csv_path))
-               for c in ('fitness_2_max', 'fitness_2_best', 'fitness_2_mean'))
+  follow = any(
+    float(r.get(c) or 0) > 0
+    for r in runio.read_csv(pathlib.Path(csv_path))
+    for c in ('fitness_2_max', 'fitness_2_best', 'fitness_2_mean')
+  )
 
   def panels(cols):
-    return [('total fitness', ['best', 'mean']), ('x of the best (m)', ['x_final_best']),
-            ('fitness_1 of the best', [c for c in ('fitness_1_best',) if c in cols]),
-            ('fitness_2 (robot-steps following)',
-             [c for c in ('fitness_2_best', 'fitness_2_mean') if follow and c in cols]),
-            ('δ of the best', [c for c in cols if c.startswith('delta') and c.endswith('_best')]),
-            ('χ3 (tilt sum, Eq A.2) of the best', [c for c in ('chi3_best',) if c in cols])]
+    return [
+      ('total fitness', ['best', 'mean']),
+      ('x of the best (m)', ['x_final_best']),
+      ('fitness_1 of the best', [c for c in ('fitness_1_best',) if c in cols]),
+      ('fitness_2 (robot-steps following)', [c for c in ('fitness_2_best', 'fitness_2_mean') if follow and c in cols]),
+      ('δ of the best', [c for c in cols if c.startswith('delta') and c.endswith('_best')]),
+      ('χ3 (tilt sum, Eq A.2) of the best', [c for c in ('chi3_best',) if c in cols]),
+    ]
+
   def short(label):  # 'fitness.delta.posture.c5=1e-4' -> 'c5=1e-4'
     return ' '.join(p.split('=')[0].split('.')[-1] + '=' + p.split('=', 1)[1] for p in label.split(' '))
-  runio.plot_curves(csv_path, png_path, 'generation', 'trial', panels, 'generation', title,
-                    group_col='sweep', group_label=short)
+
+  runio.plot_curves(
+    csv_path, png_path, 'generation', 'trial', panels, 'generation', title, group_col='sweep', group_label=short
+  )

@@ -34,6 +34,7 @@ Conventions where the thesis is silent (all "(ours)"):
 * A non-finite value anywhere in a StepInfo makes every term of that scene NaN (and
   ``valid`` False) so the caller ranks it worst instead of a NaN hiding in a comparison.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -47,8 +48,8 @@ from jax.typing import ArrayLike
 from mjxswarm.measures import stepinfo
 from mjxswarm.sim.physics import CONTROL_DT
 from mjxswarm.sim.robot import N_JOINTS
-from mjxswarm.measures.stepinfo import (DeltaCurve, StepInfo, delta_curve,
-                                   legs_size_cos, speed_trapezoid)
+from mjxswarm.measures.stepinfo import DeltaCurve, StepInfo, delta_curve, legs_size_cos, speed_trapezoid
+
 
 # ---------------------------------------------------------------------------- params
 @struct.dataclass
@@ -69,6 +70,7 @@ class DeltaParams:
       where the raw sums would leave δ3-δ5 at their maxima.  0 (default): the printed sums.
     sign_eps: |θ̇| (rad/s) at or below which a joint has no direction for δ5 (ours).
   """
+
   k_forward: float = 1.0
   k_legs: float = 1.0
   c3: float = 200.0
@@ -103,6 +105,7 @@ class Ch3Params:
       δ1 as Eq 4.2 with K_δ1 = 1 and δ2 as Eq 4.3 with K_δ2 = 1, c3 = 0, β = 1 (the plain
       cosine of φ_i and 1).
   """
+
   c1: float = 1.0
   c2: float = 9.895e-2
   alpha: float = 0.5
@@ -130,6 +133,7 @@ class Ch4Params:
     use_gate: > 0.5 multiplies by g(f1 δ1 δ2, δ3 δ4 δ5, ρ) (on in 0-C and Exp-1).
     delta: δ1-δ5 constants.
   """
+
   c1: float = 1.0
   c2: float = 0.01
   alpha: float = 0.5
@@ -160,6 +164,7 @@ class Ch5Params:
     control_dt: seconds per step, converting StepInfo.vel (m/s) to m/step.
     delta: δ1-δ5 constants (Table B.1, "shared in Chapter 5").
   """
+
   k1: float = 100.0
   k2: float = 1.0
   a: float = 1.25
@@ -195,8 +200,7 @@ def ch4_params(setting: str) -> Ch4Params:
   if setting not in CH4_SETTINGS:
     raise ValueError(f'ch4_params(setting={setting!r}); allowed: {list(CH4_SETTINGS)}')
   if setting.startswith('0'):
-    return Ch4Params(c2=1.0e-3, k2=0.0, use_deltas=float(setting != '0-A'),
-                     use_gate=float(setting == '0-C'))
+    return Ch4Params(c2=1.0e-3, k2=0.0, use_deltas=float(setting != '0-A'), use_gate=float(setting == '0-C'))
   return Ch4Params(k2=0.0 if setting == '1-C' else 4.0e-4)
 
 
@@ -215,6 +219,7 @@ class FitnessConfig:
     velocity: how one velocity per robot is taken for δ1 and Ch5's v̄: ``'mean'`` (time
       mean of the per-step cosine / speed) or ``'final'`` (the last step's velocity).
   """
+
   velocity: str = 'mean'
 
   def __post_init__(self):
@@ -226,19 +231,20 @@ class FitnessConfig:
 @struct.dataclass
 class GaitAcc:
   """Running sums behind δ1-δ5 of one scene (robot axis first, J = 12 joints)."""
-  steps: jax.Array          # () int32 updates seen
-  forward: jax.Array        # (N,) Σ_t cos(f_t, v_t)
-  speed: jax.Array          # (N,) Σ_t |v_t| (m/s)
-  last_forward: jax.Array   # (N,) cos(f, v) at the latest update
-  last_speed: jax.Array     # (N,) |v| (m/s) at the latest update
-  phi: jax.Array            # (N, J) φ_i,j, Eq A.1
-  chi_posture: jax.Array    # (N,) χ_i,δ3, Eq A.2
-  chi_height: jax.Array     # (N,) χ_i,δ4, Eq A.3
-  reversals: jax.Array      # (N, J) Σ_t f_s, Eq A.4 before the 1/N_J
-  direction: jax.Array      # (N, J) int32 last nonzero sign of θ̇, 0 before the first move
-  prev_angle: jax.Array     # (N, J) θ_{t-1}
-  started: jax.Array        # () bool: prev_angle holds a reference
-  finite: jax.Array         # () bool: every input so far was finite
+
+  steps: jax.Array  # () int32 updates seen
+  forward: jax.Array  # (N,) Σ_t cos(f_t, v_t)
+  speed: jax.Array  # (N,) Σ_t |v_t| (m/s)
+  last_forward: jax.Array  # (N,) cos(f, v) at the latest update
+  last_speed: jax.Array  # (N,) |v| (m/s) at the latest update
+  phi: jax.Array  # (N, J) φ_i,j, Eq A.1
+  chi_posture: jax.Array  # (N,) χ_i,δ3, Eq A.2
+  chi_height: jax.Array  # (N,) χ_i,δ4, Eq A.3
+  reversals: jax.Array  # (N, J) Σ_t f_s, Eq A.4 before the 1/N_J
+  direction: jax.Array  # (N, J) int32 last nonzero sign of θ̇, 0 before the first move
+  prev_angle: jax.Array  # (N, J) θ_{t-1}
+  started: jax.Array  # () bool: prev_angle holds a reference
+  finite: jax.Array  # () bool: every input so far was finite
 
 
 def _gait_init(robots: int, reference: Optional[StepInfo]) -> GaitAcc:
@@ -246,10 +252,21 @@ def _gait_init(robots: int, reference: Optional[StepInfo]) -> GaitAcc:
   zj = jp.zeros((robots, N_JOINTS))
   prev = zj if reference is None else jp.asarray(reference.joint_angle, zj.dtype)
   finite = jp.asarray(True) if reference is None else stepinfo.finite(reference)
-  return GaitAcc(steps=jp.zeros((), jp.int32), forward=z, speed=z, last_forward=z,
-                 last_speed=z, phi=zj, chi_posture=z, chi_height=z, reversals=zj,
-                 direction=jp.zeros((robots, N_JOINTS), jp.int32), prev_angle=prev,
-                 started=jp.asarray(reference is not None), finite=finite)
+  return GaitAcc(
+    steps=jp.zeros((), jp.int32),
+    forward=z,
+    speed=z,
+    last_forward=z,
+    last_speed=z,
+    phi=zj,
+    chi_posture=z,
+    chi_height=z,
+    reversals=zj,
+    direction=jp.zeros((robots, N_JOINTS), jp.int32),
+    prev_angle=prev,
+    started=jp.asarray(reference is not None),
+    finite=finite,
+  )
 
 
 def _gait_update(g: GaitAcc, info: StepInfo, d: DeltaParams) -> GaitAcc:
@@ -262,19 +279,20 @@ def _gait_update(g: GaitAcc, info: StepInfo, d: DeltaParams) -> GaitAcc:
   sign = stepinfo.sign(info.joint_vel, d.sign_eps)
   reversed_ = (sign != 0) & (g.direction != 0) & (sign != g.direction)
   return g.replace(
-      steps=g.steps + 1,
-      forward=g.forward + cos,
-      speed=g.speed + speed,
-      last_forward=cos,
-      last_speed=speed,
-      phi=g.phi + jp.abs(info.joint_angle - prev) / span,
-      chi_posture=g.chi_posture + jp.abs(d.b_roll - info.roll) + jp.abs(d.b_pitch - info.pitch),
-      chi_height=g.chi_height + jp.abs(d.b_irb - info.ir_bottom),
-      reversals=g.reversals + reversed_,
-      direction=jp.where(sign != 0, sign, g.direction),
-      prev_angle=info.joint_angle,
-      started=jp.asarray(True),
-      finite=g.finite & stepinfo.finite(info))
+    steps=g.steps + 1,
+    forward=g.forward + cos,
+    speed=g.speed + speed,
+    last_forward=cos,
+    last_speed=speed,
+    phi=g.phi + jp.abs(info.joint_angle - prev) / span,
+    chi_posture=g.chi_posture + jp.abs(d.b_roll - info.roll) + jp.abs(d.b_pitch - info.pitch),
+    chi_height=g.chi_height + jp.abs(d.b_irb - info.ir_bottom),
+    reversals=g.reversals + reversed_,
+    direction=jp.where(sign != 0, sign, g.direction),
+    prev_angle=info.joint_angle,
+    started=jp.asarray(True),
+    finite=g.finite & stepinfo.finite(info),
+  )
 
 
 def _robot_cos(g: GaitAcc, config: FitnessConfig):
@@ -305,7 +323,7 @@ def delta_legs(g: GaitAcc, d: DeltaParams) -> jax.Array:
   A robot whose joints never moved (φ_i = 0) scores 0 (the cosine is 0/0 there).
   """
   size, cos = legs_size_cos(g.phi * _rescale(g, d), d.c3)
-  return d.k_legs * (size * cos ** d.beta).mean()
+  return d.k_legs * (size * cos**d.beta).mean()
 
 
 def _curve(chi, c: DeltaCurve):
@@ -322,9 +340,16 @@ def delta_terms(g: GaitAcc, d: DeltaParams, config: FitnessConfig = FitnessConfi
   """δ1-δ5 (Eq 4.2-4.4, App. A.1) and the swarm means of χ3-χ5."""
   k = _rescale(g, d)
   chi3, chi4, chi5 = g.chi_posture * k, g.chi_height * k, chi_reversal(g) * k
-  return dict(delta1=delta_forward(g, d, config), delta2=delta_legs(g, d),
-              delta3=_curve(chi3, d.posture), delta4=_curve(chi4, d.height),
-              delta5=_curve(chi5, d.reversal), chi3=chi3.mean(), chi4=chi4.mean(), chi5=chi5.mean())
+  return dict(
+    delta1=delta_forward(g, d, config),
+    delta2=delta_legs(g, d),
+    delta3=_curve(chi3, d.posture),
+    delta4=_curve(chi4, d.height),
+    delta5=_curve(chi5, d.reversal),
+    chi3=chi3.mean(),
+    chi4=chi4.mean(),
+    chi5=chi5.mean(),
+  )
 
 
 def _mark_invalid(terms: dict, finite) -> dict:
@@ -334,15 +359,16 @@ def _mark_invalid(terms: dict, finite) -> dict:
 
 
 # ---------------------------------------------------------------------------- shared parts
-def walk_base(pos: jax.Array, c1: ArrayLike, c2: ArrayLike, alpha: ArrayLike, x_limit: ArrayLike,
-              x_target: Sequence[ArrayLike]) -> jax.Array:
+def walk_base(
+  pos: jax.Array, c1: ArrayLike, c2: ArrayLike, alpha: ArrayLike, x_limit: ArrayLike, x_target: Sequence[ArrayLike]
+) -> jax.Array:
   """max(Σ_i 1 / (c1 + |x_t - x̃_i|^α) - c2, 0), x̃_i = (min(x_i, S), y_i, z_i); Eq 3.2 / 4.1.
 
   ``pos``: (N, 3) final positions (m).
   """
   clamped = pos.at[:, 0].set(jp.minimum(pos[:, 0], x_limit))
   dist = jp.linalg.norm(jp.stack([jp.asarray(v) for v in x_target]) - clamped, axis=-1)
-  return jp.maximum((1.0 / (c1 + dist ** alpha)).sum() - c2, 0.0)
+  return jp.maximum((1.0 / (c1 + dist**alpha)).sum() - c2, 0.0)
 
 
 def theoretical_x_max(params: Ch4Params, robots: int) -> jax.Array:
@@ -352,7 +378,7 @@ def theoretical_x_max(params: Ch4Params, robots: int) -> jax.Array:
   δ2 -> K_δ2 (its supremum).
   """
   d = jp.maximum(jp.asarray(params.x_target[0]) - params.x_limit, 0.0)
-  f1 = jp.maximum(robots / (params.c1 + d ** params.alpha) - params.c2, 0.0)
+  f1 = jp.maximum(robots / (params.c1 + d**params.alpha) - params.c2, 0.0)
   return f1 * params.delta.k_forward * params.delta.k_legs
 
 
@@ -365,6 +391,7 @@ def gate(x: ArrayLike, y: ArrayLike, threshold: ArrayLike) -> jax.Array:
 class Fitness(NamedTuple):
   """``init(robots, reference=None) -> Acc``, ``update(acc, info, params) -> Acc``,
   ``finalize(acc, params) -> {term: ()}``.  All pure; vmap over scenes and params."""
+
   init: Callable
   update: Callable
   finalize: Callable
@@ -373,24 +400,33 @@ class Fitness(NamedTuple):
 @struct.dataclass
 class SwarmAcc:
   """Ch3 / Ch4 accumulator of one scene."""
+
   gait: GaitAcc
-  follow: jax.Array   # (N,) int32 Σ_t f_2,t,i
-  pos: jax.Array      # (N, 3) latest position
-  climbs: jax.Array   # (N,) int32 latest cumulative climbs
-  beyond: jax.Array   # (N,) bool latest x_i > x_step
+  follow: jax.Array  # (N,) int32 Σ_t f_2,t,i
+  pos: jax.Array  # (N, 3) latest position
+  climbs: jax.Array  # (N,) int32 latest cumulative climbs
+  beyond: jax.Array  # (N,) bool latest x_i > x_step
 
 
 def _swarm_init(robots: int, reference: Optional[StepInfo] = None) -> SwarmAcc:
-  return SwarmAcc(gait=_gait_init(robots, reference), follow=jp.zeros(robots, jp.int32),
-                  pos=jp.zeros((robots, 3)), climbs=jp.zeros(robots, jp.int32),
-                  beyond=jp.zeros(robots, bool))
+  return SwarmAcc(
+    gait=_gait_init(robots, reference),
+    follow=jp.zeros(robots, jp.int32),
+    pos=jp.zeros((robots, 3)),
+    climbs=jp.zeros(robots, jp.int32),
+    beyond=jp.zeros(robots, bool),
+  )
 
 
 def _swarm_update(acc: SwarmAcc, info: StepInfo, p, x_step=jp.inf) -> SwarmAcc:
   follow = info.sees_led_front & (info.pos[:, 0] > p.follow_x)
-  return acc.replace(gait=_gait_update(acc.gait, info, p.delta),
-                     follow=acc.follow + follow.astype(jp.int32), pos=info.pos,
-                     climbs=jp.asarray(info.climbs, jp.int32), beyond=info.pos[:, 0] > x_step)
+  return acc.replace(
+    gait=_gait_update(acc.gait, info, p.delta),
+    follow=acc.follow + follow.astype(jp.int32),
+    pos=info.pos,
+    climbs=jp.asarray(info.climbs, jp.int32),
+    beyond=info.pos[:, 0] > x_step,
+  )
 
 
 def ch3_fitness(config: FitnessConfig = FitnessConfig()) -> Fitness:
@@ -406,14 +442,14 @@ def ch3_fitness(config: FitnessConfig = FitnessConfig()) -> Fitness:
   end, i.e. every re-placement counts one climb and a robot still beyond x_step at the
   last step counts once more (literally Eq 3.4 when robots are never re-placed).
   """
+
   def finalize(acc: SwarmAcc, p: Ch3Params) -> dict:
     terms = delta_terms(acc.gait, p.delta, config)
     f1 = walk_base(acc.pos, p.c1, p.c2, p.alpha, p.x_limit, p.x_target)
     fit1 = f1 * terms['delta1'] * terms['delta2']
     fit2 = acc.follow.sum().astype(jp.float32)
     fit3 = (acc.climbs + acc.beyond).sum().astype(jp.float32)
-    terms.update(f1=f1, fitness_1=fit1, fitness_2=fit2, fitness_3=fit3,
-                 total=p.k1 * fit1 + p.k2 * fit2 + p.k3 * fit3)
+    terms.update(f1=f1, fitness_1=fit1, fitness_2=fit2, fitness_3=fit3, total=p.k1 * fit1 + p.k2 * fit2 + p.k3 * fit3)
     return _mark_invalid(terms, acc.gait.finite)
 
   def update(acc: SwarmAcc, info: StepInfo, p: Ch3Params) -> SwarmAcc:
@@ -431,6 +467,7 @@ def ch4_fitness(config: FitnessConfig = FitnessConfig()) -> Fitness:
   Terms: ``f1``, ``delta1``-``delta5``, ``chi3``-``chi5``, ``x_max``, ``gate`` (g's value),
   ``gate_open``, ``fitness_1``, ``fitness_2``, ``total``, ``valid``.
   """
+
   def finalize(acc: SwarmAcc, p: Ch4Params) -> dict:
     terms = delta_terms(acc.gait, p.delta, config)
     f1 = walk_base(acc.pos, p.c1, p.c2, p.alpha, p.x_limit, p.x_target)
@@ -440,8 +477,15 @@ def ch4_fitness(config: FitnessConfig = FitnessConfig()) -> Fitness:
     g = gate(x, terms['delta3'] * terms['delta4'] * terms['delta5'], p.rho * x_max)
     fit1 = f1 * jp.where(p.use_deltas > 0.5, d12, 1.0) * jp.where(p.use_gate > 0.5, g, 1.0)
     fit2 = acc.follow.sum().astype(jp.float32)
-    terms.update(f1=f1, x_max=x_max, gate=g, gate_open=(x >= p.rho * x_max).astype(jp.float32),
-                 fitness_1=fit1, fitness_2=fit2, total=p.k1 * fit1 + p.k2 * fit2)
+    terms.update(
+      f1=f1,
+      x_max=x_max,
+      gate=g,
+      gate_open=(x >= p.rho * x_max).astype(jp.float32),
+      fitness_1=fit1,
+      fitness_2=fit2,
+      total=p.k1 * fit1 + p.k2 * fit2,
+    )
     return _mark_invalid(terms, acc.gait.finite)
 
   return Fitness(_swarm_init, _swarm_update, finalize)
@@ -450,17 +494,16 @@ def ch4_fitness(config: FitnessConfig = FitnessConfig()) -> Fitness:
 @struct.dataclass
 class TargetAcc:
   """Ch5 accumulator of one scene."""
+
   gait: GaitAcc
-  entries: jax.Array   # (N,) int32 f_target,i(t), Eq 5.4
-  area: jax.Array      # (N,) int32 target area at the previous step, -1 outside
-  last: jax.Array      # (N,) int32 last target area visited, -1 none yet
+  entries: jax.Array  # (N,) int32 f_target,i(t), Eq 5.4
+  area: jax.Array  # (N,) int32 target area at the previous step, -1 outside
+  last: jax.Array  # (N,) int32 last target area visited, -1 none yet
 
 
 def _target_init(robots: int, reference: Optional[StepInfo] = None) -> TargetAcc:
-  area = (jp.full(robots, -1, jp.int32) if reference is None
-          else jp.asarray(reference.target, jp.int32))
-  return TargetAcc(gait=_gait_init(robots, reference), entries=jp.zeros(robots, jp.int32),
-                   area=area, last=area)
+  area = jp.full(robots, -1, jp.int32) if reference is None else jp.asarray(reference.target, jp.int32)
+  return TargetAcc(gait=_gait_init(robots, reference), entries=jp.zeros(robots, jp.int32), area=area, last=area)
 
 
 def _target_update(acc: TargetAcc, info: StepInfo, p: Ch5Params) -> TargetAcc:
@@ -470,9 +513,12 @@ def _target_update(acc: TargetAcc, info: StepInfo, p: Ch5Params) -> TargetAcc:
   last = jp.where(acc.gait.started, acc.last, target)
   entered = (target >= 0) & (target != area)
   counted = entered & (target != last)
-  return acc.replace(gait=_gait_update(acc.gait, info, p.delta),
-                     entries=acc.entries + counted.astype(jp.int32), area=target,
-                     last=jp.where(entered, target, last))
+  return acc.replace(
+    gait=_gait_update(acc.gait, info, p.delta),
+    entries=acc.entries + counted.astype(jp.int32),
+    area=target,
+    last=jp.where(entered, target, last),
+  )
 
 
 def ch5_fitness(config: FitnessConfig = FitnessConfig()) -> Fitness:
@@ -486,6 +532,7 @@ def ch5_fitness(config: FitnessConfig = FitnessConfig()) -> Fitness:
   Terms: ``v_bar``, ``f_v``, ``delta1``-``delta5``, ``chi3``-``chi5``, ``gate``,
   ``gate_open``, ``fitness_1``, ``fitness_2``, ``total``, ``valid``.
   """
+
   def finalize(acc: TargetAcc, p: Ch5Params) -> dict:
     terms = delta_terms(acc.gait, p.delta, config)
     v_bar = _robot_speed(acc.gait, config).mean() * p.control_dt
@@ -494,8 +541,15 @@ def ch5_fitness(config: FitnessConfig = FitnessConfig()) -> Fitness:
     g = gate(x, terms['delta3'] * terms['delta4'] * terms['delta5'], p.alpha)
     fit1 = x * g
     fit2 = acc.entries.sum().astype(jp.float32)
-    terms.update(v_bar=v_bar, f_v=f_v, gate=g, gate_open=(x >= p.alpha).astype(jp.float32),
-                 fitness_1=fit1, fitness_2=fit2, total=p.k1 * fit1 + p.k2 * fit2)
+    terms.update(
+      v_bar=v_bar,
+      f_v=f_v,
+      gate=g,
+      gate_open=(x >= p.alpha).astype(jp.float32),
+      fitness_1=fit1,
+      fitness_2=fit2,
+      total=p.k1 * fit1 + p.k2 * fit2,
+    )
     return _mark_invalid(terms, acc.gait.finite)
 
   return Fitness(_target_init, _target_update, finalize)
@@ -509,29 +563,30 @@ class DistanceParams:
     heading: direction of travel (rad, 0 = world +x).
     lateral_weight: ``total = forward - lateral_weight |lateral|``.
   """
+
   heading: float = 0.0
   lateral_weight: float = 0.0
 
 
 @struct.dataclass
 class DistanceAcc:
-  start: jax.Array    # (N, 3) torso position at the reference step
-  pos: jax.Array      # (N, 3) latest torso position
+  start: jax.Array  # (N, 3) torso position at the reference step
+  pos: jax.Array  # (N, 3) latest torso position
   started: jax.Array  # () bool: ``start`` is set
-  finite: jax.Array   # () bool: every position so far was finite
+  finite: jax.Array  # () bool: every position so far was finite
 
 
 def _distance_init(robots: int, reference: Optional[StepInfo] = None) -> DistanceAcc:
   start = jp.zeros((robots, 3)) if reference is None else jp.asarray(reference.pos, jp.float32)
-  return DistanceAcc(start=start, pos=start, started=jp.asarray(reference is not None),
-                     finite=jp.isfinite(start).all())
+  return DistanceAcc(start=start, pos=start, started=jp.asarray(reference is not None), finite=jp.isfinite(start).all())
 
 
 def _distance_update(acc: DistanceAcc, info: StepInfo, p: DistanceParams) -> DistanceAcc:
   del p
   start = jp.where(acc.started, acc.start, info.pos)
-  return DistanceAcc(start=start, pos=info.pos, started=jp.asarray(True),
-                     finite=acc.finite & jp.isfinite(info.pos).all())
+  return DistanceAcc(
+    start=start, pos=info.pos, started=jp.asarray(True), finite=acc.finite & jp.isfinite(info.pos).all()
+  )
 
 
 def distance_fitness(config: FitnessConfig = FitnessConfig()) -> Fitness:

@@ -16,6 +16,7 @@ resumed from a checkpoint, gives bit-for-bit the run it would have been in one p
 
 :class:`Replay` records one evaluation of a genome (for pictures and videos).
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -34,23 +35,32 @@ from mjxswarm.measures import stepinfo
 from mjxswarm.measures.stats import finite_stats
 from mjxswarm.sim import physics, scene as scene_lib, sensors
 
+
 class StageProgram(NamedTuple):
   stage: Stage
   env: physics.Env
   sensors: sensors.Sensors
   controller: controllers.Controller
   strategy: strategies.Strategy
-  rollout: Callable   # (genome, key, fitness_params) -> terms
+  rollout: Callable  # (genome, key, fitness_params) -> terms
   evaluate: Callable  # (genomes (λ, n), key, fitness_params) -> terms (λ,)
   generation: Callable  # one trial: (state, key, params) -> (state, metrics)
   generation_key: Callable  # (root key, trial, generation) -> that generation's key
-  init: Callable      # (key, params) -> trial-stacked strategy state
-  run: Callable       # (state, g0, length, key, params) -> (state, metrics (length, trials))
+  init: Callable  # (key, params) -> trial-stacked strategy state
+  run: Callable  # (state, g0, length, key, params) -> (state, metrics (length, trials))
 
 
-def episode(env: physics.Env, sense: sensors.Sensors, ctrl: controllers.Controller, fit: fitness_lib.Fitness,
-            steps: int, genome: jax.Array, key: jax.Array, fparams: Any, record: bool = False
-            ) -> Tuple[physics.EnvState, Any, Optional[Tuple[jax.Array, jax.Array]]]:
+def episode(
+  env: physics.Env,
+  sense: sensors.Sensors,
+  ctrl: controllers.Controller,
+  fit: fitness_lib.Fitness,
+  steps: int,
+  genome: jax.Array,
+  key: jax.Array,
+  fparams: Any,
+  record: bool = False,
+) -> Tuple[physics.EnvState, Any, Optional[Tuple[jax.Array, jax.Array]]]:
   """One evaluation of ``genome``: reset, then ``steps`` × (controller -> physics -> sensors
   -> fitness update) in a ``lax.scan``.  Returns (final EnvState, fitness accumulator,
   (qpos (steps + 1, nq), leds (steps + 1, N, 2)) from the reset on if ``record`` else None)."""
@@ -79,8 +89,9 @@ def trial_keys(key: jax.Array, trials: int) -> jax.Array:
   return jax.vmap(lambda i: jax.random.fold_in(key, i))(jp.arange(trials))
 
 
-def stage_parts(config: EvolveConfig, index: int, batch: int) -> Tuple[
-    scene_lib.Scene, physics.Env, sensors.Sensors, controllers.Controller, fitness_lib.Fitness]:
+def stage_parts(
+  config: EvolveConfig, index: int, batch: int
+) -> Tuple[scene_lib.Scene, physics.Env, sensors.Sensors, controllers.Controller, fitness_lib.Fitness]:
   """(scene, env, sensors, controller, fitness) of stage ``index`` for ``batch`` scenes."""
   stage = config.stages[index]
   sc = scene_lib.build_scene(stage.scene)
@@ -88,14 +99,12 @@ def stage_parts(config: EvolveConfig, index: int, batch: int) -> Tuple[
   return sc, env, sensors.Sensors(sc, stage.sensors), config.make_controller(), fitness_lib.FITNESSES[stage.fitness]()
 
 
-def make_stage(config: EvolveConfig, index: int,
-               on_generation: Optional[Callable] = None) -> StageProgram:
+def make_stage(config: EvolveConfig, index: int, on_generation: Optional[Callable] = None) -> StageProgram:
   """The pure functions of stage ``index`` (builds its scene and env; nothing is compiled).
   ``on_generation(g, best (trials,), mean (trials,))``: a host callback after every
   generation of ``run`` (a progress bar; None: none, no host round trip)."""
   stage = config.stages[index]
-  sc, env, sense, ctrl, fit = stage_parts(config, index,
-                                           config.trials * config.population * stage.evaluations)
+  sc, env, sense, ctrl, fit = stage_parts(config, index, config.trials * config.population * stage.evaluations)
   strategy = config.make_strategy()
   mesh = sharding.mesh(config.devices, 'EvolveConfig.devices')
 
@@ -129,8 +138,8 @@ def make_stage(config: EvolveConfig, index: int,
       k_ctrl, k_init = jax.random.split(jax.random.fold_in(k, 10_000 + index))
       mean = ctrl.flatten(ctrl.init(k_ctrl))
       return strategy.init(k_init, sparams, mean)
-    return jax.vmap(one, in_axes=(0, trial_axis(params)))(trial_keys(key, config.trials),
-                                                           params.strategy)
+
+    return jax.vmap(one, in_axes=(0, trial_axis(params)))(trial_keys(key, config.trials), params.strategy)
 
   def generation_key(key, trial, g):
     return jax.random.fold_in(jax.random.fold_in(jax.random.fold_in(key, trial), index), g)
@@ -145,8 +154,7 @@ def make_stage(config: EvolveConfig, index: int,
 
     return jax.lax.scan(body, sstate, g0 + jp.arange(length))
 
-  return StageProgram(stage, env, sense, ctrl, strategy, rollout, evaluate, generation,
-                      generation_key, init, run)
+  return StageProgram(stage, env, sense, ctrl, strategy, rollout, evaluate, generation, generation_key, init, run)
 
 
 def trial_axis(params: Params) -> Optional[int]:
@@ -172,8 +180,10 @@ class Replay:
 
   def __init__(self, config: EvolveConfig, stage: int = -1, steps: Optional[int] = None):
     if config.sweep:
-      raise ValueError('replay: config.sweep is set; pass trial_config(config, trial) for the '
-                       "genome's trial, whose fitness params it was evolved with")
+      raise ValueError(
+        'replay: config.sweep is set; pass trial_config(config, trial) for the '
+        "genome's trial, whose fitness params it was evolved with"
+      )
     s = stage % len(config.stages)
     stg = config.stages[s]
     _, self.env, sense, ctrl, fit = stage_parts(config, s, batch=1)
@@ -181,8 +191,9 @@ class Replay:
     check_int('Replay', 'steps', self.steps)
 
     def run(genome, key):
-      state, acc, (qpos, leds) = episode(self.env, sense, ctrl, fit, self.steps, genome, key,
-                                         stg.fitness_params, record=True)
+      state, acc, (qpos, leds) = episode(
+        self.env, sense, ctrl, fit, self.steps, genome, key, stg.fitness_params, record=True
+      )
       return qpos, leds, fit.finalize(acc, stg.fitness_params), state.flags
 
     self._run = jax.jit(run)
@@ -192,8 +203,9 @@ class Replay:
     return np.asarray(qpos), np.asarray(leds), {k: float(v) for k, v in terms.items()}, int(flags)
 
 
-def replay(config: EvolveConfig, genome: ArrayLike, key: jax.Array, stage: int = -1,
-           steps: Optional[int] = None) -> Tuple[np.ndarray, np.ndarray, Dict[str, float], int]:
+def replay(
+  config: EvolveConfig, genome: ArrayLike, key: jax.Array, stage: int = -1, steps: Optional[int] = None
+) -> Tuple[np.ndarray, np.ndarray, Dict[str, float], int]:
   """``Replay(config, stage, steps)(genome, key)``: one recorded evaluation (compiles each
   call; keep a :class:`Replay` to replay several genomes)."""
   return Replay(config, stage, steps)(genome, key)

@@ -3,6 +3,7 @@ population (:func:`load_population`, :func:`final_population`), saved genomes
 (:func:`population_from_genomes`), or a hand-set Elman tripod (:func:`tripod_genome` for a config,
 built by the genome synthesiser :func:`elman_tripod_genome`; ours:
 a seed inside the thesis's genome space, a labelled extra next to the faithful runs)."""
+
 from __future__ import annotations
 
 import dataclasses
@@ -24,8 +25,8 @@ from mjxswarm.evo.program import make_stage, trial_axis, trial_keys
 from mjxswarm.sim import physics, sensors
 from mjxswarm.sim.robot import N_JOINTS
 
-def load_population(run_dir: os.PathLike,
-                    config: EvolveConfig) -> Union[strategies.GAState, strategies.ESState]:
+
+def load_population(run_dir: os.PathLike, config: EvolveConfig) -> Union[strategies.GAState, strategies.ESState]:
   """The final strategy state of an earlier run (its checkpoint), to seed a new one.
 
   The earlier run must have the same genome size and strategy; a 1-trial population is
@@ -37,8 +38,9 @@ def load_population(run_dir: os.PathLike,
   state = runio.load_tree(run_dir / 'checkpoint.msgpack', tmpl)
   if trials != config.trials:
     if trials != 1:
-      raise ValueError(f'init from {run_dir}: it has {trials} trials, this run {config.trials}; '
-                       'use the same number or a 1-trial run')
+      raise ValueError(
+        f'init from {run_dir}: it has {trials} trials, this run {config.trials}; use the same number or a 1-trial run'
+      )
     state = jax.tree.map(lambda x: jp.repeat(x, config.trials, axis=0), state)
   return strategies.forget_best(state)
 
@@ -51,8 +53,9 @@ def final_population(run_dir: os.PathLike, config: EvolveConfig) -> np.ndarray:
   run_dir = pathlib.Path(run_dir)
   saved = json.loads((run_dir / 'config.json').read_text())
   if saved.get('strategy') != config.strategy:
-    raise ValueError(f"{run_dir} was evolved with strategy {saved.get('strategy')!r}; this "
-                     f'configuration has {config.strategy!r}')
+    raise ValueError(
+      f"{run_dir} was evolved with strategy {saved.get('strategy')!r}; this configuration has {config.strategy!r}"
+    )
   sizes = ('trials', 'population', 'parents', 'tournament', 'elite')
   config = dataclasses.replace(config, **{k: saved[k] for k in sizes if k in saved})
   state = load_population(run_dir, config)
@@ -60,9 +63,16 @@ def final_population(run_dir: os.PathLike, config: EvolveConfig) -> np.ndarray:
   return np.asarray(jax.vmap(lambda st: ask(None, st, None)[0])(state))
 
 
-def tripod_genome(config: EvolveConfig, stage: int = 0, *, freq: float = 2.0,
-                  swing: float = 0.55, lift: float = 0.3, steer: float = 0.0,
-                  leds: bool = False) -> np.ndarray:
+def tripod_genome(
+  config: EvolveConfig,
+  stage: int = 0,
+  *,
+  freq: float = 2.0,
+  swing: float = 0.55,
+  lift: float = 0.3,
+  steer: float = 0.0,
+  leds: bool = False,
+) -> np.ndarray:
   """The hand-set Elman tripod (:func:`elman_tripod_genome`) for a config's
   network, sensors and robot: a steady walker to seed a run with (``--init-genome``).
 
@@ -84,21 +94,30 @@ def tripod_genome(config: EvolveConfig, stage: int = 0, *, freq: float = 2.0,
   need = {'compass', 'joint_angle', 'ir'}
   if not need <= set(parts):
     allowed = [k for k in sensors.LAYOUTS if need <= set(sensors.layout_slices(k))]
-    raise ValueError(f'tripod_genome: SensorConfig.layout={stg.sensors.layout!r} lacks one of '
-                     f'the parts {sorted(need)}; allowed: {allowed}')
+    raise ValueError(
+      f'tripod_genome: SensorConfig.layout={stg.sensors.layout!r} lacks one of '
+      f'the parts {sorted(need)}; allowed: {allowed}'
+    )
   bot = stg.scene.robot  # the joint ranges and servo speed the scene builds the robot with
-  gait = controllers.OscillatorConfig(freq=freq, swing=swing, lift=lift,
-                                      max_joint_speed=bot.max_joint_speed, dt=physics.CONTROL_DT)
+  gait = controllers.OscillatorConfig(
+    freq=freq, swing=swing, lift=lift, max_joint_speed=bot.max_joint_speed, dt=physics.CONTROL_DT
+  )
   plain = steer == 0.0 and not leds
   return elman_tripod_genome(
-      ctrl.config, gait, bot.ranges.astype(np.float32),  # float32 as the scene index holds them
-      latch_input=parts['compass'][0] + 1 if plain else sensors.ir_input(stg.sensors.layout),
-      joint_angle_offset=parts['joint_angle'][0], leds=leds,
-      steer_input=None if steer == 0.0 else parts['compass'][0], steer=steer)
+    ctrl.config,
+    gait,
+    bot.ranges.astype(np.float32),  # float32 as the scene index holds them
+    latch_input=parts['compass'][0] + 1 if plain else sensors.ir_input(stg.sensors.layout),
+    joint_angle_offset=parts['joint_angle'][0],
+    leds=leds,
+    steer_input=None if steer == 0.0 else parts['compass'][0],
+    steer=steer,
+  )
 
 
-def population_from_genomes(config: EvolveConfig, genomes: ArrayLike,
-                            params: Optional[Params] = None) -> Union[strategies.GAState, strategies.ESState]:
+def population_from_genomes(
+  config: EvolveConfig, genomes: ArrayLike, params: Optional[Params] = None
+) -> Union[strategies.GAState, strategies.ESState]:
   """A fresh first-stage strategy state centred on given genomes, to seed a new run.
 
   ``genomes``: (dim,) or (1, dim), one genome for every trial, or (trials, dim), one per
@@ -111,27 +130,38 @@ def population_from_genomes(config: EvolveConfig, genomes: ArrayLike,
   if g.ndim == 1:
     g = g[None]
   if g.ndim != 2 or g.shape[1] != dim:
-    raise ValueError(f'init genomes have shape {np.shape(genomes)}; expected ({dim},) '
-                     f'or (trials, {dim}) for this controller')
+    raise ValueError(
+      f'init genomes have shape {np.shape(genomes)}; expected ({dim},) or (trials, {dim}) for this controller'
+    )
   if not np.isfinite(g).all():
     raise ValueError('init genomes contain non-finite weights')
   if g.shape[0] == 1:
     g = np.repeat(g, config.trials, axis=0)
   elif g.shape[0] != config.trials:
-    raise ValueError(f'init genomes: {g.shape[0]} rows for {config.trials} trials; give one row or '
-                     f'one per trial')
+    raise ValueError(f'init genomes: {g.shape[0]} rows for {config.trials} trials; give one row or one per trial')
   strategy = config.make_strategy()
   keys = trial_keys(jax.random.key(config.seed), config.trials)
   init = lambda k, m, sp: strategy.init(jax.random.fold_in(k, 20_000), sp, m)
   return jax.jit(jax.vmap(init, in_axes=(0, 0, trial_axis(params))))(keys, jp.asarray(g), params.strategy)
 
 
-def elman_tripod_genome(config: controllers.ElmanConfig, gait: controllers.OscillatorConfig,
-                        joint_range: ArrayLike, *,
-                        latch_input: int, joint_angle_offset: int, gain: float = 1.2,
-                        feedback: float = 0.3, features: int = 24, fit_steps: int = 3000,
-                        ridge: float = 1e-4, seed: int = 0, leds: bool = False,
-                        steer_input: Optional[int] = None, steer: float = 0.0) -> np.ndarray:
+def elman_tripod_genome(
+  config: controllers.ElmanConfig,
+  gait: controllers.OscillatorConfig,
+  joint_range: ArrayLike,
+  *,
+  latch_input: int,
+  joint_angle_offset: int,
+  gain: float = 1.2,
+  feedback: float = 0.3,
+  features: int = 24,
+  fit_steps: int = 3000,
+  ridge: float = 1e-4,
+  seed: int = 0,
+  leds: bool = False,
+  steer_input: Optional[int] = None,
+  steer: float = 0.0,
+) -> np.ndarray:
   """An Elman genome (ours, not the thesis's) that walks the alternating tripod of ``gait``.
 
   A seed for evolution inside the thesis's own genome space: its 56-64-14 network, no
@@ -173,47 +203,51 @@ def elman_tripod_genome(config: controllers.ElmanConfig, gait: controllers.Oscil
   """
   n_in, n_hidden, n_out = config.n_in, config.n_hidden, config.n_out
   if (config.activation, config.output_activation) != ('tanh', 'tanh'):
-    raise ValueError(f'elman_tripod_genome config activations {config.activation!r}, '
-                     f"{config.output_activation!r}; allowed: 'tanh' for both")
+    raise ValueError(
+      f'elman_tripod_genome config activations {config.activation!r}, '
+      f"{config.output_activation!r}; allowed: 'tanh' for both"
+    )
   check_int('elman_tripod_genome', 'features', features)
   check_int('elman_tripod_genome', 'fit_steps', fit_steps, low=100)
   for name, v in (('feedback', feedback), ('ridge', ridge)):
     if not v >= 0:
       raise ValueError(f'elman_tripod_genome {name}={v!r}; must be >= 0')
   if n_hidden < 5 + features:
-    raise ValueError(f'elman_tripod_genome: ElmanConfig.n_hidden={n_hidden} < 5 + '
-                     f'features={features}')
+    raise ValueError(f'elman_tripod_genome: ElmanConfig.n_hidden={n_hidden} < 5 + features={features}')
   if n_out < N_JOINTS:
     raise ValueError(f'elman_tripod_genome: ElmanConfig.n_out={n_out}; must be >= {N_JOINTS}')
   if not 0 <= latch_input < n_in:
     raise ValueError(f'elman_tripod_genome latch_input={latch_input}; allowed: 0..{n_in - 1}')
   if steer_input is not None and not (0 <= steer_input < n_in and steer_input != latch_input):
-    raise ValueError(f'elman_tripod_genome steer_input={steer_input}; allowed: None or '
-                     f'0..{n_in - 1} other than latch_input={latch_input}')
+    raise ValueError(
+      f'elman_tripod_genome steer_input={steer_input}; allowed: None or '
+      f'0..{n_in - 1} other than latch_input={latch_input}'
+    )
   if not 0.0 <= steer < 1.0:
     raise ValueError(f'elman_tripod_genome steer={steer!r}; allowed: 0 <= steer < 1')
   if steer > 0.0 and steer_input is None:
-    raise ValueError(f'elman_tripod_genome steer={steer!r} needs a steer_input (the input the '
-                     'swing amplitudes follow); allowed: steer=0 without one')
+    raise ValueError(
+      f'elman_tripod_genome steer={steer!r} needs a steer_input (the input the '
+      'swing amplitudes follow); allowed: steer=0 without one'
+    )
   if leds and n_out <= N_JOINTS:
-    raise ValueError(f'elman_tripod_genome leds=True: ElmanConfig.n_out={n_out} has no LED '
-                     f'outputs (must be > {N_JOINTS})')
+    raise ValueError(
+      f'elman_tripod_genome leds=True: ElmanConfig.n_out={n_out} has no LED outputs (must be > {N_JOINTS})'
+    )
   if not 0 <= joint_angle_offset <= n_in - N_JOINTS:
-    raise ValueError(f'elman_tripod_genome joint_angle_offset={joint_angle_offset}; allowed: '
-                     f'0..{n_in - N_JOINTS}')
+    raise ValueError(f'elman_tripod_genome joint_angle_offset={joint_angle_offset}; allowed: 0..{n_in - N_JOINTS}')
   if not gain > 1.0:
     raise ValueError(f'elman_tripod_genome gain={gain!r}; must be > 1 (no limit cycle else)')
   jr = np.asarray(joint_range, np.float64)
   if jr.shape != (N_JOINTS, 2) or not np.all(jr[:, 1] > jr[:, 0]):
-    raise ValueError(f'elman_tripod_genome joint_range: shape {jr.shape}, expected '
-                     f'({N_JOINTS}, 2) with lo < hi')
+    raise ValueError(f'elman_tripod_genome joint_range: shape {jr.shape}, expected ({N_JOINTS}, 2) with lo < hi')
   w_in = np.zeros((n_in, n_hidden))
   w_rec = np.zeros((n_hidden, n_hidden))
   w_out = np.zeros((n_hidden, n_out))
   w_dir = np.zeros((n_in, n_out))
   th = 2.0 * np.pi * gait.freq * gait.dt
   rot = gain * np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
-  w_rec[:2, :2] = rot.T                      # flax Dense: h @ kernel
+  w_rec[:2, :2] = rot.T  # flax Dense: h @ kernel
   w_in[latch_input, 2] = 20.0
   w_rec[2, 2] = 20.0
   w_rec[2, 3] = 20.0
@@ -243,9 +277,9 @@ def elman_tripod_genome(config: controllers.ElmanConfig, gait: controllers.Oscil
   hs, sweep = np.asarray(hs)[keep], sweep[keep]
   psi = np.unwrap(np.arctan2(hs[:, 1], hs[:, 0]))
   amp, phase = gait.tables()
-  side = np.where(np.arange(N_JOINTS) < N_JOINTS // 2, 1.0, -1.0)          # left legs first
-  is_swing = (np.arange(N_JOINTS) % 2 == 0).astype(np.float64)              # swing, lift per leg
-  scale = 1.0 + steer * sweep[:, None] * side[None] * is_swing[None]       # (T, 12)
+  side = np.where(np.arange(N_JOINTS) < N_JOINTS // 2, 1.0, -1.0)  # left legs first
+  is_swing = (np.arange(N_JOINTS) % 2 == 0).astype(np.float64)  # swing, lift per leg
+  scale = 1.0 + steer * sweep[:, None] * side[None] * is_swing[None]  # (T, 12)
   q = amp[None] * scale * np.sin(psi[:, None] + 2.0 * np.pi * phase[None])  # set-points (T, 12)
   per_step = gait.max_joint_speed * gait.dt
   command = np.clip((q[1:] - q[:-1]) / per_step, -0.99, 0.99)
@@ -253,7 +287,7 @@ def elman_tripod_genome(config: controllers.ElmanConfig, gait: controllers.Oscil
   target = np.arctanh(command) + feedback * q_norm
   # ridge least squares on the oscillator, the latch (as a bias) and the features; the
   # late latch and the pulse are left out (collinear with the latch on the cycle)
-  cols = np.r_[0, 1, 2, 5:5 + features]
+  cols = np.r_[0, 1, 2, 5 : 5 + features]
   if steer_input is not None:
     # the steering input, a direct link, as a column too
     hs = np.concatenate([hs, sweep[:, None]], axis=1)
@@ -266,7 +300,13 @@ def elman_tripod_genome(config: controllers.ElmanConfig, gait: controllers.Oscil
   if leds:
     w_out[2, N_JOINTS:] = 2.0
   w_dir[joint_angle_offset + np.arange(N_JOINTS), np.arange(N_JOINTS)] = -feedback
-  params = {'params': {'direct': {'kernel': w_dir}, 'input': {'kernel': w_in},
-                       'output': {'kernel': w_out}, 'recurrent': {'kernel': w_rec}}}
+  params = {
+    'params': {
+      'direct': {'kernel': w_dir},
+      'input': {'kernel': w_in},
+      'output': {'kernel': w_out},
+      'recurrent': {'kernel': w_rec},
+    }
+  }
   params = jax.tree.map(lambda a: jp.asarray(a, jp.float32), params)
   return np.asarray(controllers.make_elman(config).flatten(params))

@@ -28,6 +28,7 @@ A later stage of an incremental run continues from the previous stage's state;
 Termination (G_max = 1000 in Tables 3.1, 4.1, 5.1: :data:`GENERATIONS`) belongs to the
 caller's loop.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -56,6 +57,7 @@ class Strategy(NamedTuple):
     config: the static config the functions were built from.
     params: the thesis's default Params for that config.
   """
+
   init: Callable
   ask: Callable
   tell: Callable
@@ -74,6 +76,7 @@ class GAConfig:
     tournament: tournament size, 1 <= tournament <= population (1 means random parents).
     elite: best individuals copied unchanged into the next generation, 0 <= elite < population.
   """
+
   dim: int
   population: int = 50
   tournament: int = 2
@@ -85,11 +88,11 @@ class GAConfig:
     check_int('GAConfig', 'tournament', self.tournament, 1)
     check_int('GAConfig', 'elite', self.elite, 0)
     if self.tournament > self.population:
-      raise ValueError(f'GAConfig.tournament={self.tournament}; must be <= '
-                       f'population={self.population}')
+      raise ValueError(f'GAConfig.tournament={self.tournament}; must be <= population={self.population}')
     if self.elite >= self.population:
-      raise ValueError(f'GAConfig.elite={self.elite}; must be < population={self.population} '
-                       '(at least one offspring per generation)')
+      raise ValueError(
+        f'GAConfig.elite={self.elite}; must be < population={self.population} (at least one offspring per generation)'
+      )
 
 
 @dataclasses.dataclass(frozen=True)
@@ -101,6 +104,7 @@ class ESConfig:
     mu: parents μ, 1 <= μ < λ (comma selection needs λ > μ to select at all).
     lam: offspring λ per generation.
   """
+
   dim: int
   mu: int = 20
   lam: int = 64
@@ -122,6 +126,7 @@ class GAParams:
     init_scale: the first population is mean + init_scale · σ · ε (ours: 1, i.e. one
       mutation away from the mean; 0 starts every individual at the mean).
   """
+
   sigma: Union[float, jax.Array] = 0.02
   init_scale: Union[float, jax.Array] = 1.0
 
@@ -140,6 +145,7 @@ class ESParams:
     init_scale: the first population is θ^(i) = mean + init_scale · σ^(i) ⊙ N_n(0, I)
       (ours: Algorithm 2 lines 8-11 do not say how θ^(i) starts; 0 starts all at the mean).
   """
+
   c: Union[float, jax.Array] = 0.5
   c_prime: Union[float, jax.Array] = 2.5
   sigma_init: Union[float, jax.Array] = 0.005
@@ -198,9 +204,13 @@ def fitness_metrics(fitness: jax.Array) -> dict:
   s = finite_stats(fitness)
   none = s['n'] == 0
   nan = jp.asarray(jp.nan, s['mean'].dtype)
-  return dict(best=jp.where(none, nan, s['max']), mean=jp.where(none, nan, s['mean']),
-              std=jp.where(none, nan, s['std']), min=jp.where(none, nan, s['min']),
-              nonfinite=fitness.size - s['n'])
+  return dict(
+    best=jp.where(none, nan, s['max']),
+    mean=jp.where(none, nan, s['mean']),
+    std=jp.where(none, nan, s['std']),
+    min=jp.where(none, nan, s['min']),
+    nonfinite=fitness.size - s['n'],
+  )
 
 
 def _best_of(genomes, clean, best_genome, best_fitness):
@@ -208,8 +218,7 @@ def _best_of(genomes, clean, best_genome, best_fitness):
   i = jp.argmax(clean)
   # a -inf best never beats the -inf start: only finite fitness becomes the best-so-far
   improved = clean[i] > best_fitness
-  return (i, improved, jp.where(improved, genomes[i], best_genome),
-          jp.where(improved, clean[i], best_fitness))
+  return (i, improved, jp.where(improved, genomes[i], best_genome), jp.where(improved, clean[i], best_fitness))
 
 
 _State = TypeVar('_State', 'GAState', 'ESState')
@@ -223,10 +232,10 @@ def forget_best(state: _State) -> _State:
 # ---------------------------------------------------------------------------- GA
 @struct.dataclass
 class GAState:
-  population: jax.Array    # (P, dim) the genomes the next ask hands out
-  best_genome: jax.Array   # (dim,) best genome evaluated so far (the mean until one is finite)
+  population: jax.Array  # (P, dim) the genomes the next ask hands out
+  best_genome: jax.Array  # (dim,) best genome evaluated so far (the mean until one is finite)
   best_fitness: jax.Array  # () its fitness, -inf until a finite one appears
-  generation: jax.Array    # () int32 generations told so far
+  generation: jax.Array  # () int32 generations told so far
 
 
 def make_ga(config: GAConfig) -> Strategy:
@@ -259,9 +268,12 @@ def make_ga(config: GAConfig) -> Strategy:
     if mean.shape != (n,):
       raise ValueError(f'GA init: mean has shape {mean.shape}; expected ({n},)')
     eps = jax.random.normal(key, (P, n))
-    return GAState(population=mean + params.init_scale * params.sigma * eps,
-                   best_genome=mean, best_fitness=jp.asarray(-jp.inf, jp.float32),
-                   generation=jp.asarray(0, jp.int32))
+    return GAState(
+      population=mean + params.init_scale * params.sigma * eps,
+      best_genome=mean,
+      best_fitness=jp.asarray(-jp.inf, jp.float32),
+      generation=jp.asarray(0, jp.int32),
+    )
 
   def ask(key, state: GAState, params: GAParams):
     del key, params  # the population was bred by init / the last tell
@@ -272,8 +284,7 @@ def make_ga(config: GAConfig) -> Strategy:
     clean = sanitize(fitness)
     finite = jp.isfinite(clean)
     n_finite = finite.sum()
-    i, improved, best_genome, best_fitness = _best_of(genomes, clean, state.best_genome,
-                                                      state.best_fitness)
+    i, improved, best_genome, best_fitness = _best_of(genomes, clean, state.best_genome, state.best_fitness)
     # Nothing finite: rank nothing; re-breed around the best genome known (if any).
     from_best = (n_finite == 0) & jp.isfinite(state.best_fitness)
     pool = jp.where(from_best, state.best_genome[None], genomes)
@@ -285,8 +296,9 @@ def make_ga(config: GAConfig) -> Strategy:
     elites = ranked[jp.minimum(jp.arange(E), n_valid - 1)]
     offspring = pool[winner] + params.sigma * jax.random.normal(k_mutation, (P - E, n))
     population = jp.concatenate([pool[elites], offspring], axis=0)
-    state = GAState(population=population, best_genome=best_genome, best_fitness=best_fitness,
-                    generation=state.generation + 1)
+    state = GAState(
+      population=population, best_genome=best_genome, best_fitness=best_fitness, generation=state.generation + 1
+    )
     return state, dict(fitness_metrics(fitness), best_so_far=best_fitness)
 
   return Strategy(init, ask, tell, config, GAParams())
@@ -295,12 +307,12 @@ def make_ga(config: GAConfig) -> Strategy:
 # ---------------------------------------------------------------------------- (μ,λ)-ES
 @struct.dataclass
 class ESState:
-  theta: jax.Array         # (λ, dim) genomes θ^(i) the next ask hands out
-  sigma: jax.Array         # (λ, dim) their step sizes σ^(i)
-  best_genome: jax.Array   # (dim,) best θ evaluated so far (the mean until one is finite)
-  best_sigma: jax.Array    # (dim,) its σ
+  theta: jax.Array  # (λ, dim) genomes θ^(i) the next ask hands out
+  sigma: jax.Array  # (λ, dim) their step sizes σ^(i)
+  best_genome: jax.Array  # (dim,) best θ evaluated so far (the mean until one is finite)
+  best_sigma: jax.Array  # (dim,) its σ
   best_fitness: jax.Array  # () its fitness, -inf until a finite one appears
-  generation: jax.Array    # () int32 generation counter G (Algorithm 2 lines 7, 22)
+  generation: jax.Array  # () int32 generation counter G (Algorithm 2 lines 7, 22)
 
 
 def make_es(config: ESConfig) -> Strategy:
@@ -338,13 +350,17 @@ def make_es(config: ESConfig) -> Strategy:
     if mean.shape != (n,):
       raise ValueError(f'ES init: mean has shape {mean.shape}; expected ({n},)')
     k_sigma, k_theta = jax.random.split(key)
-    spread = params.sigma_init_spread * jax.random.uniform(k_sigma, (lam, n), minval=-1.0,
-                                                           maxval=1.0)
+    spread = params.sigma_init_spread * jax.random.uniform(k_sigma, (lam, n), minval=-1.0, maxval=1.0)
     sigma = jp.clip(params.sigma_init + spread, params.sigma_min, params.sigma_max)
     theta = mean + params.init_scale * sigma * jax.random.normal(k_theta, (lam, n))
-    return ESState(theta=theta, sigma=sigma, best_genome=mean, best_sigma=sigma[0],
-                   best_fitness=jp.asarray(-jp.inf, jp.float32),
-                   generation=jp.asarray(0, jp.int32))
+    return ESState(
+      theta=theta,
+      sigma=sigma,
+      best_genome=mean,
+      best_sigma=sigma[0],
+      best_fitness=jp.asarray(-jp.inf, jp.float32),
+      generation=jp.asarray(0, jp.int32),
+    )
 
   def ask(key, state: ESState, params: ESParams):
     del key, params  # P_G was bred by init / the last tell
@@ -354,8 +370,7 @@ def make_es(config: ESConfig) -> Strategy:
     k_parent, k_global, k_local, k_theta = jax.random.split(key, 4)
     clean = sanitize(fitness)
     n_finite = jp.isfinite(clean).sum()
-    i, improved, best_genome, best_fitness = _best_of(genomes, clean, state.best_genome,
-                                                      state.best_fitness)
+    i, improved, best_genome, best_fitness = _best_of(genomes, clean, state.best_genome, state.best_fitness)
     best_sigma = jp.where(improved, state.sigma[i], state.best_sigma)
     # line 14: the μ best; non-finite ones sort last and are cut off by n_valid below
     parents = jp.argsort(-clean, stable=True)[:mu]
@@ -363,16 +378,21 @@ def make_es(config: ESConfig) -> Strategy:
     theta_p = jp.where(from_best, state.best_genome[None], genomes[parents])
     sigma_p = jp.where(from_best, state.best_sigma[None], state.sigma[parents])
     n_valid = jp.where(n_finite > 0, jp.minimum(n_finite, mu), mu)
-    choice = jax.random.randint(k_parent, (lam,), 0, n_valid)             # line 15
-    log_step = (tau_prime(params, n) * jax.random.normal(k_global, (lam, 1))
-                + tau(params, n) * jax.random.normal(k_local, (lam, n)))
-    sigma = jp.clip(sigma_p[choice] * jp.exp(log_step), params.sigma_min,
-                    params.sigma_max)                                      # line 16
+    choice = jax.random.randint(k_parent, (lam,), 0, n_valid)  # line 15
+    log_step = tau_prime(params, n) * jax.random.normal(k_global, (lam, 1)) + tau(params, n) * jax.random.normal(
+      k_local, (lam, n)
+    )
+    sigma = jp.clip(sigma_p[choice] * jp.exp(log_step), params.sigma_min, params.sigma_max)  # line 16
     theta = theta_p[choice] + sigma * jax.random.normal(k_theta, (lam, n))  # line 17
-    metrics = dict(fitness_metrics(fitness), best_so_far=best_fitness,
-                   sigma_mean=state.sigma.mean())
-    state = ESState(theta=theta, sigma=sigma, best_genome=best_genome, best_sigma=best_sigma,
-                    best_fitness=best_fitness, generation=state.generation + 1)
+    metrics = dict(fitness_metrics(fitness), best_so_far=best_fitness, sigma_mean=state.sigma.mean())
+    state = ESState(
+      theta=theta,
+      sigma=sigma,
+      best_genome=best_genome,
+      best_sigma=best_sigma,
+      best_fitness=best_fitness,
+      generation=state.generation + 1,
+    )
     return state, metrics
 
   return Strategy(init, ask, tell, config, ESParams())

@@ -13,6 +13,7 @@ module maps the demo's flags onto the preset, then replays the best genome for a
     mjxswarm demo                       # runs/demo: about 3 minutes on a laptop CPU
     mjxswarm demo --generations 10 --population 8 --parents 2 --steps 60 --out /tmp/demo
 """
+
 from __future__ import annotations
 
 import argparse
@@ -33,9 +34,15 @@ FLAGS = ('generations', 'population', 'parents', 'steps', 'seed')
 """Demo flags that map onto ``--set`` keys of the preset."""
 
 
-def make_config(generations: Optional[int] = None, population: Optional[int] = None,
-                parents: Optional[int] = None, steps: Optional[int] = None, seed: Optional[int] = None,
-                impl: Optional[str] = None, overrides: Sequence[str] = ()) -> configs.EvolveConfig:
+def make_config(
+  generations: Optional[int] = None,
+  population: Optional[int] = None,
+  parents: Optional[int] = None,
+  steps: Optional[int] = None,
+  seed: Optional[int] = None,
+  impl: Optional[str] = None,
+  overrides: Sequence[str] = (),
+) -> configs.EvolveConfig:
   """The demo preset with these values (None keeps the preset's) and ``--set`` overrides;
   validated (``ValueError`` naming the field) before anything compiles."""
   given = dict(generations=generations, population=population, parents=parents, steps=steps, seed=seed)
@@ -50,8 +57,10 @@ def make_config(generations: Optional[int] = None, population: Optional[int] = N
   return configs.apply_overrides(presets.demo(), items + list(overrides))
 
 
-def tripod_genome(config: Optional[configs.EvolveConfig] = None,
-                  gait: controllers.OscillatorConfig = controllers.OscillatorConfig(swing=0.55, ramp_steps=0)) -> np.ndarray:
+def tripod_genome(
+  config: Optional[configs.EvolveConfig] = None,
+  gait: controllers.OscillatorConfig = controllers.OscillatorConfig(swing=0.55, ramp_steps=0),
+) -> np.ndarray:
   """The hand-set alternating tripod of ``gait`` as a genome of the demo's sine controller
   (a reference, not evolved; ``lift_lead=-0.25`` walks it backwards)."""
   ctrl = (config or presets.demo()).make_controller()
@@ -70,18 +79,30 @@ def gait_strip(config: configs.EvolveConfig, genome: ArrayLike, path: pathlib.Pa
   """Renders a replay of ``genome`` as a strip (a side view tracking robot 0, a frame every
   ``every`` control steps) to ``path``; returns :func:`walk`'s numbers."""
   from mjxswarm.sim import render  # pylint: disable=import-outside-toplevel
+
   replay = program.Replay(config)
   out = walk(replay, genome)
-  render.trajectory_strip(replay.env, out['qpos'], out['leds'], path, every=every, camera='track:0',
-                          azimuth=90.0, elevation=-10.0, distance=1.6)
+  render.trajectory_strip(
+    replay.env,
+    out['qpos'],
+    out['leds'],
+    path,
+    every=every,
+    camera='track:0',
+    azimuth=90.0,
+    elevation=-10.0,
+    distance=1.6,
+  )
   return out
 
 
 def summary_line(config: configs.EvolveConfig, result: evolve.EvolveResult) -> str:
   best = result.metrics[-1]['strategy']['best_so_far'][:, 0]
   seconds = config.stages[0].steps * physics.CONTROL_DT
-  return (f'best distance in {seconds:.1f} s: {best[0]:.2f} m (generation 1) -> {best[-1]:.2f} m '
-          f'(generation {len(best)}); {result.wall_s:.0f} s in all, {result.generation_s:.2f} s/generation')
+  return (
+    f'best distance in {seconds:.1f} s: {best[0]:.2f} m (generation 1) -> {best[-1]:.2f} m '
+    f'(generation {len(best)}); {result.wall_s:.0f} s in all, {result.generation_s:.2f} s/generation'
+  )
 
 
 # ---------------------------------------------------------------------------- CLI
@@ -89,22 +110,33 @@ def parser() -> argparse.ArgumentParser:
   base = presets.demo()
   stage = base.stages[0]
   p = argparse.ArgumentParser(
-      prog='mjxswarm demo',
-      description='Evolve an open-loop sine gait so that one hexapod walks along +x on the flat '
-                  'field: the `demo` preset through the evolution engine (same as `mjxswarm evolve '
-                  'demo`), then a gait strip of the best genome.')
+    prog='mjxswarm demo',
+    description='Evolve an open-loop sine gait so that one hexapod walks along +x on the flat '
+    'field: the `demo` preset through the evolution engine (same as `mjxswarm evolve '
+    'demo`), then a gait strip of the best genome.',
+  )
   p.add_argument('--generations', type=int, default=None, help=f'generations (default {stage.generations})')
   p.add_argument('--population', type=int, default=None, help=f'offspring per generation λ (default {base.population})')
   p.add_argument('--parents', type=int, default=None, help=f'parents μ < λ (default {base.parents})')
-  p.add_argument('--steps', type=int, default=None,
-                 help=f'30 Hz control steps per evaluation (default {stage.steps} = 5 s)')
+  p.add_argument(
+    '--steps', type=int, default=None, help=f'30 Hz control steps per evaluation (default {stage.steps} = 5 s)'
+  )
   p.add_argument('--seed', type=int, default=None, help=f'PRNG seed (default {base.seed})')
-  p.add_argument('--set', action='append', default=[], metavar='KEY=VALUE',
-                 help='any other override, as for `mjxswarm evolve` (e.g. es.sigma_init=0.5)')
+  p.add_argument(
+    '--set',
+    action='append',
+    default=[],
+    metavar='KEY=VALUE',
+    help='any other override, as for `mjxswarm evolve` (e.g. es.sigma_init=0.5)',
+  )
   p.add_argument('--out', default='runs/demo', help='run directory (default %(default)s)')
   p.add_argument('--resume', action='store_true', help='continue the run in --out')
-  p.add_argument('--impl', choices=('auto', 'jax', 'warp'), default='auto',
-                 help='physics backend; auto: warp on a GPU if warp-lang is installed, else jax')
+  p.add_argument(
+    '--impl',
+    choices=('auto', 'jax', 'warp'),
+    default='auto',
+    help='physics backend; auto: warp on a GPU if warp-lang is installed, else jax',
+  )
   p.add_argument('--no-strip', action='store_true', help='no gait strip (needs no OpenGL)')
   p.add_argument('--quiet', action='store_true', help='no progress bar')
   return p
@@ -125,8 +157,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
   if out.exists() and not out.is_dir():
     p.error(f'argument --out: {str(out)!r} exists and is not a folder')
   if args.resume != (out / 'checkpoint.json').exists():
-    p.error(f'argument --out: {out} already holds a run; pass --resume or another --out' if not args.resume
-            else f'argument --resume: no checkpoint in {out}')
+    p.error(
+      f'argument --out: {out} already holds a run; pass --resume or another --out'
+      if not args.resume
+      else f'argument --resume: no checkpoint in {out}'
+    )
   result = evolve.evolve(config, out, resume=args.resume, progress=not args.quiet)
   print(summary_line(config, result))
   genome = np.load(out / 'best_genomes.npy')[0]
@@ -136,15 +171,23 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     try:
       walked = gait_strip(config, genome, out / 'gait.png')
     except Exception as e:  # pylint: disable=broad-except  (rendering needs OpenGL)
-      print(f'gait strip not drawn: {type(e).__name__}: {e}; the run in {out} is complete '
-            '(--no-strip skips the strip)', file=sys.stderr)
+      print(
+        f'gait strip not drawn: {type(e).__name__}: {e}; the run in {out} is complete (--no-strip skips the strip)',
+        file=sys.stderr,
+      )
       return 1
     paths.append(out / 'gait.png')
-    print(f"replay of the best genome: {walked['terms']['forward']:.2f} m along +x, torso height "
-          f"{walked['torso_z'][0]:.3f}..{walked['torso_z'][1]:.3f} m, physics flags {walked['flags']}")
+    print(
+      f"replay of the best genome: {walked['terms']['forward']:.2f} m along +x, torso height "
+      f"{walked['torso_z'][0]:.3f}..{walked['torso_z'][1]:.3f} m, physics flags {walked['flags']}"
+    )
     summary = json.loads((out / 'summary.json').read_text())
-    summary['replay'] = dict(forward_m=walked['terms']['forward'], lateral_m=walked['terms']['lateral'],
-                             torso_z=list(walked['torso_z']), flags=walked['flags'])
+    summary['replay'] = dict(
+      forward_m=walked['terms']['forward'],
+      lateral_m=walked['terms']['lateral'],
+      torso_z=list(walked['torso_z']),
+      flags=walked['flags'],
+    )
     (out / 'summary.json').write_text(json.dumps(summary, indent=2))
   print('outputs: ' + ', '.join(str(x) for x in paths))
   return 0

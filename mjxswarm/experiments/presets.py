@@ -23,6 +23,7 @@ along the x-axis"); in Env-1 robots start in a grid at random headings (Ch3/Ch4 
 the corridor (rough region for D′), 5000-step episodes, reward setting A/B/C/D/D1 (D′)/D2
 (D″), Table B.2 PPO, 10 learning trials.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -36,32 +37,50 @@ from mjxswarm.rl.train import TrainConfig
 
 CH4_EXP0_SETTINGS = ('0-A', '0-B', '0-C')
 CH4_EXP1_SETTINGS = ('1-A', '1-B', '1-C')
-GENERATIONS = 1000   # Table 4.1 G_max
-STEPS = 5000         # Table B.1 T (166 s)
-TRIALS = 5           # Ch4 Fig 4.4: five trials
+GENERATIONS = 1000  # Table 4.1 G_max
+STEPS = 5000  # Table B.1 T (166 s)
+TRIALS = 5  # Ch4 Fig 4.4: five trials
 
 
 def _exp0_stage(setting: str) -> Stage:
   placement = scene.Placement(layout='grid', heading=0.0, heading_spread=0.0, jitter=0.0)
-  return Stage(name=f'exp0-{setting}',
-               scene=scene.SceneConfig(arena=arenas.Flat(), robots=1, placement=placement),
-               fitness='ch4', fitness_params=fitness.ch4_params(setting),
-               generations=GENERATIONS, steps=STEPS, evaluations=1,
-               sensors=sensors.SensorConfig('ch4'))
+  return Stage(
+    name=f'exp0-{setting}',
+    scene=scene.SceneConfig(arena=arenas.Flat(), robots=1, placement=placement),
+    fitness='ch4',
+    fitness_params=fitness.ch4_params(setting),
+    generations=GENERATIONS,
+    steps=STEPS,
+    evaluations=1,
+    sensors=sensors.SensorConfig('ch4'),
+  )
 
 
 def _exp1_stage(setting: str) -> Stage:
-  return Stage(name=f'exp1-{setting}',
-               scene=scene.SceneConfig(arena=arenas.Corridor(), robots=10),
-               fitness='ch4', fitness_params=fitness.ch4_params(setting),
-               generations=GENERATIONS, steps=STEPS, evaluations=1,
-               sensors=sensors.SensorConfig('ch4'))
+  return Stage(
+    name=f'exp1-{setting}',
+    scene=scene.SceneConfig(arena=arenas.Corridor(), robots=10),
+    fitness='ch4',
+    fitness_params=fitness.ch4_params(setting),
+    generations=GENERATIONS,
+    steps=STEPS,
+    evaluations=1,
+    sensors=sensors.SensorConfig('ch4'),
+  )
 
 
 def _ch4(name: str, stages) -> EvolveConfig:
-  return EvolveConfig(name=name, stages=tuple(stages), controller='elman',
-                      controller_kwargs=(('n_hidden', 64),), strategy='es', population=64,
-                      parents=20, strategy_params=strategies.es_params_ch4(), trials=TRIALS)
+  return EvolveConfig(
+    name=name,
+    stages=tuple(stages),
+    controller='elman',
+    controller_kwargs=(('n_hidden', 64),),
+    strategy='es',
+    population=64,
+    parents=20,
+    strategy_params=strategies.es_params_ch4(),
+    trials=TRIALS,
+  )
 
 
 def ch4_exp0(setting: str = '0-C') -> EvolveConfig:
@@ -93,8 +112,7 @@ def ch7_line(setting: str = 'D') -> TrainConfig:
     raise ValueError(f'ch7-line --setting={setting!r}; allowed: {list(CH7_SETTINGS)}')
   task = swarm_env.SwarmTask(scene=swarm_env.ch7_scene(10, terrain=setting == 'D1'), setting=setting)
   rough = swarm_env.SwarmTask(scene=swarm_env.ch7_scene(10, terrain=True), setting=setting) if setting == 'D2' else None
-  return TrainConfig(name='ch7-line', task=task, ppo=ppo.PPOConfig(auto_reset=False), seeds=10,
-                     rough_task=rough)
+  return TrainConfig(name='ch7-line', task=task, ppo=ppo.PPOConfig(auto_reset=False), seeds=10, rough_task=rough)
 
 
 DEMO_GENERATIONS = 50
@@ -104,15 +122,30 @@ DEMO_STEPS = 150  # 5 s at 30 Hz
 def demo() -> EvolveConfig:
   """The built-in demo (ours): a sine gait evolved for distance along +x, one robot, flat."""
   placement = scene.Placement(layout='grid', heading=0.0, heading_spread=0.0, jitter=0.0)
-  stage = Stage(name='demo', scene=scene.SceneConfig(arena=arenas.Flat(), robots=1, placement=placement),
-                fitness='distance', fitness_params=fitness.DistanceParams(),
-                generations=DEMO_GENERATIONS, steps=DEMO_STEPS, evaluations=1,
-                sensors=sensors.SensorConfig('ch4'))
+  stage = Stage(
+    name='demo',
+    scene=scene.SceneConfig(arena=arenas.Flat(), robots=1, placement=placement),
+    fitness='distance',
+    fitness_params=fitness.DistanceParams(),
+    generations=DEMO_GENERATIONS,
+    steps=DEMO_STEPS,
+    evaluations=1,
+    sensors=sensors.SensorConfig('ch4'),
+  )
   # Step sizes for raw gait numbers of order 1 (Table 4.1's 0.005 suits network weights).
   es = strategies.ESParams(sigma_init=0.3, sigma_min=0.01, sigma_max=1.0)
-  return EvolveConfig(name='demo', stages=(stage,), controller='sine', controller_kwargs=(),
-                      strategy='es', population=16, parents=4, strategy_params=es, trials=1,
-                      chunk=5)
+  return EvolveConfig(
+    name='demo',
+    stages=(stage,),
+    controller='sine',
+    controller_kwargs=(),
+    strategy='es',
+    population=16,
+    parents=4,
+    strategy_params=es,
+    trials=1,
+    chunk=5,
+  )
 
 
 # ----------------------------------------------------------------------------- registry
@@ -132,6 +165,7 @@ class Experiment:
     staged: the factory takes ``seeded``.
     help: one line for ``mjxswarm info --list``.
   """
+
   name: str
   kind: str
   factory: Callable[..., Any]
@@ -174,14 +208,42 @@ def register(experiment: Experiment) -> Experiment:
   return experiment
 
 
-register(Experiment('demo', 'evolve', demo,
-                    help='one robot evolves an open-loop sine gait on the flat field (minutes on a CPU)'))
-register(Experiment('ch4-exp0', 'evolve', ch4_exp0, CH4_EXP0_SETTINGS, '0-C',
-                    help='Ch4 Exp-0: one robot evolves a gait on the flat field (settings 0-A/0-B/0-C)'))
-register(Experiment('ch4-exp1', 'evolve', ch4_exp1, CH4_EXP1_SETTINGS, '1-A', staged=True,
-                    help='Ch4 Exp-1: ten robots walk and form a line in the corridor (1-A/1-B/1-C)'))
-register(Experiment('ch7-line', 'train', ch7_line, CH7_SETTINGS, 'D',
-                    help='Ch7: PPO, ten robots walk along x and form a line (reward settings A/B/C/D/D1/D2)'))
+register(
+  Experiment(
+    'demo', 'evolve', demo, help='one robot evolves an open-loop sine gait on the flat field (minutes on a CPU)'
+  )
+)
+register(
+  Experiment(
+    'ch4-exp0',
+    'evolve',
+    ch4_exp0,
+    CH4_EXP0_SETTINGS,
+    '0-C',
+    help='Ch4 Exp-0: one robot evolves a gait on the flat field (settings 0-A/0-B/0-C)',
+  )
+)
+register(
+  Experiment(
+    'ch4-exp1',
+    'evolve',
+    ch4_exp1,
+    CH4_EXP1_SETTINGS,
+    '1-A',
+    staged=True,
+    help='Ch4 Exp-1: ten robots walk and form a line in the corridor (1-A/1-B/1-C)',
+  )
+)
+register(
+  Experiment(
+    'ch7-line',
+    'train',
+    ch7_line,
+    CH7_SETTINGS,
+    'D',
+    help='Ch7: PPO, ten robots walk along x and form a line (reward settings A/B/C/D/D1/D2)',
+  )
+)
 
 
 def get(name: str, kind: Optional[str] = None) -> Experiment:

@@ -4,6 +4,7 @@ per-step view of a scene that fitness (``mjxswarm.evo.fitness``) and rewards
 ``EnvState`` and the sensors' readings, and the gait kernels both share (thesis Ch4 Eq 4.4 and
 App. A: the δ curve, the legs' alignment, the speed trapezoid of Ch5 Eq 5.2 / Ch7 Eq 7.6).
 """
+
 from __future__ import annotations
 
 from typing import Tuple
@@ -35,6 +36,7 @@ class StepInfo:
     target: (N,) int32 index of the Ch5 target area the robot is in, -1 if none.
     step: () int32 control step (not used by the kernels; kept for callers).
   """
+
   pos: jax.Array
   vel: jax.Array
   front: jax.Array
@@ -52,8 +54,17 @@ class StepInfo:
 
 def finite(info: StepInfo) -> jax.Array:
   """() bool: every physical quantity of ``info`` is finite (a NaN scene is ranked worst)."""
-  leaves = (info.pos, info.vel, info.front, info.roll, info.pitch, info.ir_bottom,
-            info.joint_angle, info.joint_range, info.joint_vel)
+  leaves = (
+    info.pos,
+    info.vel,
+    info.front,
+    info.roll,
+    info.pitch,
+    info.ir_bottom,
+    info.joint_angle,
+    info.joint_range,
+    info.joint_vel,
+  )
   return jp.all(jp.stack([jp.isfinite(x).all() for x in leaves]))
 
 
@@ -63,12 +74,20 @@ def step_info(env: physics.Env, state: physics.EnvState, parts: dict) -> StepInf
   ix = env.scene.index
   d = state.data
   return StepInfo(
-      pos=d.xpos[ix.torso_body], vel=d.qvel[np.asarray(ix.root_dof)[:, None] + np.arange(3)],
-      front=d.xmat[ix.torso_body][:, :, 1], roll=parts['roll_pitch'][:, 0],
-      pitch=parts['roll_pitch'][:, 1], ir_bottom=parts['ir_bottom'],
-      joint_angle=d.qpos[ix.joint_qpos], joint_range=jp.asarray(ix.joint_range[0]),
-      joint_vel=d.qvel[ix.joint_dof], sees_led_front=parts['follow'], climbs=state.climbs,
-      target=parts['target'], step=state.step)
+    pos=d.xpos[ix.torso_body],
+    vel=d.qvel[np.asarray(ix.root_dof)[:, None] + np.arange(3)],
+    front=d.xmat[ix.torso_body][:, :, 1],
+    roll=parts['roll_pitch'][:, 0],
+    pitch=parts['roll_pitch'][:, 1],
+    ir_bottom=parts['ir_bottom'],
+    joint_angle=d.qpos[ix.joint_qpos],
+    joint_range=jp.asarray(ix.joint_range[0]),
+    joint_vel=d.qvel[ix.joint_dof],
+    sees_led_front=parts['follow'],
+    climbs=state.climbs,
+    target=parts['target'],
+    step=state.step,
+  )
 
 
 def sign(x: jax.Array, eps: ArrayLike) -> jax.Array:
@@ -80,6 +99,7 @@ def sign(x: jax.Array, eps: ArrayLike) -> jax.Array:
 class DeltaCurve:
   """Constants of Ch4 Eq 4.4 (App. A.8 for rewards) for one δ_j, j ∈ {3, 4, 5}:
   δ_j = min(c4 / (1 + c5 χ^γ), 1) · a + b."""
+
   c4: float
   c5: float
   gamma: float
@@ -89,7 +109,7 @@ class DeltaCurve:
 
 def delta_curve(chi: jax.Array, c: DeltaCurve) -> jax.Array:
   """min(c4 / (1 + c5 χ^γ), 1) · a + b per robot (Ch4 Eq 4.4, App. A.8); ``chi`` (N,)."""
-  return jp.minimum(c.c4 / (1.0 + c.c5 * chi ** c.gamma), 1.0) * c.a + c.b
+  return jp.minimum(c.c4 / (1.0 + c.c5 * chi**c.gamma), 1.0) * c.a + c.b
 
 
 def legs_size_cos(phi: jax.Array, c: ArrayLike) -> Tuple[jax.Array, jax.Array]:

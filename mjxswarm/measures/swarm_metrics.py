@@ -17,6 +17,7 @@ with two vmaps).
 Desirable line formation (§7.3.4): large N_Largest_Cluster, rising x̄, large d_Major,
 small d_Minor.
 """
+
 from __future__ import annotations
 
 import jax
@@ -79,10 +80,11 @@ class Ellipse:
   are the DIAMETERS (m).  A degenerate ellipse (1 point, 2 points, collinear points) has
   ``minor == 0`` (and ``major == 0`` for one point): it is the segment itself.
   """
+
   center: jax.Array  # (2,)
-  axes: jax.Array    # (2, 2)
-  major: jax.Array   # ()
-  minor: jax.Array   # ()
+  axes: jax.Array  # (2, 2)
+  major: jax.Array  # ()
+  minor: jax.Array  # ()
 
   @property
   def area(self) -> jax.Array:
@@ -154,9 +156,13 @@ def _khachiyan(p: jax.Array, mask: jax.Array, iters: int, reg: float) -> jax.Arr
   return jax.lax.fori_loop(0, iters, body, u0)
 
 
-def enclosing_ellipse(xy: jax.Array, mask: jax.Array | None = None,
-                      iters: int = ELLIPSE_ITERS, reg: float = 1e-9,
-                      collinear_tol: float = COLLINEAR_TOL) -> Ellipse:
+def enclosing_ellipse(
+  xy: jax.Array,
+  mask: jax.Array | None = None,
+  iters: int = ELLIPSE_ITERS,
+  reg: float = 1e-9,
+  collinear_tol: float = COLLINEAR_TOL,
+) -> Ellipse:
   """Minimum-area ellipse containing the points ``xy[mask]`` (Ch7 §7.3.4, factor 3).
 
   ``xy`` (N, 2), ``mask`` (N,) bool (all points if None).  Löwner-John ellipse by
@@ -210,16 +216,18 @@ def enclosing_ellipse(xy: jax.Array, mask: jax.Array | None = None,
   ell_axes = jp.stack([v_small, v_large], 1)
   ell_center = mean + scale * c
 
-  return Ellipse(center=jp.where(degenerate, seg_center, ell_center),
-                 axes=jp.where(degenerate, seg_axes, ell_axes),
-                 major=jp.where(degenerate, length * scale, major),
-                 minor=jp.where(degenerate, 0.0, minor))
+  return Ellipse(
+    center=jp.where(degenerate, seg_center, ell_center),
+    axes=jp.where(degenerate, seg_axes, ell_axes),
+    major=jp.where(degenerate, length * scale, major),
+    minor=jp.where(degenerate, 0.0, minor),
+  )
 
 
 def inside(ellipse: Ellipse, xy: jax.Array, tol: float = 1e-5) -> jax.Array:
   """(N,) bool: points within the ellipse, grown by ``tol`` (relative, and in m for
   degenerate ellipses); a degenerate ellipse holds the points of its segment."""
-  d = (xy - ellipse.center) @ ellipse.axes          # (N, 2) in (major, minor) coordinates
+  d = (xy - ellipse.center) @ ellipse.axes  # (N, 2) in (major, minor) coordinates
   half = 0.5 * jp.stack([ellipse.major, ellipse.minor])
   scale = 1.0 + jp.abs(ellipse.major)
   full = jp.sum(jp.square(d / jp.maximum(half, 1e-30)), 1) <= 1.0 + tol
@@ -231,16 +239,15 @@ def inside(ellipse: Ellipse, xy: jax.Array, tol: float = 1e-5) -> jax.Array:
 @struct.dataclass
 class SwarmFactors:
   """The four measurement factors of Ch7 §7.3.4 for one swarm snapshot."""
+
   n_largest_cluster: jax.Array  # () int32
-  mean_x: jax.Array             # () m
-  d_major: jax.Array            # () m
-  d_minor: jax.Array            # () m
+  mean_x: jax.Array  # () m
+  d_major: jax.Array  # () m
+  d_minor: jax.Array  # () m
 
 
-def swarm_factors(xy: jax.Array, link: float = LINK_DISTANCE,
-                  iters: int = ELLIPSE_ITERS) -> SwarmFactors:
+def swarm_factors(xy: jax.Array, link: float = LINK_DISTANCE, iters: int = ELLIPSE_ITERS) -> SwarmFactors:
   """N_Largest_Cluster, x̄, d_Major, d_Minor of positions ``xy`` (N, 2) (Ch7 §7.3.4)."""
   size, mask = largest_cluster(xy, link)
   e = enclosing_ellipse(xy, mask, iters)
-  return SwarmFactors(n_largest_cluster=size, mean_x=cluster_mean_x(xy, mask),
-                      d_major=e.major, d_minor=e.minor)
+  return SwarmFactors(n_largest_cluster=size, mean_x=cluster_mean_x(xy, mask), d_major=e.major, d_minor=e.minor)

@@ -32,6 +32,7 @@ vmappable over seeds (``jax.vmap(train)(keys)``) and over the sweepable numbers 
 independent pendulums per env) with a known good return, used by the tests and by
 ``scripts/ppo_pendulum.py``.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -56,12 +57,14 @@ _RESERVED_INFO = ('truncated', 'final_obs')
 
 class VecAgentEnv(Protocol):
   """What :func:`make_train` needs from an environment (see the module docstring)."""
+
   action_size: int
 
   def reset(self, key: jax.Array) -> tuple[Any, jax.Array]: ...
 
-  def step(self, state: Any, action: jax.Array, key: jax.Array
-           ) -> tuple[Any, jax.Array, jax.Array, jax.Array, dict]: ...
+  def step(
+    self, state: Any, action: jax.Array, key: jax.Array
+  ) -> tuple[Any, jax.Array, jax.Array, jax.Array, dict]: ...
 
   # optional: def prepare(self, state: Any, key: jax.Array) -> Any (a new start per rollout)
 
@@ -80,6 +83,7 @@ class PPOParams:
     ent_coef: c2, weight of the entropy bonus (Eq 7.4 has none; PFRL's MuJoCo setting 0).
     max_grad_norm: global gradient-norm clip; ``inf`` disables it (PFRL: none).
   """
+
   lr: float = 3e-4
   gamma: float = 0.995
   gae_lambda: float = 0.97
@@ -140,6 +144,7 @@ class PPOConfig:
     lr, gamma, gae_lambda, clip_eps, vf_coef, ent_coef, max_grad_norm: defaults of
       :class:`PPOParams` (:attr:`params`).
   """
+
   horizon: int = 128
   actors: int = 16
   total_steps: int = 16_000_000
@@ -170,35 +175,61 @@ class PPOConfig:
     check_ints('PPOConfig', self, ('horizon', 'actors', 'total_steps', 'epochs', 'minibatch_size'))
     sharding.check('PPOConfig', 'actors', self.actors, self.devices)
     if self.total_steps < self.horizon * self.actors:
-      raise ValueError(f'PPOConfig.total_steps={self.total_steps}; must be >= horizon × actors '
-                       f'= {self.horizon * self.actors} (one update)')
-    if (not isinstance(self.hidden, tuple) or len(self.hidden) != 2
-        or not all(isinstance(h, int) and h >= 1 for h in self.hidden)):
-      raise ValueError(f'PPOConfig.hidden={self.hidden!r}; must be a tuple of two ints >= 1 '
-                       '(two hidden layers, Fig 7.3)')
+      raise ValueError(
+        f'PPOConfig.total_steps={self.total_steps}; must be >= horizon × actors '
+        f'= {self.horizon * self.actors} (one update)'
+      )
+    if (
+      not isinstance(self.hidden, tuple)
+      or len(self.hidden) != 2
+      or not all(isinstance(h, int) and h >= 1 for h in self.hidden)
+    ):
+      raise ValueError(
+        f'PPOConfig.hidden={self.hidden!r}; must be a tuple of two ints >= 1 (two hidden layers, Fig 7.3)'
+      )
     if self.activation not in ACTIVATIONS:
       raise ValueError(f'PPOConfig.activation={self.activation!r}; allowed: {sorted(ACTIVATIONS)}')
     if self.agent_sampling not in AGENT_SAMPLING:
-      raise ValueError(f'PPOConfig.agent_sampling={self.agent_sampling!r}; allowed: '
-                       f'{list(AGENT_SAMPLING)}')
-    checks = {'lr': self.lr > 0, 'gamma': 0 < self.gamma <= 1,
-              'gae_lambda': 0 <= self.gae_lambda <= 1, 'clip_eps': 0 < self.clip_eps < 1,
-              'vf_coef': self.vf_coef >= 0, 'ent_coef': self.ent_coef >= 0,
-              'max_grad_norm': self.max_grad_norm > 0, 'obs_clip': self.obs_clip > 0,
-              'adam_eps': self.adam_eps > 0, 'init_log_std': math.isfinite(self.init_log_std)}
-    allowed = {'lr': '> 0', 'gamma': 'in (0, 1]', 'gae_lambda': 'in [0, 1]',
-               'clip_eps': 'in (0, 1)', 'vf_coef': '>= 0', 'ent_coef': '>= 0',
-               'max_grad_norm': '> 0 (inf disables clipping)', 'obs_clip': '> 0',
-               'adam_eps': '> 0', 'init_log_std': 'finite'}
+      raise ValueError(f'PPOConfig.agent_sampling={self.agent_sampling!r}; allowed: {list(AGENT_SAMPLING)}')
+    checks = {
+      'lr': self.lr > 0,
+      'gamma': 0 < self.gamma <= 1,
+      'gae_lambda': 0 <= self.gae_lambda <= 1,
+      'clip_eps': 0 < self.clip_eps < 1,
+      'vf_coef': self.vf_coef >= 0,
+      'ent_coef': self.ent_coef >= 0,
+      'max_grad_norm': self.max_grad_norm > 0,
+      'obs_clip': self.obs_clip > 0,
+      'adam_eps': self.adam_eps > 0,
+      'init_log_std': math.isfinite(self.init_log_std),
+    }
+    allowed = {
+      'lr': '> 0',
+      'gamma': 'in (0, 1]',
+      'gae_lambda': 'in [0, 1]',
+      'clip_eps': 'in (0, 1)',
+      'vf_coef': '>= 0',
+      'ent_coef': '>= 0',
+      'max_grad_norm': '> 0 (inf disables clipping)',
+      'obs_clip': '> 0',
+      'adam_eps': '> 0',
+      'init_log_std': 'finite',
+    }
     for name, good in checks.items():
       if not good:
         raise ValueError(f'PPOConfig.{name}={getattr(self, name)!r}; must be {allowed[name]}')
 
   @property
   def params(self) -> PPOParams:
-    return PPOParams(lr=self.lr, gamma=self.gamma, gae_lambda=self.gae_lambda,
-                     clip_eps=self.clip_eps, vf_coef=self.vf_coef, ent_coef=self.ent_coef,
-                     max_grad_norm=self.max_grad_norm)
+    return PPOParams(
+      lr=self.lr,
+      gamma=self.gamma,
+      gae_lambda=self.gae_lambda,
+      clip_eps=self.clip_eps,
+      vf_coef=self.vf_coef,
+      ent_coef=self.ent_coef,
+      max_grad_norm=self.max_grad_norm,
+    )
 
   @property
   def updates(self) -> int:
@@ -214,6 +245,7 @@ def orthogonal(gain: float = 1.0) -> Callable:
   initializer: it calls LAPACK's QR, and under ``jax.vmap`` over seeds jaxlib's batched
   CPU QR (``ParallelBatchMap``) can deadlock the XLA thread pool on a 2-core machine.
   """
+
   def init(key, shape, dtype=jp.float32):
     n_in, n_out = shape
     rows, cols = max(n_in, n_out), min(n_in, n_out)
@@ -244,6 +276,7 @@ class ActorCritic(nn.Module):
   state; the output layer of the policy starts small (gain 0.01) so early actions are
   the std's noise around 0.
   """
+
   action_size: int
   hidden: tuple = (64, 64)
   activation: str = 'tanh'
@@ -256,8 +289,7 @@ class ActorCritic(nn.Module):
     for width in self.hidden:
       h = act(_dense(width, 1.0)(h))
     mean = _dense(self.action_size, 0.01)(h)
-    log_std = self.param('log_std', nn.initializers.constant(self.init_log_std),
-                         (self.action_size,))
+    log_std = self.param('log_std', nn.initializers.constant(self.init_log_std), (self.action_size,))
     v = obs
     for width in self.hidden:
       v = act(_dense(width, 1.0)(v))
@@ -279,8 +311,9 @@ def gaussian_entropy(log_std: jax.Array) -> jax.Array:
 @struct.dataclass
 class ObsStats:
   """Running mean and variance of observations (PFRL's EmpiricalNormalization)."""
-  mean: jax.Array   # (obs_size,)
-  var: jax.Array    # (obs_size,)
+
+  mean: jax.Array  # (obs_size,)
+  var: jax.Array  # (obs_size,)
   count: jax.Array  # () float32, samples seen
 
 
@@ -307,8 +340,9 @@ def normalize(stats: ObsStats, obs: jax.Array, clip: float, eps: float = 1e-2) -
 
 
 # ---------------------------------------------------------------------------- estimators
-def gae(rewards: jax.Array, values: jax.Array, dones: jax.Array, last_value: jax.Array,
-        gamma: ArrayLike, lam: ArrayLike) -> tuple[jax.Array, jax.Array]:
+def gae(
+  rewards: jax.Array, values: jax.Array, dones: jax.Array, last_value: jax.Array, gamma: ArrayLike, lam: ArrayLike
+) -> tuple[jax.Array, jax.Array]:
   """Generalised advantage estimates and value targets (Schulman et al. 2016).
 
   ``rewards, values, dones``: (T, ...); ``dones[t]`` says the episode ended after step t,
@@ -329,20 +363,27 @@ def gae(rewards: jax.Array, values: jax.Array, dones: jax.Array, last_value: jax
   return adv, adv + values
 
 
-def clipped_surrogate(log_prob: jax.Array, old_log_prob: jax.Array, advantages: jax.Array,
-                      clip_eps: ArrayLike) -> jax.Array:
+def clipped_surrogate(
+  log_prob: jax.Array, old_log_prob: jax.Array, advantages: jax.Array, clip_eps: ArrayLike
+) -> jax.Array:
   """L^CLIP of Ch7 Eq 7.2 (higher is better), the mean over samples.
 
   r_t = π_θ(a_t|s_t) / π_θold(a_t|s_t) = exp(log_prob - old_log_prob) (Eq 7.3);
   L^CLIP = mean_t min(r_t Â_t, clip(r_t, 1-ε, 1+ε) Â_t).
   """
   ratio = jp.exp(log_prob - old_log_prob)
-  return jp.mean(jp.minimum(ratio * advantages,
-                            jp.clip(ratio, 1.0 - clip_eps, 1.0 + clip_eps) * advantages))
+  return jp.mean(jp.minimum(ratio * advantages, jp.clip(ratio, 1.0 - clip_eps, 1.0 + clip_eps) * advantages))
 
 
-def loss_terms(log_prob: jax.Array, old_log_prob: jax.Array, advantages: jax.Array, values: jax.Array,
-               targets: jax.Array, entropy: jax.Array, params: PPOParams) -> dict:
+def loss_terms(
+  log_prob: jax.Array,
+  old_log_prob: jax.Array,
+  advantages: jax.Array,
+  values: jax.Array,
+  targets: jax.Array,
+  entropy: jax.Array,
+  params: PPOParams,
+) -> dict:
   """The minimised loss -(L^CLIP - c1 L^VF + c2 S) of Ch7 Eq 7.4 and its parts.
 
   ``L^VF = mean (V_θ(s_t) - V_t^targ)^2`` (§7.3.2; no 1/2, as PFRL), ``S`` the policy's
@@ -355,42 +396,54 @@ def loss_terms(log_prob: jax.Array, old_log_prob: jax.Array, advantages: jax.Arr
   loss = policy_loss + params.vf_coef * value_loss - params.ent_coef * entropy
   log_ratio = log_prob - old_log_prob
   ratio = jp.exp(log_ratio)
-  return dict(loss=loss, policy_loss=policy_loss, value_loss=value_loss, entropy=entropy,
-              clip_fraction=jp.mean((jp.abs(ratio - 1.0) > params.clip_eps).astype(jp.float32)),
-              approx_kl=jp.mean((ratio - 1.0) - log_ratio))
+  return dict(
+    loss=loss,
+    policy_loss=policy_loss,
+    value_loss=value_loss,
+    entropy=entropy,
+    clip_fraction=jp.mean((jp.abs(ratio - 1.0) > params.clip_eps).astype(jp.float32)),
+    approx_kl=jp.mean((ratio - 1.0) - log_ratio),
+  )
 
 
 # ---------------------------------------------------------------------------- training
 @struct.dataclass
 class TrainState:
   """Carry of the update scan.  Batched envs have a leading ``actors`` axis."""
-  net: Any              # flax params of ActorCritic
-  opt_state: Any        # Adam state
+
+  net: Any  # flax params of ActorCritic
+  opt_state: Any  # Adam state
   obs_stats: ObsStats
-  env_state: Any        # (actors, ...)
-  obs: jax.Array        # (actors, agents, obs_size), raw
+  env_state: Any  # (actors, ...)
+  obs: jax.Array  # (actors, agents, obs_size), raw
   ep_return: jax.Array  # (actors, agents) return of the running episode so far
-  selected: jax.Array   # (actors,) int32, the agent learnt from ('one' sampling)
-  update: jax.Array     # () int32 updates done
+  selected: jax.Array  # (actors,) int32, the agent learnt from ('one' sampling)
+  update: jax.Array  # () int32 updates done
   key: jax.Array
 
 
 @struct.dataclass
 class Transition:
-  obs: jax.Array        # (actors, agents, obs_size) raw
-  action: jax.Array     # (actors, agents, action_size) unclipped Gaussian sample
-  log_prob: jax.Array   # (actors, agents)
-  value: jax.Array      # (actors, agents)
-  reward: jax.Array     # (actors, agents), with the truncation bootstrap added
-  done: jax.Array       # (actors,) bool
-  selected: jax.Array   # (actors,) the agent learnt from at this step
-  finished: jax.Array   # (actors,) mean-over-agents return of an episode that ended, else 0
+  obs: jax.Array  # (actors, agents, obs_size) raw
+  action: jax.Array  # (actors, agents, action_size) unclipped Gaussian sample
+  log_prob: jax.Array  # (actors, agents)
+  value: jax.Array  # (actors, agents)
+  reward: jax.Array  # (actors, agents), with the truncation bootstrap added
+  done: jax.Array  # (actors,) bool
+  selected: jax.Array  # (actors,) the agent learnt from at this step
+  finished: jax.Array  # (actors,) mean-over-agents return of an episode that ended, else 0
   env_reward: jax.Array  # (actors, agents) the env's reward
   info: dict
 
 
-def learning_samples(fields: Sequence[jax.Array], done: jax.Array, selected: jax.Array, last_value: jax.Array,
-                     last_selected: jax.Array, sampling: str) -> tuple[List[jax.Array], jax.Array, jax.Array]:
+def learning_samples(
+  fields: Sequence[jax.Array],
+  done: jax.Array,
+  selected: jax.Array,
+  last_value: jax.Array,
+  last_selected: jax.Array,
+  sampling: str,
+) -> tuple[List[jax.Array], jax.Array, jax.Array]:
   """The rollout as learning sequences (T, B, ...) for GAE, per ``PPOConfig.agent_sampling``.
 
   ``fields``: arrays (T, actors, agents, ...); ``done`` (T, actors); ``selected`` (T,
@@ -402,9 +455,11 @@ def learning_samples(fields: Sequence[jax.Array], done: jax.Array, selected: jax
   Returns ``(fields (T, B, ...), done (T, B), last_value (B,))``.
   """
   if sampling == 'one':
+
     def take(x):  # (T, actors, agents, ...) -> (T, actors, ...)
       idx = selected.reshape(selected.shape + (1,) * (x.ndim - 2))
       return jp.take_along_axis(x, idx, axis=2)[:, :, 0]
+
     last = jp.take_along_axis(last_value, last_selected[:, None], axis=1)[:, 0]
     return [take(x) for x in fields], done, last
   agents = last_value.shape[1]
@@ -415,16 +470,19 @@ def learning_samples(fields: Sequence[jax.Array], done: jax.Array, selected: jax
 def _where_done(done, new, old):
   """Per-actor select on every leaf with a leading actors axis; a physics state inside is
   selected by ``physics.select`` (which keeps the backend's derived buffers, see there)."""
+
   def pick(n, o):
     if isinstance(n, physics.EnvState):
       return physics.select(done, n, o)
     return jp.where(done.reshape(done.shape + (1,) * (n.ndim - 1)), n, o)
+
   return jax.tree.map(pick, new, old, is_leaf=lambda x: isinstance(x, physics.EnvState))
 
 
 def make_network(config: PPOConfig, action_size: int) -> ActorCritic:
-  return ActorCritic(action_size=action_size, hidden=config.hidden,
-                     activation=config.activation, init_log_std=config.init_log_std)
+  return ActorCritic(
+    action_size=action_size, hidden=config.hidden, activation=config.activation, init_log_std=config.init_log_std
+  )
 
 
 def make_policy(config: PPOConfig, action_size: int) -> Callable:
@@ -451,6 +509,7 @@ class Trainer(NamedTuple):
   ``length`` updates (``length`` static).  The key lives in the state, so any split of the
   updates into chunks gives the same run as one ``train``.
   """
+
   init: Callable
   run: Callable
   updates: int
@@ -483,9 +542,11 @@ def make_trainer(config: PPOConfig, env: VecAgentEnv) -> Trainer:
   action_size = int(env.action_size)
   samples = config.horizon * config.actors * (agents if config.agent_sampling == 'all' else 1)
   if samples % config.minibatch_size:
-    raise ValueError(f'PPOConfig.minibatch_size={config.minibatch_size} must divide the '
-                     f'{samples} samples of one update (horizon × actors'
-                     f'{" × agents" if config.agent_sampling == "all" else ""})')
+    raise ValueError(
+      f'PPOConfig.minibatch_size={config.minibatch_size} must divide the '
+      f'{samples} samples of one update (horizon × actors'
+      f'{" × agents" if config.agent_sampling == "all" else ""})'
+    )
   minibatches = samples // config.minibatch_size
   updates = config.updates
   network = make_network(config, action_size)
@@ -493,8 +554,7 @@ def make_trainer(config: PPOConfig, env: VecAgentEnv) -> Trainer:
   mesh = sharding.mesh(config.devices, 'PPOConfig.devices')
   v_reset = sharding.over_population(jax.vmap(env.reset), mesh, (True,))
   v_step = sharding.over_population(jax.vmap(env.step), mesh, (True, True, True))
-  v_prepare = (sharding.over_population(jax.vmap(env.prepare), mesh, (True, True))
-               if hasattr(env, 'prepare') else None)
+  v_prepare = sharding.over_population(jax.vmap(env.prepare), mesh, (True, True)) if hasattr(env, 'prepare') else None
 
   def norm(stats, obs):
     return normalize(stats, obs, config.obs_clip) if config.normalize_obs else obs
@@ -512,7 +572,8 @@ def make_trainer(config: PPOConfig, env: VecAgentEnv) -> Trainer:
     log_prob = gaussian_log_prob(raw, mean, log_std)
     # the env sees the clipped action; Eq 7.3's ratio uses the density of the raw sample
     env_state, next_obs, reward, done, info = v_step(
-        env_state, jp.clip(raw, -1.0, 1.0), jax.random.split(k_step, config.actors))
+      env_state, jp.clip(raw, -1.0, 1.0), jax.random.split(k_step, config.actors)
+    )
     reward = reward.astype(jp.float32)
     done = jp.broadcast_to(done, (config.actors,)).astype(bool)  # one flag per env
     learn_reward = reward
@@ -522,8 +583,10 @@ def make_trainer(config: PPOConfig, env: VecAgentEnv) -> Trainer:
       elif 'final_obs' in info:
         final_obs = info['final_obs']
       else:
-        raise ValueError("PPOConfig.auto_reset=False with info['truncated'] needs "
-                         "info['final_obs'] for the bootstrap (or bootstrap_truncated=False)")
+        raise ValueError(
+          "PPOConfig.auto_reset=False with info['truncated'] needs "
+          "info['final_obs'] for the bootstrap (or bootstrap_truncated=False)"
+        )
       _, _, final_value = network.apply(net, norm(stats, final_obs))
       trunc = jp.broadcast_to(info['truncated'], (config.actors,)) & done
       learn_reward = reward + p.gamma * final_value * trunc[:, None]
@@ -535,13 +598,20 @@ def make_trainer(config: PPOConfig, env: VecAgentEnv) -> Trainer:
       env_state = _where_done(done, fresh_state, env_state)
       next_obs = _where_done(done, fresh_obs, next_obs)
     # Algorithm 3 line 6: a new robot is drawn when its episode ends
-    next_selected = jp.where(done, jax.random.randint(k_sel, (config.actors,), 0, agents),
-                             selected)
-    logged = {k: jp.mean(v.astype(jp.float32)) for k, v in info.items()
-              if k not in _RESERVED_INFO}
-    tr = Transition(obs=obs, action=raw, log_prob=log_prob, value=value, reward=learn_reward,
-                    done=done, selected=selected, finished=finished, env_reward=reward,
-                    info=logged)
+    next_selected = jp.where(done, jax.random.randint(k_sel, (config.actors,), 0, agents), selected)
+    logged = {k: jp.mean(v.astype(jp.float32)) for k, v in info.items() if k not in _RESERVED_INFO}
+    tr = Transition(
+      obs=obs,
+      action=raw,
+      log_prob=log_prob,
+      value=value,
+      reward=learn_reward,
+      done=done,
+      selected=selected,
+      finished=finished,
+      env_reward=reward,
+      info=logged,
+    )
     return (env_state, next_obs, ep_return, next_selected, key), tr
 
   def minibatch_step(carry, mb, p, lr):
@@ -550,8 +620,9 @@ def make_trainer(config: PPOConfig, env: VecAgentEnv) -> Trainer:
 
     def loss_fn(net):
       mean, log_std, value = network.apply(net, obs)
-      terms = loss_terms(gaussian_log_prob(action, mean, log_std), old_log_prob, adv,
-                         value, target, gaussian_entropy(log_std), p)
+      terms = loss_terms(
+        gaussian_log_prob(action, mean, log_std), old_log_prob, adv, value, target, gaussian_entropy(log_std), p
+      )
       return terms['loss'], terms
 
     grads, terms = jax.grad(loss_fn, has_aux=True)(net)
@@ -572,16 +643,21 @@ def make_trainer(config: PPOConfig, env: VecAgentEnv) -> Trainer:
     # the learner's restarts for this rollout (auto_reset): one reset per actor, not per step
     pool = restarts(k_pool) if config.auto_reset and config.reset_pool else None
     carry = (env_state, state.obs, state.ep_return, state.selected, k_roll)
-    carry, traj = jax.lax.scan(lambda c, x: rollout_step(c, x, state.net, stats, p, pool),
-                               carry, None, length=config.horizon)
+    carry, traj = jax.lax.scan(
+      lambda c, x: rollout_step(c, x, state.net, stats, p, pool), carry, None, length=config.horizon
+    )
     env_state, obs, ep_return, selected, _ = carry
     _, _, last_value = network.apply(state.net, norm(stats, obs))
     (s_obs, s_act, s_logp, s_value, s_reward), s_done, s_last = learning_samples(
-        (traj.obs, traj.action, traj.log_prob, traj.value, traj.reward), traj.done,
-        traj.selected, last_value, selected, config.agent_sampling)
+      (traj.obs, traj.action, traj.log_prob, traj.value, traj.reward),
+      traj.done,
+      traj.selected,
+      last_value,
+      selected,
+      config.agent_sampling,
+    )
     adv, target = gae(s_reward, s_value, s_done, s_last, p.gamma, p.gae_lambda)
-    flat = [x.reshape((samples,) + x.shape[2:])
-            for x in (norm(stats, s_obs), s_act, s_logp, adv, target)]
+    flat = [x.reshape((samples,) + x.shape[2:]) for x in (norm(stats, s_obs), s_act, s_logp, adv, target)]
     if config.normalize_advantages:
       flat[3] = (flat[3] - flat[3].mean()) / (flat[3].std() + 1e-8)
     lr = p.lr
@@ -593,31 +669,45 @@ def make_trainer(config: PPOConfig, env: VecAgentEnv) -> Trainer:
       mbs = [x[perm].reshape((minibatches, config.minibatch_size) + x.shape[1:]) for x in flat]
       return jax.lax.scan(lambda c, mb: minibatch_step(c, mb, p, lr), carry, mbs)
 
-    (net, opt_state), terms = jax.lax.scan(
-        epoch, (state.net, state.opt_state), jax.random.split(k_perm, config.epochs))
+    (net, opt_state), terms = jax.lax.scan(epoch, (state.net, state.opt_state), jax.random.split(k_perm, config.epochs))
     if config.normalize_obs:
       stats = obs_stats_update(stats, traj.obs)
     episodes = jp.sum(traj.done)
     metrics = {k: jp.mean(v) for k, v in terms.items() if k != 'loss'}
     metrics.update(
-        episode_return=jp.where(episodes > 0, jp.sum(traj.finished) / jp.maximum(episodes, 1),
-                                jp.nan),
-        episodes=episodes, reward=jp.mean(traj.env_reward),
-        info={k: jp.mean(v) for k, v in traj.info.items()})
-    state = TrainState(net=net, opt_state=opt_state, obs_stats=stats, env_state=env_state,
-                       obs=obs, ep_return=ep_return, selected=selected,
-                       update=state.update + 1, key=key)
+      episode_return=jp.where(episodes > 0, jp.sum(traj.finished) / jp.maximum(episodes, 1), jp.nan),
+      episodes=episodes,
+      reward=jp.mean(traj.env_reward),
+      info={k: jp.mean(v) for k, v in traj.info.items()},
+    )
+    state = TrainState(
+      net=net,
+      opt_state=opt_state,
+      obs_stats=stats,
+      env_state=env_state,
+      obs=obs,
+      ep_return=ep_return,
+      selected=selected,
+      update=state.update + 1,
+      key=key,
+    )
     return state, metrics
 
   def init(key: jax.Array) -> TrainState:
     k_net, k_env, k_sel, k_run = jax.random.split(key, 4)
     net = network.init(k_net, jp.zeros((1, obs_size)))
     env_state, obs = v_reset(jax.random.split(k_env, config.actors))
-    return TrainState(net=net, opt_state=adam.init(net), obs_stats=obs_stats_init(obs_size),
-                      env_state=env_state, obs=obs,
-                      ep_return=jp.zeros((config.actors, agents)),
-                      selected=jax.random.randint(k_sel, (config.actors,), 0, agents),
-                      update=jp.zeros((), jp.int32), key=k_run)
+    return TrainState(
+      net=net,
+      opt_state=adam.init(net),
+      obs_stats=obs_stats_init(obs_size),
+      env_state=env_state,
+      obs=obs,
+      ep_return=jp.zeros((config.actors, agents)),
+      selected=jax.random.randint(k_sel, (config.actors,), 0, agents),
+      update=jp.zeros((), jp.int32),
+      key=k_run,
+    )
 
   def run(state: TrainState, length: int, params: Optional[PPOParams] = None):
     p = config.params if params is None else params

@@ -66,6 +66,7 @@ Where the thesis is silent (all "(ours)"):
   and the reward of every robot in that scene NaN from that step to the end of the
   episode, so it is never averaged away once it leaves the window.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -111,6 +112,7 @@ class RewardParams:
     use_r2, use_switch, use_gate: > 0.5 switches on the parts of the setting (see
       :func:`combine`): r2 at all; only from episode E_r_change (C); gated by g(r1) (D).
   """
+
   k1: float = 1.0
   k2: float = 0.3
   a: float = 1.25
@@ -181,6 +183,7 @@ class RewardConfig:
     velocity: ``'instant'`` (StepInfo.vel × control_dt) or ``'displacement'`` (pos_t -
       pos_{t-1}) for v_x and δ1's v.
   """
+
   window_start: str = 'pad'
   velocity: str = 'instant'
 
@@ -196,16 +199,17 @@ class RewardConfig:
 class RewardState:
   """Windowed history of one scene: ring buffers of the last T_r1 per-step summands
   (slot (t-1) mod T_r1 holds step t; padded slots are 0), N robots, J = 12 joints."""
-  t: jax.Array            # () int32 steps seen
-  forward: jax.Array      # (T_r1, N) max(cos(f, v_τ), 0), Eq A.5
-  joint_move: jax.Array   # (T_r1, N, J) |θ_τ - θ_{τ-1}| / span, Eq A.7
-  posture: jax.Array      # (T_r1, N) |b_roll - θ_roll| + |b_pitch - θ_pitch|, Eq A.9
-  height: jax.Array       # (T_r1, N) |b_pb - I_pb|, Eq A.10
-  reversal: jax.Array     # (T_r1, N) 1/N_J Σ_j f_s, Eq A.11
-  prev_angle: jax.Array   # (N, J) θ_{t-1}
-  direction: jax.Array    # (N, J) int32 last nonzero sign of θ̇, 0 before the first move
-  prev_pos: jax.Array     # (N, 3) torso position at t-1 (for velocity='displacement')
-  finite: jax.Array       # () bool every input so far was finite
+
+  t: jax.Array  # () int32 steps seen
+  forward: jax.Array  # (T_r1, N) max(cos(f, v_τ), 0), Eq A.5
+  joint_move: jax.Array  # (T_r1, N, J) |θ_τ - θ_{τ-1}| / span, Eq A.7
+  posture: jax.Array  # (T_r1, N) |b_roll - θ_roll| + |b_pitch - θ_pitch|, Eq A.9
+  height: jax.Array  # (T_r1, N) |b_pb - I_pb|, Eq A.10
+  reversal: jax.Array  # (T_r1, N) 1/N_J Σ_j f_s, Eq A.11
+  prev_angle: jax.Array  # (N, J) θ_{t-1}
+  direction: jax.Array  # (N, J) int32 last nonzero sign of θ̇, 0 before the first move
+  prev_pos: jax.Array  # (N, 3) torso position at t-1 (for velocity='displacement')
+  finite: jax.Array  # () bool every input so far was finite
 
 
 def init(robots: int, reference: StepInfo, params: RewardParams = RewardParams()) -> RewardState:
@@ -215,11 +219,17 @@ def init(robots: int, reference: StepInfo, params: RewardParams = RewardParams()
     raise ValueError(f'RewardParams.window={w!r}; allowed: an int >= 1 (T_r1)')
   z = jp.zeros((w, robots))
   return RewardState(
-      t=jp.zeros((), jp.int32), forward=z, joint_move=jp.zeros((w, robots, N_JOINTS)),
-      posture=z, height=z, reversal=z,
-      prev_angle=jp.asarray(reference.joint_angle, jp.float32),
-      direction=stepinfo.sign(jp.asarray(reference.joint_vel), params.sign_eps),
-      prev_pos=jp.asarray(reference.pos, jp.float32), finite=stepinfo.finite(reference))
+    t=jp.zeros((), jp.int32),
+    forward=z,
+    joint_move=jp.zeros((w, robots, N_JOINTS)),
+    posture=z,
+    height=z,
+    reversal=z,
+    prev_angle=jp.asarray(reference.joint_angle, jp.float32),
+    direction=stepinfo.sign(jp.asarray(reference.joint_vel), params.sign_eps),
+    prev_pos=jp.asarray(reference.pos, jp.float32),
+    finite=stepinfo.finite(reference),
+  )
 
 
 # ---------------------------------------------------------------------------- terms
@@ -231,7 +241,7 @@ def f_vx(v_x: jax.Array, params: RewardParams) -> jax.Array:
 def delta_legs(phi: jax.Array, params: RewardParams) -> jax.Array:
   """δ2 = K_δ2 · |φ| / (|φ| + c) · (φ·1 / (|φ| |1|))^β, Eq A.6; ``phi`` (N, J) -> (N,)."""
   size, cos = stepinfo.legs_size_cos(phi, params.c)
-  return params.k_legs * size * cos ** params.beta
+  return params.k_legs * size * cos**params.beta
 
 
 def gate(x: jax.Array, alpha: ArrayLike) -> jax.Array:
@@ -239,8 +249,7 @@ def gate(x: jax.Array, alpha: ArrayLike) -> jax.Array:
   return jp.where(jp.isnan(x), jp.nan, jp.where(x >= alpha, 1.0, 0.0))
 
 
-def combine(r1: jax.Array, r2: jax.Array, params: RewardParams,
-            episode: ArrayLike) -> Tuple[jax.Array, jax.Array]:
+def combine(r1: jax.Array, r2: jax.Array, params: RewardParams, episode: ArrayLike) -> Tuple[jax.Array, jax.Array]:
   """Total reward of the setting encoded in ``params`` (§7.3.3) -> (r, w), r = r1 + w r2.
 
   w = use_r2 · [episode >= E_r_change if use_switch] · [g(r1) if use_gate]:
@@ -253,12 +262,12 @@ def combine(r1: jax.Array, r2: jax.Array, params: RewardParams,
   return r1 + w * r2, w
 
 
-def _step(state: RewardState, info: StepInfo, params: RewardParams, episode,
-          config: RewardConfig):
+def _step(state: RewardState, info: StepInfo, params: RewardParams, episode, config: RewardConfig):
   w = state.forward.shape[0]
   if params.window != w:
-    raise ValueError(f'RewardParams.window={params.window} but the state was built with '
-                     f'window {w}; allowed: the window passed to init')
+    raise ValueError(
+      f'RewardParams.window={params.window} but the state was built with window {w}; allowed: the window passed to init'
+    )
   t = state.t + 1
   slot = (t - 1) % w
 
@@ -278,24 +287,28 @@ def _step(state: RewardState, info: StepInfo, params: RewardParams, episode,
   sign = stepinfo.sign(info.joint_vel, params.sign_eps)
   reversed_ = (sign != 0) & (state.direction != 0) & (sign != state.direction)
   state = state.replace(
-      t=t,
-      forward=state.forward.at[slot].set(jp.maximum(cos, 0.0)),
-      joint_move=state.joint_move.at[slot].set(jp.abs(info.joint_angle - state.prev_angle) / span),
-      posture=state.posture.at[slot].set(jp.abs(params.b_roll - info.roll)
-                                         + jp.abs(params.b_pitch - info.pitch)),
-      height=state.height.at[slot].set(jp.abs(params.b_pb - info.ir_bottom)),
-      reversal=state.reversal.at[slot].set(reversed_.mean(-1)),
-      prev_angle=info.joint_angle,
-      direction=jp.where(sign != 0, sign, state.direction),
-      prev_pos=info.pos,
-      finite=state.finite & stepinfo.finite(info))
+    t=t,
+    forward=state.forward.at[slot].set(jp.maximum(cos, 0.0)),
+    joint_move=state.joint_move.at[slot].set(jp.abs(info.joint_angle - state.prev_angle) / span),
+    posture=state.posture.at[slot].set(jp.abs(params.b_roll - info.roll) + jp.abs(params.b_pitch - info.pitch)),
+    height=state.height.at[slot].set(jp.abs(params.b_pb - info.ir_bottom)),
+    reversal=state.reversal.at[slot].set(reversed_.mean(-1)),
+    prev_angle=info.joint_angle,
+    direction=jp.where(sign != 0, sign, state.direction),
+    prev_pos=info.pos,
+    finite=state.finite & stepinfo.finite(info),
+  )
 
   # Summing the buffer each step (not a running sum) keeps the window exact: no drift,
   # and a value that left the window is gone.
   chi3, chi4, chi5 = state.posture.sum(0), state.height.sum(0), state.reversal.sum(0)
-  deltas = (params.k_forward * state.forward.sum(0), delta_legs(state.joint_move.sum(0), params),
-            delta_curve(chi3, params.posture), delta_curve(chi4, params.height),
-            delta_curve(chi5, params.reversal))
+  deltas = (
+    params.k_forward * state.forward.sum(0),
+    delta_legs(state.joint_move.sum(0), params),
+    delta_curve(chi3, params.posture),
+    delta_curve(chi4, params.height),
+    delta_curve(chi5, params.reversal),
+  )
   v_x = v[:, 0]
   fv = f_vx(v_x, params)
   r1 = params.k1 * fv * deltas[0] * deltas[1] * deltas[2] * deltas[3] * deltas[4]
@@ -305,12 +318,24 @@ def _step(state: RewardState, info: StepInfo, params: RewardParams, episode,
   r2 = params.k2 * r_follow
   reward, weight = combine(r1, r2, params, episode)
 
-  terms = dict(v_x=v_x, f_vx=fv, r1=r1, r_follow=r_follow, r2=r2, g=gate(r1, params.alpha),
-               r2_weight=weight, chi3=chi3, chi4=chi4, chi5=chi5, reward=reward)
+  terms = dict(
+    v_x=v_x,
+    f_vx=fv,
+    r1=r1,
+    r_follow=r_follow,
+    r2=r2,
+    g=gate(r1, params.alpha),
+    r2_weight=weight,
+    chi3=chi3,
+    chi4=chi4,
+    chi5=chi5,
+    reward=reward,
+  )
   terms.update({f'delta{k + 1}': d for k, d in enumerate(deltas)})
   n = r1.shape[0]
-  terms = {k: jp.where(state.finite, jp.broadcast_to(jp.asarray(x, jp.float32), (n,)), jp.nan)
-           for k, x in terms.items()}
+  terms = {
+    k: jp.where(state.finite, jp.broadcast_to(jp.asarray(x, jp.float32), (n,)), jp.nan) for k, x in terms.items()
+  }
   terms['valid'] = jp.broadcast_to(state.finite, (n,))
   return state, terms['reward'], terms
 
@@ -318,6 +343,7 @@ def _step(state: RewardState, info: StepInfo, params: RewardParams, episode,
 class Reward(NamedTuple):
   """``init(robots, reference, params) -> RewardState``,
   ``step(state, info, params, episode) -> (state, reward (N,), terms {name: (N,)})``."""
+
   init: Callable
   step: Callable
 
@@ -327,8 +353,9 @@ def ch7_reward(config: RewardConfig = RewardConfig()) -> Reward:
   return Reward(init, lambda state, info, params, episode: _step(state, info, params, episode, config))
 
 
-def step(state: RewardState, info: StepInfo, params: RewardParams,
-         episode: ArrayLike) -> Tuple[RewardState, jax.Array, Dict[str, jax.Array]]:
+def step(
+  state: RewardState, info: StepInfo, params: RewardParams, episode: ArrayLike
+) -> Tuple[RewardState, jax.Array, Dict[str, jax.Array]]:
   """One control step of the Ch7 reward (default :class:`RewardConfig`).
 
   Args:
@@ -345,8 +372,9 @@ def step(state: RewardState, info: StepInfo, params: RewardParams,
   return _step(state, info, params, episode, RewardConfig())
 
 
-def rollout(reward: Reward, infos: StepInfo, reference: StepInfo, params: RewardParams,
-            episode: ArrayLike) -> Dict[str, jax.Array]:
+def rollout(
+  reward: Reward, infos: StepInfo, reference: StepInfo, params: RewardParams, episode: ArrayLike
+) -> Dict[str, jax.Array]:
   """Runs ``reward`` over a stacked trajectory (StepInfo leaves with a leading T axis) with
   ``lax.scan``; returns per-step terms, each (T, N).  Pure: vmap over scenes or params."""
   state = reward.init(infos.pos.shape[1], reference, params)

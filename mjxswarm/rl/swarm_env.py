@@ -19,6 +19,7 @@ it once per rollout (``ppo.make_trainer``), so starts cost one ``mjx.forward`` p
 rollout (128 steps) instead of one per step, and ``step`` only selects the start where the
 episode ended (under ``vmap`` over actors a restart is a select, never a branch).
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -46,6 +47,7 @@ class SwarmTask:
     setting: reward setting (``rewards.SETTINGS``).
     reward_params: ``rewards.RewardParams`` (None: ``rewards.reward_params(setting)``).
   """
+
   scene: scene_lib.SceneConfig
   sensors: sensors.SensorConfig = sensors.SensorConfig('ch7')
   physics: physics.PhysicsConfig = physics.PhysicsConfig()
@@ -63,17 +65,18 @@ class SwarmTask:
 @struct.dataclass
 class EpisodeStart:
   """The start of an episode: what ``reset`` computes, kept until an episode ends."""
+
   env: physics.EnvState
-  reward: Any          # the reward kernel's initial state
-  obs: jax.Array       # (robots, obs_size)
+  reward: Any  # the reward kernel's initial state
+  obs: jax.Array  # (robots, obs_size)
 
 
 @struct.dataclass
 class SwarmState:
   env: physics.EnvState
-  reward: Any          # the reward kernel's windowed state
-  t: jax.Array         # () int32 control steps in this episode
-  episode: jax.Array   # () int32 episodes this actor has finished
+  reward: Any  # the reward kernel's windowed state
+  t: jax.Array  # () int32 control steps in this episode
+  episode: jax.Array  # () int32 episodes this actor has finished
   start: EpisodeStart  # where the next episode starts (``SwarmEnv.prepare``)
 
 
@@ -103,8 +106,7 @@ class SwarmEnv:
     """``(state, obs)`` of a fresh episode.  Its pool start is a copy of this episode's start
     (no second ``mjx.forward``): without a ``prepare`` an ended episode replays its start."""
     s = self._start(key)
-    state = SwarmState(env=s.env, reward=s.reward, t=jp.zeros((), jp.int32),
-                       episode=jp.zeros((), jp.int32), start=s)
+    state = SwarmState(env=s.env, reward=s.reward, t=jp.zeros((), jp.int32), episode=jp.zeros((), jp.int32), start=s)
     return state, s.obs
 
   def prepare(self, state: SwarmState, key: jax.Array) -> SwarmState:
@@ -112,8 +114,7 @@ class SwarmEnv:
     so every restart within one rollout starts from this one start)."""
     return state.replace(start=self._start(key))
 
-  def advance(self, state: SwarmState,
-              action: jax.Array) -> tuple[SwarmState, jax.Array, jax.Array, jax.Array, dict]:
+  def advance(self, state: SwarmState, action: jax.Array) -> tuple[SwarmState, jax.Array, jax.Array, jax.Array, dict]:
     """One control step that never restarts: ``(state, obs, reward, done, info)``.
 
     ``done`` (the time limit, or physics flagged the scene) counts a finished episode in
@@ -127,12 +128,17 @@ class SwarmEnv:
     t = state.t + 1
     done = (t >= self.task.episode_steps) | ~ok
     new = state.replace(env=env_state, reward=rstate, t=t, episode=state.episode + done.astype(jp.int32))
-    out = dict(truncated=done & ok, final_obs=obs, flagged=(~ok).astype(jp.float32),
-               **{k: jp.where(ok, jp.mean(v), 0.0) for k, v in terms.items() if k in ('r1', 'r2')})
+    out = dict(
+      truncated=done & ok,
+      final_obs=obs,
+      flagged=(~ok).astype(jp.float32),
+      **{k: jp.where(ok, jp.mean(v), 0.0) for k, v in terms.items() if k in ('r1', 'r2')},
+    )
     return new, obs, reward, done, out
 
-  def step(self, state: SwarmState, action: jax.Array,
-           key: jax.Array) -> tuple[SwarmState, jax.Array, jax.Array, jax.Array, dict]:
+  def step(
+    self, state: SwarmState, action: jax.Array, key: jax.Array
+  ) -> tuple[SwarmState, jax.Array, jax.Array, jax.Array, dict]:
     """One control step; an ended episode restarts here from ``state.start`` (use
     ``PPOConfig(auto_reset=False)``), keeping the actor's episode counter, with the last obs
     in ``info['final_obs']``.  ``key`` is unused (restarts are drawn by ``prepare``)."""
@@ -143,11 +149,14 @@ class SwarmEnv:
 
 def _restart(state: SwarmState, done) -> SwarmState:
   """``state`` with its episode replaced by ``state.start`` where ``done`` (a select)."""
+
   def pick(fresh, now):
     return jax.tree.map(lambda a, b: jp.where(done, a, b), fresh, now)
+
   s = state.start
-  return state.replace(env=physics.select(done, s.env, state.env),
-                       reward=pick(s.reward, state.reward), t=jp.where(done, 0, state.t))
+  return state.replace(
+    env=physics.select(done, s.env, state.env), reward=pick(s.reward, state.reward), t=jp.where(done, 0, state.t)
+  )
 
 
 def ch7_scene(robots: int = 10, terrain: bool = False) -> scene_lib.SceneConfig:
@@ -155,6 +164,7 @@ def ch7_scene(robots: int = 10, terrain: bool = False) -> scene_lib.SceneConfig:
   gives the Ch7 §7.5 rough region (Δh 0.3, ω 1)."""
   placement = scene_lib.Placement(layout='line', spacing=1.0, heading_spread=3.141592653589793)
   if terrain:
-    return scene_lib.SceneConfig(arena=arenas.Rough(terrain=arenas.ROUGH_REGIONS['ch7']), robots=robots,
-                                 placement=placement)
+    return scene_lib.SceneConfig(
+      arena=arenas.Rough(terrain=arenas.ROUGH_REGIONS['ch7']), robots=robots, placement=placement
+    )
   return scene_lib.SceneConfig(arena=arenas.Corridor(), robots=robots, placement=placement)

@@ -7,6 +7,7 @@ exact ``resume`` and a progress bar.  Setting D″ (``'D2'``) trains on the flat
 moves to the rough region after ``switch_episode`` episodes (Ch7 §7.5: 70): the second task
 starts fresh episodes and keeps the policy, the optimiser and the observation statistics.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -28,18 +29,20 @@ if TYPE_CHECKING:
   from mjxswarm.sim.physics import PhysicsConfig
   from mjxswarm.sim.scene import SceneConfig
 
+
 @dataclasses.dataclass(frozen=True)
 class TrainConfig:
   """Attributes:
-    name: preset name.
-    task: the swarm task (scene, sensors, episode length, reward setting).
-    ppo: PPO settings (Table B.2; ``auto_reset`` must be False: the swarm env restarts its
-      own episodes so that the episode counter of setting C survives).
-    seeds: independent trainings (vmapped; Ch7: 10 learning trials per setting).
-    chunk: updates per jitted chunk (metrics and checkpoints between chunks).
-    seed: root seed.
-    rough_task: for D″, the task used after ``switch_episode`` episodes.
+  name: preset name.
+  task: the swarm task (scene, sensors, episode length, reward setting).
+  ppo: PPO settings (Table B.2; ``auto_reset`` must be False: the swarm env restarts its
+    own episodes so that the episode counter of setting C survives).
+  seeds: independent trainings (vmapped; Ch7: 10 learning trials per setting).
+  chunk: updates per jitted chunk (metrics and checkpoints between chunks).
+  seed: root seed.
+  rough_task: for D″, the task used after ``switch_episode`` episodes.
   """
+
   name: str
   task: swarm_env.SwarmTask
   ppo: ppo.PPOConfig
@@ -56,8 +59,10 @@ class TrainConfig:
     p = self.ppo
     samples = p.horizon * p.actors * (self.task.scene.robots if p.agent_sampling == 'all' else 1)
     if samples % p.minibatch_size:
-      raise ValueError(f'TrainConfig.ppo.minibatch_size={p.minibatch_size} must divide the {samples} '
-                       f'samples of one update (horizon × actors{" × robots" if p.agent_sampling == "all" else ""})')
+      raise ValueError(
+        f'TrainConfig.ppo.minibatch_size={p.minibatch_size} must divide the {samples} '
+        f'samples of one update (horizon × actors{" × robots" if p.agent_sampling == "all" else ""})'
+      )
 
   @property
   def scene(self) -> SceneConfig:  # for `mjxswarm info <preset>`
@@ -76,13 +81,22 @@ class TrainConfig:
 
   def facts(self) -> dict:
     t = self.task
-    return dict(name=self.name, setting=t.setting, obs_size=t.sensors.obs_size, robots=t.scene.robots,
-                arena=t.scene.arena.name, actors=self.ppo.actors, horizon=self.ppo.horizon,
-                episode_steps=t.episode_steps, total_steps=self.ppo.total_steps,
-                updates=self.ppo.updates, seeds=self.seeds,
-                ppo=dataclasses.asdict(self.ppo),
-                reward_params=runio.plain(t.reward_params),
-                rough_after_episode=self.switch_episode if self.rough_task is not None else None)
+    return dict(
+      name=self.name,
+      setting=t.setting,
+      obs_size=t.sensors.obs_size,
+      robots=t.scene.robots,
+      arena=t.scene.arena.name,
+      actors=self.ppo.actors,
+      horizon=self.ppo.horizon,
+      episode_steps=t.episode_steps,
+      total_steps=self.ppo.total_steps,
+      updates=self.ppo.updates,
+      seeds=self.seeds,
+      ppo=dataclasses.asdict(self.ppo),
+      reward_params=runio.plain(t.reward_params),
+      rough_after_episode=self.switch_episode if self.rough_task is not None else None,
+    )
 
 
 def apply_overrides(config: TrainConfig, items: Iterable[str]) -> TrainConfig:
@@ -117,18 +131,29 @@ def apply_overrides(config: TrainConfig, items: Iterable[str]) -> TrainConfig:
       old = check(config.task.physics, path[1], key)
       physics_changes[path[1]] = config_lib.coerce(old, text, key)
     else:
-      raise ValueError(f'--set {key}: unknown; allowed: seeds, chunk, seed, switch_episode, '
-                       'episode_steps, robots, ppo.<field>, reward.<field>, physics.<field>')
+      raise ValueError(
+        f'--set {key}: unknown; allowed: seeds, chunk, seed, switch_episode, '
+        'episode_steps, robots, ppo.<field>, reward.<field>, physics.<field>'
+      )
 
   def task(t):
     if t is None:
       return None
-    return dataclasses.replace(t, scene=dataclasses.replace(t.scene, **scene_changes),
-                               reward_params=dataclasses.replace(t.reward_params, **reward_changes),
-                               physics=dataclasses.replace(t.physics, **physics_changes), **task_changes)
+    return dataclasses.replace(
+      t,
+      scene=dataclasses.replace(t.scene, **scene_changes),
+      reward_params=dataclasses.replace(t.reward_params, **reward_changes),
+      physics=dataclasses.replace(t.physics, **physics_changes),
+      **task_changes,
+    )
 
-  return dataclasses.replace(config, ppo=dataclasses.replace(config.ppo, **ppo_changes),
-                             task=task(config.task), rough_task=task(config.rough_task), **top)
+  return dataclasses.replace(
+    config,
+    ppo=dataclasses.replace(config.ppo, **ppo_changes),
+    task=task(config.task),
+    rough_task=task(config.rough_task),
+    **top,
+  )
 
 
 # ----------------------------------------------------------------------------- driver
@@ -167,8 +192,11 @@ def _rows(metrics, u0: int) -> list:
   flat = {k: v for k, v in m.items() if k != 'info'}
   flat.update({f'info_{k}': v for k, v in m['info'].items()})
   seeds, length = next(iter(flat.values())).shape[:2]
-  return [dict(update=u0 + i, seed=s, **{k: float(v[s, i]) for k, v in flat.items()})
-          for i in range(length) for s in range(seeds)]
+  return [
+    dict(update=u0 + i, seed=s, **{k: float(v[s, i]) for k, v in flat.items()})
+    for i in range(length)
+    for s in range(seeds)
+  ]
 
 
 def _on_rough(config: TrainConfig, update: int) -> bool:
@@ -191,10 +219,15 @@ def _load(config: TrainConfig, programs: Programs, run_dir: pathlib.Path):
   return u, _with_key(runio.load_tree(run_dir / 'checkpoint.msgpack', tmpl))
 
 
-def train(config: TrainConfig, run_dir: Optional[os.PathLike] = None, resume: bool = False,
-          progress: bool = True, stop_after: Optional[int] = None,
-          time_limit_s: Optional[float] = None,
-          programs: Optional[Programs] = None) -> Tuple[ppo.TrainState, dict]:
+def train(
+  config: TrainConfig,
+  run_dir: Optional[os.PathLike] = None,
+  resume: bool = False,
+  progress: bool = True,
+  stop_after: Optional[int] = None,
+  time_limit_s: Optional[float] = None,
+  programs: Optional[Programs] = None,
+) -> Tuple[ppo.TrainState, dict]:
   """All seeds, all updates; returns (final TrainState (seeds-stacked), metrics dict of
   (seeds, updates) arrays of this call).  ``stop_after``: stop after that many updates of this
   call; ``time_limit_s``: stop after the chunk that passes this wall time (compilation
@@ -217,14 +250,23 @@ def train(config: TrainConfig, run_dir: Optional[os.PathLike] = None, resume: bo
   else:
     state = programs.task(_task_at(config, 0))[2]['init'](keys)
   all_metrics = []
-  with runio.Runner(run_dir, total=total, initial=u, desc=f'{config.name} {config.task.setting}', unit='update',
-                    progress=progress, stop_after=stop_after, time_limit_s=time_limit_s) as loop:
+  with runio.Runner(
+    run_dir,
+    total=total,
+    initial=u,
+    desc=f'{config.name} {config.task.setting}',
+    unit='update',
+    progress=progress,
+    stop_after=stop_after,
+    time_limit_s=time_limit_s,
+  ) as loop:
     while u < total and loop.more():
       _, tr, cache = programs.task(_task_at(config, u))
       if u > 0 and u == config.switch_update:  # D'': fresh episodes on the rough task
         fresh = cache['init'](keys)
-        state = fresh.replace(net=state.net, opt_state=state.opt_state, obs_stats=state.obs_stats,
-                              update=state.update, key=state.key)
+        state = fresh.replace(
+          net=state.net, opt_state=state.opt_state, obs_stats=state.obs_stats, update=state.update, key=state.key
+        )
       end = total if _on_rough(config, u) or config.switch_update is None else min(config.switch_update, total)
       length = min(config.chunk, end - u)
       if length not in cache:
@@ -234,9 +276,15 @@ def train(config: TrainConfig, run_dir: Optional[os.PathLike] = None, resume: bo
       metrics = jax.tree.map(np.asarray, metrics)  # waits for the chunk
       all_metrics.append(metrics)
       r = metrics['episode_return']
-      loop.record(length, time.perf_counter() - t_chunk, _rows(metrics, u), _key_free(state), update=u + length,
-                  postfix=f'reward {np.nanmean(metrics["reward"]):.4g}  '
-                          f'return {np.nanmean(r) if np.isfinite(r).any() else float("nan"):.4g}')
+      loop.record(
+        length,
+        time.perf_counter() - t_chunk,
+        _rows(metrics, u),
+        _key_free(state),
+        update=u + length,
+        postfix=f'reward {np.nanmean(metrics["reward"]):.4g}  '
+        f'return {np.nanmean(r) if np.isfinite(r).any() else float("nan"):.4g}',
+      )
       u += length
   wall = loop.wall_s
   merged = jax.tree.map(lambda *x: np.concatenate(x, axis=1), *all_metrics) if all_metrics else {}
@@ -247,16 +295,31 @@ def train(config: TrainConfig, run_dir: Optional[os.PathLike] = None, resume: bo
     chunk_s = loop.chunk_times
     later = chunk_s[1:]
     later_n, later_s = sum(n for n, _ in later), sum(t for _, t in later)
-    runio.atomic_write(run_dir / 'summary.json', json.dumps(dict(
-        updates_done=u, updates=total, wall_s=wall, env_steps_this_call=steps,
-        environment=runio.environment(programs.task(_task_at(config, max(u - 1, 0)))[0].env.impl),
-        env_steps_per_s=steps / wall if wall > 0 else None,
-        first_chunk_s=chunk_s[0][1] if chunk_s else None,
-        env_steps_per_s_after_first_chunk=later_n * per_update / later_s if later_s > 0 else None,
-        env_steps_per_s_per_seed_after_first_chunk=(later_n * config.ppo.horizon * config.ppo.actors / later_s
-                                                    if later_s > 0 else None)), indent=2))
-    plot_training(run_dir / 'metrics.csv', run_dir / 'training.png',
-                  config.ppo.horizon * config.ppo.actors, title=f'{config.name} {config.task.setting}')
+    runio.atomic_write(
+      run_dir / 'summary.json',
+      json.dumps(
+        dict(
+          updates_done=u,
+          updates=total,
+          wall_s=wall,
+          env_steps_this_call=steps,
+          environment=runio.environment(programs.task(_task_at(config, max(u - 1, 0)))[0].env.impl),
+          env_steps_per_s=steps / wall if wall > 0 else None,
+          first_chunk_s=chunk_s[0][1] if chunk_s else None,
+          env_steps_per_s_after_first_chunk=later_n * per_update / later_s if later_s > 0 else None,
+          env_steps_per_s_per_seed_after_first_chunk=(
+            later_n * config.ppo.horizon * config.ppo.actors / later_s if later_s > 0 else None
+          ),
+        ),
+        indent=2,
+      ),
+    )
+    plot_training(
+      run_dir / 'metrics.csv',
+      run_dir / 'training.png',
+      config.ppo.horizon * config.ppo.actors,
+      title=f'{config.name} {config.task.setting}',
+    )
   return state, merged
 
 
@@ -264,13 +327,29 @@ def plot_training(csv_path: os.PathLike, png_path: os.PathLike, steps_per_update
   """Learning curves of a run's metrics.csv against env steps (per seed), mean ± sd over
   seeds: the per-step reward and its r1/r2 parts, the episode return, the losses, the
   entropy, and the clip fraction and approx-KL.  Columns a run lacks are left out."""
+
   def panels(cols):
     have = lambda *names: [c for c in names if c in cols]
-    return [('reward per step', have('reward', 'info_r1', 'info_r2')),
-            ('episode return', have('episode_return')), ('losses', have('policy_loss', 'value_loss')),
-            ('policy entropy', have('entropy')), ('clip fraction, approx-KL', have('clip_fraction', 'approx_kl'))]
-  runio.plot_curves(csv_path, png_path, 'update', 'seed', panels, 'env steps per seed', title,
-                    runs='seed(s)', x_of=lambda u: (u + 1) * steps_per_update, symlog=('losses',))
+    return [
+      ('reward per step', have('reward', 'info_r1', 'info_r2')),
+      ('episode return', have('episode_return')),
+      ('losses', have('policy_loss', 'value_loss')),
+      ('policy entropy', have('entropy')),
+      ('clip fraction, approx-KL', have('clip_fraction', 'approx_kl')),
+    ]
+
+  runio.plot_curves(
+    csv_path,
+    png_path,
+    'update',
+    'seed',
+    panels,
+    'env steps per seed',
+    title,
+    runs='seed(s)',
+    x_of=lambda u: (u + 1) * steps_per_update,
+    symlog=('losses',),
+  )
 
 
 # ----------------------------------------------------------------------------- evaluation
@@ -279,8 +358,15 @@ def load_run(config: TrainConfig, run_dir: os.PathLike, programs: Optional[Progr
   return _load(config, Programs(config) if programs is None else programs, pathlib.Path(run_dir))[1]
 
 
-def evaluate_policy(config: TrainConfig, net: Any, obs_stats: ppo.ObsStats, key: jax.Array, episodes: int = 50,
-                    steps: Optional[int] = None, rough: bool = False) -> dict:
+def evaluate_policy(
+  config: TrainConfig,
+  net: Any,
+  obs_stats: ppo.ObsStats,
+  key: jax.Array,
+  episodes: int = 50,
+  steps: Optional[int] = None,
+  rough: bool = False,
+) -> dict:
   """Re-evaluation of a trained policy (Ch7 §7.3.4: 50 episodes): the deterministic policy
   (clipped mean action) in ``episodes`` fresh episodes, with the swarm measurement factors
   at every step.  Returns numpy arrays: ``xy`` (E, T, N, 2), ``n_largest_cluster``,
@@ -289,6 +375,7 @@ def evaluate_policy(config: TrainConfig, net: Any, obs_stats: ppo.ObsStats, key:
   when ``steps`` is the episode length, is recorded as it ended, and a flagged scene goes
   on flagged."""
   from mjxswarm.measures import swarm_metrics  # pylint: disable=import-outside-toplevel
+
   task = config.rough_task if (rough and config.rough_task is not None) else config.task
   steps = task.episode_steps if steps is None else steps
   if steps > task.episode_steps:
@@ -305,8 +392,16 @@ def evaluate_policy(config: TrainConfig, net: Any, obs_stats: ppo.ObsStats, key:
       state, obs, reward, _, info = env.advance(state, act(net, obs_stats, obs))
       xy = state.env.data.xpos[torso][:, :2]
       f = swarm_metrics.swarm_factors(xy)
-      out = dict(xy=xy, n_largest_cluster=f.n_largest_cluster, mean_x=f.mean_x, d_major=f.d_major,
-                 d_minor=f.d_minor, reward=reward.mean(), r1=info['r1'], r2=info['r2'])
+      out = dict(
+        xy=xy,
+        n_largest_cluster=f.n_largest_cluster,
+        mean_x=f.mean_x,
+        d_major=f.d_major,
+        d_minor=f.d_minor,
+        reward=reward.mean(),
+        r1=info['r1'],
+        r2=info['r2'],
+      )
       return (state, obs, flagged | (info['flagged'] > 0)), out
 
     (_, _, flagged), out = jax.lax.scan(body, (state, obs, jp.asarray(False)), None, length=steps)
@@ -317,13 +412,16 @@ def evaluate_policy(config: TrainConfig, net: Any, obs_stats: ppo.ObsStats, key:
   return jax.tree.map(np.asarray, out)
 
 
-def plot_evaluation(result: dict, out_dir: os.PathLike, snapshot_steps: Sequence[int] = (1000, 2500, 4000),
-                    title: str = '') -> list:
+def plot_evaluation(
+  result: dict, out_dir: os.PathLike, snapshot_steps: Sequence[int] = (1000, 2500, 4000), title: str = ''
+) -> list:
   """Fig 7.7-like robot positions at ``snapshot_steps`` (episode 0) and Fig 7.8-like
   factors over time (mean ± sd over episodes); returns the PNG paths."""
   import matplotlib
+
   matplotlib.use('Agg')
   import matplotlib.pyplot as plt
+
   out_dir = pathlib.Path(out_dir)
   out_dir.mkdir(parents=True, exist_ok=True)
   xy = result['xy']
@@ -343,8 +441,12 @@ def plot_evaluation(result: dict, out_dir: os.PathLike, snapshot_steps: Sequence
   traj = out_dir / 'trajectories.png'
   fig.savefig(traj, dpi=110)
   plt.close(fig)
-  names = [('n_largest_cluster', 'robots in the largest cluster'), ('mean_x', 'mean x of the cluster (m)'),
-           ('d_major', 'major diameter (m)'), ('d_minor', 'minor diameter (m)')]
+  names = [
+    ('n_largest_cluster', 'robots in the largest cluster'),
+    ('mean_x', 'mean x of the cluster (m)'),
+    ('d_major', 'major diameter (m)'),
+    ('d_minor', 'minor diameter (m)'),
+  ]
   fig, axes = plt.subplots(1, 4, figsize=(17, 3.2))
   t = np.arange(1, steps + 1)
   for ax, (k, label) in zip(axes, names):

@@ -21,6 +21,7 @@ Every static collision geom is in contype bit 1 ("world", see xml/README.md).  D
 geoms (target discs, landmark poles) have contype 0 and live in geom group 3, which rays
 skip.  Dimensions the thesis gives only in figures are ours and are config fields.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -58,17 +59,21 @@ def _finite(owner: str, field: str, value, lo=None, *, strict=True, hi=None, all
 def _check_name(cfg):
   default = type(cfg).name  # the class attribute holds the field's default
   if cfg.name != default:
-    raise ValueError(f'{type(cfg).__name__}.name={cfg.name!r}; must be {default!r} '
-                     '(the name selects the arena\'s kernels and start layout)')
+    raise ValueError(
+      f'{type(cfg).__name__}.name={cfg.name!r}; must be {default!r} '
+      '(the name selects the arena\'s kernels and start layout)'
+    )
 
 
 def _check_wall(owner: str, wall_height, floor_top: float, what: str):
   need = floor_top + CLIMB_CLEARANCE
   _finite(owner, 'wall_height', wall_height, 0.0)
   if wall_height < need - 1e-9:
-    raise ValueError(f'{owner}.wall_height={wall_height!r}; must be >= {need:.3g} m '
-                     f'({what} {floor_top:.3g} m + CLIMB_CLEARANCE {CLIMB_CLEARANCE} m: robots '
-                     'climb onto each other)')
+    raise ValueError(
+      f'{owner}.wall_height={wall_height!r}; must be >= {need:.3g} m '
+      f'({what} {floor_top:.3g} m + CLIMB_CLEARANCE {CLIMB_CLEARANCE} m: robots '
+      'climb onto each other)'
+    )
 
 
 @dataclasses.dataclass(frozen=True)
@@ -82,6 +87,7 @@ class Terrain:
   neighbouring blocks meet in a ramp one sample wide (an exact cuboid field would need one
   geom per block, which MJX cannot afford over a 60 × 160 m region).
   """
+
   delta_h: float = 0.2
   omega: float = 1.0
   region: Tuple[float, float, float, float] = (-10.0, 10.0, -10.0, 10.0)  # x0, x1, y0, y1
@@ -89,8 +95,7 @@ class Terrain:
   samples_per_block: int = 4
 
   def __post_init__(self):
-    if len(self.region) != 4 or not all(
-        isinstance(v, (int, float)) and math.isfinite(v) for v in self.region):
+    if len(self.region) != 4 or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in self.region):
       raise ValueError(f'Terrain.region={self.region}; need 4 finite numbers (x0, x1, y0, y1)')
     x0, x1, y0, y1 = self.region
     if not (x1 > x0 and y1 > y0):
@@ -137,6 +142,7 @@ class Terrain:
 @dataclasses.dataclass(frozen=True)
 class Flat:
   """Plane z = 0 (Ch4 Env-0)."""
+
   name: str = 'flat'
   size: float = 100.0
 
@@ -156,6 +162,7 @@ class Corridor:
   ``CLIMB_CLEARANCE`` (0.6 m) above the floor, since robots climb onto each other (module
   docstring).
   """
+
   name: str = 'corridor'
   width: float = 4.0
   x_start: float = -5.0
@@ -173,8 +180,7 @@ class Corridor:
     _finite(owner, 'x_start', self.x_start)
     _finite(owner, 'x_end', self.x_end)
     if not self.x_start < self.x_end:
-      raise ValueError(f'{owner}.x_start={self.x_start!r}, {owner}.x_end={self.x_end!r}; '
-                       'need x_start < x_end')
+      raise ValueError(f'{owner}.x_start={self.x_start!r}, {owner}.x_end={self.x_end!r}; need x_start < x_end')
     _finite(owner, 'wall_thickness', self.wall_thickness, 0.0)
     _check_wall(owner, self.wall_top, self.floor_top, 'step top' if hasattr(self, 'height') else 'floor')
 
@@ -202,6 +208,7 @@ class Step(Corridor):
   0.36/0.45/0.54 m steps; an explicit value must be >= ``height + CLIMB_CLEARANCE`` (a robot
   on a robot on the step top must not get over the walls).
   """
+
   name: str = 'step'
   wall_height: Optional[float] = None
   height: float = 0.36
@@ -214,10 +221,8 @@ class Step(Corridor):
   def __post_init__(self):
     if self.height not in (0.36, 0.45, 0.54):
       # The thesis studies these three; others are allowed but must be positive.
-      if not (isinstance(self.height, (int, float)) and math.isfinite(self.height)
-              and self.height > 0):
-        raise ValueError(f'Step.height={self.height}; must be > 0 and finite '
-                         '(thesis: 0.36, 0.45, 0.54)')
+      if not (isinstance(self.height, (int, float)) and math.isfinite(self.height) and self.height > 0):
+        raise ValueError(f'Step.height={self.height}; must be > 0 and finite (thesis: 0.36, 0.45, 0.54)')
     if self.face not in ('vertical', 'acute', 'obtuse'):
       raise ValueError(f"Step.face={self.face!r}; allowed: ['acute', 'obtuse', 'vertical']")
     if not (isinstance(self.face_angle, (int, float)) and 10.0 <= self.face_angle < 90.0):
@@ -227,15 +232,21 @@ class Step(Corridor):
     _finite('Step', 'replace_back', self.replace_back, 0.0)
     self._check_corridor()
     if not self.x_face < self.x_step < self.x_end:
-      raise ValueError(f'Step.x_face={self.x_face}, Step.x_step={self.x_step}, '
-                       f'Step.x_end={self.x_end}; Step needs x_face < x_step < x_end')
+      raise ValueError(
+        f'Step.x_face={self.x_face}, Step.x_step={self.x_step}, '
+        f'Step.x_end={self.x_end}; Step needs x_face < x_step < x_end'
+      )
     if not self.x_start < self.face_foot:
-      raise ValueError(f'Step.x_face={self.x_face} (face foot at x = {self.face_foot:.3g}); '
-                       f'the face must stand inside the corridor, past x_start={self.x_start}')
+      raise ValueError(
+        f'Step.x_face={self.x_face} (face foot at x = {self.face_foot:.3g}); '
+        f'the face must stand inside the corridor, past x_start={self.x_start}'
+      )
     if not self.x_start < self.x_face - self.replace_back:
-      raise ValueError(f'Step.replace_back={self.replace_back}; robots are re-placed at '
-                       f'x = {self.x_face - self.replace_back:.3g}, which must be past '
-                       f'x_start={self.x_start}')
+      raise ValueError(
+        f'Step.replace_back={self.replace_back}; robots are re-placed at '
+        f'x = {self.x_face - self.replace_back:.3g}, which must be past '
+        f'x_start={self.x_start}'
+      )
 
   @property
   def floor_top(self) -> float:
@@ -269,6 +280,7 @@ class Step(Corridor):
 @dataclasses.dataclass(frozen=True)
 class Rough:
   """A plane with the block terrain on it (Ch7 §7.5; Ch5 uses it inside `arena`)."""
+
   name: str = 'rough'
   terrain: Terrain = Terrain()
   size: float = 200.0
@@ -288,6 +300,7 @@ class TargetArena:
   ``wall_height``: at least ``CLIMB_CLEARANCE`` (0.6 m) above the floor or the terrain's
   highest block, since robots climb onto each other (module docstring).
   """
+
   name: str = 'arena'
   side: float = 20.0
   targets: Tuple[Tuple[float, float], ...] = ((-6.0, 0.0), (6.0, 0.0))
@@ -306,11 +319,16 @@ class TargetArena:
     if self.terrain is not None and not isinstance(self.terrain, Terrain):
       raise ValueError(f'TargetArena.terrain={self.terrain!r}; must be a Terrain or None')
     for t in self.targets:
-      if not (len(t) == 2 and all(isinstance(v, (int, float)) and math.isfinite(v) for v in t)
-              and max(abs(t[0]), abs(t[1])) + self.target_radius <= 0.5 * self.side):
-        raise ValueError(f'TargetArena.targets={self.targets}; each must be a finite (x, y) whose '
-                         f'disc (radius {self.target_radius}) lies inside the field '
-                         f'|x|, |y| <= {0.5 * self.side}')
+      if not (
+        len(t) == 2
+        and all(isinstance(v, (int, float)) and math.isfinite(v) for v in t)
+        and max(abs(t[0]), abs(t[1])) + self.target_radius <= 0.5 * self.side
+      ):
+        raise ValueError(
+          f'TargetArena.targets={self.targets}; each must be a finite (x, y) whose '
+          f'disc (radius {self.target_radius}) lies inside the field '
+          f'|x|, |y| <= {0.5 * self.side}'
+        )
     _check_wall('TargetArena', self.wall_height, self.floor_top, 'highest floor')
 
   @property
@@ -327,10 +345,10 @@ ArenaConfig = Union[Flat, Corridor, Step, Rough, TargetArena]
 ARENAS = {'flat': Flat, 'corridor': Corridor, 'step': Step, 'rough': Rough, 'arena': TargetArena}
 
 ROUGH_REGIONS = {
-    # Ch7 §7.5: blocks in {-30 <= x <= 30, -10 <= y <= 150}, (Δh, ω) = (0.3, 1.0) for learning.
-    'ch7': Terrain(delta_h=0.3, omega=1.0, region=(-30.0, 30.0, -10.0, 150.0)),
-    # Ch5 Env-2: the square arena's floor, (Δh, ω) = (0.2, 1.0) (Setting 2).
-    'ch5': Terrain(delta_h=0.2, omega=1.0, region=(-10.0, 10.0, -10.0, 10.0)),
+  # Ch7 §7.5: blocks in {-30 <= x <= 30, -10 <= y <= 150}, (Δh, ω) = (0.3, 1.0) for learning.
+  'ch7': Terrain(delta_h=0.3, omega=1.0, region=(-30.0, 30.0, -10.0, 150.0)),
+  # Ch5 Env-2: the square arena's floor, (Δh, ω) = (0.2, 1.0) (Setting 2).
+  'ch5': Terrain(delta_h=0.2, omega=1.0, region=(-10.0, 10.0, -10.0, 10.0)),
 }
 
 
@@ -347,27 +365,40 @@ def arena_config(name: str, **overrides: Any) -> ArenaConfig:
 
 def _add_assets(spec: mujoco.MjSpec):
   # mjx.ray needs at least one material; these also colour the scene.
-  spec.add_texture(name='grid', type=mujoco.mjtTexture.mjTEXTURE_2D,
-                   builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, width=256, height=256,
-                   rgb1=[0.42, 0.45, 0.48], rgb2=[0.36, 0.39, 0.42])
+  spec.add_texture(
+    name='grid',
+    type=mujoco.mjtTexture.mjTEXTURE_2D,
+    builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
+    width=256,
+    height=256,
+    rgb1=[0.42, 0.45, 0.48],
+    rgb2=[0.36, 0.39, 0.42],
+  )
   spec.add_material(name='floor', textures=['', 'grid'], texrepeat=[1, 1], texuniform=True)
   spec.add_material(name='wall', rgba=[0.6, 0.62, 0.66, 1])
   spec.add_material(name='step', rgba=[0.55, 0.6, 0.7, 1])
-  spec.worldbody.add_light(name='sun', pos=[0, 0, 30], dir=[0.2, 0.3, -1],
-                           type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
-                           diffuse=[0.8, 0.8, 0.8], castshadow=False)
+  spec.worldbody.add_light(
+    name='sun',
+    pos=[0, 0, 30],
+    dir=[0.2, 0.3, -1],
+    type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+    diffuse=[0.8, 0.8, 0.8],
+    castshadow=False,
+  )
   spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
   spec.visual.headlight.diffuse = [0.5, 0.5, 0.5]
 
 
 def _floor(spec, size):
-  spec.worldbody.add_geom(name='floor', type=mujoco.mjtGeom.mjGEOM_PLANE, size=[size, size, 0.1],
-                          material='floor', **WORLD_BITS)
+  spec.worldbody.add_geom(
+    name='floor', type=mujoco.mjtGeom.mjGEOM_PLANE, size=[size, size, 0.1], material='floor', **WORLD_BITS
+  )
 
 
 def _box(spec, name, center, half, material='wall'):
-  spec.worldbody.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, pos=list(center),
-                          size=list(half), material=material, **WORLD_BITS)
+  spec.worldbody.add_geom(
+    name=name, type=mujoco.mjtGeom.mjGEOM_BOX, pos=list(center), size=list(half), material=material, **WORLD_BITS
+  )
 
 
 def _walls(spec, cfg: Corridor):
@@ -379,8 +410,7 @@ def _walls(spec, cfg: Corridor):
   t, h = cfg.wall_thickness, cfg.wall_top
   x0, x1, hw = cfg.x_start - t, cfg.x_end + t, 0.5 * cfg.width
   for side, name in ((+1, 'wall_left'), (-1, 'wall_right')):
-    _box(spec, name, (0.5 * (x0 + x1), side * (hw + 0.5 * t), 0.5 * h),
-         (0.5 * (x1 - x0), 0.5 * t, 0.5 * h))
+    _box(spec, name, (0.5 * (x0 + x1), side * (hw + 0.5 * t), 0.5 * h), (0.5 * (x1 - x0), 0.5 * t, 0.5 * h))
   for x, name in ((cfg.x_start - 0.5 * t, 'wall_back'), (cfg.x_end + 0.5 * t, 'wall_front')):
     _box(spec, name, (x, 0.0, 0.5 * h), (0.5 * t, hw + t, 0.5 * h))
 
@@ -398,17 +428,24 @@ def _step(spec, cfg: Step):
   section = [(xb, 0.0), (x1, 0.0), (x1, h), (x0, h)]
   verts = [(x, y, z) for (x, z) in section for y in (-0.5 * w, 0.5 * w)]
   spec.add_mesh(name='step_mesh', uservert=np.asarray(verts, dtype=float).ravel().tolist())
-  spec.worldbody.add_geom(name='step', type=mujoco.mjtGeom.mjGEOM_MESH, meshname='step_mesh',
-                          material='step', **WORLD_BITS)
+  spec.worldbody.add_geom(
+    name='step', type=mujoco.mjtGeom.mjGEOM_MESH, meshname='step_mesh', material='step', **WORLD_BITS
+  )
 
 
 def _terrain(spec, terrain: Terrain):
   nrow, ncol = terrain.shape
   x0, x1, y0, y1 = terrain.extent()
   # a checker with one check per block makes the blocks visible in pictures
-  spec.add_texture(name='blocks', type=mujoco.mjtTexture.mjTEXTURE_2D,
-                   builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, width=64, height=64,
-                   rgb1=[0.62, 0.55, 0.43], rgb2=[0.5, 0.44, 0.34])
+  spec.add_texture(
+    name='blocks',
+    type=mujoco.mjtTexture.mjTEXTURE_2D,
+    builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
+    width=64,
+    height=64,
+    rgb1=[0.62, 0.55, 0.43],
+    rgb2=[0.5, 0.44, 0.34],
+  )
   rep = 1.0 / terrain.block
   spec.add_material(name='terrain', textures=['', 'blocks'], texrepeat=[rep, rep], texuniform=True)
   samples = terrain.samples()
@@ -416,33 +453,62 @@ def _terrain(spec, terrain: Terrain):
   # and lift the geom to the lowest block: compiled heights then equal `samples` exactly.
   lo, hi = float(samples.min()), float(samples.max())
   span = max(hi - lo, 1e-3)
-  spec.add_hfield(name='terrain', nrow=nrow, ncol=ncol,
-                  size=[0.5 * (x1 - x0), 0.5 * (y1 - y0), span, 0.05],
-                  userdata=((samples - lo) / span).astype(np.float32).ravel().tolist())
-  spec.worldbody.add_geom(name='terrain', type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname='terrain',
-                          pos=[0.5 * (x0 + x1), 0.5 * (y0 + y1), lo], material='terrain',
-                          **WORLD_BITS)
+  spec.add_hfield(
+    name='terrain',
+    nrow=nrow,
+    ncol=ncol,
+    size=[0.5 * (x1 - x0), 0.5 * (y1 - y0), span, 0.05],
+    userdata=((samples - lo) / span).astype(np.float32).ravel().tolist(),
+  )
+  spec.worldbody.add_geom(
+    name='terrain',
+    type=mujoco.mjtGeom.mjGEOM_HFIELD,
+    hfieldname='terrain',
+    pos=[0.5 * (x0 + x1), 0.5 * (y0 + y1), lo],
+    material='terrain',
+    **WORLD_BITS,
+  )
 
 
 def _target_arena(spec, cfg: TargetArena):
   s, t, h = 0.5 * cfg.side, cfg.wall_thickness, cfg.wall_top
-  for name, c, half in (('wall_north', (0, s + t / 2, h / 2), (s + t, t / 2, h / 2)),
-                        ('wall_south', (0, -s - t / 2, h / 2), (s + t, t / 2, h / 2)),
-                        ('wall_east', (s + t / 2, 0, h / 2), (t / 2, s, h / 2)),
-                        ('wall_west', (-s - t / 2, 0, h / 2), (t / 2, s, h / 2))):
+  for name, c, half in (
+    ('wall_north', (0, s + t / 2, h / 2), (s + t, t / 2, h / 2)),
+    ('wall_south', (0, -s - t / 2, h / 2), (s + t, t / 2, h / 2)),
+    ('wall_east', (s + t / 2, 0, h / 2), (t / 2, s, h / 2)),
+    ('wall_west', (-s - t / 2, 0, h / 2), (t / 2, s, h / 2)),
+  ):
     _box(spec, name, c, half)
   z0 = 0.0 if cfg.terrain is None else cfg.terrain.delta_h
   for k, (x, y) in enumerate(cfg.targets):
-    spec.worldbody.add_geom(name=f'target_{k}', type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-                            pos=[x, y, z0 + 0.002], size=[cfg.target_radius, 0.002, 0],
-                            rgba=[0.95, 0.85, 0.2, 0.5], contype=0, conaffinity=0,
-                            group=DECOR_GROUP)
-    spec.worldbody.add_geom(name=f'landmark_pole_{k}', type=mujoco.mjtGeom.mjGEOM_CAPSULE,
-                            fromto=[x, y, z0, x, y, z0 + cfg.landmark_height], size=[0.03, 0, 0],
-                            rgba=[0.3, 0.3, 0.3, 1], contype=0, conaffinity=0, group=DECOR_GROUP)
-    spec.worldbody.add_site(name=f'landmark_{k}', type=mujoco.mjtGeom.mjGEOM_SPHERE,
-                            pos=[x, y, z0 + cfg.landmark_height], size=[0.06, 0, 0],
-                            rgba=[0.2, 0.4, 1.0, 1], group=2)
+    spec.worldbody.add_geom(
+      name=f'target_{k}',
+      type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+      pos=[x, y, z0 + 0.002],
+      size=[cfg.target_radius, 0.002, 0],
+      rgba=[0.95, 0.85, 0.2, 0.5],
+      contype=0,
+      conaffinity=0,
+      group=DECOR_GROUP,
+    )
+    spec.worldbody.add_geom(
+      name=f'landmark_pole_{k}',
+      type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+      fromto=[x, y, z0, x, y, z0 + cfg.landmark_height],
+      size=[0.03, 0, 0],
+      rgba=[0.3, 0.3, 0.3, 1],
+      contype=0,
+      conaffinity=0,
+      group=DECOR_GROUP,
+    )
+    spec.worldbody.add_site(
+      name=f'landmark_{k}',
+      type=mujoco.mjtGeom.mjGEOM_SPHERE,
+      pos=[x, y, z0 + cfg.landmark_height],
+      size=[0.06, 0, 0],
+      rgba=[0.2, 0.4, 1.0, 1],
+      group=2,
+    )
 
 
 def add_arena(spec: mujoco.MjSpec, cfg: ArenaConfig) -> dict:
@@ -455,14 +521,20 @@ def add_arena(spec: mujoco.MjSpec, cfg: ArenaConfig) -> dict:
     _floor(spec, 100.0)
     _walls(spec, cfg)
     _step(spec, cfg)
-    info.update(step_height=cfg.height, x_face=cfg.x_face, x_step=cfg.x_step,
-                replace_x=cfg.x_face - cfg.replace_back, half_width=0.5 * cfg.width,
-                x_start=cfg.x_start, x_end=cfg.x_end, wall_height=cfg.wall_top)
+    info.update(
+      step_height=cfg.height,
+      x_face=cfg.x_face,
+      x_step=cfg.x_step,
+      replace_x=cfg.x_face - cfg.replace_back,
+      half_width=0.5 * cfg.width,
+      x_start=cfg.x_start,
+      x_end=cfg.x_end,
+      wall_height=cfg.wall_top,
+    )
   elif isinstance(cfg, Corridor):
     _floor(spec, 100.0)
     _walls(spec, cfg)
-    info.update(half_width=0.5 * cfg.width, x_start=cfg.x_start, x_end=cfg.x_end,
-                wall_height=cfg.wall_top)
+    info.update(half_width=0.5 * cfg.width, x_start=cfg.x_start, x_end=cfg.x_end, wall_height=cfg.wall_top)
   elif isinstance(cfg, Rough):
     _floor(spec, cfg.size)
     _terrain(spec, cfg.terrain)
@@ -473,8 +545,12 @@ def add_arena(spec: mujoco.MjSpec, cfg: ArenaConfig) -> dict:
       _terrain(spec, cfg.terrain)
       info.update(delta_h=cfg.terrain.delta_h, omega=cfg.terrain.omega)
     _target_arena(spec, cfg)
-    info.update(targets=[list(t) for t in cfg.targets], target_radius=cfg.target_radius,
-                half_side=0.5 * cfg.side, wall_height=cfg.wall_top)
+    info.update(
+      targets=[list(t) for t in cfg.targets],
+      target_radius=cfg.target_radius,
+      half_side=0.5 * cfg.side,
+      wall_height=cfg.wall_top,
+    )
   else:
     raise TypeError(f'unknown arena config {type(cfg).__name__}; allowed: {sorted(ARENAS)}')
   return info

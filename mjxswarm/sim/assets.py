@@ -4,6 +4,7 @@ The repository keeps robot and arena files in ``xml/`` at its top level; ``mjxsw
 a symbolic link to it, declared as package data in ``pyproject.toml``, so an installed copy
 finds them with ``importlib.resources`` from any working directory.
 """
+
 from __future__ import annotations
 
 import importlib.resources

@@ -15,6 +15,7 @@ when Warp's per-scene constraint budget overflowed, and ``COLLISION_OVERFLOW`` f
 other collision buffers (CCD, height field, EPA).  :func:`ok` turns them into a mask that
 the evaluation layer uses to refuse or mark scenes.
 """
+
 from __future__ import annotations
 
 import copy
@@ -40,16 +41,20 @@ NONFINITE = 1
 CONTACT_OVERFLOW = 2
 CONSTRAINT_OVERFLOW = 4
 COLLISION_OVERFLOW = 8
-FLAG_NAMES = {NONFINITE: 'nonfinite', CONTACT_OVERFLOW: 'contact_overflow',
-              CONSTRAINT_OVERFLOW: 'constraint_overflow', COLLISION_OVERFLOW: 'collision_overflow'}
+FLAG_NAMES = {
+  NONFINITE: 'nonfinite',
+  CONTACT_OVERFLOW: 'contact_overflow',
+  CONSTRAINT_OVERFLOW: 'constraint_overflow',
+  COLLISION_OVERFLOW: 'collision_overflow',
+}
 
 # MuJoCo Warp's per-world overflow bits (mujoco_warp OverflowType).  ITERATIONS and
 # LS_ITERATIONS only say the solver used all its iterations, which is expected with
 # fixed small iteration counts; they are not budget overflows.
-_WARP_CONTACT_BITS = (1 << 2) | (1 << 3)              # BROADPHASE, NARROWPHASE
+_WARP_CONTACT_BITS = (1 << 2) | (1 << 3)  # BROADPHASE, NARROWPHASE
 _WARP_CONSTRAINT_BITS = (1 << 0) | (1 << 1) | (1 << 7)  # NEFC, NJMAX_NNZ, NVMAX
-_WARP_COLLISION_BITS = (1 << 4) | (1 << 5) | (1 << 8)   # CCD, HFIELD, EPA_HORIZON
-_WARP_SOLVER_BITS = (1 << 9) | (1 << 10)                 # ITERATIONS, LS_ITERATIONS
+_WARP_COLLISION_BITS = (1 << 4) | (1 << 5) | (1 << 8)  # CCD, HFIELD, EPA_HORIZON
+_WARP_SOLVER_BITS = (1 << 9) | (1 << 10)  # ITERATIONS, LS_ITERATIONS
 
 _SOLVERS = {'newton': mujoco.mjtSolver.mjSOL_NEWTON, 'cg': mujoco.mjtSolver.mjSOL_CG}
 _CONES = {'pyramidal': mujoco.mjtCone.mjCONE_PYRAMIDAL, 'elliptic': mujoco.mjtCone.mjCONE_ELLIPTIC}
@@ -58,6 +63,7 @@ _CONES = {'pyramidal': mujoco.mjtCone.mjCONE_PYRAMIDAL, 'elliptic': mujoco.mjtCo
 def warp_available() -> bool:
   """Whether warp-lang is installed (without importing it)."""
   import importlib.util
+
   return importlib.util.find_spec('warp') is not None
 
 
@@ -91,6 +97,7 @@ class PhysicsConfig:
     replace_past_step: in a ``step`` arena, re-place robots past x_step 5 m before the
       step, at rest, at the start of every control step (Ch3 §3.1.1).
   """
+
   impl: Optional[str] = None
   substeps: int = 2
   solver: str = 'newton'
@@ -117,11 +124,12 @@ class PhysicsConfig:
 @struct.dataclass
 class EnvState:
   """State of one scene.  Batched states carry a leading scenes axis on every field."""
+
   data: mjx.Data
-  leds: jax.Array    # (N, 2) bool: front, rear LED on
+  leds: jax.Array  # (N, 2) bool: front, rear LED on
   climbs: jax.Array  # (N,) int32: times each robot was re-placed after passing x_step
-  step: jax.Array    # () int32 control steps since reset
-  flags: jax.Array   # () int32 bitmask of NONFINITE | *_OVERFLOW, sticky until reset
+  step: jax.Array  # () int32 control steps since reset
+  flags: jax.Array  # () int32 bitmask of NONFINITE | *_OVERFLOW, sticky until reset
 
 
 def ok(state: EnvState) -> jax.Array:
@@ -138,8 +146,10 @@ def select(cond: ArrayLike, a: EnvState, b: EnvState) -> EnvState:
   them from the state fields, and selecting Warp's contact buffers under ``vmap`` leaks a
   tracer into its FFI call (seen with mujoco-mjx 3.17, warp-lang 1.18)."""
   cond = jp.asarray(cond)
+
   def pick(x, y):
     return jp.where(cond.reshape(cond.shape + (1,) * (jp.ndim(x) - cond.ndim)), x, y)
+
   impl = b.data._impl  # pylint: disable=protected-access
   data = jax.tree.map(pick, a.data.replace(_impl=None), b.data.replace(_impl=None))
   rest = jax.tree.map(pick, a.replace(data=None), b.replace(data=None))
@@ -173,6 +183,7 @@ class Env:
     self.budget = scene.config.budget.resolve(self.robots)
     if impl == 'warp':
       import warp
+
       warp.config.log_level = warp.LOG_WARNING  # no per-kernel load messages
       model = mjx.put_model(m, impl='warp')
       # Warp prints every overflow from the GPU at every step; keep the budget warnings
@@ -180,8 +191,7 @@ class Env:
       # which fixed small iteration counts hit by design.
       opt_impl = model.opt._impl.replace(warn_overflow=int(model.opt._impl.warn_overflow) & ~_WARP_SOLVER_BITS)  # pylint: disable=protected-access
       self.model = model.replace(opt=model.opt.replace(_impl=opt_impl))
-      self._data0 = mjx.make_data(m, impl='warp',
-                                  **scene.config.budget.warp(self.robots, config.batch))
+      self._data0 = mjx.make_data(m, impl='warp', **scene.config.budget.warp(self.robots, config.batch))
     else:
       self.model = mjx.put_model(m, impl='jax')
       self._data0 = mjx.make_data(m, impl='jax')
@@ -200,13 +210,17 @@ class Env:
     k_pos, k_head = jax.random.split(key)
     n = self.robots
     xy = self._slots + jax.random.uniform(k_pos, (n, 2), minval=-p.jitter, maxval=p.jitter)
-    heading = p.heading + jax.random.uniform(k_head, (n,), minval=-p.heading_spread,
-                                             maxval=p.heading_spread)
+    heading = p.heading + jax.random.uniform(k_head, (n,), minval=-p.heading_spread, maxval=p.heading_spread)
     z = robot.STAND_HEIGHT + 0.005 + self._ground_under(xy)
     data = self._place(self._data0, jp.ones(n, bool), xy, z, heading)
     data = mjx.forward(self.model, data)
-    return EnvState(data=data, leds=jp.zeros((n, 2), bool), climbs=jp.zeros(n, jp.int32),
-                    step=jp.zeros((), jp.int32), flags=jp.zeros((), jp.int32))
+    return EnvState(
+      data=data,
+      leds=jp.zeros((n, 2), bool),
+      climbs=jp.zeros(n, jp.int32),
+      step=jp.zeros((), jp.int32),
+      flags=jp.zeros((), jp.int32),
+    )
 
   def _ground_under(self, xy):
     if self._terrain is None:
@@ -218,7 +232,7 @@ class Env:
     di = jp.array([-1, 0, 1])
     ii = jp.clip(i[:, None, None] + di[None, :, None], 0, heights.shape[0] - 1)
     jj = jp.clip(j[:, None, None] + di[None, None, :], 0, heights.shape[1] - 1)
-    inside = ((i >= -1) & (i <= heights.shape[0]) & (j >= -1) & (j <= heights.shape[1]))
+    inside = (i >= -1) & (i <= heights.shape[0]) & (j >= -1) & (j <= heights.shape[1])
     return jp.where(inside, heights[ii, jj].max(axis=(1, 2)), 0.0)
 
   def _place(self, data, mask, xy, z, heading):
@@ -263,12 +277,14 @@ class Env:
     """One 30 Hz control step.  ``action``: (N, 14) = 12 joint targets in [-1, 1], 2 LEDs."""
     n = self.robots
     if action.shape != (n, 14):
-      raise ValueError(f'action shape {action.shape}; expected (robots={n}, 14): '
-                       '12 joint targets in [-1, 1] then 2 LED switches')
+      raise ValueError(
+        f'action shape {action.shape}; expected (robots={n}, 14): 12 joint targets in [-1, 1] then 2 LED switches'
+      )
     if self._step_info is not None and self.config.replace_past_step:
       state = self.replace_robots(state, self.past_step(state))
     targets = jp.clip(action[:, :12], -1.0, 1.0).reshape(-1) * self._speed
     data = state.data.replace(ctrl=state.data.ctrl.at[self._act].set(targets))
+
     def substep(_, carry):
       # flags after every substep: a contact cut in an early substep must not go unseen
       d, f = carry
@@ -279,8 +295,7 @@ class Env:
     return state.replace(data=data, leds=action[:, 12:14] > 0.5, step=state.step + 1, flags=flags)
 
   def _flags(self, data) -> jax.Array:
-    finite = (jp.isfinite(data.qpos).all() & jp.isfinite(data.qvel).all()
-              & jp.isfinite(data.act).all())
+    finite = jp.isfinite(data.qpos).all() & jp.isfinite(data.qvel).all() & jp.isfinite(data.act).all()
     flags = jp.where(finite, 0, NONFINITE)
     if self.impl == 'warp':
       ov = data._impl.overflow.astype(jp.int32)  # pylint: disable=protected-access

@@ -12,6 +12,7 @@ The GL backend is chosen when ``mujoco`` is imported (``MUJOCO_GL``).  The CLI s
 (:func:`choose_gl_backend`) before importing anything; a library user without a display who
 left it unset gets EGL or OSMesa here at the first render, never at import.
 """
+
 from __future__ import annotations
 
 import copy
@@ -31,8 +32,8 @@ if TYPE_CHECKING:  # mujoco is imported where it is used, after choose_gl_backen
 
 CAMERAS = ('swarm', 'overview', 'track:<i>')
 _DEFAULT_SIZE = (960, 540)
-_LED_OFF_SCALE = 0.2   # an unlit LED keeps a trace of its hue so front and rear stay apparent
-_DECOR_GROUP = 3       # arenas.DECOR_GROUP: target discs and landmark poles
+_LED_OFF_SCALE = 0.2  # an unlit LED keeps a trace of its hue so front and rear stay apparent
+_DECOR_GROUP = 3  # arenas.DECOR_GROUP: target discs and landmark poles
 
 
 def choose_gl_backend() -> Optional[str]:
@@ -57,6 +58,7 @@ def choose_gl_backend() -> Optional[str]:
 def _ensure_gl_context():
   """Headless fallback when mujoco was imported with ``MUJOCO_GL`` unset (GLFW, no display)."""
   from mujoco.rendering.classic import gl_context  # mujoco 4.x layout
+
   if getattr(gl_context, '_MUJOCO_GL', None) != '' or platform.system() != 'Linux':
     return
   if os.environ.get('DISPLAY') or os.environ.get('WAYLAND_DISPLAY'):
@@ -75,8 +77,10 @@ def _ensure_gl_context():
     gl_context.GLContext = GLContext
     gl_context._MUJOCO_GL = backend  # pylint: disable=protected-access
     return
-  raise RuntimeError('no headless OpenGL backend; set MUJOCO_GL=egl or MUJOCO_GL=osmesa before '
-                     'importing mujoco (' + '; '.join(errors) + ')')
+  raise RuntimeError(
+    'no headless OpenGL backend; set MUJOCO_GL=egl or MUJOCO_GL=osmesa before '
+    'importing mujoco (' + '; '.join(errors) + ')'
+  )
 
 
 class SwarmRenderer:
@@ -89,9 +93,11 @@ class SwarmRenderer:
       (telephoto) flattens depth, e.g. a swarm and a step 15 m beyond it.
   """
 
-  def __init__(self, env: Env, width: int = _DEFAULT_SIZE[0], height: int = _DEFAULT_SIZE[1],
-               fovy: Optional[float] = None):
+  def __init__(
+    self, env: Env, width: int = _DEFAULT_SIZE[0], height: int = _DEFAULT_SIZE[1], fovy: Optional[float] = None
+  ):
     import mujoco
+
     if width < 1 or height < 1:
       raise ValueError(f'width={width}, height={height}; must be >= 1')
     _ensure_gl_context()
@@ -106,15 +112,15 @@ class SwarmRenderer:
       m.vis.global_.fovy = float(fovy)
     self.model = m
     ix = env.scene.index
-    self._led_site = np.asarray(ix.led_site)                    # (N, 2)
-    self._led_rgba = m.site_rgba[self._led_site].copy()         # (N, 2, 4) lit colours
+    self._led_site = np.asarray(ix.led_site)  # (N, 2)
+    self._led_rgba = m.site_rgba[self._led_site].copy()  # (N, 2, 4) lit colours
     off = self._led_rgba.copy()
     off[..., :3] = _LED_OFF_SCALE * off[..., :3] + 0.05
     self._led_off_rgba = off
     self._torso = np.asarray(ix.torso_body)
     self.data = mujoco.MjData(m)
     self.option = mujoco.MjvOption()
-    self.option.sitegroup[2] = 1             # LEDs and landmarks
+    self.option.sitegroup[2] = 1  # LEDs and landmarks
     self.option.geomgroup[_DECOR_GROUP] = 1  # target discs, landmark poles
     self._renderer = mujoco.Renderer(m, height=self.height, width=self.width)
 
@@ -132,11 +138,13 @@ class SwarmRenderer:
   def set_state(self, state: Union[EnvState, Pose], scene: int = 0) -> None:
     """Copies one scene of ``state`` (batched or not) into the C ``MjData`` and LED colours."""
     import mujoco
+
     m, d = self.model, self.data
     qpos = np.asarray(state.data.qpos)
     if qpos.ndim not in (1, 2):
-      raise ValueError(f'state.data.qpos has shape {qpos.shape}; expected (nq,) or (scenes, nq): '
-                       'index the extra batch axes first')
+      raise ValueError(
+        f'state.data.qpos has shape {qpos.shape}; expected (nq,) or (scenes, nq): index the extra batch axes first'
+      )
     batched = qpos.ndim == 2
     pick = (lambda a: np.asarray(a)[scene]) if batched else np.asarray
     d.qpos[:] = pick(state.data.qpos)
@@ -148,8 +156,15 @@ class SwarmRenderer:
     leds = pick(state.leds).astype(bool)  # (N, 2)
     m.site_rgba[self._led_site] = np.where(leds[..., None], self._led_rgba, self._led_off_rgba)
 
-  def camera(self, camera: str = 'swarm', *, lookat: Optional[ArrayLike] = None, distance: Optional[float] = None,
-             azimuth: Optional[float] = None, elevation: Optional[float] = None) -> mujoco.MjvCamera:
+  def camera(
+    self,
+    camera: str = 'swarm',
+    *,
+    lookat: Optional[ArrayLike] = None,
+    distance: Optional[float] = None,
+    azimuth: Optional[float] = None,
+    elevation: Optional[float] = None,
+  ) -> mujoco.MjvCamera:
     """An ``MjvCamera`` for the state last set; keyword values override the camera's.
 
     ``'swarm'``: the torsos' bounding box, seen from azimuth 135° and 30° above, at the
@@ -159,6 +174,7 @@ class SwarmRenderer:
     ``'track:<i>'``: robot i from its front-right, 1 m away.
     """
     import mujoco
+
     d = self.data
     cam = mujoco.MjvCamera()
     cam.type = mujoco.mjtCamera.mjCAMERA_FREE
@@ -207,20 +223,18 @@ class SwarmRenderer:
   def _robot_points(self) -> np.ndarray:
     """(8N, 3) corners of a 0.9 x 0.9 x 0.3 m box around each torso (legs included)."""
     xyz = self.data.xpos[self._torso]
-    corners = np.array([[sx, sy, sz] for sx in (-0.45, 0.45) for sy in (-0.45, 0.45)
-                        for sz in (-0.16, 0.12)])
+    corners = np.array([[sx, sy, sz] for sx in (-0.45, 0.45) for sy in (-0.45, 0.45) for sz in (-0.16, 0.12)])
     return (xyz[:, None, :] + corners[None]).reshape(-1, 3)
 
   def _arena_points(self):
     """Points the overview must show, and its (azimuth, elevation), for the scene's arena."""
     info = self.env.scene.info
-    if 'targets' in info:   # target arena: discs and landmarks, seen across the field
+    if 'targets' in info:  # target arena: discs and landmarks, seen across the field
       r = info['target_radius']
-      pts = [(x + dx, y + dy, 0.0) for x, y in info['targets'] for dx, dy in
-             ((-r, 0), (r, 0), (0, -r), (0, r))]
+      pts = [(x + dx, y + dy, 0.0) for x, y in info['targets'] for dx, dy in ((-r, 0), (r, 0), (0, -r), (0, r))]
       pts += [tuple(self.data.site_xpos[k]) for k in self.env.scene.index.landmark_site]
       return np.asarray(pts, float), (90.0, -40.0)
-    if 'x_face' in info:    # step: the face and a strip of the top, from behind the swarm
+    if 'x_face' in info:  # step: the face and a strip of the top, from behind the swarm
       hw, h, x0 = info['half_width'], info['step_height'], info['x_face']
       pts = [(x, y, z) for x in (x0, x0 + 1.0) for y in (-hw, hw) for z in (0.0, h)]
       return np.asarray(pts, float), (0.0, -25.0)
@@ -240,8 +254,9 @@ class SwarmRenderer:
     need = np.maximum(np.abs(v @ right) / tan_h, np.abs(v @ up) / tan_v) - depth
     return float(max(0.8, need.max()))
 
-  def frame(self, state: Union[EnvState, Pose], camera: str = 'swarm', scene: int = 0,
-            **camera_overrides: Any) -> np.ndarray:
+  def frame(
+    self, state: Union[EnvState, Pose], camera: str = 'swarm', scene: int = 0, **camera_overrides: Any
+  ) -> np.ndarray:
     """(height, width, 3) uint8 image of one scene of ``state``."""
     if self._renderer is None:
       raise RuntimeError('SwarmRenderer is closed')
@@ -250,19 +265,23 @@ class SwarmRenderer:
     self._renderer.update_scene(self.data, camera=cam, scene_option=self.option)
     return self._renderer.render().copy()
 
-  def pose_frame(self, qpos: np.ndarray, leds: np.ndarray, camera: str = 'swarm',
-                 **camera_overrides: Any) -> np.ndarray:
+  def pose_frame(
+    self, qpos: np.ndarray, leds: np.ndarray, camera: str = 'swarm', **camera_overrides: Any
+  ) -> np.ndarray:
     """(height, width, 3) uint8 image of a recorded pose: ``qpos`` (nq,) and ``leds`` (N, 2)
     of one step (e.g. of ``evo.program.Replay``'s trajectory), at rest (velocities, servo
     set-points and controls 0: they do not change the picture)."""
     m = self.model
-    pose = Pose(data=PoseData(qpos=np.asarray(qpos), qvel=np.zeros(m.nv), act=np.zeros(m.na),
-                              ctrl=np.zeros(m.nu)), leds=np.asarray(leds))
+    pose = Pose(
+      data=PoseData(qpos=np.asarray(qpos), qvel=np.zeros(m.nv), act=np.zeros(m.na), ctrl=np.zeros(m.nu)),
+      leds=np.asarray(leds),
+    )
     return self.frame(pose, camera, **camera_overrides)
 
 
 class PoseData(NamedTuple):
   """The ``MjData`` fields :meth:`SwarmRenderer.set_state` reads, for a recorded pose."""
+
   qpos: np.ndarray
   qvel: np.ndarray
   act: np.ndarray
@@ -271,13 +290,24 @@ class PoseData(NamedTuple):
 
 class Pose(NamedTuple):
   """A recorded pose in the shape of an ``EnvState`` for the renderer (``data``, ``leds``)."""
+
   data: PoseData
   leds: np.ndarray
 
 
-def trajectory_strip(env: Env, qpos: np.ndarray, leds: np.ndarray, path: Optional[Union[str, os.PathLike]] = None,
-                     *, every: int = 15, per_row: int = 4, camera: str = 'swarm', width: int = 400,
-                     height: int = 300, **camera_overrides: Any) -> np.ndarray:
+def trajectory_strip(
+  env: Env,
+  qpos: np.ndarray,
+  leds: np.ndarray,
+  path: Optional[Union[str, os.PathLike]] = None,
+  *,
+  every: int = 15,
+  per_row: int = 4,
+  camera: str = 'swarm',
+  width: int = 400,
+  height: int = 300,
+  **camera_overrides: Any,
+) -> np.ndarray:
   """A grid of frames of a recorded trajectory (``qpos`` (T, nq), ``leds`` (T, N, 2)): one
   every ``every`` steps from step 0, ``per_row`` frames a row (a last partial row dropped
   when there is a full one); saves a PNG if ``path``."""
@@ -289,22 +319,33 @@ def trajectory_strip(env: Env, qpos: np.ndarray, leds: np.ndarray, path: Optiona
   with SwarmRenderer(env, width, height) as r:
     frames = [r.pose_frame(qpos[k], leds[k], camera, **camera_overrides) for k in range(0, len(qpos), every)]
   if len(frames) >= per_row:
-    frames = frames[:len(frames) - len(frames) % per_row]
-  rows = [np.concatenate(frames[i:i + per_row], axis=1) for i in range(0, len(frames), per_row)]
+    frames = frames[: len(frames) - len(frames) % per_row]
+  rows = [np.concatenate(frames[i : i + per_row], axis=1) for i in range(0, len(frames), per_row)]
   return render_strip(rows, path, axis=0)
 
 
 def save_png(image: np.ndarray, path: Union[str, os.PathLike]) -> None:
   from PIL import Image
+
   os.makedirs(os.path.dirname(os.path.abspath(str(path))), exist_ok=True)
   Image.fromarray(np.asarray(image, dtype=np.uint8)).save(str(path), optimize=True)
 
 
-def render_state(env: Env, state: EnvState, path: Optional[Union[str, os.PathLike]] = None, *,
-                 width: int = _DEFAULT_SIZE[0], height: int = _DEFAULT_SIZE[1], camera: str = 'swarm',
-                 scene: int = 0, lookat: Optional[ArrayLike] = None, distance: Optional[float] = None,
-                 azimuth: Optional[float] = None, elevation: Optional[float] = None,
-                 fovy: Optional[float] = None) -> np.ndarray:
+def render_state(
+  env: Env,
+  state: EnvState,
+  path: Optional[Union[str, os.PathLike]] = None,
+  *,
+  width: int = _DEFAULT_SIZE[0],
+  height: int = _DEFAULT_SIZE[1],
+  camera: str = 'swarm',
+  scene: int = 0,
+  lookat: Optional[ArrayLike] = None,
+  distance: Optional[float] = None,
+  azimuth: Optional[float] = None,
+  elevation: Optional[float] = None,
+  fovy: Optional[float] = None,
+) -> np.ndarray:
   """Renders one scene of ``state`` (an ``EnvState``, batched or not); saves a PNG if ``path``.
 
   Args:
@@ -319,15 +360,15 @@ def render_state(env: Env, state: EnvState, path: Optional[Union[str, os.PathLik
     (height, width, 3) uint8 image.
   """
   with SwarmRenderer(env, width, height, fovy) as r:
-    image = r.frame(state, camera, scene, lookat=lookat, distance=distance, azimuth=azimuth,
-                    elevation=elevation)
+    image = r.frame(state, camera, scene, lookat=lookat, distance=distance, azimuth=azimuth, elevation=elevation)
   if path is not None:
     save_png(image, path)
   return image
 
 
-def render_strip(frames: Sequence[np.ndarray], path: Optional[Union[str, os.PathLike]] = None, *, axis: int = 1,
-                 gap: int = 4) -> np.ndarray:
+def render_strip(
+  frames: Sequence[np.ndarray], path: Optional[Union[str, os.PathLike]] = None, *, axis: int = 1, gap: int = 4
+) -> np.ndarray:
   """Frames of equal height (axis=1: side by side) or width (axis=0: stacked), white gaps."""
   frames = [np.asarray(f, dtype=np.uint8) for f in frames]
   if not frames:

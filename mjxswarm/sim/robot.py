@@ -5,6 +5,7 @@ normal shell.  :func:`robot_spec` loads it as a ``mujoco.MjSpec`` and applies a
 :class:`RobotConfig` (joint-range variant, shell thickness, servo limits), so a scene
 attaches an already-configured robot N times.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -36,8 +37,8 @@ TRIPODS = (('lf', 'rm', 'lr'), ('rf', 'lm', 'rr'))
 # Joint ranges in radians: (swing_lo, swing_hi, lift_lo, lift_hi).  The thesis shows the
 # ranges only in figures (Ch3 Fig 3.3 narrow, Ch4 Fig 4.2 wider); these values are ours.
 JOINT_RANGES = {
-    'narrow': (-0.524, 0.524, -0.436, 1.309),  # +-30 deg swing, -25..75 deg lift
-    'wide': (-0.785, 0.785, -0.611, 1.396),    # +-45 deg swing, -35..80 deg lift
+  'narrow': (-0.524, 0.524, -0.436, 1.309),  # +-30 deg swing, -25..75 deg lift
+  'wide': (-0.785, 0.785, -0.611, 1.396),  # +-45 deg swing, -35..80 deg lift
 }
 # Shell capsules: (radius, centre height).  `thick` keeps the underside where it is and
 # raises the top by 3 cm (Ch6: "a thicker shell ... for more stable simulation").
@@ -70,6 +71,7 @@ class RobotConfig:
       feet (docs/climbing.md); the plate spans the shell's length, its top is the shell top,
       and it takes 0.4 kg of the shell's mass (the total stays 2.68 kg).
   """
+
   joint_range: str = 'wide'
   shell: str = 'normal'
   max_joint_speed: float = 10.0
@@ -123,11 +125,18 @@ def robot_spec(config: RobotConfig = RobotConfig()) -> mujoco.MjSpec:
     shell = spec.geom('shell_l')
     half_len = 0.2 + radius
     spec.body('torso').add_geom(
-        name='carapace', type=mujoco.mjtGeom.mjGEOM_BOX,
-        pos=[0.0, 0.0, z + radius - CARAPACE_THICKNESS / 2],
-        size=[config.carapace, half_len, CARAPACE_THICKNESS / 2], mass=CARAPACE_MASS,
-        contype=shell.contype, conaffinity=shell.conaffinity, condim=shell.condim,
-        friction=shell.friction, rgba=shell.rgba, group=shell.group)
+      name='carapace',
+      type=mujoco.mjtGeom.mjGEOM_BOX,
+      pos=[0.0, 0.0, z + radius - CARAPACE_THICKNESS / 2],
+      size=[config.carapace, half_len, CARAPACE_THICKNESS / 2],
+      mass=CARAPACE_MASS,
+      contype=shell.contype,
+      conaffinity=shell.conaffinity,
+      condim=shell.condim,
+      friction=shell.friction,
+      rgba=shell.rgba,
+      group=shell.group,
+    )
     for name in ('shell_l', 'shell_r'):
       spec.geom(name).mass -= CARAPACE_MASS / 2
   return spec
@@ -153,6 +162,7 @@ def heading_of(frame: ArrayLike) -> jax.Array:
     w, x, y, z = frame[..., 0], frame[..., 1], frame[..., 2], frame[..., 3]
     fx, fy = 2 * (x * y - w * z), 1 - 2 * (x * x + z * z)
   else:
-    raise ValueError(f'heading_of: frame shape {frame.shape}; expected (..., 4) quaternions or '
-                     '(..., 3, 3) rotation matrices')
+    raise ValueError(
+      f'heading_of: frame shape {frame.shape}; expected (..., 4) quaternions or (..., 3, 3) rotation matrices'
+    )
   return jp.arctan2(fy, fx)

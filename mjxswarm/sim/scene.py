@@ -5,6 +5,7 @@ model per experiment), an :class:`IndexTable` of numpy id arrays per robot (name
 resolved once here, so kernels only gather) and the facts of the arena.  Robots are
 attached with the prefix ``r<i>/``; nothing is duplicated by hand.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -21,11 +22,11 @@ from mjxswarm.sim import arenas, robot
 # random directions (Ch3/4 Env-1, Ch5), a smaller spread before the step (Ch3 Env-2), robots
 # aligned along the x-axis (Ch7).  Spacings and spreads are ours.
 _DEFAULT_PLACEMENT = {
-    'flat': ('grid', 1.0, math.pi),
-    'corridor': ('grid', 1.0, math.pi),
-    'step': ('grid', 1.0, math.pi / 4),
-    'rough': ('grid', 1.0, math.pi),
-    'arena': ('grid', 1.0, math.pi),
+  'flat': ('grid', 1.0, math.pi),
+  'corridor': ('grid', 1.0, math.pi),
+  'step': ('grid', 1.0, math.pi / 4),
+  'rough': ('grid', 1.0, math.pi),
+  'arena': ('grid', 1.0, math.pi),
 }
 
 
@@ -43,6 +44,7 @@ class Placement:
     heading_spread: headings are uniform in heading ± spread (π: any direction).
     jitter: uniform position noise (m) per axis, at most (spacing - 0.8) / 2.
   """
+
   layout: str = 'grid'
   spacing: float = 1.0
   origin: tuple = (0.0, 0.0)
@@ -57,8 +59,9 @@ class Placement:
     if self.spacing < 0.8:
       raise ValueError(f'Placement.spacing={self.spacing}; must be >= 0.8 m (robot span)')
     if not 0 <= self.jitter <= 0.5 * (self.spacing - 0.8) + 1e-9:
-      raise ValueError(f'Placement.jitter={self.jitter}; allowed: 0 .. {(self.spacing - 0.8) / 2:.3f}'
-                       ' (slots must not overlap)')
+      raise ValueError(
+        f'Placement.jitter={self.jitter}; allowed: 0 .. {(self.spacing - 0.8) / 2:.3f} (slots must not overlap)'
+      )
     if not 0 <= self.heading_spread <= math.pi:
       raise ValueError(f'Placement.heading_spread={self.heading_spread}; allowed: 0 .. pi')
 
@@ -122,11 +125,12 @@ def check_placement(config: 'SceneConfig') -> None:
   tol = 1e-9
   if lo[0] < x0 - tol or hi[0] > x1 + tol or lo[1] < y0 - tol or hi[1] > y1 + tol:
     raise ValueError(
-        f'SceneConfig.placement={p}: the {config.robots} robots (reach {ROBOT_REACH} m + jitter '
-        f'{p.jitter} m) would start over x {lo[0]:.3g}..{hi[0]:.3g}, y {lo[1]:.3g}..{hi[1]:.3g} m, '
-        f'outside the {config.arena.name} arena\'s start area x {x0:.3g}..{x1:.3g}, '
-        f'y {y0:.3g}..{y1:.3g} m (inside its walls); use fewer robots (SceneConfig.robots), '
-        'another origin, spacing or columns')
+      f'SceneConfig.placement={p}: the {config.robots} robots (reach {ROBOT_REACH} m + jitter '
+      f'{p.jitter} m) would start over x {lo[0]:.3g}..{hi[0]:.3g}, y {lo[1]:.3g}..{hi[1]:.3g} m, '
+      f'outside the {config.arena.name} arena\'s start area x {x0:.3g}..{x1:.3g}, '
+      f'y {y0:.3g}..{y1:.3g} m (inside its walls); use fewer robots (SceneConfig.robots), '
+      'another origin, spacing or columns'
+    )
 
 
 @dataclasses.dataclass(frozen=True)
@@ -140,6 +144,7 @@ class ContactBudget:
   ``njmax = constraints``; the JAX backend as ``max_contact_points = contacts`` (and
   ``max_geom_pairs`` if given).  Overflow is flagged per scene, never dropped silently.
   """
+
   contacts: Optional[int] = None
   constraints: Optional[int] = None
   max_geom_pairs: Optional[int] = None
@@ -164,6 +169,7 @@ class ContactBudget:
 @dataclasses.dataclass(frozen=True)
 class SceneConfig:
   """What to build: an arena, N robots of one variant, their start placement, budgets."""
+
   arena: arenas.ArenaConfig = arenas.Flat()
   robots: int = 1
   robot: robot.RobotConfig = robot.RobotConfig()
@@ -184,23 +190,24 @@ class SceneConfig:
 @dataclasses.dataclass(frozen=True)
 class IndexTable:
   """Ids per robot, resolved once at build time (shapes: N robots)."""
-  torso_body: np.ndarray     # (N,)
-  root_qpos: np.ndarray      # (N,) first qpos address of the free joint (x y z qw qx qy qz)
-  root_dof: np.ndarray       # (N,) first dof address of the free joint
-  joint: np.ndarray          # (N, 12) joint ids, controller order (robot.JOINTS)
-  joint_qpos: np.ndarray     # (N, 12)
-  joint_dof: np.ndarray      # (N, 12)
-  joint_range: np.ndarray    # (N, 12, 2) float
-  actuator: np.ndarray       # (N, 12)
-  act: np.ndarray            # (N, 12) activation addresses (integrated targets)
-  foot_geom: np.ndarray      # (N, 6)
-  body_geom: np.ndarray      # (N, 3 or 4) shell_l, shell_r, tail[, carapace]
-  touch_site: np.ndarray     # (N, 6)
-  touch_sensor: np.ndarray   # (N, 6) sensordata addresses of the feet's contact sensors
-  led_site: np.ndarray       # (N, 2) front, rear
-  camera_site: np.ndarray    # (N,)
-  ir_site: np.ndarray        # (N, 5) robot.IR_SITES order
-  geom_robot: np.ndarray     # (ngeom,) robot index owning each geom, -1 for the world
+
+  torso_body: np.ndarray  # (N,)
+  root_qpos: np.ndarray  # (N,) first qpos address of the free joint (x y z qw qx qy qz)
+  root_dof: np.ndarray  # (N,) first dof address of the free joint
+  joint: np.ndarray  # (N, 12) joint ids, controller order (robot.JOINTS)
+  joint_qpos: np.ndarray  # (N, 12)
+  joint_dof: np.ndarray  # (N, 12)
+  joint_range: np.ndarray  # (N, 12, 2) float
+  actuator: np.ndarray  # (N, 12)
+  act: np.ndarray  # (N, 12) activation addresses (integrated targets)
+  foot_geom: np.ndarray  # (N, 6)
+  body_geom: np.ndarray  # (N, 3 or 4) shell_l, shell_r, tail[, carapace]
+  touch_site: np.ndarray  # (N, 6)
+  touch_sensor: np.ndarray  # (N, 6) sensordata addresses of the feet's contact sensors
+  led_site: np.ndarray  # (N, 2) front, rear
+  camera_site: np.ndarray  # (N,)
+  ir_site: np.ndarray  # (N, 5) robot.IR_SITES order
+  geom_robot: np.ndarray  # (ngeom,) robot index owning each geom, -1 for the world
   landmark_site: np.ndarray  # (K,) landmark LED sites (arena), may be empty
 
 
@@ -219,10 +226,21 @@ class Scene:
     """JSON-able scene facts (used by ``mjxswarm info``)."""
     m = self.model
     budget = self.config.budget.resolve(self.robots)
-    return dict(arena=self.config.arena.name, robots=self.robots, nq=m.nq, nv=m.nv, nu=m.nu,
-                na=m.na, nbody=m.nbody, ngeom=m.ngeom, nsite=m.nsite, contact_budget=budget,
-                joint_range=self.config.robot.joint_range, shell=self.config.robot.shell,
-                **{k: v for k, v in self.info.items() if k != 'arena'})
+    return dict(
+      arena=self.config.arena.name,
+      robots=self.robots,
+      nq=m.nq,
+      nv=m.nv,
+      nu=m.nu,
+      na=m.na,
+      nbody=m.nbody,
+      ngeom=m.ngeom,
+      nsite=m.nsite,
+      contact_budget=budget,
+      joint_range=self.config.robot.joint_range,
+      shell=self.config.robot.shell,
+      **{k: v for k, v in self.info.items() if k != 'arena'},
+    )
 
 
 def _grid_slots(n: int, p: Placement) -> np.ndarray:
@@ -257,8 +275,7 @@ def build_scene(config: SceneConfig) -> Scene:
   slots = start_slots(config)
   quat0 = [math.cos(-math.pi / 4), 0.0, 0.0, math.sin(-math.pi / 4)]  # front (+y) -> +x
   for i in range(config.robots):
-    frame = spec.worldbody.add_frame(pos=[slots[i, 0], slots[i, 1], robot.STAND_HEIGHT + 0.005],
-                                     quat=quat0)
+    frame = spec.worldbody.add_frame(pos=[slots[i, 0], slots[i, 1], robot.STAND_HEIGHT + 0.005], quat=quat0)
     spec.attach(rspec.copy(), prefix=f'r{i}/', frame=frame)
   model = spec.compile()
   return Scene(config=config, model=model, index=index_table(model, config), info=info)
@@ -293,22 +310,22 @@ def index_table(m: mujoco.MjModel, config: SceneConfig) -> IndexTable:
   geom_robot[:] = body_robot[m.geom_bodyid]
   landmarks = [k for k in range(m.nsite) if m.site(k).name.startswith('landmark_')]
   return IndexTable(
-      torso_body=torso,
-      root_qpos=m.jnt_qposadr[root].astype(np.int32),
-      root_dof=m.jnt_dofadr[root].astype(np.int32),
-      joint=joint,
-      joint_qpos=m.jnt_qposadr[joint].astype(np.int32),
-      joint_dof=m.jnt_dofadr[joint].astype(np.int32),
-      joint_range=m.jnt_range[joint].astype(np.float32),
-      actuator=actuator,
-      act=m.actuator_actadr[actuator].astype(np.int32),
-      foot_geom=per('geom', robot.FEET),
-      body_geom=per('geom', config.robot.body_geoms),
-      touch_site=per('site', robot.TOUCH_SITES),
-      touch_sensor=m.sensor_adr[per('sensor', robot.CONTACT_SENSORS)].astype(np.int32),
-      led_site=per('site', robot.LED_SITES),
-      camera_site=_ids(m, 'site', [q + 'camera' for q in p]),
-      ir_site=per('site', robot.IR_SITES),
-      geom_robot=geom_robot,
-      landmark_site=np.asarray(landmarks, dtype=np.int32),
+    torso_body=torso,
+    root_qpos=m.jnt_qposadr[root].astype(np.int32),
+    root_dof=m.jnt_dofadr[root].astype(np.int32),
+    joint=joint,
+    joint_qpos=m.jnt_qposadr[joint].astype(np.int32),
+    joint_dof=m.jnt_dofadr[joint].astype(np.int32),
+    joint_range=m.jnt_range[joint].astype(np.float32),
+    actuator=actuator,
+    act=m.actuator_actadr[actuator].astype(np.int32),
+    foot_geom=per('geom', robot.FEET),
+    body_geom=per('geom', config.robot.body_geoms),
+    touch_site=per('site', robot.TOUCH_SITES),
+    touch_sensor=m.sensor_adr[per('sensor', robot.CONTACT_SENSORS)].astype(np.int32),
+    led_site=per('site', robot.LED_SITES),
+    camera_site=_ids(m, 'site', [q + 'camera' for q in p]),
+    ir_site=per('site', robot.IR_SITES),
+    geom_robot=geom_robot,
+    landmark_site=np.asarray(landmarks, dtype=np.int32),
   )

@@ -20,6 +20,7 @@ Kernels (shapes for one scene of N robots):
 Ablations (Ch3 §3.4) are a :class:`SensorMask`, applied inside the kernels so that a
 switched-off sensor returns exactly what it returns when it detects nothing (zeros).
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -44,30 +45,50 @@ if TYPE_CHECKING:
 # ----------------------------------------------------------------------------- layouts
 
 LAYOUTS: Dict[str, Tuple[Tuple[str, int], ...]] = {
-    # Ch3 §3.2, Ch4 §4.2.2, Ch6: 12 + 10 + 6 + 12 + 12 + 2 + 2 = 56
-    'ch3': (('camera', 12), ('ir', 10), ('touch', 6), ('joint_angle', 12), ('joint_vel', 12),
-            ('roll_pitch', 2), ('compass', 2)),
-    # Ch5 §5.2: omnidirectional camera, ground sensor, no compass: 12 + 10 + 1 + 6 + 24 + 2 = 55
-    'ch5': (('camera', 12), ('ir', 10), ('ground', 1), ('touch', 6), ('joint_angle', 12),
-            ('joint_vel', 12), ('roll_pitch', 2)),
-    # Ch7 §7.2.2: camera 2 radial x 6 angular sectors: 24 + 10 + 6 + 24 + 2 + 2 = 68
-    'ch7': (('camera', 24), ('ir', 10), ('touch', 6), ('joint_angle', 12), ('joint_vel', 12),
-            ('roll_pitch', 2), ('compass', 2)),
+  # Ch3 §3.2, Ch4 §4.2.2, Ch6: 12 + 10 + 6 + 12 + 12 + 2 + 2 = 56
+  'ch3': (
+    ('camera', 12),
+    ('ir', 10),
+    ('touch', 6),
+    ('joint_angle', 12),
+    ('joint_vel', 12),
+    ('roll_pitch', 2),
+    ('compass', 2),
+  ),
+  # Ch5 §5.2: omnidirectional camera, ground sensor, no compass: 12 + 10 + 1 + 6 + 24 + 2 = 55
+  'ch5': (
+    ('camera', 12),
+    ('ir', 10),
+    ('ground', 1),
+    ('touch', 6),
+    ('joint_angle', 12),
+    ('joint_vel', 12),
+    ('roll_pitch', 2),
+  ),
+  # Ch7 §7.2.2: camera 2 radial x 6 angular sectors: 24 + 10 + 6 + 24 + 2 + 2 = 68
+  'ch7': (
+    ('camera', 24),
+    ('ir', 10),
+    ('touch', 6),
+    ('joint_angle', 12),
+    ('joint_vel', 12),
+    ('roll_pitch', 2),
+    ('compass', 2),
+  ),
 }
 LAYOUTS['ch4'] = LAYOUTS['ch3']
 LAYOUTS['ch6'] = LAYOUTS['ch3']
 
 PART_DOCS = {
-    'camera': 'binary: (radial bin, sector, colour) flattened; colour 0 = front LED, 1 = rear LED;'
-              ' sector 0 is the rightmost',
-    'ir': 'per IR ray (front_l, front_r, bottom, shell_f, shell_r): robot channel, other-object'
-          ' channel, each in [0, 1]',
-    'ground': '1 while the bottom IR sensor is over a target area (Ch5)',
-    'touch': 'binary per foot (lf lm lr rf rm rr)',
-    'joint_angle': 'joint angle mapped from its range [lo, hi] to [-1, 1], controller order',
-    'joint_vel': 'joint velocity / max joint speed, clipped to [-1, 1]',
-    'roll_pitch': 'torso roll and pitch (rad)',
-    'compass': 'sin and cos of the heading (rad, 0 = +x)',
+  'camera': 'binary: (radial bin, sector, colour) flattened; colour 0 = front LED, 1 = rear LED;'
+  ' sector 0 is the rightmost',
+  'ir': 'per IR ray (front_l, front_r, bottom, shell_f, shell_r): robot channel, other-object channel, each in [0, 1]',
+  'ground': '1 while the bottom IR sensor is over a target area (Ch5)',
+  'touch': 'binary per foot (lf lm lr rf rm rr)',
+  'joint_angle': 'joint angle mapped from its range [lo, hi] to [-1, 1], controller order',
+  'joint_vel': 'joint velocity / max joint speed, clipped to [-1, 1]',
+  'roll_pitch': 'torso roll and pitch (rad)',
+  'compass': 'sin and cos of the heading (rad, 0 = +x)',
 }
 
 
@@ -103,10 +124,13 @@ def obs_size(layout: str) -> int:
 def layout_info(layout: str) -> dict:
   """JSON-able description of a layout (``mjxswarm info --layout``)."""
   cam = default_camera(layout)
-  return dict(layout=layout, obs_size=obs_size(layout),
-              parts={k: dict(start=a, stop=b, size=b - a, what=PART_DOCS[k])
-                     for k, (a, b) in layout_slices(layout).items()},
-              camera=dataclasses.asdict(cam))
+  return dict(
+    layout=layout,
+    obs_size=obs_size(layout),
+    parts={k: dict(start=a, stop=b, size=b - a, what=PART_DOCS[k]) for k, (a, b) in layout_slices(layout).items()},
+    camera=dataclasses.asdict(cam),
+  )
+
 
 # ----------------------------------------------------------------------------- configs
 
@@ -125,6 +149,7 @@ class CameraConfig:
     follow_bins: radial bins of the follow predicate's two front sectors (Ch7 A_follow):
       ``'inner'`` (ours: the section just ahead) or ``'all'``.
   """
+
   fov_deg: float = 120.0
   range: float = 2.0
   sectors: int = 6
@@ -138,8 +163,10 @@ class CameraConfig:
     if not self.range > 0:
       raise ValueError(f'CameraConfig.range={self.range}; must be > 0')
     if not isinstance(self.sectors, int) or self.sectors < 2 or self.sectors % 2:
-      raise ValueError(f'CameraConfig.sectors={self.sectors!r}; must be an even int >= 2'
-                       ' (the follow predicate uses the two central sectors)')
+      raise ValueError(
+        f'CameraConfig.sectors={self.sectors!r}; must be an even int >= 2'
+        ' (the follow predicate uses the two central sectors)'
+      )
     check_int('CameraConfig', 'radial_bins', self.radial_bins)
     if self.landmark_channel not in ('both', 'front', 'rear'):
       raise ValueError(f"CameraConfig.landmark_channel={self.landmark_channel!r}; allowed: ['both', 'front', 'rear']")
@@ -173,6 +200,7 @@ class IRConfig:
   The bottom ray's range follows from App. A's calibration (``bottom_at`` = (distance,
   value) = (0.1 m, 0.5224)): R = d / (1 - v) = 0.2094 m.  Front and shell ranges are ours.
   """
+
   front_range: float = 1.0
   shell_range: float = 0.5
   bottom_at: Tuple[float, float] = (0.1, B_IRB)
@@ -196,8 +224,7 @@ class IRConfig:
   @property
   def ranges(self) -> np.ndarray:
     """(5,) ranges in robot.IR_SITES order."""
-    return np.array([self.front_range, self.front_range, self.bottom_range,
-                     self.shell_range, self.shell_range])
+    return np.array([self.front_range, self.front_range, self.bottom_range, self.shell_range, self.shell_range])
 
 
 IR_MODES = ('all', 'robots', 'objects', 'off')
@@ -217,6 +244,7 @@ class SensorMask:
       channel reads 0); ``'off'``.
     ground: False deactivates the ground sensor (Ch5).
   """
+
   camera: bool = True
   camera_off_x: Optional[Tuple[float, float]] = None
   ir_front: str = 'all'
@@ -255,13 +283,17 @@ def ablation(setting: str, split_x: float = 12.0) -> SensorMask:
   3 m before the face at 15 m, is ours).
   """
   table = {
-      'I': {}, 'II': dict(camera=False),
-      'III': dict(ir_front='robots'), 'IV': dict(ir_front='objects'),
-      'V': dict(ir_bottom='robots'), 'VI': dict(ir_bottom='objects'),
-      'VII': dict(ir_shell='robots'), 'VIII': dict(ir_shell='objects'),
-      'IX': dict(camera=False, ir_front='off', ir_bottom='off', ir_shell='off'),
-      'alpha': dict(camera_off_x=(-math.inf, split_x)),
-      'beta': dict(camera_off_x=(split_x, math.inf)),
+    'I': {},
+    'II': dict(camera=False),
+    'III': dict(ir_front='robots'),
+    'IV': dict(ir_front='objects'),
+    'V': dict(ir_bottom='robots'),
+    'VI': dict(ir_bottom='objects'),
+    'VII': dict(ir_shell='robots'),
+    'VIII': dict(ir_shell='objects'),
+    'IX': dict(camera=False, ir_front='off', ir_bottom='off', ir_shell='off'),
+    'alpha': dict(camera_off_x=(-math.inf, split_x)),
+    'beta': dict(camera_off_x=(split_x, math.inf)),
   }
   if setting not in table:
     raise ValueError(f'ablation setting={setting!r}; allowed: {list(ABLATIONS)}')
@@ -274,6 +306,7 @@ class SensorConfig:
 
   ``camera=None`` takes the layout's thesis camera (:func:`default_camera`).
   """
+
   layout: str = 'ch4'
   camera: Optional[CameraConfig] = None
   ir: IRConfig = IRConfig()
@@ -286,12 +319,15 @@ class SensorConfig:
       object.__setattr__(self, 'camera', default_camera(self.layout))
     want = dict(LAYOUTS[self.layout])['camera']
     if self.camera.size != want:
-      raise ValueError(f'SensorConfig.camera gives {self.camera.size} inputs (2 x sectors x radial_bins);'
-                       f' layout {self.layout!r} needs {want}')
+      raise ValueError(
+        f'SensorConfig.camera gives {self.camera.size} inputs (2 x sectors x radial_bins);'
+        f' layout {self.layout!r} needs {want}'
+      )
 
   @property
   def obs_size(self) -> int:
     return obs_size(self.layout)
+
 
 # ----------------------------------------------------------------------------- geometry helpers
 
@@ -344,8 +380,9 @@ def surface_height(surface: _Surface, x: jax.Array, y: jax.Array) -> jax.Array:
   return jp.where(inside, jp.where(fc >= fr, upper, lower), -jp.inf)
 
 
-def ray_surface(surface: _Surface, pnt: jax.Array, vec: jax.Array, max_dist: ArrayLike, samples: int,
-                bisections: int) -> jax.Array:
+def ray_surface(
+  surface: _Surface, pnt: jax.Array, vec: jax.Array, max_dist: ArrayLike, samples: int, bisections: int
+) -> jax.Array:
   """Distance along a unit ray to the terrain surface (inf if none within ``max_dist``).
 
   Marches ``samples`` points to find the first one below the surface, then bisects.  The
@@ -370,9 +407,15 @@ def ray_surface(surface: _Surface, pnt: jax.Array, vec: jax.Array, max_dist: Arr
   lo, hi = jax.lax.fori_loop(0, bisections, bisect, (lo, hi))
   return jp.where(hit, hi, jp.inf)
 
+
 # ----------------------------------------------------------------------------- sensors
-_PRIMITIVES = (mujoco.mjtGeom.mjGEOM_PLANE, mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_CAPSULE,
-               mujoco.mjtGeom.mjGEOM_ELLIPSOID, mujoco.mjtGeom.mjGEOM_BOX)
+_PRIMITIVES = (
+  mujoco.mjtGeom.mjGEOM_PLANE,
+  mujoco.mjtGeom.mjGEOM_SPHERE,
+  mujoco.mjtGeom.mjGEOM_CAPSULE,
+  mujoco.mjtGeom.mjGEOM_ELLIPSOID,
+  mujoco.mjtGeom.mjGEOM_BOX,
+)
 """Geom types the IR rays test with MJX's ray functions (meshes by triangle, hfields by the
 terrain's surface)."""
 
@@ -389,13 +432,14 @@ class Sensors:
     self.slices = layout_slices(config.layout)
     cam = config.camera
     # LED sources: every robot's front and rear LED, then the arena's landmark LEDs
-    self._led_site = np.asarray(ix.led_site).reshape(-1)                    # (2N,)
+    self._led_site = np.asarray(ix.led_site).reshape(-1)  # (2N,)
     self._led_owner = np.repeat(np.arange(n), 2)
     land = np.asarray(ix.landmark_site)
     self._land_site = land
     land_colour = {'both': (1.0, 1.0), 'front': (1.0, 0.0), 'rear': (0.0, 1.0)}[cam.landmark_channel]
-    self._src_colour = np.concatenate([np.tile(np.eye(2, dtype=np.float32), (n, 1)),
-                                       np.tile(np.asarray(land_colour, np.float32), (len(land), 1))])
+    self._src_colour = np.concatenate(
+      [np.tile(np.eye(2, dtype=np.float32), (n, 1)), np.tile(np.asarray(land_colour, np.float32), (len(land), 1))]
+    )
     self._src_owner = np.concatenate([self._led_owner, np.full(len(land), -1)]).astype(np.int32)
     # IR rays hit what physically exists: the colliding geoms (robot shells, tails and
     # feet, floor, walls, step).  Leg capsules and decor do not collide, so rays pass
@@ -405,6 +449,7 @@ class Sensors:
     self._ray_groups = []
     from mujoco.mjx._src import ray as mjx_ray  # pinned mujoco-mjx==3.17.0
     from mujoco.mjx._src.types import GeomType
+
     self._mjx_ray = mjx_ray
     for gtype in _PRIMITIVES:
       ids = np.nonzero(collide & (m.geom_type == gtype))[0]
@@ -414,11 +459,12 @@ class Sensors:
     self._meshes = []
     for g in np.nonzero(collide & (m.geom_type == mujoco.mjtGeom.mjGEOM_MESH))[0]:
       mid = m.geom_dataid[g]
-      face = m.mesh_face[m.mesh_faceadr[mid]:m.mesh_faceadr[mid] + m.mesh_facenum[mid]]
-      vert = m.mesh_vert[m.mesh_vertadr[mid]:m.mesh_vertadr[mid] + m.mesh_vertnum[mid]]
+      face = m.mesh_face[m.mesh_faceadr[mid] : m.mesh_faceadr[mid] + m.mesh_facenum[mid]]
+      vert = m.mesh_vert[m.mesh_vertadr[mid] : m.mesh_vertadr[mid] + m.mesh_vertnum[mid]]
       self._meshes.append((int(g), vert[face].astype(np.float32)))
-    unsupported = collide & ~np.isin(m.geom_type, _PRIMITIVES + (mujoco.mjtGeom.mjGEOM_MESH,
-                                                                 mujoco.mjtGeom.mjGEOM_HFIELD))
+    unsupported = collide & ~np.isin(
+      m.geom_type, _PRIMITIVES + (mujoco.mjtGeom.mjGEOM_MESH, mujoco.mjtGeom.mjGEOM_HFIELD)
+    )
     if unsupported.any():
       names = [m.geom(int(g)).name for g in np.nonzero(unsupported)[0]]
       raise ValueError(f'IR rays cannot hit colliding geoms {names} (cylinders): use capsules or boxes')
@@ -427,8 +473,7 @@ class Sensors:
     self._ir_range = config.ir.ranges.astype(np.float32)
     self._ir_keep = config.mask.ir_channels()
     targets = scene.info.get('targets')
-    self._targets = None if targets is None else (np.asarray(targets, np.float32),
-                                                  float(scene.info['target_radius']))
+    self._targets = None if targets is None else (np.asarray(targets, np.float32), float(scene.info['target_radius']))
     rng = np.asarray(ix.joint_range[0], np.float32)
     self._jlo, self._jspan = rng[:, 0], rng[:, 1] - rng[:, 0]
     self._max_speed = float(scene.config.robot.max_joint_speed)
@@ -446,25 +491,26 @@ class Sensors:
     """
     cam_cfg = self.config.camera
     ix = self.scene.index
-    cpos = data.site_xpos[ix.camera_site]                      # (N, 3)
-    cmat = data.site_xmat[ix.camera_site]                      # (N, 3, 3)
+    cpos = data.site_xpos[ix.camera_site]  # (N, 3)
+    cmat = data.site_xmat[ix.camera_site]  # (N, 3, 3)
     src = jp.concatenate([data.site_xpos[self._led_site], data.site_xpos[self._land_site]])
     on = jp.concatenate([leds.reshape(-1), jp.ones(len(self._land_site), bool)])
-    rel = src[None, :, :] - cpos[:, None, :]                   # (N, M, 3)
-    local = jp.einsum('nji,nmj->nmi', cmat, rel)               # R^T rel
+    rel = src[None, :, :] - cpos[:, None, :]  # (N, M, 3)
+    local = jp.einsum('nji,nmj->nmi', cmat, rel)  # R^T rel
     dist = jp.linalg.norm(rel, axis=-1)
     bearing = bearing_of(local)
     half = math.radians(cam_cfg.fov_deg) / 2
     width = 2 * half / cam_cfg.sectors
     sector = jp.clip(jp.floor((bearing + half) / width), 0, cam_cfg.sectors - 1).astype(jp.int32)
-    ring = jp.clip(jp.floor(dist / (cam_cfg.range / cam_cfg.radial_bins)), 0,
-                   cam_cfg.radial_bins - 1).astype(jp.int32)
+    ring = jp.clip(jp.floor(dist / (cam_cfg.range / cam_cfg.radial_bins)), 0, cam_cfg.radial_bins - 1).astype(jp.int32)
     in_fov = jp.abs(bearing) <= half + 1e-6 if cam_cfg.fov_deg < 360 else jp.ones_like(bearing, bool)
     not_own = jp.asarray(self._src_owner)[None, :] != jp.arange(self.robots)[:, None]
     seen = on[None, :] & not_own & in_fov & (dist <= cam_cfg.range)
-    hit = (seen[..., None, None].astype(jp.float32)
-           * jax.nn.one_hot(ring, cam_cfg.radial_bins)[..., :, None]
-           * jax.nn.one_hot(sector, cam_cfg.sectors)[..., None, :])      # (N, M, R, S)
+    hit = (
+      seen[..., None, None].astype(jp.float32)
+      * jax.nn.one_hot(ring, cam_cfg.radial_bins)[..., :, None]
+      * jax.nn.one_hot(sector, cam_cfg.sectors)[..., None, :]
+    )  # (N, M, R, S)
     out = jp.einsum('nmrs,mc->nrsc', hit, jp.asarray(self._src_colour))
     out = (out > 0).astype(jp.float32)
     return out * self._camera_on(data)[:, None, None, None]
@@ -483,7 +529,7 @@ class Sensors:
     """(N,) bool: an LED (either colour) in the two front sectors (Ch3 Eq 3.3, Ch4 Eq 4.6,
     Ch7 A_follow); with radial bins, the inner ring only unless ``follow_bins='all'``."""
     s = self.config.camera.sectors // 2
-    front = camera[:, :, s - 1:s + 1, :]
+    front = camera[:, :, s - 1 : s + 1, :]
     if self.config.camera.follow_bins == 'inner':
       front = front[:, :1]
     return front.reshape(self.robots, -1).max(axis=-1) > 0
@@ -507,8 +553,8 @@ class Sensors:
     dists, robot_hit = [], []
     r = self._mjx_ray
     for fn, ids, size in self._ray_groups:
-      gpos, gmat = data.geom_xpos[ids], data.geom_xmat[ids]                 # (G, 3), (G, 3, 3)
-      lp = jp.einsum('gji,rgj->rgi', gmat, pnt[:, None, :] - gpos[None])    # (R, G, 3)
+      gpos, gmat = data.geom_xpos[ids], data.geom_xmat[ids]  # (G, 3), (G, 3, 3)
+      lp = jp.einsum('gji,rgj->rgi', gmat, pnt[:, None, :] - gpos[None])  # (R, G, 3)
       lv = jp.einsum('gji,rj->rgi', gmat, vec)
       d = jax.vmap(jax.vmap(fn, in_axes=(0, 0, 0)), in_axes=(None, 0, 0))(jp.asarray(size), lp, lv)
       own = jp.asarray(self._geom_robot[ids])[None, :] == owner[:, None]
@@ -520,15 +566,19 @@ class Sensors:
       lp = (pnt - gpos) @ gmat
       lv = vec @ gmat
       basis = jax.vmap(lambda v: jp.array(r.math.orthogonals(r.math.normalize(v))).T)(lv)
-      d = jax.vmap(lambda p, v, b: jax.vmap(r._ray_triangle, in_axes=(0, None, None, None))(  # pylint: disable=protected-access
-          jp.asarray(tri), p, v, b).min())(lp, lv, basis)
+      d = jax.vmap(
+        lambda p, v, b: jax.vmap(r._ray_triangle, in_axes=(0, None, None, None))(  # pylint: disable=protected-access
+          jp.asarray(tri), p, v, b
+        ).min()
+      )(lp, lv, basis)
       dists.append(d[:, None])
       robot_hit.append(jp.zeros((d.shape[0], 1), bool))
     if self._surface is not None:
       ir = self.config.ir
       rng = jp.asarray(np.tile(self._ir_range, n))
-      d = jax.vmap(lambda p, v, mx: ray_surface(self._surface, p, v, mx, ir.terrain_samples,
-                                                ir.terrain_bisections))(pnt, vec, rng)
+      d = jax.vmap(lambda p, v, mx: ray_surface(self._surface, p, v, mx, ir.terrain_samples, ir.terrain_bisections))(
+        pnt, vec, rng
+      )
       dists.append(d[:, None])
       robot_hit.append(jp.zeros((d.shape[0], 1), bool))
     dist = jp.concatenate(dists, axis=1)
@@ -604,8 +654,9 @@ class Sensors:
 
   def assemble(self, parts: Dict[str, jax.Array]) -> jax.Array:
     """(N, obs_size) observation in the layout's order."""
-    return jp.concatenate([parts[name].astype(jp.float32).reshape(self.robots, size)
-                           for name, size in LAYOUTS[self.layout]], axis=-1)
+    return jp.concatenate(
+      [parts[name].astype(jp.float32).reshape(self.robots, size) for name, size in LAYOUTS[self.layout]], axis=-1
+    )
 
   def observe(self, state: EnvState) -> Tuple[jax.Array, Dict[str, jax.Array]]:
     """Observation (N, obs_size) and the readings of an ``EnvState``."""
