@@ -352,7 +352,9 @@ def delta_terms(g: GaitAcc, d: DeltaParams, config: FitnessConfig = FitnessConfi
   )
 
 
-def _mark_invalid(terms: dict, finite) -> dict:
+def mark_invalid(terms: dict, finite: jax.Array) -> dict:
+  """Every term NaN where ``finite`` is False, plus ``valid`` = ``finite``: how a fitness says
+  that its inputs were not finite (the engine then ranks the scene worst)."""
   out = {k: jp.where(finite, jp.asarray(v, jp.float32), jp.nan) for k, v in terms.items()}
   out['valid'] = finite
   return out
@@ -450,7 +452,7 @@ def ch3_fitness(config: FitnessConfig = FitnessConfig()) -> Fitness:
     fit2 = acc.follow.sum().astype(jp.float32)
     fit3 = (acc.climbs + acc.beyond).sum().astype(jp.float32)
     terms.update(f1=f1, fitness_1=fit1, fitness_2=fit2, fitness_3=fit3, total=p.k1 * fit1 + p.k2 * fit2 + p.k3 * fit3)
-    return _mark_invalid(terms, acc.gait.finite)
+    return mark_invalid(terms, acc.gait.finite)
 
   def update(acc: SwarmAcc, info: StepInfo, p: Ch3Params) -> SwarmAcc:
     return _swarm_update(acc, info, p, p.x_step)
@@ -486,7 +488,7 @@ def ch4_fitness(config: FitnessConfig = FitnessConfig()) -> Fitness:
       fitness_2=fit2,
       total=p.k1 * fit1 + p.k2 * fit2,
     )
-    return _mark_invalid(terms, acc.gait.finite)
+    return mark_invalid(terms, acc.gait.finite)
 
   return Fitness(_swarm_init, _swarm_update, finalize)
 
@@ -550,7 +552,7 @@ def ch5_fitness(config: FitnessConfig = FitnessConfig()) -> Fitness:
       fitness_2=fit2,
       total=p.k1 * fit1 + p.k2 * fit2,
     )
-    return _mark_invalid(terms, acc.gait.finite)
+    return mark_invalid(terms, acc.gait.finite)
 
   return Fitness(_target_init, _target_update, finalize)
 
@@ -602,7 +604,7 @@ def distance_fitness(config: FitnessConfig = FitnessConfig()) -> Fitness:
     forward = (d[:, 0] * c + d[:, 1] * s).mean()
     lateral = (-d[:, 0] * s + d[:, 1] * c).mean()
     terms = dict(forward=forward, lateral=lateral, total=forward - p.lateral_weight * jp.abs(lateral))
-    return _mark_invalid(terms, acc.finite)
+    return mark_invalid(terms, acc.finite)
 
   return Fitness(_distance_init, _distance_update, finalize)
 
@@ -611,13 +613,21 @@ FITNESSES = {'ch3': ch3_fitness, 'ch4': ch4_fitness, 'ch5': ch5_fitness, 'distan
 """Fitness name -> factory ``(FitnessConfig) -> Fitness``; :func:`register` adds one."""
 
 
-def register(name: str, factory: Callable[..., Fitness]) -> None:
+_BUILT_IN = frozenset(FITNESSES)
+
+
+def register(name: str, factory: Callable[..., Fitness], replace: bool = False) -> None:
   """Adds a fitness under ``name`` (then ``Stage(fitness=name, ...)`` evolves on it).
-  ``factory()`` must return a :class:`Fitness`; a name is registered once."""
+  ``factory()`` must return a :class:`Fitness`.  A taken name is refused unless ``replace``
+  (a notebook cell run again); the thesis's fitnesses cannot be replaced."""
   if not isinstance(name, str) or not name:
     raise ValueError(f'register name={name!r}; must be a non-empty string')
-  if name in FITNESSES and FITNESSES[name] is not factory:
-    raise ValueError(f'register: fitness {name!r} is already registered; names taken: {sorted(FITNESSES)}')
+  if name in _BUILT_IN and FITNESSES[name] is not factory:
+    raise ValueError(f'register: {name!r} is a built-in fitness; built-ins: {sorted(_BUILT_IN)}')
+  if name in FITNESSES and FITNESSES[name] is not factory and not replace:
+    raise ValueError(
+      f'register: fitness {name!r} is already registered (replace=True to replace it); names taken: {sorted(FITNESSES)}'
+    )
   if not callable(factory):
     raise ValueError(f'register factory={factory!r}; must be callable, returning a Fitness')
   FITNESSES[name] = factory

@@ -140,15 +140,38 @@ class Terrain:
 
 
 @dataclasses.dataclass(frozen=True)
+class Box:
+  """A static box obstacle (world geometry: robots collide with it, IR rays and the camera's
+  occlusion see it): centre (x, y, z) and half sizes (hx, hy, hz) in m, axis-aligned."""
+
+  center: Tuple[float, float, float]
+  half: Tuple[float, float, float]
+
+  def __post_init__(self):
+    for field in ('center', 'half'):
+      v = getattr(self, field)
+      if not (
+        isinstance(v, tuple) and len(v) == 3 and all(isinstance(c, (int, float)) and math.isfinite(c) for c in v)
+      ):
+        raise ValueError(f'Box.{field}={v!r}; must be a tuple of 3 finite numbers (m)')
+    if not all(h > 0 for h in self.half):
+      raise ValueError(f'Box.half={self.half!r}; every half size must be > 0')
+
+
+@dataclasses.dataclass(frozen=True)
 class Flat:
-  """Plane z = 0 (Ch4 Env-0)."""
+  """Plane z = 0 (Ch4 Env-0), optionally with static box ``obstacles`` (ours: a user's own
+  field -- blocks, low walls, platforms -- without a new arena type)."""
 
   name: str = 'flat'
   size: float = 100.0
+  obstacles: Tuple[Box, ...] = ()
 
   def __post_init__(self):
     _check_name(self)
     _finite('Flat', 'size', self.size, 0.0)
+    if not (isinstance(self.obstacles, tuple) and all(isinstance(b, Box) for b in self.obstacles)):
+      raise ValueError(f'Flat.obstacles={self.obstacles!r}; must be a tuple of arenas.Box')
 
 
 @dataclasses.dataclass(frozen=True)
@@ -517,6 +540,10 @@ def add_arena(spec: mujoco.MjSpec, cfg: ArenaConfig) -> dict:
   info = {'arena': cfg.name}
   if isinstance(cfg, Flat):
     _floor(spec, cfg.size)
+    for i, box in enumerate(cfg.obstacles):
+      _box(spec, f'obstacle_{i}', box.center, box.half)
+    if cfg.obstacles:
+      info['obstacles'] = len(cfg.obstacles)
   elif isinstance(cfg, Step):
     _floor(spec, 100.0)
     _walls(spec, cfg)
