@@ -27,6 +27,7 @@ skipped) and --skip jax:20:4096 for known OOMs.
 
 import argparse
 import copy
+import dataclasses
 import datetime
 import gc
 import importlib.metadata as md
@@ -43,24 +44,17 @@ import mujoco
 import numpy as np
 from mujoco import rollout as mj_rollout
 
-from mjxswarm.sim import arenas, physics, robot, scene, sensors
+from mjxswarm.evo import controllers
+from mjxswarm.sim import arenas, physics, scene, sensors
 
-GAIT_HZ, SWING, LIFT, RAMP_S = 1.0, 0.4, 0.4, 0.3  # rad amplitudes; ramp keeps act(0) = 0
+GAIT = controllers.OscillatorConfig(freq=1.0, swing=0.4, lift=0.4, ramp_steps=9)
+"""The benchmark's motion: the library's tripod oscillator (ramped in from the rest pose)."""
 
 
-def tripod_action(k, n: int, max_speed: float):
-  """(n, 14) action at control step ``k``: velocity commands whose integral (the servos'
-  set-points) follows swing = A sin(2 pi f t + phase), lift = L max(0, cos(...)), the two
-  tripods half a period apart, faded in over RAMP_S so it starts at the rest pose."""
-
-  def q(t):
-    ramp = jp.clip(t / RAMP_S, 0.0, 1.0)
-    phase = jp.where(jp.array([leg in robot.TRIPODS[0] for leg in robot.LEGS]), 0.0, jp.pi)
-    th = 2 * jp.pi * GAIT_HZ * t + phase
-    return ramp * jp.stack([SWING * jp.sin(th), LIFT * jp.maximum(0.0, jp.cos(th))], -1).reshape(12)
-
-  dt = physics.CONTROL_DT
-  vel = (q((k + 1) * dt) - q(k * dt)) / (dt * max_speed)  # exact per held control step
+def tripod_action(k: jax.Array, n: int, max_speed: float) -> jax.Array:
+  """(n, 14) action at control step ``k``: the tripod's velocity commands (``controllers.oscillator``),
+  LEDs off, the same for every robot."""
+  vel = controllers.oscillator(dataclasses.replace(GAIT, max_joint_speed=max_speed), k)
   return jp.broadcast_to(jp.concatenate([vel, jp.zeros(2)]), (n, 14))
 
 
