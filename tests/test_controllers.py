@@ -34,14 +34,14 @@ def _rollout(ctrl, genome, obs_seq):
 # ---------------------------------------------------------------------------- Elman
 @pytest.mark.parametrize('n_in, n_hidden, expected', [(56, 64, 9360), (55, 32, 4002)])
 def test_elman_weight_counts(n_in, n_hidden, expected):
-  ctrl = C.elman(n_in, n_hidden)
+  ctrl = C.make_controller('elman', n_in=n_in, n_hidden=n_hidden)
   assert ctrl.genome_size == expected
   assert ctrl.flatten(ctrl.init(KEY)).shape == (expected,)
   assert sum(x.size for x in jax.tree.leaves(ctrl.init(KEY))) == expected
 
 
 def test_elman_has_no_biases_and_the_four_matrices():
-  params = C.elman().init(KEY)
+  params = C.make_controller('elman').init(KEY)
   paths = {jax.tree_util.keystr(p) for p, _ in jax.tree_util.tree_leaves_with_path(params)}
   assert not any('bias' in p for p in paths)
   shapes = {k: v['kernel'].shape for k, v in params['params'].items()}
@@ -59,7 +59,7 @@ def test_flatten_unflatten_round_trip_is_exact(name):
 
 
 def test_unflatten_vmaps_over_a_population():
-  ctrl = C.elman(55, 32)
+  ctrl = C.make_controller('elman', n_in=55, n_hidden=32)
   genomes = jax.random.normal(jax.random.key(2), (5, ctrl.genome_size))
   stacked = jax.jit(jax.vmap(ctrl.unflatten))(genomes)
   assert stacked['params']['recurrent']['kernel'].shape == (5, 32, 32)
@@ -85,7 +85,7 @@ def _numpy_elman(p, obs_seq):
 
 
 def test_elman_equals_numpy_forward_with_recurrence():
-  ctrl = C.elman(56, 64)
+  ctrl = C.make_controller('elman', n_in=56, n_hidden=64)
   params = ctrl.init(KEY)
   p = _np(params)['params']
   obs_seq = np.asarray(jax.random.uniform(jax.random.key(3), (6, 3, 56), minval=-1, maxval=1))
@@ -104,7 +104,7 @@ def test_elman_equals_numpy_forward_with_recurrence():
 
 
 def test_elman_direct_connections_matter():
-  ctrl = C.elman()
+  ctrl = C.make_controller('elman')
   params = ctrl.init(KEY)
   obs = jax.random.uniform(jax.random.key(4), (2, 56))
   y, _ = ctrl.apply(params, ctrl.init_carry(2), obs, 0)
@@ -118,7 +118,7 @@ def test_elman_direct_connections_matter():
 
 
 def test_recurrent_state_is_per_robot():
-  ctrl = C.elman()
+  ctrl = C.make_controller('elman')
   params = ctrl.init(KEY)
   a = jax.random.uniform(jax.random.key(5), (56,))
   b = jax.random.uniform(jax.random.key(6), (56,))
@@ -139,7 +139,7 @@ def test_recurrent_state_is_per_robot():
 
 # ---------------------------------------------------------------------------- MLP
 def test_mlp_size_and_numpy_forward():
-  ctrl = C.mlp(10, (7, 5), 14)
+  ctrl = C.make_controller('mlp', n_in=10, hidden=(7, 5), n_out=14)
   assert ctrl.genome_size == (10 + 1) * 7 + (7 + 1) * 5 + (5 + 1) * 14
   params = ctrl.init(KEY)
   p = _np(params)['params']
@@ -175,7 +175,7 @@ def _numpy_osc(cfg, t):
 
 def _const_one(setting='A', **kw):
   """A CPG controller whose perceptron outputs exactly 1 (linear, zero weights, bias 1)."""
-  ctrl = C.cpg(setting, activation='linear', use_bias=True, **kw)
+  ctrl = C.make_controller(C.ch3_setting(setting, activation='linear', use_bias=True, **kw).controller)
   params = ctrl.init(KEY)
   params['params']['perceptron']['kernel'] = jp.zeros((56, 14))
   params['params']['perceptron']['bias'] = jp.ones(14)
@@ -279,17 +279,17 @@ def test_ch3_settings_a_to_d():
   settings = {n: C.ch3_setting(n) for n in 'ABCD'}
   assert settings['A'].controller == settings['D'].controller
   assert [settings[n].robots for n in 'ABCD'] == [10, 10, 10, 1]
-  sizes = {C.make(s.controller).genome_size for s in settings.values()}
+  sizes = {C.make_controller(s.controller).genome_size for s in settings.values()}
   assert sizes == {56 * 14}  # one perceptron: Env-1 genomes seed every setting
   shell = C.ir_index('ir_shell_r', 'robot')
   obs_walk = jax.random.uniform(jax.random.key(9), (1, 56), maxval=0.4)
   obs_bridge = obs_walk.at[0, shell].set(0.95)
-  ctrl_a = C.make(settings['A'].controller)
+  ctrl_a = C.make_controller(settings['A'].controller)
   params = ctrl_a.init(KEY)
   y = np.tanh(np.asarray(obs_walk, np.float64) @ np.asarray(params['params']['perceptron']['kernel']))[0]
 
   def act(name, obs, t):
-    ctrl = C.make(settings[name].controller)
+    ctrl = C.make_controller(settings[name].controller)
     return np.asarray(ctrl.apply(params, ctrl.init_carry(1), obs, t)[0])[0]
 
   for t in (3, 21):
@@ -332,11 +332,11 @@ def test_bad_names_and_sizes_raise_naming_the_field():
   with pytest.raises(ValueError, match=r"unknown field.*'nhidden'.*allowed"):
     C.make_controller('elman', nhidden=3)
   with pytest.raises(ValueError, match=r"activation='gelu'.*allowed"):
-    C.elman(activation='gelu')
+    C.make_controller('elman', activation='gelu')
   with pytest.raises(ValueError, match='hidden'):
-    C.mlp(hidden=(8, 0))
+    C.make_controller('mlp', hidden=(8, 0))
   with pytest.raises(ValueError, match='trigger_inputs'):
-    C.cpg(n_in=10)  # the shell IR indices (18, 20) lie outside 10 inputs
+    C.make_controller('cpg', n_in=10)  # the shell IR indices (18, 20) lie outside 10 inputs
   with pytest.raises(ValueError, match=r"name='E'.*\['A', 'B', 'C', 'D'\]"):
     C.ch3_setting('E')
   with pytest.raises(ValueError, match='freq'):
@@ -344,7 +344,7 @@ def test_bad_names_and_sizes_raise_naming_the_field():
   with pytest.raises(ValueError, match='exit_steps'):
     C.BridgeConfig(exit_steps=0)
   with pytest.raises(ValueError, match=r'obs shape.*n_in=56'):
-    ctrl = C.elman()
+    ctrl = C.make_controller('elman')
     ctrl.apply(ctrl.init(KEY), ctrl.init_carry(2), jp.zeros((2, 55)), 0)
 
 

@@ -33,7 +33,7 @@ without clipping and lets an LED output cross 0.5 both ways.
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, Callable, NamedTuple, Optional, Tuple, Union
+from typing import Any, Callable, NamedTuple, Tuple, Union
 
 import flax.linen as nn
 import jax
@@ -697,34 +697,26 @@ def _build_config(cls, kwargs: dict):
   return cls(**kwargs)
 
 
-def make(config: Union[ElmanConfig, MlpConfig, CpgConfig, SineConfig]) -> Controller:
-  """Controller for a config object (:class:`ElmanConfig`, :class:`MlpConfig`, :class:`CpgConfig`)."""
+ControllerConfig = Union[ElmanConfig, MlpConfig, CpgConfig, SineConfig]
+
+
+def make_controller(spec: Union[str, ControllerConfig], **fields: Any) -> Controller:
+  """The one controller constructor: a registry name and config fields
+  (``make_controller('elman', n_in=55, n_hidden=32)``, Ch5's 55-32-14), or a config object
+  (``make_controller(ch3_setting('B').controller)``, no fields then)."""
+  if isinstance(spec, str):
+    if spec not in _REGISTRY:
+      raise ValueError(f'make_controller name={spec!r}; allowed: {sorted(_REGISTRY)}')
+    cls, factory = _REGISTRY[spec]
+    return factory(_build_config(cls, fields))
   for cls, factory in _REGISTRY.values():
-    if type(config) is cls:  # pylint: disable=unidiomatic-typecheck
-      return factory(config)
-  raise ValueError(f'make config={config!r}; allowed types: {[cls.__name__ for cls, _ in _REGISTRY.values()]}')
-
-
-def make_controller(name: str, **kwargs: Any) -> Controller:
-  """``make_controller('elman', n_in=55, n_hidden=32)``; kwargs are the config's fields."""
-  if name not in _REGISTRY:
-    raise ValueError(f'make_controller name={name!r}; allowed: {sorted(_REGISTRY)}')
-  cls, factory = _REGISTRY[name]
-  return factory(_build_config(cls, kwargs))
-
-
-def elman(n_in: int = 56, n_hidden: int = 64, n_out: int = N_ACTION, **kwargs: Any) -> Controller:
-  """Elman controller (Ch4 defaults 56-64-14; Ch5: ``elman(55, 32)``)."""
-  return make_controller('elman', n_in=n_in, n_hidden=n_hidden, n_out=n_out, **kwargs)
-
-
-def mlp(n_in: int = 56, hidden: Tuple[int, ...] = (64, 64), n_out: int = N_ACTION, **kwargs: Any) -> Controller:
-  """MLP controller with biases."""
-  return make_controller('mlp', n_in=n_in, hidden=tuple(hidden), n_out=n_out, **kwargs)
-
-
-def cpg(setting: Optional[str] = None, **kwargs: Any) -> Controller:
-  """Ch3 controller; ``cpg('B')`` builds setting B's controller (see :func:`ch3_setting`)."""
-  if setting is not None:
-    return make_cpg(ch3_setting(setting, **kwargs).controller)
-  return make_controller('cpg', **kwargs)
+    if type(spec) is cls:  # pylint: disable=unidiomatic-typecheck
+      if fields:
+        raise ValueError(
+          f'make_controller: fields {sorted(fields)} given with a config object; use dataclasses.replace on the config'
+        )
+      return factory(spec)
+  raise ValueError(
+    f'make_controller spec={spec!r}; allowed: a name in {sorted(_REGISTRY)} or a config of type '
+    f'{[cls.__name__ for cls, _ in _REGISTRY.values()]}'
+  )
