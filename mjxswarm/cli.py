@@ -469,7 +469,9 @@ def _run_dir(args, parser, default: str):
   out = pathlib.Path(args.out or default)
   if args.resume and not (out / 'checkpoint.json').exists():
     parser.error(f'argument --resume: no checkpoint in {out}')
-  if not args.resume and (out / 'checkpoint.json').exists():
+  from mjxswarm import runio
+
+  if not args.resume and runio.holds_run(out):
     parser.error(f'argument --out: {out} already holds a run; pass --resume or another --out')
   return out
 

@@ -144,6 +144,13 @@ def checkpoint_meta(run_dir: pathlib.Path) -> dict:
   return json.loads((run_dir / 'checkpoint.json').read_text())
 
 
+def holds_run(run_dir: pathlib.Path) -> bool:
+  """Whether ``run_dir`` holds (part of) a run: a checkpoint or a metrics.csv (also one of a
+  run directory from an older version, which a new run must not append to)."""
+  run_dir = pathlib.Path(run_dir)
+  return (run_dir / 'checkpoint.json').exists() or (run_dir / 'metrics.csv').exists()
+
+
 def check_resume(run_dir: pathlib.Path, facts: dict, resume: bool) -> None:
   """On resume: a checkpoint exists and config.json equals ``facts``; else writes config.json."""
   cfg = run_dir / 'config.json'
@@ -155,6 +162,10 @@ def check_resume(run_dir: pathlib.Path, facts: dict, resume: bool) -> None:
         f'resume: {cfg} differs from this configuration; resume with the same preset, setting and --set values'
       )
   else:
+    if holds_run(run_dir):
+      raise ValueError(
+        f'{run_dir} already holds a run (metrics.csv or a checkpoint); resume it or use another run directory'
+      )
     atomic_write(cfg, json.dumps(facts, indent=2))
 
 

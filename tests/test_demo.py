@@ -110,3 +110,16 @@ def test_existing_run_needs_resume(tiny_out, capsys):
   with pytest.raises(SystemExit) as e:
     demo.main(TINY_ARGS + ['--out', str(tiny_out)])
   assert e.value.code == 2 and '--resume' in capsys.readouterr().err
+
+
+def test_a_run_directory_of_an_older_version_is_refused(tmp_path, capsys):
+  """A folder with a metrics.csv but no checkpoint (what the demo of earlier versions wrote) is
+  neither appended to nor resumed: both are refused with the reason, before compiling."""
+  old = tmp_path / 'demo'
+  old.mkdir()
+  (old / 'metrics.csv').write_text('generation,best\n1,0.5\n')
+  for extra, needle in (([], 'already holds a run'), (['--resume'], 'no checkpoint')):
+    with pytest.raises(SystemExit) as e:
+      demo.main(TINY_ARGS + ['--out', str(old)] + extra)
+    assert e.value.code == 2 and needle in capsys.readouterr().err
+  assert (old / 'metrics.csv').read_text() == 'generation,best\n1,0.5\n'

@@ -26,6 +26,7 @@ import jax
 import numpy as np
 from jax.typing import ArrayLike
 
+from mjxswarm import runio
 from mjxswarm.evo import configs, controllers, evolve, program
 from mjxswarm.experiments import presets
 from mjxswarm.sim import physics
@@ -156,12 +157,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
   out = pathlib.Path(args.out)
   if out.exists() and not out.is_dir():
     p.error(f'argument --out: {str(out)!r} exists and is not a folder')
-  if args.resume != (out / 'checkpoint.json').exists():
-    p.error(
-      f'argument --out: {out} already holds a run; pass --resume or another --out'
-      if not args.resume
-      else f'argument --resume: no checkpoint in {out}'
-    )
+  if args.resume and not (out / 'checkpoint.json').exists():
+    p.error(f'argument --resume: no checkpoint in {out}')
+  if not args.resume and runio.holds_run(out):
+    p.error(f'argument --out: {out} already holds a run; pass --resume or another --out')
   result = evolve.evolve(config, out, resume=args.resume, progress=not args.quiet)
   print(summary_line(config, result))
   genome = np.load(out / 'best_genomes.npy')[0]
