@@ -51,8 +51,8 @@ _EXPORTS = {
 }
 _SUBPACKAGES = ('sim', 'measures', 'evo', 'rl', 'analysis', 'experiments')
 """The layers, bottom up: ``sim`` <- ``measures`` <- ``evo``, ``rl`` (neither imports the
-other) <- ``analysis`` <- ``experiments`` <- ``cli``; ``config``, ``runio`` and ``sharding``
-are utilities any layer may use (tests/test_layers.py holds the package to it)."""
+other) <- ``analysis`` <- ``experiments`` <- ``cli``; ``config``, ``runio``, ``sharding`` and
+``benchmarks`` are utilities any layer may use (tests/test_layers.py holds the package to it)."""
 
 __all__ = sorted(_EXPORTS) + list(_SUBPACKAGES)
 

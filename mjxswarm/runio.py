@@ -29,23 +29,28 @@ def atomic_write(path: pathlib.Path, data: Union[bytes, str]) -> None:
   os.replace(tmp, path)
 
 
+def versions() -> dict:
+  """Installed versions of mjxswarm and the packages its numbers depend on (None: absent)."""
+  from importlib import metadata  # pylint: disable=import-outside-toplevel
+
+  out = {}
+  for name in ('mjxswarm', 'jax', 'jaxlib', 'mujoco', 'mujoco-mjx', 'warp-lang'):
+    try:
+      out[name] = metadata.version(name)
+    except metadata.PackageNotFoundError:
+      out[name] = None
+  return out
+
+
 def environment(physics_backend: str) -> dict:
   """Where a run ran (for its summary.json): device, JAX platform, device count, the physics
   backend and package versions."""
-  from importlib import metadata  # pylint: disable=import-outside-toplevel
-
-  versions = {}
-  for name in ('mjxswarm', 'jax', 'jaxlib', 'mujoco', 'mujoco-mjx', 'warp-lang'):
-    try:
-      versions[name] = metadata.version(name)
-    except metadata.PackageNotFoundError:
-      versions[name] = None
   return dict(
     device=jax.devices()[0].device_kind,
     jax_backend=jax.default_backend(),
     device_count=jax.device_count(),
     physics_backend=physics_backend,
-    versions=versions,
+    versions=versions(),
   )
 
 

@@ -10,15 +10,13 @@ B = trials × λ × M scenes of N robots; control-steps/s = B · N · T · gener
 
 import argparse
 import datetime
-import os
 import sys
 import time
 
 import jax
 import jax.numpy as jp
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__)))
-from bench_physics import emit, quiet_warp, versions  # pylint: disable=wrong-import-position
+from mjxswarm.benchmarks import emit, quiet_warp, versions
 
 from mjxswarm.evo import configs, program
 from mjxswarm.experiments import presets

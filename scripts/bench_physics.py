@@ -30,11 +30,8 @@ import copy
 import dataclasses
 import datetime
 import gc
-import importlib.metadata as md
 import itertools
-import json
 import os
-import statistics
 import sys
 import time
 
@@ -44,6 +41,7 @@ import mujoco
 import numpy as np
 from mujoco import rollout as mj_rollout
 
+from mjxswarm.benchmarks import cpu_model, emit, median_time, peak_bytes, quiet_warp, versions
 from mjxswarm.evo import controllers
 from mjxswarm.sim import arenas, physics, scene, sensors
 
@@ -56,40 +54,6 @@ def tripod_action(k: jax.Array, n: int, max_speed: float) -> jax.Array:
   LEDs off, the same for every robot."""
   vel = controllers.oscillator(dataclasses.replace(GAIT, max_joint_speed=max_speed), k)
   return jp.broadcast_to(jp.concatenate([vel, jp.zeros(2)]), (n, 14))
-
-
-def versions():
-  out = {'jax': jax.__version__}
-  for name in ('jaxlib', 'mujoco', 'mujoco-mjx', 'warp-lang'):
-    try:
-      out[name] = md.version(name)
-    except md.PackageNotFoundError:
-      out[name] = None
-  return out
-
-
-def cpu_model() -> str:
-  try:
-    with open('/proc/cpuinfo') as f:
-      names = [l.split(':', 1)[1].strip() for l in f if l.startswith('model name')]
-    return f'{names[0]} ({os.cpu_count()} threads)'
-  except (OSError, IndexError):
-    return f'cpu ({os.cpu_count()} threads)'
-
-
-def median_time(fn, repeats):
-  """Median wall time of ``repeats`` calls of ``fn`` (which must block) and its last result."""
-  times = []
-  for _ in range(repeats):
-    t = time.perf_counter()
-    out = fn()
-    times.append(time.perf_counter() - t)
-  return statistics.median(times), out
-
-
-def peak_bytes():
-  stats = jax.devices()[0].memory_stats() or {}
-  return stats.get('peak_bytes_in_use')
 
 
 def bench_gpu(env, n, b, args, key, sense=None):
@@ -340,31 +304,6 @@ def reset_states(env, b, key):
   """Reset qpos/qvel/act of B scenes (the same keys as the GPU runs), as numpy."""
   d = jax.jit(jax.vmap(env.reset))(jax.random.split(key, b)).data
   return tuple(np.asarray(x) for x in jax.device_get((d.qpos, d.qvel, d.act)))
-
-
-def quiet_warp():
-  """Warp logs every kernel-module load to stdout; keep stdout for JSON lines."""
-  try:
-    import warp  # pylint: disable=import-outside-toplevel
-
-    warp.config.log_level = warp.LOG_WARNING
-  except ImportError:
-    pass
-
-
-def emit(row, path):
-  """Prints the JSON line of ``row`` and appends it to ``path`` (if given)."""
-  row.pop('seconds', None)
-  line = json.dumps(row)
-  print(line, flush=True)
-  if path:
-    if os.path.dirname(path):
-      os.makedirs(os.path.dirname(path), exist_ok=True)
-    with open(path, 'a') as f:
-      f.write(line + '\n')
-  if 'warning' in row:
-    print(f"WARNING {row['backend']} N={row['N']} B={row['B']}: {row['warning']}", file=sys.stderr)
-  return row
 
 
 def print_table(rows):

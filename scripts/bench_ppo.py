@@ -14,14 +14,12 @@ vmapped program runs its own 1.6e7 steps, so it is also the wall time of that wh
 import argparse
 import dataclasses
 import datetime
-import os
 import sys
 import time
 
 import jax
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__)))
-from bench_physics import emit, quiet_warp, versions  # pylint: disable=wrong-import-position
+from mjxswarm.benchmarks import emit, quiet_warp, versions
 
 from mjxswarm.rl import train  # pylint: disable=wrong-import-position
 from mjxswarm.experiments import presets  # pylint: disable=wrong-import-position

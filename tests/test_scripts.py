@@ -32,9 +32,9 @@ def test_evaluate_genomes_rows(tmp_path):
   np.testing.assert_array_equal(got[1][1], rows[2])
   assert len(EVAL.load_rows(f'{tmp_path}/g.npy')) == 3
   assert len(EVAL.load_rows(f'{tmp_path}/one.npy')) == 1
-  with pytest.raises(SystemExit, match=r'row 3; allowed 0\.\.2'):
+  with pytest.raises(SystemExit, match=r"row '3': allowed 0\.\.2"):
     EVAL.load_rows(f'{tmp_path}/g.npy:3')
-  with pytest.raises(SystemExit, match='holds one genome'):
+  with pytest.raises(SystemExit, match=r'a row needs a \(rows, genome\) array'):
     EVAL.load_rows(f'{tmp_path}/one.npy:0')
   with pytest.raises(SystemExit, match=r'shape \(5,\).*\(9360,\)'):
     EVAL.main(['ch4-exp0', '--genomes', f'{tmp_path}/one.npy'])
