@@ -11,9 +11,10 @@ terms, mean and sd over M evaluations (the same M placements for every genome), 
 genomes its checkpoint's next ``ask`` would hand out: the ES's θ^(i), the GA's population), of
 every trial or the listed ones, labelled ``RUN_DIR:TRIAL:I``.
 
-Every (genome, placement) pair is one scene of a single jitted, vmapped program (the run's
-own rollout: ``program.make_stage(...).rollout``); placements come from ``--seed``, not from
-the run's generation keys, so a genome selected on its own lucky evaluation is re-tested.
+The evaluation is ``mjxswarm.analysis.evaluate.evaluate_genomes``: every (genome, placement)
+pair is one scene of a single jitted, vmapped program (the stage's own rollout); placements
+come from ``--seed``, not from the run's generation keys, so a genome selected on its own lucky
+evaluation is re-tested.
 """
 
 import argparse
@@ -78,37 +79,20 @@ def main(argv=None):
     p.error('one of the arguments --genomes --population is required')
   genomes = [row for spec in args.genomes for row in load_rows(spec)]
 
-  import jax
-  import jax.numpy as jp
-  from mjxswarm.evo import configs, program
+  from mjxswarm.analysis import evaluate
+  from mjxswarm.evo import configs
   from mjxswarm.experiments import presets
 
   config = presets.preset(args.preset, args.setting, seeded=False)
   if args.population:
     run_config = configs.apply_overrides(config, list(args.set))
     genomes += [row for spec in args.population for row in population_rows(spec, run_config)]
-  batch = len(genomes) if args.batch is None else min(args.batch, len(genomes))
-  # population sizes the scene batch (>= the genomes of one call below; the ES needs >= 2)
-  config = configs.apply_overrides(
-    config, ['trials=1', f'population={max(2, batch)}', 'parents=1', f'evaluations={args.evaluations}'] + list(args.set)
-  )
+  config = configs.apply_overrides(config, ['trials=1'] + list(args.set))
   dim = config.make_controller().genome_size
   for label, g in genomes:
     if g.shape != (dim,):
       raise SystemExit(f'--genomes {label}: shape {g.shape}; this preset\'s genome is ({dim},)')
-  s = len(config.stages) - 1
-  fparams = config.stages[s].fitness_params
-  keys = jax.random.split(jax.random.key(args.seed), args.evaluations)
-  prog = program.make_stage(config, s)
-  run = jax.jit(jax.vmap(lambda g: jax.vmap(lambda k: prog.rollout(g, k, fparams))(keys)))
-  stack = np.stack([g for _, g in genomes])
-  parts = []
-  for i in range(0, len(stack), batch):
-    chunk = stack[i : i + batch]
-    pad = batch - len(chunk)  # the last call keeps the compiled shape
-    out = run(jp.asarray(np.concatenate([chunk, np.repeat(chunk[-1:], pad, 0)])))
-    parts.append({k: np.asarray(v)[: len(chunk)] for k, v in out.items()})
-  per = {k: np.concatenate([q[k] for q in parts]) for k in parts[0]}
+  per = evaluate.evaluate_genomes(config, [g for _, g in genomes], args.evaluations, args.seed, args.batch)
   lines = []
   for i, (label, _) in enumerate(genomes):
     line = dict(genome=label, evaluations=args.evaluations, seed=args.seed)
