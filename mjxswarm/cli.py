@@ -53,6 +53,17 @@ def _int_in(lo: int, hi: Optional[int] = None) -> Callable[[str], int]:
 _robots, _nonneg, _pixels = _int_in(1), _int_in(0), _int_in(16, 8192)
 
 
+def _minutes(text: str) -> float:
+  """argparse type of --max-minutes: a finite number > 0."""
+  try:
+    v = float(text)
+  except ValueError:
+    raise argparse.ArgumentTypeError(f'must be a number of minutes > 0, got {text!r}') from None
+  if not (math.isfinite(v) and v > 0):
+    raise argparse.ArgumentTypeError(f'must be a finite number of minutes > 0, got {text}')
+  return v
+
+
 def _vec3(text: str) -> tuple:
   try:
     v = tuple(float(t) for t in text.split(','))
@@ -205,7 +216,7 @@ def build_parser() -> argparse.ArgumentParser:
   evo.add_argument('--impl', choices=['jax', 'warp'], default=None, help='physics backend')
   evo.add_argument(
     '--max-minutes',
-    type=float,
+    type=_minutes,
     default=None,
     help='stop after the chunk that passes this wall time, leaving a checkpoint to --resume',
   )
@@ -238,7 +249,7 @@ def build_parser() -> argparse.ArgumentParser:
   trn.add_argument('--impl', choices=['jax', 'warp'], default=None)
   trn.add_argument(
     '--max-minutes',
-    type=float,
+    type=_minutes,
     default=None,
     help='stop after the chunk that passes this wall time, leaving a checkpoint to --resume',
   )

@@ -15,6 +15,7 @@ from typing import Any, Sequence, Tuple, Union
 
 import jax
 import jax.numpy as jp
+import numpy as np
 from flax import struct
 
 from mjxswarm import config as config_lib, runio, sharding
@@ -118,6 +119,9 @@ class EvolveConfig:
       raise ValueError(
         f'EvolveConfig.stages have observation sizes {sorted(sizes)}; one genome needs one layout size across stages'
       )
+    strategies.check_params(self.strategy_params, 'EvolveConfig.strategy_params')
+    for stage in self.stages:
+      _check_no_nan(f'Stage({stage.name}).fitness_params', stage.fitness_params)
     self.strategy_config  # validates μ < λ, tournament, elite
     sharding.check('EvolveConfig', 'population', self.population, self.devices)
     if self.sweep:
@@ -200,6 +204,15 @@ class EvolveConfig:
     return out
 
 
+def _check_no_nan(owner: str, params: Any) -> None:
+  """A NaN in a fitness constant makes every individual NaN: refuse it, naming the field."""
+  leaves, _ = jax.tree_util.tree_flatten_with_path(params)
+  for path, leaf in leaves:
+    if np.isnan(np.asarray(leaf, np.float64)).any():
+      name = '.'.join(str(getattr(k, 'name', getattr(k, 'key', k))) for k in path)
+      raise ValueError(f'{owner}.{name}={leaf!r}; must not be NaN')
+
+
 STAGE_KEYS = ('generations', 'steps', 'evaluations', 'robots')
 
 
@@ -207,12 +220,24 @@ def apply_overrides(config: EvolveConfig, items: Sequence[str]) -> EvolveConfig:
   """``key=value`` overrides (CLI ``--set``).  Keys:
 
   * an EvolveConfig field (``trials``, ``population``, ``parents``, ``chunk``, ``seed``...);
+    ``strategy=ga`` (or ``es``) switches the strategy with its default params, applied first;
   * ``es.<field>`` / ``ga.<field>``: strategy params (``es.sigma_max=0.1``);
   * ``fitness.<field>[.<field>]``: fitness params of every stage (``fitness.k2=0``,
     ``fitness.delta.c3=100``); ``physics.<field>``, ``sensors.<field>``: every stage;
   * ``steps``, ``generations``, ``evaluations``, ``robots``: every stage; prefix
     ``stage<k>.`` for one stage (``stage0.generations=20``, ``stage1.fitness.k2=0``).
   """
+  # `strategy=ga` / `strategy=es` first: it brings that strategy's default params (GA: Table
+  # 3.1, ES: Table 4.1), which later `ga.*` / `es.*` items then change
+  switch = [it for it in items if it.partition('=')[0].strip() == 'strategy']
+  if switch:
+    new = switch[-1].partition('=')[2].strip()
+    if new not in STRATEGIES:
+      raise ValueError(f'--set strategy={new}: allowed: {list(STRATEGIES)}')
+    if new != config.strategy:
+      params = strategies.GAParams() if new == 'ga' else strategies.es_params_ch4()
+      config = dataclasses.replace(config, strategy=new, strategy_params=params)
+    items = [it for it in items if it not in switch]
   top = {}  # EvolveConfig fields, applied together (population and parents constrain each other)
   fields = {f.name: f for f in dataclasses.fields(config)}
   for item in items:

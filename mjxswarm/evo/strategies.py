@@ -37,6 +37,7 @@ from typing import Any, Callable, NamedTuple, TypeVar, Union
 
 import jax
 import jax.numpy as jp
+import numpy as np
 from flax import struct
 
 from mjxswarm.config import check_int
@@ -153,6 +154,40 @@ class ESParams:
   sigma_min: Union[float, jax.Array] = 0.0005
   sigma_max: Union[float, jax.Array] = 0.15
   init_scale: Union[float, jax.Array] = 1.0
+
+
+def _finite_at_least(owner: str, name: str, value: Any, low: float, strict: bool = False) -> None:
+  v = np.asarray(value, np.float64)
+  bad = ~np.isfinite(v) | ((v <= low) if strict else (v < low))
+  if bad.any():
+    raise ValueError(f'{owner}.{name}={value!r}; must be finite and {">" if strict else ">="} {low:g}')
+
+
+def check_params(params: Union[ESParams, 'GAParams'], owner: str = 'strategy_params') -> None:
+  """Refuses strategy numbers that would run to nonsense (NaN, negative or inverted step
+  sizes), naming the field: ES σ_init > 0, 0 <= spread < σ_init, 0 < σ_min <= σ_max, c, c' and
+  init_scale >= 0; GA σ and init_scale >= 0.  Works on floats and on per-trial arrays."""
+  if isinstance(params, ESParams):
+    _finite_at_least(owner, 'sigma_init', params.sigma_init, 0.0, strict=True)
+    _finite_at_least(owner, 'sigma_min', params.sigma_min, 0.0, strict=True)
+    _finite_at_least(owner, 'sigma_max', params.sigma_max, 0.0, strict=True)
+    for name in ('c', 'c_prime', 'init_scale', 'sigma_init_spread'):
+      _finite_at_least(owner, name, getattr(params, name), 0.0)
+    if (np.asarray(params.sigma_min) > np.asarray(params.sigma_max)).any():
+      raise ValueError(
+        f'{owner}.sigma_min={params.sigma_min!r} > sigma_max={params.sigma_max!r}; '
+        'σ is clipped to [sigma_min, sigma_max]'
+      )
+    if (np.asarray(params.sigma_init_spread) >= np.asarray(params.sigma_init)).any():
+      raise ValueError(
+        f'{owner}.sigma_init_spread={params.sigma_init_spread!r}; must be < '
+        f'sigma_init={params.sigma_init!r} (σ0 ~ U(sigma_init ± spread) must stay > 0)'
+      )
+  elif isinstance(params, GAParams):
+    for name in ('sigma', 'init_scale'):
+      _finite_at_least(owner, name, getattr(params, name), 0.0)
+  else:
+    raise ValueError(f'{owner} is {type(params).__name__}; allowed: ESParams, GAParams')
 
 
 def tau(params: ESParams, dim: int) -> jax.Array:

@@ -1,0 +1,50 @@
+"""Bad values are refused before anything compiles, naming the field: strategy numbers that
+would run to NaN or pin σ, NaN fitness constants, a NaN time limit; and the GA is selectable
+from the command line."""
+import contextlib
+import io
+
+import pytest
+
+from mjxswarm import cli
+from mjxswarm.evo import configs, strategies
+from mjxswarm.experiments import presets
+
+
+@pytest.mark.parametrize('item, needle', [
+    ('es.sigma_init=nan', 'sigma_init'),
+    ('es.sigma_init=-0.1', 'sigma_init'),
+    ('es.c=nan', "strategy_params.c="),
+    ('es.sigma_min=1', 'sigma_min=1.0 > sigma_max'),
+    ('es.sigma_init_spread=0.01', 'sigma_init_spread'),
+    ('fitness.k2=nan', 'fitness_params.k2'),
+    ('fitness.delta.c3=nan', 'fitness_params.delta.c3'),
+])
+def test_nonsense_values_are_refused_naming_the_field(item, needle):
+  with pytest.raises(ValueError, match=needle.replace('.', r'\.').replace('>', '>')):
+    configs.apply_overrides(presets.preset('ch4-exp0'), [item])
+
+
+def test_strategy_ga_switches_to_the_ga_and_its_table_3_1_values():
+  config = configs.apply_overrides(presets.preset('ch4-exp0'), ['ga.sigma=0.05', 'strategy=ga', 'elite=2'])
+  assert config.strategy == 'ga' and isinstance(config.strategy_params, strategies.GAParams)
+  assert config.strategy_params.sigma == 0.05 and config.elite == 2
+  with pytest.raises(ValueError, match=r'strategy_params\.sigma=-1'):
+    configs.apply_overrides(presets.preset('ch4-exp0'), ['strategy=ga', 'ga.sigma=-1'])
+  with pytest.raises(ValueError, match=r"allowed: \['es', 'ga'\]"):
+    configs.apply_overrides(presets.preset('ch4-exp0'), ['strategy=cma'])
+
+
+@pytest.mark.parametrize('value', ['nan', '0', '-5', 'inf', 'soon'])
+def test_max_minutes_must_be_a_finite_positive_number(value, tmp_path):
+  err = io.StringIO()
+  with contextlib.redirect_stderr(err), pytest.raises(SystemExit) as e:
+    cli.main(['evolve', 'ch4-exp0', '--max-minutes', value, '--out', str(tmp_path / 'x')])
+  assert e.value.code == 2 and '--max-minutes' in err.getvalue()
+  assert not (tmp_path / 'x').exists()
+
+
+def test_sweep_values_are_checked_too():
+  config = presets.preset('ch4-exp0')
+  with pytest.raises(ValueError, match='sigma_init'):
+    configs.EvolveConfig(**{**config.__dict__, 'trials': 2, 'sweep': (('es.sigma_init', ('nan', '0.01')),)})
