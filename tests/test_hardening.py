@@ -48,3 +48,14 @@ def test_sweep_values_are_checked_too():
   config = presets.preset('ch4-exp0')
   with pytest.raises(ValueError, match='sigma_init'):
     configs.EvolveConfig(**{**config.__dict__, 'trials': 2, 'sweep': (('es.sigma_init', ('nan', '0.01')),)})
+
+
+@pytest.mark.parametrize('make, needle', [
+    (lambda: __import__('mjxswarm.sim.scene', fromlist=['x']).Placement(columns=0), 'Placement.columns'),
+    (lambda: __import__('mjxswarm.sim.scene', fromlist=['x']).Placement(heading=float('nan')), 'Placement.heading'),
+    (lambda: __import__('mjxswarm.sim.scene', fromlist=['x']).Placement(spacing=float('nan')), 'Placement.spacing'),
+    (lambda: __import__('mjxswarm.sim.sensors', fromlist=['x']).CameraConfig(range=float('inf')), 'CameraConfig.range'),
+])
+def test_scene_and_sensor_configs_refuse_non_finite_values(make, needle):
+  with pytest.raises(ValueError, match=needle):
+    make()

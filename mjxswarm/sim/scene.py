@@ -56,6 +56,18 @@ class Placement:
   def __post_init__(self):
     if self.layout not in ('grid', 'line'):
       raise ValueError(f"Placement.layout={self.layout!r}; allowed: ['grid', 'line']")
+    for name in ('spacing', 'heading', 'heading_spread', 'jitter'):
+      v = getattr(self, name)
+      if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise ValueError(f'Placement.{name}={v!r}; must be a finite number')
+    if not (
+      isinstance(self.origin, tuple)
+      and len(self.origin) == 2
+      and all(isinstance(c, (int, float)) and math.isfinite(c) for c in self.origin)
+    ):
+      raise ValueError(f'Placement.origin={self.origin!r}; must be a finite (x, y)')
+    if self.columns is not None:
+      check_int('Placement', 'columns', self.columns)
     if self.spacing < 0.8:
       raise ValueError(f'Placement.spacing={self.spacing}; must be >= 0.8 m (robot span)')
     if not 0 <= self.jitter <= 0.5 * (self.spacing - 0.8) + 1e-9:

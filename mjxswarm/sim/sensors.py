@@ -160,8 +160,7 @@ class CameraConfig:
   def __post_init__(self):
     if not 0 < self.fov_deg <= 360:
       raise ValueError(f'CameraConfig.fov_deg={self.fov_deg}; allowed: 0 < fov <= 360')
-    if not self.range > 0:
-      raise ValueError(f'CameraConfig.range={self.range}; must be > 0')
+    check_positive('CameraConfig', 'range', self.range)
     if not isinstance(self.sectors, int) or self.sectors < 2 or self.sectors % 2:
       raise ValueError(
         f'CameraConfig.sectors={self.sectors!r}; must be an even int >= 2'
