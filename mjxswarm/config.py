@@ -24,12 +24,21 @@ def coerce(old: Any, text: str, key: str) -> Any:
     if text.lower() in ('0', 'false', 'no'):
       return False
     raise ValueError(f'--set {key}={text}: expected true/false')
-  if isinstance(old, int):
-    return int(text)
-  if isinstance(old, float):
-    return float(text)
-  if isinstance(old, tuple):
-    return tuple(float(v) for v in text.split(','))
+  try:
+    if isinstance(old, int):
+      return int(text)
+    if isinstance(old, float):
+      return float(text)
+    if isinstance(old, tuple):
+      values = tuple(float(v) for v in text.split(','))
+      if len(old) and len(values) != len(old):
+        raise ValueError(f'--set {key}={text}: expected {len(old)} comma-separated numbers')
+      return values
+  except ValueError as e:
+    if str(e).startswith('--set'):
+      raise
+    kind = 'an int' if isinstance(old, int) else 'a number' if isinstance(old, float) else 'numbers a,b,...'
+    raise ValueError(f'--set {key}={text}: expected {kind}') from None
   if old is None:  # an optional field (e.g. physics.impl): a number if it reads as one
     for kind in (int, float):
       try:

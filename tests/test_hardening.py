@@ -59,3 +59,19 @@ def test_sweep_values_are_checked_too():
 def test_scene_and_sensor_configs_refuse_non_finite_values(make, needle):
   with pytest.raises(ValueError, match=needle):
     make()
+
+
+@pytest.mark.parametrize('item, needle', [
+    ('population=abc', 'population=abc: expected an int'),
+    ('robots=two', 'robots=two: expected an int'),
+    ('es.sigma_max=high', 'sigma_max=high: expected a number'),
+])
+def test_unreadable_values_name_the_key(item, needle):
+  with pytest.raises(ValueError, match=needle):
+    configs.apply_overrides(presets.preset('ch4-exp0'), [item])
+
+
+def test_unreadable_train_values_name_the_key():
+  from mjxswarm.rl import train
+  with pytest.raises(ValueError, match='episode_steps=abc: expected an int'):
+    train.apply_overrides(presets.preset('ch7-line'), ['episode_steps=abc'])

@@ -271,7 +271,7 @@ def apply_overrides(config: EvolveConfig, items: Sequence[str]) -> EvolveConfig:
     for k in stages:
       s = new_stages[k]
       if path[0] == 'robots':
-        s = dataclasses.replace(s, scene=dataclasses.replace(s.scene, robots=int(text)))
+        s = dataclasses.replace(s, scene=dataclasses.replace(s.scene, robots=config_lib.coerce(1, text, key)))
       elif path[0] == 'fitness':
         s = dataclasses.replace(s, fitness_params=config_lib.set_path(s.fitness_params, path[1:], text, key))
       elif path[0] in ('physics', 'sensors', 'scene'):

@@ -122,9 +122,9 @@ def apply_overrides(config: TrainConfig, items: Iterable[str]) -> TrainConfig:
     elif len(path) == 2 and path[0] == 'ppo':
       ppo_changes[path[1]] = config_lib.coerce(check(config.ppo, path[1], key), text, key)
     elif key == 'episode_steps':
-      task_changes['episode_steps'] = int(text)
+      task_changes['episode_steps'] = config_lib.coerce(1, text, key)
     elif key == 'robots':
-      scene_changes['robots'] = int(text)
+      scene_changes['robots'] = config_lib.coerce(1, text, key)
     elif len(path) == 2 and path[0] == 'reward':
       reward_changes[path[1]] = config_lib.coerce(check(config.task.reward_params, path[1], key), text, key)
     elif len(path) == 2 and path[0] == 'physics':
