@@ -1,24 +1,45 @@
-"""The command line and packaging: what a user types first."""
+"""The command line and packaging: what a user types first.
+
+Argument handling and output are checked by calling ``mjxswarm.cli.main`` in this process (a
+subprocess costs 5-10 s of imports); one test runs the installed ``mjxswarm`` script itself,
+and one installs the package (not editable) and finds its assets from another folder."""
 import json
 import os
 import pathlib
+import shutil
 import subprocess
 import sys
+import sysconfig
 
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
-def _cli(*args, cwd=None):
-  return subprocess.run([sys.executable, '-m', 'mjxswarm.cli', *args], capture_output=True,
-                        text=True, cwd=cwd, timeout=300)
+@pytest.fixture
+def cli(capsys, monkeypatch):
+  """Runs ``mjxswarm.cli.main(args)`` here: (exit code, stdout, stderr).  main() may set
+  MUJOCO_GL / PYOPENGL_PLATFORM for the process; they are restored afterwards."""
+  from mjxswarm import cli as cli_module
+  for var in ('MUJOCO_GL', 'PYOPENGL_PLATFORM'):
+    if var in os.environ:
+      monkeypatch.setenv(var, os.environ[var])
+    else:
+      monkeypatch.delenv(var, raising=False)
+
+  def run(*args):
+    capsys.readouterr()
+    try:
+      code = cli_module.main(list(args))
+    except SystemExit as e:
+      code = e.code
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+  return run
 
 
-def test_info_json_reports_scene_facts(tmp_path):
-  out = _cli('info', '--arena', 'step', '--robots', '3', '--json', cwd=tmp_path)
-  assert out.returncode == 0, out.stderr
-  facts = json.loads(out.stdout)
+def _check_step_facts(facts):
   for key in ('robots', 'nq', 'nv', 'ngeom', 'contact_budget', 'backend'):
     assert key in facts
   assert facts['robots'] == 3
@@ -27,15 +48,43 @@ def test_info_json_reports_scene_facts(tmp_path):
   assert facts['backend'] in ('jax', 'warp')
 
 
+def test_info_json_reports_scene_facts(cli, tmp_path, monkeypatch):
+  monkeypatch.chdir(tmp_path)  # needs nothing from the working directory
+  code, out, err = cli('info', '--arena', 'step', '--robots', '3', '--json')
+  assert code == 0, err
+  _check_step_facts(json.loads(out))
+
+
+def _installed_script() -> pathlib.Path:
+  """The ``mjxswarm`` console script that installing the package put beside this Python."""
+  name = 'mjxswarm.exe' if os.name == 'nt' else 'mjxswarm'
+  for scheme in (None, f'{os.name}_user'):
+    folder = sysconfig.get_path('scripts') if scheme is None else sysconfig.get_path('scripts', scheme)
+    if folder and (pathlib.Path(folder) / name).exists():
+      return pathlib.Path(folder) / name
+  found = shutil.which(name)
+  assert found, 'no mjxswarm script installed (pip install -e .)'
+  return pathlib.Path(found)
+
+
+def test_installed_entry_point_runs_the_cli(tmp_path):
+  """The ``mjxswarm`` script (project.scripts) starts the same command line in a fresh
+  process, from an unrelated folder, and exits 0 with the facts on stdout."""
+  run = subprocess.run([str(_installed_script()), 'info', '--arena', 'step', '--robots', '3', '--json'],
+                       capture_output=True, text=True, cwd=tmp_path, timeout=300)
+  assert run.returncode == 0, run.stderr
+  _check_step_facts(json.loads(run.stdout))
+
+
 @pytest.mark.parametrize('args, needle', [
     (('info', '--arena', 'moon', '--robots', '2'), '--arena'),
     (('info', '--arena', 'flat', '--robots', '0'), '--robots'),
     (('info', 'no-such-preset'), 'no-such-preset'),
 ])
-def test_bad_input_exits_2_naming_the_argument(args, needle):
-  out = _cli(*args)
-  assert out.returncode == 2
-  assert needle in out.stderr
+def test_bad_input_exits_2_naming_the_argument(cli, args, needle):
+  code, out, err = cli(*args)
+  assert code == 2, (out, err)
+  assert needle in err
 
 
 @pytest.mark.slow
@@ -61,14 +110,14 @@ def test_installed_package_finds_its_assets_from_any_directory(tmp_path):
 
 
 @pytest.mark.parametrize('layout, size', [('ch4', 56), ('ch5', 55), ('ch7', 68)])
-def test_info_layout_reports_obs_size_and_slices(layout, size):
-  out = _cli('info', '--layout', layout, '--json')
-  assert out.returncode == 0, out.stderr
-  d = json.loads(out.stdout)
+def test_info_layout_reports_obs_size_and_slices(cli, layout, size):
+  code, out, err = cli('info', '--layout', layout, '--json')
+  assert code == 0, err
+  d = json.loads(out)
   assert d['obs_size'] == size
   parts = d['parts']
   assert parts['camera']['start'] == 0 and max(p['stop'] for p in parts.values()) == size
   assert sum(p['size'] for p in parts.values()) == size
   assert ('ground' in parts) == (layout == 'ch5') and ('compass' in parts) == (layout != 'ch5')
-  bad = _cli('info', '--layout', 'ch9')
-  assert bad.returncode == 2 and "allowed: ['ch3', 'ch4', 'ch5', 'ch6', 'ch7']" in bad.stderr
+  code, _, err = cli('info', '--layout', 'ch9')
+  assert code == 2 and "allowed: ['ch3', 'ch4', 'ch5', 'ch6', 'ch7']" in err
