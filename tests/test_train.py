@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 
 import jax
 import jax.numpy as jp
@@ -102,25 +103,61 @@ def test_ch7_line_preset():
     (['ch7-line', '--setting', 'E'], "allowed: ['A', 'B', 'C', 'D', 'D1', 'D2']"),
     (['ch7-line', '--set', 'ppo.bogus=1'], "no field 'bogus'"),
     (['ch7-line', '--set', 'ppo.minibatch_size=1000'], 'minibatch_size'),
-    (['ch4-exp0'], "allowed train presets: ['ch7-line']"),
+    (['ch4-exp0'], "preset 'ch4-exp0' is for `mjxswarm evolve`; allowed: ['ch7-line']"),
 ])
-def test_train_cli_rejects_bad_input(args, needle, tmp_path):
-  import subprocess
-  import sys
-  r = subprocess.run([sys.executable, '-m', 'mjxswarm.cli', 'train', *args, '--out', str(tmp_path / 'x')],
-                     capture_output=True, text=True, timeout=120)
-  assert r.returncode == 2, r.stderr
-  assert needle in r.stderr
+def test_train_cli_rejects_bad_input(args, needle, tmp_path, capsys, monkeypatch):
+  """`mjxswarm train` exits 2 naming the bad argument before anything trains (called in this
+  process; the installed entry point itself is tested in test_cli.py)."""
+  from mjxswarm import cli
+
+  def no_training(*a, **k):
+    raise AssertionError(f'bad input {args} reached train.train')
+
+  monkeypatch.setattr(train, 'train', no_training)
+  for var in ('MUJOCO_GL', 'PYOPENGL_PLATFORM'):  # main() may set them for the process
+    if var in os.environ:
+      monkeypatch.setenv(var, os.environ[var])
+    else:
+      monkeypatch.delenv(var, raising=False)
+  with pytest.raises(SystemExit) as exit_:
+    cli.main(['train', *args, '--out', str(tmp_path / 'x')])
+  err = capsys.readouterr().err
+  assert exit_.value.code == 2, err
+  assert needle in err
+  assert not (tmp_path / 'x').exists()
 
 
-def test_evaluate_policy_factors_and_plots(tmp_path):
+def _second_task():
+  """The flat field with the corridor's line of robots: D''s second task in these tests (the
+  switch mechanism does not depend on the terrain, and a height field triples the compile time)."""
+  from mjxswarm.sim import arenas, scene
+  return tiny_task(scene=scene.SceneConfig(arena=arenas.Flat(), robots=2,
+                                           placement=swarm_env.ch7_scene(2).placement))
+
+
+@pytest.fixture(scope='module')
+def switch_run(tmp_path_factory):
+  """The uninterrupted tiny D''-style run (corridor, then the flat field) into a run directory:
+  (config, programs, final state, metrics, run directory); its compiled ``programs`` serve
+  every other train() call with this config."""
+  # 6-step episodes, horizon 4: episode 1 ends within update 1, so the switch is update 2 of 3
+  config = tiny_config(rough_task=_second_task(), switch_episode=1)
+  programs = train.Programs(config)
+  out = tmp_path_factory.mktemp('switch') / 'a'
+  state, metrics = train.train(config, out, progress=False, programs=programs)
+  return config, programs, state, metrics, out
+
+
+def test_evaluate_policy_factors_and_plots(switch_run, tmp_path):
+  """evaluate_policy records whole episodes without restarts (the last step ends on the time
+  limit inside the loop), the swarm factors of the recorded positions, and its plots; a
+  longer evaluation than the episode is refused.  The policy is seed 0 of the tiny run."""
   from mjxswarm.measures import swarm_metrics
-  config = tiny_config()
-  env = swarm_env.SwarmEnv(config.task, actors=1)
-  trainer = ppo.make_trainer(config.ppo, env)
-  state = jax.jit(trainer.init)(jax.random.key(0))
-  # the whole 6-step episode: its last step ends it on the time limit, inside the loop
-  res = train.evaluate_policy(config, state.net, state.obs_stats, jax.random.key(1), episodes=2)
+  config, _, trained, _, _ = switch_run
+  net, obs_stats = (jax.tree.map(lambda x: x[0], t) for t in (trained.net, trained.obs_stats))
+  # on config.task, the corridor (not rough): the whole 6-step episode, whose last step ends
+  # it on the time limit, inside the loop
+  res = train.evaluate_policy(config, net, obs_stats, jax.random.key(1), episodes=2)
   assert res['xy'].shape == (2, 6, 2, 2) and res['mean_x'].shape == (2, 6)
   assert not res['flagged'].any()
   # ...and is recorded as it ended, not as a restart (a fresh start is up to 0.1 m away)
@@ -135,33 +172,26 @@ def test_evaluate_policy_factors_and_plots(tmp_path):
   paths = train.plot_evaluation(res, tmp_path, snapshot_steps=(2, 5))
   assert all(p.exists() and p.stat().st_size > 1000 for p in paths)
   with pytest.raises(ValueError, match='at most the episode length'):
-    train.evaluate_policy(config, state.net, state.obs_stats, jax.random.key(1), episodes=1, steps=7)
+    train.evaluate_policy(config, net, obs_stats, jax.random.key(1), episodes=1, steps=7)
 
 
-def test_train_resume_equals_uninterrupted_across_the_task_switch(tmp_path):
+def test_train_resume_equals_uninterrupted_across_the_task_switch(switch_run, tmp_path):
   """Same seed, same run; a run stopped after update 1 or exactly at D''s task switch
   (update 2 of 3) resumes to the uninterrupted result, metrics.csv included.  After the
-  switch the second task runs with the policy, optimiser and obs statistics carried over.
-  (The second task is the flat field: the mechanism does not depend on the terrain, and a
-  height field would triple the compile time.)"""
-  from mjxswarm.sim import arenas, scene
-  second = tiny_task(scene=scene.SceneConfig(arena=arenas.Flat(), robots=2,
-                                             placement=swarm_env.ch7_scene(2).placement))
-  # 6-step episodes, horizon 4: episode 1 ends within update 1, so the switch is update 2 of 3
-  config = tiny_config(rough_task=second, switch_episode=1)
+  switch the second task runs with the policy, optimiser and obs statistics carried over."""
+  config, programs, full_state, full, run_a = switch_run
+  second = config.rough_task
   assert config.switch_update == 2 and TINY.updates == 3
-  programs = train.Programs(config)  # every call below reuses the compiled programs
-  full_state, full = train.train(config, tmp_path / 'a', progress=False, programs=programs)
   assert full['policy_loss'].shape == (2, TINY.updates)
   assert np.isfinite(full['policy_loss']).all() and np.isfinite(full['reward']).all()
   _, again = train.train(config, None, progress=False, programs=programs)
   np.testing.assert_array_equal(full['policy_loss'], again['policy_loss'])
-  a = (tmp_path / 'a' / 'metrics.csv').read_text()
+  a = (run_a / 'metrics.csv').read_text()
   assert a.count('\n') == 1 + 2 * TINY.updates
-  summary = json.loads((tmp_path / 'a' / 'summary.json').read_text())
+  summary = json.loads((run_a / 'summary.json').read_text())
   assert summary['updates_done'] == 3 and summary['env_steps_this_call'] == 3 * 4 * 2 * 2
   assert summary['updates'] == 3 and summary['environment']['physics_backend'] == 'jax'
-  assert (tmp_path / 'a' / 'training.png').stat().st_size > 10_000  # the learning curves
+  assert (run_a / 'training.png').stat().st_size > 10_000  # the learning curves
   assert summary['env_steps_per_s_after_first_chunk'] == pytest.approx(
       2 * summary['env_steps_per_s_per_seed_after_first_chunk']) and summary['first_chunk_s'] > 0
   for stop in (1, 2):
