@@ -53,12 +53,10 @@ def flat4():
 
 
 @pytest.fixture(scope='module')
-def corridor2():
-  return Sim(scene.SceneConfig(arena=arenas.arena_config('corridor'), robots=2))
-
-
-@pytest.fixture(scope='module')
 def step2():
+  """The step corridor, 2 robots: its walls are the corridor's (``arenas.Step`` is a
+  ``Corridor`` with a step at x = 15 m, built by the same wall code), so the wall test runs
+  here too, away from the step, and one step program serves both."""
   return Sim(scene.SceneConfig(arena=arenas.arena_config('step'), robots=2))
 
 
@@ -158,9 +156,12 @@ def test_robot_on_another_robots_shell_rests_on_it(flat4):
 
 
 # ------------------------------------------------------------------------------- walls
-def test_corridor_walls_block_robots(corridor2):
-  """Robot 0 launched nose-first at 3 m/s into the left wall, robot 1 sideways into the right."""
-  sim = corridor2
+def test_corridor_walls_block_robots(step2):
+  """Robot 0 launched nose-first at 3 m/s into the left wall, robot 1 sideways into the right
+  (in the step arena's plain corridor, x = 0..3 m, 12 m before the step's face)."""
+  sim = step2
+  assert isinstance(sim.scene.config.arena, arenas.Corridor)
+  assert sim.scene.info['x_face'] > 10.0  # the step is far from the robots
   wall = 0.5 * sim.scene.config.arena.width  # inner faces at y = +-2
   state = sim.place(sim.blank(), [(0.0, 1.4), (3.0, -1.4)], [STAND_Z] * 2, [math.pi / 2, 0.0])
   state = sim.set_root_qvel(state, 0, [0, 3.0, 0, 0, 0, 0])
