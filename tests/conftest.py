@@ -72,7 +72,7 @@ def pytest_configure(config):
   # xdist controller before it starts the workers, which inherit the environment.
   if _is_worker(config) or 'xla_cpu_use_fusion_emitters' in os.environ.get('XLA_FLAGS', ''):
     return  # an xdist worker has the controller's environment; or the caller chose
-  if FULL_XLA or _golden_selected(config) or not _jaxlib_takes(CLASSIC_EMITTER):
+  if FULL_XLA or config.option.collectonly or _golden_selected(config) or not _jaxlib_takes(CLASSIC_EMITTER):
     return
   os.environ['XLA_FLAGS'] = f"{os.environ.get('XLA_FLAGS', '')} {CLASSIC_EMITTER}".strip()
 
