@@ -66,7 +66,8 @@ def run(name: str) -> dict:
 
 
 def main(names=()):
-  # the suite's compiler setting (tests/conftest.py): the golden numbers are those of the test
+  # jax_disable_most_optimizations as in tests/conftest.py, with XLA:CPU's default emitters
+  # (conftest keeps the classic-emitter flag off when golden tests are selected)
   jax.config.update('jax_disable_most_optimizations', True)
   for name in names or [*EVOLVE_RUNS, *TRAIN_RUNS]:
     arrays = run(name)
