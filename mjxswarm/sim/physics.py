@@ -18,8 +18,10 @@ the evaluation layer uses to refuse or mark scenes.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import dataclasses
+import sys
 from typing import Optional
 
 import jax
@@ -28,7 +30,11 @@ import mujoco
 import numpy as np
 from flax import struct
 from jax.typing import ArrayLike
-from mujoco import mjx
+
+# Without warp-lang, mujoco-mjx prints "Failed to import warp" / "mujoco_warp" to stdout on
+# import; stdout belongs to the command's output (``mjxswarm info --json``), so it goes to stderr.
+with contextlib.redirect_stdout(sys.stderr):
+  from mujoco import mjx
 
 from mjxswarm.config import check_choice, check_int, check_ints
 from mjxswarm.sim import robot
