@@ -1,14 +1,15 @@
 """The one ``--set key=value`` language of every config (evolution, PPO): values are read as
 the type of the field they replace, nested dataclass fields are reached by dotted paths, and
 an unknown field is refused with the allowed names before anything is compiled; and the one
-set of field checks (:func:`check_int`, :func:`check_positive`, :func:`check_choice`) that
-every config's ``__post_init__`` uses."""
+set of field checks (:func:`check_int`, :func:`check_range`, :func:`check_numbers`,
+:func:`check_choice`, :func:`check_leaf` for params pytrees...) that every config's
+``__post_init__`` uses."""
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any, Collection, Sequence, TypeVar
+from typing import Any, Collection, Optional, Sequence, TypeVar
 
 import numpy as np
 
@@ -72,11 +73,37 @@ def set_path(obj: _Config, path: Sequence[str], text: str, key: str) -> _Config:
 
 # ----------------------------------------------------------------------------- validation
 # One set of checks for every config's __post_init__: a bad value raises ValueError naming
-# ``Owner.field``, the value and what is allowed, before anything compiles.
-def check_int(owner: str, name: str, value: Any, low: int = 1, note: str = '') -> None:
-  """``value`` is an int (not a bool) >= ``low``."""
-  if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
-    raise ValueError(f'{owner}.{name}={value!r}; must be an int >= {low}{note}')
+# ``Owner.field``, the value and what is allowed, before anything compiles.  Wrong types are
+# ValueErrors too (a bool is not a number, None or text is not an int), so one except clause
+# catches every refused config.
+FLOAT32_MAX = float(np.finfo(np.float32).max)
+"""Largest finite float32: a swept number beyond it turns into inf inside the jitted program."""
+
+
+def is_number(value: Any) -> bool:
+  """A real Python or numpy scalar that is not a bool."""
+  return not isinstance(value, (bool, np.bool_)) and isinstance(value, (int, float, np.integer, np.floating))
+
+
+def _range_text(low: Any, high: Any, low_open: bool, high_open: bool) -> str:
+  parts = []
+  if low is not None:
+    parts.append(f"{'>' if low_open else '>='} {low:g}")
+  if high is not None:
+    parts.append(f"{'<' if high_open else '<='} {high:g}")
+  return ' and '.join(parts)
+
+
+def check_int(owner: str, name: str, value: Any, low: int = 1, note: str = '', high: Optional[int] = None) -> None:
+  """``value`` is an int (not a bool) >= ``low`` (and <= ``high`` if given)."""
+  if (
+    isinstance(value, (bool, np.bool_))
+    or not isinstance(value, (int, np.integer))
+    or value < low
+    or (high is not None and value > high)
+  ):
+    bound = f'>= {low}' if high is None else f'in {low}..{high}'
+    raise ValueError(f'{owner}.{name}={value!r}; must be an int {bound}{note}')
 
 
 def check_ints(owner: str, obj: Any, names: Sequence[str], low: int = 1) -> None:
@@ -85,18 +112,140 @@ def check_ints(owner: str, obj: Any, names: Sequence[str], low: int = 1) -> None
     check_int(owner, name, getattr(obj, name), low)
 
 
+def check_range(
+  owner: str,
+  name: str,
+  value: Any,
+  low: Optional[float] = None,
+  high: Optional[float] = None,
+  *,
+  low_open: bool = False,
+  high_open: bool = False,
+  allow_inf: bool = False,
+  float32: bool = False,
+  note: str = '',
+) -> None:
+  """``value`` is a real number (not a bool), never NaN, finite unless ``allow_inf`` (then an
+  infinity is allowed where the bounds allow it), within ``low``/``high`` (``*_open``:
+  strictly); ``float32``: finite as a float32 too (a jitted program's precision)."""
+  ok = is_number(value) and not math.isnan(value)
+  if ok and not allow_inf:
+    ok = math.isfinite(value) and (not float32 or abs(value) <= FLOAT32_MAX)
+  if ok and low is not None:
+    ok = value > low if low_open else value >= low
+  if ok and high is not None:
+    ok = value < high if high_open else value <= high
+  if not ok:
+    what = 'a number' if allow_inf else 'a finite number'
+    if float32 and not allow_inf:
+      what += f' (|x| <= {FLOAT32_MAX:.3g}, float32)'
+    bounds = _range_text(low, high, low_open, high_open)
+    raise ValueError(f'{owner}.{name}={value!r}; must be {what}{" " + bounds if bounds else ""}{note}')
+
+
+def check_finite(owner: str, name: str, value: Any, note: str = '') -> None:
+  """``value`` is a finite real number (not a bool)."""
+  check_range(owner, name, value, note=note)
+
+
 def check_positive(owner: str, name: str, value: Any, note: str = '') -> None:
   """``value`` is a finite number > 0."""
   if (
-    isinstance(value, bool)
+    isinstance(value, (bool, np.bool_))
     or not isinstance(value, (int, float, np.number))
     or not (math.isfinite(value) and value > 0)
   ):
     raise ValueError(f'{owner}.{name}={value!r}; must be finite and > 0{note}')
 
 
+def check_numbers(
+  owner: str,
+  name: str,
+  value: Any,
+  length: Optional[int] = None,
+  low: Optional[float] = None,
+  high: Optional[float] = None,
+  *,
+  low_open: bool = False,
+  allow_inf: bool = False,
+  note: str = '',
+) -> None:
+  """``value`` is a tuple of ``length`` (any if None) numbers, each as :func:`check_range`."""
+  count = 'a tuple' if length is None else f'a tuple of {length}'
+  if not isinstance(value, tuple) or (length is not None and len(value) != length):
+    bounds = _range_text(low, high, low_open, False)
+    raise ValueError(
+      f'{owner}.{name}={value!r}; must be {count} {"numbers" if allow_inf else "finite numbers"}'
+      f'{" " + bounds if bounds else ""}{note}'
+    )
+  for i, v in enumerate(value):
+    try:
+      check_range(owner, name, v, low, high, low_open=low_open, allow_inf=allow_inf)
+    except ValueError:
+      bounds = _range_text(low, high, low_open, False)
+      raise ValueError(
+        f'{owner}.{name}={value!r}: element {i} is {v!r}; must be {count} '
+        f'{"numbers" if allow_inf else "finite numbers"}{" " + bounds if bounds else ""}{note}'
+      ) from None
+
+
+def check_bool(owner: str, name: str, value: Any) -> None:
+  """``value`` is True or False (not 0/1 or a string)."""
+  if not isinstance(value, (bool, np.bool_)):
+    raise ValueError(f'{owner}.{name}={value!r}; allowed: [True, False]')
+
+
+def check_instance(owner: str, name: str, value: Any, kind: Any, optional: bool = False) -> None:
+  """``value`` is an instance of ``kind`` (a class or a tuple of classes), or None if ``optional``."""
+  if optional and value is None:
+    return
+  if not isinstance(value, kind):
+    kinds = kind if isinstance(kind, tuple) else (kind,)
+    names = ' or '.join(k.__name__ for k in kinds) + (' or None' if optional else '')
+    raise ValueError(f'{owner}.{name}={value!r}; must be a {names}')
+
+
 def check_choice(owner: str, name: str, value: Any, allowed: Collection[Any]) -> None:
-  """``value`` is one of ``allowed``."""
-  if value not in allowed:
+  """``value`` is one of ``allowed`` (a bool only where ``allowed`` holds one: True == 1)."""
+  try:
+    ok = value in allowed
+  except TypeError:  # an unhashable value against a set or dict of names
+    ok = False
+  if ok and isinstance(value, (bool, np.bool_)):
+    ok = any(isinstance(a, bool) for a in allowed)
+  if not ok:
     shown = sorted(allowed, key=str) if not isinstance(allowed, (list, tuple)) else list(allowed)
     raise ValueError(f'{owner}.{name}={value!r}; allowed: {shown}')
+
+
+def check_leaf(
+  owner: str,
+  name: str,
+  value: Any,
+  low: Optional[float] = None,
+  high: Optional[float] = None,
+  *,
+  low_open: bool = False,
+  high_open: bool = False,
+  allow_inf: bool = False,
+  note: str = '',
+) -> None:
+  """:func:`check_range` (float32) for a number field of a params pytree (a
+  ``flax.struct.dataclass`` that sweeps stack and ``jax.vmap`` maps over).
+
+  JAX rebuilds such pytrees with tracers, shape structs or placeholders in place of the
+  numbers (inside ``jit``, ``vmap``, ``eval_shape``), and ``__post_init__`` runs then too, so
+  only numbers and plain non-numbers (text, None, a bool, a container) are judged here; a
+  numpy array element by element; a jax array is left alone (its values came from checked
+  numbers, or are checked where the config that holds them is built)."""
+  kw = dict(low_open=low_open, high_open=high_open, allow_inf=allow_inf, float32=True)
+  if isinstance(value, np.ndarray) and value.dtype.kind in 'iuf':
+    for v in value.reshape(-1).tolist():
+      try:
+        check_range(owner, name, v, low, high, **kw)
+      except ValueError as e:
+        raise ValueError(f'{owner}.{name}: an element {str(e).split("=", 1)[1]}') from None
+    return
+  plain = (str, bytes, bool, np.bool_, list, dict, set, tuple, np.ndarray)
+  if is_number(value) or value is None or isinstance(value, plain):
+    check_range(owner, name, value, low, high, note=note, **kw)

@@ -31,6 +31,8 @@ from typing import Any, Optional, Tuple, Union
 import mujoco
 import numpy as np
 
+from mjxswarm.config import check_choice, check_instance, check_int, check_numbers, check_range
+
 WORLD_BITS = dict(contype=1, conaffinity=0)
 DECOR_GROUP = 3
 CLIMB_CLEARANCE = 0.6
@@ -39,21 +41,22 @@ DEFAULT_WALL_HEIGHT = 1.0
 """Default wall height of the corridor and the target arena (m)."""
 
 
-def _finite(owner: str, field: str, value, lo=None, *, strict=True, hi=None, allowed=''):
-  """Raises ValueError unless ``value`` is a finite real (> lo or >= lo; < hi)."""
-  ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-  if ok and lo is not None:
-    ok = value > lo if strict else value >= lo
-  if ok and hi is not None:
-    ok = value < hi
-  if not ok:
-    if not allowed:
-      allowed = 'a finite number'
-      if lo is not None:
-        allowed += f" {'>' if strict else '>='} {lo}"
-      if hi is not None:
-        allowed += f' and < {hi}'
-    raise ValueError(f'{owner}.{field}={value!r}; allowed: {allowed}')
+MAX_EXTENT = 1.0e4
+"""Largest length or |coordinate| of an arena or a start layout (m): MJX steps in float32,
+whose resolution at 10 km is about 1 mm, the scale of a foot's contact."""
+MAX_TERRAIN_SAMPLES = 1 << 22
+"""Most height-field samples of a :class:`Terrain` (16 MiB of float32): the field sits in
+the model on every device and is tabulated again for the IR rays.  Ch7's 60 × 160 m
+region at the default 0.5 m blocks and 4 samples per block is 614 400."""
+
+
+def _length(owner: str, field: str, value, low: float = 0.0, strict: bool = True, note: str = '') -> None:
+  """A finite length in (low, MAX_EXTENT] (or [low, ...] if not ``strict``)."""
+  check_range(owner, field, value, low, MAX_EXTENT, low_open=strict, note=note or ' (m)')
+
+
+def _coordinate(owner: str, field: str, value) -> None:
+  check_range(owner, field, value, -MAX_EXTENT, MAX_EXTENT, note=' (m)')
 
 
 def _check_name(cfg):
@@ -67,7 +70,7 @@ def _check_name(cfg):
 
 def _check_wall(owner: str, wall_height, floor_top: float, what: str):
   need = floor_top + CLIMB_CLEARANCE
-  _finite(owner, 'wall_height', wall_height, 0.0)
+  _length(owner, 'wall_height', wall_height)
   if wall_height < need - 1e-9:
     raise ValueError(
       f'{owner}.wall_height={wall_height!r}; must be >= {need:.3g} m '
@@ -95,18 +98,22 @@ class Terrain:
   samples_per_block: int = 4
 
   def __post_init__(self):
-    if len(self.region) != 4 or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in self.region):
-      raise ValueError(f'Terrain.region={self.region}; need 4 finite numbers (x0, x1, y0, y1)')
+    check_numbers('Terrain', 'region', self.region, 4, -MAX_EXTENT, MAX_EXTENT, note=' (x0, x1, y0, y1 in m)')
     x0, x1, y0, y1 = self.region
     if not (x1 > x0 and y1 > y0):
       raise ValueError(f'Terrain.region={self.region}; need x0 < x1 and y0 < y1')
-    if self.delta_h < 0:
-      raise ValueError(f'Terrain.delta_h={self.delta_h}; must be >= 0')
-    _finite('Terrain', 'delta_h', self.delta_h, 0.0, strict=False)
-    _finite('Terrain', 'omega', self.omega)
-    if self.block <= 0 or self.samples_per_block < 2:
-      raise ValueError('Terrain.block must be > 0 and Terrain.samples_per_block >= 2')
-    _finite('Terrain', 'block', self.block, 0.0)
+    _length('Terrain', 'delta_h', self.delta_h, strict=False)
+    check_range('Terrain', 'omega', self.omega, note=' (rad/m)')
+    _length('Terrain', 'block', self.block)
+    check_int('Terrain', 'samples_per_block', self.samples_per_block, 2)
+    nbx, nby = math.ceil((x1 - x0) / self.block), math.ceil((y1 - y0) / self.block)
+    if nbx * nby * self.samples_per_block**2 > MAX_TERRAIN_SAMPLES:
+      raise ValueError(
+        f'Terrain.block={self.block!r}, Terrain.samples_per_block={self.samples_per_block!r}: the region '
+        f'{self.region} holds {nbx} × {nby} blocks, {nbx * nby * self.samples_per_block**2:.3g} samples; '
+        f'at most {MAX_TERRAIN_SAMPLES} (MAX_TERRAIN_SAMPLES): use larger blocks, fewer samples per '
+        'block or a smaller region'
+      )
 
   @property
   def shape(self) -> Tuple[int, int]:
@@ -148,14 +155,8 @@ class Box:
   half: Tuple[float, float, float]
 
   def __post_init__(self):
-    for field in ('center', 'half'):
-      v = getattr(self, field)
-      if not (
-        isinstance(v, tuple) and len(v) == 3 and all(isinstance(c, (int, float)) and math.isfinite(c) for c in v)
-      ):
-        raise ValueError(f'Box.{field}={v!r}; must be a tuple of 3 finite numbers (m)')
-    if not all(h > 0 for h in self.half):
-      raise ValueError(f'Box.half={self.half!r}; every half size must be > 0')
+    check_numbers('Box', 'center', self.center, 3, -MAX_EXTENT, MAX_EXTENT, note=' (m)')
+    check_numbers('Box', 'half', self.half, 3, 0.0, MAX_EXTENT, low_open=True, note=' (m)')
 
 
 @dataclasses.dataclass(frozen=True)
@@ -169,7 +170,7 @@ class Flat:
 
   def __post_init__(self):
     _check_name(self)
-    _finite('Flat', 'size', self.size, 0.0)
+    _length('Flat', 'size', self.size)
     if not (isinstance(self.obstacles, tuple) and all(isinstance(b, Box) for b in self.obstacles)):
       raise ValueError(f'Flat.obstacles={self.obstacles!r}; must be a tuple of arenas.Box')
 
@@ -199,12 +200,12 @@ class Corridor:
   def _check_corridor(self):
     owner = type(self).__name__
     _check_name(self)
-    _finite(owner, 'width', self.width, 0.0)
-    _finite(owner, 'x_start', self.x_start)
-    _finite(owner, 'x_end', self.x_end)
+    _length(owner, 'width', self.width)
+    _coordinate(owner, 'x_start', self.x_start)
+    _coordinate(owner, 'x_end', self.x_end)
     if not self.x_start < self.x_end:
       raise ValueError(f'{owner}.x_start={self.x_start!r}, {owner}.x_end={self.x_end!r}; need x_start < x_end')
-    _finite(owner, 'wall_thickness', self.wall_thickness, 0.0)
+    _length(owner, 'wall_thickness', self.wall_thickness)
     _check_wall(owner, self.wall_top, self.floor_top, 'step top' if hasattr(self, 'height') else 'floor')
 
   @property
@@ -242,17 +243,15 @@ class Step(Corridor):
   replace_back: float = 5.0
 
   def __post_init__(self):
-    if self.height not in (0.36, 0.45, 0.54):
-      # The thesis studies these three; others are allowed but must be positive.
-      if not (isinstance(self.height, (int, float)) and math.isfinite(self.height) and self.height > 0):
-        raise ValueError(f'Step.height={self.height}; must be > 0 and finite (thesis: 0.36, 0.45, 0.54)')
-    if self.face not in ('vertical', 'acute', 'obtuse'):
-      raise ValueError(f"Step.face={self.face!r}; allowed: ['acute', 'obtuse', 'vertical']")
-    if not (isinstance(self.face_angle, (int, float)) and 10.0 <= self.face_angle < 90.0):
-      raise ValueError(f'Step.face_angle={self.face_angle}; allowed: 10 <= angle < 90 degrees')
+    # the thesis studies 0.36, 0.45 and 0.54 m; any other positive height is allowed
+    _length('Step', 'height', self.height, note=' (m; thesis: 0.36, 0.45, 0.54)')
+    check_choice('Step', 'face', self.face, ['acute', 'obtuse', 'vertical'])
+    check_range('Step', 'face_angle', self.face_angle, 10.0, 90.0, high_open=True, note=' (degrees)')
     for field in ('x_face', 'x_step'):
-      _finite('Step', field, getattr(self, field))
-    _finite('Step', 'replace_back', self.replace_back, 0.0)
+      _coordinate('Step', field, getattr(self, field))
+    _length('Step', 'replace_back', self.replace_back)
+    if self.wall_height is not None:
+      _length('Step', 'wall_height', self.wall_height, note=' (m) or None')
     self._check_corridor()
     if not self.x_face < self.x_step < self.x_end:
       raise ValueError(
@@ -310,9 +309,8 @@ class Rough:
 
   def __post_init__(self):
     _check_name(self)
-    if not isinstance(self.terrain, Terrain):
-      raise ValueError(f'Rough.terrain={self.terrain!r}; must be a Terrain')
-    _finite('Rough', 'size', self.size, 0.0)
+    check_instance('Rough', 'terrain', self.terrain, Terrain)
+    _length('Rough', 'size', self.size)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -335,16 +333,18 @@ class TargetArena:
 
   def __post_init__(self):
     _check_name(self)
-    _finite('TargetArena', 'side', self.side, 0.0)
-    _finite('TargetArena', 'target_radius', self.target_radius, 0.0)
-    _finite('TargetArena', 'landmark_height', self.landmark_height, 0.0)
-    _finite('TargetArena', 'wall_thickness', self.wall_thickness, 0.0)
-    if self.terrain is not None and not isinstance(self.terrain, Terrain):
-      raise ValueError(f'TargetArena.terrain={self.terrain!r}; must be a Terrain or None')
+    _length('TargetArena', 'side', self.side)
+    _length('TargetArena', 'target_radius', self.target_radius)
+    _length('TargetArena', 'landmark_height', self.landmark_height)
+    _length('TargetArena', 'wall_thickness', self.wall_thickness)
+    check_instance('TargetArena', 'terrain', self.terrain, Terrain, optional=True)
+    if not isinstance(self.targets, tuple):
+      raise ValueError(f'TargetArena.targets={self.targets!r}; must be a tuple of (x, y) pairs')
     for t in self.targets:
       if not (
-        len(t) == 2
-        and all(isinstance(v, (int, float)) and math.isfinite(v) for v in t)
+        isinstance(t, tuple)
+        and len(t) == 2
+        and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in t)
         and max(abs(t[0]), abs(t[1])) + self.target_radius <= 0.5 * self.side
       ):
         raise ValueError(

@@ -36,7 +36,7 @@ from jax.typing import ArrayLike
 with contextlib.redirect_stdout(sys.stderr):
   from mujoco import mjx
 
-from mjxswarm.config import check_choice, check_int, check_ints
+from mjxswarm.config import check_bool, check_choice, check_int, check_ints
 from mjxswarm.sim import robot
 from mjxswarm.sim.scene import Scene, start_slots
 
@@ -116,11 +116,10 @@ class PhysicsConfig:
   def __post_init__(self):
     check_choice('PhysicsConfig', 'impl', self.impl, ['jax', 'warp', None])
     check_int('PhysicsConfig', 'substeps', self.substeps)
-    if self.solver not in _SOLVERS:
-      raise ValueError(f'PhysicsConfig.solver={self.solver!r}; allowed: {sorted(_SOLVERS)}')
-    if self.cone not in _CONES:
-      raise ValueError(f'PhysicsConfig.cone={self.cone!r}; allowed: {sorted(_CONES)}')
+    check_choice('PhysicsConfig', 'solver', self.solver, sorted(_SOLVERS))
+    check_choice('PhysicsConfig', 'cone', self.cone, sorted(_CONES))
     check_ints('PhysicsConfig', self, ('iterations', 'ls_iterations', 'batch'))
+    check_bool('PhysicsConfig', 'replace_past_step', self.replace_past_step)
 
   @property
   def timestep(self) -> float:

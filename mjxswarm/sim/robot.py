@@ -9,7 +9,6 @@ attaches an already-configured robot N times.
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import jax
 import jax.numpy as jp
@@ -17,6 +16,7 @@ import mujoco
 import numpy as np
 from jax.typing import ArrayLike
 
+from mjxswarm.config import check_choice, check_positive, is_number
 from mjxswarm.sim import assets
 
 LEGS = ('lf', 'lm', 'lr', 'rf', 'rm', 'rr')
@@ -80,16 +80,13 @@ class RobotConfig:
   carapace: float = 0.0
 
   def __post_init__(self):
-    if self.joint_range not in JOINT_RANGES:
-      raise ValueError(f'RobotConfig.joint_range={self.joint_range!r}; allowed: {sorted(JOINT_RANGES)}')
-    if self.shell not in SHELLS:
-      raise ValueError(f'RobotConfig.shell={self.shell!r}; allowed: {sorted(SHELLS)}')
-    for name in ('max_joint_speed', 'servo_kp', 'max_torque'):
-      v = getattr(self, name)
-      if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-        raise ValueError(f'RobotConfig.{name}={v!r}; must be finite and > 0')
+    check_choice('RobotConfig', 'joint_range', self.joint_range, sorted(JOINT_RANGES))
+    check_choice('RobotConfig', 'shell', self.shell, sorted(SHELLS))
+    check_positive('RobotConfig', 'max_joint_speed', self.max_joint_speed, ' (rad/s)')
+    check_positive('RobotConfig', 'servo_kp', self.servo_kp, ' (N m/rad)')
+    check_positive('RobotConfig', 'max_torque', self.max_torque, ' (N m)')
     c = self.carapace
-    if isinstance(c, bool) or not isinstance(c, (int, float)) or not (c == 0 or 0.1 <= c <= 0.4):
+    if not is_number(c) or not (c == 0 or 0.1 <= c <= 0.4):
       raise ValueError(f'RobotConfig.carapace={c!r}; allowed: 0 (none) or a half-width in 0.1 .. 0.4 m')
 
   @property

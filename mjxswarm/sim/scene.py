@@ -15,7 +15,7 @@ from typing import Optional
 import mujoco
 import numpy as np
 
-from mjxswarm.config import check_int
+from mjxswarm.config import check_choice, check_instance, check_int, check_numbers, check_range
 from mjxswarm.sim import arenas, robot
 
 # Default start layouts per arena: (layout, spacing, heading spread in rad).  The thesis:
@@ -54,29 +54,24 @@ class Placement:
   jitter: float = 0.1
 
   def __post_init__(self):
-    if self.layout not in ('grid', 'line'):
-      raise ValueError(f"Placement.layout={self.layout!r}; allowed: ['grid', 'line']")
-    for name in ('spacing', 'heading', 'heading_spread', 'jitter'):
-      v = getattr(self, name)
-      if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise ValueError(f'Placement.{name}={v!r}; must be a finite number')
-    if not (
-      isinstance(self.origin, tuple)
-      and len(self.origin) == 2
-      and all(isinstance(c, (int, float)) and math.isfinite(c) for c in self.origin)
-    ):
-      raise ValueError(f'Placement.origin={self.origin!r}; must be a finite (x, y)')
+    check_choice('Placement', 'layout', self.layout, ['grid', 'line'])
+    check_range('Placement', 'spacing', self.spacing, 0.8, arenas.MAX_EXTENT, note=' (m; 0.8 m is the robot span)')
+    check_numbers('Placement', 'origin', self.origin, 2, -arenas.MAX_EXTENT, arenas.MAX_EXTENT, note=' (x, y in m)')
     if self.columns is not None:
-      check_int('Placement', 'columns', self.columns)
-    if self.spacing < 0.8:
-      raise ValueError(f'Placement.spacing={self.spacing}; must be >= 0.8 m (robot span)')
+      check_int('Placement', 'columns', self.columns, note=' or None')
+    check_range('Placement', 'heading', self.heading, -2 * math.pi, 2 * math.pi, note=' (rad)')
+    check_range('Placement', 'heading_spread', self.heading_spread, 0.0, math.pi, note=' (rad)')
+    check_range('Placement', 'jitter', self.jitter, note=' (m)')
     if not 0 <= self.jitter <= 0.5 * (self.spacing - 0.8) + 1e-9:
       raise ValueError(
         f'Placement.jitter={self.jitter}; allowed: 0 .. {(self.spacing - 0.8) / 2:.3f} (slots must not overlap)'
       )
-    if not 0 <= self.heading_spread <= math.pi:
-      raise ValueError(f'Placement.heading_spread={self.heading_spread}; allowed: 0 .. pi')
 
+
+INT32_MAX = 2**31 - 1
+MAX_ROBOTS = 1024
+"""Most robots in one scene (ours; the thesis's largest swarm has 10): the camera and IR
+kernels hold (robots, robots) matrices per scene and MJX's collision pairs grow as robots²."""
 
 ROBOT_REACH = 0.4
 """How far a robot reaches from its torso centre in any heading (m): half the 0.8 m span."""
@@ -125,12 +120,20 @@ def default_placement(arena: arenas.ArenaConfig, robots: int) -> Placement:
 
 def check_placement(config: 'SceneConfig') -> None:
   """Raises ValueError unless every start slot keeps the robot (reach + jitter) inside the
-  arena's walls (:func:`start_area`); open arenas accept any placement."""
+  arena's walls (:func:`start_area`; open arenas accept any placement) and within
+  ``arenas.MAX_EXTENT`` of the origin."""
+  p = config.placement
+  slots = _grid_slots(config.robots, p)
+  far = float(np.abs(slots).max()) + ROBOT_REACH + p.jitter
+  if far > arenas.MAX_EXTENT:
+    raise ValueError(
+      f'SceneConfig.placement={p}: the {config.robots} robots would start up to {far:.3g} m from the '
+      f'origin; at most arenas.MAX_EXTENT = {arenas.MAX_EXTENT:g} m (float32 physics): use fewer '
+      'robots, a smaller spacing or another origin'
+    )
   area = start_area(config.arena)
   if area is None:
     return
-  p = config.placement
-  slots = _grid_slots(config.robots, p)
   reach = ROBOT_REACH + p.jitter
   lo, hi = slots.min(0) - reach, slots.max(0) + reach
   x0, x1, y0, y1 = area
@@ -164,8 +167,8 @@ class ContactBudget:
   def __post_init__(self):
     for name in ('contacts', 'constraints', 'max_geom_pairs'):
       v = getattr(self, name)
-      if v is not None and (not isinstance(v, int) or v <= 0):
-        raise ValueError(f'ContactBudget.{name}={v!r}; must be a positive int or None')
+      if v is not None:
+        check_int('ContactBudget', name, v, high=INT32_MAX, note=' or None (MuJoCo and Warp count in int32)')
 
   def resolve(self, robots: int) -> dict:
     contacts = self.contacts if self.contacts is not None else 12 * robots + 8
@@ -189,9 +192,11 @@ class SceneConfig:
   budget: ContactBudget = ContactBudget()
 
   def __post_init__(self):
-    check_int('SceneConfig', 'robots', self.robots)
+    check_int('SceneConfig', 'robots', self.robots, high=MAX_ROBOTS)
     if not isinstance(self.arena, tuple(arenas.ARENAS.values())):
       raise ValueError(f'SceneConfig.arena={self.arena!r}; allowed: configs of {sorted(arenas.ARENAS)}')
+    check_instance('SceneConfig', 'robot', self.robot, robot.RobotConfig)
+    check_instance('SceneConfig', 'budget', self.budget, ContactBudget)
     if self.placement is None:
       object.__setattr__(self, 'placement', default_placement(self.arena, self.robots))
     if not isinstance(self.placement, Placement):

@@ -33,7 +33,7 @@ import mujoco
 import numpy as np
 from jax.typing import ArrayLike
 
-from mjxswarm.config import check_int, check_positive
+from mjxswarm.config import check_bool, check_choice, check_instance, check_int, check_numbers, check_range
 from mjxswarm.sim import arenas, robot
 from mjxswarm.sim.scene import Scene
 
@@ -158,19 +158,16 @@ class CameraConfig:
   follow_bins: str = 'inner'
 
   def __post_init__(self):
-    if not 0 < self.fov_deg <= 360:
-      raise ValueError(f'CameraConfig.fov_deg={self.fov_deg}; allowed: 0 < fov <= 360')
-    check_positive('CameraConfig', 'range', self.range)
-    if not isinstance(self.sectors, int) or self.sectors < 2 or self.sectors % 2:
+    check_range('CameraConfig', 'fov_deg', self.fov_deg, 0.0, 360.0, low_open=True, note=' (degrees)')
+    check_range('CameraConfig', 'range', self.range, 0.0, arenas.MAX_EXTENT, low_open=True, note=' (m)')
+    if isinstance(self.sectors, bool) or not isinstance(self.sectors, int) or self.sectors < 2 or self.sectors % 2:
       raise ValueError(
         f'CameraConfig.sectors={self.sectors!r}; must be an even int >= 2'
         ' (the follow predicate uses the two central sectors)'
       )
     check_int('CameraConfig', 'radial_bins', self.radial_bins)
-    if self.landmark_channel not in ('both', 'front', 'rear'):
-      raise ValueError(f"CameraConfig.landmark_channel={self.landmark_channel!r}; allowed: ['both', 'front', 'rear']")
-    if self.follow_bins not in ('inner', 'all'):
-      raise ValueError(f"CameraConfig.follow_bins={self.follow_bins!r}; allowed: ['all', 'inner']")
+    check_choice('CameraConfig', 'landmark_channel', self.landmark_channel, ['both', 'front', 'rear'])
+    check_choice('CameraConfig', 'follow_bins', self.follow_bins, ['all', 'inner'])
 
   @property
   def size(self) -> int:
@@ -190,6 +187,11 @@ def default_camera(layout: str) -> CameraConfig:
 
 B_IRB = 0.5224
 """App. A: the bottom IR's standard value, read at 0.1 m body-floor distance."""
+MAX_TERRAIN_SAMPLES = 4096
+"""Most march points of an IR ray over the terrain (every ray of every robot evaluates
+them at every step; the default 32 already resolves a 0.5 m block along a 1 m ray)."""
+MAX_BISECTIONS = 60
+"""Most bisections of a terrain hit: float32 distances stop changing after about 24."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -208,12 +210,13 @@ class IRConfig:
 
   def __post_init__(self):
     for name in ('front_range', 'shell_range'):
-      check_positive('IRConfig', name, getattr(self, name))
+      check_range('IRConfig', name, getattr(self, name), 0.0, arenas.MAX_EXTENT, low_open=True, note=' (m)')
+    check_numbers('IRConfig', 'bottom_at', self.bottom_at, 2, note=' (distance m, value)')
     d, v = self.bottom_at
     if not (d > 0 and 0 < v < 1):
       raise ValueError(f'IRConfig.bottom_at={self.bottom_at}; need distance > 0 and 0 < value < 1')
-    if self.terrain_samples < 2 or self.terrain_bisections < 0:
-      raise ValueError('IRConfig.terrain_samples must be >= 2 and terrain_bisections >= 0')
+    check_int('IRConfig', 'terrain_samples', self.terrain_samples, 2, high=MAX_TERRAIN_SAMPLES)
+    check_int('IRConfig', 'terrain_bisections', self.terrain_bisections, 0, high=MAX_BISECTIONS)
 
   @property
   def bottom_range(self) -> float:
@@ -252,10 +255,12 @@ class SensorMask:
   ground: bool = True
 
   def __post_init__(self):
+    check_bool('SensorMask', 'camera', self.camera)
+    check_bool('SensorMask', 'ground', self.ground)
     for name in ('ir_front', 'ir_bottom', 'ir_shell'):
-      if getattr(self, name) not in IR_MODES:
-        raise ValueError(f'SensorMask.{name}={getattr(self, name)!r}; allowed: {list(IR_MODES)}')
+      check_choice('SensorMask', name, getattr(self, name), list(IR_MODES))
     if self.camera_off_x is not None:
+      check_numbers('SensorMask', 'camera_off_x', self.camera_off_x, 2, allow_inf=True, note=' (x_lo, x_hi) or None')
       lo, hi = self.camera_off_x
       if not lo < hi:
         raise ValueError(f'SensorMask.camera_off_x={self.camera_off_x}; need x_lo < x_hi')
@@ -312,8 +317,10 @@ class SensorConfig:
   mask: SensorMask = SensorMask()
 
   def __post_init__(self):
-    if self.layout not in LAYOUTS:
-      raise ValueError(f'SensorConfig.layout={self.layout!r}; allowed: {sorted(LAYOUTS)}')
+    check_choice('SensorConfig', 'layout', self.layout, sorted(LAYOUTS))
+    check_instance('SensorConfig', 'camera', self.camera, CameraConfig, optional=True)
+    check_instance('SensorConfig', 'ir', self.ir, IRConfig)
+    check_instance('SensorConfig', 'mask', self.mask, SensorMask)
     if self.camera is None:
       object.__setattr__(self, 'camera', default_camera(self.layout))
     want = dict(LAYOUTS[self.layout])['camera']
