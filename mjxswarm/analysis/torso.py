@@ -1,7 +1,10 @@
-"""Torso attitude of recorded replays (numpy, host side): roll, pitch and heading as the
-sensors define them, and a steadiness summary (docs/results/ch4.md's torso tables)."""
+"""Torso paths and attitude of recorded replays (numpy, host side): every robot's torso x, y
+over time, roll, pitch and heading as the sensors define them, and a steadiness summary
+(docs/results/ch4.md's torso tables)."""
 
 from __future__ import annotations
+
+from typing import Sequence, Union
 
 import numpy as np
 
@@ -19,6 +22,23 @@ def _torso_mat(qpos: np.ndarray, root: int) -> np.ndarray:
     ],
     -2,
   )
+
+
+def torso_xy(qpos: np.ndarray, roots: Union[int, Sequence[int], np.ndarray] = 0) -> np.ndarray:
+  """(robots, T, 2) torso x, y of the robots whose free joints' qpos start at ``roots``
+  (``scene.index.root_qpos``; one int for one robot) in a recorded qpos (T, nq) -- a
+  :class:`mjxswarm.evo.program.Replay`'s (T+1, nq) -- for path figures
+  (``figures.trajectories``); leading axes are kept: (E, T, nq) gives (E, robots, T, 2)."""
+  q = np.asarray(qpos)
+  r = np.atleast_1d(np.asarray(roots))
+  if q.ndim < 2:
+    raise ValueError(f'torso_xy: qpos has shape {q.shape}; allowed (T, nq) or (..., T, nq)')
+  if r.ndim != 1 or r.dtype.kind not in 'iu' or not len(r) or r.min() < 0 or r.max() + 7 > q.shape[-1]:
+    raise ValueError(
+      f'torso_xy: roots={np.asarray(roots).tolist()}; need qpos addresses of free joints, 0 .. {q.shape[-1] - 7} '
+      f'for qpos of shape {q.shape}'
+    )
+  return np.swapaxes(np.stack([q[..., r], q[..., r + 1]], -1), -2, -3)
 
 
 def torso_roll_pitch(qpos: np.ndarray, root: int = 0) -> np.ndarray:
