@@ -1,0 +1,129 @@
+"""Tidy tables: one row per observation, one column per variable, held as
+``{column name: 1-D numpy array}`` (every column the same length).  Re-evaluations write them,
+statistics and figures read them; CSV on disk.
+
+    t = read_csv('evaluation.csv')
+    for (controller,), rows in group_by(t, ['controller']):
+      print(controller, rows['total'].mean())
+
+A column is numeric (float64) when every value of it parses as a number (``nan``, ``inf``
+included), else text (numpy ``str``).
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+import pathlib
+from typing import Dict, Iterator, List, Mapping, Sequence, Tuple, Union
+
+import numpy as np
+
+Table = Dict[str, np.ndarray]
+
+
+def make_table(columns: Mapping[str, Sequence]) -> Table:
+  """A table from ``{name: values}``: each column a 1-D array, all of one length."""
+  out = {}
+  for name, values in columns.items():
+    a = np.asarray(values)
+    if a.ndim != 1:
+      raise ValueError(f'table column {name!r} has shape {a.shape}; a column is 1-D')
+    out[str(name)] = a
+  lengths = {k: len(v) for k, v in out.items()}
+  if len(set(lengths.values())) > 1:
+    raise ValueError(f'table columns differ in length: {lengths}')
+  return out
+
+
+def rows(table: Table) -> int:
+  """The number of rows."""
+  return len(next(iter(table.values()))) if table else 0
+
+
+def concat(tables: Sequence[Table]) -> Table:
+  """Rows of ``tables`` one after another (all with the same columns)."""
+  tables = [t for t in tables if t]
+  if not tables:
+    return {}
+  names = list(tables[0])
+  for t in tables[1:]:
+    if list(t) != names:
+      raise ValueError(f'concat: columns {list(t)} differ from {names}')
+  return {k: np.concatenate([t[k] for t in tables]) for k in names}
+
+
+def select(table: Table, mask: np.ndarray) -> Table:
+  """The rows where ``mask`` is true (or the rows at integer indices ``mask``)."""
+  return {k: v[mask] for k, v in table.items()}
+
+
+def where(table: Table, **equal) -> Table:
+  """The rows whose columns equal the given values: ``where(t, condition='step=0.45')``."""
+  mask = np.ones(rows(table), bool)
+  for name, value in equal.items():
+    mask &= _column(table, name) == value
+  return select(table, mask)
+
+
+def group_by(table: Table, columns: Sequence[str]) -> Iterator[Tuple[Tuple, Table]]:
+  """``(key tuple, sub-table)`` per distinct combination of ``columns``, in order of first
+  appearance."""
+  columns = list(columns)
+  cols = [_column(table, c) for c in columns]
+  seen: Dict[Tuple, List[int]] = {}
+  for i in range(rows(table)):
+    seen.setdefault(tuple(_scalar(c[i]) for c in cols), []).append(i)
+  for key, idx in seen.items():
+    yield key, select(table, np.asarray(idx, int))
+
+
+def _column(table: Table, name: str) -> np.ndarray:
+  if name not in table:
+    raise ValueError(f'table has no column {name!r}; columns: {", ".join(table)}')
+  return table[name]
+
+
+def _scalar(x):
+  return x.item() if isinstance(x, np.generic) else x
+
+
+def _parse(values: List[str]) -> np.ndarray:
+  try:
+    return np.asarray([float(v) for v in values], np.float64)
+  except ValueError:
+    return np.asarray(values, dtype=str)
+
+
+def read_csv(path: Union[str, os.PathLike]) -> Table:
+  """A table from a CSV file with a header row."""
+  with open(path, newline='') as f:
+    reader = csv.reader(f)
+    try:
+      header = next(reader)
+    except StopIteration:
+      raise ValueError(f'{path}: empty file, no header row') from None
+    data = list(reader)
+  for i, r in enumerate(data):
+    if len(r) != len(header):
+      raise ValueError(f'{path}: row {i + 2} has {len(r)} fields; the header has {len(header)}')
+  return {name: _parse([r[j] for r in data]) for j, name in enumerate(header)}
+
+
+def _format(x) -> str:
+  if isinstance(x, (float, np.floating)):
+    return repr(float(x))  # round-trips exactly
+  return str(x)
+
+
+def write_csv(path: Union[str, os.PathLike], table: Table) -> pathlib.Path:
+  """Writes ``table`` as CSV (floats with every digit); returns the path."""
+  path = pathlib.Path(path)
+  path.parent.mkdir(parents=True, exist_ok=True)
+  n = rows(table)
+  with open(path, 'w', newline='') as f:
+    w = csv.writer(f)
+    w.writerow(list(table))
+    for i in range(n):
+      w.writerow([_format(v[i]) for v in table.values()])
+  return path
