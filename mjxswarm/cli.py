@@ -428,11 +428,18 @@ def _cmd_render(args, parser) -> int:
     parser.error(f"argument --camera: {args.camera!r}; allowed: 'overview', 'swarm', 'track:<i>'")
   if args.fovy is not None and not 1.0 <= args.fovy <= 120.0:
     parser.error(f'argument --fovy: {args.fovy}; allowed: 1 .. 120 degrees')
+  from mjxswarm import runio
+
+  try:
+    runio.check_writable(args.out, folder=False)
+  except ValueError as e:
+    parser.error(f'argument --out: {e}')
   scene_cfg, physics_cfg, impl = _resolve(args, parser)
   if args.camera.startswith('track:'):
     tail = args.camera.split(':', 1)[1]
     if not tail.isdigit() or int(tail) >= scene_cfg.robots:
       parser.error(f'argument --camera: {args.camera!r}; robot index must be in 0..{scene_cfg.robots - 1}')
+  import pathlib
   import time
   import jax
   import jax.numpy as jp
@@ -454,6 +461,7 @@ def _cmd_render(args, parser) -> int:
   bad = physics.describe_flags(state.flags)
   if bad:
     print(f'mjxswarm render: warning: scene flags {bad} after {steps} steps', file=sys.stderr)
+  pathlib.Path(args.out).parent.mkdir(parents=True, exist_ok=True)  # creatable: checked above
   render.render_state(
     env,
     state,
@@ -477,11 +485,15 @@ def _run_dir(args, parser, default: str):
   """``--out`` (or ``default``), checked against ``--resume`` before anything compiles."""
   import pathlib
 
-  out = pathlib.Path(args.out or default)
-  if args.resume and not (out / 'checkpoint.json').exists():
-    parser.error(f'argument --resume: no checkpoint in {out}')
   from mjxswarm import runio
 
+  out = pathlib.Path(args.out or default)
+  try:
+    runio.check_writable(out)
+  except ValueError as e:
+    parser.error(f'argument --out: {e}')
+  if args.resume and not (out / 'checkpoint.json').exists():
+    parser.error(f'argument --resume: no checkpoint in {out}')
   if not args.resume and runio.holds_run(out):
     parser.error(f'argument --out: {out} already holds a run; pass --resume or another --out')
   return out

@@ -29,6 +29,31 @@ def atomic_write(path: pathlib.Path, data: Union[bytes, str]) -> None:
   os.replace(tmp, path)
 
 
+def check_writable(path: os.PathLike, folder: bool = True) -> None:
+  """Raises ``ValueError`` saying why ``path`` (a run folder, or with ``folder=False`` a file)
+  cannot be written, before a run spends minutes compiling and then fails on its first write.
+  Creates nothing: a missing folder must be creatable, i.e. its nearest existing parent is a
+  writable folder."""
+  path = pathlib.Path(path)
+  if path.exists():
+    if folder and not path.is_dir():
+      raise ValueError(f'{str(path)!r} is a file, not a folder')
+    if not folder and path.is_dir():
+      raise ValueError(f'{str(path)!r} is a folder, not a file')
+    if not os.access(path if folder else path.parent, os.W_OK | os.X_OK):
+      raise ValueError(f'{str(path)!r}: no permission to write there')
+    if not folder and not os.access(path, os.W_OK):
+      raise ValueError(f'{str(path)!r}: no permission to overwrite it')
+    return
+  parent = path.absolute().parent
+  while not parent.exists():
+    parent = parent.parent
+  if not parent.is_dir():
+    raise ValueError(f'{str(path)!r} cannot be created: {str(parent)!r} is a file, not a folder')
+  if not os.access(parent, os.W_OK | os.X_OK):
+    raise ValueError(f'{str(path)!r} cannot be created: no permission to write in {str(parent)!r}')
+
+
 def versions() -> dict:
   """Installed versions of mjxswarm and the packages its numbers depend on (None: absent)."""
   from importlib import metadata  # pylint: disable=import-outside-toplevel

@@ -1,9 +1,11 @@
 """What a new user meets at the command line: stdout that holds only the command's output
 (with or without warp-lang), an unwritable --out refused before anything compiles, messages
 while programs compile, Ctrl-C that leaves a run to --resume exactly, and `mjxswarm check`."""
+import contextlib
 import json
 import os
 import pathlib
+import shutil
 import subprocess
 import sys
 
@@ -30,3 +32,80 @@ def test_info_json_is_valid_json_with_and_without_warp(warp):
   assert facts['arena'] == 'flat' and facts['warp_available'] == (warp == 'installed')
   if warp == 'absent':
     assert 'Failed to import warp' in run.stderr  # mujoco-mjx's own warning, kept, on stderr
+
+
+# ----------------------------------------------------------------------------- --out
+@pytest.fixture
+def nothing_compiles(monkeypatch):
+  """Every command's first heavy step fails the test if reached: evolve.evolve (evolve and
+  demo), train.train, physics.Env (render)."""
+  from mjxswarm.evo import evolve
+  from mjxswarm.rl import train
+  from mjxswarm.sim import physics
+
+  def reached(*args, **kw):
+    raise AssertionError('compilation started although --out cannot be written')
+
+  for module, name in ((evolve, 'evolve'), (train, 'train'), (physics, 'Env')):
+    monkeypatch.setattr(module, name, reached)
+
+
+COMMANDS = {
+    'evolve': lambda out: ['evolve', 'demo', '--out', out],
+    'train': lambda out: ['train', 'ch7-line', '--out', out],
+    'demo': lambda out: ['demo', '--out', out],
+    'render': lambda out: ['render', 'flat', '--out', out + '.png'],
+}
+
+
+def _cli(argv, capsys):
+  from mjxswarm import cli
+  capsys.readouterr()
+  with pytest.raises(SystemExit) as e:
+    cli.main(argv)
+  return e.value.code, capsys.readouterr().err
+
+
+@pytest.mark.parametrize('command', sorted(COMMANDS))
+def test_out_through_a_file_is_refused_before_compiling(command, tmp_path, capsys, nothing_compiles):
+  (tmp_path / 'notes.txt').write_text('a file, not a folder')
+  code, err = _cli(COMMANDS[command](str(tmp_path / 'notes.txt' / 'run')), capsys)
+  assert code == 2
+  assert 'argument --out: ' in err and "notes.txt' is a file, not a folder" in err, err
+  assert 'Traceback' not in err
+
+
+@contextlib.contextmanager
+def read_only_folder(path: pathlib.Path):
+  """``path`` as a folder this process cannot write in: mode 555, and for root (whom modes do
+  not stop) the immutable attribute where chattr can set it; skips the test otherwise."""
+  path.mkdir()
+  path.chmod(0o555)
+  immutable = False
+  try:
+    if os.access(path, os.W_OK) and shutil.which('chattr'):
+      immutable = subprocess.run(['chattr', '+i', str(path)], capture_output=True).returncode == 0
+    if os.access(path, os.W_OK):
+      pytest.skip(f'{path} stays writable for this user')
+    yield path
+  finally:
+    if immutable:
+      subprocess.run(['chattr', '-i', str(path)], check=True)
+    path.chmod(0o755)
+
+
+@pytest.mark.parametrize('command', sorted(COMMANDS))
+def test_out_under_a_read_only_folder_is_refused_before_compiling(command, tmp_path, capsys, nothing_compiles):
+  with read_only_folder(tmp_path / 'ro') as ro:
+    code, err = _cli(COMMANDS[command](str(ro / 'sub' / 'run')), capsys)
+  assert code == 2
+  assert f"argument --out: '{ro / 'sub' / 'run'}" in err and f"no permission to write in '{ro}'" in err, err
+
+
+def test_check_writable_accepts_a_creatable_path_and_creates_nothing(tmp_path):
+  from mjxswarm import runio
+  runio.check_writable(tmp_path / 'a' / 'b.png', folder=False)
+  runio.check_writable(tmp_path / 'c' / 'd')
+  assert list(tmp_path.iterdir()) == []
+  with pytest.raises(ValueError, match='is a folder, not a file'):
+    runio.check_writable(tmp_path, folder=False)

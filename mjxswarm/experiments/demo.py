@@ -155,8 +155,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
   except ValueError as e:
     p.error(str(e))
   out = pathlib.Path(args.out)
-  if out.exists() and not out.is_dir():
-    p.error(f'argument --out: {str(out)!r} exists and is not a folder')
+  try:
+    runio.check_writable(out)
+  except ValueError as e:
+    p.error(f'argument --out: {e}')
   if args.resume and not (out / 'checkpoint.json').exists():
     p.error(f'argument --resume: no checkpoint in {out}')
   if not args.resume and runio.holds_run(out):
