@@ -164,6 +164,7 @@ class SwarmRenderer:
     distance: Optional[float] = None,
     azimuth: Optional[float] = None,
     elevation: Optional[float] = None,
+    torsos: Optional[ArrayLike] = None,
   ) -> mujoco.MjvCamera:
     """An ``MjvCamera`` for the state last set; keyword values override the camera's.
 
@@ -171,7 +172,9 @@ class SwarmRenderer:
     distance that fits every robot in the frame.  ``'overview'``: the same fit over the
     robots and the arena's features (both target areas and landmarks of ``arena``, seen
     across the field; the step face of ``step``, seen from behind the swarm along +x).
-    ``'track:<i>'``: robot i from its front-right, 1 m away.
+    ``'track:<i>'``: robot i from its front-right, 1 m away.  ``torsos`` (k, 3): more torso
+    positions that the ``'swarm'``/``'overview'`` fit keeps in frame along with the robots'
+    own (e.g. every step of a trajectory, for a camera that stays put over a video).
     """
     import mujoco
 
@@ -179,7 +182,7 @@ class SwarmRenderer:
     cam = mujoco.MjvCamera()
     cam.type = mujoco.mjtCamera.mjCAMERA_FREE
     if camera in ('swarm', 'overview'):
-      points = self._robot_points()
+      points = self._robot_points(torsos)
       az, el = 135.0, -30.0
       if camera == 'overview':
         extra, view = self._arena_points()
@@ -220,9 +223,12 @@ class SwarmRenderer:
       cam.elevation = float(elevation)
     return cam
 
-  def _robot_points(self) -> np.ndarray:
-    """(8N, 3) corners of a 0.9 x 0.9 x 0.3 m box around each torso (legs included)."""
+  def _robot_points(self, torsos=None) -> np.ndarray:
+    """(8N, 3) corners of a 0.9 x 0.9 x 0.3 m box around each torso (legs included), and
+    around each of ``torsos`` (k, 3) if given."""
     xyz = self.data.xpos[self._torso]
+    if torsos is not None:
+      xyz = np.concatenate([xyz, np.asarray(torsos, float).reshape(-1, 3)])
     corners = np.array([[sx, sy, sz] for sx in (-0.45, 0.45) for sy in (-0.45, 0.45) for sz in (-0.16, 0.12)])
     return (xyz[:, None, :] + corners[None]).reshape(-1, 3)
 
