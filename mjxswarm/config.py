@@ -106,6 +106,16 @@ def check_int(owner: str, name: str, value: Any, low: int = 1, note: str = '', h
     raise ValueError(f'{owner}.{name}={value!r}; must be an int {bound}{note}')
 
 
+SEED_MAX = 2**32 - 1
+"""Largest root seed: without x64, ``jax.random.key`` keeps a seed's low 32 bits, so 2**32
+would give seed 0's key."""
+
+
+def check_seed(owner: str, name: str, value: Any) -> None:
+  """A root PRNG seed: an int in 0..SEED_MAX."""
+  check_int(owner, name, value, 0, ' (jax.random.key keeps 32 bits)', high=SEED_MAX)
+
+
 def check_ints(owner: str, obj: Any, names: Sequence[str], low: int = 1) -> None:
   """:func:`check_int` on each field ``names`` of ``obj``."""
   for name in names:
@@ -123,22 +133,26 @@ def check_range(
   high_open: bool = False,
   allow_inf: bool = False,
   float32: bool = False,
+  whole: bool = False,
   note: str = '',
 ) -> None:
   """``value`` is a real number (not a bool), never NaN, finite unless ``allow_inf`` (then an
   infinity is allowed where the bounds allow it), within ``low``/``high`` (``*_open``:
-  strictly); ``float32``: finite as a float32 too (a jitted program's precision)."""
+  strictly); ``float32``: finite as a float32 too (a jitted program's precision);
+  ``whole``: a whole number (as a float, e.g. an exponent applied to negative bases)."""
   ok = is_number(value) and not math.isnan(value)
   if ok and not allow_inf:
     ok = math.isfinite(value) and (not float32 or abs(value) <= FLOAT32_MAX)
+  if ok and whole:
+    ok = math.isfinite(value) and float(value).is_integer()
   if ok and low is not None:
     ok = value > low if low_open else value >= low
   if ok and high is not None:
     ok = value < high if high_open else value <= high
   if not ok:
-    what = 'a number' if allow_inf else 'a finite number'
-    if float32 and not allow_inf:
-      what += f' (|x| <= {FLOAT32_MAX:.3g}, float32)'
+    what = 'a number' if allow_inf else 'a whole number' if whole else 'a finite number'
+    if float32 and is_number(value) and math.isfinite(value) and abs(value) > FLOAT32_MAX:
+      what += f' within float32 (|x| <= {FLOAT32_MAX:.3g})'
     bounds = _range_text(low, high, low_open, high_open)
     raise ValueError(f'{owner}.{name}={value!r}; must be {what}{" " + bounds if bounds else ""}{note}')
 
@@ -228,6 +242,7 @@ def check_leaf(
   low_open: bool = False,
   high_open: bool = False,
   allow_inf: bool = False,
+  whole: bool = False,
   note: str = '',
 ) -> None:
   """:func:`check_range` (float32) for a number field of a params pytree (a
@@ -238,7 +253,7 @@ def check_leaf(
   only numbers and plain non-numbers (text, None, a bool, a container) are judged here; a
   numpy array element by element; a jax array is left alone (its values came from checked
   numbers, or are checked where the config that holds them is built)."""
-  kw = dict(low_open=low_open, high_open=high_open, allow_inf=allow_inf, float32=True)
+  kw = dict(low_open=low_open, high_open=high_open, allow_inf=allow_inf, whole=whole, float32=True)
   if isinstance(value, np.ndarray) and value.dtype.kind in 'iuf':
     for v in value.reshape(-1).tolist():
       try:
@@ -249,3 +264,40 @@ def check_leaf(
   plain = (str, bytes, bool, np.bool_, list, dict, set, tuple, np.ndarray)
   if is_number(value) or value is None or isinstance(value, plain):
     check_range(owner, name, value, low, high, note=note, **kw)
+
+
+def check_leaves(owner: str, obj: Any, names: Sequence[str], low: Optional[float] = None, **kw: Any) -> None:
+  """:func:`check_leaf` on each field ``names`` of ``obj`` (a dotted name reaches into a
+  nested pytree: ``'posture.c5'``); ``kw`` as for :func:`check_leaf`."""
+  for name in names:
+    value = obj
+    for part in name.split('.'):
+      value = getattr(value, part)
+    check_leaf(owner, name, value, low, **kw)
+
+
+def check_vector(owner: str, name: str, value: Any, length: int, low: Optional[float] = None, **kw: Any) -> None:
+  """A params-pytree field that is a tuple of ``length`` numbers (each :func:`check_leaf`),
+  or a single array leaf (left to :func:`check_leaf`)."""
+  if isinstance(value, (tuple, list)) or is_number(value):
+    if is_number(value) or len(value) != length:
+      raise ValueError(f'{owner}.{name}={value!r}; must be a tuple of {length} numbers')
+    for v in value:
+      try:
+        check_leaf(owner, name, v, low, **kw)
+      except ValueError as e:
+        raise ValueError(f'{owner}.{name}={value!r}: {e}') from None
+  else:
+    check_leaf(owner, name, value, low, **kw)
+
+
+def check_curve(owner: str, name: str, curve: Any, kind: type) -> None:
+  """A δ-curve field (``measures.stepinfo.DeltaCurve`` as ``kind``, Ch4 Eq 4.4, App. A.8):
+  min(c4 / (1 + c5 χ^γ), 1) · a + b stays finite for χ >= 0 when c4, c5 >= 0, γ > 0 and
+  a, b are finite."""
+  check_instance(owner, name, curve, kind)
+  check_leaf(owner, f'{name}.c4', curve.c4, 0.0)
+  check_leaf(owner, f'{name}.c5', curve.c5, 0.0)
+  check_leaf(owner, f'{name}.gamma', curve.gamma, 0.0, low_open=True)
+  check_leaf(owner, f'{name}.a', curve.a)
+  check_leaf(owner, f'{name}.b', curve.b)

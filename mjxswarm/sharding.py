@@ -12,6 +12,7 @@ anything; ``jax.devices()`` then lists every host's devices and the same mesh sp
 
 from __future__ import annotations
 
+import math
 from typing import Callable, Optional, Sequence
 
 import jax
@@ -28,11 +29,18 @@ def check(config: str, axis: str, size: int, devices: int) -> None:
   individual would cost a whole evaluation and need masking in the strategy."""
   check_int(config, 'devices', devices, note=' (1 = no sharding)')
   if size % devices:
-    options = [d for d in range(1, size + 1) if size % d == 0]
+    options = divisors(size, up_to=max(64, 2 * devices))
     raise ValueError(
       f'{config}.{axis}={size} is not divisible by devices={devices}; '
       f'use a devices value that divides it ({options}) or change {axis}'
     )
+
+
+def divisors(n: int, up_to: int) -> list:
+  """The divisors of ``n`` that are <= ``up_to``, ascending (O(√n) steps: ``n`` may be a
+  population of 10⁹)."""
+  small = [d for d in range(1, math.isqrt(n) + 1) if n % d == 0]
+  return sorted({d for s in small for d in (s, n // s) if d <= up_to})
 
 
 def mesh(devices: int, name: str = 'devices') -> Optional[Mesh]:

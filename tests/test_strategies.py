@@ -376,7 +376,7 @@ def test_vmap_over_trials_equals_loop():
 
 def test_vmap_over_params_equals_separate_runs():
   run = jax.jit(_short_run(ES_SMALL))
-  variants = [ES_PARAMS.replace(sigma_max=0.05), ES_PARAMS.replace(sigma_max=0.5)]
+  variants = [ES_PARAMS.replace(sigma_init=0.05, sigma_max=0.05), ES_PARAMS.replace(sigma_max=0.5)]
   stacked = jax.tree.map(lambda *v: jp.stack([jp.asarray(x, jp.float32) for x in v]), *variants)
   key = jax.random.key(6)
   swept = jax.jit(jax.vmap(_short_run(ES_SMALL), in_axes=(None, 0)))(key, stacked)

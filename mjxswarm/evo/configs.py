@@ -53,9 +53,18 @@ class Stage:
   physics: physics.PhysicsConfig = physics.PhysicsConfig()
 
   def __post_init__(self):
-    if self.fitness not in fitness_lib.FITNESSES:
-      raise ValueError(f'Stage.fitness={self.fitness!r}; allowed: {sorted(fitness_lib.FITNESSES)}')
-    config_lib.check_ints(f'Stage({self.name})', self, ('generations', 'steps', 'evaluations'))
+    config_lib.check_instance('Stage', 'name', self.name, str)
+    owner = f'Stage({self.name})'
+    config_lib.check_instance(owner, 'scene', self.scene, scene_lib.SceneConfig)
+    config_lib.check_choice(owner, 'fitness', self.fitness, sorted(fitness_lib.FITNESSES))
+    want = fitness_lib.PARAMS.get(self.fitness)
+    if want is not None:
+      config_lib.check_instance(owner, 'fitness_params', self.fitness_params, want)
+    elif self.fitness_params is None or isinstance(self.fitness_params, (str, bytes, bool, int, float)):
+      raise ValueError(f'{owner}.fitness_params={self.fitness_params!r}; must be the fitness\'s params pytree')
+    config_lib.check_ints(owner, self, ('generations', 'steps', 'evaluations'))
+    config_lib.check_instance(owner, 'sensors', self.sensors, sensors.SensorConfig)
+    config_lib.check_instance(owner, 'physics', self.physics, physics.PhysicsConfig)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -101,13 +110,25 @@ class EvolveConfig:
   sweep: Tuple[Tuple[str, Tuple[str, ...]], ...] = ()
 
   def __post_init__(self):
+    config_lib.check_instance('EvolveConfig', 'name', self.name, str)
+    if not isinstance(self.stages, tuple) or not all(isinstance(s, Stage) for s in self.stages):
+      raise ValueError(f'EvolveConfig.stages={self.stages!r}; must be a tuple of Stage')
     if not self.stages:
       raise ValueError('EvolveConfig.stages is empty; give at least one Stage')
-    if self.strategy not in STRATEGIES:
-      raise ValueError(f'EvolveConfig.strategy={self.strategy!r}; allowed: {list(STRATEGIES)}')
-    if self.controller not in controllers.CONTROLLERS:
-      raise ValueError(f'EvolveConfig.controller={self.controller!r}; allowed: {sorted(controllers.CONTROLLERS)}')
+    config_lib.check_choice('EvolveConfig', 'strategy', self.strategy, list(STRATEGIES))
+    config_lib.check_choice('EvolveConfig', 'controller', self.controller, sorted(controllers.CONTROLLERS))
+    if not (
+      isinstance(self.controller_kwargs, tuple)
+      and all(isinstance(kv, tuple) and len(kv) == 2 and isinstance(kv[0], str) for kv in self.controller_kwargs)
+    ):
+      raise ValueError(
+        f'EvolveConfig.controller_kwargs={self.controller_kwargs!r}; must be a tuple of (field name, value) pairs'
+      )
     config_lib.check_ints('EvolveConfig', self, ('population', 'trials', 'chunk', 'parents', 'tournament'))
+    config_lib.check_int('EvolveConfig', 'elite', self.elite, 0)
+    config_lib.check_seed('EvolveConfig', 'seed', self.seed)
+    if not isinstance(self.sweep, tuple):
+      raise ValueError(f'EvolveConfig.sweep={self.sweep!r}; must be a tuple of (key, (value, ...)) pairs')
     want = strategies.ESParams if self.strategy == 'es' else strategies.GAParams
     if not isinstance(self.strategy_params, want):
       raise ValueError(
@@ -239,6 +260,7 @@ def apply_overrides(config: EvolveConfig, items: Sequence[str]) -> EvolveConfig:
       config = dataclasses.replace(config, strategy=new, strategy_params=params)
     items = [it for it in items if it not in switch]
   top = {}  # EvolveConfig fields, applied together (population and parents constrain each other)
+  strategy = {}  # strategy params field -> (value, text), applied together
   fields = {f.name: f for f in dataclasses.fields(config)}
   for item in items:
     if '=' not in item:
@@ -254,9 +276,13 @@ def apply_overrides(config: EvolveConfig, items: Sequence[str]) -> EvolveConfig:
     elif path[0] in ('es', 'ga'):
       if path[0] != config.strategy:
         raise ValueError(f'--set {key}: the strategy is {config.strategy!r}, not {path[0]!r}')
-      config = dataclasses.replace(
-        config, strategy_params=config_lib.set_path(config.strategy_params, path[1:], text, key)
-      )
+      names = {f.name for f in dataclasses.fields(config.strategy_params)}
+      if len(path) != 2 or path[1] not in names:
+        raise ValueError(
+          f'--set {key}: {type(config.strategy_params).__name__} has no field {".".join(path[1:])!r}; '
+          f'allowed: {sorted(names)}'
+        )
+      strategy[path[1]] = (config_lib.coerce(getattr(config.strategy_params, path[1]), text, key), text)
       continue
     elif len(path) == 1 and path[0] not in STAGE_KEYS:
       if path[0] not in fields or path[0] in ('stages', 'strategy_params', 'sweep'):
@@ -273,13 +299,26 @@ def apply_overrides(config: EvolveConfig, items: Sequence[str]) -> EvolveConfig:
       if path[0] == 'robots':
         s = dataclasses.replace(s, scene=dataclasses.replace(s.scene, robots=config_lib.coerce(1, text, key)))
       elif path[0] == 'fitness':
-        s = dataclasses.replace(s, fitness_params=config_lib.set_path(s.fitness_params, path[1:], text, key))
+        try:
+          s = dataclasses.replace(s, fitness_params=config_lib.set_path(s.fitness_params, path[1:], text, key))
+        except ValueError as e:
+          if str(e).startswith('--set'):
+            raise
+          raise ValueError(f'Stage({s.name}).fitness_params.{".".join(path[1:])}={text}: {e}') from None
       elif path[0] in ('physics', 'sensors', 'scene'):
         s = dataclasses.replace(s, **{path[0]: config_lib.set_path(getattr(s, path[0]), path[1:], text, key)})
       else:
         s = config_lib.set_path(s, path, text, key)
       new_stages[k] = s
     config = dataclasses.replace(config, stages=tuple(new_stages))
+  if strategy:
+    # applied together: sigma_min <= sigma_init <= sigma_max constrain each other
+    try:
+      params = dataclasses.replace(config.strategy_params, **{k: v for k, (v, _) in strategy.items()})
+    except ValueError as e:
+      given = ' '.join(f'{k}={t}' for k, (_, t) in strategy.items())
+      raise ValueError(f'EvolveConfig.strategy_params.{given}: {e}') from None
+    config = dataclasses.replace(config, strategy_params=params)
   if top:
     config = dataclasses.replace(config, **top)
   return config

@@ -33,6 +33,7 @@ without clipping and lets an LED output cross 0.5 both ways.
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Any, Callable, NamedTuple, Tuple, Union
 
 import flax.linen as nn
@@ -43,7 +44,15 @@ from flax import struct
 from jax.flatten_util import ravel_pytree
 from jax.typing import ArrayLike
 
-from mjxswarm.config import check_choice, check_int
+from mjxswarm.config import (
+  check_bool,
+  check_choice,
+  check_instance,
+  check_int,
+  check_numbers,
+  check_positive,
+  check_range,
+)
 from mjxswarm.sim import robot
 from mjxswarm.sim.robot import N_JOINTS  # joint outputs of an action; the 2 LED outputs follow
 
@@ -293,17 +302,22 @@ class OscillatorConfig:
   dt: float = 1.0 / 30.0
 
   def __post_init__(self):
-    for name in ('freq', 'max_joint_speed', 'dt'):
-      if not getattr(self, name) > 0:
-        raise ValueError(f'OscillatorConfig.{name}={getattr(self, name)!r}; must be > 0')
-    if not self.freq < 0.5 / self.dt:
-      raise ValueError(
-        f'OscillatorConfig.freq={self.freq!r}; must be below the control '
-        f'Nyquist frequency 1/(2 dt) = {0.5 / self.dt:g} Hz'
-      )
+    check_positive('OscillatorConfig', 'dt', self.dt, ' (s)')
+    check_range(
+      'OscillatorConfig',
+      'freq',
+      self.freq,
+      0.0,
+      0.5 / self.dt,
+      low_open=True,
+      high_open=True,
+      note=' (Hz, below the control Nyquist frequency 1/(2 dt))',
+    )
+    check_positive('OscillatorConfig', 'max_joint_speed', self.max_joint_speed, ' (rad/s)')
     for name in ('swing', 'lift'):
-      if not getattr(self, name) >= 0:
-        raise ValueError(f'OscillatorConfig.{name}={getattr(self, name)!r}; must be >= 0')
+      check_range('OscillatorConfig', name, getattr(self, name), 0.0, math.pi, note=' (rad)')
+    for name in ('lift_lead', 'tripod_phase'):
+      check_range('OscillatorConfig', name, getattr(self, name), -1.0, 1.0, note=' (cycles)')
     check_int('OscillatorConfig', 'ramp_steps', self.ramp_steps, low=0)
 
   def tables(self) -> Tuple[np.ndarray, np.ndarray]:
@@ -391,20 +405,19 @@ class SineConfig:
 
   def __post_init__(self):
     check_int('SineConfig', 'n_in', self.n_in)
+    check_positive('SineConfig', 'dt', self.dt, ' (s)')
+    check_numbers('SineConfig', 'freq_range', self.freq_range, 2, 0.0, low_open=True, note=' (lo, hi) Hz')
     lo, hi = self.freq_range
     if not 0 < lo < hi < 0.5 / self.dt:
       raise ValueError(
         f'SineConfig.freq_range={self.freq_range!r}; must be 0 < lo < hi < 1/(2 dt) = {0.5 / self.dt:g} Hz'
       )
-    if len(self.amplitude_max) != 2 or not all(a > 0 for a in self.amplitude_max):
-      raise ValueError(f'SineConfig.amplitude_max={self.amplitude_max!r}; must be (swing, lift) > 0')
-    if not self.offset_max >= 0:
-      raise ValueError(f'SineConfig.offset_max={self.offset_max!r}; must be >= 0')
-    if self.joint_range not in robot.JOINT_RANGES:
-      raise ValueError(f'SineConfig.joint_range={self.joint_range!r}; allowed: {sorted(robot.JOINT_RANGES)}')
-    for name in ('max_joint_speed', 'dt'):
-      if not getattr(self, name) > 0:
-        raise ValueError(f'SineConfig.{name}={getattr(self, name)!r}; must be > 0')
+    check_numbers(
+      'SineConfig', 'amplitude_max', self.amplitude_max, 2, 0.0, math.pi, low_open=True, note=' (swing, lift) rad'
+    )
+    check_range('SineConfig', 'offset_max', self.offset_max, 0.0, math.pi, note=' (rad)')
+    check_choice('SineConfig', 'joint_range', self.joint_range, sorted(robot.JOINT_RANGES))
+    check_positive('SineConfig', 'max_joint_speed', self.max_joint_speed, ' (rad/s)')
 
   @property
   def genome_size(self) -> int:
@@ -529,12 +542,13 @@ class BridgeConfig:
     if (
       not isinstance(self.trigger_inputs, tuple)
       or not self.trigger_inputs
-      or not all(isinstance(i, int) and i >= 0 for i in self.trigger_inputs)
+      or not all(isinstance(i, int) and not isinstance(i, bool) and i >= 0 for i in self.trigger_inputs)
     ):
       raise ValueError(
         f'BridgeConfig.trigger_inputs={self.trigger_inputs!r}; must be a '
         'non-empty tuple of observation indices (ints >= 0)'
       )
+    check_range('BridgeConfig', 'threshold', self.threshold, note=' (IR values are in [0, 1])')
     check_int('BridgeConfig', 'exit_steps', self.exit_steps)
 
 
@@ -570,13 +584,10 @@ class CpgConfig:
   def __post_init__(self):
     check_int('CpgConfig', 'n_in', self.n_in)
     for name in ('use_oscillator', 'use_bridge', 'use_bias'):
-      if not isinstance(getattr(self, name), bool):
-        raise ValueError(f'CpgConfig.{name}={getattr(self, name)!r}; allowed: [True, False]')
+      check_bool('CpgConfig', name, getattr(self, name))
     _check_activation('CpgConfig', 'activation', self.activation)
-    if not isinstance(self.oscillator, OscillatorConfig):
-      raise ValueError(f'CpgConfig.oscillator={self.oscillator!r}; must be an OscillatorConfig')
-    if not isinstance(self.bridge, BridgeConfig):
-      raise ValueError(f'CpgConfig.bridge={self.bridge!r}; must be a BridgeConfig')
+    check_instance('CpgConfig', 'oscillator', self.oscillator, OscillatorConfig)
+    check_instance('CpgConfig', 'bridge', self.bridge, BridgeConfig)
     bad = [i for i in self.bridge.trigger_inputs if i >= self.n_in]
     if bad:
       raise ValueError(

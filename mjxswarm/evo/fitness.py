@@ -38,6 +38,7 @@ Conventions where the thesis is silent (all "(ours)"):
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Any, Callable, NamedTuple, Optional, Sequence, Tuple
 
 import jax
@@ -45,10 +46,20 @@ import jax.numpy as jp
 from flax import struct
 from jax.typing import ArrayLike
 
+from mjxswarm.config import check_choice, check_curve, check_instance, check_leaf, check_leaves, check_vector
 from mjxswarm.measures import stepinfo
 from mjxswarm.sim.physics import CONTROL_DT
 from mjxswarm.sim.robot import N_JOINTS
 from mjxswarm.measures.stepinfo import DeltaCurve, StepInfo, delta_curve, legs_size_cos, speed_trapezoid
+
+
+def _check_walk(owner: str, p: Any) -> None:
+  """Eq 3.2 / 4.1's constants: 1 / (c1 + |x_t - x̃|^α) stays finite for c1 > 0, α >= 0."""
+  check_leaf(owner, 'c1', p.c1, 0.0, low_open=True)
+  check_leaves(owner, p, ('c2', 'alpha'), 0.0)
+  check_leaf(owner, 'x_limit', p.x_limit, note=' (m)')
+  check_vector(owner, 'x_target', p.x_target, 3, note=' (m)')
+  check_instance(owner, 'delta', p.delta, DeltaParams)
 
 
 # ---------------------------------------------------------------------------- params
@@ -85,6 +96,15 @@ class DeltaParams:
   sign_eps: float = 0.0
   chi_reference_steps: float = 0.0
 
+  def __post_init__(self):
+    # see config.check_leaf: numbers are checked here, swept arrays where the config is built
+    check_leaves('DeltaParams', self, ('k_forward', 'k_legs', 'c3', 'v_eps', 'sign_eps', 'chi_reference_steps'), 0.0)
+    check_leaf('DeltaParams', 'beta', self.beta, 0.0, whole=True, note=' (cos^β of a negative cosine needs a whole β)')
+    check_leaves('DeltaParams', self, ('b_roll', 'b_pitch'), -math.pi, high=math.pi, note=' (rad)')
+    check_leaf('DeltaParams', 'b_irb', self.b_irb, 0.0, 1.0, note=' (an IR value)')
+    for curve in ('posture', 'height', 'reversal'):
+      check_curve('DeltaParams', curve, getattr(self, curve), DeltaCurve)
+
 
 @struct.dataclass
 class Ch3Params:
@@ -118,6 +138,11 @@ class Ch3Params:
   k3: float = 3.0
   delta: DeltaParams = DeltaParams(c3=0.0, beta=1.0)
 
+  def __post_init__(self):
+    _check_walk('Ch3Params', self)
+    check_leaves('Ch3Params', self, ('follow_x', 'x_step'))
+    check_leaves('Ch3Params', self, ('k1', 'k2', 'k3'), note=' (a weight K_j; negative penalises the term)')
+
 
 @struct.dataclass
 class Ch4Params:
@@ -148,6 +173,12 @@ class Ch4Params:
   use_gate: float = 1.0
   delta: DeltaParams = DeltaParams()
 
+  def __post_init__(self):
+    _check_walk('Ch4Params', self)
+    check_leaves('Ch4Params', self, ('follow_x', 'x_max'))
+    check_leaves('Ch4Params', self, ('k1', 'k2'), note=' (a weight K_j; negative penalises the term)')
+    check_leaves('Ch4Params', self, ('rho', 'use_deltas', 'use_gate'), 0.0, high=1.0)
+
 
 @struct.dataclass
 class Ch5Params:
@@ -172,6 +203,12 @@ class Ch5Params:
   alpha: float = 0.0144
   control_dt: float = CONTROL_DT
   delta: DeltaParams = DeltaParams()
+
+  def __post_init__(self):
+    check_leaves('Ch5Params', self, ('k1', 'k2'), note=' (a weight K_j; negative penalises the term)')
+    check_leaves('Ch5Params', self, ('a', 'v_max', 'control_dt'), 0.0, low_open=True)
+    check_leaf('Ch5Params', 'alpha', self.alpha, 0.0)
+    check_instance('Ch5Params', 'delta', self.delta, DeltaParams)
 
 
 CH3_ENVS = ('env1', 'env2')
@@ -223,8 +260,7 @@ class FitnessConfig:
   velocity: str = 'mean'
 
   def __post_init__(self):
-    if self.velocity not in ('mean', 'final'):
-      raise ValueError(f"FitnessConfig.velocity={self.velocity!r}; allowed: ['final', 'mean']")
+    check_choice('FitnessConfig', 'velocity', self.velocity, ['final', 'mean'])
 
 
 # ---------------------------------------------------------------------------- δ1-δ5
@@ -569,6 +605,10 @@ class DistanceParams:
   heading: float = 0.0
   lateral_weight: float = 0.0
 
+  def __post_init__(self):
+    check_leaf('DistanceParams', 'heading', self.heading, -2 * math.pi, 2 * math.pi, note=' (rad)')
+    check_leaf('DistanceParams', 'lateral_weight', self.lateral_weight)
+
 
 @struct.dataclass
 class DistanceAcc:
@@ -611,6 +651,8 @@ def distance_fitness(config: FitnessConfig = FitnessConfig()) -> Fitness:
 
 FITNESSES = {'ch3': ch3_fitness, 'ch4': ch4_fitness, 'ch5': ch5_fitness, 'distance': distance_fitness}
 """Fitness name -> factory ``(FitnessConfig) -> Fitness``; :func:`register` adds one."""
+PARAMS = {'ch3': Ch3Params, 'ch4': Ch4Params, 'ch5': Ch5Params, 'distance': DistanceParams}
+"""Built-in fitness name -> the Params type its ``finalize`` reads (``Stage`` checks it)."""
 
 
 _BUILT_IN = frozenset(FITNESSES)

@@ -40,7 +40,7 @@ import jax.numpy as jp
 import numpy as np
 from flax import struct
 
-from mjxswarm.config import check_int
+from mjxswarm.config import check_int, check_leaf, is_number
 from mjxswarm.measures.stats import finite_stats
 
 GENERATIONS = 1000
@@ -131,6 +131,10 @@ class GAParams:
   sigma: Union[float, jax.Array] = 0.02
   init_scale: Union[float, jax.Array] = 1.0
 
+  def __post_init__(self):
+    check_leaf('GAParams', 'sigma', self.sigma, 0.0)
+    check_leaf('GAParams', 'init_scale', self.init_scale, 0.0)
+
 
 @struct.dataclass
 class ESParams:
@@ -155,6 +159,14 @@ class ESParams:
   sigma_max: Union[float, jax.Array] = 0.15
   init_scale: Union[float, jax.Array] = 1.0
 
+  def __post_init__(self):
+    for name in ('sigma_init', 'sigma_min', 'sigma_max'):
+      check_leaf('ESParams', name, getattr(self, name), 0.0, low_open=True)
+    for name in ('c', 'c_prime', 'sigma_init_spread', 'init_scale'):
+      check_leaf('ESParams', name, getattr(self, name), 0.0)
+    if all(is_number(v) for v in (self.sigma_init, self.sigma_init_spread, self.sigma_min, self.sigma_max)):
+      _check_sigma_order('ESParams', self)
+
 
 def _finite_at_least(owner: str, name: str, value: Any, low: float, strict: bool = False) -> None:
   v = np.asarray(value, np.float64)
@@ -163,26 +175,37 @@ def _finite_at_least(owner: str, name: str, value: Any, low: float, strict: bool
     raise ValueError(f'{owner}.{name}={value!r}; must be finite and {">" if strict else ">="} {low:g}')
 
 
+def _check_sigma_order(owner: str, params: 'ESParams') -> None:
+  """σ_min <= σ_init <= σ_max and spread < σ_init, on numbers or per-trial arrays."""
+  lo, init, hi = (np.asarray(v) for v in (params.sigma_min, params.sigma_init, params.sigma_max))
+  if (lo > hi).any():
+    raise ValueError(
+      f'{owner}.sigma_min={params.sigma_min!r} > sigma_max={params.sigma_max!r}; σ is clipped to [sigma_min, sigma_max]'
+    )
+  if ((init < lo) | (init > hi)).any():
+    raise ValueError(
+      f'{owner}.sigma_init={params.sigma_init!r}; must lie in [sigma_min, sigma_max] = '
+      f'[{params.sigma_min!r}, {params.sigma_max!r}] (the initial σ would be clipped)'
+    )
+  if (np.asarray(params.sigma_init_spread) >= init).any():
+    raise ValueError(
+      f'{owner}.sigma_init_spread={params.sigma_init_spread!r}; must be < '
+      f'sigma_init={params.sigma_init!r} (σ0 ~ U(sigma_init ± spread) must stay > 0)'
+    )
+
+
 def check_params(params: Union[ESParams, 'GAParams'], owner: str = 'strategy_params') -> None:
   """Refuses strategy numbers that would run to nonsense (NaN, negative or inverted step
-  sizes), naming the field: ES σ_init > 0, 0 <= spread < σ_init, 0 < σ_min <= σ_max, c, c' and
-  init_scale >= 0; GA σ and init_scale >= 0.  Works on floats and on per-trial arrays."""
+  sizes), naming the field: ES 0 < σ_min <= σ_init <= σ_max, 0 <= spread < σ_init, c, c'
+  and init_scale >= 0; GA σ and init_scale >= 0.  Works on floats and on per-trial arrays
+  (the params' own construction checks numbers only; see ``config.check_leaf``)."""
   if isinstance(params, ESParams):
     _finite_at_least(owner, 'sigma_init', params.sigma_init, 0.0, strict=True)
     _finite_at_least(owner, 'sigma_min', params.sigma_min, 0.0, strict=True)
     _finite_at_least(owner, 'sigma_max', params.sigma_max, 0.0, strict=True)
     for name in ('c', 'c_prime', 'init_scale', 'sigma_init_spread'):
       _finite_at_least(owner, name, getattr(params, name), 0.0)
-    if (np.asarray(params.sigma_min) > np.asarray(params.sigma_max)).any():
-      raise ValueError(
-        f'{owner}.sigma_min={params.sigma_min!r} > sigma_max={params.sigma_max!r}; '
-        'σ is clipped to [sigma_min, sigma_max]'
-      )
-    if (np.asarray(params.sigma_init_spread) >= np.asarray(params.sigma_init)).any():
-      raise ValueError(
-        f'{owner}.sigma_init_spread={params.sigma_init_spread!r}; must be < '
-        f'sigma_init={params.sigma_init!r} (σ0 ~ U(sigma_init ± spread) must stay > 0)'
-      )
+    _check_sigma_order(owner, params)
   elif isinstance(params, GAParams):
     for name in ('sigma', 'init_scale'):
       _finite_at_least(owner, name, getattr(params, name), 0.0)

@@ -46,7 +46,7 @@ import optax
 from flax import struct
 from jax.typing import ArrayLike
 
-from mjxswarm.config import check_ints
+from mjxswarm.config import check_bool, check_choice, check_ints, check_leaf, check_range
 from mjxswarm.sim import physics
 from mjxswarm import sharding
 
@@ -91,6 +91,32 @@ class PPOParams:
   vf_coef: float = 1.0
   ent_coef: float = 0.0
   max_grad_norm: float = math.inf
+
+  def __post_init__(self):
+    # see config.check_leaf: numbers are checked here; swept arrays are left alone
+    for name, (low, high, low_open, high_open) in _PARAM_RANGES.items():
+      check_leaf(
+        'PPOParams',
+        name,
+        getattr(self, name),
+        low,
+        high,
+        low_open=low_open,
+        high_open=high_open,
+        allow_inf=name == 'max_grad_norm',
+      )
+
+
+_PARAM_RANGES = {
+  # name: (low, high, low open, high open)
+  'lr': (0.0, None, True, False),
+  'gamma': (0.0, 1.0, True, False),
+  'gae_lambda': (0.0, 1.0, False, False),
+  'clip_eps': (0.0, 1.0, True, True),
+  'vf_coef': (0.0, None, False, False),
+  'ent_coef': (0.0, None, False, False),
+  'max_grad_norm': (0.0, None, True, False),  # inf disables clipping
+}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -182,42 +208,37 @@ class PPOConfig:
     if (
       not isinstance(self.hidden, tuple)
       or len(self.hidden) != 2
-      or not all(isinstance(h, int) and h >= 1 for h in self.hidden)
+      or not all(isinstance(h, int) and not isinstance(h, bool) and h >= 1 for h in self.hidden)
     ):
       raise ValueError(
         f'PPOConfig.hidden={self.hidden!r}; must be a tuple of two ints >= 1 (two hidden layers, Fig 7.3)'
       )
-    if self.activation not in ACTIVATIONS:
-      raise ValueError(f'PPOConfig.activation={self.activation!r}; allowed: {sorted(ACTIVATIONS)}')
-    if self.agent_sampling not in AGENT_SAMPLING:
-      raise ValueError(f'PPOConfig.agent_sampling={self.agent_sampling!r}; allowed: {list(AGENT_SAMPLING)}')
-    checks = {
-      'lr': self.lr > 0,
-      'gamma': 0 < self.gamma <= 1,
-      'gae_lambda': 0 <= self.gae_lambda <= 1,
-      'clip_eps': 0 < self.clip_eps < 1,
-      'vf_coef': self.vf_coef >= 0,
-      'ent_coef': self.ent_coef >= 0,
-      'max_grad_norm': self.max_grad_norm > 0,
-      'obs_clip': self.obs_clip > 0,
-      'adam_eps': self.adam_eps > 0,
-      'init_log_std': math.isfinite(self.init_log_std),
-    }
-    allowed = {
-      'lr': '> 0',
-      'gamma': 'in (0, 1]',
-      'gae_lambda': 'in [0, 1]',
-      'clip_eps': 'in (0, 1)',
-      'vf_coef': '>= 0',
-      'ent_coef': '>= 0',
-      'max_grad_norm': '> 0 (inf disables clipping)',
-      'obs_clip': '> 0',
-      'adam_eps': '> 0',
-      'init_log_std': 'finite',
-    }
-    for name, good in checks.items():
-      if not good:
-        raise ValueError(f'PPOConfig.{name}={getattr(self, name)!r}; must be {allowed[name]}')
+    check_choice('PPOConfig', 'activation', self.activation, sorted(ACTIVATIONS))
+    check_choice('PPOConfig', 'agent_sampling', self.agent_sampling, list(AGENT_SAMPLING))
+    for name in (
+      'normalize_obs',
+      'normalize_advantages',
+      'auto_reset',
+      'reset_pool',
+      'bootstrap_truncated',
+      'anneal_lr',
+    ):
+      check_bool('PPOConfig', name, getattr(self, name))
+    check_range('PPOConfig', 'init_log_std', self.init_log_std, -20.0, 20.0, note=' (std e^-20 .. e^20)')
+    check_range('PPOConfig', 'obs_clip', self.obs_clip, 0.0, low_open=True, float32=True)
+    check_range('PPOConfig', 'adam_eps', self.adam_eps, 0.0, low_open=True, float32=True)
+    for name, (low, high, low_open, high_open) in _PARAM_RANGES.items():
+      check_range(
+        'PPOConfig',
+        name,
+        getattr(self, name),
+        low,
+        high,
+        low_open=low_open,
+        high_open=high_open,
+        allow_inf=name == 'max_grad_norm',
+        float32=name != 'max_grad_norm',
+      )
 
   @property
   def params(self) -> PPOParams:

@@ -70,12 +70,15 @@ Where the thesis is silent (all "(ours)"):
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Any, Callable, Dict, NamedTuple, Tuple
 
 import jax
 import jax.numpy as jp
 from flax import struct
 from jax.typing import ArrayLike
+
+from mjxswarm.config import check_choice, check_curve, check_int, check_leaf, check_leaves
 
 # The same step view, finiteness test, zero-sign rule and δ kernels as the Ch4-6 fitness.
 from mjxswarm.measures import stepinfo
@@ -137,6 +140,20 @@ class RewardParams:
   use_switch: float = 0.0
   use_gate: float = 1.0
 
+  def __post_init__(self):
+    # see config.check_leaf: numbers are checked here; swept arrays are left alone
+    check_leaves('RewardParams', self, ('k1', 'k2'), note=' (a weight K_j; negative penalises the term)')
+    check_leaves('RewardParams', self, ('alpha', 'k_forward', 'k_legs', 'c', 'v_eps', 'sign_eps'), 0.0)
+    check_leaves('RewardParams', self, ('a', 'v_max', 'control_dt'), 0.0, low_open=True)
+    check_leaf('RewardParams', 'e_r_change', self.e_r_change, 0.0, whole=True, note=' (episodes)')
+    check_int('RewardParams', 'window', self.window, note=' (steps; static)')
+    check_leaf('RewardParams', 'beta', self.beta, 0.0, whole=True, note=' (cos^β of a negative cosine needs a whole β)')
+    for curve in ('posture', 'height', 'reversal'):
+      check_curve('RewardParams', curve, getattr(self, curve), DeltaCurve)
+    check_leaves('RewardParams', self, ('b_roll', 'b_pitch'), -math.pi, high=math.pi, note=' (rad)')
+    check_leaf('RewardParams', 'b_pb', self.b_pb, 0.0, 1.0, note=' (an IR value)')
+    check_leaves('RewardParams', self, ('use_r2', 'use_switch', 'use_gate'), 0.0, high=1.0)
+
 
 def reward_params(setting: str, **overrides: Any) -> RewardParams:
   """Params of a Ch7 reward setting (§7.3.3, §7.5); ``overrides`` replace fields.
@@ -188,10 +205,8 @@ class RewardConfig:
   velocity: str = 'instant'
 
   def __post_init__(self):
-    if self.window_start not in ('pad', 'wait'):
-      raise ValueError(f"RewardConfig.window_start={self.window_start!r}; allowed: ['pad', 'wait']")
-    if self.velocity not in ('instant', 'displacement'):
-      raise ValueError(f"RewardConfig.velocity={self.velocity!r}; allowed: ['displacement', 'instant']")
+    check_choice('RewardConfig', 'window_start', self.window_start, ['pad', 'wait'])
+    check_choice('RewardConfig', 'velocity', self.velocity, ['displacement', 'instant'])
 
 
 # ---------------------------------------------------------------------------- state

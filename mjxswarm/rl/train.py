@@ -53,7 +53,13 @@ class TrainConfig:
   switch_episode: int = 70
 
   def __post_init__(self):
+    config_lib.check_instance('TrainConfig', 'name', self.name, str)
+    config_lib.check_instance('TrainConfig', 'task', self.task, swarm_env.SwarmTask)
+    config_lib.check_instance('TrainConfig', 'ppo', self.ppo, ppo.PPOConfig)
+    config_lib.check_instance('TrainConfig', 'rough_task', self.rough_task, swarm_env.SwarmTask, optional=True)
     config_lib.check_ints('TrainConfig', self, ('seeds', 'chunk'))
+    config_lib.check_seed('TrainConfig', 'seed', self.seed)
+    config_lib.check_int('TrainConfig', 'switch_episode', self.switch_episode, 0)
     if self.ppo.auto_reset:
       raise ValueError('TrainConfig.ppo.auto_reset=True; the swarm env restarts its own episodes: use False')
     p = self.ppo
@@ -199,6 +205,13 @@ def _rows(metrics, u0: int) -> list:
   ]
 
 
+def last_reward(metrics: dict) -> float:
+  """The mean per-step env reward of the last update in ``metrics`` ((seeds, updates) arrays),
+  over the seeds: what the progress bar and ``mjxswarm train``'s last line report."""
+  r = metrics.get('reward')
+  return float(np.nanmean(np.asarray(r)[:, -1])) if r is not None and np.size(r) else float('nan')
+
+
 def _on_rough(config: TrainConfig, update: int) -> bool:
   return config.switch_update is not None and update >= config.switch_update
 
@@ -270,7 +283,8 @@ def train(
       end = total if _on_rough(config, u) or config.switch_update is None else min(config.switch_update, total)
       length = min(config.chunk, end - u)
       if length not in cache:
-        cache[length] = jax.jit(jax.vmap(lambda s, n=length, r=tr: r.run(s, n)))
+        with loop.compiling(f'the PPO program ({length} updates a chunk)'):
+          cache[length] = jax.jit(jax.vmap(lambda s, n=length, r=tr: r.run(s, n))).lower(state).compile()
       t_chunk = time.perf_counter()
       state, metrics = cache[length](state)
       metrics = jax.tree.map(np.asarray, metrics)  # waits for the chunk
@@ -282,8 +296,8 @@ def train(
         _rows(metrics, u),
         _key_free(state),
         update=u + length,
-        postfix=f'reward {np.nanmean(metrics["reward"]):.4g}  '
-        f'return {np.nanmean(r) if np.isfinite(r).any() else float("nan"):.4g}',
+        postfix=f'reward/step {last_reward(metrics):.4g}  '
+        f'episode return {np.nanmean(r) if np.isfinite(r).any() else float("nan"):.4g}',
       )
       u += length
   wall = loop.wall_s
