@@ -614,10 +614,9 @@ def _cmd_train(args, parser) -> int:
   )
   done = int(np.asarray(state.update).reshape(-1)[0])
   del state
-  r = metrics.get('reward')
   print(
     f'{config.name} {config.task.setting}: {done} of {config.ppo.updates} updates x {config.seeds} seeds; '
-    f'last mean reward {float(np.nanmean(r[:, -1])) if r is not None else float("nan"):.4g}; run directory {out}'
+    f'reward/step {train.last_reward(metrics):.4g} (last update, mean over seeds); run directory {out}'
   )
   return 0
 

@@ -4,13 +4,15 @@ checkpoints."""
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import dataclasses
 import json
 import os
 import pathlib
+import sys
 import time
-from typing import Any, Callable, Collection, Iterable, List, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Collection, Iterable, Iterator, List, Optional, Sequence, Tuple, Union
 
 import jax
 import jax.numpy as jp
@@ -354,6 +356,27 @@ class Runner:
   def compiled(self, seconds: float) -> None:
     """Leaves ``seconds`` of compilation out of the rate the bar shows."""
     self._rate_t0 += seconds
+
+  @contextlib.contextmanager
+  def compiling(self, what: str) -> Iterator[None]:
+    """Around the compilation of ``what`` (tens of seconds on a CPU, before the bar moves):
+    with progress shown, says ``compiling <what> …`` and ``compiled in N s`` on stderr; the
+    time is left out of the bar's rate either way."""
+    self.say(f'compiling {what} …')
+    t0 = time.perf_counter()
+    yield
+    seconds = time.perf_counter() - t0
+    self.compiled(seconds)
+    self.say(f'compiled in {seconds:.1f} s')
+
+  def say(self, message: str) -> None:
+    """``message`` on stderr, above the bar, prefixed with the bar's description; nothing
+    without progress shown."""
+    if self.bar is None:
+      return
+    from tqdm.auto import tqdm  # pylint: disable=import-outside-toplevel
+
+    tqdm.write(f'{self.bar.desc.rstrip(": ")}: {message}' if self.bar.desc else message, file=sys.stderr)
 
   def advance(self, units: int = 1, postfix: str = '') -> None:
     """Moves the bar by ``units`` with ``postfix`` and the rate per minute (no-op without a bar)."""

@@ -109,3 +109,35 @@ def test_check_writable_accepts_a_creatable_path_and_creates_nothing(tmp_path):
   assert list(tmp_path.iterdir()) == []
   with pytest.raises(ValueError, match='is a folder, not a file'):
     runio.check_writable(tmp_path, folder=False)
+
+
+# ----------------------------------------------------------------------------- messages
+def test_runner_says_what_it_compiles_and_how_long_it_took(capsys):
+  from mjxswarm import runio
+  with runio.Runner(None, total=2, desc='ch4-exp0', unit='gen') as loop:
+    with loop.compiling('the stage program'):
+      pass
+  err = capsys.readouterr().err
+  assert 'ch4-exp0: compiling the stage program …' in err and 'ch4-exp0: compiled in 0.0 s' in err
+  with runio.Runner(None, total=2, progress=False) as loop:  # no bar, no messages
+    with loop.compiling('the stage program'):
+      pass
+  assert capsys.readouterr().err == ''
+
+
+def test_train_bar_and_last_line_report_the_same_reward(tmp_path, capsys, monkeypatch):
+  """The bar after a chunk and ``mjxswarm train``'s last line both show the last update's mean
+  per-step reward over the seeds (the bar once showed the chunk's mean)."""
+  import types
+
+  import numpy as np
+
+  from mjxswarm import cli
+  from mjxswarm.rl import train
+
+  reward = np.array([[0.1, 0.2, 0.9], [0.3, 0.4, 0.5]])  # (seeds, updates): last update 0.7
+  metrics = dict(reward=reward, episode_return=np.full_like(reward, np.nan))
+  assert train.progress_line(metrics).startswith('reward/step 0.7 ')
+  monkeypatch.setattr(train, 'train', lambda *a, **k: (types.SimpleNamespace(update=np.array([3, 3])), metrics))
+  assert cli.main(['train', 'ch7-line', '--seeds', '2', '--out', str(tmp_path / 'x')]) == 0
+  assert 'reward/step 0.7 (last update, mean over seeds)' in capsys.readouterr().out

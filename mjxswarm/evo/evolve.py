@@ -168,9 +168,10 @@ class Evolver:
           length = min(config.chunk, stage.generations - g)
           ckey = (length, params.per_trial)
           if ckey not in cache:
-            t0 = time.perf_counter()
-            cache[ckey] = cache['run'].lower(state, jp.int32(g), length, key, params).compile()
-            loop.compiled(time.perf_counter() - t0)
+            with loop.compiling(
+              f'the stage program (stage {s + 1} of {len(config.stages)}, chunks of {length} generations)'
+            ):
+              cache[ckey] = cache['run'].lower(state, jp.int32(g), length, key, params).compile()
           t0 = time.perf_counter()
           state, metrics = cache[ckey](state, jp.int32(g), key, params)
           jax.block_until_ready(state)

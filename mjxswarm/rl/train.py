@@ -212,6 +212,14 @@ def last_reward(metrics: dict) -> float:
   return float(np.nanmean(np.asarray(r)[:, -1])) if r is not None and np.size(r) else float('nan')
 
 
+def progress_line(metrics: dict) -> str:
+  """The progress bar's text after a chunk: :func:`last_reward` and the mean return of the
+  episodes that ended in the chunk (nan: none ended)."""
+  r = np.asarray(metrics['episode_return'])
+  ret = float(np.nanmean(r)) if np.isfinite(r).any() else float('nan')
+  return f'reward/step {last_reward(metrics):.4g}  episode return {ret:.4g}'
+
+
 def _on_rough(config: TrainConfig, update: int) -> bool:
   return config.switch_update is not None and update >= config.switch_update
 
@@ -283,21 +291,19 @@ def train(
       end = total if _on_rough(config, u) or config.switch_update is None else min(config.switch_update, total)
       length = min(config.chunk, end - u)
       if length not in cache:
-        with loop.compiling(f'the PPO program ({length} updates a chunk)'):
+        with loop.compiling(f'the PPO program (chunks of {length} update{"s" if length > 1 else ""})'):
           cache[length] = jax.jit(jax.vmap(lambda s, n=length, r=tr: r.run(s, n))).lower(state).compile()
       t_chunk = time.perf_counter()
       state, metrics = cache[length](state)
       metrics = jax.tree.map(np.asarray, metrics)  # waits for the chunk
       all_metrics.append(metrics)
-      r = metrics['episode_return']
       loop.record(
         length,
         time.perf_counter() - t_chunk,
         _rows(metrics, u),
         _key_free(state),
+        progress_line(metrics),
         update=u + length,
-        postfix=f'reward/step {last_reward(metrics):.4g}  '
-        f'episode return {np.nanmean(r) if np.isfinite(r).any() else float("nan"):.4g}',
       )
       u += length
   wall = loop.wall_s
