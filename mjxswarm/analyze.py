@@ -79,7 +79,7 @@ def _evolve_sources(run: pathlib.Path, kind: str, config, args) -> Source:
   return Source(name, kind, config, [f'{name}:{t}' for t in range(len(best))], best, list(range(len(best))), run)
 
 
-def load_sources(args) -> List[Source]:
+def load_sources(args: argparse.Namespace) -> List[Source]:
   """The controllers named on the command line (raises ValueError saying which is wrong)."""
   from mjxswarm import runio
   from mjxswarm.experiments import presets, recipes
@@ -174,7 +174,7 @@ def _screen(cfg, labels, genomes, trials, idx, args):
   return [labels[j] for j in keep], genomes[keep]
 
 
-def cmd_evaluate(args) -> int:
+def cmd_evaluate(args: argparse.Namespace) -> int:
   from mjxswarm import runio
   from mjxswarm.analysis import evaluate, table
 
@@ -226,7 +226,7 @@ def _physics_backend(sources) -> str:
 
 
 # --------------------------------------------------------------------------- compare
-def cmd_compare(args) -> int:
+def cmd_compare(args: argparse.Namespace) -> int:
   from mjxswarm.analysis import stats, table
 
   t = table.read_csv(args.table)
@@ -250,6 +250,218 @@ def cmd_compare(args) -> int:
     (out / f'{args.value}_stats.md').write_text(text)
   print(text)
   return 0
+
+
+# --------------------------------------------------------------------------- figures
+def cmd_figures(args: argparse.Namespace) -> int:
+  """Curves of run directories, or box plots of a table (with its pairwise tests)."""
+  from mjxswarm.analysis import figures, stats, table
+
+  out = pathlib.Path(args.out)
+  out.mkdir(parents=True, exist_ok=True)
+  written = []
+  runs = [pathlib.Path(s) for s in args.sources if pathlib.Path(s).is_dir()]
+  tables = [pathlib.Path(s) for s in args.sources if s.endswith('.csv')]
+  other = [s for s in args.sources if pathlib.Path(s) not in runs + tables]
+  if other:
+    raise ValueError(f'{other[0]}: neither a run directory nor a .csv table')
+  if runs:
+    x = args.x or ('update' if (runs[0] / 'metrics.csv').read_text().startswith('update') else 'generation')
+    column = args.column or (['reward'] if x == 'update' else ['best_so_far', 'mean'])
+    written.append(figures.curves(runs, column, out / 'curves.png', x=x))
+  for path in tables:
+    t = table.read_csv(path)
+    pairs = stats.pairwise_mannwhitney(t, args.value, args.group, by=args.by, correction=args.correction)
+    written.append(
+      figures.box_plot(
+        t, args.value, args.group, by=args.by, pairwise=pairs, out=out / f'{path.stem}_{args.value}_box.png'
+      )
+    )
+  for w in written:
+    print(w)
+  return 0
+
+
+# --------------------------------------------------------------------------- video
+def _trial_genome(run: pathlib.Path, config, trial: Optional[int]):
+  """(trial, its config, genome): the best-so-far genome of ``trial`` (None: the trial with the
+  best best-so-far fitness)."""
+  from mjxswarm.evo import configs
+
+  best = np.load(run / 'best_genomes.npy')
+  best = best.reshape(-1, best.shape[-1])
+  if trial is None:
+    fit = np.load(run / 'best_fitness.npy').reshape(-1) if (run / 'best_fitness.npy').is_file() else np.zeros(len(best))
+    trial = int(np.nanargmax(np.where(np.isfinite(fit), fit, -np.inf)))
+  if not 0 <= trial < len(best):
+    raise ValueError(f'--trial {trial}; allowed 0..{len(best) - 1}')
+  return trial, configs.trial_config(config, trial), best[trial]
+
+
+def cmd_video(args: argparse.Namespace) -> int:
+  import jax
+
+  from mjxswarm.analysis import video
+
+  run = pathlib.Path(args.run)
+  kind, config = _recipe_config(run, args)
+  if kind != 'evolve':
+    raise ValueError(f'{run}: a {kind} run; videos are of evolved genomes (an evolve run)')
+  trial, cfg, genome = _trial_genome(run, config, args.trial)
+  paths = [args.out] + ([str(pathlib.Path(args.out).with_suffix('.gif'))] if args.gif else [])
+  rec = video.record_video(
+    cfg, genome, paths, key=jax.random.key(args.seed), steps=args.steps, camera=args.camera, every=args.every
+  )
+  _log(f'trial {trial}: {rec.frames} frames at {rec.fps:g} fps; terms {rec.terms}; flags {rec.flags}')
+  for path in rec.paths:
+    print(path)
+  return 0
+
+
+# --------------------------------------------------------------------------- report
+def _md_facts(config, recipe) -> str:
+  rows = [('preset', recipe.preset), ('setting', recipe.setting or '(default)')]
+  rows += [('overrides', ' '.join(f'`{o}`' for o in recipe.overrides) or '(none)')]
+  if recipe.sweep:
+    rows.append(('sweep', ' '.join(f'`{o}`' for o in recipe.sweep)))
+  if recipe.kind == 'evolve':
+    rows += [
+      ('strategy', f'{config.strategy} (λ = {config.population}, trials = {config.trials})'),
+      ('controller', f'{config.controller} ({config.make_controller().genome_size} parameters)'),
+    ]
+    for i, st in enumerate(config.stages):
+      rows.append(
+        (
+          f'stage {i}',
+          f'{st.name}: {type(st.scene.arena).__name__}, {st.scene.robots} robots, {st.generations} generations, '
+          f'T = {st.steps}, M = {st.evaluations}, fitness {st.fitness}',
+        )
+      )
+  else:
+    rows += [('seeds', str(config.seeds)), ('updates', str(config.ppo.updates))]
+  return '\n'.join(['| | |', '|---|---|'] + [f'| {a} | {b} |' for a, b in rows])
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+  """A markdown page of one run: configuration, curves, re-evaluation with statistics, pictures."""
+  import jax
+
+  from mjxswarm.analysis import evaluate, figures, stats, table, torso
+  from mjxswarm.evo import program
+  from mjxswarm.experiments import recipes
+
+  run = pathlib.Path(args.run)
+  recipe = recipes.Recipe.load(run)
+  config = recipe.config(args.set)
+  out = pathlib.Path(args.out or run / 'report')
+  out.mkdir(parents=True, exist_ok=True)
+  conds = evaluate.conditions(args.vary, args.fixed)
+  md = [f'# {run.name}: {recipe.preset} {recipe.setting or ""}'.rstrip(), '', '## Configuration', '']
+  md += [_md_facts(config, recipe), '']
+  if (run / 'summary.json').is_file():
+    summ = json.loads((run / 'summary.json').read_text())
+    env = summ.get('environment', {})
+    md += [
+      f'Ran {summ.get("generations_done", summ.get("updates_done", "?"))} generations/updates in '
+      f'{summ.get("wall_s", float("nan")):.0f} s on {env.get("device", "?")} '
+      f'(physics {env.get("physics_backend", "?")}).',
+      '',
+    ]
+  md += ['## Learning curves', '']
+  if recipe.kind == 'evolve':
+    figures.curves(run, ['best_so_far', 'mean'], out / 'curves.png', title=run.name)
+  else:
+    figures.curves(run, 'reward', out / 'curves.png', x='update', title=run.name)
+  md += ['![curves](curves.png)', '']
+  args.sources, args.population, args.top = [str(run)], False, None
+  src = load_sources(args)[0]
+  ev = evaluate.Reevaluator(args.evaluations, args.seed, args.batch, log=_log)
+  result = table.concat(_evaluate_source(src, conds, ev, args))
+  table.write_csv(out / 'evaluation.csv', result)
+  value = 'total' if recipe.kind == 'evolve' else 'return'
+  group, by = ('controller', None) if len(conds) == 1 else ('condition', 'controller')
+  res = stats.compare(result, value, group, by=by, reference=args.reference)
+  md += [
+    '## Re-evaluation',
+    '',
+    f'{args.evaluations} fresh placements (seed {args.seed}) per controller and condition; '
+    f'conditions: {", ".join(c.label for c in conds)}. Table: [evaluation.csv](evaluation.csv).',
+    '',
+  ]
+  for name in ('describe', 'kruskal', 'pairwise', 'count'):
+    if name in res:
+      md += [f'### {name}', '', stats.markdown(res[name]), '']
+  figures.box_plot(result, value, group, by=by, pairwise=res['pairwise'], out=out / 'box.png')
+  md += ['![box plot](box.png)', '']
+  md += ['## Pictures', '']
+  if recipe.kind == 'evolve':
+    first = table.where(result, condition=conds[0].label)  # the best under the first condition
+    means = {lab: np.nanmean(table.where(first, controller=lab)[value]) for lab in src.labels}
+    best_label = max(means, key=lambda k: -np.inf if not np.isfinite(means[k]) else means[k])
+    trial = src.trials[src.labels.index(best_label)]
+    trial, cfg, genome = _trial_genome(run, config, trial)
+    if args.steps is not None:
+      from mjxswarm.evo import configs
+
+      cfg = configs.apply_overrides(cfg, [f'steps={args.steps}'])
+    rep = program.Replay(cfg)
+    qpos, leds, terms, flags = rep(genome, jax.random.key(args.seed))
+    xy = torso.torso_xy(qpos, rep.env.scene.index.root_qpos)
+    model = rep.env.scene.model
+    figures.trajectories(xy, out / 'trajectories.png', model=model, every=max(1, len(qpos) // 5), title=best_label)
+    figures.heat_map(xy, out / 'heat_map.png', model=model, title=best_label)
+    md += [
+      f'Replay of `{best_label}` (best mean {value} {means[best_label]:.4g}; this placement: total '
+      f'{terms.get("total", float("nan")):.4g}, physics flags {flags}).',
+      '',
+      '![trajectories](trajectories.png) ![heat map](heat_map.png)',
+      '',
+    ]
+    if args.video:
+      from mjxswarm.analysis import video
+
+      rec = video.record_video(cfg, genome, [out / 'replay.mp4', out / 'replay.gif'], key=jax.random.key(args.seed))
+      md += [f'Video: [replay.mp4](replay.mp4) ({rec.frames} frames, {rec.fps:g} fps), ![replay](replay.gif)', '']
+  else:
+    from mjxswarm.rl import train
+
+    state = train.load_run(src.config, src.run)
+    _, series = evaluate.reevaluate_policy(
+      src.config,
+      src.labels[0],
+      jax.tree.map(lambda x: x[0], state.net),
+      jax.tree.map(lambda x: x[0], state.obs_stats),
+      conds[0],
+      episodes=min(args.evaluations, 10),
+      seed=args.seed,
+      steps=args.steps,
+    )
+    xy = series.pop('xy')
+    figures.factor_series({k: series[k] for k in evaluate.FACTORS}, out / 'factors.png')
+    figures.trajectories(np.transpose(xy[:3], (0, 2, 1, 3)), out / 'trajectories.png')
+    md += [
+      f'Seed 0 in {min(args.evaluations, 10)} episodes.',
+      '',
+      '![factors](factors.png)',
+      '',
+      '![trajectories](trajectories.png)',
+      '',
+    ]
+  cmd = ' '.join(['mjxswarm analyze report', str(run)] + _argv_tail(args))
+  md += ['## Reproduce', '', '```bash', cmd, '```', '']
+  (out / 'report.md').write_text('\n'.join(md))
+  print(out / 'report.md')
+  return 0
+
+
+def _argv_tail(args: argparse.Namespace) -> List[str]:
+  tail = [f'--evaluations {args.evaluations}', f'--seed {args.seed}']
+  tail += [f'--vary {v}' for v in args.vary] + [f'--fixed {v}' for v in args.fixed] + [f'--set {v}' for v in args.set]
+  if args.steps is not None:
+    tail.append(f'--steps {args.steps}')
+  if args.video:
+    tail.append('--video')
+  return tail
 
 
 # --------------------------------------------------------------------------- parser
@@ -295,6 +507,45 @@ def parser() -> argparse.ArgumentParser:
   c.add_argument('--method', default='spearman', choices=['spearman', 'pearson'])
   c.add_argument('--out', default=None, help='writes the tables as CSV and the markdown')
   c.set_defaults(handler=cmd_compare)
+
+  f = sub.add_parser('figures', help='learning curves of runs, box plots of tables')
+  f.add_argument('sources', nargs='+', metavar='RUN_DIR|TABLE.csv')
+  f.add_argument('--column', action='append', default=None, help='metrics.csv column(s) of the curves')
+  f.add_argument('--x', default=None, choices=['generation', 'stage_generation', 'update'])
+  f.add_argument('--value', default='total', help='the column of the box plots')
+  f.add_argument('--group', default='condition')
+  f.add_argument('--by', default=None)
+  f.add_argument('--correction', default='bonferroni', choices=['bonferroni', 'holm', 'none'])
+  f.add_argument('--out', required=True)
+  f.set_defaults(handler=cmd_figures)
+
+  v = sub.add_parser('video', help='an mp4 (and GIF) of an evolved controller')
+  v.add_argument('run', metavar='RUN_DIR')
+  v.add_argument('--trial', type=int, default=None, help='whose best genome (default: the best trial)')
+  v.add_argument('--preset', default=None)
+  v.add_argument('--setting', default=None)
+  v.add_argument('--set', action='append', default=[], metavar='KEY=VALUE')
+  v.add_argument('--steps', type=int, default=None)
+  v.add_argument('--every', type=int, default=1, help='control steps per frame')
+  v.add_argument('--camera', default='swarm', help="'swarm' (follows), 'overview' (fixed) or 'track:<i>'")
+  v.add_argument('--seed', type=int, default=0, help='the placement of the replay')
+  v.add_argument('--gif', action='store_true', help='also a GIF beside the mp4')
+  v.add_argument('--out', required=True, help='the .mp4 (or .gif)')
+  v.set_defaults(handler=cmd_video)
+
+  r = sub.add_parser('report', help='a markdown page of a run: config, curves, re-evaluation, statistics, pictures')
+  r.add_argument('run', metavar='RUN_DIR')
+  r.add_argument('--set', action='append', default=[], metavar='KEY=VALUE')
+  r.add_argument('--vary', action='append', default=[], metavar='KEY=V1,V2,...')
+  r.add_argument('--fixed', action='append', default=[], metavar='KEY=VALUE')
+  r.add_argument('--reference', default=None, help='a condition label to test the others against')
+  r.add_argument('--evaluations', type=int, default=50)
+  r.add_argument('--seed', type=int, default=0)
+  r.add_argument('--batch', type=int, default=None)
+  r.add_argument('--steps', type=int, default=None)
+  r.add_argument('--video', action='store_true', help='also an mp4 and a GIF of the best controller')
+  r.add_argument('--out', default=None, help='default RUN_DIR/report')
+  r.set_defaults(handler=cmd_report, preset=None, setting=None)
   return p
 
 

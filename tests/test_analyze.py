@@ -34,6 +34,9 @@ def _hand_run(run_dir, config, theta):
   (run_dir / 'config.json').write_text(json.dumps(runio.as_json(config.facts())))
   np.save(run_dir / 'best_genomes.npy', theta[:, 0])
   RECIPE.save(run_dir)
+  metrics = 'stage,generation,stage_generation,trial,best,best_so_far,mean\n'
+  metrics += ''.join(f'0,{g},{g},{t},{g + t},{g + t},{g}\n' for g in range(3) for t in range(2))
+  (run_dir / 'metrics.csv').write_text(metrics)
 
 
 @pytest.fixture(scope='module')
@@ -160,3 +163,25 @@ def test_bad_input_is_refused_before_compiling(tmp_path, capsys):
   np.save(tmp_path / 'g.npy', np.zeros((2, 3), np.float32))
   assert analyze.main(['evaluate', str(tmp_path / 'g.npy'), '--out', str(tmp_path / 'o')]) == 2
   assert 'needs --preset' in capsys.readouterr().err
+
+
+def test_figures_of_a_table_and_of_a_run(evaluated, tmp_path):
+  run, out, _, _ = evaluated
+  args = ['figures', str(run), str(out / 'evaluation.csv'), '--value', 'x_final', '--group', 'controller']
+  assert analyze.main(args + ['--out', str(tmp_path)]) == 0
+  for name in ('curves.png', 'evaluation_x_final_box.png'):
+    assert (tmp_path / name).stat().st_size > 1000, name
+
+
+def test_report_of_a_run(evaluated, tmp_path):
+  """``analyze report``: the page names the configuration, links every picture it wrote, and
+  its re-evaluation table has a row per best genome and placement."""
+  run, _, _, _ = evaluated
+  assert analyze.main(['report', str(run), '--evaluations', '2', '--out', str(tmp_path)]) == 0
+  page = (tmp_path / 'report.md').read_text()
+  for needle in ('ch4-exp0', '## Re-evaluation', '### pairwise', 'mjxswarm analyze report'):
+    assert needle in page, needle
+  for png in ('curves.png', 'box.png', 'trajectories.png', 'heat_map.png'):
+    assert f']({png})' in page and (tmp_path / png).stat().st_size > 1000, png
+  t = table.read_csv(tmp_path / 'evaluation.csv')
+  assert table.rows(t) == 2 * 2 and sorted(set(t['controller'])) == [f'{run.name}:0', f'{run.name}:1']

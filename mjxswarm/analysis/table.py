@@ -15,7 +15,7 @@ from __future__ import annotations
 import csv
 import os
 import pathlib
-from typing import Dict, Iterator, List, Mapping, Sequence, Tuple, Union
+from typing import Any, Dict, Iterator, List, Mapping, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -58,7 +58,7 @@ def select(table: Table, mask: np.ndarray) -> Table:
   return {k: v[mask] for k, v in table.items()}
 
 
-def where(table: Table, **equal) -> Table:
+def where(table: Table, **equal: Any) -> Table:
   """The rows whose columns equal the given values: ``where(t, condition='step=0.45')``."""
   mask = np.ones(rows(table), bool)
   for name, value in equal.items():
