@@ -33,6 +33,12 @@ def _experiments():
   return presets
 
 
+def _recipes():
+  from mjxswarm.experiments import recipes  # pylint: disable=import-outside-toplevel
+
+  return recipes
+
+
 # --------------------------------------------------------------------------- arguments
 def _int_in(lo: int, hi: Optional[int] = None) -> Callable[[str], int]:
   """argparse type: an int in lo..hi (hi None: no upper bound)."""
@@ -104,7 +110,7 @@ def build_parser() -> argparse.ArgumentParser:
 
   parser = argparse.ArgumentParser(prog='mjxswarm', description='Swarms of hexapod robots on MuJoCo MJX.')
   parser.add_argument('--version', action='version', version=f'mjxswarm {_version("mjxswarm")}')
-  sub = parser.add_subparsers(dest='command', metavar='{info,render,evolve,train,demo}')
+  sub = parser.add_subparsers(dest='command', metavar='{info,render,evolve,train,demo,analyze}')
   sub.required = True
   names = f'an arena ({", ".join(sorted(arenas.ARENAS))}) or a preset'
 
@@ -259,6 +265,14 @@ def build_parser() -> argparse.ArgumentParser:
   demo = sub.add_parser('demo', help='run the demo (arguments go to mjxswarm.experiments.demo)', add_help=False)
   demo.add_argument('args', nargs=argparse.REMAINDER)
   demo.set_defaults(handler=_cmd_demo, parser=demo)
+
+  ana = sub.add_parser(
+    'analyze',
+    help='re-evaluate, compare, plot, film and report runs (arguments go to mjxswarm.analyze)',
+    add_help=False,
+  )
+  ana.add_argument('args', nargs=argparse.REMAINDER)
+  ana.set_defaults(handler=_cmd_analyze, parser=ana)
   return parser
 
 
@@ -521,8 +535,8 @@ def _begun_seeded(args, presets) -> bool:
 
 def _cmd_evolve(args, parser) -> int:
   from mjxswarm.evo import evolve  # pylint: disable=import-outside-toplevel
-  from mjxswarm.evo import configs, seeding
-  from mjxswarm.experiments import presets
+  from mjxswarm.evo import seeding
+  from mjxswarm.experiments import presets, recipes
 
   try:
     presets.get(args.preset, 'evolve')
@@ -532,24 +546,13 @@ def _cmd_evolve(args, parser) -> int:
     seeded = args.init_from is None and args.init_genome is None
     if args.resume and seeded:
       seeded = _begun_seeded(args, presets)
-    config = presets.preset(args.preset, args.setting, seeded=seeded)
-    if args.trials is not None:
-      config = dataclasses.replace(config, trials=args.trials)
     items = list(args.set)
     if args.generations is not None:
       items.insert(0, f'generations={args.generations}')
     if args.impl is not None:
       items.append(f'physics.impl={args.impl}')
-    config = configs.apply_overrides(config, items)
-    if args.sweep:
-      sweep = []
-      for item in args.sweep:
-        key, eq, values = item.partition('=')
-        if not eq or not key.strip() or not all(v.strip() for v in values.split(',')):
-          raise ValueError(f'--sweep {item!r}: expected KEY=V1,V2,... (no empty value)')
-        sweep.append((key.strip(), tuple(v.strip() for v in values.split(','))))
-      points = math.prod(len(v) for _, v in sweep)
-      config = dataclasses.replace(config, sweep=tuple(sweep), trials=config.trials * points)
+    recipe = recipes.Recipe('evolve', args.preset, args.setting, tuple(items), tuple(args.sweep), args.trials, seeded)
+    config = recipe.config()
   except ValueError as e:
     parser.error(str(e).replace('EvolveConfig.sweep', 'argument --sweep'))
   init_state = None
@@ -569,6 +572,8 @@ def _cmd_evolve(args, parser) -> int:
       init_state = seeding.load_population(args.init_from, config)
     except (OSError, ValueError) as e:
       parser.error(f'argument --init-from: {e}')
+  if not args.resume or not (out / recipes.FILE).exists():
+    recipe.save(out)
   result = evolve.evolve(
     config,
     out,
@@ -597,14 +602,14 @@ def _cmd_train(args, parser) -> int:
   except ValueError as e:
     parser.error(f'argument preset: {e}')
   try:
-    config = presets.preset(args.preset, args.setting)
-    if args.seeds is not None:
-      config = dataclasses.replace(config, seeds=args.seeds)
     impl = [] if args.impl is None else [f'physics.impl={args.impl}']
-    config = train.apply_overrides(config, list(args.set) + impl)
+    recipe = _recipes().Recipe('train', args.preset, args.setting, tuple(args.set) + tuple(impl), trials=args.seeds)
+    config = recipe.config()
   except ValueError as e:
     parser.error(str(e))
   out = _run_dir(args, parser, f'runs/{args.preset}-{args.setting or presets.get(args.preset).default}')
+  if not args.resume or not (out / _recipes().FILE).exists():
+    recipe.save(out)
   state, metrics = train.train(
     config,
     out,
@@ -632,6 +637,17 @@ def _cmd_demo(args, parser) -> int:
   return _run_demo(args.args)
 
 
+def _run_analyze(argv: List[str]) -> int:
+  from mjxswarm import analyze  # pylint: disable=import-outside-toplevel
+
+  return int(analyze.main(list(argv)) or 0)
+
+
+def _cmd_analyze(args, parser) -> int:
+  del parser
+  return _run_analyze(args.args)
+
+
 # --------------------------------------------------------------------------- entry
 def main(argv: Optional[List[str]] = None) -> int:
   from mjxswarm.sim import render
@@ -641,6 +657,8 @@ def main(argv: Optional[List[str]] = None) -> int:
   if argv and argv[0] == 'demo':
     # everything after `demo`, --help included, belongs to mjxswarm.experiments.demo
     return _run_demo(argv[1:])
+  if argv and argv[0] == 'analyze':
+    return _run_analyze(argv[1:])
   parser = build_parser()
   args = parser.parse_args(argv)
   try:

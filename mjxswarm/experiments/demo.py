@@ -28,11 +28,34 @@ from jax.typing import ArrayLike
 
 from mjxswarm import runio
 from mjxswarm.evo import configs, controllers, evolve, program
-from mjxswarm.experiments import presets
+from mjxswarm.experiments import presets, recipes
 from mjxswarm.sim import physics
 
 FLAGS = ('generations', 'population', 'parents', 'steps', 'seed')
 """Demo flags that map onto ``--set`` keys of the preset."""
+
+
+def make_recipe(
+  generations: Optional[int] = None,
+  population: Optional[int] = None,
+  parents: Optional[int] = None,
+  steps: Optional[int] = None,
+  seed: Optional[int] = None,
+  impl: Optional[str] = None,
+  overrides: Sequence[str] = (),
+) -> recipes.Recipe:
+  """The recipe of the demo preset with these values (None keeps the preset's) and ``--set``
+  overrides (:func:`make_config` builds and validates it)."""
+  given = dict(generations=generations, population=population, parents=parents, steps=steps, seed=seed)
+  items = [f'{k}={v}' for k, v in given.items() if v is not None]
+  if impl is not None:
+    items.append(f'physics.impl={impl}')
+  for k, v in given.items():
+    if v is not None and (isinstance(v, bool) or not isinstance(v, int)):
+      raise ValueError(f'demo {k}={v!r}; must be an int')
+  if seed is not None and seed < 0:
+    raise ValueError(f'EvolveConfig.seed={seed!r}; must be an int >= 0')
+  return recipes.Recipe('evolve', 'demo', overrides=tuple(items) + tuple(overrides))
 
 
 def make_config(
@@ -46,16 +69,7 @@ def make_config(
 ) -> configs.EvolveConfig:
   """The demo preset with these values (None keeps the preset's) and ``--set`` overrides;
   validated (``ValueError`` naming the field) before anything compiles."""
-  given = dict(generations=generations, population=population, parents=parents, steps=steps, seed=seed)
-  items = [f'{k}={v}' for k, v in given.items() if v is not None]
-  if impl is not None:
-    items.append(f'physics.impl={impl}')
-  for k, v in given.items():
-    if v is not None and (isinstance(v, bool) or not isinstance(v, int)):
-      raise ValueError(f'demo {k}={v!r}; must be an int')
-  if seed is not None and seed < 0:
-    raise ValueError(f'EvolveConfig.seed={seed!r}; must be an int >= 0')
-  return configs.apply_overrides(presets.demo(), items + list(overrides))
+  return make_recipe(generations, population, parents, steps, seed, impl, overrides).config()
 
 
 def tripod_genome(
@@ -151,7 +165,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
   if impl == 'warp' and not physics.warp_available():
     p.error("argument --impl: 'warp' needs warp-lang: pip install 'mjxswarm[warp]'")
   try:
-    config = make_config(*(getattr(args, k) for k in FLAGS), impl=impl, overrides=args.set)
+    recipe = make_recipe(*(getattr(args, k) for k in FLAGS), impl=impl, overrides=args.set)
+    config = recipe.config()
   except ValueError as e:
     p.error(str(e))
   out = pathlib.Path(args.out)
@@ -163,6 +178,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.error(f'argument --resume: no checkpoint in {out}')
   if not args.resume and runio.holds_run(out):
     p.error(f'argument --out: {out} already holds a run; pass --resume or another --out')
+  if not args.resume or not (out / recipes.FILE).exists():
+    recipe.save(out)
   result = evolve.evolve(config, out, resume=args.resume, progress=not args.quiet)
   print(summary_line(config, result))
   genome = np.load(out / 'best_genomes.npy')[0]
