@@ -10,6 +10,10 @@ Public API (imported lazily, so ``import mjxswarm`` is cheap and has no side eff
     state = jax.vmap(env.step)(state, actions)          # actions: (320, 10, 14)
     sense = Sensors(scene, SensorConfig('ch4'))
     obs, readings = jax.vmap(sense.observe)(state)      # obs: (320, 10, 56)
+
+    # a run's best genomes on 100 fresh placements under three step heights
+    config = Recipe.load('runs/exp1').config()
+    table = reevaluate(config, labels, genomes, conditions(['scene.arena.height=0.36,0.45,0.54']))
 """
 
 import importlib
@@ -48,6 +52,11 @@ _EXPORTS = {
   'SwarmEnv': 'mjxswarm.rl.swarm_env',
   'SwarmTask': 'mjxswarm.rl.swarm_env',
   'TrainConfig': 'mjxswarm.rl.train',
+  'reevaluate': 'mjxswarm.analysis.evaluate',
+  'Reevaluator': 'mjxswarm.analysis.evaluate',
+  'conditions': 'mjxswarm.analysis.evaluate',
+  'record_video': 'mjxswarm.analysis.video',
+  'Recipe': 'mjxswarm.experiments.recipes',
 }
 _SUBPACKAGES = ('sim', 'measures', 'evo', 'rl', 'analysis', 'experiments')
 """The layers, bottom up: ``sim`` <- ``measures`` <- ``evo``, ``rl`` (neither imports the

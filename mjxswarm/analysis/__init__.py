@@ -1,1 +1,15 @@
-"""Analysis of robots and swarms: the scripted climbing probes (``climbing``)."""
+"""Analysis of evolved and trained controllers (thesis Ch3–Ch7 re-evaluations, flexibility
+tests and figures), on tidy tables (``table``):
+
+* ``evaluate``: re-evaluation of controllers × conditions × K fresh placements in few
+  compiled programs (``reevaluate``, ``Reevaluator``, ``reevaluate_policy`` for PPO);
+* ``stats``: Kruskal–Wallis, pairwise Mann–Whitney U with corrections and effect sizes,
+  tests against a reference condition (Table 3.3 counts), correlations (scipy.stats);
+* ``figures`` and ``outline``: learning curves, box plots with significance brackets, robot
+  paths and heat maps over the arena's footprint, measurement factors over time;
+* ``video``: mp4 / GIF of a recorded rollout;
+* ``torso``, ``climbing``: torso paths and attitude of a recording; the scripted climbing
+  probes.
+
+``mjxswarm analyze`` (``mjxswarm/analyze.py``) is the command line of this layer.
+"""
