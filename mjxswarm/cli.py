@@ -513,6 +513,28 @@ def _run_dir(args, parser, default: str):
   return out
 
 
+INTERRUPTED = 130
+"""Exit code after Ctrl-C (128 + SIGINT, as a shell reports it)."""
+
+
+def _interrupted(command: str, out) -> int:
+  """After Ctrl-C: one line saying where the run in ``out`` stands and how to continue it."""
+  from mjxswarm import runio
+
+  try:
+    meta = runio.checkpoint_meta(out)
+  except (OSError, ValueError):
+    print(f'mjxswarm {command}: interrupted before the first checkpoint; {out} holds no run to resume', file=sys.stderr)
+  else:
+    where = ', '.join(f'{k} {v}' for k, v in meta.items())
+    print(
+      f'mjxswarm {command}: interrupted; {out} keeps its last checkpoint ({where}): '
+      'run the same command with --resume to continue exactly',
+      file=sys.stderr,
+    )
+  return INTERRUPTED
+
+
 def _evolve_default_out(args) -> str:
   return f'runs/{args.preset}-{args.setting or "default"}'
 
@@ -574,14 +596,17 @@ def _cmd_evolve(args, parser) -> int:
       parser.error(f'argument --init-from: {e}')
   if not args.resume or not (out / recipes.FILE).exists():
     recipe.save(out)
-  result = evolve.evolve(
-    config,
-    out,
-    resume=args.resume,
-    progress=not args.no_progress,
-    init_state=init_state,
-    time_limit_s=None if args.max_minutes is None else 60.0 * args.max_minutes,
-  )
+  try:
+    result = evolve.evolve(
+      config,
+      out,
+      resume=args.resume,
+      progress=not args.no_progress,
+      init_state=init_state,
+      time_limit_s=None if args.max_minutes is None else 60.0 * args.max_minutes,
+    )
+  except KeyboardInterrupt:
+    return _interrupted('evolve', out)
   m = result.metrics[-1]
   best = float(np.nanmax(m['strategy']['best_so_far'][-1])) if m is not None else float('nan')
   done = sum(len(x['strategy']['best']) for x in result.metrics if x is not None)
@@ -610,13 +635,16 @@ def _cmd_train(args, parser) -> int:
   out = _run_dir(args, parser, f'runs/{args.preset}-{args.setting or presets.get(args.preset).default}')
   if not args.resume or not (out / _recipes().FILE).exists():
     recipe.save(out)
-  state, metrics = train.train(
-    config,
-    out,
-    resume=args.resume,
-    progress=not args.no_progress,
-    time_limit_s=None if args.max_minutes is None else 60.0 * args.max_minutes,
-  )
+  try:
+    state, metrics = train.train(
+      config,
+      out,
+      resume=args.resume,
+      progress=not args.no_progress,
+      time_limit_s=None if args.max_minutes is None else 60.0 * args.max_minutes,
+    )
+  except KeyboardInterrupt:
+    return _interrupted('train', out)
   done = int(np.asarray(state.update).reshape(-1)[0])
   del state
   print(
@@ -654,18 +682,22 @@ def main(argv: Optional[List[str]] = None) -> int:
 
   render.choose_gl_backend()  # before anything imports mujoco
   argv = list(sys.argv[1:] if argv is None else argv)
-  if argv and argv[0] == 'demo':
-    # everything after `demo`, --help included, belongs to mjxswarm.experiments.demo
-    return _run_demo(argv[1:])
-  if argv and argv[0] == 'analyze':
-    return _run_analyze(argv[1:])
-  parser = build_parser()
-  args = parser.parse_args(argv)
   try:
+    if argv and argv[0] == 'demo':
+      # everything after `demo`, --help included, belongs to mjxswarm.experiments.demo
+      return _run_demo(argv[1:])
+    if argv and argv[0] == 'analyze':
+      return _run_analyze(argv[1:])
+    parser = build_parser()
+    args = parser.parse_args(argv)
     return args.handler(args, args.parser)
   except BrokenPipeError:  # `mjxswarm info | head`
     sys.stderr.close()
     return 0
+  except KeyboardInterrupt:  # evolve and train say where their run stands; the rest stops here
+    hint = ' (a run directory keeps its last checkpoint: --resume continues it)' if argv[:1] == ['demo'] else ''
+    print(f'mjxswarm {argv[0] if argv else ""}: interrupted{hint}'.replace(' :', ':'), file=sys.stderr)
+    return INTERRUPTED
 
 
 if __name__ == '__main__':

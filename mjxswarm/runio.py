@@ -7,10 +7,13 @@ from __future__ import annotations
 import contextlib
 import csv
 import dataclasses
+import io
 import json
 import os
 import pathlib
+import signal
 import sys
+import threading
 import time
 from typing import Any, Callable, Collection, Iterable, Iterator, List, Optional, Sequence, Tuple, Union
 
@@ -54,6 +57,13 @@ def check_writable(path: os.PathLike, folder: bool = True) -> None:
     raise ValueError(f'{str(path)!r} cannot be created: {str(parent)!r} is a file, not a folder')
   if not os.access(parent, os.W_OK | os.X_OK):
     raise ValueError(f'{str(path)!r} cannot be created: no permission to write in {str(parent)!r}')
+
+
+def save_array(path: pathlib.Path, array: Any) -> None:
+  """``np.save`` through :func:`atomic_write`: an interrupted write leaves the old file."""
+  buf = io.BytesIO()
+  np.save(buf, np.asarray(array))
+  atomic_write(path, buf.getvalue())
 
 
 def versions() -> dict:
@@ -302,6 +312,12 @@ class Runner:
 
   ``advance`` moves the bar by units finished inside a chunk (a host callback per
   generation); ``record`` then does not move it again when ``advanced_inside`` is set.
+
+  Ctrl-C (SIGINT, while the runner is open in the main thread with Python's default
+  handler): the chunk in progress finishes and is recorded, no further chunk starts, and
+  ``close`` raises ``KeyboardInterrupt``; a second Ctrl-C raises it at once, but never
+  while ``record`` writes, so the checkpoint on disk is always a whole chunk's and
+  ``resume`` continues exactly.
   """
 
   def __init__(
@@ -330,17 +346,49 @@ class Runner:
       from tqdm.auto import tqdm  # pylint: disable=import-outside-toplevel
 
       self.bar = tqdm(total=total, initial=initial, desc=desc, unit=unit, dynamic_ncols=True)
+    self.interrupted = False  # a Ctrl-C came: no further chunk starts
+    self._writing = False  # record is writing the run directory: a second Ctrl-C waits
+    self._pending = False  # a second Ctrl-C came while writing
+    self._handler = None  # the SIGINT handler to put back on close
+    if threading.current_thread() is threading.main_thread():
+      if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        self._handler = signal.signal(signal.SIGINT, self._on_sigint)
 
   def __enter__(self) -> 'Runner':
     return self
 
-  def __exit__(self, *exc) -> None:
-    self.close()
+  def __exit__(self, exc_type, *exc) -> None:
+    self._close(raise_interrupt=exc_type is None)  # an exception on its way out stays the one
 
   def close(self) -> None:
+    """Closes the bar and puts the SIGINT handler back; raises ``KeyboardInterrupt`` (once)
+    if a Ctrl-C stopped the loop."""
+    self._close(raise_interrupt=True)
+
+  def _close(self, raise_interrupt: bool) -> None:
     if self.bar is not None:
       self.bar.close()
       self.bar = None
+    if self._handler is not None:
+      signal.signal(signal.SIGINT, self._handler)
+      self._handler = None
+      if self.interrupted and raise_interrupt:
+        raise KeyboardInterrupt
+
+  def _on_sigint(self, signum, frame) -> None:
+    del signum, frame
+    if not self.interrupted:
+      self.interrupted = True
+      print(
+        '\nCtrl-C: stopping after the chunk in progress, which is saved (Ctrl-C again stops at once, '
+        'keeping the last saved chunk)',
+        file=sys.stderr,
+        flush=True,
+      )
+    elif self._writing:
+      self._pending = True
+    else:
+      raise KeyboardInterrupt
 
   @property
   def wall_s(self) -> float:
@@ -348,7 +396,10 @@ class Runner:
     return time.perf_counter() - self._t0
 
   def more(self) -> bool:
-    """Whether another chunk may start (``stop_after`` / ``time_limit_s`` not reached)."""
+    """Whether another chunk may start (``stop_after`` / ``time_limit_s`` not reached, no
+    Ctrl-C)."""
+    if self.interrupted:
+      return False
     if self.stop_after is not None and self.done >= self.stop_after:
       return False
     return not (self.time_limit_s is not None and self.done > 0 and self.wall_s > self.time_limit_s)
@@ -400,10 +451,16 @@ class Runner:
     ``checkpoint`` (a pytree) with ``meta`` (where the run resumes) to ``run_dir``."""
     self.chunk_times.append((units, seconds))
     self.done += units
-    if self.run_dir is not None:
-      if rows:
-        append_csv(self.run_dir / 'metrics.csv', rows)
-      if checkpoint is not None:
-        save_checkpoint(self.run_dir, checkpoint, **meta)
+    self._writing = True
+    try:
+      if self.run_dir is not None:
+        if rows:
+          append_csv(self.run_dir / 'metrics.csv', rows)
+        if checkpoint is not None:
+          save_checkpoint(self.run_dir, checkpoint, **meta)
+    finally:
+      self._writing = False
+    if self._pending:
+      raise KeyboardInterrupt
     if not self.advanced_inside:
       self.advance(units, postfix)

@@ -6,8 +6,10 @@ import json
 import os
 import pathlib
 import shutil
+import signal
 import subprocess
 import sys
+import time
 
 import pytest
 
@@ -141,3 +143,85 @@ def test_train_bar_and_last_line_report_the_same_reward(tmp_path, capsys, monkey
   monkeypatch.setattr(train, 'train', lambda *a, **k: (types.SimpleNamespace(update=np.array([3, 3])), metrics))
   assert cli.main(['train', 'ch7-line', '--seeds', '2', '--out', str(tmp_path / 'x')]) == 0
   assert 'reward/step 0.7 (last update, mean over seeds)' in capsys.readouterr().out
+
+
+# ----------------------------------------------------------------------------- Ctrl-C
+@pytest.fixture
+def python_sigint():
+  """Python's own SIGINT handler (KeyboardInterrupt) for the test, whatever ran it."""
+  old = signal.signal(signal.SIGINT, signal.default_int_handler)
+  yield
+  signal.signal(signal.SIGINT, old)
+
+
+def test_a_second_ctrl_c_waits_until_the_checkpoint_is_whole(tmp_path, monkeypatch, python_sigint):
+  """Two Ctrl-C between the checkpoint's arrays and its JSON: the first stops the loop after
+  this chunk, the second is held until the JSON is written, then raised; the handler is put
+  back on close."""
+  import numpy as np
+
+  from mjxswarm import runio
+  real = runio.save_tree
+
+  def save_tree_then_ctrl_c(path, tree):
+    real(path, tree)
+    for _ in range(2):
+      os.kill(os.getpid(), signal.SIGINT)
+
+  monkeypatch.setattr(runio, 'save_tree', save_tree_then_ctrl_c)
+  loop = runio.Runner(tmp_path, total=4, progress=False)
+  assert loop.more()
+  with pytest.raises(KeyboardInterrupt):
+    loop.record(2, 0.1, [dict(generation=0, best=1.0)], {'x': np.arange(3, dtype=np.int32)}, generation=2)
+  assert runio.checkpoint_meta(tmp_path) == dict(generation=2)
+  saved = runio.load_tree(tmp_path / 'checkpoint.msgpack', {'x': np.zeros(3, np.int32)})
+  np.testing.assert_array_equal(saved['x'], np.arange(3))
+  assert not loop.more()
+  with pytest.raises(KeyboardInterrupt):
+    loop.close()
+  assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+TINY_EVOLVE = ['evolve', 'demo', '--generations', '40', '--set', 'population=8', '--set', 'parents=2',
+               '--set', 'steps=30', '--set', 'chunk=2']
+"""The demo preset at a size whose 20 chunks take seconds after a compile of ~20 s."""
+
+
+# `python -m mjxswarm` with Python's SIGINT handler, as in a terminal, even where the test
+# runner's process ignores SIGINT (which a child would inherit)
+AS_IN_A_TERMINAL = ("import runpy, signal; signal.signal(signal.SIGINT, signal.default_int_handler); "
+                    "runpy.run_module('mjxswarm', run_name='__main__', alter_sys=True)")
+
+
+def _mjxswarm(*argv) -> subprocess.Popen:
+  env = dict(os.environ, JAX_DISABLE_MOST_OPTIMIZATIONS='1')  # the same for every run compared
+  return subprocess.Popen([sys.executable, '-c', AS_IN_A_TERMINAL, *argv], cwd=ROOT, env=env, text=True,
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+
+
+@pytest.mark.slow
+def test_ctrl_c_leaves_a_run_that_resumes_to_the_uninterrupted_one(tmp_path):
+  """SIGINT once the first checkpoint exists: a clean exit (130, no traceback, how to resume);
+  ``--resume`` then ends with metrics.csv and best genomes bit-identical to an uninterrupted
+  run of the same seed, which says what it compiles and how long it took."""
+  cut, whole = tmp_path / 'cut', tmp_path / 'whole'
+  reference = _mjxswarm(*TINY_EVOLVE, '--out', str(whole))  # alongside, with its progress bar
+  run = _mjxswarm(*TINY_EVOLVE, '--out', str(cut), '--no-progress')
+  deadline = time.monotonic() + 240
+  while not (cut / 'checkpoint.json').exists():
+    assert run.poll() is None and time.monotonic() < deadline, run.communicate()
+    time.sleep(0.02)
+  run.send_signal(signal.SIGINT)
+  _, err = run.communicate(timeout=240)
+  assert run.returncode == 130, err
+  assert 'Traceback' not in err and 'run the same command with --resume' in err, err
+  stopped = json.loads((cut / 'checkpoint.json').read_text())
+  assert stopped['generation'] < 40, stopped  # it stopped early: the resume has work to do
+  rest = _mjxswarm(*TINY_EVOLVE, '--out', str(cut), '--no-progress', '--resume')
+  assert rest.wait(timeout=300) == 0, rest.communicate()
+  _, ref_err = reference.communicate(timeout=300)
+  assert reference.returncode == 0, ref_err
+  assert 'demo: compiling the stage program' in ref_err and 'demo: compiled in ' in ref_err
+  assert (cut / 'metrics.csv').read_text() == (whole / 'metrics.csv').read_text()
+  for name in ('best_genomes.npy', 'best_fitness.npy', 'checkpoint.msgpack'):
+    assert (cut / name).read_bytes() == (whole / name).read_bytes(), name

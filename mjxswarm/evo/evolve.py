@@ -251,8 +251,8 @@ def _flatten_metrics(metrics, stage: int, g0: int, offset: int, labels: Sequence
 
 
 def _save_best(run_dir: pathlib.Path, state):
-  np.save(run_dir / 'best_genomes.npy', np.asarray(state.best_genome))
-  np.save(run_dir / 'best_fitness.npy', np.asarray(state.best_fitness))
+  runio.save_array(run_dir / 'best_genomes.npy', state.best_genome)
+  runio.save_array(run_dir / 'best_fitness.npy', state.best_fitness)
 
 
 def plot_fitness(csv_path: pathlib.Path, png_path: pathlib.Path, title: str = '') -> None:
