@@ -106,6 +106,10 @@ def check_int(owner: str, name: str, value: Any, low: int = 1, note: str = '', h
     raise ValueError(f'{owner}.{name}={value!r}; must be an int {bound}{note}')
 
 
+MAX_LAYER_WIDTH = 4096
+"""Most units in one layer of a controller or policy network (ours; the thesis's widest is
+64): a 4096-unit Elman layer already holds 16.8 M weights, 64 MiB per individual."""
+
 SEED_MAX = 2**32 - 1
 """Largest root seed: without x64, ``jax.random.key`` keeps a seed's low 32 bits, so 2**32
 would give seed 0's key."""

@@ -58,8 +58,11 @@ class Stage:
     config_lib.check_instance(owner, 'scene', self.scene, scene_lib.SceneConfig)
     config_lib.check_choice(owner, 'fitness', self.fitness, sorted(fitness_lib.FITNESSES))
     want = fitness_lib.PARAMS.get(self.fitness)
-    if want is not None:
-      config_lib.check_instance(owner, 'fitness_params', self.fitness_params, want)
+    if want is not None and not isinstance(self.fitness_params, want):
+      raise ValueError(
+        f'{owner}.fitness_params is a {type(self.fitness_params).__name__}; {owner}.fitness='
+        f'{self.fitness!r} needs a {want.__name__}'
+      )
     elif self.fitness_params is None or isinstance(self.fitness_params, (str, bytes, bool, int, float)):
       raise ValueError(f'{owner}.fitness_params={self.fitness_params!r}; must be the fitness\'s params pytree')
     config_lib.check_ints(owner, self, ('generations', 'steps', 'evaluations'))
@@ -141,6 +144,17 @@ class EvolveConfig:
         f'EvolveConfig.stages have observation sizes {sorted(sizes)}; one genome needs one layout size across stages'
       )
     strategies.check_params(self.strategy_params, 'EvolveConfig.strategy_params')
+    if self.strategy == 'es' and not self.parents < self.population:
+      raise ValueError(
+        f'EvolveConfig.parents={self.parents}, EvolveConfig.population={self.population}; '
+        'a (μ,λ)-ES needs parents μ < population λ'
+      )
+    if self.strategy == 'ga' and not (self.tournament <= self.population and self.elite < self.population):
+      raise ValueError(
+        f'EvolveConfig.tournament={self.tournament}, EvolveConfig.elite={self.elite}, '
+        f'EvolveConfig.population={self.population}; the GA needs tournament <= population and '
+        'elite < population'
+      )
     for stage in self.stages:
       _check_no_nan(f'Stage({stage.name}).fitness_params', stage.fitness_params)
     self.strategy_config  # validates μ < λ, tournament, elite

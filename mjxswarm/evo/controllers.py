@@ -45,6 +45,7 @@ from jax.flatten_util import ravel_pytree
 from jax.typing import ArrayLike
 
 from mjxswarm.config import (
+  MAX_LAYER_WIDTH,
   check_bool,
   check_choice,
   check_instance,
@@ -147,7 +148,7 @@ class ElmanConfig:
 
   def __post_init__(self):
     for name in ('n_in', 'n_hidden', 'n_out'):
-      check_int('ElmanConfig', name, getattr(self, name))
+      check_int('ElmanConfig', name, getattr(self, name), high=MAX_LAYER_WIDTH)
     _check_activation('ElmanConfig', 'activation', self.activation)
     _check_activation('ElmanConfig', 'output_activation', self.output_activation)
 
@@ -219,12 +220,12 @@ class MlpConfig:
   output_activation: str = 'tanh'
 
   def __post_init__(self):
-    check_int('MlpConfig', 'n_in', self.n_in)
-    check_int('MlpConfig', 'n_out', self.n_out)
+    check_int('MlpConfig', 'n_in', self.n_in, high=MAX_LAYER_WIDTH)
+    check_int('MlpConfig', 'n_out', self.n_out, high=MAX_LAYER_WIDTH)
     if not isinstance(self.hidden, tuple):
       raise ValueError(f'MlpConfig.hidden={self.hidden!r}; must be a tuple of ints >= 1')
     for n in self.hidden:
-      check_int('MlpConfig', 'hidden', n)
+      check_int('MlpConfig', 'hidden', n, high=MAX_LAYER_WIDTH, note=f' (hidden={self.hidden!r})')
     _check_activation('MlpConfig', 'activation', self.activation)
     _check_activation('MlpConfig', 'output_activation', self.output_activation)
 
@@ -404,7 +405,7 @@ class SineConfig:
   dt: float = 1.0 / 30.0
 
   def __post_init__(self):
-    check_int('SineConfig', 'n_in', self.n_in)
+    check_int('SineConfig', 'n_in', self.n_in, high=MAX_LAYER_WIDTH)
     check_positive('SineConfig', 'dt', self.dt, ' (s)')
     check_numbers('SineConfig', 'freq_range', self.freq_range, 2, 0.0, low_open=True, note=' (lo, hi) Hz')
     lo, hi = self.freq_range
@@ -582,7 +583,7 @@ class CpgConfig:
   bridge: BridgeConfig = BridgeConfig()
 
   def __post_init__(self):
-    check_int('CpgConfig', 'n_in', self.n_in)
+    check_int('CpgConfig', 'n_in', self.n_in, high=MAX_LAYER_WIDTH)
     for name in ('use_oscillator', 'use_bridge', 'use_bias'):
       check_bool('CpgConfig', name, getattr(self, name))
     _check_activation('CpgConfig', 'activation', self.activation)

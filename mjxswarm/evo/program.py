@@ -85,6 +85,11 @@ def episode(
   return state, acc, trace
 
 
+GENOME_COPIES = 4
+"""float32 genome-sized arrays per individual in a generation (the ES's θ and σ, the
+offspring and their noise) in :func:`stage_parts`'s memory estimate."""
+
+
 def trial_keys(key: jax.Array, trials: int) -> jax.Array:
   return jax.vmap(lambda i: jax.random.fold_in(key, i))(jp.arange(trials))
 
@@ -92,9 +97,24 @@ def trial_keys(key: jax.Array, trials: int) -> jax.Array:
 def stage_parts(
   config: EvolveConfig, index: int, batch: int
 ) -> Tuple[scene_lib.Scene, physics.Env, sensors.Sensors, controllers.Controller, fitness_lib.Fitness]:
-  """(scene, env, sensors, controller, fitness) of stage ``index`` for ``batch`` scenes."""
+  """(scene, env, sensors, controller, fitness) of stage ``index`` for ``batch`` scenes.
+  Refuses, before the env is built, a batch whose estimated memory
+  (:func:`physics.check_batch_memory`) exceeds the devices'."""
   stage = config.stages[index]
   sc = scene_lib.build_scene(stage.scene)
+  if batch > 1:  # before Env: Warp's contact buffers grow with the batch
+    dim = config.make_controller().genome_size
+    physics.check_batch_memory(
+      sc,
+      stage.physics,
+      batch,
+      f'EvolveConfig: stage {index} ({stage.name}) batches trials {config.trials} × population '
+      f'{config.population} × evaluations {stage.evaluations}',
+      'reduce EvolveConfig.population, Stage.evaluations or EvolveConfig.trials, or shard over more '
+      'devices (EvolveConfig.devices)',
+      devices=config.devices,
+      extra_bytes=GENOME_COPIES * 4 * config.trials * config.population * dim,
+    )
   env = physics.Env(sc, dataclasses.replace(stage.physics, batch=batch))
   return sc, env, sensors.Sensors(sc, stage.sensors), config.make_controller(), fitness_lib.FITNESSES[stage.fitness]()
 
@@ -104,9 +124,9 @@ def make_stage(config: EvolveConfig, index: int, on_generation: Optional[Callabl
   ``on_generation(g, best (trials,), mean (trials,))``: a host callback after every
   generation of ``run`` (a progress bar; None: none, no host round trip)."""
   stage = config.stages[index]
+  mesh = sharding.mesh(config.devices, 'EvolveConfig.devices')  # first: it needs no scene
   sc, env, sense, ctrl, fit = stage_parts(config, index, config.trials * config.population * stage.evaluations)
   strategy = config.make_strategy()
-  mesh = sharding.mesh(config.devices, 'EvolveConfig.devices')
 
   def rollout(genome, key, fparams) -> dict:
     """One evaluation: reset, T control steps, fitness terms (scalars)."""

@@ -46,7 +46,7 @@ import optax
 from flax import struct
 from jax.typing import ArrayLike
 
-from mjxswarm.config import check_bool, check_choice, check_ints, check_leaf, check_range
+from mjxswarm.config import MAX_LAYER_WIDTH, check_bool, check_choice, check_ints, check_leaf, check_range
 from mjxswarm.sim import physics
 from mjxswarm import sharding
 
@@ -208,10 +208,11 @@ class PPOConfig:
     if (
       not isinstance(self.hidden, tuple)
       or len(self.hidden) != 2
-      or not all(isinstance(h, int) and not isinstance(h, bool) and h >= 1 for h in self.hidden)
+      or not all(isinstance(h, int) and not isinstance(h, bool) and 1 <= h <= MAX_LAYER_WIDTH for h in self.hidden)
     ):
       raise ValueError(
-        f'PPOConfig.hidden={self.hidden!r}; must be a tuple of two ints >= 1 (two hidden layers, Fig 7.3)'
+        f'PPOConfig.hidden={self.hidden!r}; must be a tuple of two ints in 1..{MAX_LAYER_WIDTH} '
+        '(two hidden layers, Fig 7.3)'
       )
     check_choice('PPOConfig', 'activation', self.activation, sorted(ACTIVATIONS))
     check_choice('PPOConfig', 'agent_sampling', self.agent_sampling, list(AGENT_SAMPLING))

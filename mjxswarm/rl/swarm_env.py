@@ -29,7 +29,7 @@ import jax
 import jax.numpy as jp
 from flax import struct
 
-from mjxswarm.config import check_choice, check_int
+from mjxswarm.config import check_choice, check_instance, check_int
 from mjxswarm.sim import arenas, physics, scene as scene_lib, sensors
 from mjxswarm.rl import rewards
 from mjxswarm.measures.stepinfo import step_info
@@ -56,10 +56,14 @@ class SwarmTask:
   reward_params: Any = None
 
   def __post_init__(self):
+    check_instance('SwarmTask', 'scene', self.scene, scene_lib.SceneConfig)
+    check_instance('SwarmTask', 'sensors', self.sensors, sensors.SensorConfig)
+    check_instance('SwarmTask', 'physics', self.physics, physics.PhysicsConfig)
     check_choice('SwarmTask', 'setting', self.setting, rewards.SETTINGS)
     check_int('SwarmTask', 'episode_steps', self.episode_steps)
     if self.reward_params is None:
       object.__setattr__(self, 'reward_params', rewards.reward_params(self.setting))
+    check_instance('SwarmTask', 'reward_params', self.reward_params, rewards.RewardParams, optional=True)
 
 
 @struct.dataclass

@@ -50,9 +50,13 @@ the model on every device and is tabulated again for the IR rays.  Ch7's 60 × 1
 region at the default 0.5 m blocks and 4 samples per block is 614 400."""
 
 
-def _length(owner: str, field: str, value, low: float = 0.0, strict: bool = True, note: str = '') -> None:
-  """A finite length in (low, MAX_EXTENT] (or [low, ...] if not ``strict``)."""
-  check_range(owner, field, value, low, MAX_EXTENT, low_open=strict, note=note or ' (m)')
+MIN_LENGTH = 1.0e-3
+"""Smallest size of an arena part (m): what float32 resolves at ``MAX_EXTENT``."""
+
+
+def _length(owner: str, field: str, value, strict: bool = True, note: str = '') -> None:
+  """A finite length in [MIN_LENGTH, MAX_EXTENT] (``strict``) or [0, MAX_EXTENT]."""
+  check_range(owner, field, value, MIN_LENGTH if strict else 0.0, MAX_EXTENT, note=note or ' (m)')
 
 
 def _coordinate(owner: str, field: str, value) -> None:
@@ -103,16 +107,18 @@ class Terrain:
     if not (x1 > x0 and y1 > y0):
       raise ValueError(f'Terrain.region={self.region}; need x0 < x1 and y0 < y1')
     _length('Terrain', 'delta_h', self.delta_h, strict=False)
-    check_range('Terrain', 'omega', self.omega, note=' (rad/m)')
+    # |ω| up to 1 / MIN_LENGTH: a 6 mm period, finer than any block can show
+    check_range('Terrain', 'omega', self.omega, -1.0 / MIN_LENGTH, 1.0 / MIN_LENGTH, note=' (rad/m)')
     _length('Terrain', 'block', self.block)
     check_int('Terrain', 'samples_per_block', self.samples_per_block, 2)
-    nbx, nby = math.ceil((x1 - x0) / self.block), math.ceil((y1 - y0) / self.block)
-    if nbx * nby * self.samples_per_block**2 > MAX_TERRAIN_SAMPLES:
+    # in floats: a tiny block or a huge samples_per_block must not build a huge int first
+    samples = math.ceil((x1 - x0) / self.block) * math.ceil((y1 - y0) / self.block) * float(self.samples_per_block) ** 2
+    if samples > MAX_TERRAIN_SAMPLES:
       raise ValueError(
-        f'Terrain.block={self.block!r}, Terrain.samples_per_block={self.samples_per_block!r}: the region '
-        f'{self.region} holds {nbx} × {nby} blocks, {nbx * nby * self.samples_per_block**2:.3g} samples; '
-        f'at most {MAX_TERRAIN_SAMPLES} (MAX_TERRAIN_SAMPLES): use larger blocks, fewer samples per '
-        'block or a smaller region'
+        f'Terrain.block={self.block!r}, Terrain.samples_per_block={self.samples_per_block!r}: the '
+        f'region {self.region} would hold {samples:.3g} height-field samples; at most '
+        f'{MAX_TERRAIN_SAMPLES} (MAX_TERRAIN_SAMPLES): use larger blocks, fewer samples per block or '
+        'a smaller region'
       )
 
   @property
@@ -156,7 +162,7 @@ class Box:
 
   def __post_init__(self):
     check_numbers('Box', 'center', self.center, 3, -MAX_EXTENT, MAX_EXTENT, note=' (m)')
-    check_numbers('Box', 'half', self.half, 3, 0.0, MAX_EXTENT, low_open=True, note=' (m)')
+    check_numbers('Box', 'half', self.half, 3, MIN_LENGTH, MAX_EXTENT, note=' (m)')
 
 
 @dataclasses.dataclass(frozen=True)
@@ -260,14 +266,15 @@ class Step(Corridor):
       )
     if not self.x_start < self.face_foot:
       raise ValueError(
-        f'Step.x_face={self.x_face} (face foot at x = {self.face_foot:.3g}); '
-        f'the face must stand inside the corridor, past x_start={self.x_start}'
+        f'Step.x_face={self.x_face} (face foot at x = {self.face_foot:.3g} for face={self.face!r}, '
+        f'face_angle={self.face_angle}, height={self.height}); the face must stand inside the '
+        f'corridor, past Step.x_start={self.x_start}'
       )
     if not self.x_start < self.x_face - self.replace_back:
       raise ValueError(
-        f'Step.replace_back={self.replace_back}; robots are re-placed at '
-        f'x = {self.x_face - self.replace_back:.3g}, which must be past '
-        f'x_start={self.x_start}'
+        f'Step.replace_back={self.replace_back}; robots are re-placed at x_face - replace_back '
+        f'= {self.x_face - self.replace_back:.3g} (Step.x_face={self.x_face}), which must be past '
+        f'Step.x_start={self.x_start}'
       )
 
   @property
@@ -348,9 +355,9 @@ class TargetArena:
         and max(abs(t[0]), abs(t[1])) + self.target_radius <= 0.5 * self.side
       ):
         raise ValueError(
-          f'TargetArena.targets={self.targets}; each must be a finite (x, y) whose '
-          f'disc (radius {self.target_radius}) lies inside the field '
-          f'|x|, |y| <= {0.5 * self.side}'
+          f'TargetArena.targets={self.targets}; each must be a finite (x, y) whose disc '
+          f'(TargetArena.target_radius={self.target_radius}) lies inside the field '
+          f'|x|, |y| <= TargetArena.side/2 = {0.5 * self.side}'
         )
     _check_wall('TargetArena', self.wall_height, self.floor_top, 'highest floor')
 

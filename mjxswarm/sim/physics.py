@@ -36,9 +36,9 @@ from jax.typing import ArrayLike
 with contextlib.redirect_stdout(sys.stderr):
   from mujoco import mjx
 
-from mjxswarm.config import check_bool, check_choice, check_int, check_ints
+from mjxswarm.config import check_bool, check_choice, check_int
 from mjxswarm.sim import robot
-from mjxswarm.sim.scene import Scene, start_slots
+from mjxswarm.sim.scene import INT32_MAX, Scene, start_slots
 
 CONTROL_DT = 1.0 / 30.0
 """The thesis's control step: 5000 steps = 166 s (Ch7 §7.2.1), i.e. 30 Hz."""
@@ -118,12 +118,87 @@ class PhysicsConfig:
     check_int('PhysicsConfig', 'substeps', self.substeps)
     check_choice('PhysicsConfig', 'solver', self.solver, sorted(_SOLVERS))
     check_choice('PhysicsConfig', 'cone', self.cone, sorted(_CONES))
-    check_ints('PhysicsConfig', self, ('iterations', 'ls_iterations', 'batch'))
+    for name in ('iterations', 'ls_iterations'):
+      check_int('PhysicsConfig', name, getattr(self, name), high=INT32_MAX, note=' (MuJoCo stores an int32)')
+    check_int('PhysicsConfig', 'batch', self.batch)
     check_bool('PhysicsConfig', 'replace_past_step', self.replace_past_step)
 
   @property
   def timestep(self) -> float:
     return CONTROL_DT / self.substeps
+
+
+def with_options(model: mujoco.MjModel, config: PhysicsConfig) -> mujoco.MjModel:
+  """A copy of ``model`` with ``config``'s solver options (the scene's model stays as built)."""
+  m = copy.copy(model)
+  m.opt.timestep = config.timestep
+  m.opt.solver = _SOLVERS[config.solver]
+  m.opt.iterations = config.iterations
+  m.opt.ls_iterations = config.ls_iterations
+  m.opt.cone = _CONES[config.cone]
+  m.opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+  return m
+
+
+# ----------------------------------------------------------------------------- memory
+CARRY_FACTOR = 4.0
+"""Device bytes of one scene in a batched rollout per byte of its ``mjx.Data``: the time
+scan holds the carry in and out and ``mjx.step`` makes temporaries of the Data's order.
+Measured as XLA:CPU's temporary bytes per added scene of a compiled evaluation (population
+4 -> 16, 40 steps): 1.9 for one robot on the flat field, 4.2 for ten in the corridor."""
+
+
+def scene_bytes(scene: Scene, config: PhysicsConfig = PhysicsConfig()) -> int:
+  """Bytes of one scene's ``mjx.Data`` (JAX backend layout: contacts, constraint rows and
+  all), from the shapes alone: ``jax.eval_shape`` of ``mjx.make_data``, nothing is allocated
+  or compiled.  Warp's per-scene layout is smaller, so for it this is an upper bound."""
+  m = with_options(scene.model, config)
+  shapes = jax.eval_shape(lambda: mjx.make_data(m, impl='jax'))
+  return int(sum(np.prod(x.shape, dtype=np.int64) * np.dtype(x.dtype).itemsize for x in jax.tree.leaves(shapes)))
+
+
+def device_memory(devices: int = 1) -> tuple:
+  """``(bytes, shared, where)``: the memory of each of the first ``devices`` JAX devices
+  (``memory_stats()['bytes_limit']``, the smallest of them), or where a device reports none
+  (CPU) the host's RAM (``os.sysconf``), which the devices then share (``shared`` True)."""
+  import os
+
+  have = jax.devices()[:devices]
+  limits = [(d.memory_stats() or {}).get('bytes_limit') for d in have]
+  if all(limits):
+    return int(min(limits)), False, f'{have[0].device_kind} ({have[0].platform})'
+  ram = os.sysconf('SC_PAGE_SIZE') * os.sysconf('SC_PHYS_PAGES')
+  return int(ram), True, f'the host RAM ({have[0].platform})'
+
+
+def check_batch_memory(
+  scene: Scene,
+  config: PhysicsConfig,
+  scenes: int,
+  what: str,
+  reduce: str,
+  devices: int = 1,
+  extra_bytes: int = 0,
+) -> int:
+  """Refuses a batch of ``scenes`` rollouts that cannot fit, before anything compiles.
+
+  Estimate: ``scenes × scene_bytes × CARRY_FACTOR + extra_bytes`` (e.g. the population's
+  genomes), split over ``devices``; compared with :func:`device_memory`.  ``what`` says what
+  the batch is (``'trials 1 × population 64 × evaluations 1'``), ``reduce`` what to reduce.
+  Returns the estimate in bytes per device."""
+  per_scene = scene_bytes(scene, config)
+  total = scenes * per_scene * CARRY_FACTOR + extra_bytes
+  have, shared, where = device_memory(devices)
+  need = total if shared else total / devices
+  if need > have:
+    gib = 2.0**30
+    spread = f' over {devices} devices' if devices > 1 else ''
+    raise ValueError(
+      f'{what} = {scenes} scenes need about {need / gib:.3g} GiB{"" if shared else " per device"}{spread} '
+      f'({per_scene / 1024:.3g} KiB of mjx.Data per scene × {CARRY_FACTOR:g} for the scan carry and '
+      f'step temporaries), but {where} has {have / gib:.3g} GiB; {reduce}'
+    )
+  return int(need)
 
 
 @struct.dataclass
@@ -177,13 +252,7 @@ class Env:
     self.config = config
     self.impl = impl
     self.robots = scene.robots
-    m = copy.copy(scene.model)  # the scene's model stays as built; options go on the copy
-    m.opt.timestep = config.timestep
-    m.opt.solver = _SOLVERS[config.solver]
-    m.opt.iterations = config.iterations
-    m.opt.ls_iterations = config.ls_iterations
-    m.opt.cone = _CONES[config.cone]
-    m.opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    m = with_options(scene.model, config)
     self.mj_model = m
     self.budget = scene.config.budget.resolve(self.robots)
     if impl == 'warp':

@@ -159,7 +159,7 @@ class CameraConfig:
 
   def __post_init__(self):
     check_range('CameraConfig', 'fov_deg', self.fov_deg, 0.0, 360.0, low_open=True, note=' (degrees)')
-    check_range('CameraConfig', 'range', self.range, 0.0, arenas.MAX_EXTENT, low_open=True, note=' (m)')
+    check_range('CameraConfig', 'range', self.range, arenas.MIN_LENGTH, arenas.MAX_EXTENT, note=' (m)')
     if isinstance(self.sectors, bool) or not isinstance(self.sectors, int) or self.sectors < 2 or self.sectors % 2:
       raise ValueError(
         f'CameraConfig.sectors={self.sectors!r}; must be an even int >= 2'
@@ -210,7 +210,7 @@ class IRConfig:
 
   def __post_init__(self):
     for name in ('front_range', 'shell_range'):
-      check_range('IRConfig', name, getattr(self, name), 0.0, arenas.MAX_EXTENT, low_open=True, note=' (m)')
+      check_range('IRConfig', name, getattr(self, name), arenas.MIN_LENGTH, arenas.MAX_EXTENT, note=' (m)')
     check_numbers('IRConfig', 'bottom_at', self.bottom_at, 2, note=' (distance m, value)')
     d, v = self.bottom_at
     if not (d > 0 and 0 < v < 1):
