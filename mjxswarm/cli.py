@@ -1,7 +1,8 @@
-"""The ``mjxswarm`` command: ``info``, ``render``, ``evolve``, ``train`` and ``demo``.
+"""The ``mjxswarm`` command: ``info``, ``check``, ``render``, ``evolve``, ``train`` and ``demo``.
 
 ``mjxswarm info --arena step --robots 10 --json`` prints a scene's facts without compiling
-any JAX code; ``mjxswarm render step --robots 10 --steps 15 --out step.png`` settles a
+any JAX code; ``mjxswarm check`` checks the set-up (devices, backends, a one-step physics
+smoke run); ``mjxswarm render step --robots 10 --steps 15 --out step.png`` settles a
 swarm with zero action and saves a picture; ``mjxswarm evolve PRESET`` / ``mjxswarm train
 PRESET`` run an experiment; ``mjxswarm demo ...`` hands its arguments to
 ``mjxswarm.experiments.demo.main`` (the ``demo`` preset through the evolution engine).
@@ -110,7 +111,7 @@ def build_parser() -> argparse.ArgumentParser:
 
   parser = argparse.ArgumentParser(prog='mjxswarm', description='Swarms of hexapod robots on MuJoCo MJX.')
   parser.add_argument('--version', action='version', version=f'mjxswarm {_version("mjxswarm")}')
-  sub = parser.add_subparsers(dest='command', metavar='{info,render,evolve,train,demo,analyze}')
+  sub = parser.add_subparsers(dest='command', metavar='{info,check,render,evolve,train,demo,analyze}')
   sub.required = True
   names = f'an arena ({", ".join(sorted(arenas.ARENAS))}) or a preset'
 
@@ -261,6 +262,20 @@ def build_parser() -> argparse.ArgumentParser:
   )
   trn.add_argument('--no-progress', action='store_true')
   trn.set_defaults(handler=_cmd_train, parser=trn)
+
+  chk = sub.add_parser(
+    'check',
+    help='check the set-up: devices, backends, a one-step physics smoke run',
+    description='Print the devices JAX sees, its backend, whether warp-lang is installed and '
+    'which physics backend runs would use, then run one control step of a tiny scene (one '
+    'robot on the flat field, two scenes vmapped) on it and say how long it took and whether '
+    'the state stayed finite.  Exits 1 if the smoke run fails.',
+  )
+  chk.add_argument(
+    '--impl', choices=['jax', 'warp'], default=None, help='physics backend to check (default: the one runs would use)'
+  )
+  chk.add_argument('--json', action='store_true', help='print one JSON object')
+  chk.set_defaults(handler=_cmd_check, parser=chk)
 
   demo = sub.add_parser('demo', help='run the demo (arguments go to mjxswarm.experiments.demo)', add_help=False)
   demo.add_argument('args', nargs=argparse.REMAINDER)
@@ -433,6 +448,101 @@ def _cmd_info(args, parser) -> int:
       v = ', '.join(f'{a}={b}' for a, b in v.items())
     print(f'{k:<{width}}  {v}')
   return 0
+
+
+SMOKE_SCENES = 2
+"""Scenes the smoke run of ``mjxswarm check`` steps together (vmapped, as runs do)."""
+
+
+def smoke_run(impl: str) -> dict:
+  """One reset and one 30 Hz control step (zero action) of :data:`SMOKE_SCENES` scenes of one
+  robot on the flat field, vmapped and jitted, on physics backend ``impl``: ``first_s`` (the
+  first call: compilation and run), ``step_s`` (a second call), ``finite`` (qpos, qvel and
+  act finite), ``flags`` (physics flags set in any scene) and ``ok`` (finite, no flags)."""
+  import time
+
+  import jax
+  import jax.numpy as jp
+  from mjxswarm.sim import arenas, physics, scene
+
+  env = physics.Env(
+    scene.build_scene(scene.SceneConfig(arena=arenas.Flat(), robots=1)),
+    physics.PhysicsConfig(impl=impl, batch=SMOKE_SCENES),
+  )
+  action = jp.zeros((env.robots, 14))
+  run = jax.jit(jax.vmap(lambda key: env.step(env.reset(key), action)))
+  keys = jax.random.split(jax.random.key(0), SMOKE_SCENES)
+  t0 = time.perf_counter()
+  state = jax.block_until_ready(run(keys))
+  first_s = time.perf_counter() - t0
+  t0 = time.perf_counter()
+  jax.block_until_ready(run(keys))
+  step_s = time.perf_counter() - t0
+  d = state.data
+  finite = all(bool(np.isfinite(np.asarray(x)).all()) for x in (d.qpos, d.qvel, d.act))
+  flags = sorted({name for f in np.asarray(state.flags).reshape(-1) for name in physics.describe_flags(f)})
+  return dict(
+    impl=env.impl,
+    scenes=SMOKE_SCENES,
+    robots=env.robots,
+    substeps=env.config.substeps,
+    first_s=first_s,
+    step_s=step_s,
+    finite=finite,
+    flags=flags,
+    ok=finite and not flags,
+  )
+
+
+def _cmd_check(args, parser) -> int:
+  import jax
+  from mjxswarm.sim import physics
+
+  facts = dict(
+    devices=[f'{d.platform}:{d.id} {d.device_kind}' for d in jax.devices()],
+    jax_backend=jax.default_backend(),
+    warp_lang=_version('warp-lang') if physics.warp_available() else None,
+  )
+  impl = args.impl or physics.default_impl()
+  if impl == 'warp' and not physics.warp_available():
+    parser.error("argument --impl: 'warp' needs warp-lang (pip install 'mjxswarm[warp]'); allowed here: ['jax']")
+  facts['physics_backend'] = impl
+  facts['versions'] = {d: _version(d) for d in ('mjxswarm', 'jax', 'jaxlib', 'mujoco', 'mujoco-mjx')}
+  if not args.json:
+    for k, v in facts.items():
+      v = ', '.join(f'{a} {b}' for a, b in v.items()) if isinstance(v, dict) else v
+      print(f'{k:<16} {", ".join(v) if isinstance(v, list) else ("not installed" if v is None else v)}')
+    print(
+      f'{"smoke run":<16} one control step of {SMOKE_SCENES} scenes of one robot on the flat field ({impl}) …',
+      flush=True,
+    )
+  try:
+    smoke = smoke_run(impl)
+  except Exception as e:  # pylint: disable=broad-except  (the set-up is what is being checked)
+    smoke = dict(impl=impl, ok=False, error=f'{type(e).__name__}: {e}')
+  facts['smoke_run'] = smoke
+  hints = []
+  if facts['jax_backend'] == 'cpu':
+    hints.append("JAX sees no GPU: an NVIDIA GPU needs its driver and pip install 'mjxswarm[cuda,warp]'")
+  elif facts['warp_lang'] is None:
+    hints.append("no warp-lang: pip install 'mjxswarm[warp]' for the fast physics backend on the GPU")
+  facts['hints'] = hints
+  if args.json:
+    print(json.dumps(_jsonable(facts)))
+  else:
+    if 'error' in smoke:
+      print(f'{"":<16} failed: {smoke["error"]}')
+    else:
+      state = 'finite' if smoke['finite'] else 'NOT finite'
+      flags = f', flags {", ".join(smoke["flags"])}' if smoke['flags'] else ', no flags'
+      print(
+        f'{"":<16} {smoke["first_s"]:.1f} s for the first call (compilation included), '
+        f'{1e3 * smoke["step_s"]:.2f} ms for the next; state {state}{flags}'
+      )
+    for h in hints:
+      print(f'{"hint":<16} {h}')
+    print(f'{"result":<16} {"ok" if smoke["ok"] else "FAILED"}')
+  return 0 if smoke['ok'] else 1
 
 
 def _cmd_render(args, parser) -> int:

@@ -225,3 +225,42 @@ def test_ctrl_c_leaves_a_run_that_resumes_to_the_uninterrupted_one(tmp_path):
   assert (cut / 'metrics.csv').read_text() == (whole / 'metrics.csv').read_text()
   for name in ('best_genomes.npy', 'best_fitness.npy', 'checkpoint.msgpack'):
     assert (cut / name).read_bytes() == (whole / name).read_bytes(), name
+
+
+# ----------------------------------------------------------------------------- check
+def test_check_reports_the_set_up_and_a_finite_smoke_step(capsys):
+  from mjxswarm import cli
+  from mjxswarm.sim import physics
+  assert cli.main(['check', '--json']) == 0
+  facts = json.loads(capsys.readouterr().out)
+  assert facts['jax_backend'] == jax_backend() and facts['devices']
+  assert (facts['warp_lang'] is not None) == physics.warp_available()
+  assert facts['physics_backend'] == physics.default_impl()
+  smoke = facts['smoke_run']
+  assert smoke['ok'] and smoke['finite'] and smoke['flags'] == [] and smoke['impl'] == facts['physics_backend']
+  assert smoke['first_s'] > smoke['step_s'] > 0  # the first call compiles
+  if facts['jax_backend'] == 'cpu':
+    assert any("mjxswarm[cuda,warp]" in h for h in facts['hints'])
+
+
+def jax_backend() -> str:
+  import jax
+  return jax.default_backend()
+
+
+@pytest.mark.parametrize('smoke, needle', [
+    (RuntimeError('no CUDA device'), 'failed: RuntimeError: no CUDA device'),
+    (dict(ok=False, finite=False, flags=['nonfinite'], first_s=9.0, step_s=0.01), 'state NOT finite, flags nonfinite'),
+])
+def test_check_exits_1_when_the_smoke_run_fails(smoke, needle, capsys, monkeypatch):
+  from mjxswarm import cli
+
+  def smoke_run(impl):
+    if isinstance(smoke, Exception):
+      raise smoke
+    return dict(smoke, impl=impl)
+
+  monkeypatch.setattr(cli, 'smoke_run', smoke_run)
+  assert cli.main(['check']) == 1
+  out = capsys.readouterr().out
+  assert needle in out and out.rstrip().endswith('FAILED')
