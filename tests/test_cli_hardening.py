@@ -264,3 +264,40 @@ def test_check_exits_1_when_the_smoke_run_fails(smoke, needle, capsys, monkeypat
   assert cli.main(['check']) == 1
   out = capsys.readouterr().out
   assert needle in out and out.rstrip().endswith('FAILED')
+
+
+# ----------------------------------------------------------------------------- camera frame
+def test_camera_bearing_is_taken_in_the_tilted_torso_frame():
+  """docs/sensors.md: the camera is attached to the torso (Ch7 §7.2.2), so on a rolled robot
+  its sectors tilt with it.  Robot 0 rolled 45° about its front axis sees robot 1's front LED
+  (ahead and to the left) in the sector of the torso-frame bearing, which is not the sector
+  a levelled (yaw-only) camera would light."""
+  import math
+  import types
+
+  import jax.numpy as jp
+  import mujoco
+  import numpy as np
+
+  from mjxswarm.sim import arenas, scene, sensors
+  sc = scene.build_scene(scene.SceneConfig(arena=arenas.Flat(), robots=2))
+  s = sensors.Sensors(sc, sensors.SensorConfig('ch4'))
+  d = mujoco.MjData(sc.model)
+  a, b = sc.index.root_qpos
+  d.qpos[a:a + 7] = [0, 0, 0.3, math.cos(math.pi / 8), 0, math.sin(math.pi / 8), 0]  # front +y, rolled 45°
+  d.qpos[b:b + 7] = [-0.9, 0.9, 0.1, 1, 0, 0, 0]
+  mujoco.mj_forward(sc.model, d)
+  data = types.SimpleNamespace(site_xpos=jp.asarray(d.site_xpos), site_xmat=jp.asarray(d.site_xmat.reshape(-1, 3, 3)),
+                               xpos=jp.asarray(d.xpos))
+  cam = np.asarray(s.camera(data, jp.asarray([[False, False], [True, False]])))  # robot 1's front LED on
+  rel = d.site_xpos[np.asarray(sc.index.led_site)[1, 0]] - d.site_xpos[sc.index.camera_site[0]]
+  torso = d.site_xmat[sc.index.camera_site[0]].reshape(3, 3).T @ rel
+  front = d.site_xmat[sc.index.camera_site[0]].reshape(3, 3)[:, 1]
+  yaw = math.atan2(-front[0], front[1])  # the front's heading from +y; a levelled frame turns by it only
+  level = np.array([[math.cos(yaw), math.sin(yaw), 0], [-math.sin(yaw), math.cos(yaw), 0], [0, 0, 1]]) @ rel
+
+  def sector(local):  # 120° in 6 sectors, 0 rightmost; bearing 0 ahead (+y), + to the left (-x)
+    return int((math.degrees(math.atan2(-local[0], local[1])) + 60) // 20)
+
+  assert sector(torso) != sector(level)
+  assert np.argwhere(cam[0]).tolist() == [[0, sector(torso), 0]]
