@@ -147,7 +147,7 @@ class EvolveConfig:
     if self.strategy == 'es' and not self.parents < self.population:
       raise ValueError(
         f'EvolveConfig.parents={self.parents}, EvolveConfig.population={self.population}; '
-        'a (μ,λ)-ES needs parents μ < population λ'
+        'a (μ,λ)-ES needs mu < lam: parents < population'
       )
     if self.strategy == 'ga' and not (self.tournament <= self.population and self.elite < self.population):
       raise ValueError(
