@@ -59,3 +59,4 @@ def test_evolve_writes_the_recipe_of_its_command_line(tmp_path, monkeypatch):
   r = recipes.Recipe.load(out)
   assert (r.preset, r.setting, r.trials, r.overrides, r.sweep) == ('ch4-exp0', '0-A', 2, ('steps=25',), ('fitness.k1=1,2',))
   assert r.config().trials == 4
+

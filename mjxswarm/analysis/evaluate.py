@@ -7,8 +7,8 @@ controllers, also in conditions they were not evolved in).
 
 Every (controller, placement) pair of a condition is one scene of one jitted, vmapped program:
 the stage's own scene, sensors, controller and fitness (:func:`mjxswarm.evo.program.episode`),
-``batch`` controllers × K placements per call (the last call padded to keep the compiled
-shape).  The K placements come from ``seed`` alone, the same for every controller and every
+``batch`` controllers × K placements per call (default: as many as fit in half the device's
+memory, :meth:`Reevaluator.auto_batch`; the last call padded to keep the compiled shape).  The K placements come from ``seed`` alone, the same for every controller and every
 condition (common random numbers), and not from the run's generation keys, so a controller
 selected on its own lucky evaluation is re-tested.  A condition is any set of config
 overrides (the ``--set`` language); conditions whose configs differ only in fitness-parameter
@@ -40,7 +40,7 @@ from mjxswarm.analysis import table as table_lib
 from mjxswarm.config import check_int
 from mjxswarm.evo import configs, evolve, program
 from mjxswarm.measures import swarm_metrics
-from mjxswarm.sim import physics
+from mjxswarm.sim import physics, scene as scene_lib
 
 
 class Condition(NamedTuple):
@@ -137,6 +137,15 @@ class Reevaluator:
       devices=1,
     )
 
+  def auto_batch(self, config: configs.EvolveConfig, condition: Condition, controllers: int) -> int:
+    """Controllers per compiled call when ``batch`` is None: all of them, or as many as keep
+    the estimated memory (:func:`mjxswarm.sim.physics.scene_bytes` × K × the carry factor)
+    within half of the device's (the rest is the compiler's and the caller's)."""
+    stage = self.config_of(config, condition, 1).stages[self.stage % len(config.stages)]
+    per = physics.scene_bytes(scene_lib.build_scene(stage.scene), stage.physics) * physics.CARRY_FACTOR
+    have, _, _ = physics.device_memory()
+    return int(max(1, min(controllers, (0.5 * have) // (per * self.evaluations))))
+
   def _program(self, config: configs.EvolveConfig, s: int, batch: int) -> Tuple[Callable, bool]:
     key = repr((evolve.program_key(config), s, batch))
     if key in self._programs:
@@ -182,7 +191,7 @@ class Reevaluator:
     dim = config.make_controller().genome_size
     if genomes.shape[1] != dim:
       raise ValueError(f"reevaluate: genomes of size {genomes.shape[1]}; this config's genome has {dim} numbers")
-    batch = len(genomes) if self.batch is None else min(self.batch, len(genomes))
+    batch = self.auto_batch(config, condition, len(genomes)) if self.batch is None else min(self.batch, len(genomes))
     cfg = self.config_of(config, condition, batch)
     s = self.stage % len(cfg.stages)
     run, fresh = self._program(cfg, s, batch)
