@@ -1,7 +1,9 @@
 """The analysis layer end to end at tiny size: conditions, the re-evaluation table of
 ``mjxswarm analyze evaluate`` (equal controllers score equally on the same placements, the
 placements differ, fitness-only conditions share one compiled program, a scene override
-really changes the scene), then ``compare`` on that table."""
+really changes the scene), then ``compare`` on that table; sources picked by trial and by
+their metrics; a recording made by ``record`` and drawn from its recipe alone by ``figures``
+and ``video``; and (slow) a PPO run's re-evaluation, factor series, figures and report."""
 
 import dataclasses
 import json
@@ -12,10 +14,10 @@ import numpy as np
 import pytest
 
 from mjxswarm import analyze, runio
-from mjxswarm.analysis import evaluate, table
+from mjxswarm.analysis import evaluate, table, torso
 from mjxswarm.evo import seeding
 from mjxswarm.experiments import presets, recipes
-from mjxswarm.sim import arenas, scene as scene_lib
+from mjxswarm.sim import arenas, render, scene as scene_lib
 
 RECIPE = recipes.Recipe(
   'evolve',
@@ -185,3 +187,208 @@ def test_report_of_a_run(evaluated, tmp_path):
     assert f']({png})' in page and (tmp_path / png).stat().st_size > 1000, png
   t = table.read_csv(tmp_path / 'evaluation.csv')
   assert table.rows(t) == 2 * 2 and sorted(set(t['controller'])) == [f'{run.name}:0', f'{run.name}:1']
+
+
+# --------------------------------------------------------------------------- choosing controllers
+
+
+def _labels(*argv):
+  args = analyze.parser().parse_args(['evaluate', *argv, '--out', 'unused'])
+  return [label for s in analyze.load_sources(args) for label in s.labels]
+
+
+def test_sources_pick_trials_by_index_or_by_their_metrics(evaluated, tmp_path):
+  """``RUN:T,...`` picks trials; ``--best-by COLUMN`` the trial (or a PPO run's seed) whose
+  COLUMN is highest on average over the last 20 % of the run, not over all of it."""
+  run = evaluated[0]
+  assert _labels(f'{run}:1') == [f'{run.name}:1']
+  assert _labels(f'{run}:1,0', '--population') == [f'{run.name}:{t}:{i}' for t in (1, 0) for i in (0, 1)]
+  assert _labels(str(run), '--best-by', 'best_so_far') == [f'{run.name}:1']  # best_so_far = g + t
+  evo, ppo = tmp_path / 'evo', tmp_path / 'ppo'
+  evo.mkdir()
+  ppo.mkdir()
+  # trial/seed 0 is ahead over the first 80 % of the run, 1 over its last 20 % (x >= 8 of 0..10)
+  rows = [(x, who, 10.0 - x if who == 0 else float(x)) for x in range(11) for who in (0, 1)]
+  (evo / 'metrics.csv').write_text('generation,trial,best\n' + ''.join(f'{x},{w},{v}\n' for x, w, v in rows))
+  (ppo / 'metrics.csv').write_text('update,seed,info_r1\n' + ''.join(f'{x},{w},{v}\n' for x, w, v in rows))
+  assert analyze.best_by(evo, 'best', [0, 1]) == 1 and analyze.best_by(ppo, 'info_r1', [0, 1]) == 1
+  assert analyze.best_by(evo, 'best', [0]) == 0
+  with pytest.raises(ValueError, match='no such column'):
+    analyze.best_by(ppo, 'r1', [0, 1])
+  with pytest.raises(ValueError, match='trials'):
+    _labels(f'{run}:2')
+
+
+# --------------------------------------------------------------------------- recordings
+
+
+@pytest.fixture(scope='module')
+def recorded(evaluated, tmp_path_factory):
+  """``analyze record`` of the hand-made run's best trial among 0..1 (its best_fitness.npy
+  favours trial 1): 30 steps from key 1.  Returns (run, recording path)."""
+  run = evaluated[0]
+  np.save(run / 'best_fitness.npy', np.array([1.0, 2.0], np.float32))
+  out = tmp_path_factory.mktemp('record') / 'rec.npz'
+  assert analyze.main(['record', str(run), '--among', '0:2', '--steps', '30', '--seed', '1', '--out', str(out)]) == 0
+  return run, out
+
+
+def test_record_saves_the_replay_with_its_recipe(recorded):
+  run, path = recorded
+  z = np.load(path)
+  assert int(z['trial']) == 1 and int(z['seed']) == 1 and int(z['steps']) == 30 and str(z['label']) == f'{run.name}:1'
+  np.testing.assert_array_equal(z['genome'], np.load(run / 'best_genomes.npy')[1])
+  assert recipes.Recipe(**json.loads(str(z['recipe']))) == RECIPE
+  sc = scene_lib.build_scene(RECIPE.config().stages[-1].scene)
+  assert z['qpos'].shape == (31, sc.model.nq) and z['leds'].shape == (31, sc.robots, 2)
+  terms = json.loads(str(z['terms']))
+  assert int(z['flags']) == 0 and np.isfinite(terms['total'])
+  root = sc.index.root_qpos[0]
+  assert np.abs(z['qpos'][-1, root : root + 2] - z['qpos'][0, root : root + 2]).max() > 0.01  # it walked
+
+
+def test_figures_of_a_recording_drawn_from_its_recipe(recorded, tmp_path, capsys):
+  """The scene comes from the recording's recipe (C MuJoCo only); recordings.csv has the
+  path's end and the torso's steadiness as ``torso`` computes them from the recorded qpos.
+  A recording without a recipe needs ``--preset``, and one of another scene is refused."""
+  _, path = recorded
+  z = np.load(path)
+  assert analyze.main(['figures', '--recording', str(path), '--marks', '10,20', '--out', str(tmp_path)]) == 0
+  for name in ('rec_trajectories.png', 'rec_heat_map.png', 'torso.png'):
+    assert (tmp_path / name).stat().st_size > 1000, name
+  t = table.read_csv(tmp_path / 'recordings.csv')
+  root = int(scene_lib.build_scene(RECIPE.config().stages[-1].scene).index.root_qpos[0])
+  stats = torso.torso_stats(z['qpos'], root)
+  assert table.rows(t) == 1 and t['flipped'][0] == 0 and t['flags'][0] == 0
+  for k in ('x_end', 'y_end', 'pitch_sd_deg', 'roll_sd_deg'):
+    assert t[k][0] == pytest.approx(stats[k]), k
+  assert t['total'][0] == pytest.approx(json.loads(str(z['terms']))['total'])
+  bare = tmp_path / 'bare.npz'
+  np.savez(bare, qpos=z['qpos'], leds=z['leds'])
+  assert analyze.main(['figures', '--recording', str(bare), '--out', str(tmp_path / 'b')]) == 2
+  assert 'holds no recipe; name its config with --preset' in capsys.readouterr().err
+  config = ['--preset', 'ch4-exp0', '--setting', '0-C'] + [a for o in RECIPE.overrides for a in ('--set', o)]
+  assert analyze.main(['figures', '--recording', str(bare), *config, '--out', str(tmp_path / 'b')]) == 0
+  assert (tmp_path / 'b' / 'bare_trajectories.png').is_file()
+  other = ['--preset', 'ch4-exp0', '--setting', '0-C', '--set', 'scene.robots=2']
+  assert analyze.main(['figures', '--recording', str(bare), *other, '--out', str(tmp_path / 'c')]) == 2
+  assert "its config's scene has nq" in capsys.readouterr().err
+
+
+def test_video_of_a_recording(recorded, tmp_path):
+  """An image strip (a frame every 10 of 31 steps: 4 frames, 3 a row, the last row padded), an
+  mp4 with its GIF (every second frame), and ``--start``/``--stop`` as a window of steps."""
+  from PIL import Image
+
+  _, path = recorded
+  render.choose_gl_backend()
+  draw = ['video', '--recording', str(path), '--size', '64x48']
+  try:
+    rc = analyze.main([*draw, '--every', '10', '--per-row', '3', '--out', str(tmp_path / 'strip.png')])
+  except Exception as e:  # no EGL/OSMesa on this machine: say so, do not pass silently
+    pytest.skip(f'no offscreen OpenGL here ({type(e).__name__}: {e})')
+  assert rc == 0
+  assert Image.open(tmp_path / 'strip.png').size == (3 * 64 + 2 * 4, 2 * 48 + 4)  # 4-pixel gaps
+  assert analyze.main([*draw, '--every', '2', '--gif', '--out', str(tmp_path / 'v.mp4')]) == 0
+  assert (tmp_path / 'v.mp4').stat().st_size > 1000
+  assert Image.open(tmp_path / 'v.gif').n_frames == 8  # 16 frames (steps 0, 2, ..., 30), every second
+  window = ['--start', '5', '--stop', '25', '--every', '10', '--per-row', '2']
+  assert analyze.main([*draw, *window, '--out', str(tmp_path / 'w.png')]) == 0  # steps 5 and 15
+  assert Image.open(tmp_path / 'w.png').size == (2 * 64 + 4, 48)
+
+
+def test_record_video_and_figures_refuse_bad_input(recorded, tmp_path, capsys):
+  """Each refused before anything compiles or draws, naming the argument."""
+  run, rec = recorded
+  run, rec, out = str(run), str(rec), str(tmp_path / 'o')
+  cases = [
+    (['record', run, '--out', out + '.txt'], 'a recording is an .npz file'),
+    (['record', run, '--among', '1:1', '--out', out + '.npz'], "--among '1:1'"),
+    (['record', run, '--trial', '5', '--out', out + '.npz'], '--trial 5; allowed 0..1'),
+    (['record', str(tmp_path / 'g.npy'), '--out', out + '.npz'], 'needs --preset'),
+    (['video', run, '--recording', rec, '--out', out + '.mp4'], 'one of them'),
+    (['video', '--out', out + '.mp4'], 'one of them'),
+    (['video', '--recording', rec, '--steps', '5', '--out', out + '.mp4'], 'drawn as it was recorded'),
+    (['video', '--recording', rec, '--out', out + '.avi'], "suffix '.avi'"),
+    (['video', '--recording', rec, '--size', '64', '--out', out + '.mp4'], "--size '64'"),
+    (['video', '--recording', rec, '--start', '40', '--out', out + '.mp4'], '--start 40'),
+    (['figures', '--out', out], 'nothing to draw'),
+    (['figures', '--recording', rec, '--marks', '10,x', '--out', out], "--marks '10,x'"),
+    (['figures', '--series', rec, '--out', out], 'not a series'),
+    (['evaluate', run, '--series', '--out', out], '--series'),
+    (['evaluate', run, '--best-by', 'nope', '--out', out], 'no such column'),
+  ]
+  np.save(tmp_path / 'g.npy', np.zeros(3, np.float32))
+  for argv, needle in cases:
+    assert analyze.main(argv) == 2, argv
+    assert needle in capsys.readouterr().err, argv
+  with pytest.raises(SystemExit):
+    analyze.main(['record', run, '--trial', '0', '--among', '0:1', '--out', out + '.npz'])
+  assert sorted(p.name for p in tmp_path.iterdir()) == ['g.npy']  # nothing written
+
+
+# --------------------------------------------------------------------------- PPO runs
+
+TINY_PPO = (
+  'robots=2',
+  'episode_steps=6',
+  'ppo.horizon=4',
+  'ppo.actors=2',
+  'ppo.total_steps=16',
+  'ppo.epochs=1',
+  'ppo.minibatch_size=8',
+  'physics.impl=jax',
+  'chunk=2',
+)
+
+
+@pytest.fixture(scope='module')
+def ppo_run(tmp_path_factory):
+  """A tiny ch7-line run directory (2 robots, 6-step episodes, 2 seeds, 2 updates) with its
+  recipe, as ``mjxswarm train`` writes it."""
+  from mjxswarm.rl import train
+
+  run = tmp_path_factory.mktemp('ppo') / 'ch7'
+  recipe = recipes.Recipe('train', 'ch7-line', 'D', TINY_PPO, trials=2)
+  recipe.save(run)
+  train.train(recipe.config(), run, progress=False)
+  return run
+
+
+@pytest.mark.slow
+def test_evaluate_a_ppo_run_with_its_factor_series(ppo_run, tmp_path):
+  """``--best-by`` keeps one seed; its table's final factors and return are those of the
+  saved series, which ``figures --series`` draws over the corridor."""
+  out = tmp_path / 'eval'
+  argv = ['evaluate', str(ppo_run), '--best-by', 'reward', '--evaluations', '2', '--seed', '3', '--series']
+  assert analyze.main([*argv, '--out', str(out)]) == 0
+  best = analyze.best_by(ppo_run, 'reward', [0, 1])
+  t = table.read_csv(out / 'evaluation.csv')
+  assert table.rows(t) == 2 and set(t['controller']) == {f'ch7:{best}'}
+  z = np.load(out / 'series' / f'ch7_{best}.npz')
+  assert z['xy'].shape == (2, 6, 2, 2) and z['mean_x'].shape == (2, 6) and int(z['seed']) == 3
+  for f in evaluate.FACTORS:
+    np.testing.assert_allclose(t[f], z[f][:, -1], rtol=1e-6)
+  np.testing.assert_allclose(t['return'], z['reward'].sum(axis=1), rtol=1e-5)
+  assert recipes.Recipe(**json.loads(str(z['recipe']))).config() == recipes.Recipe.load(ppo_run).config()
+  meta = json.loads((out / 'evaluation.json').read_text())
+  assert meta['series'] == [dict(file=f'series/ch7_{best}.npz', controller=f'ch7:{best}', condition='base')]
+  fig = tmp_path / 'fig'
+  assert analyze.main(['figures', '--series', str(out / 'series' / f'ch7_{best}.npz'), '--out', str(fig)]) == 0
+  for name in ('factors.png', f'ch7_{best}_trajectories.png', f'ch7_{best}_heat_map.png'):
+    assert (fig / name).stat().st_size > 1000, name
+
+
+@pytest.mark.slow
+def test_report_of_a_ppo_run(ppo_run, tmp_path):
+  """``analyze report`` of a PPO run: every seed re-evaluated, the best one's factors over
+  time, paths and heat map linked from the page."""
+  assert analyze.main(['report', str(ppo_run), '--evaluations', '2', '--out', str(tmp_path)]) == 0
+  page = (tmp_path / 'report.md').read_text()
+  for needle in ('ch7-line D', '| seeds | 2 |', '## Re-evaluation', '### pairwise', 'mjxswarm analyze report'):
+    assert needle in page, needle
+  for png in ('curves.png', 'box.png', 'factors.png', 'policy_trajectories.png', 'policy_heat_map.png'):
+    assert f']({png})' in page and (tmp_path / png).stat().st_size > 1000, png
+  t = table.read_csv(tmp_path / 'evaluation.csv')
+  assert table.rows(t) == 2 * 2 and sorted(set(t['controller'])) == ['ch7:0', 'ch7:1']
+  assert np.load(tmp_path / 'series.npz')['mean_x'].shape == (2, 6)
