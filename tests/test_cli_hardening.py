@@ -1,7 +1,10 @@
 """What a new user meets at the command line: stdout that holds only the command's output
 (with or without warp-lang), an unwritable --out refused before anything compiles, messages
-while programs compile, Ctrl-C that leaves a run to --resume exactly, and `mjxswarm check`."""
+while programs compile, Ctrl-C that leaves a run to --resume exactly, and `mjxswarm check`;
+and what the thesis says where the docs or presets read it: the body-mounted camera, the
+generations of Ch4 Exp-1 and the fields of Ch7."""
 import contextlib
+import dataclasses
 import json
 import os
 import pathlib
@@ -301,3 +304,42 @@ def test_camera_bearing_is_taken_in_the_tilted_torso_frame():
 
   assert sector(torso) != sector(level)
   assert np.argwhere(cam[0]).tolist() == [[0, sector(torso), 0]]
+
+
+# ----------------------------------------------------------------------------- preset fidelity
+def test_ch4_exp1_settings_cost_the_same_robot_generations():
+  """§4.3.2: 1-B runs "until 1100 generation to equalize the computational cost" with 1-A and
+  1-C, which spend 1000 one-robot generations of 0-C before their 1000 ten-robot ones."""
+  from mjxswarm.experiments import presets
+
+  def cost(setting, **kw):
+    return sum(s.generations * s.scene.robots for s in presets.ch4_exp1(setting, **kw).stages)
+
+  assert [s.generations for s in presets.ch4_exp1('1-B').stages] == [1100]
+  assert [s.generations for s in presets.ch4_exp1('1-A').stages] == [1000, 1000]
+  assert cost('1-A') == cost('1-B') == cost('1-C') == 11_000
+  assert [s.generations for s in presets.ch4_exp1('1-C', seeded=False).stages] == [1000]
+
+
+@pytest.mark.parametrize('setting', ['A', 'B', 'C', 'D', 'D1', 'D2'])
+def test_ch7_fields_have_no_walls_and_the_blocks_lie_along_the_walk(setting):
+  """Ch7 describes no walls (§7.2.1, §7.5: "the flat field", "the rough terrain field"); the
+  block field lies under everything a line of robots can walk along +x in an episode at
+  v_max (Table B.3), and D″'s two phases differ only in the ground."""
+  from mjxswarm.experiments import presets
+  from mjxswarm.sim import arenas, scene
+  config = presets.ch7_line(setting)
+  tasks = [config.task] + ([config.rough_task] if config.rough_task is not None else [])
+  assert [type(t.scene.arena) for t in tasks] == {'D1': [arenas.Rough], 'D2': [arenas.Flat, arenas.Rough]}.get(
+      setting, [arenas.Flat])
+  for task in tasks:
+    model = scene.build_scene(task.scene).model
+    assert not [model.geom(i).name for i in range(model.ngeom) if 'wall' in model.geom(i).name]
+    if isinstance(task.scene.arena, arenas.Rough):
+      x0, x1, y0, y1 = task.scene.arena.terrain.region
+      slots = scene.start_slots(task.scene)
+      reach = task.episode_steps * task.reward_params.v_max  # 120 m
+      assert x0 < slots[:, 0].min() and slots[:, 0].max() + reach <= x1
+      assert y0 < slots[:, 1].min() and slots[:, 1].max() < y1
+  if setting == 'D2':
+    assert dataclasses.replace(tasks[1].scene, arena=tasks[0].scene.arena) == tasks[0].scene

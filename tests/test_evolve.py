@@ -211,7 +211,8 @@ def test_ch4_presets_match_tables_4_1_and_b_1():
     for k in ('sigma_init', 'sigma_min', 'sigma_max', 'c', 'c_prime'):
       assert sp[k] == pytest.approx(table_4_1[k]), k
     stage = d['stages'][-1]
-    assert stage['generations'] == table_4_1['generations']
+    # 1-B: 1100, "to equalize the computational cost" with 1-A/1-C's 0-C stage (§4.3.2)
+    assert stage['generations'] == table_4_1['generations'] + (100 if setting == '1-B' else 0)
     fp = stage['fitness_params']
     flat = dict(fp, **fp['delta'], steps=stage['steps'], robots=stage['robots'],
                 evaluations=stage['evaluations'])

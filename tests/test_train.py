@@ -92,7 +92,7 @@ def test_ch7_line_preset():
   assert c.task.scene.placement.layout == 'line'
   assert f['ppo']['auto_reset'] is False and f['ppo']['reset_pool'] is True  # printed by `info`
   d2 = presets.ch7_line('D2')
-  assert d2.rough_task is not None and d2.task.scene.arena.name == 'corridor'
+  assert d2.rough_task is not None and d2.task.scene.arena.name == 'flat'  # no walls in Ch7
   assert d2.rough_task.scene.arena.name == 'rough' and d2.switch_update == int(np.ceil(70 * 5000 / 128))
   assert presets.ch7_line('D1').task.scene.arena.name == 'rough'
   with pytest.raises(ValueError, match="allowed: \\['A', 'B', 'C', 'D', 'D1', 'D2'\\]"):

@@ -12,16 +12,22 @@ step sizes (Ch4 Algorithm 2's strategy, step sizes scaled for the gait's 37 raw 
 ``ch4-exp0`` — Ch4 Exp-0 in Env-0: one robot on the flat field learns to walk along +x
 (settings 0-A, 0-B, 0-C: fitness_1 = f1; f1 δ1 δ2; f1 δ1 δ2 · g).  ``ch4-exp1`` — Ch4 Exp-1
 in Env-1: ten robots in the corridor learn to walk and form a line (1-A: seeded with 0-C's
-evolved population, i.e. the two stages 0-C -> 1-A; 1-B: the same from a fresh population;
-1-C: seeded, without fitness_2).  Values: Table 4.1 ((μ, λ) = (20, 64), σ0 = 0.005,
+evolved population, i.e. the two stages 0-C -> 1-A; 1-B: the same from a fresh population,
+for 1100 generations, "to equalize the computational cost" with 1-A/1-C's 1000 one-robot
+generations of 0-C, worth 100 of ten robots, before their 1000 (§4.3.2); 1-C: seeded,
+without fitness_2).  Values: Table 4.1 ((μ, λ) = (20, 64), σ0 = 0.005,
 σ ∈ [0.0005, 0.15], (c, c') = (0.5, 2.5), G_max = 1000) and Table B.1 (T = 5000, M = 1, the
 fitness constants, in mjxswarm.evo.fitness.ch4_params).  Five trials per setting (Fig 4.4).
 Ours: in Env-0 the robot starts facing +x (the thesis: it "is evolved to walk in a direction
 along the x-axis"); in Env-1 robots start in a grid at random headings (Ch3/Ch4 Env-1).
 
-``ch7-line`` — Ch7 line forming with PPO: 10 robots aligned along x with random headings in
-the corridor (rough region for D′), 5000-step episodes, reward setting A/B/C/D/D1 (D′)/D2
-(D″), Table B.2 PPO, 10 learning trials.
+``ch7-line`` — Ch7 line forming with PPO: 10 robots aligned along x with random headings on
+the flat field without walls (§7.2.1 and Fig 7.1 describe none; §7.5 calls it "the flat
+field"), the block field of §7.5 for D′ and for D″ after its switch, 5000-step episodes,
+reward setting A/B/C/D/D1 (D′)/D2 (D″), Table B.2 PPO, 10 learning trials.  The block
+region is §7.5's {−30 ≤ x ≤ 30, −10 ≤ y ≤ 150} with its axes turned to our direction of
+travel (+x): 160 m long from 10 m behind the start, 60 m wide, so that the 120 m an episode
+can cover at v_max = 0.024 m/step (Table B.3) lies on the blocks (docs/results/ch7.md).
 """
 
 from __future__ import annotations
@@ -38,6 +44,7 @@ from mjxswarm.rl.train import TrainConfig
 CH4_EXP0_SETTINGS = ('0-A', '0-B', '0-C')
 CH4_EXP1_SETTINGS = ('1-A', '1-B', '1-C')
 GENERATIONS = 1000  # Table 4.1 G_max
+GENERATIONS_1B = 1100  # §4.3.2: 1-B "is conducted until 1100 generation to equalize the computational cost"
 STEPS = 5000  # Table B.1 T (166 s)
 TRIALS = 5  # Ch4 Fig 4.4: five trials
 
@@ -93,11 +100,14 @@ def ch4_exp0(setting: str = '0-C') -> EvolveConfig:
 def ch4_exp1(setting: str = '1-A', seeded: bool = True) -> EvolveConfig:
   """Ch4 Exp-1 (ten robots, corridor).  1-A and 1-C run 0-C first and continue from its
   population unless ``seeded=False`` (then the caller supplies the population, e.g.
-  ``mjxswarm evolve ch4-exp1 --init-from RUN_DIR``); 1-B always starts fresh."""
+  ``mjxswarm evolve ch4-exp1 --init-from RUN_DIR``); 1-B always starts fresh and runs 1100
+  generations (§4.3.2)."""
   if setting not in CH4_EXP1_SETTINGS:
     raise ValueError(f'ch4-exp1 --setting={setting!r}; allowed: {list(CH4_EXP1_SETTINGS)}')
   stages = [_exp1_stage(setting)]
-  if setting != '1-B' and seeded:
+  if setting == '1-B':
+    stages = [dataclasses.replace(stages[0], generations=GENERATIONS_1B)]
+  elif seeded:
     stages.insert(0, _exp0_stage('0-C'))
   return _ch4('ch4-exp1', stages)
 
@@ -105,13 +115,35 @@ def ch4_exp1(setting: str = '1-A', seeded: bool = True) -> EvolveConfig:
 CH7_SETTINGS = rewards.SETTINGS
 
 
+CH7_TERRAIN = dataclasses.replace(
+  arenas.ROUGH_REGIONS['ch7'],
+  region=(
+    arenas.ROUGH_REGIONS['ch7'].region[2],
+    arenas.ROUGH_REGIONS['ch7'].region[3],
+    arenas.ROUGH_REGIONS['ch7'].region[0],
+    arenas.ROUGH_REGIONS['ch7'].region[1],
+  ),
+)
+"""§7.5's blocks, (Δh, ω) = (0.3, 1.0), in {−30 ≤ x ≤ 30, −10 ≤ y ≤ 150} as printed
+(``arenas.ROUGH_REGIONS['ch7']``) with x and y swapped: the long side along +x, where the
+robots walk (module docstring)."""
+
+
+def ch7_scene(robots: int = 10, rough: bool = False) -> scene.SceneConfig:
+  """Ch7's field: ``robots`` aligned along x with random headings (Fig 7.1, the placement of
+  ``swarm_env.ch7_scene``), no walls; ``rough``: on :data:`CH7_TERRAIN` (§7.5), else flat."""
+  arena = arenas.Rough(terrain=CH7_TERRAIN) if rough else arenas.Flat()
+  return dataclasses.replace(swarm_env.ch7_scene(robots), arena=arena)
+
+
 def ch7_line(setting: str = 'D') -> TrainConfig:
-  """Ch7 line forming (PPO): reward setting A/B/C/D/D1 (D′, rough region)/D2 (D″: flat,
-  then rough after 70 episodes), Table B.2 PPO, 10 learning trials."""
+  """Ch7 line forming (PPO): reward setting A/B/C/D on the flat field, D1 (D′) on the block
+  field, D2 (D″: flat, then the block field after 70 episodes), no walls (module docstring),
+  Table B.2 PPO, 10 learning trials."""
   if setting not in CH7_SETTINGS:
     raise ValueError(f'ch7-line --setting={setting!r}; allowed: {list(CH7_SETTINGS)}')
-  task = swarm_env.SwarmTask(scene=swarm_env.ch7_scene(10, terrain=setting == 'D1'), setting=setting)
-  rough = swarm_env.SwarmTask(scene=swarm_env.ch7_scene(10, terrain=True), setting=setting) if setting == 'D2' else None
+  task = swarm_env.SwarmTask(scene=ch7_scene(10, rough=setting == 'D1'), setting=setting)
+  rough = swarm_env.SwarmTask(scene=ch7_scene(10, rough=True), setting=setting) if setting == 'D2' else None
   return TrainConfig(name='ch7-line', task=task, ppo=ppo.PPOConfig(auto_reset=False), seeds=10, rough_task=rough)
 
 
@@ -241,7 +273,7 @@ register(
     ch7_line,
     CH7_SETTINGS,
     'D',
-    help='Ch7: PPO, ten robots walk along x and form a line (reward settings A/B/C/D/D1/D2)',
+    help='Ch7: PPO, ten robots walk along x and form a line on a field without walls (reward settings A/B/C/D/D1/D2)',
   )
 )
 
