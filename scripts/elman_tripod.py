@@ -9,8 +9,11 @@ for a preset's own network, scene and sensors: a steady seed for evolution.
 
 It writes the genome (genome_size,) as .npy and, with ``--replay``, evaluates it once with
 ``program.replay`` (same scene, sensors, controller and fitness as the run), stores the
-recording like ``evolve_media.py record`` and prints the fitness terms with the torso's roll
-and pitch spread.
+recording (qpos, leds, terms, flags: ``mjxswarm analyze record``'s arrays, without its recipe)
+and prints the fitness terms with the torso's roll and pitch spread.  Draw it with
+``mjxswarm analyze figures --recording FILE.npz --preset ch4-exp0 --setting 0-C --set ...``
+(the same preset and ``--set`` items), or record the saved genome with ``mjxswarm analyze
+record FILE.npy --preset ...`` instead.
 """
 
 import argparse

@@ -1,10 +1,10 @@
 """The hand-set alternating tripod of the demo's sine controller (``demo.tripod_genome``) on
-the flat arena, recorded like ``evolve_media.py record`` does, as a reference for how steady a
-torso this robot can have while walking (its roll/pitch spread is the yardstick for an
-evolved gait's).
+the flat arena, recorded with ``mjxswarm analyze record``'s arrays (qpos, leds, terms, flags;
+the demo preset's config, no recipe), as a reference for how steady a torso this robot can
+have while walking (its roll/pitch spread is the yardstick for an evolved gait's).
 
   python scripts/tripod_reference.py --steps 1000 --freq 2.0 --out /tmp/tripod.npz
-  python scripts/evolve_media.py trace /tmp/tripod.npz runs/exp0/best_s0.npz --out trace.png
+  mjxswarm analyze figures --recording /tmp/tripod.npz --preset demo --set steps=1000 --out /tmp/tripod
 
 Open loop: each 30 Hz step commands the servo velocity that moves its set-point onto the
 sine's next angle (``controllers.make_sine``), one robot facing +x.

@@ -5,7 +5,7 @@
 #   bash scripts/experiments/ch7_ppo_D.sh OUT_DIR MINUTES [extra mjxswarm train args]
 # docs/results/ch7.md (MJX's JAX physics backend):
 #   bash scripts/experiments/ch7_ppo_D.sh runs/ch7-D 5.5 --impl jax
-# then the re-evaluation: scripts/experiments/ch7_evaluate_best.sh.
+# then the re-evaluation: mjxswarm analyze evaluate OUT_DIR --best-by info_r1 --series (docs/results/ch7.md).
 set -euo pipefail
 out=${1:?OUT_DIR}; minutes=${2:?MINUTES}; shift 2
 resume=()
