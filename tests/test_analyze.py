@@ -358,7 +358,7 @@ def ppo_run(tmp_path_factory):
 @pytest.mark.slow
 def test_evaluate_a_ppo_run_with_its_factor_series(ppo_run, tmp_path):
   """``--best-by`` keeps one seed; its table's final factors and return are those of the
-  saved series, which ``figures --series`` draws over the corridor."""
+  saved series, which ``figures --series`` draws over the run's field."""
   out = tmp_path / 'eval'
   argv = ['evaluate', str(ppo_run), '--best-by', 'reward', '--evaluations', '2', '--seed', '3', '--series']
   assert analyze.main([*argv, '--out', str(out)]) == 0
