@@ -173,6 +173,12 @@ def test_evaluate_policy_factors_and_plots(switch_run, tmp_path):
   assert all(p.exists() and p.stat().st_size > 1000 for p in paths)
   with pytest.raises(ValueError, match='at most the episode length'):
     train.evaluate_policy(config, net, obs_stats, jax.random.key(1), episodes=1, steps=7)
+  # seed 1's policy reuses seed 0's compiled program (the parameters are its arguments)
+  programs = len(train.EVALUATION_PROGRAMS)
+  net1, stats1 = (jax.tree.map(lambda x: x[1], t) for t in (trained.net, trained.obs_stats))
+  res1 = train.evaluate_policy(config, net1, stats1, jax.random.key(1), episodes=2)
+  assert len(train.EVALUATION_PROGRAMS) == programs
+  assert not np.array_equal(res1['xy'], res['xy'])
 
 
 def test_train_resume_equals_uninterrupted_across_the_task_switch(switch_run, tmp_path):

@@ -16,7 +16,7 @@ import math
 import os
 import pathlib
 import time
-from typing import TYPE_CHECKING, Any, Iterable, Optional, Sequence, Tuple
+from typing import TYPE_CHECKING, Any, Callable, Dict, Iterable, Optional, Sequence, Tuple
 
 import jax
 import jax.numpy as jp
@@ -378,33 +378,22 @@ def load_run(config: TrainConfig, run_dir: os.PathLike, programs: Optional[Progr
   return _load(config, Programs(config) if programs is None else programs, pathlib.Path(run_dir))[1]
 
 
-def evaluate_policy(
-  config: TrainConfig,
-  net: Any,
-  obs_stats: ppo.ObsStats,
-  key: jax.Array,
-  episodes: int = 50,
-  steps: Optional[int] = None,
-  rough: bool = False,
-) -> dict:
-  """Re-evaluation of a trained policy (Ch7 §7.3.4: 50 episodes): the deterministic policy
-  (clipped mean action) in ``episodes`` fresh episodes, with the swarm measurement factors
-  at every step.  Returns numpy arrays: ``xy`` (E, T, N, 2), ``n_largest_cluster``,
-  ``mean_x``, ``d_major``, ``d_minor``, ``reward``, ``r1``, ``r2`` (E, T), ``flagged`` (E,).
-  An episode never restarts inside (``SwarmEnv.advance``): its last step, the time limit
-  when ``steps`` is the episode length, is recorded as it ended, and a flagged scene goes
-  on flagged."""
+EVALUATION_PROGRAMS: Dict[str, Callable] = {}
+"""Compiled re-evaluation programs by (task, PPO config, episodes, steps): the policy's
+parameters are arguments, so every seed of a run (and every run of that shape) shares one."""
+
+
+def _evaluation_program(config: TrainConfig, task: swarm_env.SwarmTask, episodes: int, steps: int) -> Callable:
   from mjxswarm.measures import swarm_metrics  # pylint: disable=import-outside-toplevel
 
-  task = config.rough_task if (rough and config.rough_task is not None) else config.task
-  steps = task.episode_steps if steps is None else steps
-  if steps > task.episode_steps:
-    raise ValueError(f'evaluate_policy steps={steps}; at most the episode length {task.episode_steps}')
+  cache_key = repr((task, config.ppo, episodes, steps))
+  if cache_key in EVALUATION_PROGRAMS:
+    return EVALUATION_PROGRAMS[cache_key]
   env = swarm_env.SwarmEnv(task, actors=episodes)
   act = ppo.make_policy(config.ppo, env.action_size)
   torso = env.scene.index.torso_body
 
-  def one(k):
+  def one(net, obs_stats, k):
     state, obs = env.reset(k)
 
     def body(carry, _):
@@ -428,7 +417,34 @@ def evaluate_policy(
     out['flagged'] = flagged
     return out
 
-  out = jax.jit(jax.vmap(one))(jax.random.split(key, episodes))
+  program = jax.jit(jax.vmap(one, in_axes=(None, None, 0)))
+  EVALUATION_PROGRAMS[cache_key] = program
+  return program
+
+
+def evaluate_policy(
+  config: TrainConfig,
+  net: Any,
+  obs_stats: ppo.ObsStats,
+  key: jax.Array,
+  episodes: int = 50,
+  steps: Optional[int] = None,
+  rough: bool = False,
+) -> dict:
+  """Re-evaluation of a trained policy (Ch7 §7.3.4: 50 episodes): the deterministic policy
+  (clipped mean action) in ``episodes`` fresh episodes, with the swarm measurement factors
+  at every step.  Returns numpy arrays: ``xy`` (E, T, N, 2), ``n_largest_cluster``,
+  ``mean_x``, ``d_major``, ``d_minor``, ``reward``, ``r1``, ``r2`` (E, T), ``flagged`` (E,).
+  An episode never restarts inside (``SwarmEnv.advance``): its last step, the time limit
+  when ``steps`` is the episode length, is recorded as it ended, and a flagged scene goes
+  on flagged.  The compiled program is kept per (task, PPO config, episodes, steps): the
+  seeds of a run are evaluated by one program."""
+  task = config.rough_task if (rough and config.rough_task is not None) else config.task
+  steps = task.episode_steps if steps is None else steps
+  if steps > task.episode_steps:
+    raise ValueError(f'evaluate_policy steps={steps}; at most the episode length {task.episode_steps}')
+  program = _evaluation_program(config, task, episodes, steps)
+  out = program(net, obs_stats, jax.random.split(key, episodes))
   return jax.tree.map(np.asarray, out)
 
 
