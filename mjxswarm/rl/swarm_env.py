@@ -164,8 +164,9 @@ def _restart(state: SwarmState, done) -> SwarmState:
 
 
 def ch7_scene(robots: int = 10, terrain: bool = False) -> scene_lib.SceneConfig:
-  """Ch7 Fig 7.1: robots aligned along x with random headings, in the corridor; ``terrain``
-  gives the Ch7 §7.5 rough region (Δh 0.3, ω 1)."""
+  """Ch7 Fig 7.1's start (robots aligned along x, random headings) in the corridor, or on
+  §7.5's rough region as printed (Δh 0.3, ω 1) with ``terrain``: a test scene.  The
+  ch7-line preset puts this placement on a wall-less field (``presets.ch7_scene``)."""
   placement = scene_lib.Placement(layout='line', spacing=1.0, heading_spread=3.141592653589793)
   if terrain:
     return scene_lib.SceneConfig(

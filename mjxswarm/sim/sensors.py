@@ -490,7 +490,8 @@ class Sensors:
 
     Geometric, without occlusion: an LED is seen when it is switched on, belongs to
     another robot (or is a landmark), lies within ``range`` of the camera site (3-D
-    distance) and its bearing in the robot's horizontal frame falls in the field of view.
+    distance) and its bearing in the torso's own (tilted) frame falls in the field of view
+    (the camera is fixed to the torso, Ch7 §7.2.2; docs/sensors.md).
     Other robots do not occlude (the thesis's camera reports only whether LEDs are in a
     region, and robots are low next to a 2-4 m range; occlusion would cost a ray per
     robot pair and LED per step).  There is no vertical limit to the view.
