@@ -98,7 +98,7 @@ def test_unreadable_train_values_name_the_key():
     (lambda: arenas.Step(face_angle=float('nan')), r'Step\.face_angle=nan'),
     (lambda: arenas.Terrain(block=float('nan')), r'Terrain\.block=nan'),
     (lambda: arenas.Terrain(region=(-10.0, float('nan'), -10.0, 10.0)), r'Terrain\.region'),
-    (lambda: arenas.Terrain(block=1e-4), r'MAX_TERRAIN_SAMPLES'),
+    (lambda: arenas.Terrain(block=0.01, samples_per_block=8), r'MAX_TERRAIN_SAMPLES'),
     (lambda: arenas.TargetArena(side=float('nan')), r'TargetArena\.side=nan'),
     (lambda: arenas.TargetArena(targets=5.0), r'TargetArena\.targets=5\.0'),
     (lambda: arenas.Box(center=(0.0, 0.0, 0.1), half=(0.1, 0.0, 0.1)), r'Box\.half'),

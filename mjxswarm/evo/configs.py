@@ -157,6 +157,12 @@ class EvolveConfig:
       )
     for stage in self.stages:
       _check_no_nan(f'Stage({stage.name}).fitness_params', stage.fitness_params)
+    try:
+      self.make_controller()
+    except ValueError as e:  # e.g. controller='cpg' with the default (Elman) controller_kwargs
+      raise ValueError(
+        f'EvolveConfig.controller={self.controller!r}, EvolveConfig.controller_kwargs={self.controller_kwargs!r}: {e}'
+      ) from None
     self.strategy_config  # validates μ < λ, tournament, elite
     sharding.check('EvolveConfig', 'population', self.population, self.devices)
     if self.sweep:
