@@ -18,6 +18,7 @@ import argparse
 import dataclasses
 import json
 import math
+import os
 import sys
 from typing import TYPE_CHECKING, Callable, List, Optional
 
@@ -705,7 +706,7 @@ def _cmd_evolve(args, parser) -> int:
     except (OSError, ValueError) as e:
       parser.error(f'argument --init-from: {e}')
   if not args.resume or not (out / recipes.FILE).exists():
-    recipe.save(out)
+    _save_recipe(recipe, out, parser)
   try:
     result = evolve.evolve(
       config,
@@ -744,7 +745,7 @@ def _cmd_train(args, parser) -> int:
     parser.error(str(e))
   out = _run_dir(args, parser, f'runs/{args.preset}-{args.setting or presets.get(args.preset).default}')
   if not args.resume or not (out / _recipes().FILE).exists():
-    recipe.save(out)
+    _save_recipe(recipe, out, parser)
   try:
     state, metrics = train.train(
       config,
@@ -773,6 +774,14 @@ def _run_demo(argv: List[str]) -> int:
 def _cmd_demo(args, parser) -> int:
   del parser
   return _run_demo(args.args)
+
+
+def _save_recipe(recipe, out, parser) -> None:
+  """Writes the run's recipe.json: the first write into --out, before anything compiles."""
+  try:
+    recipe.save(out)
+  except OSError as e:
+    parser.error(f'argument --out: {out}: {e.strerror or e}')
 
 
 def _run_analyze(argv: List[str]) -> int:
@@ -804,6 +813,11 @@ def main(argv: Optional[List[str]] = None) -> int:
   except BrokenPipeError:  # `mjxswarm info | head`
     sys.stderr.close()
     return 0
+  except ValueError as e:  # a config or input refused after parsing (memory, devices...): one line
+    if os.environ.get('MJXSWARM_TRACEBACK'):
+      raise
+    print(f'mjxswarm {argv[0] if argv else ""}: error: {e}', file=sys.stderr)
+    return 2
   except KeyboardInterrupt:  # evolve and train say where their run stands; the rest stops here
     hint = ' (a run directory keeps its last checkpoint: --resume continues it)' if argv[:1] == ['demo'] else ''
     print(f'mjxswarm {argv[0] if argv else ""}: interrupted{hint}'.replace(' :', ':'), file=sys.stderr)

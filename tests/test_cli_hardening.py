@@ -343,3 +343,15 @@ def test_ch7_fields_have_no_walls_and_the_blocks_lie_along_the_walk(setting):
       assert y0 < slots[:, 1].min() and slots[:, 1].max() < y1
   if setting == 'D2':
     assert dataclasses.replace(tasks[1].scene, arena=tasks[0].scene.arena) == tasks[0].scene
+
+
+def test_refusals_after_parsing_are_one_line_and_exit_2(tmp_path, capsys):
+  """A config that parses but is refused when the run is set up (a batch too big for memory,
+  more devices than JAX sees) ends in one line on stderr and exit 2, not a traceback."""
+  from mjxswarm import cli
+
+  for item, needle in (('population=1000000000', 'GiB'), ('devices=2', 'devices=2')):
+    rc = cli.main(['evolve', 'ch4-exp0', '--set', item, '--out', str(tmp_path / item.split('=')[0])])
+    err = capsys.readouterr().err
+    assert rc == 2 and needle in err and 'Traceback' not in err, err
+    assert err.strip().startswith('mjxswarm evolve: error:') and len(err.strip().splitlines()) == 1

@@ -36,7 +36,7 @@ from mjxswarm.evo.configs import (
   trial_point,
   with_params,
 )
-from mjxswarm.evo.program import StageProgram, make_stage
+from mjxswarm.evo.program import StageProgram, check_stages, make_stage
 
 
 def program_key(config: EvolveConfig) -> EvolveConfig:
@@ -117,6 +117,7 @@ class Evolver:
     """
     config = self.config if config is None else config
     self._check(config)
+    check_stages(config)  # devices and memory, before anything is shown or compiled
     params = trial_params(config) if params is None else params
     if config.sweep and not params.per_trial:
       raise ValueError(

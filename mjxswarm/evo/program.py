@@ -103,20 +103,35 @@ def stage_parts(
   stage = config.stages[index]
   sc = scene_lib.build_scene(stage.scene)
   if batch > 1:  # before Env: Warp's contact buffers grow with the batch
-    dim = config.make_controller().genome_size
-    physics.check_batch_memory(
-      sc,
-      stage.physics,
-      batch,
-      f'EvolveConfig: stage {index} ({stage.name}) batches trials {config.trials} × population '
-      f'{config.population} × evaluations {stage.evaluations}',
-      'reduce EvolveConfig.population, Stage.evaluations or EvolveConfig.trials, or shard over more '
-      'devices (EvolveConfig.devices)',
-      devices=config.devices,
-      extra_bytes=GENOME_COPIES * 4 * config.trials * config.population * dim,
-    )
+    _check_memory(config, index, sc, batch)
   env = physics.Env(sc, dataclasses.replace(stage.physics, batch=batch))
   return sc, env, sensors.Sensors(sc, stage.sensors), config.make_controller(), fitness_lib.FITNESSES[stage.fitness]()
+
+
+def _check_memory(config: EvolveConfig, index: int, sc: scene_lib.Scene, batch: int) -> None:
+  stage = config.stages[index]
+  dim = config.make_controller().genome_size
+  physics.check_batch_memory(
+    sc,
+    stage.physics,
+    batch,
+    f'EvolveConfig: stage {index} ({stage.name}) batches trials {config.trials} × population '
+    f'{config.population} × evaluations {stage.evaluations}',
+    'reduce EvolveConfig.population, Stage.evaluations or EvolveConfig.trials, or shard over more '
+    'devices (EvolveConfig.devices)',
+    devices=config.devices,
+    extra_bytes=GENOME_COPIES * 4 * config.trials * config.population * dim,
+  )
+
+
+def check_stages(config: EvolveConfig) -> None:
+  """What :func:`make_stage` refuses, for every stage, without building an env: more devices
+  than JAX sees, a batch whose estimated memory exceeds theirs (ValueError naming the fields)."""
+  sharding.mesh(config.devices, 'EvolveConfig.devices')
+  for i, stage in enumerate(config.stages):
+    batch = config.trials * config.population * stage.evaluations
+    if batch > 1:
+      _check_memory(config, i, scene_lib.build_scene(stage.scene), batch)
 
 
 def make_stage(config: EvolveConfig, index: int, on_generation: Optional[Callable] = None) -> StageProgram:

@@ -179,7 +179,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
   if not args.resume and runio.holds_run(out):
     p.error(f'argument --out: {out} already holds a run; pass --resume or another --out')
   if not args.resume or not (out / recipes.FILE).exists():
-    recipe.save(out)
+    try:
+      recipe.save(out)
+    except OSError as e:
+      p.error(f'argument --out: {out}: {e.strerror or e}')
   result = evolve.evolve(config, out, resume=args.resume, progress=not args.quiet)
   print(summary_line(config, result))
   genome = np.load(out / 'best_genomes.npy')[0]
