@@ -394,6 +394,10 @@ def cmd_compare(args: argparse.Namespace) -> int:
   res = stats.compare(
     t, args.value, args.group, by=args.by, reference=args.reference, correction=args.correction, alpha=args.alpha
   )
+  if args.paired:
+    res['paired'] = stats.pairwise_paired(
+      t, args.value, args.group, pair=args.paired, by=args.by, correction=args.correction, alpha=args.alpha
+    )
   parts = [f'# {args.value} by {args.group}' + (f' per {args.by}' if args.by else ''), '']
   for name, tab in res.items():
     parts += [f'## {name}', '', stats.markdown(tab), '']
@@ -883,6 +887,10 @@ def cmd_report(args: argparse.Namespace) -> int:
   value = 'total' if recipe.kind == 'evolve' else 'return'
   group, by = ('controller', None) if len(conds) == 1 else ('condition', 'controller')
   res = stats.compare(result, value, group, by=by, reference=args.reference)
+  if len(set(result['controller'])) > 1:  # every controller ran on the same placements: paired
+    res['paired'] = stats.pairwise_paired(
+      result, value, 'controller', pair='evaluation', by='condition' if len(conds) > 1 else None
+    )
   md += [
     '## Re-evaluation',
     '',
@@ -890,7 +898,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     f'conditions: {", ".join(c.label for c in conds)}. Table: [evaluation.csv](evaluation.csv).',
     '',
   ]
-  for name in ('describe', 'kruskal', 'pairwise', 'count'):
+  for name in ('describe', 'kruskal', 'pairwise', 'paired', 'count'):
     if name in res:
       md += [f'### {name}', '', stats.markdown(res[name]), '']
   figures.box_plot(result, value, group, by=by, pairwise=res['pairwise'], out=out / 'box.png')
@@ -1025,6 +1033,13 @@ def parser() -> argparse.ArgumentParser:
     '--correlate', action='append', default=[], metavar='COLUMN', help='correlation of COLUMN with --value'
   )
   c.add_argument('--method', default='spearman', choices=['spearman', 'pearson'])
+  c.add_argument(
+    '--paired',
+    default=None,
+    metavar='COLUMN',
+    help='also paired tests (sign test, Wilcoxon) of groups matched by COLUMN (e.g. evaluation: '
+    'every controller ran on the same placements)',
+  )
   c.add_argument('--out', default=None, help='writes the tables as CSV and the markdown')
   c.set_defaults(handler=cmd_compare)
 

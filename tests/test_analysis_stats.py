@@ -11,6 +11,7 @@ import pytest
 from scipy import stats as scipy_stats
 
 from mjxswarm.analysis import stats, table
+from mjxswarm.analysis.table import make_table, where
 
 
 def _evaluations(seed=0, controllers=('c0', 'c1'), conditions=('I', 'II', 'III'), per=12):
@@ -297,3 +298,37 @@ def test_results_survive_a_csv_round_trip(tmp_path):
   assert stats.markdown(back) == stats.markdown(out['versus_reference']).replace('| yes |', '| True |').replace(
     '| no |', '| False |'
   )
+
+
+def test_paired_tests_match_scipy_and_a_hand_case():
+  """Controllers on the same placements (common random numbers): the sign test counts the
+  placements where a beats b, Wilcoxon tests the paired differences; both as scipy, and a
+  hand case: a wins 6 of 6 -> two-sided sign test p = 2 / 2**6."""
+  from scipy import stats as ss
+
+  rng = np.random.default_rng(3)
+  base = rng.normal(size=6)
+  vals = {'a': base + 1.0 + 0.01 * np.arange(6), 'b': base, 'c': base + rng.normal(size=6)}
+  t = make_table(
+    dict(
+      controller=np.repeat(list(vals), 6),
+      evaluation=np.tile(np.arange(6), 3),
+      total=np.concatenate(list(vals.values())),
+    )
+  )
+  res = stats.pairwise_paired(t, 'total', 'controller')
+  assert list(zip(res['a'], res['b'])) == [('a', 'b'), ('a', 'c'), ('b', 'c')]
+  ab = where(res, a='a', b='b')
+  assert ab['wins'][0] == 6 and ab['losses'][0] == 0 and ab['n'][0] == 6
+  np.testing.assert_allclose(ab['p_sign'][0], 2 / 2**6)
+  np.testing.assert_allclose(ab['p'][0], ss.wilcoxon(vals['a'] - vals['b']).pvalue)
+  bc = where(res, a='b', b='c')
+  np.testing.assert_allclose(bc['p'][0], ss.wilcoxon(vals['b'] - vals['c']).pvalue)
+  np.testing.assert_allclose(res['p_adj'], np.minimum(1, 3 * res['p']))
+  # a placement missing for one controller, or NaN, drops out of the pairs
+  t2 = dict(t, total=t['total'].copy())
+  t2['total'][0] = np.nan
+  assert where(stats.pairwise_paired(t2, 'total', 'controller'), a='a', b='b')['n'][0] == 5
+  dup = dict(t, evaluation=np.zeros(18, int))
+  with pytest.raises(ValueError, match='more than once'):
+    stats.pairwise_paired(dup, 'total', 'controller')

@@ -117,13 +117,31 @@ def test_fitness_only_conditions_share_one_compiled_program(evaluated):
 def test_compare_reads_the_table(evaluated, tmp_path, capsys):
   _, out, _, _ = evaluated
   rc = analyze.main(
-    ['compare', str(out / 'evaluation.csv'), '--value', 'x_final', '--group', 'controller', '--out', str(tmp_path)]
+    [
+      'compare',
+      str(out / 'evaluation.csv'),
+      '--value',
+      'x_final',
+      '--group',
+      'controller',
+      '--by',
+      'condition',
+      '--paired',
+      'evaluation',
+      '--out',
+      str(tmp_path),
+    ]
   )
   assert rc == 0
   text = capsys.readouterr().out
   assert '## pairwise' in text and '## kruskal' in text
   pairs = table.read_csv(tmp_path / 'x_final_pairwise.csv')
-  assert table.rows(pairs) == 6  # 4 controllers
+  assert table.rows(pairs) == 2 * 6  # 4 controllers, per condition
+  paired = table.read_csv(tmp_path / 'x_final_paired.csv')
+  assert table.rows(paired) == 2 * 6 and (paired['n'] == 2).all()
+  # controllers 0 and 3 are the same genome g: equal on every placement
+  same = table.where(paired, a=table.read_csv(out / 'evaluation.csv')['controller'][0])
+  assert (same['ties'][-1] == 2) and '## paired' in text
 
 
 def test_a_scene_condition_changes_the_scene():

@@ -282,6 +282,70 @@ def pairwise_mannwhitney(
   return _build(records, cols, where)
 
 
+def pairwise_paired(
+  table: Table,
+  value: str,
+  group: str,
+  pair: str = 'evaluation',
+  by: Columns = None,
+  correction: str = 'bonferroni',
+  alternative: str = 'two-sided',
+  alpha: float = 0.05,
+) -> Table:
+  """Paired tests of every pair (a, b) of groups of column ``group`` whose rows are matched by
+  column ``pair``: a re-evaluation puts every controller on the same placements (common random
+  numbers), so controller a's and b's scores on placement k form a pair.  Per pair of groups:
+  n (matched pairs with both values finite), wins (a > b), losses, ties, median_diff (a − b),
+  the sign test's p (scipy ``binomtest`` of wins among the untied pairs), the Wilcoxon
+  signed-rank test's p (scipy; NaN with fewer than one untied pair), p_adj (``correction`` of
+  the Wilcoxon p over the pairs of one ``by`` group) and significant.  ``alternative``
+  'greater' tests a > b.  A ``pair`` value given twice in one group is refused."""
+  where = 'pairwise_paired'
+  by = _names(by)
+  _require(table, [value, group, pair] + by, where)
+  _distinct(where, value=value, group=group, pair=pair, by=by)
+  _numeric(table, value, where)
+  _choice(where, 'correction', correction, CORRECTIONS)
+  _choice(where, 'alternative', alternative, ALTERNATIVES)
+  _check_alpha(where, alpha)
+  order = _order(table[group])
+  records = []
+  for key, sub in _groups(table, by):
+    series = {}
+    for g, s in group_by(sub, [group]):
+      keys = [k.item() if isinstance(k, np.generic) else k for k in s[pair]]
+      if len(set(keys)) != len(keys):
+        raise ValueError(
+          f'{where}: {group}={g[0]!r} has a {pair} value more than once; pair must identify a row per group'
+        )
+      series[g[0]] = dict(zip(keys, _numeric(s, value, where)))
+    names = [g for g in order if g in series]
+    family = []
+    for a, b in itertools.combinations(names, 2):
+      common = [k for k in series[a] if k in series[b]]
+      x = np.asarray([series[a][k] for k in common], float)
+      y = np.asarray([series[b][k] for k in common], float)
+      ok = np.isfinite(x) & np.isfinite(y)
+      d = x[ok] - y[ok]
+      wins, losses = int(np.sum(d > 0)), int(np.sum(d < 0))
+      rec = dict(zip(by, key))
+      rec.update(variable=value, a=a, b=b, n=int(ok.sum()), wins=wins, losses=losses, ties=int(np.sum(d == 0)))
+      rec['median_diff'] = _median(d)
+      untied = wins + losses
+      rec['p_sign'] = (
+        float(scipy_stats.binomtest(wins, untied, 0.5, alternative=alternative).pvalue) if untied else float('nan')
+      )
+      rec['p'] = float(_quiet(scipy_stats.wilcoxon, d, alternative=alternative).pvalue) if untied else float('nan')
+      family.append(rec)
+    for rec, q in zip(family, adjust([r['p'] for r in family], correction)):
+      rec.update(p_adj=q, significant=bool(q < alpha))
+    records += family
+  cols = (
+    ['variable'] + by + ['a', 'b', 'n', 'wins', 'losses', 'ties', 'median_diff', 'p_sign', 'p', 'p_adj', 'significant']
+  )
+  return _build(records, cols, where)
+
+
 def _same(col: np.ndarray, reference: Value, where: str) -> np.ndarray:
   """Rows of ``col`` equal to ``reference``, read as the column's type (so a condition
   written as '0.45' matches a numeric column read back from CSV)."""
