@@ -355,3 +355,16 @@ def test_refusals_after_parsing_are_one_line_and_exit_2(tmp_path, capsys):
     err = capsys.readouterr().err
     assert rc == 2 and needle in err and 'Traceback' not in err, err
     assert err.strip().startswith('mjxswarm evolve: error:') and len(err.strip().splitlines()) == 1
+
+
+def test_a_ppo_batch_too_big_for_memory_is_refused_before_compiling(tmp_path, capsys):
+  """`mjxswarm train` with more parallel scenes than fit: the memory estimate refuses it (one
+  line, exit 2) before the env is built or anything compiles."""
+  from mjxswarm import cli
+
+  t0 = time.perf_counter()
+  args = ['train', 'ch7-line', '--set', 'ppo.actors=10000000', '--set', 'ppo.total_steps=100000000000']
+  rc = cli.main(args + ['--out', str(tmp_path / 'run')])
+  err = capsys.readouterr().err
+  assert rc == 2 and 'GiB' in err and 'PPOConfig.actors' in err and 'Traceback' not in err, err
+  assert time.perf_counter() - t0 < 30  # no compilation

@@ -92,6 +92,14 @@ class SwarmEnv:
   def __init__(self, task: SwarmTask, actors: int = 1):
     self.task = task
     self.scene = scene_lib.build_scene(task.scene)
+    if actors > 1:  # before Env: refuse a batch that cannot fit, before anything compiles
+      physics.check_batch_memory(
+        self.scene,
+        task.physics,
+        actors,
+        f'SwarmEnv: {actors} parallel scenes (PPOConfig.actors × TrainConfig.seeds, or evaluation episodes)',
+        'reduce PPOConfig.actors, TrainConfig.seeds or the episodes evaluated',
+      )
     self.env = physics.Env(self.scene, dataclasses.replace(task.physics, batch=actors))
     self.sensors = sensors.Sensors(self.scene, task.sensors)
     self.robots = self.scene.robots

@@ -64,7 +64,8 @@ class Placement:
     check_range('Placement', 'jitter', self.jitter, note=' (m)')
     if not 0 <= self.jitter <= 0.5 * (self.spacing - 0.8) + 1e-9:
       raise ValueError(
-        f'Placement.jitter={self.jitter}; allowed: 0 .. {(self.spacing - 0.8) / 2:.3f} (slots must not overlap)'
+        f'Placement.jitter={self.jitter}, Placement.spacing={self.spacing}: jitter allowed 0 .. '
+        f'(spacing - 0.8) / 2 = {(self.spacing - 0.8) / 2:.3f} (slots must not overlap)'
       )
 
 
