@@ -190,8 +190,10 @@ def test_each_bad_value_is_refused_by_name_or_works(name, field):
     check_field(name, field, value)
 
 
+# derandomize: every run (CI included) draws the same values, so a pass is reproducible; to
+# explore other draws, drop it locally (failures found that way become fixes and fixed cases)
 @pytest.mark.parametrize('name, field', FIELDS, ids=[f'{n}.{f}' for n, f in FIELDS])
-@settings(max_examples=5, deadline=None, suppress_health_check=[HealthCheck.too_slow], database=None)
+@settings(max_examples=5, deadline=None, suppress_health_check=[HealthCheck.too_slow], database=None, derandomize=True)
 @given(data=st.data())
 def test_random_values_are_refused_by_name_or_work(name, field, data):
   check_field(name, field, data.draw(values(getattr(default(name), field)), label=f'{name}.{field}'))
@@ -199,7 +201,7 @@ def test_random_values_are_refused_by_name_or_work(name, field, data):
 
 @pytest.mark.slow
 @pytest.mark.parametrize('name, field', FIELDS, ids=[f'{n}.{f}' for n, f in FIELDS])
-@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow], database=None)
+@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow], database=None, derandomize=True)
 @given(data=st.data())
 def test_field_is_refused_by_name_or_works_many_draws(name, field, data):
   check_field(name, field, data.draw(values(getattr(default(name), field)), label=f'{name}.{field}'))
