@@ -28,15 +28,24 @@ reward setting A/B/C/D/D1 (D′)/D2 (D″), Table B.2 PPO, 10 learning trials.  
 region is §7.5's {−30 ≤ x ≤ 30, −10 ≤ y ≤ 150} with its axes turned to our direction of
 travel (+x): 160 m long from 10 m behind the start, 60 m wide, so that the 120 m an episode
 can cover at v_max = 0.024 m/step (Table B.3) lies on the blocks (docs/results/ch7.md).
+
+``ch3-step`` -- Ch3 §3.2.4: the CPG controller (``'cpg'``, a 56->14 perceptron times a tripod
+oscillator, inside the walking/bridge state machine) evolved by the GA of Table 3.1 in two
+phases: Env-1 (the corridor, no step: walk along +x and form a line), then Env-2 (the
+0.36 m step, re-placement 5 m in front of the face after a climb, smaller heading spread)
+from Env-1's final population, with Table 3.2's two columns (``fitness.ch3_params``) and
+M = 1 / 3.  Settings A (all parts), B (no oscillator, in both phases: its Env-1 population
+is evolved without it), C (walking state only), D (one robot in Env-2); five trials.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Any, Callable, Dict, Optional, Tuple, Union
 
-from mjxswarm.sim import arenas, scene, sensors
-from mjxswarm.evo import fitness, strategies
+from mjxswarm.sim import arenas, robot, scene, sensors
+from mjxswarm.evo import controllers, fitness, strategies
 from mjxswarm.evo.configs import EvolveConfig, Stage
 from mjxswarm.rl import ppo, rewards, swarm_env
 from mjxswarm.rl.train import TrainConfig
@@ -110,6 +119,93 @@ def ch4_exp1(setting: str = '1-A', seeded: bool = True) -> EvolveConfig:
   elif seeded:
     stages.insert(0, _exp0_stage('0-C'))
   return _ch4('ch4-exp1', stages)
+
+
+CH3_SETTINGS = ('A', 'B', 'C', 'D')
+CH3_GENERATIONS = 1000  # Table 3.1 total generations (each phase, ours: see ch3_step)
+CH3_POPULATION = 50  # Table 3.1 population size
+CH3_TOURNAMENT = 2  # Table 3.1 tournament size
+CH3_ELITE = 1  # Table 3.1 elite size
+CH3_SIGMA = 0.02  # Table 3.1 scaling parameter σ (Eq 3.1)
+CH3_STEPS = {'env1': 1000, 'env2': 800}  # Table 3.2 timesteps per generation T
+CH3_EVALUATIONS = {'env1': 1, 'env2': 3}  # Table 3.2 M
+CH3_ROBOTS = 10  # Table 3.2 N_r
+CH3_TRIALS = 5  # §3.2.4: "Five trials are performed for each setting"
+CH3_HEADING_SPREAD = {'env1': math.pi, 'env2': math.pi / 4}
+"""Start headings uniform in ± spread (rad).  Env-1: "a random direction" (§3.1.1); Env-2: "a
+smaller variance compared with Env-1" with no number, π/4 is ours (the step arena's default)."""
+CH3_ROBOT = robot.RobotConfig(joint_range='narrow', carapace=robot.CARAPACE_CLIMB)
+"""Ch3's robot: the ``narrow`` joint ranges of Fig 3.3, with the carapace (ours) that makes two
+robots side by side a floor a climber stands on (docs/climbing.md: on bare shells a climber
+lies on its belly between the stones and never gets up the step)."""
+
+
+def _ch3_stage(env: str, setting: str) -> Stage:
+  """One phase of a Ch3 setting: ``env`` ``'env1'`` (corridor) or ``'env2'`` (step)."""
+  robots = controllers.ch3_setting(setting).robots if env == 'env2' else CH3_ROBOTS
+  arena = arenas.Corridor() if env == 'env1' else arenas.Step()
+  placement = dataclasses.replace(scene.default_placement(arena, robots), heading_spread=CH3_HEADING_SPREAD[env])
+  params = fitness.ch3_params(env)
+  if robots != CH3_ROBOTS:
+    # c2 cancels the start value of Eq 3.2's sum over N_r = 10 robots; one robot's sum is a
+    # tenth of it, so the printed c2 would hold fitness_1 at 0 (ours: c2 scaled by N_r / 10)
+    params = params.replace(c2=params.c2 * robots / CH3_ROBOTS)
+  return Stage(
+    name=f'{env}-{"no-osc" if setting == "B" else "osc"}' if env == 'env1' else f'env2-{setting}',
+    scene=scene.SceneConfig(arena=arena, robots=robots, robot=CH3_ROBOT, placement=placement),
+    fitness='ch3',
+    fitness_params=params,
+    generations=CH3_GENERATIONS,
+    steps=CH3_STEPS[env],
+    evaluations=CH3_EVALUATIONS[env],
+    sensors=sensors.SensorConfig('ch3'),
+  )
+
+
+def ch3_step(setting: str = 'C', seeded: bool = True) -> EvolveConfig:
+  """Ch3 §3.2.4 setting A/B/C/D: Env-1, then Env-2 from Env-1's final population.
+
+  ``seeded=False`` drops the Env-1 stage, for a run that brings its own population
+  (``mjxswarm evolve ch3-step --setting C --init-from RUN_DIR``): A, C and D may then share
+  one Env-1 run, as §3.2.4 has them ("Controllers with the oscillator evolved in Env-1 are
+  used as the initial population at setting A, C, and D").
+
+  Values: Table 3.1 (G 1000, population 50, tournament 2, elite 1, σ 0.02) and Table 3.2
+  (Env-1 / Env-2: T 1000 / 800, N_r 10, c1 1, c2 9.895e-2, α 0.5, S 45, I 20 / 12.5,
+  x_step 16.5, K1 50, K2 2e-3 / 4e-4, K3 0 / 3, M 1 / 3).  Ours, where Ch3 is silent:
+
+  * G = 1000 in each phase: Table 3.1's one "total generations" for a GA run in each
+    environment (Figs 3.5 and 3.7 each plot one phase's best fitness).
+  * Env-1 is the closed corridor (``arenas.Corridor``, x_end = 45 m = S), Env-2 the same
+    corridor with the step (``arenas.Step``: face at 15 m, x_step 16.5, re-placement at
+    10 m); Fig 3.1 shows both without sizes.
+  * The controller is the setting's in both phases (``controllers.ch3_setting``): the
+    genome is the perceptron alone, so B's Env-1 population is evolved without the
+    oscillator and A, C, D's with it (§3.2.4); C's Env-1 phase also runs without the bridge
+    state, which on the flat field only freezes a robot that another one stands on.
+  * D: the Env-1 phase has Table 3.2's 10 robots (the population A and C start from),
+    Env-2 one robot, with c2 scaled by N_r / 10 (:func:`_ch3_stage`).
+  * Start headings :data:`CH3_HEADING_SPREAD`; the robot :data:`CH3_ROBOT`; x_t and the δ1,
+    δ2 constants as ``fitness.Ch3Params`` documents.
+  """
+  if setting not in CH3_SETTINGS:
+    raise ValueError(f'ch3-step --setting={setting!r}; allowed: {list(CH3_SETTINGS)}')
+  stages = [_ch3_stage('env2', setting)]
+  if seeded:
+    stages.insert(0, _ch3_stage('env1', setting))
+  cpg = controllers.ch3_setting(setting).controller
+  return EvolveConfig(
+    name='ch3-step',
+    stages=tuple(stages),
+    controller='cpg',
+    controller_kwargs=(('use_oscillator', cpg.use_oscillator), ('use_bridge', cpg.use_bridge)),
+    strategy='ga',
+    population=CH3_POPULATION,
+    tournament=CH3_TOURNAMENT,
+    elite=CH3_ELITE,
+    strategy_params=strategies.GAParams(sigma=CH3_SIGMA),
+    trials=CH3_TRIALS,
+  )
 
 
 CH7_SETTINGS = rewards.SETTINGS
@@ -264,6 +360,17 @@ register(
     '1-A',
     staged=True,
     help='Ch4 Exp-1: ten robots walk and form a line in the corridor (1-A/1-B/1-C)',
+  )
+)
+register(
+  Experiment(
+    'ch3-step',
+    'evolve',
+    ch3_step,
+    CH3_SETTINGS,
+    'C',
+    staged=True,
+    help='Ch3: GA-evolved CPG controllers, ten robots walk in the corridor, then climb the 0.36 m step over each other (A/B/C/D)',
   )
 )
 register(

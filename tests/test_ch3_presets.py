@@ -1,0 +1,150 @@
+"""The ``ch3-step`` preset (Ch3 §3.2.4 settings A-D) against Tables 3.1 and 3.2, the settings'
+differences, and a tiny end-to-end run of setting C."""
+import contextlib
+import io
+import json
+import math
+
+import numpy as np
+import pytest
+
+from mjxswarm.evo import configs, evolve
+from mjxswarm.experiments import presets
+from mjxswarm.sim import arenas
+
+SETTINGS = ('A', 'B', 'C', 'D')
+
+# Table 3.1, "Settings of the genetic algorithm"
+TABLE_3_1 = dict(
+  generations=1000,  # total generations
+  population=50,  # population size
+  tournament=2,  # tournament size
+  elite=1,  # elite size
+  sigma=0.02,  # scaling parameter σ
+)
+
+# Table 3.2, "Parameter settings in Env-1 and Env-2": (Environment 1, Environment 2)
+TABLE_3_2 = dict(
+  steps=(1000, 800),  # timesteps per generation
+  robots=(10, 10),  # N_r
+  c1=(1.0, 1.0),  # c_1
+  c2=(9.895e-2, 9.895e-2),  # c_2
+  alpha=(0.5, 0.5),  # α
+  x_limit=(45.0, 45.0),  # S
+  follow_x=(20.0, 12.5),  # I
+  x_step=(16.5, 16.5),  # x_step
+  k1=(50.0, 50.0),  # K_1
+  k2=(2.0e-3, 4.0e-4),  # K_2
+  k3=(0.0, 3.0),  # K_3
+  evaluations=(1, 3),  # M
+)
+FITNESS_KEYS = ('c1', 'c2', 'alpha', 'x_limit', 'follow_x', 'x_step', 'k1', 'k2', 'k3')
+
+
+def info_json(setting):
+  """``mjxswarm info ch3-step --setting SETTING --json``, in this process."""
+  from mjxswarm import cli
+
+  out = io.StringIO()
+  with contextlib.redirect_stdout(out):
+    code = cli.main(['info', 'ch3-step', '--setting', setting, '--json'])
+  assert code in (0, None)
+  return json.loads(out.getvalue())
+
+
+@pytest.fixture(scope='module')
+def facts():
+  return {s: presets.preset('ch3-step', s).facts() for s in SETTINGS}
+
+
+def test_info_shows_table_3_1_and_table_3_2_for_setting_c():
+  info = info_json('C')
+  assert info['preset'] == 'ch3-step' and info['strategy'] == 'ga'
+  assert info['population'] == TABLE_3_1['population']
+  assert info['tournament'] == TABLE_3_1['tournament'] and info['elite'] == TABLE_3_1['elite']
+  assert info['strategy_params']['sigma'] == pytest.approx(TABLE_3_1['sigma'])
+  assert info['trials'] == 5  # §3.2.4: five trials per setting
+  env1, env2 = info['stages']
+  assert (env1['arena'], env2['arena']) == ('corridor', 'step')
+  for k, stage in enumerate((env1, env2)):
+    assert stage['generations'] == TABLE_3_1['generations']
+    assert stage['steps'] == TABLE_3_2['steps'][k]
+    assert stage['robots'] == TABLE_3_2['robots'][k]
+    assert stage['evaluations'] == TABLE_3_2['evaluations'][k]
+    assert stage['fitness'] == 'ch3' and stage['layout'] == 'ch3'
+    for key in FITNESS_KEYS:
+      assert stage['fitness_params'][key] == pytest.approx(TABLE_3_2[key][k]), (k, key)
+  # the last stage's scene: the 0.36 m step (Fig 3.1), re-placement 5 m in front of it (§3.1.1)
+  assert info['step_height'] == pytest.approx(0.36)
+  assert info['x_step'] == pytest.approx(TABLE_3_2['x_step'][1])
+  assert info['x_face'] - info['replace_x'] == pytest.approx(5.0)
+  assert info['x_face'] < info['x_step']
+  assert info['joint_range'] == 'narrow'  # Ch3 Fig 3.3
+  assert info['obs_size'] == 56 and info['controller'] == 'cpg'  # §3.2.1: 56 inputs, 14 outputs
+
+
+def test_every_setting_keeps_the_tables_except_d_robots(facts):
+  for s, f in facts.items():
+    assert f['population'] == TABLE_3_1['population'] and f['tournament'] == TABLE_3_1['tournament']
+    assert f['elite'] == TABLE_3_1['elite'] and f['strategy_params']['sigma'] == pytest.approx(TABLE_3_1['sigma'])
+    assert [st['generations'] for st in f['stages']] == [TABLE_3_1['generations']] * 2
+    for k, stage in enumerate(f['stages']):
+      assert stage['steps'] == TABLE_3_2['steps'][k] and stage['evaluations'] == TABLE_3_2['evaluations'][k]
+      for key in set(FITNESS_KEYS) - ({'c2'} if s == 'D' and k == 1 else set()):
+        assert stage['fitness_params'][key] == pytest.approx(TABLE_3_2[key][k]), (s, k, key)
+
+
+def test_settings_differ_as_section_3_2_4_says(facts):
+  cfg = {s: f['controller_config'] for s, f in facts.items()}
+  assert cfg['A']['use_oscillator'] and cfg['A']['use_bridge']  # A: all parts
+  assert not cfg['B']['use_oscillator'] and cfg['B']['use_bridge']  # B: no oscillator
+  assert cfg['C']['use_oscillator'] and not cfg['C']['use_bridge']  # C: walking state only
+  assert cfg['D'] == cfg['A']  # D: setting A's controller ...
+  robots = {s: [st['robots'] for st in f['stages']] for s, f in facts.items()}
+  assert robots == {'A': [10, 10], 'B': [10, 10], 'C': [10, 10], 'D': [10, 1]}  # ... with one robot
+  # every setting evolves the same perceptron genome, so populations move between settings
+  assert len({f['genome_size'] for f in facts.values()}) == 1
+  # D's one robot: Eq 3.2's c2 scaled by N_r / 10 so that fitness_1 is not held at 0
+  assert facts['D']['stages'][1]['fitness_params']['c2'] == pytest.approx(TABLE_3_2['c2'][1] / 10)
+  one = 1.0 / (1.0 + math.sqrt(10000.0 - 15.0))  # one robot at the step face, x_t = (10⁴, 0, 0)
+  assert one > facts['D']['stages'][1]['fitness_params']['c2'] and one < TABLE_3_2['c2'][1]
+
+
+def test_a_c_d_start_env2_from_the_same_oscillator_env1_stage():
+  configs_ = {s: presets.preset('ch3-step', s) for s in SETTINGS}
+  env1 = {s: c.stages[0] for s, c in configs_.items()}
+  # one Env-1 stage (scene, fitness, T, M) for the oscillator population; C's controller
+  # lacks only the bridge state, which nothing in the genome encodes
+  assert env1['A'] == env1['C'] == env1['D']
+  assert env1['B'].name != env1['A'].name  # B's Env-1 is evolved without the oscillator
+  for c in configs_.values():
+    e1, e2 = c.stages
+    assert isinstance(e1.scene.arena, arenas.Corridor) and not isinstance(e1.scene.arena, arenas.Step)
+    assert isinstance(e2.scene.arena, arenas.Step)
+    # §3.1.1: Env-2 headings have "a smaller variance compared with Env-1" (random there)
+    assert e1.scene.placement.heading_spread == pytest.approx(math.pi)
+    assert 0 < e2.scene.placement.heading_spread < e1.scene.placement.heading_spread
+    assert e1.scene.robot == e2.scene.robot
+  # without the seeding stage (a run started --init-from an Env-1 run): Env-2 alone
+  unseeded = presets.preset('ch3-step', 'C', seeded=False)
+  assert unseeded.stages == configs_['C'].stages[1:]
+  with pytest.raises(ValueError, match="allowed: \\['A', 'B', 'C', 'D'\\]"):
+    presets.ch3_step('E')
+  assert presets.get('ch3-step').default == 'C'
+
+
+@pytest.mark.slow
+def test_setting_c_runs_end_to_end_with_finite_fitness(tmp_path):
+  """Both phases of setting C, tiny: the Env-2 stage continues Env-1's population (about
+  60 s on a 2-core CPU, nearly all of it compiling the two stages' programs)."""
+  config = configs.apply_overrides(
+    presets.preset('ch3-step', 'C'),
+    ['trials=1', 'population=4', 'robots=2', 'steps=6', 'generations=1', 'evaluations=1', 'chunk=1', 'physics.impl=jax'],
+  )
+  result = evolve.evolve(config, tmp_path, progress=False)
+  assert len(result.metrics) == 2
+  for m in result.metrics:
+    best = np.asarray(m['strategy']['best'])
+    assert best.shape == (1, 1) and np.isfinite(best).all()
+  assert [int(x) for x in np.asarray(result.states[1].generation)] == [2]  # the count carries on
+  assert (tmp_path / 'metrics.csv').exists()
