@@ -83,14 +83,14 @@ def test_info_shows_table_3_1_and_table_3_2_for_setting_c():
   assert info['obs_size'] == 56 and info['controller'] == 'cpg'  # §3.2.1: 56 inputs, 14 outputs
 
 
-def test_every_setting_keeps_the_tables_except_d_robots(facts):
+def test_every_setting_keeps_the_tables(facts):
   for s, f in facts.items():
     assert f['population'] == TABLE_3_1['population'] and f['tournament'] == TABLE_3_1['tournament']
     assert f['elite'] == TABLE_3_1['elite'] and f['strategy_params']['sigma'] == pytest.approx(TABLE_3_1['sigma'])
     assert [st['generations'] for st in f['stages']] == [TABLE_3_1['generations']] * 2
     for k, stage in enumerate(f['stages']):
       assert stage['steps'] == TABLE_3_2['steps'][k] and stage['evaluations'] == TABLE_3_2['evaluations'][k]
-      for key in set(FITNESS_KEYS) - ({'c2'} if s == 'D' and k == 1 else set()):
+      for key in FITNESS_KEYS:
         assert stage['fitness_params'][key] == pytest.approx(TABLE_3_2[key][k]), (s, k, key)
 
 
@@ -104,10 +104,11 @@ def test_settings_differ_as_section_3_2_4_says(facts):
   assert robots == {'A': [10, 10], 'B': [10, 10], 'C': [10, 10], 'D': [10, 1]}  # ... with one robot
   # every setting evolves the same perceptron genome, so populations move between settings
   assert len({f['genome_size'] for f in facts.values()}) == 1
-  # D's one robot: Eq 3.2's c2 scaled by N_r / 10 so that fitness_1 is not held at 0
-  assert facts['D']['stages'][1]['fitness_params']['c2'] == pytest.approx(TABLE_3_2['c2'][1] / 10)
-  one = 1.0 / (1.0 + math.sqrt(10000.0 - 15.0))  # one robot at the step face, x_t = (10⁴, 0, 0)
-  assert one > facts['D']['stages'][1]['fitness_params']['c2'] and one < TABLE_3_2['c2'][1]
+  # D's one robot keeps the printed c2: its Eq 3.2 term (one robot at the step face,
+  # x_t = (10⁴, 0, 0)) is below c2, so its fitness_1 is 0, as the tables make it
+  assert facts['D']['stages'][1]['fitness_params']['c2'] == pytest.approx(TABLE_3_2['c2'][1])
+  one = 1.0 / (1.0 + math.sqrt(10000.0 - 15.0))
+  assert one < facts['D']['stages'][1]['fitness_params']['c2']
 
 
 def test_a_c_d_start_env2_from_the_same_oscillator_env1_stage():

@@ -145,11 +145,7 @@ def _ch3_stage(env: str, setting: str) -> Stage:
   robots = controllers.ch3_setting(setting).robots if env == 'env2' else CH3_ROBOTS
   arena = arenas.Corridor() if env == 'env1' else arenas.Step()
   placement = dataclasses.replace(scene.default_placement(arena, robots), heading_spread=CH3_HEADING_SPREAD[env])
-  params = fitness.ch3_params(env)
-  if robots != CH3_ROBOTS:
-    # c2 cancels the start value of Eq 3.2's sum over N_r = 10 robots; one robot's sum is a
-    # tenth of it, so the printed c2 would hold fitness_1 at 0 (ours: c2 scaled by N_r / 10)
-    params = params.replace(c2=params.c2 * robots / CH3_ROBOTS)
+  params = fitness.ch3_params(env)  # Table 3.2 as printed, for D's one robot too (docstring)
   return Stage(
     name=f'{env}-{"no-osc" if setting == "B" else "osc"}' if env == 'env1' else f'env2-{setting}',
     scene=scene.SceneConfig(arena=arena, robots=robots, robot=CH3_ROBOT, placement=placement),
@@ -184,7 +180,10 @@ def ch3_step(setting: str = 'C', seeded: bool = True) -> EvolveConfig:
     oscillator and A, C, D's with it (§3.2.4); C's Env-1 phase also runs without the bridge
     state, which on the flat field only freezes a robot that another one stands on.
   * D: the Env-1 phase has Table 3.2's 10 robots (the population A and C start from),
-    Env-2 one robot, with c2 scaled by N_r / 10 (:func:`_ch3_stage`).
+    Env-2 one robot with Table 3.2's values as printed.  c2 cancels the start value of Eq
+    3.2's sum over N_r = 10 robots; one robot's sum is a tenth of it, so with the printed c2
+    D's fitness_1 stays 0 and only fitness_2 and fitness_3 drive it.  Scaling c2 by N_r / 10
+    (``--set stage1.fitness.c2=9.895e-3``) is a labelled extra, not the thesis's setting.
   * Start headings :data:`CH3_HEADING_SPREAD`; the robot :data:`CH3_ROBOT`; x_t and the δ1,
     δ2 constants as ``fitness.Ch3Params`` documents.
   """
