@@ -11,5 +11,6 @@ tests and figures), on tidy tables (``table``):
 * ``torso``, ``climbing``: torso paths and attitude of a recording; the scripted climbing
   probes.
 
-``mjxswarm analyze`` (``mjxswarm/analyze.py``) is the command line of this layer.
+``mjxswarm analyze`` (the package ``mjxswarm.analyze``: ``common``, ``evaluating``,
+``recordings``, ``report``) is the command line of this layer.
 """

@@ -1,0 +1,153 @@
+"""What the analyze commands share: the log line, run recipes, and the controllers named on
+the command line (:func:`load_sources`)."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import pathlib
+import sys
+from typing import Any, List, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+
+PathLike = Union[str, os.PathLike]
+COMMANDS = ('evaluate', 'compare', 'figures', 'record', 'video', 'report')
+LAST_FRACTION = 0.2
+"""``--best-by`` ranks trials and seeds by the mean of a metrics.csv column over this last
+fraction of the generations (updates): rows whose x is at least (1 - LAST_FRACTION) x the last."""
+
+
+def log(msg: str) -> None:
+  print(msg, file=sys.stderr, flush=True)
+
+
+# --------------------------------------------------------------------------- sources
+@dataclasses.dataclass
+class Source:
+  """Controllers of one config: ``labels`` and either ``genomes`` (evolution) or a PPO run
+  whose seeds ``trials`` are evaluated."""
+
+  name: str
+  kind: str  # 'evolve' | 'train'
+  config: Any
+  labels: List[str]
+  genomes: Optional[np.ndarray] = None  # (controllers, genome_size)
+  trials: Optional[List[int]] = None  # the trial of each genome (a sweep's point), or the PPO seed
+  run: Optional[pathlib.Path] = None
+  recipe: Any = None  # the recipes.Recipe whose config() is ``config``
+
+
+def recipe_of(run: Optional[pathlib.Path], args: argparse.Namespace, kind: Optional[str] = None) -> Any:
+  """The recipe of ``run`` (or of ``--preset``, which takes precedence) with ``--set`` after
+  its own overrides."""
+  from mjxswarm.experiments import presets, recipes
+
+  if args.preset is not None:
+    kind = presets.get(args.preset, kind).kind
+    return recipes.Recipe(kind, args.preset, args.setting, tuple(args.set))
+  if run is None:
+    raise ValueError('no run directory: name the config with --preset (and --setting, --set)')
+  recipe = recipes.Recipe.load(run)
+  return dataclasses.replace(recipe, overrides=recipe.overrides + tuple(args.set))
+
+
+def recipe_config(run: pathlib.Path, args: argparse.Namespace) -> Tuple[str, Any]:
+  recipe = recipe_of(run, args)
+  return recipe.kind, recipe.config()
+
+
+def _rows(spec: str, n: int, what: str) -> List[int]:
+  """The indices ``'0,3'`` after a source's ``:`` (all ``n`` when empty)."""
+  if not spec:
+    return list(range(n))
+  picks = spec.split(',')
+  if not all(p.strip().isdigit() and int(p) < n for p in picks):
+    raise ValueError(f'{what} {spec!r}: allowed 0..{n - 1}, or a comma list of them')
+  return [int(p) for p in picks]
+
+
+def best_by(run: pathlib.Path, column: str, among: Sequence[int]) -> int:
+  """The trial (evolution) or seed (PPO) of ``among`` whose ``column`` of the run's metrics.csv
+  has the highest mean over the last ``LAST_FRACTION`` of its generations (updates): the rows
+  whose generation (update) is at least (1 - LAST_FRACTION) x the last one."""
+  from mjxswarm import runio
+
+  rows = runio.read_csv(run / 'metrics.csv')
+  if not rows:
+    raise ValueError(f'--best-by {column}: {run}/metrics.csv is missing or has no rows')
+  header = list(rows[0])
+  x, who = ('update', 'seed') if 'update' in header else ('generation', 'trial')
+  if column not in header:
+    raise ValueError(f'--best-by {column}: {run}/metrics.csv has no such column; columns: {", ".join(header)}')
+  last = max(float(r[x]) for r in rows)
+  values: dict = {}
+  for r in rows:
+    v = float(r[column]) if r[column] not in ('', None) else float('nan')
+    if float(r[x]) >= (1.0 - LAST_FRACTION) * last and np.isfinite(v):
+      values.setdefault(int(r[who]), []).append(v)
+  means = {k: float(np.mean(values[k])) for k in among if k in values}
+  if not means:
+    raise ValueError(f'--best-by {column}: no finite value of {who}s {list(among)} in {run}/metrics.csv')
+  return max(means, key=means.get)
+
+
+def _evolve_sources(run: pathlib.Path, rows: str, recipe, args) -> Source:
+  from mjxswarm.evo import seeding
+
+  name, config = run.name, recipe.config()
+  if args.population or args.top:
+    pop = seeding.final_population(run, config)  # (trials, individuals, dim)
+    trials = _rows(rows, pop.shape[0], f'{run}: trials')
+    if args.best_by:
+      trials = [best_by(run, args.best_by, trials)]
+    labels = [f'{name}:{t}:{i}' for t in trials for i in range(pop.shape[1])]
+    per = [t for t in trials for _ in range(pop.shape[1])]
+    return Source(name, 'evolve', config, labels, pop[trials].reshape(-1, pop.shape[-1]), per, run, recipe)
+  path = run / 'best_genomes.npy'
+  if not path.is_file():
+    raise ValueError(f'{run}: no best_genomes.npy (the run has not finished a chunk)')
+  best = np.load(path)
+  best = best.reshape(-1, best.shape[-1])
+  trials = _rows(rows, len(best), f'{run}: trials')
+  if args.best_by:
+    trials = [best_by(run, args.best_by, trials)]
+  return Source(name, 'evolve', config, [f'{name}:{t}' for t in trials], best[trials], trials, run, recipe)
+
+
+def load_sources(args: argparse.Namespace) -> List[Source]:
+  """The controllers named on the command line (raises ValueError saying which is wrong)."""
+  from mjxswarm import runio
+  from mjxswarm.experiments import presets, recipes
+
+  out = []
+  for spec in args.sources:
+    head, _, rows = spec.partition(':')
+    path = pathlib.Path(head)
+    if path.is_dir():
+      recipe = recipe_of(path, args)
+      if recipe.kind == 'train':
+        config = recipe.config()
+        seeds = _rows(rows, config.seeds, f'{path}: seeds')
+        if args.best_by:
+          seeds = [best_by(path, args.best_by, seeds)]
+        labels = [f'{path.name}:{s}' for s in seeds]
+        out.append(Source(path.name, 'train', config, labels, trials=seeds, run=path, recipe=recipe))
+      else:
+        out.append(_evolve_sources(path, rows, recipe, args))
+    elif head.endswith('.npy'):
+      if args.preset is None:
+        raise ValueError(f'{spec}: a .npy file of genomes needs --preset (and --setting, --set) to say its config')
+      presets.get(args.preset, 'evolve')
+      recipe = recipes.Recipe('evolve', args.preset, args.setting, tuple(args.set))
+      try:
+        genomes, labels = runio.load_genomes(spec)
+      except OSError as e:
+        raise ValueError(f'{spec}: {e}') from None
+      genomes = genomes.reshape(len(labels), -1)
+      out.append(Source(path.stem, 'evolve', recipe.config(), list(labels), genomes, None, recipe=recipe))
+    else:
+      raise ValueError(f'{spec}: neither a run directory nor a .npy file')
+  return out

@@ -1,0 +1,420 @@
+"""``mjxswarm analyze record``, ``figures`` and ``video``: replays saved as .npz, and the
+pictures and films drawn from them, from runs and from tables."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import pathlib
+import time
+from typing import Any, Dict, List, NamedTuple, Optional, Sequence, Tuple
+
+import numpy as np
+from mjxswarm.analyze.common import PathLike, log, recipe_of
+
+
+# --------------------------------------------------------------------------- recordings
+RECORDING_KEYS = ('qpos', 'leds', 'terms', 'flags', 'recipe', 'trial', 'seed', 'steps', 'genome', 'label')
+"""What ``analyze record`` writes: qpos (T+1, nq), leds (T+1, N, 2), terms (JSON), flags, the
+recipe (JSON), trial (-1: a genome file's), seed, steps, the genome and its label."""
+
+
+def _narrow(config, trial: int):
+  """The sweep-free config of ``trial`` (``config`` itself without a sweep)."""
+  from mjxswarm.evo import configs
+
+  return configs.trial_config(config, trial) if config.sweep and trial >= 0 else config
+
+
+def _among(text: Optional[str], n: int) -> Optional[Tuple[int, int]]:
+  if text is None:
+    return None
+  lo, colon, hi = text.partition(':')
+  if not (colon and lo.strip().isdigit() and hi.strip().isdigit() and 0 <= int(lo) < int(hi) <= n):
+    raise ValueError(f'--among {text!r}: expected LO:HI with 0 <= LO < HI <= {n} (the run has {n} trials)')
+  return int(lo), int(hi)
+
+
+def trial_genome(
+  run: pathlib.Path, config: Any, trial: Optional[int], among: Optional[str] = None
+) -> Tuple[int, Any, np.ndarray]:
+  """(trial, its config, genome): the best-so-far genome of ``trial`` (None: the trial with the
+  best best-so-far fitness, among trials LO..HI-1 with ``among='LO:HI'``)."""
+  path = run / 'best_genomes.npy'
+  if not path.is_file():
+    raise ValueError(f'{run}: no best_genomes.npy (the run has not finished a chunk)')
+  best = np.load(path)
+  best = best.reshape(-1, best.shape[-1])
+  span = _among(among, len(best))
+  if trial is None:
+    if not (run / 'best_fitness.npy').is_file():
+      raise ValueError(f'{run}: no best_fitness.npy to pick the best trial from; name one with --trial')
+    fit = np.load(run / 'best_fitness.npy').reshape(-1).astype(float)
+    lo, hi = span or (0, len(fit))
+    trial = lo + int(np.argmax(np.where(np.isfinite(fit[lo:hi]), fit[lo:hi], -np.inf)))
+  if not 0 <= trial < len(best):
+    raise ValueError(f'--trial {trial}; allowed 0..{len(best) - 1}')
+  return trial, _narrow(config, trial), best[trial]
+
+
+def _genome_to_record(args) -> Tuple[Any, Any, int, np.ndarray, str]:
+  """(recipe, sweep-free config, trial, genome, label) of ``record``/``video``'s source."""
+  from mjxswarm import runio
+
+  head = args.source.partition(':')[0]
+  path = pathlib.Path(head)
+  if path.is_dir():
+    recipe = recipe_of(path, args)
+    if recipe.kind != 'evolve':
+      raise ValueError(
+        f'{path}: a {recipe.kind} run; recordings are of evolved genomes (a PPO policy: analyze evaluate --series)'
+      )
+    trial, cfg, genome = trial_genome(path, recipe.config(), args.trial, args.among)
+    return recipe, cfg, trial, genome, f'{path.name}:{trial}'
+  if head.endswith('.npy'):
+    if args.preset is None:
+      raise ValueError(f'{args.source}: a .npy genome needs --preset (and --setting, --set) to say its config')
+    if args.trial is not None or args.among is not None:
+      raise ValueError('--trial/--among pick a run directory\'s trial; pick a row of a .npy file as FILE.npy:ROW')
+    recipe = recipe_of(None, args, 'evolve')
+    try:
+      genomes, labels = runio.load_genomes(args.source)
+    except OSError as e:
+      raise ValueError(f'{args.source}: {e}') from None
+    if len(labels) != 1:
+      raise ValueError(f'{args.source}: {len(labels)} genomes; record one (FILE.npy:ROW)')
+    config = recipe.config()
+    return recipe, _narrow(config, 0), -1, np.asarray(genomes).reshape(-1), labels[0]
+  raise ValueError(f'{args.source}: neither a run directory nor a .npy file')
+
+
+def _replay(args):
+  """Replays ``args.source``'s genome: (recipe, config, trial, label, genome, qpos, leds, terms, flags)."""
+  import jax
+
+  from mjxswarm.evo import program
+
+  recipe, cfg, trial, genome, label = _genome_to_record(args)
+  t0 = time.perf_counter()
+  qpos, leds, terms, flags = program.Replay(cfg, steps=args.steps)(genome, jax.random.key(args.seed))
+  log(f'{label}: {len(qpos) - 1} steps replayed in {time.perf_counter() - t0:.1f} s (compilation included)')
+  return recipe, cfg, trial, label, genome, qpos, leds, terms, flags
+
+
+def cmd_record(args: argparse.Namespace) -> int:
+  """One replay of an evolved genome, saved for figures and videos made elsewhere."""
+  out = pathlib.Path(args.out)
+  if out.suffix != '.npz':
+    raise ValueError(f'--out {out}: a recording is an .npz file')
+  recipe, cfg, trial, label, genome, qpos, leds, terms, flags = _replay(args)
+  out.parent.mkdir(parents=True, exist_ok=True)
+  np.savez_compressed(
+    out,
+    qpos=qpos,
+    leds=leds,
+    terms=json.dumps(terms),
+    flags=flags,
+    recipe=json.dumps(dataclasses.asdict(recipe)),
+    trial=trial,
+    seed=args.seed,
+    steps=len(qpos) - 1,
+    genome=np.asarray(genome, np.float32),
+    label=label,
+  )
+  log(f'{label}: flags {flags}; ' + ', '.join(f'{k} {v:.4g}' for k, v in sorted(terms.items())))
+  print(out)
+  return 0
+
+
+class Recorded(NamedTuple):
+  """A recording read back: its arrays, its sweep-free config and the scene it ran in."""
+
+  name: str  # the file's stem
+  label: str
+  data: Dict[str, Any]  # the .npz's entries (JSON text decoded: terms, recipe)
+  config: Any
+  scene: Any  # mjxswarm.sim.scene.Scene (C MuJoCo model and index; nothing compiled)
+
+
+def _stored_recipe(path: pathlib.Path, z, args, kind: str):
+  from mjxswarm.experiments import recipes
+
+  if args.preset is not None:
+    return recipe_of(None, args, kind)
+  if 'recipe' not in z:
+    raise ValueError(f'{path}: holds no recipe; name its config with --preset (and --setting, --set)')
+  recipe = recipes.Recipe(**json.loads(str(z['recipe'])))
+  if recipe.kind != kind:
+    raise ValueError(f'{path}: the recipe of a {recipe.kind} run; expected a {kind} run\'s')
+  return dataclasses.replace(recipe, overrides=recipe.overrides + tuple(args.set))
+
+
+def _npz(path: PathLike, need: Sequence[str], what: str) -> Tuple[pathlib.Path, Dict[str, Any]]:
+  path = pathlib.Path(path)
+  try:
+    with np.load(path, allow_pickle=False) as z:
+      data = {k: z[k] for k in z.files}
+  except (OSError, ValueError) as e:
+    raise ValueError(f'{path}: not readable as .npz ({e})') from None
+  missing = [k for k in need if k not in data]
+  if missing:
+    raise ValueError(f'{path}: no {", ".join(missing)}; not {what}')
+  return path, data
+
+
+def read_recording(path: PathLike, args: argparse.Namespace) -> Recorded:
+  """A recording of ``analyze record`` (or any .npz with qpos, and leds; ``--preset``
+  names the config of one without a recipe), with its scene rebuilt from the recipe."""
+  from mjxswarm.sim import scene as scene_lib
+
+  path, z = _npz(path, ('qpos',), 'a recording (analyze record writes one)')
+  recipe = _stored_recipe(path, z, args, 'evolve')
+  trial = int(z['trial']) if 'trial' in z else -1
+  config = _narrow(recipe.config(), trial)
+  sc = scene_lib.build_scene(config.stages[-1].scene)
+  if z['qpos'].ndim != 2 or z['qpos'].shape[1] != sc.model.nq:
+    raise ValueError(
+      f'{path}: qpos of shape {z["qpos"].shape}; its config\'s scene has nq = {sc.model.nq} (another --preset/--set?)'
+    )
+  for k in ('terms', 'recipe'):
+    if k in z:
+      z[k] = json.loads(str(z[k]))
+  label = str(z['label']) if 'label' in z else path.stem
+  return Recorded(path.stem, label, z, config, sc)
+
+
+def read_series(path: PathLike, args: argparse.Namespace) -> Recorded:
+  """A policy's factors over time (``analyze evaluate --series``), with the scene its
+  episodes ran in (the rough task's with ``rough``)."""
+  from mjxswarm.analysis import evaluate
+  from mjxswarm.sim import scene as scene_lib
+
+  path, z = _npz(path, ('xy',) + evaluate.FACTORS, 'a series (analyze evaluate --series writes one)')
+  config = _stored_recipe(path, z, args, 'train').config()
+  task = config.rough_task if bool(z.get('rough', False)) and config.rough_task is not None else config.task
+  sc = scene_lib.build_scene(task.scene)
+  label = str(z['label']) if 'label' in z else path.stem
+  return Recorded(path.stem, label, z, config, sc)
+
+
+# --------------------------------------------------------------------------- figures
+def _marks(text: Optional[str]) -> Optional[List[int]]:
+  if text is None:
+    return None
+  try:
+    marks = [int(v) for v in text.split(',') if v.strip()]
+  except ValueError:
+    raise ValueError(f'--marks {text!r}: expected steps, e.g. 400,800') from None
+  if any(m < 0 for m in marks):
+    raise ValueError(f'--marks {text!r}: steps are >= 0')
+  return marks
+
+
+def _recording_figures(recs: List[Recorded], out: pathlib.Path, marks) -> List[pathlib.Path]:
+  """Per recording its robots' paths over the arena and a heat map; the torso roll and pitch
+  of every recording over time (mean ± sd over its robots); recordings.csv: per recording
+  and robot the path's end, the torso's steadiness, flipped (|roll| or |pitch| past 90°),
+  the flags and the fitness terms."""
+  from mjxswarm.analysis import figures, table, torso
+
+  written, rows, axes = [], [], None
+  for r in recs:
+    qpos = np.asarray(r.data['qpos'])
+    roots = np.asarray(r.scene.index.root_qpos)
+    xy = torso.torso_xy(qpos, roots)
+    model = r.scene.model
+    written.append(
+      figures.trajectories(xy, out / f'{r.name}_trajectories.png', model=model, every=marks, title=r.label)
+    )
+    written.append(figures.heat_map(xy, out / f'{r.name}_heat_map.png', model=model, title=f'{r.label}: occupancy'))
+    rp = np.stack([torso.torso_roll_pitch(qpos, int(k)) for k in roots])  # (robots, T, 2)
+    axes = figures.factor_series(
+      {'torso roll (deg)': rp[..., 0], 'torso pitch (deg)': rp[..., 1]}, label=r.name, ax=axes, columns=2
+    )
+    terms = r.data.get('terms', {})
+    for i, k in enumerate(roots):
+      row = dict(recording=r.name, controller=r.label, robot=i, flags=int(r.data.get('flags', 0)))
+      row.update(torso.torso_stats(qpos, int(k)))
+      row['flipped'] = int(np.abs(rp[i]).max() > 90.0)
+      row.update({t: float(v) for t, v in sorted(terms.items())})
+      rows.append(row)
+  if axes is not None:
+    axes = axes if isinstance(axes, list) else [axes]
+    axes[0].figure.suptitle('torso roll and pitch (mean ± sd over robots)', fontsize=10)
+    path = out / 'torso.png'
+    axes[0].figure.savefig(path, dpi=figures.DPI)
+    written.append(path)
+    cols = list(dict.fromkeys(k for row in rows for k in row))
+    text = ('recording', 'controller')
+    t = table.make_table({c: [row.get(c, '' if c in text else np.nan) for row in rows] for c in cols})
+    written.append(table.write_csv(out / 'recordings.csv', t))
+  return written
+
+
+def series_figures(
+  sers: List[Recorded], out: pathlib.Path, marks: Optional[List[int]], episodes: int
+) -> List[pathlib.Path]:
+  """Per series its first ``episodes`` episodes' paths over the arena (Ch7 Fig 7.7) and a heat
+  map of all; factors.png: the measurement factors over time of every series, mean ± sd
+  over its episodes (Fig 7.8)."""
+  from mjxswarm.analysis import evaluate, figures
+
+  written, axes = [], None
+  for s in sers:
+    xy = np.transpose(np.asarray(s.data['xy'], float), (0, 2, 1, 3))  # (episodes, robots, T, 2)
+    model = s.scene.model
+    shown = xy[:episodes]
+    written.append(
+      figures.trajectories(
+        shown,
+        out / f'{s.name}_trajectories.png',
+        model=model,
+        every=marks,
+        labels=[f'episode {e}' for e in range(len(shown))],
+        title=s.label,
+      )
+    )
+    written.append(figures.heat_map(xy, out / f'{s.name}_heat_map.png', model=model, title=f'{s.label}: occupancy'))
+    axes = figures.factor_series({f: s.data[f] for f in evaluate.FACTORS}, label=s.name, ax=axes)
+  if axes is not None:
+    axes[0].figure.suptitle('measurement factors (mean ± sd over episodes)', fontsize=10)
+    path = out / 'factors.png'
+    axes[0].figure.savefig(path, dpi=figures.DPI)
+    written.append(path)
+  return written
+
+
+def cmd_figures(args: argparse.Namespace) -> int:
+  """Curves of run directories, box plots of a table (with its pairwise tests), paths, heat
+  maps and torso attitude of recordings, factors over time of PPO series."""
+  from mjxswarm.analysis import figures, stats, table
+
+  if not (args.sources or args.recording or args.series):
+    raise ValueError('nothing to draw: give run directories, .csv tables, --recording or --series')
+  runs = [pathlib.Path(s) for s in args.sources if pathlib.Path(s).is_dir()]
+  tables = [pathlib.Path(s) for s in args.sources if s.endswith('.csv')]
+  other = [s for s in args.sources if pathlib.Path(s) not in runs + tables]
+  if other:
+    raise ValueError(f'{other[0]}: neither a run directory nor a .csv table')
+  marks = _marks(args.marks)
+  recs = [read_recording(p, args) for p in args.recording]  # read (and checked) before drawing
+  sers = [read_series(p, args) for p in args.series]
+  for name in [r.name for r in recs] + [s.name for s in sers]:
+    if ([r.name for r in recs] + [s.name for s in sers]).count(name) > 1:
+      raise ValueError(f'--recording/--series: two files named {name}.npz; their figures would overwrite each other')
+  out = pathlib.Path(args.out)
+  out.mkdir(parents=True, exist_ok=True)
+  written = []
+  if runs:
+    x = args.x or ('update' if (runs[0] / 'metrics.csv').read_text().startswith('update') else 'generation')
+    column = args.column or (['reward'] if x == 'update' else ['best_so_far', 'mean'])
+    written.append(figures.curves(runs, column, out / 'curves.png', x=x))
+  for path in tables:
+    t = table.read_csv(path)
+    pairs = stats.pairwise_mannwhitney(t, args.value, args.group, by=args.by, correction=args.correction)
+    written.append(
+      figures.box_plot(
+        t, args.value, args.group, by=args.by, pairwise=pairs, out=out / f'{path.stem}_{args.value}_box.png'
+      )
+    )
+  written += _recording_figures(recs, out, marks)
+  written += series_figures(sers, out, marks, args.episodes)
+  for w in written:
+    print(w)
+  return 0
+
+
+# --------------------------------------------------------------------------- video
+def _size(text: str) -> Tuple[int, int]:
+  w, x, h = text.lower().partition('x')
+  if not (x and w.isdigit() and h.isdigit() and int(w) > 0 and int(h) > 0):
+    raise ValueError(f'--size {text!r}: expected WIDTHxHEIGHT in pixels, e.g. 640x360')
+  return int(w), int(h)
+
+
+def render_recording(
+  scene: Any,
+  qpos: np.ndarray,
+  leds: Optional[np.ndarray],
+  paths: Sequence[PathLike],
+  camera: str = 'swarm',
+  every: int = 1,
+  size: Tuple[int, int] = (640, 360),
+  per_row: int = 4,
+  **camera_overrides: Any,
+) -> Tuple[int, float]:
+  """Draws a recorded rollout (``qpos`` (T, nq), ``leds`` (T, N, 2) of ``scene``) a frame every
+  ``every`` steps into each of ``paths``: ``.mp4`` (real time, 30 / every fps), ``.gif`` (every
+  second frame at the same pace, at most 320 px wide) or ``.png`` (an image strip, ``per_row``
+  frames a row, the last row padded white).  Each frame is drawn once.  Returns (frames, fps)."""
+  from mjxswarm.analysis import video
+  from mjxswarm.sim import physics, render
+
+  kinds = [pathlib.Path(p).suffix.lower() for p in paths]
+  for p, k in zip(paths, kinds):
+    if k not in video.FORMATS + ('.png',):
+      raise ValueError(f'path={str(p)!r}: suffix {k!r}; allowed: {list(video.FORMATS + (".png",))}')
+  if isinstance(per_row, bool) or not isinstance(per_row, int) or per_row < 1:
+    raise ValueError(f'per_row={per_row!r}; must be an int >= 1')
+  fps = 1.0 / (every * physics.CONTROL_DT)
+  writers = [
+    video.VideoWriter(p, fps, stride=2, max_width=320) if k == '.gif' else video.VideoWriter(p, fps)
+    for p, k in zip(paths, kinds)
+    if k != '.png'
+  ]
+  strip: List[np.ndarray] = [] if '.png' in kinds else None
+  frames = 0
+  try:
+    for frame in video.rollout_frames(scene, qpos, leds, camera, every, size, **camera_overrides):
+      for w in writers:
+        w.append(frame)
+      if strip is not None:
+        strip.append(frame)
+      frames += 1
+  except BaseException:
+    for w in writers:
+      w.discard()
+    raise
+  for w in writers:
+    w.close()
+  if strip is not None:
+    blank = np.full_like(strip[0], 255)
+    strip += [blank] * (-len(strip) % per_row)
+    rows = [render.render_strip(strip[i : i + per_row], axis=1) for i in range(0, len(strip), per_row)]
+    for p, k in zip(paths, kinds):
+      if k == '.png':
+        pathlib.Path(p).parent.mkdir(parents=True, exist_ok=True)
+        render.render_strip(rows, p, axis=0)
+  return frames, fps
+
+
+def cmd_video(args: argparse.Namespace) -> int:
+  """An mp4, GIF or image strip of an evolved genome's replay (or of a recording)."""
+  if (args.source is None) == (args.recording is None):
+    raise ValueError('give a RUN_DIR (or FILE.npy) to replay, or --recording FILE.npz; one of them')
+  size = _size(args.size)
+  out = pathlib.Path(args.out)
+  paths = [out] + ([out.with_suffix('.gif')] if args.gif else [])
+  if args.recording is not None:
+    if args.trial is not None or args.among is not None or args.steps is not None:
+      raise ValueError('--trial/--among/--steps choose a replay; a --recording is drawn as it was recorded')
+    rec = read_recording(args.recording, args)
+    scene, qpos, leds, label = rec.scene, rec.data['qpos'], rec.data.get('leds'), rec.label
+    terms, flags = rec.data.get('terms', {}), int(rec.data.get('flags', 0))
+  else:
+    from mjxswarm.sim import scene as scene_lib
+
+    _, cfg, _, label, _, qpos, leds, terms, flags = _replay(args)
+    scene = scene_lib.build_scene(cfg.stages[-1].scene)
+  stop = len(qpos) if args.stop is None else min(args.stop, len(qpos))
+  if not 0 <= args.start < stop:
+    raise ValueError(f'--start {args.start} / --stop {args.stop}: allowed 0 <= start < stop <= {len(qpos)}')
+  qpos = np.asarray(qpos)[args.start : stop]
+  leds = None if leds is None else np.asarray(leds)[args.start : stop]
+  overrides = {k: getattr(args, k) for k in ('azimuth', 'elevation', 'distance') if getattr(args, k) is not None}
+  frames, fps = render_recording(scene, qpos, leds, paths, args.camera, args.every, size, args.per_row, **overrides)
+  log(f'{label}: {frames} frames at {fps:g} fps; terms {terms}; flags {flags}')
+  for path in paths:
+    print(path)
+  return 0
