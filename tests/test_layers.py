@@ -81,3 +81,13 @@ def test_the_checker_sees_a_violation(tmp_path):
   found = list(_imports(ast.parse(src)))
   assert [(_layer(t, a), a) for t, a, _ in found] == [('rl', 'ppo'), ('evo', '_private'), ('runio', 'runio')]
   assert RANK['rl'] == RANK['evo'] and RANK['sim'] < RANK['measures'] < RANK['evo'] < RANK['experiments']
+
+
+def test_every_subpackage_is_installed():
+  """pyproject.toml lists its packages by hand: a new subpackage must be on the list, or a
+  non-editable install would lack it."""
+  import tomllib
+
+  listed = set(tomllib.loads((PKG.parent / 'pyproject.toml').read_text())['tool']['setuptools']['packages'])
+  found = {'.'.join(('mjxswarm',) + p.parent.relative_to(PKG).parts) for p in PKG.rglob('__init__.py')}
+  assert found <= listed, sorted(found - listed)
