@@ -24,7 +24,7 @@ import math
 import os
 import pathlib
 import warnings
-from typing import Any, Dict, Iterable, Iterator, NamedTuple, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Dict, Iterable, Iterator, NamedTuple, Optional, Sequence, Tuple, Union
 
 import jax
 import numpy as np
@@ -382,14 +382,26 @@ def record_video(
   replay = program.Replay(config, steps=steps)
   key = jax.random.key(config.seed) if key is None else key
   qpos, leds, terms, flags = replay(genome, key)
-  frames = 0
+  frames = write_frames(rollout_frames(replay.env, qpos, leds, camera, every, size, **camera_overrides), writers)
+  return Recording(tuple(w.close() for w in writers), terms, flags, frames, float(fps))
+
+
+def write_frames(
+  frames: Iterable[np.ndarray], writers: Sequence['VideoWriter'], each: Optional[Callable[[np.ndarray], Any]] = None
+) -> int:
+  """Appends every frame to every writer (and passes it to ``each``, e.g. a list's append);
+  returns the count.  On any error (a bad frame, Ctrl-C) every writer's partial file is
+  discarded and the error raised; the caller closes the writers."""
+  n = 0
   try:
-    for frame in rollout_frames(replay.env, qpos, leds, camera, every, size, **camera_overrides):
+    for frame in frames:
       for w in writers:
         w.append(frame)
-      frames += 1
+      if each is not None:
+        each(frame)
+      n += 1
   except BaseException:
     for w in writers:
       w.discard()
     raise
-  return Recording(tuple(w.close() for w in writers), terms, flags, frames, float(fps))
+  return n

@@ -364,18 +364,11 @@ def render_recording(
     if k != '.png'
   ]
   strip: List[np.ndarray] = [] if '.png' in kinds else None
-  frames = 0
-  try:
-    for frame in video.rollout_frames(scene, qpos, leds, camera, every, size, **camera_overrides):
-      for w in writers:
-        w.append(frame)
-      if strip is not None:
-        strip.append(frame)
-      frames += 1
-  except BaseException:
-    for w in writers:
-      w.discard()
-    raise
+  frames = video.write_frames(
+    video.rollout_frames(scene, qpos, leds, camera, every, size, **camera_overrides),
+    writers,
+    None if strip is None else strip.append,
+  )
   for w in writers:
     w.close()
   if strip is not None:
