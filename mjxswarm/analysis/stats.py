@@ -36,6 +36,7 @@ CORRECTIONS = ('bonferroni', 'holm', 'bh', 'none')
 ALTERNATIVES = ('two-sided', 'less', 'greater')
 CORRELATIONS = ('spearman', 'pearson', 'kendall')
 FAMILIES = ('by', 'all')
+MANNWHITNEY_METHODS = ('auto', 'exact', 'asymptotic')
 
 
 # ----------------------------------------------------------------------------- arguments
@@ -80,6 +81,33 @@ def _distinct(where: str, **columns) -> None:
       if n in seen:
         raise ValueError(f'{where}: column {n!r} is both {seen[n]} and {role}')
       seen[n] = role
+
+
+def _test_arguments(
+  where: str,
+  table: Table,
+  value: str,
+  by: Columns,
+  roles: Dict[str, str],
+  correction: str,
+  alternative: str,
+  alpha: float,
+  method: Optional[str] = None,
+) -> List[str]:
+  """Checks the arguments a family of tests shares (columns present and in one role each, a
+  numeric ``value``, ``correction``, ``alternative``, ``alpha`` and scipy's Mann–Whitney
+  ``method`` where given) and returns ``by`` as a list of names.  ``roles`` maps each other
+  role (group, pair, condition) to its column."""
+  by = _names(by)
+  _require(table, [value, *roles.values()] + by, where)
+  _distinct(where, value=value, **roles, by=by)
+  _numeric(table, value, where)
+  _choice(where, 'correction', correction, CORRECTIONS)
+  _choice(where, 'alternative', alternative, ALTERNATIVES)
+  if method is not None:
+    _choice(where, 'method', method, MANNWHITNEY_METHODS)
+  _check_alpha(where, alpha)
+  return by
 
 
 # ----------------------------------------------------------------------------- building tables
@@ -153,6 +181,14 @@ def adjust(p: Sequence[float], correction: str = 'bonferroni') -> np.ndarray:
   else:
     out[ok] = scipy_stats.false_discovery_control(q, method='bh')
   return out
+
+
+def _corrected(family: List[Dict], correction: str, alpha: float) -> List[Dict]:
+  """The records of one family of tests with p_adj (``correction`` of their 'p' over the
+  family) and significant (p_adj < alpha) added."""
+  for rec, q in zip(family, adjust([r['p'] for r in family], correction)):
+    rec.update(p_adj=q, significant=bool(q < alpha))
+  return family
 
 
 def stars(p: float, levels: Sequence[float] = (0.001, 0.01, 0.05)) -> str:
@@ -253,14 +289,7 @@ def pairwise_mannwhitney(
   A12 (P(a > b) + P(a = b)/2) and rank-biserial r = 2·A12 − 1.  ``alternative`` 'greater'
   tests a > b.  ``method`` is scipy's ('auto': exact for small samples without ties)."""
   where = 'pairwise_mannwhitney'
-  by = _names(by)
-  _require(table, [value, group] + by, where)
-  _distinct(where, value=value, group=group, by=by)
-  _numeric(table, value, where)
-  _choice(where, 'correction', correction, CORRECTIONS)
-  _choice(where, 'alternative', alternative, ALTERNATIVES)
-  _choice(where, 'method', method, ('auto', 'exact', 'asymptotic'))
-  _check_alpha(where, alpha)
+  by = _test_arguments(where, table, value, by, dict(group=group), correction, alternative, alpha, method)
   order = _order(table[group])
   records = []
   for key, sub in _groups(table, by):
@@ -273,9 +302,7 @@ def pairwise_mannwhitney(
       rec.update(variable=value, a=a, b=b, n_a=len(x), n_b=len(y), median_a=_median(x), median_b=_median(y))
       rec.update(_mannwhitney(x, y, alternative, method))
       family.append(rec)
-    for rec, q in zip(family, adjust([r['p'] for r in family], correction)):
-      rec.update(p_adj=q, significant=bool(q < alpha))
-    records += family
+    records += _corrected(family, correction, alpha)
   cols = (
     ['variable'] + by + ['a', 'b', 'n_a', 'n_b', 'median_a', 'median_b', 'U', 'p', 'p_adj', 'significant', 'A12', 'r']
   )
@@ -301,13 +328,7 @@ def pairwise_paired(
   the Wilcoxon p over the pairs of one ``by`` group) and significant.  ``alternative``
   'greater' tests a > b.  A ``pair`` value given twice in one group is refused."""
   where = 'pairwise_paired'
-  by = _names(by)
-  _require(table, [value, group, pair] + by, where)
-  _distinct(where, value=value, group=group, pair=pair, by=by)
-  _numeric(table, value, where)
-  _choice(where, 'correction', correction, CORRECTIONS)
-  _choice(where, 'alternative', alternative, ALTERNATIVES)
-  _check_alpha(where, alpha)
+  by = _test_arguments(where, table, value, by, dict(group=group, pair=pair), correction, alternative, alpha)
   order = _order(table[group])
   records = []
   for key, sub in _groups(table, by):
@@ -337,9 +358,7 @@ def pairwise_paired(
       )
       rec['p'] = float(_quiet(scipy_stats.wilcoxon, d, alternative=alternative).pvalue) if untied else float('nan')
       family.append(rec)
-    for rec, q in zip(family, adjust([r['p'] for r in family], correction)):
-      rec.update(p_adj=q, significant=bool(q < alpha))
-    records += family
+    records += _corrected(family, correction, alpha)
   cols = (
     ['variable'] + by + ['a', 'b', 'n', 'wins', 'losses', 'ties', 'median_diff', 'p_sign', 'p', 'p_adj', 'significant']
   )
@@ -380,15 +399,8 @@ def versus_reference(
   in the table).  Ch3 Table 3.3 counts uncorrected tests (p < 0.05): ``correction='none'``.
   A group without reference rows gives NaN statistics with n_ref = 0."""
   where = 'versus_reference'
-  by = _names(by)
-  _require(table, [value, condition] + by, where)
-  _distinct(where, value=value, condition=condition, by=by)
-  _numeric(table, value, where)
-  _choice(where, 'correction', correction, CORRECTIONS)
-  _choice(where, 'alternative', alternative, ALTERNATIVES)
   _choice(where, 'family', family, FAMILIES)
-  _choice(where, 'method', method, ('auto', 'exact', 'asymptotic'))
-  _check_alpha(where, alpha)
+  by = _test_arguments(where, table, value, by, dict(condition=condition), correction, alternative, alpha, method)
   is_ref = _same(table[condition], reference, where)
   if not is_ref.any():
     raise ValueError(
@@ -417,11 +429,7 @@ def versus_reference(
     families.append(fam)
   if family == 'all':
     families = [[r for fam in families for r in fam]]
-  records = []
-  for fam in families:
-    for rec, q in zip(fam, adjust([r['p'] for r in fam], correction)):
-      rec.update(p_adj=q, significant=bool(q < alpha))
-    records += fam
+  records = [rec for fam in families for rec in _corrected(fam, correction, alpha)]
   cols = ['variable'] + by + ['condition', 'reference', 'n', 'n_ref', 'median', 'median_ref', 'U', 'p', 'p_adj']
   cols += ['significant', 'direction', 'A12', 'r']
   return _build(records, cols, where)
