@@ -52,7 +52,7 @@ def _discover():
   for name in MODULES:
     mod = importlib.import_module(name)
     for cls_name, cls in inspect.getmembers(mod, inspect.isclass):
-      if dataclasses.is_dataclass(cls) and cls.__module__ == name:
+      if dataclasses.is_dataclass(cls) and (cls.__module__ == name or cls.__module__.startswith(name + '.')):
         found[cls_name] = cls
   return found
 
