@@ -36,6 +36,7 @@ independent pendulums per env) with a known good return, used by the tests and b
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from typing import Any, Callable, List, NamedTuple, Optional, Protocol, Sequence
 
@@ -94,17 +95,7 @@ class PPOParams:
 
   def __post_init__(self):
     # see config.check_leaf: numbers are checked here; swept arrays are left alone
-    for name, (low, high, low_open, high_open) in _PARAM_RANGES.items():
-      check_leaf(
-        'PPOParams',
-        name,
-        getattr(self, name),
-        low,
-        high,
-        low_open=low_open,
-        high_open=high_open,
-        allow_inf=name == 'max_grad_norm',
-      )
+    _check_params('PPOParams', self, check_leaf)
 
 
 _PARAM_RANGES = {
@@ -117,6 +108,23 @@ _PARAM_RANGES = {
   'ent_coef': (0.0, None, False, False),
   'max_grad_norm': (0.0, None, True, False),  # inf disables clipping
 }
+
+
+def _check_params(owner: str, obj: Any, check: Callable[..., None]) -> None:
+  """``check`` (:func:`check_leaf` for :class:`PPOParams`, float32 :func:`check_range` for
+  :class:`PPOConfig`'s plain numbers) on each :class:`PPOParams` field of ``obj`` against
+  ``_PARAM_RANGES``; ``max_grad_norm`` may be inf."""
+  for name, (low, high, low_open, high_open) in _PARAM_RANGES.items():
+    check(
+      owner,
+      name,
+      getattr(obj, name),
+      low,
+      high,
+      low_open=low_open,
+      high_open=high_open,
+      allow_inf=name == 'max_grad_norm',
+    )
 
 
 @dataclasses.dataclass(frozen=True)
@@ -228,18 +236,7 @@ class PPOConfig:
     check_range('PPOConfig', 'init_log_std', self.init_log_std, -20.0, 20.0, note=' (std e^-20 .. e^20)')
     check_range('PPOConfig', 'obs_clip', self.obs_clip, 0.0, low_open=True, float32=True)
     check_range('PPOConfig', 'adam_eps', self.adam_eps, 0.0, low_open=True, float32=True)
-    for name, (low, high, low_open, high_open) in _PARAM_RANGES.items():
-      check_range(
-        'PPOConfig',
-        name,
-        getattr(self, name),
-        low,
-        high,
-        low_open=low_open,
-        high_open=high_open,
-        allow_inf=name == 'max_grad_norm',
-        float32=name != 'max_grad_norm',
-      )
+    _check_params('PPOConfig', self, functools.partial(check_range, float32=True))
 
   @property
   def params(self) -> PPOParams:
