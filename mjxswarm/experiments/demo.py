@@ -20,7 +20,7 @@ import argparse
 import json
 import pathlib
 import sys
-from typing import Optional, Sequence
+from typing import Any, Optional, Sequence
 
 import jax
 import numpy as np
@@ -58,18 +58,10 @@ def make_recipe(
   return recipes.Recipe('evolve', 'demo', overrides=tuple(items) + tuple(overrides))
 
 
-def make_config(
-  generations: Optional[int] = None,
-  population: Optional[int] = None,
-  parents: Optional[int] = None,
-  steps: Optional[int] = None,
-  seed: Optional[int] = None,
-  impl: Optional[str] = None,
-  overrides: Sequence[str] = (),
-) -> configs.EvolveConfig:
-  """The demo preset with these values (None keeps the preset's) and ``--set`` overrides;
-  validated (``ValueError`` naming the field) before anything compiles."""
-  return make_recipe(generations, population, parents, steps, seed, impl, overrides).config()
+def make_config(**kwargs: Any) -> configs.EvolveConfig:
+  """The config of :func:`make_recipe` (same keywords): the demo preset with these values and
+  ``--set`` overrides, validated (``ValueError`` naming the field) before anything compiles."""
+  return make_recipe(**kwargs).config()
 
 
 def tripod_genome(
@@ -169,15 +161,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     config = recipe.config()
   except ValueError as e:
     p.error(str(e))
-  out = pathlib.Path(args.out)
   try:
-    runio.check_writable(out)
+    out = runio.check_run_dir(args.out, args.resume)
   except ValueError as e:
-    p.error(f'argument --out: {e}')
-  if args.resume and not (out / 'checkpoint.json').exists():
-    p.error(f'argument --resume: no checkpoint in {out}')
-  if not args.resume and runio.holds_run(out):
-    p.error(f'argument --out: {out} already holds a run; pass --resume or another --out')
+    p.error(str(e))
   if not args.resume or not (out / recipes.FILE).exists():
     try:
       recipe.save(out)
