@@ -229,9 +229,7 @@ class RewardState:
 
 def init(robots: int, reference: StepInfo, params: RewardParams = RewardParams()) -> RewardState:
   """Empty window for ``robots`` robots; ``reference`` is the t = 0 (reset) StepInfo."""
-  w = params.window
-  if not (isinstance(w, int) and not isinstance(w, bool) and w >= 1):
-    raise ValueError(f'RewardParams.window={w!r}; allowed: an int >= 1 (T_r1)')
+  w = params.window  # an int >= 1: RewardParams checks it
   z = jp.zeros((w, robots))
   return RewardState(
     t=jp.zeros((), jp.int32),
