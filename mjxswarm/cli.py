@@ -608,20 +608,12 @@ def _cmd_render(args, parser) -> int:
 
 def _run_dir(args, parser, default: str):
   """``--out`` (or ``default``), checked against ``--resume`` before anything compiles."""
-  import pathlib
-
   from mjxswarm import runio
 
-  out = pathlib.Path(args.out or default)
   try:
-    runio.check_writable(out)
+    return runio.check_run_dir(args.out or default, args.resume)
   except ValueError as e:
-    parser.error(f'argument --out: {e}')
-  if args.resume and not (out / 'checkpoint.json').exists():
-    parser.error(f'argument --resume: no checkpoint in {out}')
-  if not args.resume and runio.holds_run(out):
-    parser.error(f'argument --out: {out} already holds a run; pass --resume or another --out')
-  return out
+    parser.error(str(e))
 
 
 INTERRUPTED = 130

@@ -193,6 +193,22 @@ def holds_run(run_dir: pathlib.Path) -> bool:
   return (run_dir / 'checkpoint.json').exists() or (run_dir / 'metrics.csv').exists()
 
 
+def check_run_dir(run_dir: os.PathLike, resume: bool) -> pathlib.Path:
+  """``run_dir`` as the ``--out`` of a run command, checked before anything compiles: writable
+  (:func:`check_writable`), holding a checkpoint with ``resume`` and no run without it.
+  ``ValueError`` names the option to change (``argument --out:`` / ``argument --resume:``)."""
+  run_dir = pathlib.Path(run_dir)
+  try:
+    check_writable(run_dir)
+  except ValueError as e:
+    raise ValueError(f'argument --out: {e}') from None
+  if resume and not (run_dir / 'checkpoint.json').exists():
+    raise ValueError(f'argument --resume: no checkpoint in {run_dir}')
+  if not resume and holds_run(run_dir):
+    raise ValueError(f'argument --out: {run_dir} already holds a run; pass --resume or another --out')
+  return run_dir
+
+
 def check_resume(run_dir: pathlib.Path, facts: dict, resume: bool) -> None:
   """On resume: a checkpoint exists and config.json equals ``facts``; else writes config.json."""
   cfg = run_dir / 'config.json'
