@@ -168,12 +168,7 @@ def check_finite(owner: str, name: str, value: Any, note: str = '') -> None:
 
 def check_positive(owner: str, name: str, value: Any, note: str = '') -> None:
   """``value`` is a finite number > 0."""
-  if (
-    isinstance(value, (bool, np.bool_))
-    or not isinstance(value, (int, float, np.number))
-    or not (math.isfinite(value) and value > 0)
-  ):
-    raise ValueError(f'{owner}.{name}={value!r}; must be finite and > 0{note}')
+  check_range(owner, name, value, 0.0, low_open=True, note=note)
 
 
 def check_numbers(
