@@ -697,8 +697,7 @@ def _cmd_evolve(args, parser) -> int:
       init_state = seeding.load_population(args.init_from, config)
     except (OSError, ValueError) as e:
       parser.error(f'argument --init-from: {e}')
-  if not args.resume or not (out / recipes.FILE).exists():
-    _save_recipe(recipe, out, parser)
+  _save_recipe(recipe, out, args.resume, parser)
   try:
     result = evolve.evolve(
       config,
@@ -736,8 +735,7 @@ def _cmd_train(args, parser) -> int:
   except ValueError as e:
     parser.error(str(e))
   out = _run_dir(args, parser, f'runs/{args.preset}-{args.setting or presets.get(args.preset).default}')
-  if not args.resume or not (out / _recipes().FILE).exists():
-    _save_recipe(recipe, out, parser)
+  _save_recipe(recipe, out, args.resume, parser)
   try:
     state, metrics = train.train(
       config,
@@ -768,8 +766,11 @@ def _cmd_demo(args, parser) -> int:
   return _run_demo(args.args)
 
 
-def _save_recipe(recipe, out, parser) -> None:
-  """Writes the run's recipe.json: the first write into --out, before anything compiles."""
+def _save_recipe(recipe, out, resume: bool, parser) -> None:
+  """Writes the run's recipe.json, the first write into --out, before anything compiles (a
+  resumed run keeps its own; one begun by an older version, which has none, gets it)."""
+  if resume and (out / _recipes().FILE).exists():
+    return
   try:
     recipe.save(out)
   except OSError as e:
