@@ -210,35 +210,14 @@ def ch3_step(setting: str = 'C', seeded: bool = True) -> EvolveConfig:
 CH7_SETTINGS = rewards.SETTINGS
 
 
-CH7_TERRAIN = dataclasses.replace(
-  arenas.ROUGH_REGIONS['ch7'],
-  region=(
-    arenas.ROUGH_REGIONS['ch7'].region[2],
-    arenas.ROUGH_REGIONS['ch7'].region[3],
-    arenas.ROUGH_REGIONS['ch7'].region[0],
-    arenas.ROUGH_REGIONS['ch7'].region[1],
-  ),
-)
-"""§7.5's blocks, (Δh, ω) = (0.3, 1.0), in {−30 ≤ x ≤ 30, −10 ≤ y ≤ 150} as printed
-(``arenas.ROUGH_REGIONS['ch7']``) with x and y swapped: the long side along +x, where the
-robots walk (module docstring)."""
-
-
-def ch7_scene(robots: int = 10, rough: bool = False) -> scene.SceneConfig:
-  """Ch7's field: ``robots`` aligned along x with random headings (Fig 7.1, the placement of
-  ``swarm_env.ch7_scene``), no walls; ``rough``: on :data:`CH7_TERRAIN` (§7.5), else flat."""
-  arena = arenas.Rough(terrain=CH7_TERRAIN) if rough else arenas.Flat()
-  return dataclasses.replace(swarm_env.ch7_scene(robots), arena=arena)
-
-
 def ch7_line(setting: str = 'D') -> TrainConfig:
   """Ch7 line forming (PPO): reward setting A/B/C/D on the flat field, D1 (D′) on the block
   field, D2 (D″: flat, then the block field after 70 episodes), no walls (module docstring),
   Table B.2 PPO, 10 learning trials."""
   if setting not in CH7_SETTINGS:
     raise ValueError(f'ch7-line --setting={setting!r}; allowed: {list(CH7_SETTINGS)}')
-  task = swarm_env.SwarmTask(scene=ch7_scene(10, rough=setting == 'D1'), setting=setting)
-  rough = swarm_env.SwarmTask(scene=ch7_scene(10, rough=True), setting=setting) if setting == 'D2' else None
+  task = swarm_env.SwarmTask(scene=swarm_env.ch7_scene(10, 'rough' if setting == 'D1' else 'flat'), setting=setting)
+  rough = swarm_env.SwarmTask(scene=swarm_env.ch7_scene(10, 'rough'), setting=setting) if setting == 'D2' else None
   return TrainConfig(name='ch7-line', task=task, ppo=ppo.PPOConfig(auto_reset=False), seeds=10, rough_task=rough)
 
 

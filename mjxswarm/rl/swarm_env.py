@@ -171,13 +171,33 @@ def _restart(state: SwarmState, done) -> SwarmState:
   )
 
 
-def ch7_scene(robots: int = 10, terrain: bool = False) -> scene_lib.SceneConfig:
-  """Ch7 Fig 7.1's start (robots aligned along x, random headings) in the corridor, or on
-  §7.5's rough region as printed (Δh 0.3, ω 1) with ``terrain``: a test scene.  The
-  ch7-line preset puts this placement on a wall-less field (``presets.ch7_scene``)."""
+CH7_TERRAIN = dataclasses.replace(
+  arenas.ROUGH_REGIONS['ch7'],
+  region=(
+    arenas.ROUGH_REGIONS['ch7'].region[2],
+    arenas.ROUGH_REGIONS['ch7'].region[3],
+    arenas.ROUGH_REGIONS['ch7'].region[0],
+    arenas.ROUGH_REGIONS['ch7'].region[1],
+  ),
+)
+"""§7.5's blocks, (Δh, ω) = (0.3, 1.0), in {−30 ≤ x ≤ 30, −10 ≤ y ≤ 150} as printed
+(``arenas.ROUGH_REGIONS['ch7']``) with x and y swapped: the long side along +x, where the
+robots walk (the ch7-line preset's docstring)."""
+
+CH7_FIELDS = ('flat', 'rough', 'corridor')
+
+
+def ch7_scene(robots: int = 10, field: str = 'corridor') -> scene_lib.SceneConfig:
+  """Ch7 Fig 7.1's start, ``robots`` aligned along x with random headings, on ``field``:
+  ``'flat'`` (the ch7-line preset: §7.2.1 and Fig 7.1 show no walls), ``'rough'`` (the block
+  field of D′ and D″, :data:`CH7_TERRAIN`) or ``'corridor'`` (ours: walls, for test scenes
+  whose robots meet them)."""
+  check_choice('ch7_scene', 'field', field, CH7_FIELDS)
   placement = scene_lib.Placement(layout='line', spacing=1.0, heading_spread=3.141592653589793)
-  if terrain:
-    return scene_lib.SceneConfig(
-      arena=arenas.Rough(terrain=arenas.ROUGH_REGIONS['ch7']), robots=robots, placement=placement
-    )
-  return scene_lib.SceneConfig(arena=arenas.Corridor(), robots=robots, placement=placement)
+  if field == 'flat':
+    arena = arenas.Flat()
+  elif field == 'rough':
+    arena = arenas.Rough(terrain=CH7_TERRAIN)
+  else:
+    arena = arenas.Corridor()
+  return scene_lib.SceneConfig(arena=arena, robots=robots, placement=placement)
