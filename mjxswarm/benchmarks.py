@@ -1,10 +1,11 @@
 """Helpers of the benchmarks in scripts/ (``bench_physics.py``, ``bench_evolve.py``,
-``bench_ppo.py``): package versions, the CPU model, median timing, peak device memory, a
+``bench_ppo.py``, ``bench_analyze.py``): package versions, the CPU model, median timing, peak device memory, a
 quiet Warp, and one JSON line per measurement (docs/benchmarks.jsonl).  Speed is measured
 by these scripts, never asserted in tests."""
 
 from __future__ import annotations
 
+import datetime
 import json
 import os
 import statistics
@@ -57,6 +58,32 @@ def quiet_warp() -> None:
     warp.config.log_level = warp.LOG_WARNING
   except ImportError:
     pass
+
+
+def stage_row(pipeline: str, backend: str, preset: str, setting: Optional[str], stage: Any, **fields: Any) -> dict:
+  """The line of a benchmark of one preset stage (``evo.configs.Stage``): date, versions,
+  pipeline, device, backend, preset, setting, the stage's arena, N (robots), T (control steps)
+  and physics settings, then ``fields`` and the command line that ran it."""
+  ph = stage.physics
+  return dict(
+    date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds'),
+    versions=versions(),
+    pipeline=pipeline,
+    device=jax.devices()[0].device_kind,
+    backend=backend,
+    preset=preset,
+    setting=setting,
+    arena=stage.scene.arena.name,
+    N=stage.scene.robots,
+    T=stage.steps,
+    dt=ph.timestep,
+    substeps=ph.substeps,
+    solver=ph.solver,
+    iterations=ph.iterations,
+    ls_iterations=ph.ls_iterations,
+    **fields,
+    command='python ' + ' '.join(sys.argv),
+  )
 
 
 def emit(row: dict, path: Optional[str]) -> dict:

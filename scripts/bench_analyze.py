@@ -10,15 +10,12 @@ condition, and control steps per second = C · K · N · T / seconds.
 """
 
 import argparse
-import datetime
-import sys
 import time
 
-import jax
 import numpy as np
 
 from mjxswarm.analysis import evaluate
-from mjxswarm.benchmarks import emit, peak_bytes, quiet_warp, versions
+from mjxswarm.benchmarks import emit, peak_bytes, quiet_warp, stage_row
 from mjxswarm.evo import configs, seeding
 from mjxswarm.experiments import presets
 from mjxswarm.sim import physics
@@ -55,26 +52,16 @@ def main(argv=None):
   per_condition = float(np.median([x.run_s for x in ev.timings if not x.compiled]))
   steps = args.controllers * args.evaluations * n * t
   flagged = float(np.mean([np.mean(x['physics_ok'] < 1) for x in tables]))
-  row = dict(
-    date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds'),
-    versions=versions(),
-    pipeline='analyze',
-    device=jax.devices()[0].device_kind,
-    backend=stage.physics.impl or physics.default_impl(),
-    preset=args.preset,
-    setting=args.setting,
-    arena=stage.scene.arena.name,
-    N=n,
-    T=t,
+  row = stage_row(
+    'analyze',
+    stage.physics.impl or physics.default_impl(),
+    args.preset,
+    args.setting,
+    stage,
     controllers=args.controllers,
     conditions=len(conds),
     evaluations=args.evaluations,
     B=(args.batch or args.controllers) * args.evaluations,
-    dt=stage.physics.timestep,
-    substeps=stage.physics.substeps,
-    solver=stage.physics.solver,
-    iterations=stage.physics.iterations,
-    ls_iterations=stage.physics.ls_iterations,
     compiled_programs=sum(x.compiled for x in ev.timings),
     compile_s=round(ev.timings[0].compile_s, 2),
     condition_s=round(per_condition, 3),
@@ -82,7 +69,6 @@ def main(argv=None):
     flagged_fraction=flagged,
     peak_gpu_bytes=peak_bytes(),
     control_steps_per_s=steps / per_condition,
-    command='python ' + ' '.join(sys.argv),
   )
   emit(row, args.out)
 

@@ -9,14 +9,12 @@ B = trials × λ × M scenes of N robots; control-steps/s = B · N · T · gener
 """
 
 import argparse
-import datetime
-import sys
 import time
 
 import jax
 import jax.numpy as jp
 
-from mjxswarm.benchmarks import emit, quiet_warp, versions
+from mjxswarm.benchmarks import emit, quiet_warp, stage_row
 
 from mjxswarm.evo import configs, program
 from mjxswarm.experiments import presets
@@ -55,35 +53,24 @@ def main(argv=None):
   sec = min(times)
   n, b = stage.scene.robots, config.trials * config.population * stage.evaluations
   steps = b * n * stage.steps * args.generations
-  row = dict(
-    date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds'),
-    versions=versions(),
-    pipeline='full',
-    device=jax.devices()[0].device_kind,
-    backend=prog.env.impl,
-    preset=args.preset,
-    setting=args.setting,
-    arena=stage.scene.arena.name,
-    N=n,
+  row = stage_row(
+    'full',
+    prog.env.impl,
+    args.preset,
+    args.setting,
+    stage,
     B=b,
     trials=config.trials,
     population=config.population,
-    T=stage.steps,
     generations=args.generations,
     layout=stage.sensors.layout,
     controller=config.controller,
     genome_size=prog.controller.genome_size,
-    dt=stage.physics.timestep,
-    substeps=stage.physics.substeps,
-    solver=stage.physics.solver,
-    iterations=stage.physics.iterations,
-    ls_iterations=stage.physics.ls_iterations,
     xla_compile_s=round(xla_s, 2),
     compile_s=round(first_s - sec, 2),
     generation_s=sec / args.generations,
     control_steps_per_s=steps / sec,
     robot_steps_per_s=steps * stage.physics.substeps / sec,
-    command='python ' + ' '.join(sys.argv),
   )
   emit(row, args.out)
 
