@@ -6,7 +6,8 @@ and writes every recorded control step as a frame, in real time: one control ste
 ``physics.CONTROL_DT`` = 1/30 s, so ``every=k`` (a frame every k steps) plays at 30/k fps
 unless ``fps`` says otherwise.  :func:`rollout_frames` draws frames from any recorded
 ``qpos`` (T, nq) with C MuJoCo's OpenGL renderer (:class:`mjxswarm.sim.render.SwarmRenderer`,
-EGL or OSMesa without a display); :func:`write_video` / :class:`VideoWriter` encode them:
+EGL or OSMesa without a display); :func:`write_video` / :class:`VideoWriter` encode them,
+and :func:`write_rollout` draws a recording once into several videos and image strips:
 
 * ``.mp4``: H.264 (libx264, yuv420p, CRF 23) through imageio's FFMPEG plugin, whose
   imageio-ffmpeg package ships the ffmpeg binary.  yuv420p needs even sides: an odd width
@@ -24,7 +25,7 @@ import math
 import os
 import pathlib
 import warnings
-from typing import Any, Callable, Dict, Iterable, Iterator, NamedTuple, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Dict, Iterable, Iterator, List, NamedTuple, Optional, Sequence, Tuple, Union
 
 import jax
 import numpy as np
@@ -368,22 +369,80 @@ def record_video(
   Returns:
     :class:`Recording`: the paths, fitness terms, physics flags, frame count and fps.
   """
+  paths = _paths(path)
+  _check_frame_args(camera, every, size, camera_overrides, config.stages[-1].scene.robots)
+  replay = program.Replay(config, steps=steps)
+  key = jax.random.key(config.seed) if key is None else key
+  qpos, leds, terms, flags = replay(genome, key)
+  written, frames, fps = write_rollout(
+    replay.env,
+    qpos,
+    leds,
+    paths,
+    camera,
+    every,
+    fps,
+    size,
+    gif_stride=gif_stride,
+    gif_max_width=gif_max_width,
+    **camera_overrides,
+  )
+  return Recording(written, terms, flags, frames, fps)
+
+
+def _paths(path: Union[str, os.PathLike, Sequence[Union[str, os.PathLike]]], strips: bool = False) -> List[str]:
+  """``path`` as a list of outputs, each a video (``FORMATS``) or, with ``strips``, a .png."""
   paths = [path] if isinstance(path, (str, os.PathLike)) else list(path)
   if not paths:
     raise ValueError('path is empty; give one or more *.mp4 / *.gif paths')
   for p in paths:
-    _suffix(p)
-  _check_frame_args(camera, every, size, camera_overrides, config.stages[-1].scene.robots)
+    if not (strips and pathlib.Path(p).suffix.lower() == '.png'):
+      _suffix(p)
+  return paths
+
+
+def write_rollout(
+  scene_or_env: Union[Scene, physics.Env],
+  qpos: ArrayLike,
+  leds: Optional[ArrayLike],
+  path: Union[str, os.PathLike, Sequence[Union[str, os.PathLike]]],
+  camera: str = 'swarm',
+  every: int = 1,
+  fps: Optional[float] = None,
+  size: Tuple[int, int] = DEFAULT_SIZE,
+  *,
+  gif_stride: int = 2,
+  gif_max_width: Optional[int] = 320,
+  per_row: int = 4,
+  **camera_overrides: Any,
+) -> Tuple[Tuple[pathlib.Path, ...], int, float]:
+  """Draws a recorded rollout (:func:`rollout_frames`' arguments) into each of ``path``'s
+  files, every frame drawn once: ``*.mp4``, ``*.gif`` (as :func:`record_video`) or ``*.png``
+  (an image strip, ``per_row`` frames a row, the last row padded white).  ``fps`` None: real
+  time, ``1 / (every * physics.CONTROL_DT)``.  Returns (paths, frames drawn, fps)."""
+  paths = _paths(path, strips=True)
+  if isinstance(per_row, bool) or not isinstance(per_row, int) or per_row < 1:
+    raise ValueError(f'per_row={per_row!r}; must be an int >= 1')
   fps = 1.0 / (every * physics.CONTROL_DT) if fps is None else fps
-  writers = [
-    VideoWriter(p, fps, stride=gif_stride, max_width=gif_max_width) if _suffix(p) == '.gif' else VideoWriter(p, fps)
-    for p in paths
-  ]
-  replay = program.Replay(config, steps=steps)
-  key = jax.random.key(config.seed) if key is None else key
-  qpos, leds, terms, flags = replay(genome, key)
-  frames = write_frames(rollout_frames(replay.env, qpos, leds, camera, every, size, **camera_overrides), writers)
-  return Recording(tuple(w.close() for w in writers), terms, flags, frames, float(fps))
+  is_png = [pathlib.Path(p).suffix.lower() == '.png' for p in paths]
+  frames_of = rollout_frames(scene_or_env, qpos, leds, camera, every, size, **camera_overrides)
+  writers = {
+    i: VideoWriter(p, fps, stride=gif_stride, max_width=gif_max_width) if _suffix(p) == '.gif' else VideoWriter(p, fps)
+    for i, (p, png) in enumerate(zip(paths, is_png))
+    if not png
+  }
+  strip: Optional[List[np.ndarray]] = [] if any(is_png) else None
+  frames = write_frames(frames_of, list(writers.values()), None if strip is None else strip.append)
+  written = {i: w.close() for i, w in writers.items()}
+  if strip is not None:
+    strip += [np.full_like(strip[0], 255)] * (-len(strip) % per_row)
+    rows = [render.render_strip(strip[i : i + per_row], axis=1) for i in range(0, len(strip), per_row)]
+    for i, p in enumerate(paths):
+      if is_png[i]:
+        pathlib.Path(p).parent.mkdir(parents=True, exist_ok=True)
+        render.render_strip(rows, p, axis=0)
+        written[i] = pathlib.Path(p)
+  return tuple(written[i] for i in range(len(paths))), frames, float(fps)
 
 
 def write_frames(

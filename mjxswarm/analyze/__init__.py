@@ -45,7 +45,6 @@ from mjxswarm.analyze.recordings import (
   cmd_video,
   read_recording,
   read_series,
-  render_recording,
 )
 from mjxswarm.analyze.report import cmd_report
 
@@ -62,7 +61,6 @@ __all__ = [
   'parser',
   'read_recording',
   'read_series',
-  'render_recording',
   'save_series',
 ]
 

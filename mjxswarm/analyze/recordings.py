@@ -333,57 +333,10 @@ def _size(text: str) -> Tuple[int, int]:
   return int(w), int(h)
 
 
-def render_recording(
-  scene: Any,
-  qpos: np.ndarray,
-  leds: Optional[np.ndarray],
-  paths: Sequence[PathLike],
-  camera: str = 'swarm',
-  every: int = 1,
-  size: Tuple[int, int] = (640, 360),
-  per_row: int = 4,
-  **camera_overrides: Any,
-) -> Tuple[int, float]:
-  """Draws a recorded rollout (``qpos`` (T, nq), ``leds`` (T, N, 2) of ``scene``) a frame every
-  ``every`` steps into each of ``paths``: ``.mp4`` (real time, 30 / every fps), ``.gif`` (every
-  second frame at the same pace, at most 320 px wide) or ``.png`` (an image strip, ``per_row``
-  frames a row, the last row padded white).  Each frame is drawn once.  Returns (frames, fps)."""
-  from mjxswarm.analysis import video
-  from mjxswarm.sim import physics, render
-
-  kinds = [pathlib.Path(p).suffix.lower() for p in paths]
-  for p, k in zip(paths, kinds):
-    if k not in video.FORMATS + ('.png',):
-      raise ValueError(f'path={str(p)!r}: suffix {k!r}; allowed: {list(video.FORMATS + (".png",))}')
-  if isinstance(per_row, bool) or not isinstance(per_row, int) or per_row < 1:
-    raise ValueError(f'per_row={per_row!r}; must be an int >= 1')
-  fps = 1.0 / (every * physics.CONTROL_DT)
-  writers = [
-    video.VideoWriter(p, fps, stride=2, max_width=320) if k == '.gif' else video.VideoWriter(p, fps)
-    for p, k in zip(paths, kinds)
-    if k != '.png'
-  ]
-  strip: List[np.ndarray] = [] if '.png' in kinds else None
-  frames = video.write_frames(
-    video.rollout_frames(scene, qpos, leds, camera, every, size, **camera_overrides),
-    writers,
-    None if strip is None else strip.append,
-  )
-  for w in writers:
-    w.close()
-  if strip is not None:
-    blank = np.full_like(strip[0], 255)
-    strip += [blank] * (-len(strip) % per_row)
-    rows = [render.render_strip(strip[i : i + per_row], axis=1) for i in range(0, len(strip), per_row)]
-    for p, k in zip(paths, kinds):
-      if k == '.png':
-        pathlib.Path(p).parent.mkdir(parents=True, exist_ok=True)
-        render.render_strip(rows, p, axis=0)
-  return frames, fps
-
-
 def cmd_video(args: argparse.Namespace) -> int:
   """An mp4, GIF or image strip of an evolved genome's replay (or of a recording)."""
+  from mjxswarm.analysis import video
+
   if (args.source is None) == (args.recording is None):
     raise ValueError('give a RUN_DIR (or FILE.npy) to replay, or --recording FILE.npz; one of them')
   size = _size(args.size)
@@ -406,7 +359,9 @@ def cmd_video(args: argparse.Namespace) -> int:
   qpos = np.asarray(qpos)[args.start : stop]
   leds = None if leds is None else np.asarray(leds)[args.start : stop]
   overrides = {k: getattr(args, k) for k in ('azimuth', 'elevation', 'distance') if getattr(args, k) is not None}
-  frames, fps = render_recording(scene, qpos, leds, paths, args.camera, args.every, size, args.per_row, **overrides)
+  _, frames, fps = video.write_rollout(
+    scene, qpos, leds, paths, args.camera, args.every, size=size, per_row=args.per_row, **overrides
+  )
   log(f'{label}: {frames} frames at {fps:g} fps; terms {terms}; flags {flags}')
   for path in paths:
     print(path)

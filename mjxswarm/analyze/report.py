@@ -10,7 +10,7 @@ from typing import List
 import numpy as np
 from mjxswarm.analyze.common import load_sources, log
 from mjxswarm.analyze.evaluating import evaluate_source, save_series, train_condition
-from mjxswarm.analyze.recordings import Recorded, render_recording, series_figures, trial_genome
+from mjxswarm.analyze.recordings import Recorded, series_figures, trial_genome
 
 
 # --------------------------------------------------------------------------- report
@@ -41,7 +41,7 @@ def cmd_report(args: argparse.Namespace) -> int:
   """A markdown page of one run: configuration, curves, re-evaluation with statistics, pictures."""
   import jax
 
-  from mjxswarm.analysis import evaluate, figures, stats, table, torso
+  from mjxswarm.analysis import evaluate, figures, stats, table, torso, video
   from mjxswarm.evo import program
   from mjxswarm.experiments import recipes
 
@@ -123,7 +123,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     ]
     if args.video:
       paths = [out / 'replay.mp4', out / 'replay.gif']
-      frames, fps = render_recording(rep.env.scene, qpos, leds, paths)
+      _, frames, fps = video.write_rollout(rep.env, qpos, leds, paths)
       md += [f'Video: [replay.mp4](replay.mp4) ({frames} frames, {fps:g} fps), ![replay](replay.gif)', '']
   else:
     from mjxswarm.sim import scene as scene_lib
