@@ -132,8 +132,7 @@ class GAParams:
   init_scale: Union[float, jax.Array] = 1.0
 
   def __post_init__(self):
-    check_leaf('GAParams', 'sigma', self.sigma, 0.0)
-    check_leaf('GAParams', 'init_scale', self.init_scale, 0.0)
+    _check_fields('GAParams', self)
 
 
 @struct.dataclass
@@ -160,19 +159,21 @@ class ESParams:
   init_scale: Union[float, jax.Array] = 1.0
 
   def __post_init__(self):
-    for name in ('sigma_init', 'sigma_min', 'sigma_max'):
-      check_leaf('ESParams', name, getattr(self, name), 0.0, low_open=True)
-    for name in ('c', 'c_prime', 'sigma_init_spread', 'init_scale'):
-      check_leaf('ESParams', name, getattr(self, name), 0.0)
+    _check_fields('ESParams', self)
     if all(is_number(v) for v in (self.sigma_init, self.sigma_init_spread, self.sigma_min, self.sigma_max)):
       _check_sigma_order('ESParams', self)
 
 
-def _finite_at_least(owner: str, name: str, value: Any, low: float, strict: bool = False) -> None:
-  v = np.asarray(value, np.float64)
-  bad = ~np.isfinite(v) | ((v <= low) if strict else (v < low))
-  if bad.any():
-    raise ValueError(f'{owner}.{name}={value!r}; must be finite and {">" if strict else ">="} {low:g}')
+_POSITIVE = ('sigma_init', 'sigma_min', 'sigma_max')
+"""Strategy fields that must be > 0; every other field of ESParams/GAParams must be >= 0."""
+
+
+def _check_fields(owner: str, params: Union['ESParams', 'GAParams'], as_array: bool = False) -> None:
+  """:func:`check_leaf` on every field of ``params`` (finite, >= 0, > 0 for :data:`_POSITIVE`);
+  ``as_array``: each value as a numpy array first, so per-trial jax arrays are checked too."""
+  for field in dataclasses.fields(params):
+    value = getattr(params, field.name)
+    check_leaf(owner, field.name, np.asarray(value) if as_array else value, 0.0, low_open=field.name in _POSITIVE)
 
 
 def _check_sigma_order(owner: str, params: 'ESParams') -> None:
@@ -199,18 +200,11 @@ def check_params(params: Union[ESParams, 'GAParams'], owner: str = 'strategy_par
   sizes), naming the field: ES 0 < σ_min <= σ_init <= σ_max, 0 <= spread < σ_init, c, c'
   and init_scale >= 0; GA σ and init_scale >= 0.  Works on floats and on per-trial arrays
   (the params' own construction checks numbers only; see ``config.check_leaf``)."""
-  if isinstance(params, ESParams):
-    _finite_at_least(owner, 'sigma_init', params.sigma_init, 0.0, strict=True)
-    _finite_at_least(owner, 'sigma_min', params.sigma_min, 0.0, strict=True)
-    _finite_at_least(owner, 'sigma_max', params.sigma_max, 0.0, strict=True)
-    for name in ('c', 'c_prime', 'init_scale', 'sigma_init_spread'):
-      _finite_at_least(owner, name, getattr(params, name), 0.0)
-    _check_sigma_order(owner, params)
-  elif isinstance(params, GAParams):
-    for name in ('sigma', 'init_scale'):
-      _finite_at_least(owner, name, getattr(params, name), 0.0)
-  else:
+  if not isinstance(params, (ESParams, GAParams)):
     raise ValueError(f'{owner} is {type(params).__name__}; allowed: ESParams, GAParams')
+  _check_fields(owner, params, as_array=True)
+  if isinstance(params, ESParams):
+    _check_sigma_order(owner, params)
 
 
 def tau(params: ESParams, dim: int) -> jax.Array:
