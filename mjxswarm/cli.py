@@ -794,6 +794,7 @@ def main(argv: Optional[List[str]] = None) -> int:
 
   render.choose_gl_backend()  # before anything imports mujoco
   argv = list(sys.argv[1:] if argv is None else argv)
+  prog = ' '.join(['mjxswarm', *argv[:1]])
   try:
     if argv and argv[0] == 'demo':
       # everything after `demo`, --help included, belongs to mjxswarm.experiments.demo
@@ -809,11 +810,11 @@ def main(argv: Optional[List[str]] = None) -> int:
   except ValueError as e:  # a config or input refused after parsing (memory, devices...): one line
     if os.environ.get('MJXSWARM_TRACEBACK'):
       raise
-    print(f'mjxswarm {argv[0] if argv else ""}: error: {e}', file=sys.stderr)
+    print(f'{prog}: error: {e}', file=sys.stderr)
     return 2
   except KeyboardInterrupt:  # evolve and train say where their run stands; the rest stops here
     hint = ' (a run directory keeps its last checkpoint: --resume continues it)' if argv[:1] == ['demo'] else ''
-    print(f'mjxswarm {argv[0] if argv else ""}: interrupted{hint}'.replace(' :', ':'), file=sys.stderr)
+    print(f'{prog}: interrupted{hint}', file=sys.stderr)
     return INTERRUPTED
 
 
