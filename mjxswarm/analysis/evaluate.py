@@ -260,6 +260,17 @@ def reevaluate(
   return table_lib.concat([ev(config, labels, genomes, c) for c in conditions])
 
 
+def policy_config(config: Any, condition: Condition) -> Any:
+  """``config`` (a :class:`mjxswarm.rl.train.TrainConfig`) under ``condition``; a bad override
+  raises ValueError naming the condition."""
+  from mjxswarm.rl import train  # pylint: disable=import-outside-toplevel
+
+  try:
+    return train.apply_overrides(config, list(condition.overrides))
+  except ValueError as e:
+    raise ValueError(f'condition {condition.label!r}: {e}') from None
+
+
 def reevaluate_policy(
   config: Any,
   label: str,
@@ -279,10 +290,7 @@ def reevaluate_policy(
   from mjxswarm.rl import train  # pylint: disable=import-outside-toplevel
 
   check_int('reevaluate_policy', 'episodes', episodes)
-  try:
-    config = train.apply_overrides(config, list(condition.overrides))
-  except ValueError as e:
-    raise ValueError(f'condition {condition.label!r}: {e}') from None
+  config = policy_config(config, condition)
   res = train.evaluate_policy(config, net, obs_stats, jax.random.key(seed), episodes, steps, rough)
   factors = FACTORS
   cols: Dict[str, Any] = {

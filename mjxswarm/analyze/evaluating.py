@@ -136,7 +136,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
       if src.kind == 'evolve':
         evaluate.Reevaluator(args.evaluations).config_of(src.config, c, 1)
       else:
-        train_condition(src.config, c)
+        evaluate.policy_config(src.config, c)
   out = pathlib.Path(args.out)
   try:
     out.mkdir(parents=True, exist_ok=True)
@@ -187,16 +187,6 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
   for w in written:
     print(w)
   return 0
-
-
-def train_condition(config: Any, condition: Any) -> Any:
-  """``config`` (a PPO run's) under ``condition``; ValueError naming the condition."""
-  from mjxswarm.rl import train
-
-  try:
-    return train.apply_overrides(config, list(condition.overrides))
-  except ValueError as e:
-    raise ValueError(f'condition {condition.label!r}: {e}') from None
 
 
 def _flagged(t) -> int:

@@ -9,7 +9,7 @@ from typing import List
 
 import numpy as np
 from mjxswarm.analyze.common import load_sources, log
-from mjxswarm.analyze.evaluating import evaluate_source, save_series, train_condition
+from mjxswarm.analyze.evaluating import evaluate_source, save_series
 from mjxswarm.analyze.recordings import Recorded, series_figures, trial_genome
 
 
@@ -130,7 +130,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
     best = next(s for s in series if s.label == best_label and s.condition == conds[0])
     save_series(out / 'series.npz', best, args.seed, args.rough)
-    cfg = train_condition(src.config, conds[0])
+    cfg = evaluate.policy_config(src.config, conds[0])
     task = cfg.rough_task if args.rough and cfg.rough_task is not None else cfg.task
     shown = Recorded('policy', best_label, best.data, cfg, scene_lib.build_scene(task.scene))
     series_figures([shown], out, None, 3)
