@@ -16,6 +16,7 @@ import dataclasses
 import importlib
 import inspect
 import math
+import pkgutil
 import re
 
 import mujoco
@@ -48,10 +49,14 @@ NOT_CONFIGS = {
 
 
 def _discover():
+  """Every dataclass defined in MODULES, a package's submodules included (a class its
+  ``__init__`` does not re-export is still found)."""
   found = {}
   for name in MODULES:
-    mod = importlib.import_module(name)
-    for cls_name, cls in inspect.getmembers(mod, inspect.isclass):
+    mods = [importlib.import_module(name)]
+    if hasattr(mods[0], '__path__'):
+      mods += [importlib.import_module(m.name) for m in pkgutil.walk_packages(mods[0].__path__, name + '.')]
+    for cls_name, cls in (member for mod in mods for member in inspect.getmembers(mod, inspect.isclass)):
       if dataclasses.is_dataclass(cls) and (cls.__module__ == name or cls.__module__.startswith(name + '.')):
         found[cls_name] = cls
   return found
