@@ -60,11 +60,12 @@ def quiet_warp() -> None:
     pass
 
 
-def stage_row(pipeline: str, backend: str, preset: str, setting: Optional[str], stage: Any, **fields: Any) -> dict:
-  """The line of a benchmark of one preset stage (``evo.configs.Stage``): date, versions,
-  pipeline, device, backend, preset, setting, the stage's arena, N (robots), T (control steps)
-  and physics settings, then ``fields`` and the command line that ran it."""
-  ph = stage.physics
+def scene_row(
+  pipeline: str, backend: str, preset: str, setting: Optional[str], scene: Any, physics: Any, **fields: Any
+) -> dict:
+  """The line of a benchmark of a preset's scene (``sim.scene.SceneConfig``) under ``physics``
+  (``sim.physics.PhysicsConfig``): date, versions, pipeline, device, backend, preset,
+  setting, arena, N (robots) and physics settings, then ``fields`` and the command line."""
   return dict(
     date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds'),
     versions=versions(),
@@ -73,17 +74,22 @@ def stage_row(pipeline: str, backend: str, preset: str, setting: Optional[str], 
     backend=backend,
     preset=preset,
     setting=setting,
-    arena=stage.scene.arena.name,
-    N=stage.scene.robots,
-    T=stage.steps,
-    dt=ph.timestep,
-    substeps=ph.substeps,
-    solver=ph.solver,
-    iterations=ph.iterations,
-    ls_iterations=ph.ls_iterations,
+    arena=scene.arena.name,
+    N=scene.robots,
+    dt=physics.timestep,
+    substeps=physics.substeps,
+    solver=physics.solver,
+    iterations=physics.iterations,
+    ls_iterations=physics.ls_iterations,
     **fields,
     command='python ' + ' '.join(sys.argv),
   )
+
+
+def stage_row(pipeline: str, backend: str, preset: str, setting: Optional[str], stage: Any, **fields: Any) -> dict:
+  """:func:`scene_row` of one preset stage (``evo.configs.Stage``), with T (its control
+  steps per evaluation)."""
+  return scene_row(pipeline, backend, preset, setting, stage.scene, stage.physics, T=stage.steps, **fields)
 
 
 def emit(row: dict, path: Optional[str]) -> dict:

@@ -13,13 +13,11 @@ vmapped program runs its own 1.6e7 steps, so it is also the wall time of that wh
 
 import argparse
 import dataclasses
-import datetime
-import sys
 import time
 
 import jax
 
-from mjxswarm.benchmarks import emit, quiet_warp, versions
+from mjxswarm.benchmarks import emit, quiet_warp, scene_row
 
 from mjxswarm.rl import train  # pylint: disable=wrong-import-position
 from mjxswarm.experiments import presets  # pylint: disable=wrong-import-position
@@ -58,16 +56,13 @@ def main(argv=None):
     per_seed = pc.horizon * pc.actors * args.updates / sec
     flagged = float(jax.numpy.mean(metrics['info']['flagged'])) if 'flagged' in metrics['info'] else None
     task = config.task
-    row = dict(
-      date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds'),
-      versions=versions(),
-      pipeline='ppo',
-      device=jax.devices()[0].device_kind,
-      backend=env.env.impl,
-      preset='ch7-line',
-      setting=args.setting,
-      arena=task.scene.arena.name,
-      N=task.scene.robots,
+    row = scene_row(
+      'ppo',
+      env.env.impl,
+      'ch7-line',
+      args.setting,
+      task.scene,
+      task.physics,
       seeds=seeds,
       actors=pc.actors,
       B=seeds * pc.actors,
@@ -75,13 +70,8 @@ def main(argv=None):
       epochs=pc.epochs,
       minibatch_size=pc.minibatch_size,
       agent_sampling=pc.agent_sampling,
-      reset_pool=getattr(pc, 'reset_pool', None),
+      reset_pool=pc.reset_pool,
       updates=args.updates,
-      dt=task.physics.timestep,
-      substeps=task.physics.substeps,
-      solver=task.physics.solver,
-      iterations=task.physics.iterations,
-      ls_iterations=task.physics.ls_iterations,
       xla_compile_s=round(xla_s, 2),
       compile_s=round(first_s - sec, 2),
       update_s=sec / args.updates,
@@ -90,7 +80,6 @@ def main(argv=None):
       robot_control_steps_per_s=per_seed * seeds * task.scene.robots,
       **{'wall_s_for_1.6e7_steps': 1.6e7 / per_seed, 'wall_s_for_1.6e7_steps_kind': 'extrapolated'},
       flagged_fraction=flagged,
-      command='python ' + ' '.join(sys.argv),
     )
     emit(row, args.out)
 
