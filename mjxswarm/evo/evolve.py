@@ -61,6 +61,8 @@ class Evolver:
   """The compiled programs of one config's shape (:func:`program_key`), built on first use and
   kept for the object's lifetime: runs of that config, or of any config with the same key
   (other seeds, chunk sizes, generation counts, sweeps, strategy or fitness values), reuse them.
+  A config whose stages need more devices or memory than there are is refused at construction
+  (:func:`program.check_stages`).
 
       ev = Evolver(config)
       a = ev.run(config, 'runs/a')
@@ -68,6 +70,9 @@ class Evolver:
   """
 
   def __init__(self, config: EvolveConfig):
+    # devices and memory of every stage, before anything is shown or compiled; once: every
+    # config this Evolver runs has its program key, so the same sizes and the same verdict
+    check_stages(config)
     self.config = config
     self.key = program_key(config)
     self._stages: dict = {}
@@ -117,7 +122,6 @@ class Evolver:
     """
     config = self.config if config is None else config
     self._check(config)
-    check_stages(config)  # devices and memory, before anything is shown or compiled
     params = trial_params(config) if params is None else params
     if config.sweep and not params.per_trial:
       raise ValueError(
