@@ -94,6 +94,25 @@ def best_by(run: pathlib.Path, column: str, among: Sequence[int]) -> int:
   return max(means, key=means.get)
 
 
+def best_genomes(run: pathlib.Path) -> np.ndarray:
+  """(trials, genome_size): an evolution run's best-so-far genome per trial."""
+  path = run / 'best_genomes.npy'
+  if not path.is_file():
+    raise ValueError(f'{run}: no best_genomes.npy (the run has not finished a chunk)')
+  best = np.load(path)
+  return best.reshape(-1, best.shape[-1])
+
+
+def genome_file(spec: str) -> Tuple[np.ndarray, List[str]]:
+  """``runio.load_genomes`` of ``FILE.npy[:ROWS]``, an unreadable file a ValueError naming it."""
+  from mjxswarm import runio
+
+  try:
+    return runio.load_genomes(spec)
+  except OSError as e:
+    raise ValueError(f'{spec}: {e}') from None
+
+
 def _evolve_sources(run: pathlib.Path, rows: str, recipe, args) -> Source:
   from mjxswarm.evo import seeding
 
@@ -106,11 +125,7 @@ def _evolve_sources(run: pathlib.Path, rows: str, recipe, args) -> Source:
     labels = [f'{name}:{t}:{i}' for t in trials for i in range(pop.shape[1])]
     per = [t for t in trials for _ in range(pop.shape[1])]
     return Source(name, 'evolve', config, labels, pop[trials].reshape(-1, pop.shape[-1]), per, run, recipe)
-  path = run / 'best_genomes.npy'
-  if not path.is_file():
-    raise ValueError(f'{run}: no best_genomes.npy (the run has not finished a chunk)')
-  best = np.load(path)
-  best = best.reshape(-1, best.shape[-1])
+  best = best_genomes(run)
   trials = _rows(rows, len(best), f'{run}: trials')
   if args.best_by:
     trials = [best_by(run, args.best_by, trials)]
@@ -119,7 +134,6 @@ def _evolve_sources(run: pathlib.Path, rows: str, recipe, args) -> Source:
 
 def load_sources(args: argparse.Namespace) -> List[Source]:
   """The controllers named on the command line (raises ValueError saying which is wrong)."""
-  from mjxswarm import runio
   from mjxswarm.experiments import presets, recipes
 
   out = []
@@ -142,10 +156,7 @@ def load_sources(args: argparse.Namespace) -> List[Source]:
         raise ValueError(f'{spec}: a .npy file of genomes needs --preset (and --setting, --set) to say its config')
       presets.get(args.preset, 'evolve')
       recipe = recipes.Recipe('evolve', args.preset, args.setting, tuple(args.set))
-      try:
-        genomes, labels = runio.load_genomes(spec)
-      except OSError as e:
-        raise ValueError(f'{spec}: {e}') from None
+      genomes, labels = genome_file(spec)
       genomes = genomes.reshape(len(labels), -1)
       out.append(Source(path.stem, 'evolve', recipe.config(), list(labels), genomes, None, recipe=recipe))
     else:

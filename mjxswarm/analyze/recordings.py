@@ -11,7 +11,7 @@ import time
 from typing import Any, Dict, List, NamedTuple, Optional, Sequence, Tuple
 
 import numpy as np
-from mjxswarm.analyze.common import PathLike, log, recipe_of
+from mjxswarm.analyze.common import PathLike, best_genomes, genome_file, log, recipe_of
 
 
 # --------------------------------------------------------------------------- recordings
@@ -41,11 +41,7 @@ def trial_genome(
 ) -> Tuple[int, Any, np.ndarray]:
   """(trial, its config, genome): the best-so-far genome of ``trial`` (None: the trial with the
   best best-so-far fitness, among trials LO..HI-1 with ``among='LO:HI'``)."""
-  path = run / 'best_genomes.npy'
-  if not path.is_file():
-    raise ValueError(f'{run}: no best_genomes.npy (the run has not finished a chunk)')
-  best = np.load(path)
-  best = best.reshape(-1, best.shape[-1])
+  best = best_genomes(run)
   span = _among(among, len(best))
   if trial is None:
     if not (run / 'best_fitness.npy').is_file():
@@ -60,8 +56,6 @@ def trial_genome(
 
 def _genome_to_record(args) -> Tuple[Any, Any, int, np.ndarray, str]:
   """(recipe, sweep-free config, trial, genome, label) of ``record``/``video``'s source."""
-  from mjxswarm import runio
-
   head = args.source.partition(':')[0]
   path = pathlib.Path(head)
   if path.is_dir():
@@ -78,10 +72,7 @@ def _genome_to_record(args) -> Tuple[Any, Any, int, np.ndarray, str]:
     if args.trial is not None or args.among is not None:
       raise ValueError('--trial/--among pick a run directory\'s trial; pick a row of a .npy file as FILE.npy:ROW')
     recipe = recipe_of(None, args, 'evolve')
-    try:
-      genomes, labels = runio.load_genomes(args.source)
-    except OSError as e:
-      raise ValueError(f'{args.source}: {e}') from None
+    genomes, labels = genome_file(args.source)
     if len(labels) != 1:
       raise ValueError(f'{args.source}: {len(labels)} genomes; record one (FILE.npy:ROW)')
     config = recipe.config()
