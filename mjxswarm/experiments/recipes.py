@@ -68,9 +68,8 @@ class Recipe:
       made = dataclasses.replace(made, trials=self.trials)
     made = configs.apply_overrides(made, items)
     if self.sweep:
-      made = dataclasses.replace(
-        made, sweep=parse_sweep(self.sweep), trials=made.trials * math.prod(len(v) for _, v in parse_sweep(self.sweep))
-      )
+      sweep = parse_sweep(self.sweep)
+      made = dataclasses.replace(made, sweep=sweep, trials=made.trials * math.prod(len(v) for _, v in sweep))
     return made
 
   def save(self, run_dir: os.PathLike) -> pathlib.Path:
