@@ -278,17 +278,13 @@ def build_parser() -> argparse.ArgumentParser:
   chk.add_argument('--json', action='store_true', help='print one JSON object')
   chk.set_defaults(handler=_cmd_check, parser=chk)
 
-  demo = sub.add_parser('demo', help='run the demo (arguments go to mjxswarm.experiments.demo)', add_help=False)
-  demo.add_argument('args', nargs=argparse.REMAINDER)
-  demo.set_defaults(handler=_cmd_demo, parser=demo)
-
-  ana = sub.add_parser(
+  # listed for --help only: main() hands these commands their arguments before parsing
+  sub.add_parser('demo', help='run the demo (arguments go to mjxswarm.experiments.demo)', add_help=False)
+  sub.add_parser(
     'analyze',
     help='re-evaluate, compare, plot, film and report runs (arguments go to mjxswarm.analyze)',
     add_help=False,
   )
-  ana.add_argument('args', nargs=argparse.REMAINDER)
-  ana.set_defaults(handler=_cmd_analyze, parser=ana)
   return parser
 
 
@@ -761,11 +757,6 @@ def _run_demo(argv: List[str]) -> int:
   return int(demo.main(list(argv)) or 0)
 
 
-def _cmd_demo(args, parser) -> int:
-  del parser
-  return _run_demo(args.args)
-
-
 def _save_recipe(recipe, out, resume: bool, parser) -> None:
   """Writes the run's recipe.json, the first write into --out, before anything compiles (a
   resumed run keeps its own; one begun by an older version, which has none, gets it)."""
@@ -783,9 +774,8 @@ def _run_analyze(argv: List[str]) -> int:
   return int(analyze.main(list(argv)) or 0)
 
 
-def _cmd_analyze(args, parser) -> int:
-  del parser
-  return _run_analyze(args.args)
+DELEGATED = {'demo': _run_demo, 'analyze': _run_analyze}
+"""Commands with their own argument parser: everything after the name, --help included."""
 
 
 # --------------------------------------------------------------------------- entry
@@ -796,11 +786,8 @@ def main(argv: Optional[List[str]] = None) -> int:
   argv = list(sys.argv[1:] if argv is None else argv)
   prog = ' '.join(['mjxswarm', *argv[:1]])
   try:
-    if argv and argv[0] == 'demo':
-      # everything after `demo`, --help included, belongs to mjxswarm.experiments.demo
-      return _run_demo(argv[1:])
-    if argv and argv[0] == 'analyze':
-      return _run_analyze(argv[1:])
+    if argv and argv[0] in DELEGATED:
+      return DELEGATED[argv[0]](argv[1:])
     parser = build_parser()
     args = parser.parse_args(argv)
     return args.handler(args, args.parser)
