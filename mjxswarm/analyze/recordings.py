@@ -291,8 +291,9 @@ def cmd_figures(args: argparse.Namespace) -> int:
   marks = _marks(args.marks)
   recs = [read_recording(p, args) for p in args.recording]  # read (and checked) before drawing
   sers = [read_series(p, args) for p in args.series]
-  for name in [r.name for r in recs] + [s.name for s in sers]:
-    if ([r.name for r in recs] + [s.name for s in sers]).count(name) > 1:
+  names = [r.name for r in recs + sers]
+  for name in names:
+    if names.count(name) > 1:
       raise ValueError(f'--recording/--series: two files named {name}.npz; their figures would overwrite each other')
   out = pathlib.Path(args.out)
   out.mkdir(parents=True, exist_ok=True)
