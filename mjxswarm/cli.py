@@ -758,14 +758,10 @@ def _run_demo(argv: List[str]) -> int:
 
 
 def _save_recipe(recipe, out, resume: bool, parser) -> None:
-  """Writes the run's recipe.json, the first write into --out, before anything compiles (a
-  resumed run keeps its own; one begun by an older version, which has none, gets it)."""
-  if resume and (out / _recipes().FILE).exists():
-    return
   try:
-    recipe.save(out)
-  except OSError as e:
-    parser.error(f'argument --out: {out}: {e.strerror or e}')
+    recipe.save(out, resume)
+  except ValueError as e:
+    parser.error(str(e))
 
 
 def _run_analyze(argv: List[str]) -> int:

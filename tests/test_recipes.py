@@ -60,3 +60,13 @@ def test_evolve_writes_the_recipe_of_its_command_line(tmp_path, monkeypatch):
   assert (r.preset, r.setting, r.trials, r.overrides, r.sweep) == ('ch4-exp0', '0-A', 2, ('steps=25',), ('fitness.k1=1,2',))
   assert r.config().trials == 4
 
+
+
+def test_a_resumed_run_keeps_its_recipe_and_an_unwritable_folder_names_out(tmp_path):
+  first = recipes.Recipe('evolve', 'demo', overrides=('steps=10',))
+  first.save(tmp_path)
+  recipes.Recipe('evolve', 'demo', overrides=('steps=20',)).save(tmp_path, resume=True)
+  assert recipes.Recipe.load(tmp_path) == first
+  (tmp_path / 'file').write_text('')
+  with pytest.raises(ValueError, match='argument --out'):
+    first.save(tmp_path / 'file' / 'run')

@@ -165,11 +165,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     out = runio.check_run_dir(args.out, args.resume)
   except ValueError as e:
     p.error(str(e))
-  if not args.resume or not (out / recipes.FILE).exists():
-    try:
-      recipe.save(out)
-    except OSError as e:
-      p.error(f'argument --out: {out}: {e.strerror or e}')
+  try:
+    recipe.save(out, args.resume)
+  except ValueError as e:
+    p.error(str(e))
   result = evolve.evolve(config, out, resume=args.resume, progress=not args.quiet)
   print(summary_line(config, result))
   genome = np.load(out / 'best_genomes.npy')[0]

@@ -72,10 +72,19 @@ class Recipe:
       made = dataclasses.replace(made, sweep=sweep, trials=made.trials * math.prod(len(v) for _, v in sweep))
     return made
 
-  def save(self, run_dir: os.PathLike) -> pathlib.Path:
+  def save(self, run_dir: os.PathLike, resume: bool = False) -> pathlib.Path:
+    """Writes ``run_dir/recipe.json`` (creating the folder): the first write into a run
+    directory, before anything compiles.  A resumed run keeps the recipe it has (one begun by
+    an older version, which has none, gets this one).  ValueError naming ``--out`` if the
+    folder cannot be written."""
     path = pathlib.Path(run_dir) / FILE
-    path.parent.mkdir(parents=True, exist_ok=True)
-    runio.atomic_write(path, json.dumps(dataclasses.asdict(self), indent=2))
+    if resume and path.exists():
+      return path
+    try:
+      path.parent.mkdir(parents=True, exist_ok=True)
+      runio.atomic_write(path, json.dumps(dataclasses.asdict(self), indent=2))
+    except OSError as e:
+      raise ValueError(f'argument --out: {run_dir}: {e.strerror or e}') from None
     return path
 
   @classmethod
