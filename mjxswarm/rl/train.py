@@ -441,8 +441,14 @@ def evaluate_policy(
   seeds of a run are evaluated by one program."""
   task = config.rough_task if (rough and config.rough_task is not None) else config.task
   steps = task.episode_steps if steps is None else steps
-  if steps > task.episode_steps:
-    raise ValueError(f'evaluate_policy steps={steps}; at most the episode length {task.episode_steps}')
+  config_lib.check_int('evaluate_policy', 'episodes', episodes)
+  config_lib.check_int(
+    'evaluate_policy',
+    'steps',
+    steps,
+    note=f' (at most the episode length {task.episode_steps})',
+    high=task.episode_steps,
+  )
   program = _evaluation_program(config, task, episodes, steps)
   out = program(net, obs_stats, jax.random.split(key, episodes))
   return jax.tree.map(np.asarray, out)
