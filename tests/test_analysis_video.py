@@ -181,3 +181,18 @@ def test_record_video_replays_and_keeps_real_time(tmp_path):
   back, fps = _read_mp4(rec.paths[0])
   assert back.shape == (3, H, W, 3) and fps == pytest.approx(15)
   assert Image.open(rec.paths[1]).n_frames == 3
+
+
+def test_write_rollout_draws_once_into_a_video_and_a_strip(env, walk, frames, tmp_path):
+  """One drawing feeds an mp4 and a PNG strip (2 frames a row, the last row padded white):
+  the strip's cells are the video's frames, in the order asked for."""
+  paths, n, fps = video.write_rollout(env, walk, None, [tmp_path / 's.png', tmp_path / 'w.mp4'], every=2,
+                                      size=(W, H), per_row=2)
+  assert paths == (tmp_path / 's.png', tmp_path / 'w.mp4') and n == 3 and fps == pytest.approx(15)
+  strip = np.asarray(Image.open(paths[0]).convert('RGB'))
+  assert strip.shape == (2 * H + 4, 2 * W + 4, 3)  # 4-pixel gaps
+  np.testing.assert_array_equal(strip[H + 4:, :W], frames['swarm'][4])
+  assert (strip[H + 4:, W + 4:] == 255).all()  # the padding cell
+  assert _read_mp4(paths[1])[0].shape == (3, H, W, 3)
+  with pytest.raises(ValueError, match='per_row=0'):
+    video.write_rollout(env, walk, None, tmp_path / 'x.png', per_row=0)
