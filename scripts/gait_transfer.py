@@ -15,7 +15,16 @@ import numpy as np
 from mjxswarm.evo import program
 from mjxswarm.experiments import demo
 
-SETTINGS = (('newton', 5, 5), ('newton', 4, 6), ('newton', 3, 5), ('newton', 2, 4), ('cg', 4, 6), ('cg', 8, 8))
+SETTINGS = (
+  ('newton', 5, 5),
+  ('newton', 4, 6),
+  ('newton', 3, 5),
+  ('newton', 2, 4),
+  ('cg', 4, 6),
+  ('cg', 6, 6),
+  ('cg', 8, 8),
+  ('cg', 12, 8),
+)
 
 
 def main(argv=None):
