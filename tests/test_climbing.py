@@ -181,3 +181,14 @@ def test_pitch_is_the_sensors_pitch():
     mujoco.mju_quat2Mat(mat, q)
     expected = float(sensors.roll_pitch_of(mat.reshape(3, 3))[1])
     assert climbing.pitch_of(mat) == pytest.approx(expected, abs=1e-6)
+
+
+def test_a_diverged_attempt_is_reported_although_mujoco_reset_the_state():
+  """C MuJoCo resets a diverged state to a finite one; the warning counter still tells."""
+  probe = climbing.build_probe('onto')
+  d = mujoco.MjData(probe.model)
+  mujoco.mj_forward(probe.model, d)
+  assert not climbing.diverged(d)
+  d.qvel[:] = 1e30
+  mujoco.mj_step(probe.model, d)
+  assert np.isfinite(d.qpos).all() and climbing.diverged(d)

@@ -258,6 +258,13 @@ def succeeded(probe: Probe, xyz: np.ndarray, up: np.ndarray) -> bool:
   return bool(((x > probe.x_face + 0.3) & (z > probe.step_height + 0.03) & upright).any())
 
 
+def diverged(d: mujoco.MjData) -> bool:
+  """Whether C MuJoCo met a NaN/Inf or huge value in ``d`` (it then resets the state, so a
+  finite ``qpos`` alone does not show it)."""
+  bad = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQPOS)
+  return any(d.warning[w].number > 0 for w in bad)
+
+
 def attempt(probe: Probe, gait: ClimbGait, seed: int, steps: int = 600) -> dict:
   """One randomised attempt: the climber walks ``gait`` for ``steps`` control steps (30 Hz)."""
   d = start(probe, np.random.default_rng(seed))
@@ -273,7 +280,8 @@ def attempt(probe: Probe, gait: ClimbGait, seed: int, steps: int = 600) -> dict:
     d.ctrl[ix.actuator[probe.climber]] = _ctrl(probe, d, probe.climber, sp, gait.max_speed)
     for _ in range(substeps):
       mujoco.mj_step(m, d)
-    if not np.isfinite(d.qpos).all():
+    # C MuJoCo resets the state after a divergence (finite again): its warning counter says so
+    if not np.isfinite(d.qpos).all() or diverged(d):
       return dict(ok=False, nonfinite=True, flipped=flipped, z_max=float('nan'))
     track.append(d.xpos[torso].copy())
     up.append(d.xmat[torso].reshape(3, 3)[2, 2])
