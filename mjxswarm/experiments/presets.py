@@ -36,6 +36,13 @@ phases: Env-1 (the corridor, no step: walk along +x and form a line), then Env-2
 from Env-1's final population, with Table 3.2's two columns (``fitness.ch3_params``) and
 M = 1 / 3.  Settings A (all parts), B (no oscillator, in both phases: its Env-1 population
 is evolved without it), C (walking state only), D (one robot in Env-2); five trials.
+
+``ch6-step`` -- Ch6 §6.1-6.3 (mjxswarm.experiments.ch6): Ch4 Exp-0 0-C and Exp-1 1-A, then
+ten robots with the thick shell climb the acute 0.36 m step (re-placed 5 m in front of it
+after a climb), Elman 56-64-14, (μ,λ)-ES with (64, 192), T 5000, M 1, ten trials, the Ch6
+fitness (mjxswarm.evo.ch6_fitness: K_3 fitness_3 ≫ K_1 fitness_1, K_2 fitness_2) with the
+measurement factors Σ, M_kp, M_pn2, M_pn3, M_to (Eq 6.1-6.5) as logged terms; settings: the
+step face (acute is Ch6's).  ``seeded=False`` (``--init-from``): the step stage alone.
 """
 
 from __future__ import annotations
@@ -47,6 +54,7 @@ from typing import Any, Callable, Dict, Optional, Tuple, Union
 from mjxswarm.sim import arenas, robot, scene, sensors
 from mjxswarm.evo import controllers, fitness, strategies
 from mjxswarm.evo.configs import EvolveConfig, Stage
+from mjxswarm.experiments import ch6
 from mjxswarm.rl import ppo, rewards, swarm_env
 from mjxswarm.rl.train import TrainConfig
 
@@ -349,6 +357,17 @@ register(
     'C',
     staged=True,
     help='Ch3: GA-evolved CPG controllers, ten robots walk in the corridor, then climb the 0.36 m step over each other (A/B/C/D)',
+  )
+)
+register(
+  Experiment(
+    'ch6-step',
+    'evolve',
+    ch6.ch6_step,
+    ch6.FACES,
+    'acute',
+    staged=True,
+    help='Ch6: from the Ch4 line (0-C, 1-A), ten thick-shell robots climb the acute step; factors Σ, M_kp, M_pn2, M_pn3, M_to',
   )
 )
 register(
