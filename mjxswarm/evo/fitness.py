@@ -193,6 +193,12 @@ class Ch5Params:
     alpha: α of g(x, y), Eq 5.3.  Ours: 0.6 · v_max · K_δ1 · K_δ2 = 0.0144, Ch4's ρ = 0.6
       of the largest x = f_v δ1 δ2 (Table B.3's α = 0.04 is for Ch7's r1 and exceeds it).
     control_dt: seconds per step, converting StepInfo.vel (m/s) to m/step.
+    alternate: > 0.5 (default) counts an entry into a target area only when it is not the
+      area the robot visited last (§5.1.1, §5.2.2: robots "visit two target areas
+      alternately"); <= 0.5 counts every entry from outside, Eq 5.4 read literally ("if
+      robot i enters a target area").  Ours: alternation, because with every entry counted
+      a robot that steps in and out at one area's rim scores without travelling.  Either
+      way a robot standing inside an area does not count again.
     delta: δ1-δ5 constants (Table B.1, "shared in Chapter 5").
   """
 
@@ -202,12 +208,14 @@ class Ch5Params:
   v_max: float = 0.024
   alpha: float = 0.0144
   control_dt: float = CONTROL_DT
+  alternate: float = 1.0
   delta: DeltaParams = DeltaParams()
 
   def __post_init__(self):
     check_leaves('Ch5Params', self, ('k1', 'k2'), note=' (a weight K_j; negative penalises the term)')
     check_leaves('Ch5Params', self, ('a', 'v_max', 'control_dt'), 0.0, low_open=True)
     check_leaf('Ch5Params', 'alpha', self.alpha, 0.0)
+    check_leaf('Ch5Params', 'alternate', self.alternate, 0.0, 1.0)
     check_instance('Ch5Params', 'delta', self.delta, DeltaParams)
 
 
@@ -550,7 +558,7 @@ def _target_update(acc: TargetAcc, info: StepInfo, p: Ch5Params) -> TargetAcc:
   area = jp.where(acc.gait.started, acc.area, target)
   last = jp.where(acc.gait.started, acc.last, target)
   entered = (target >= 0) & (target != area)
-  counted = entered & (target != last)
+  counted = entered & ((target != last) | (p.alternate <= 0.5))
   return acc.replace(
     gait=_gait_update(acc.gait, info, p.delta),
     entries=acc.entries + counted.astype(jp.int32),
@@ -564,9 +572,10 @@ def ch5_fitness(config: FitnessConfig = FitnessConfig()) -> Fitness:
 
   fitness_1 = f_v δ1 δ2 · g(f_v δ1 δ2, δ3 δ4 δ5) with g's threshold α (Eq 5.1, 5.3);
   v̄ = mean_i |v_i| in m/step (Eq 5.2).  fitness_2 = Σ_i f_target,i (Eq 5.4): entries into
-  a target area, counted only when the area differs from the one the robot visited last
-  ("visit two target areas alternately"; the first entry counts; a robot starting inside
-  an area has visited it).  F = K_1 fitness_1 + K_2 fitness_2 (Eq 5.5).
+  a target area, with ``alternate`` (default) counted only when the area differs from the
+  one the robot visited last ("visit two target areas alternately"; the first entry
+  counts; a robot starting inside an area has visited it), else every entry from outside.
+  F = K_1 fitness_1 + K_2 fitness_2 (Eq 5.5).
   Terms: ``v_bar``, ``f_v``, ``delta1``-``delta5``, ``chi3``-``chi5``, ``gate``,
   ``gate_open``, ``fitness_1``, ``fitness_2``, ``total``, ``valid``.
   """

@@ -43,6 +43,15 @@ after a climb), Elman 56-64-14, (μ,λ)-ES with (64, 192), T 5000, M 1, ten tria
 fitness (mjxswarm.evo.ch6_fitness: K_3 fitness_3 ≫ K_1 fitness_1, K_2 fitness_2) with the
 measurement factors Σ, M_kp, M_pn2, M_pn3, M_to (Eq 6.1-6.5) as logged terms; settings: the
 step face (acute is Ch6's).  ``seeded=False`` (``--init-from``): the step stage alone.
+
+``ch5-path`` -- Ch5 §5.1-5.3 (mjxswarm.experiments.ch5): path formation between two lit target
+areas.  A preliminary stage (one robot walks in Env-1, K_2 = 0) seeds the 20-robot stages of
+setting 1 (Env-1, the flat square arena, 1000 generations), 2 (Env-2, blocks (Δh, ω) = (0.2,
+1.0), 1000) or 3 (Env-1 250, Env-2 (0.1, 1.0) 250, Env-2 (0.2, 1.0) 500, each from the one
+before); omnidirectional camera, ground sensor, no compass (55 inputs), Elman 55-32-14 (4002
+weights), (μ,λ)-ES with (64, 192) and σ0 ~ U(0.004, 0.006) (Table 5.1 prints μ and λ
+swapped), T 5000, five trials, Eq 5.1-5.5.  ``seeded=False`` (``--init-from``): the
+setting's stages alone.
 """
 
 from __future__ import annotations
@@ -54,6 +63,7 @@ from typing import Any, Callable, Dict, Optional, Tuple, Union
 from mjxswarm.sim import arenas, robot, scene, sensors
 from mjxswarm.evo import controllers, fitness, strategies
 from mjxswarm.evo.configs import EvolveConfig, Stage
+from mjxswarm.experiments import ch5
 from mjxswarm.experiments import ch6
 from mjxswarm.rl import ppo, rewards, swarm_env
 from mjxswarm.rl.train import TrainConfig
@@ -368,6 +378,17 @@ register(
     'acute',
     staged=True,
     help='Ch6: from the Ch4 line (0-C, 1-A), ten thick-shell robots climb the acute step; factors Σ, M_kp, M_pn2, M_pn3, M_to',
+  )
+)
+register(
+  Experiment(
+    'ch5-path',
+    'evolve',
+    ch5.ch5_path,
+    ch5.SETTINGS,
+    '1',
+    staged=True,
+    help='Ch5: 20 robots form a path between two lit targets, flat (1), rough (2) or flat -> rough (3)',
   )
 )
 register(
