@@ -18,7 +18,7 @@ _Config = TypeVar('_Config')
 
 def coerce(old: Any, text: str, key: str) -> Any:
   """``text`` read as the type of the field's current value ``old`` (bool, int, float, a
-  tuple of floats as ``a,b,c``; a number or text for an optional field)."""
+  tuple of floats as ``a,b,c``; a number, numbers ``a,b,...`` or text for an optional field)."""
   if isinstance(old, bool):
     if text.lower() in ('1', 'true', 'yes'):
       return True
@@ -40,10 +40,15 @@ def coerce(old: Any, text: str, key: str) -> Any:
       raise
     kind = 'an int' if isinstance(old, int) else 'a number' if isinstance(old, float) else 'numbers a,b,...'
     raise ValueError(f'--set {key}={text}: expected {kind}') from None
-  if old is None:  # an optional field (e.g. physics.impl): a number if it reads as one
+  if old is None:  # an optional field (e.g. physics.impl): a number or numbers if it reads as one
     for kind in (int, float):
       try:
         return kind(text)
+      except ValueError:
+        pass
+    if ',' in text:  # e.g. sensors.mask.camera_off_x=-inf,12
+      try:
+        return tuple(float(v) for v in text.split(','))
       except ValueError:
         pass
   return text

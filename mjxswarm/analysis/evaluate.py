@@ -12,8 +12,10 @@ memory, :meth:`Reevaluator.auto_batch`; the last call padded to keep the compile
 condition (common random numbers), and not from the run's generation keys, so a controller
 selected on its own lucky evaluation is re-tested.  A condition is any set of config
 overrides (the ``--set`` language); conditions whose configs differ only in fitness-parameter
-values share one compiled program (those values are arguments of the program), a condition
-that changes the scene or the number of steps compiles its own.
+values or in the sensor mask (``sensors.mask.*``, the ablations of Ch3 §3.4) share one compiled
+program (those values are arguments of the program), a condition that changes the scene or the
+number of steps compiles its own.  Named sets of conditions (Ch3 Fig 3.10's steps, Table 3.3's
+ablations) are in :mod:`mjxswarm.analysis.condition_sets`.
 
 The result is one tidy table (:mod:`mjxswarm.analysis.table`): a row per (controller,
 condition, evaluation) with every fitness term, the final torso centroid's x, the swarm
@@ -40,7 +42,7 @@ from mjxswarm.analysis import table as table_lib
 from mjxswarm.config import check_int
 from mjxswarm.evo import configs, evolve, program
 from mjxswarm.measures import swarm_metrics
-from mjxswarm.sim import physics, scene as scene_lib
+from mjxswarm.sim import physics, scene as scene_lib, sensors
 
 
 class Condition(NamedTuple):
@@ -147,15 +149,17 @@ class Reevaluator:
     return int(max(1, min(controllers, (0.5 * have) // (per * self.evaluations))))
 
   def _program(self, config: configs.EvolveConfig, s: int, batch: int) -> Tuple[Callable, bool]:
+    config = _unmasked(config)  # the masks are arguments of the program
     key = repr((evolve.program_key(config), s, batch))
     if key in self._programs:
       return self._programs[key], False
     stage = config.stages[s]
-    sc, env, sense, ctrl, fit = program.stage_parts(config, s, batch * self.evaluations)
+    sc, env, base_sense, ctrl, fit = program.stage_parts(config, s, batch * self.evaluations)
     torso = sc.index.torso_body
     swarm = sc.robots > 1
 
-    def one(genome, key, fparams):
+    def one(genome, key, fparams, mask):
+      sense = base_sense.with_mask(mask)
       state, acc, _ = program.episode(env, sense, ctrl, fit, stage.steps, genome, key, fparams)
       terms = {k: jp.asarray(v, jp.float32) for k, v in fit.finalize(acc, fparams).items()}
       xy = state.data.xpos[torso][:, :2]
@@ -170,7 +174,7 @@ class Reevaluator:
         terms.update({name: jp.asarray(getattr(f, name), jp.float32) for name in FACTORS})
       return terms
 
-    run = jax.jit(lambda gs, ks, fp: jax.vmap(lambda g: jax.vmap(lambda k: one(g, k, fp))(ks))(gs))
+    run = jax.jit(lambda gs, ks, fp, m: jax.vmap(lambda g: jax.vmap(lambda k: one(g, k, fp, m))(ks))(gs))
     self._programs[key] = run
     return run, True
 
@@ -196,13 +200,14 @@ class Reevaluator:
     s = self.stage % len(cfg.stages)
     run, fresh = self._program(cfg, s, batch)
     fparams = cfg.stages[s].fitness_params
+    mask = sensors.mask_params(cfg.stages[s].sensors.mask)
     keys = self.keys()
     parts, compile_s, t_run = [], 0.0, 0.0
     for i in range(0, len(genomes), batch):
       chunk = genomes[i : i + batch]
       padded = np.concatenate([chunk, np.repeat(chunk[-1:], batch - len(chunk), 0)])
       t0 = time.perf_counter()
-      out = jax.block_until_ready(run(jp.asarray(padded), keys, fparams))
+      out = jax.block_until_ready(run(jp.asarray(padded), keys, fparams, mask))
       dt = time.perf_counter() - t0
       if fresh and i == 0:
         compile_s = dt  # the first call compiles (and runs once)
@@ -215,6 +220,15 @@ class Reevaluator:
       how = f'compiled and ran in {compile_s:.1f} s' if fresh else 'reused a compiled program'
       self.log(f'condition {condition.label!r}: {len(genomes)} controllers x {self.evaluations} evaluations; {how}')
     return _rows(labels, condition, self.seed, terms)
+
+
+def _unmasked(config: configs.EvolveConfig) -> configs.EvolveConfig:
+  """``config`` with every stage's sensor mask the default one: what fixes a re-evaluation's
+  program (the mask itself is passed as :class:`mjxswarm.sim.sensors.MaskParams`)."""
+  stages = tuple(
+    dataclasses.replace(st, sensors=dataclasses.replace(st.sensors, mask=sensors.SensorMask())) for st in config.stages
+  )
+  return dataclasses.replace(config, stages=stages)
 
 
 def _rows(labels: Sequence[str], condition: Condition, seed: int, terms: Dict[str, np.ndarray]) -> table_lib.Table:

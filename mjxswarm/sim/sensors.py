@@ -23,9 +23,10 @@ switched-off sensor returns exactly what it returns when it detects nothing (zer
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
-from typing import TYPE_CHECKING, Dict, Optional, Tuple
+from typing import TYPE_CHECKING, Dict, NamedTuple, Optional, Tuple
 
 import jax
 import jax.numpy as jp
@@ -274,6 +275,28 @@ class SensorMask:
     return out
 
 
+class MaskParams(NamedTuple):
+  """A :class:`SensorMask` as arrays, what the kernels read: numpy constants when a
+  :class:`Sensors` is built, or traced values (:meth:`Sensors.with_mask`) so that one compiled
+  program evaluates several ablations (Ch3 §3.4) of one scene."""
+
+  camera: ArrayLike  # () 1 camera on, 0 off
+  camera_off_x: ArrayLike  # (2,) x_lo, x_hi of the camera-off region; (inf, inf): none
+  ir: ArrayLike  # (5, 2) 1 where an IR (ray, channel) is active (SensorMask.ir_channels)
+  ground: ArrayLike  # () 1 ground sensor on, 0 off
+
+
+def mask_params(mask: SensorMask) -> MaskParams:
+  """The arrays of ``mask`` (float32 numpy)."""
+  off = (math.inf, math.inf) if mask.camera_off_x is None else mask.camera_off_x
+  return MaskParams(
+    camera=np.float32(mask.camera),
+    camera_off_x=np.asarray(off, np.float32),
+    ir=mask.ir_channels(),
+    ground=np.float32(mask.ground),
+  )
+
+
 ABLATIONS = ('I', 'II', 'III', 'IV', 'V', 'VI', 'VII', 'VIII', 'IX', 'alpha', 'beta')
 
 
@@ -477,7 +500,7 @@ class Sensors:
     terrain = getattr(scene.config.arena, 'terrain', None)
     self._surface = None if terrain is None else hfield_surface(terrain)
     self._ir_range = config.ir.ranges.astype(np.float32)
-    self._ir_keep = config.mask.ir_channels()
+    self.mask_params = mask_params(config.mask)
     targets = scene.info.get('targets')
     self._targets = None if targets is None else (np.asarray(targets, np.float32), float(scene.info['target_radius']))
     rng = np.asarray(ix.joint_range[0], np.float32)
@@ -522,15 +545,18 @@ class Sensors:
     out = (out > 0).astype(jp.float32)
     return out * self._camera_on(data)[:, None, None, None]
 
+  def with_mask(self, params: MaskParams) -> 'Sensors':
+    """These sensors under another mask (``params`` may be traced: the scene, rays and layout
+    stay, so masks of one scene share one compiled program)."""
+    out = copy.copy(self)
+    out.mask_params = params
+    return out
+
   def _camera_on(self, data) -> jax.Array:
-    mask = self.config.mask
-    if not mask.camera:
-      return jp.zeros(self.robots)
-    if mask.camera_off_x is None:
-      return jp.ones(self.robots)
+    p = self.mask_params
     x = data.xpos[self.scene.index.torso_body][:, 0]
-    lo, hi = mask.camera_off_x
-    return jp.where((x >= lo) & (x < hi), 0.0, 1.0)
+    lo, hi = p.camera_off_x[0], p.camera_off_x[1]
+    return p.camera * jp.where((x >= lo) & (x < hi), 0.0, 1.0)
 
   def follow(self, camera: jax.Array) -> jax.Array:
     """(N,) bool: an LED (either colour) in the two front sectors (Ch3 Eq 3.3, Ch4 Eq 4.6,
@@ -601,7 +627,7 @@ class Sensors:
     value = jp.clip(1.0 - dist / jp.asarray(self._ir_range), 0.0, 1.0)
     value = jp.where(jp.isfinite(dist), value, 0.0)
     out = jp.stack([jp.where(is_robot, value, 0.0), jp.where(is_robot, 0.0, value)], axis=-1)
-    return out * jp.asarray(self._ir_keep)
+    return out * jp.asarray(self.mask_params.ir)
 
   # ------------------------------------------------------------------ the rest
   def touch(self, data: mjx.Data) -> jax.Array:
@@ -619,9 +645,7 @@ class Sensors:
 
   def ground(self, data: mjx.Data) -> jax.Array:
     """(N,) float: 1 while over a target area (Ch5 ground sensor)."""
-    if not self.config.mask.ground:
-      return jp.zeros(self.robots)
-    return (self.target(data) >= 0).astype(jp.float32)
+    return (self.target(data) >= 0).astype(jp.float32) * self.mask_params.ground
 
   def joints(self, data: mjx.Data) -> Tuple[jax.Array, jax.Array]:
     """(N, 12) joint angles mapped to [-1, 1] over their range, velocities / max speed."""
