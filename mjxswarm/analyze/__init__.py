@@ -4,6 +4,9 @@
         --vary scene.arena.height=0.36,0.45,0.54 --out runs/flex
     mjxswarm analyze compare runs/flex/evaluation.csv --value total --group condition \\
         --by controller --reference scene.arena.height=0.45 --out runs/flex
+    mjxswarm analyze evaluate runs/ch3-C --top 10 --conditions ch3-ablation --out runs/ch3-C/ablation
+    mjxswarm analyze compare runs/ch3-C/ablation/evaluation.csv --value fitness_3 --by controller \\
+        --reference I --count-by trial --correction none --alternative less --out runs/ch3-C/ablation
     mjxswarm analyze figures runs/flex/evaluation.csv --value total --group condition --out runs/flex
     mjxswarm analyze record runs/exp1-A --among 0:5 --steps 1000 --out runs/exp1-A/best.npz
     mjxswarm analyze figures --recording runs/exp1-A/best.npz --marks 400,800 --out runs/exp1-A/fig
@@ -108,6 +111,14 @@ def parser() -> argparse.ArgumentParser:
   )
   e.add_argument('--fixed', action='append', default=[], metavar='KEY=VALUE', help='an override of every condition')
   e.add_argument(
+    '--conditions',
+    default=None,
+    metavar='NAME',
+    help='a named condition set of mjxswarm.analysis.condition_sets, times the --vary product: '
+    'ch3-steps (Ch3 Fig 3.10, step1..step7), ch3-ablation (Table 3.3, sensor settings I-IX), '
+    'ch3-alpha-beta (Fig 3.12-3.13, I, alpha, beta)',
+  )
+  e.add_argument(
     '--evaluations', type=int, default=100, help='K placements (PPO: episodes) per controller and condition'
   )
   e.add_argument('--seed', type=int, default=0, help='the seed of the placements')
@@ -125,6 +136,19 @@ def parser() -> argparse.ArgumentParser:
   c.add_argument('--reference', default=None, help='test every group against this one (Table 3.3 counts)')
   c.add_argument('--correction', default='bonferroni', choices=['bonferroni', 'holm', 'none'])
   c.add_argument('--alpha', type=float, default=0.05)
+  c.add_argument(
+    '--alternative',
+    default='two-sided',
+    choices=['two-sided', 'less', 'greater'],
+    help="of the Mann-Whitney U tests ('less': a group below the other / the reference)",
+  )
+  c.add_argument(
+    '--count-by',
+    default=None,
+    metavar='COLUMN',
+    help='with --reference: count the --by groups that differ per value of COLUMN (e.g. trial) '
+    'and lay the counts out as a table with a Total row (Table 3.3)',
+  )
   c.add_argument(
     '--correlate', action='append', default=[], metavar='COLUMN', help='correlation of COLUMN with --value'
   )

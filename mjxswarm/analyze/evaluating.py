@@ -70,9 +70,35 @@ def evaluate_source(src: Source, conds: Sequence[Any], ev: Any, args: argparse.N
     genomes = src.genomes[idx]
     if args.top:
       labels, genomes = _screen(cfg, labels, genomes, src.trials, idx, args)
+    trial_of = dict(zip(src.labels, src.trials if src.trials is not None else [-1] * len(src.labels)))
     for c in conds:
-      tables.append(ev(cfg, labels, genomes, c))
+      tables.append(_with_trial(ev(cfg, labels, genomes, c), trial_of))
   return tables, []
+
+
+def _with_trial(t: Dict[str, np.ndarray], trial_of: Dict[str, int]) -> Dict[str, np.ndarray]:
+  """``t`` with a ``trial`` column after ``controller``: each controller's evolution trial
+  (-1 for genomes of a file), what Table 3.3's rows count by (``compare --count-by trial``)."""
+  out = {}
+  for k, v in t.items():
+    out[k] = v
+    if k == 'controller':
+      out['trial'] = np.asarray([trial_of[str(c)] for c in v], np.int64)
+  return out
+
+
+def source_conditions(src: Source, args: argparse.Namespace) -> List[Any]:
+  """The conditions of ``src``: the ``--vary`` x ``--fixed`` product, times the named set
+  ``--conditions`` built for the source's config (its step, its stages) when one is given."""
+  from mjxswarm.analysis import condition_sets, evaluate
+
+  conds = evaluate.conditions(args.vary, args.fixed)
+  name = getattr(args, 'conditions', None)
+  if name is None:
+    return conds
+  if src.kind != 'evolve':
+    raise ValueError(f'--conditions {name}: {src.name} is a PPO run; the condition sets are for evolved controllers')
+  return condition_sets.combine(condition_sets.condition_set(name, src.config), conds)
 
 
 def _file_name(label: str) -> str:
@@ -122,9 +148,13 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
   from mjxswarm import runio
   from mjxswarm.analysis import evaluate, table
 
-  conds = evaluate.conditions(args.vary, args.fixed)
+  if getattr(args, 'conditions', None) is not None:  # a bad name fails before any source is read
+    from mjxswarm.analysis import condition_sets
+
+    condition_sets.condition_set(args.conditions)
   sources = load_sources(args)
-  for src in sources:  # every condition's config is built and checked before compiling
+  conds_of = [source_conditions(src, args) for src in sources]
+  for src, conds in zip(sources, conds_of):  # every condition's config is built and checked before compiling
     if args.series and src.kind != 'train':
       raise ValueError(
         f'--series: {src.name} is an evolve source; series are recorded of PPO runs '
@@ -145,7 +175,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
   ev = evaluate.Reevaluator(args.evaluations, args.seed, args.batch, log=log)
   t0 = time.perf_counter()
   tables, series = [], []
-  for src in sources:
+  for src, conds in zip(sources, conds_of):
     tabs, ser = evaluate_source(src, conds, ev, args)
     tables += tabs
     series += ser
@@ -155,13 +185,22 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
   written = []
   if args.series:
     for s in series:
+      conds = conds_of[0]  # PPO sources take no condition set: every one has the same list
       name = _file_name(s.label) + (f'_c{conds.index(s.condition)}' if len(conds) > 1 else '')
       written.append(save_series(out / 'series' / f'{name}.npz', s, args.seed, args.rough))
   meta = dict(
     sources=[
-      dict(name=s.name, kind=s.kind, run=str(s.run) if s.run else None, controllers=len(s.labels)) for s in sources
+      dict(
+        name=s.name,
+        kind=s.kind,
+        run=str(s.run) if s.run else None,
+        controllers=len(s.labels),
+        conditions=[dict(label=c.label, overrides=list(c.overrides)) for c in conds],
+      )
+      for s, conds in zip(sources, conds_of)
     ],
-    conditions=[dict(label=c.label, overrides=list(c.overrides)) for c in conds],
+    condition_set=getattr(args, 'conditions', None),
+    conditions=[dict(label=c.label, overrides=list(c.overrides)) for c in conds_of[0]],
     evaluations=args.evaluations,
     seed=args.seed,
     set=list(args.set),
@@ -212,16 +251,45 @@ def cmd_compare(args: argparse.Namespace) -> int:
   from mjxswarm.analysis import stats, table
 
   t = table.read_csv(args.table)
+  count_by = getattr(args, 'count_by', None)
+  by = args.by
+  if count_by is not None:
+    if args.reference is None:
+      raise ValueError(f'--count-by {count_by}: counts are of tests against a --reference group')
+    if count_by not in t:
+      raise ValueError(f'--count-by {count_by}: {args.table} has no such column; columns: {", ".join(t)}')
+    by = [count_by] + ([args.by] if args.by and args.by != count_by else [])
   res = stats.compare(
-    t, args.value, args.group, by=args.by, reference=args.reference, correction=args.correction, alpha=args.alpha
+    t,
+    args.value,
+    args.group,
+    by=by,
+    reference=args.reference,
+    correction=args.correction,
+    alpha=args.alpha,
+    alternative=getattr(args, 'alternative', 'two-sided'),
   )
+  if count_by is not None:
+    res['count_total'] = res['count']
+    res['count'] = stats.count_significant(res['versus_reference'], by=count_by)
+    res['count_table'] = count_table(res['count'], res['count_total'], count_by)
   if args.paired:
     res['paired'] = stats.pairwise_paired(
       t, args.value, args.group, pair=args.paired, by=args.by, correction=args.correction, alpha=args.alpha
     )
   parts = [f'# {args.value} by {args.group}' + (f' per {args.by}' if args.by else ''), '']
+  if count_by is not None:
+    side = {'two-sided': 'two-sided', 'less': 'one-sided, lower', 'greater': 'one-sided, higher'}[args.alternative]
+    parts += [
+      f'## count_table: {args.by or "groups"} per {count_by} whose {args.value} is significantly lower than '
+      f'{args.group} {args.reference} (Mann-Whitney U, {side}, correction {args.correction}, p < {args.alpha:g})',
+      '',
+      stats.markdown(res['count_table']),
+      '',
+    ]
   for name, tab in res.items():
-    parts += [f'## {name}', '', stats.markdown(tab), '']
+    if name != 'count_table':
+      parts += [f'## {name}', '', stats.markdown(tab), '']
   if args.correlate:
     for x in args.correlate:
       c = stats.correlation(t, x, args.value, by=args.by, method=args.method)
@@ -236,3 +304,22 @@ def cmd_compare(args: argparse.Namespace) -> int:
     (out / f'{args.value}_stats.md').write_text(text)
   print(text)
   return 0
+
+
+def count_table(count: Dict[str, np.ndarray], total: Dict[str, np.ndarray], rows: str) -> Dict[str, np.ndarray]:
+  """The ``lower`` counts of ``stats.count_significant`` laid out as Ch3 Table 3.3: a row per
+  value of ``rows`` (per evolution trial) and a ``Total`` row (``total``, counted over every
+  group), a column per compared condition (in order of appearance)."""
+  conds = list(dict.fromkeys(str(c) for c in total['condition']))
+  keys = list(dict.fromkeys(v.item() if isinstance(v, np.generic) else v for v in count[rows]))
+  cells = {(str(r), str(c)): int(n) for r, c, n in zip(count[rows], count['condition'], count['lower'])}
+  out: Dict[str, Any] = {rows: [str(_plain(k)) for k in keys] + ['Total']}
+  tot = {str(c): int(n) for c, n in zip(total['condition'], total['lower'])}
+  for c in conds:
+    out[c] = [cells.get((str(k), c), 0) for k in keys] + [tot.get(c, 0)]
+  return {k: np.asarray(v) for k, v in out.items()}
+
+
+def _plain(v: Any) -> Any:
+  """A whole float (a column read back from CSV) as an int, for row names like 'trial 0'."""
+  return int(v) if isinstance(v, float) and v.is_integer() else v
