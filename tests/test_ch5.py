@@ -1,0 +1,427 @@
+"""The ``ch5-path`` preset (Ch5 settings 1-3) against Table 5.1 and §5.1-5.4; target-entry
+counting, the ground sensor on the rough floor and the landmarks seen by the omnidirectional
+camera; the contact budget of the 20-robot rough scene; the flexibility-test tables; tiny
+end-to-end runs of every setting.
+
+tests/test_fitness.py already checks Eq 5.1-5.5 against the printed formulas (f_v at five
+speeds, alternating entries, the gate) and tests/test_sensors.py the camera against brute
+force geometry and the ground sensor on the flat arena; these tests do not repeat them."""
+
+import contextlib
+import io
+import json
+import math
+
+import jax
+import jax.numpy as jp
+import mujoco
+import numpy as np
+import pytest
+from mujoco import mjx
+
+from mjxswarm.analysis import table
+from mjxswarm.evo import configs, evolve, fitness
+from mjxswarm.experiments import ch5, presets
+from mjxswarm.sim import arenas, physics, robot, scene, sensors
+
+SETTINGS = ('1', '2', '3')
+
+# Table 5.1, "Parameter settings of the (μ, λ)-ES", with μ and λ as §5.2.1 has them
+TABLE_5_1 = dict(
+  weights=4002,  # number of weights n
+  parents=64,  # μ (printed 192: a (μ, λ)-ES needs μ < λ, and §5.2.1 says λ = 192)
+  population=192,  # λ (printed 64)
+  sigma_range=(0.0005, 0.15),  # mutation step size σ ∈ [0.0005, 0.15]
+  sigma_init=(0.004, 0.006),  # initial mutation step size ~ U(0.004, 0.006)
+  generations=1000,  # terminate generation G_max
+  c=(0.5, 2.5),  # proportional constants (c, c')
+)
+TEXT = dict(robots=20, steps=5000, trials=5, k2=1.0, inputs=55, hidden=32, outputs=14)
+
+
+def info_json(setting):
+  """``mjxswarm info ch5-path --setting SETTING --json``, in this process."""
+  from mjxswarm import cli
+
+  out = io.StringIO()
+  with contextlib.redirect_stdout(out):
+    code = cli.main(['info', 'ch5-path', '--setting', setting, '--json'])
+  assert code in (0, None)
+  return json.loads(out.getvalue())
+
+
+def terrain_of(stage):
+  t = stage.scene.arena.terrain
+  return None if t is None else (t.delta_h, t.omega)
+
+
+# ----------------------------------------------------------------------------- presets
+@pytest.mark.parametrize('setting', SETTINGS)
+def test_info_shows_table_5_1_and_the_text(setting):
+  info = info_json(setting)
+  assert info['preset'] == 'ch5-path' and info['strategy'] == 'es'
+  assert info['genome_size'] == TABLE_5_1['weights']
+  assert (info['parents'], info['population']) == (TABLE_5_1['parents'], TABLE_5_1['population'])
+  sp = info['strategy_params']
+  assert (sp['sigma_min'], sp['sigma_max']) == pytest.approx(TABLE_5_1['sigma_range'])
+  lo, hi = TABLE_5_1['sigma_init']
+  assert sp['sigma_init'] - sp['sigma_init_spread'] == pytest.approx(lo)
+  assert sp['sigma_init'] + sp['sigma_init_spread'] == pytest.approx(hi)
+  assert (sp['c'], sp['c_prime']) == pytest.approx(TABLE_5_1['c'])
+  n = TABLE_5_1['weights']
+  assert info['tau'] == pytest.approx(0.5 / math.sqrt(2 * math.sqrt(n)))
+  assert info['tau_prime'] == pytest.approx(2.5 / math.sqrt(2 * n))
+  assert info['trials'] == TEXT['trials'] and info['robots'] == TEXT['robots']
+  ctrl = info['controller_config']
+  assert info['controller'] == 'elman' and info['obs_size'] == TEXT['inputs']
+  assert (ctrl['n_in'], ctrl['n_hidden'], ctrl['n_out']) == (TEXT['inputs'], TEXT['hidden'], TEXT['outputs'])
+  prelim, *path = info['stages']
+  # §5.2.3: the preliminary evolution, one robot in Env-1 with fitness_1 only
+  assert prelim['name'] == 'preliminary' and prelim['robots'] == 1 and prelim['arena'] == 'arena'
+  assert prelim['fitness_params']['k2'] == 0.0
+  for stage in info['stages']:
+    assert stage['steps'] == TEXT['steps'] and stage['layout'] == 'ch5' and stage['fitness'] == 'ch5'
+    assert stage['evaluations'] == 1
+    assert stage['heading_spread'] == pytest.approx(math.pi)  # "random initial facing directions"
+  for stage in path:
+    assert stage['robots'] == TEXT['robots'] and stage['fitness_params']['k2'] == TEXT['k2']
+    assert stage['fitness_params']['alternate'] == 1.0  # "visit two target areas alternately"
+  assert sum(s['generations'] for s in path) == TABLE_5_1['generations']
+  assert len(info['targets']) == 2 and info['contact_budget']['contacts'] == 12 * 20 + 8
+
+
+def test_the_layout_is_section_5_1_2s_sensors():
+  stage = ch5.ch5_path('1').stages[-1]
+  parts = sensors.layout_slices(stage.sensors.layout)
+  assert list(parts) == ['camera', 'ir', 'ground', 'touch', 'joint_angle', 'joint_vel', 'roll_pitch']
+  assert 'compass' not in parts  # "the electric compass is removed"
+  cam = stage.sensors.camera
+  assert cam.fov_deg == 360 and cam.sectors == 6 and cam.radial_bins == 1  # six sections, twelve signals
+  assert parts['camera'][1] - parts['camera'][0] == 12
+
+
+def test_k2_fitness_2_dominates_k1_fitness_1():
+  """§5.2.3: K_2 fitness_2 ≫ K_1 fitness_1.  fitness_1 <= v_max K_δ1 K_δ2 (f_v's plateau,
+  δ1, δ2 <= their K, g <= 1), while one arrival alone is worth K_2."""
+  p = ch5.ch5_path('1').stages[-1].fitness_params
+  most = p.k1 * p.v_max * p.delta.k_forward * p.delta.k_legs
+  assert most < 0.1 * 100 * p.k2  # against the tens to hundreds of arrivals of §5.3
+
+
+def test_stages_of_the_three_settings():
+  want = {
+    '1': [(None, 1000)],
+    '2': [((0.2, 1.0), 1000)],
+    '3': [(None, 250), ((0.1, 1.0), 250), ((0.2, 1.0), 500)],
+  }
+  made = {s: ch5.ch5_path(s) for s in SETTINGS}
+  for s, config in made.items():
+    prelim, *path = config.stages
+    assert terrain_of(prelim) is None  # Env-1
+    assert [(terrain_of(st), st.generations) for st in path] == want[s]
+    assert all(isinstance(st.scene.arena, arenas.TargetArena) for st in config.stages)
+    for st in path:
+      t = st.scene.arena.terrain
+      if t is not None:  # the blocks cover the whole square field
+        half = 0.5 * st.scene.arena.side
+        assert t.extent() == pytest.approx((-half, half, -half, half))
+    # every setting starts from the same preliminary stage (P_G of §5.2.3)
+    assert prelim == made['1'].stages[0]
+    unseeded = ch5.ch5_path(s, seeded=False)
+    assert unseeded.stages == config.stages[1:]
+    assert presets.preset('ch5-path', s, seeded=False) == unseeded
+  exp = presets.get('ch5-path')
+  assert exp.staged and exp.default == '1' and exp.settings == SETTINGS
+  with pytest.raises(ValueError, match="allowed: \\['1', '2', '3'\\]"):
+    presets.preset('ch5-path', '4')
+
+
+def test_flexibility_terrains_are_the_ten_of_section_5_4():
+  assert len(ch5.FLEX_TERRAINS) == 10
+  assert [t for t in ch5.FLEX_TERRAINS if t[0] == 0.0] == [(0.0, None)]  # ω irrelevant at Δh = 0
+  rough = {t for t in ch5.FLEX_TERRAINS if t[0] > 0}
+  assert rough == {(dh, w) for dh in (0.1, 0.2, 0.3) for w in (0.5, 1.0, 1.5)}
+  assert ch5.FLEX_EVALUATIONS == 30 and ch5.TRAJECTORY_STEPS == 500
+
+
+# ----------------------------------------------------------------------------- target entries
+def trajectory(targets):
+  """StepInfo of robots standing still whose target area per step is ``targets`` (T, N)."""
+  targets = np.asarray(targets, np.int32)
+  t, n = targets.shape
+  front = np.zeros((t, n, 3))
+  front[..., 1] = 1.0
+  rng = np.array([[-0.5, 0.5]] * 12)
+  return fitness.StepInfo(
+    pos=jp.zeros((t, n, 3)),
+    vel=jp.zeros((t, n, 3)),
+    front=jp.asarray(front),
+    roll=jp.zeros((t, n)),
+    pitch=jp.zeros((t, n)),
+    ir_bottom=jp.full((t, n), 0.5224),
+    joint_angle=jp.zeros((t, n, 12)),
+    joint_range=jp.broadcast_to(jp.asarray(rng), (t, 12, 2)),
+    joint_vel=jp.zeros((t, n, 12)),
+    sees_led_front=jp.zeros((t, n), bool),
+    climbs=jp.zeros((t, n), jp.int32),
+    target=jp.asarray(targets),
+    step=jp.arange(t, dtype=jp.int32),
+  )
+
+
+FIT5 = fitness.ch5_fitness()
+accumulate = jax.jit(fitness.accumulate, static_argnums=0)
+PAD = 12  # every path padded with "outside" to one length: one compiled program
+
+
+def entries(targets, alternate, reference_outside=True):
+  """fitness_2 of robots whose target area per step is ``targets[i]`` (lists, <= PAD long)."""
+  padded = np.full((len(targets), PAD), -1)
+  for i, path in enumerate(targets):
+    padded[i, : len(path)] = path
+  n = max(3, len(targets))  # one robot count too: the rest stay outside
+  full = np.full((n, PAD), -1)
+  full[: len(targets)] = padded
+  info = trajectory(full.T)
+  ref = jax.tree.map(lambda x: x[0], trajectory(np.full_like(full.T, -1)))
+  p = fitness.Ch5Params(alternate=alternate)
+  terms = accumulate(FIT5, info, p, ref) if reference_outside else accumulate(FIT5, info, p)
+  return float(terms['fitness_2'])
+
+
+@pytest.mark.parametrize(
+  'path, alternating, every',
+  [
+    ([-1, 0, 0, 0, 0, 0], 1, 1),  # one entry, then standing inside: no second count
+    ([-1, 0, -1, 0, -1, 0], 1, 3),  # in and out of one area: counts once if alternating
+    ([-1, 0, -1, 1, -1, 0, -1, 1], 4, 4),  # 0, 1, 0, 1: every entry alternates
+    ([-1, 0, 0, -1, -1, 1, 1, 1, -1, 1, -1, 0], 3, 4),  # 0, 1, (1), 0
+    ([-1, -1, -1, -1], 0, 0),  # never inside
+  ],
+)
+def test_target_entries_on_hand_made_paths(path, alternating, every):
+  assert entries([path], 1.0) == alternating
+  assert entries([path], 0.0) == every
+  # fitness_2 sums over robots (Eq 5.4)
+  assert entries([path, path, [-1] * len(path)], 1.0) == 2 * alternating
+
+
+def test_a_robot_starting_inside_a_target_has_visited_it():
+  # from the reset state (t = 0 in area 0) the area is not an entry; the next one into 1 is
+  assert entries([[0, 0, -1, 0, -1, 1]], 1.0, reference_outside=False) == 1
+  assert entries([[0, 0, -1, 0, -1, 1]], 0.0, reference_outside=False) == 2
+
+
+def test_alternate_must_be_a_switch_value():
+  with pytest.raises(ValueError, match='Ch5Params.alternate'):
+    fitness.Ch5Params(alternate=2.0)
+
+
+def test_f_v_is_a_trapezoid_centred_on_v_max():
+  """Eq 5.2 with the preset's a and v_max: zero at rest and at 2 v_max, rising and falling
+  with slope a, flat at v_max between v_max / a and 2 v_max - v_max / a, symmetric."""
+  p = ch5.ch5_path('2').stages[-1].fitness_params
+  v = np.linspace(0.0, 2 * p.v_max, 401)
+  f = np.asarray(fitness.speed_trapezoid(jp.asarray(v), p.a, p.v_max))
+  np.testing.assert_allclose(f, np.minimum(np.minimum(p.a * v, p.a * (2 * p.v_max - v)), p.v_max), atol=1e-7)
+  np.testing.assert_allclose(f, f[::-1], atol=1e-6)  # symmetric about v_max
+  assert f[0] == pytest.approx(0.0) and f[-1] == pytest.approx(0.0, abs=1e-7)
+  plateau = v[np.isclose(f, p.v_max, atol=1e-7)]
+  assert plateau.min() == pytest.approx(p.v_max / p.a, abs=2e-4)
+  assert plateau.max() == pytest.approx(2 * p.v_max - p.v_max / p.a, abs=2e-4)
+  assert f.max() == pytest.approx(p.v_max)
+
+
+# ----------------------------------------------------------------------------- sensors
+def place(sc, poses):
+  """C MjData with robot i at poses[i] = (x, y, z, heading), after mj_forward."""
+  d = mujoco.MjData(sc.model)
+  for i, (x, y, z, h) in enumerate(poses):
+    a = sc.index.root_qpos[i]
+    d.qpos[a : a + 3] = (x, y, z)
+    d.qpos[a + 3 : a + 7] = np.asarray(robot.yaw_quat(h))
+  mujoco.mj_forward(sc.model, d)
+  return d
+
+
+@pytest.fixture(scope='module')
+def rough_scene():
+  sc = scene.build_scene(ch5.ch5_path('2').stages[-1].scene)
+  return sc, sensors.Sensors(sc, sensors.SensorConfig('ch5'))
+
+
+def test_ground_sensor_on_both_targets_of_the_rough_floor(rough_scene):
+  """The bottom IR reports a target area on the block field too (the areas lie on the
+  blocks), and nothing beside them or between them."""
+  sc, s = rough_scene
+  terrain = sc.config.arena.terrain
+  (x0, y0), (x1, y1) = sc.config.arena.targets
+  r = sc.config.arena.target_radius
+  spots = [(x0, y0), (x1 + 0.6 * r, y1), (x0 - 0.6 * r, y0 + 0.6 * r), (0.0, 0.0), (x1, y1 + r + 0.5), (x0 + r + 0.5, y0)]
+  z = [robot.STAND_HEIGHT + terrain.block_heights().max() for _ in spots]
+  poses = [(x, y, zz, 0.3 * k) for k, ((x, y), zz) in enumerate(zip(spots, z))]
+  poses += [(-8.0 + k, 8.0, robot.STAND_HEIGHT + 0.2, 0.0) for k in range(sc.robots - len(poses))]
+  dx = mjx.put_data(sc.model, place(sc, poses), impl='jax')
+  got = np.asarray(jax.jit(s.ground)(dx))[: len(spots)]
+  np.testing.assert_array_equal(got, [1, 1, 1, 0, 0, 0])
+  area = np.asarray(jax.jit(s.target)(dx))[: len(spots)]
+  np.testing.assert_array_equal(area, [0, 1, 0, -1, -1, -1])
+  obs = jax.jit(lambda d: s.assemble(s.readings(d, jp.zeros((sc.robots, 2), bool))))(dx)
+  np.testing.assert_array_equal(np.asarray(obs)[: len(spots), sensors.layout_slices('ch5')['ground'][0]], got)
+
+
+@pytest.fixture(scope='module')
+def lone_robot():
+  sc = scene.build_scene(scene.SceneConfig(arena=ch5.env1(), robots=1))
+  s = sensors.Sensors(sc, sensors.SensorConfig('ch5'))
+  return sc, jax.jit(s.camera)
+
+
+def test_landmark_seen_from_every_side_in_the_right_sector(lone_robot):
+  """A robot 2.5 m from target 0's landmark, at headings all round and on every side of it:
+  exactly the sector holding the landmark's bearing lights, in both colour channels (a
+  landmark is told from a robot's LED), and nothing at 5 m, beyond the 4 m range."""
+  sc, cam = lone_robot
+  lx, ly = sc.config.arena.targets[0]
+  width = 2 * math.pi / 6
+  seen = set()
+  for heading in np.linspace(-math.pi, math.pi, 5, endpoint=False):
+    for k in range(6):  # sector k, 0 the rightmost, centred at bearing -π + (k + 0.5) width
+      bearing = -math.pi + (k + 0.5) * width
+      world = heading + bearing  # direction from the robot to the landmark
+      for dist, lit in ((2.5, True), (5.0, False)):
+        x, y = lx - dist * math.cos(world), ly - dist * math.sin(world)
+        d = place(sc, [(x, y, robot.STAND_HEIGHT, heading)])
+        got = np.asarray(cam(mjx.put_data(sc.model, d, impl='jax'), jp.zeros((1, 2), bool)))[0, 0]
+        want = np.zeros((6, 2))
+        if lit:
+          want[k] = 1
+          seen.add((k, round(math.degrees(world) % 360)))
+        np.testing.assert_array_equal(got, want, err_msg=f'heading {heading:.2f}, sector {k}, {dist} m')
+  assert len({k for k, _ in seen}) == 6 and len({w for _, w in seen}) >= 12  # all sectors, many sides
+
+
+# ----------------------------------------------------------------------------- contacts
+def test_contact_budget_holds_in_the_rough_20_robot_scene():
+  """The rough Env-2 scene, 20 robots flailing at random for 300 control steps (C MuJoCo,
+  the Env's options): the most contacts and constraint rows stay well inside the scene's
+  budget (measured maxima: 132 contacts, 564 rows; docs/results/ch5.md)."""
+  config = ch5.ch5_path('2').stages[-1].scene
+  sc = scene.build_scene(config)
+  m = physics.with_options(sc.model, physics.PhysicsConfig(impl='jax'))
+  d = mujoco.MjData(m)
+  rng = np.random.default_rng(0)
+  terrain = config.arena.terrain
+  for i, (x, y) in enumerate(scene.start_slots(config)):
+    a = sc.index.root_qpos[i]
+    d.qpos[a : a + 3] = (x, y, robot.STAND_HEIGHT + 0.005 + terrain.delta_h)
+    d.qpos[a + 3 : a + 7] = np.asarray(robot.yaw_quat(rng.uniform(-math.pi, math.pi)))
+  act = sc.index.actuator.reshape(-1)
+  speed = m.actuator_ctrlrange[act, 1]
+  most_contacts = most_rows = 0
+  for _ in range(300):
+    d.ctrl[act] = rng.uniform(-1, 1, len(act)) * speed
+    for _ in range(physics.PhysicsConfig().substeps):
+      mujoco.mj_step(m, d)
+      most_contacts, most_rows = max(most_contacts, d.ncon), max(most_rows, d.nefc)
+  budget = config.budget.resolve(config.robots)
+  assert most_contacts > 20  # the robots stand on the blocks
+  assert most_contacts < 0.75 * budget['contacts'] and most_rows < 0.75 * budget['constraints']
+  assert np.isfinite(d.qpos).all()
+
+
+# ----------------------------------------------------------------------------- analysis helpers
+def evaluation_csv(path, labels, varied=None):
+  cols = {
+    'controller': np.repeat(labels, 2),
+    'condition': np.full(2 * len(labels), 'base' if varied is None else varied[0]),
+    'evaluation': np.tile([0, 1], len(labels)),
+  }
+  if varied is not None:
+    cols['stage1.scene.arena.terrain.delta_h'] = np.full(2 * len(labels), varied[1])
+    cols['stage1.scene.arena.terrain.omega'] = np.full(2 * len(labels), varied[2])
+  cols['total'] = np.arange(2 * len(labels), dtype=float)
+  return table.write_csv(path, table.make_table(cols))
+
+
+def test_flexibility_table_joins_the_flat_and_rough_calls(tmp_path):
+  labels = ['runs/flex/setting1.npy:0', 'runs/flex/setting3.npy:4']
+  flat = evaluation_csv(tmp_path / 'flat.csv', labels)
+  rough = evaluation_csv(tmp_path / 'rough.csv', labels, ('dh=0.3 w=1.5', 0.3, 1.5))
+  t = ch5.flexibility_table([flat, rough], tmp_path / 'flex.csv')
+  assert list(t['setting']) == [1, 1, 3, 3] * 2
+  assert list(t['terrain']) == ['dh=0'] * 4 + ['dh=0.3 w=1.5'] * 4
+  np.testing.assert_array_equal(t['delta_h'], [0.0] * 4 + [0.3] * 4)
+  assert np.isnan(t['omega'][:4]).all() and (t['omega'][4:] == 1.5).all()
+  back = table.read_csv(tmp_path / 'flex.csv')
+  assert list(back['terrain']) == list(t['terrain']) and 'stage1.scene.arena.terrain.omega' not in back
+  bad = evaluation_csv(tmp_path / 'bad.csv', ['runs/s1/best_genomes.npy:0'])
+  with pytest.raises(ValueError, match='names no setting'):
+    ch5.flexibility_table([bad])
+
+
+def test_trim_recording_keeps_the_last_steps(tmp_path):
+  qpos = np.arange(11 * 3, dtype=float).reshape(11, 3)  # reset state + 10 steps
+  leds = np.arange(10 * 2).reshape(10, 1, 2)  # one row per step
+  src = tmp_path / 'best.npz'
+  np.savez_compressed(src, qpos=qpos, leds=leds, steps=10, label='s1:0', terms='{}', flags=0)
+  out = ch5.trim_recording(src, 4)
+  assert out.name == 'best_last4.npz'
+  with np.load(out) as z:
+    np.testing.assert_array_equal(z['qpos'], qpos[-5:])
+    np.testing.assert_array_equal(z['leds'], leds[-4:])
+    assert int(z['steps']) == 4 and 'last 4' in str(z['label']) and str(z['terms']) == '{}'
+  longer = ch5.trim_recording(src, 50, tmp_path / 'all.npz')
+  with np.load(longer) as z:
+    np.testing.assert_array_equal(z['qpos'], qpos)
+  with pytest.raises(ValueError, match='last'):
+    ch5.trim_recording(src, 0)
+
+
+# ----------------------------------------------------------------------------- end to end
+TINY = ['trials=1', 'population=4', 'parents=2', 'robots=2', 'steps=6', 'generations=1', 'chunk=1', 'physics.impl=jax']
+
+
+def tiny_run(setting, run_dir, seeded=True):
+  config = configs.apply_overrides(presets.preset('ch5-path', setting, seeded=seeded), TINY)
+  return config, evolve.evolve(config, run_dir, progress=False)
+
+
+def check_run(config, result, run_dir):
+  assert len(result.metrics) == len(config.stages)
+  for m in result.metrics:
+    best = np.asarray(m['strategy']['best'])
+    assert best.shape == (1, 1) and np.isfinite(best).all()
+  rows = (run_dir / 'metrics.csv').read_text().strip().splitlines()
+  assert len(rows) == 1 + len(config.stages)  # a header and one generation per stage
+  # the generation count carries on from stage to stage: each continues the one before
+  assert [int(x) for x in np.asarray(result.states[-1].generation)] == [len(config.stages)]
+  assert (run_dir / 'best_genomes.npy').is_file()
+
+
+@pytest.mark.slow
+def test_setting_2_without_its_seeding_stage_runs(tmp_path):
+  """One rough Env-2 stage, tiny (about 70 s on a 2-core CPU, nearly all compiling)."""
+  config, result = tiny_run('2', tmp_path, seeded=False)
+  check_run(config, result, tmp_path)
+
+
+@pytest.fixture(scope='module')
+def every_setting(tmp_path_factory):
+  """Tiny runs of the three settings with their preliminary stage (1-3 minutes each on a
+  2-core CPU, compiling one program per stage)."""
+  out = {}
+  for s in SETTINGS:
+    run_dir = tmp_path_factory.mktemp(f'setting{s}')
+    out[s] = (run_dir,) + tiny_run(s, run_dir)
+  return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('setting', SETTINGS)
+def test_every_setting_runs_end_to_end(every_setting, setting):
+  run_dir, config, result = every_setting[setting]
+  check_run(config, result, run_dir)
+  # the preliminary stage is the same in every setting: same seed, same population P_G
+  first = lambda s: np.asarray(every_setting[s][2].metrics[0]['strategy']['best'])
+  np.testing.assert_array_equal(first(setting), first('1'))
