@@ -32,9 +32,18 @@ def main(argv=None):
   p.add_argument('--genome', required=True, help='best_genome.npy from mjxswarm demo')
   p.add_argument('--steps', type=int, default=150)
   p.add_argument('--impl', default='jax', choices=['jax', 'warp'])
+  p.add_argument(
+    '--settings', nargs='+', default=None, metavar='SOLVER:IT:LS', help='instead of the built-in list, e.g. cg:16:8'
+  )
   args = p.parse_args(argv)
   evolved = np.load(args.genome)
-  for solver, it, ls in SETTINGS:
+  settings = SETTINGS
+  if args.settings:
+    try:
+      settings = [(s.split(':')[0], int(s.split(':')[1]), int(s.split(':')[2])) for s in args.settings]
+    except (IndexError, ValueError):
+      p.error(f'--settings {args.settings}: expected SOLVER:ITERATIONS:LS_ITERATIONS items, e.g. cg:16:8')
+  for solver, it, ls in settings:
     config = demo.make_config(
       steps=args.steps,
       impl=args.impl,
