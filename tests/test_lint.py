@@ -26,3 +26,13 @@ def test_ruff_format_is_clean():
   r = subprocess.run([sys.executable, '-m', 'ruff', 'format', '--check', 'mjxswarm', 'scripts'],
                      cwd=ROOT, capture_output=True, text=True)
   assert r.returncode == 0, 'run `ruff format mjxswarm scripts`:\n' + r.stdout + r.stderr
+
+
+def test_docs_stay_small():
+  """docs/ holds reference pages and small figures only: under 5 MB in all, no file over 1 MB
+  (checkpoints, long CSVs and big GIFs stay out of git)."""
+  files = [p for p in (ROOT / 'docs').rglob('*') if p.is_file()]
+  sizes = {str(p.relative_to(ROOT)): p.stat().st_size for p in files}
+  assert sum(sizes.values()) < 5_000_000, sorted(sizes.items(), key=lambda kv: -kv[1])[:5]
+  big = {k: v for k, v in sizes.items() if v > 1_000_000}
+  assert not big, big
