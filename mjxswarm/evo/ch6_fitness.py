@@ -64,6 +64,8 @@ class Ch6Params:
       0.31, fitness_2 <= N_r T = 5e4): K_3 fitness_3 ≫ K_1 fitness_1, K_2 fitness_2.
     x_step: a robot past x (m) has climbed (Ch3 Table 3.2: 16.5; the arena's ``x_step``).
     factors: Eq 6.1-6.5 thresholds; :func:`ch6_params` puts the Σ box in front of the face.
+      Params do not follow the scene: moving the face (``--set stage2.scene.arena.x_face=…``)
+      needs ``fitness.factors.x_sigma`` and ``fitness.x_step`` of that stage set with it.
   """
 
   c1: float = 1.0
