@@ -127,7 +127,7 @@ def test_m_kp_sums_forward_pitch_of_robots_in_the_box_over_n_robots():
   pitch = [10 * DEG, -20 * DEG, 25 * DEG]
   f = factors([info(pos, pitch_fwd=pitch)] * 3)
   assert f['m_kp'] == pytest.approx(3 * (10 - 20) * DEG / 3, rel=1e-5)
-  assert f['sigma'] == pytest.approx(3 * 2 / 3)
+  assert f['sigma_box'] == pytest.approx(3 * 2 / 3)
   nose_up = factors([info(pos[:1], pitch_fwd=-15 * DEG)])  # leaning back like a slope: negative
   assert nose_up['m_kp'] == pytest.approx(-15 * DEG, rel=1e-5)
 
@@ -140,7 +140,7 @@ def test_m_pn2_counts_steps_with_just_two_close_robots_in_the_box():
   apart = [front_of_face(0, y=-0.5), front_of_face(0, y=0.5), far]  # 1.0 m apart
   assert factors([info(apart)])['m_pn2'] == 0
   tilted = info(two, pitch_fwd=[20 * DEG, 0.0, 0.0])  # in Σ (< 30°) but not in (-45°, 15°)
-  assert factors([tilted])['m_pn2'] == 0 and factors([tilted])['sigma'] == pytest.approx(2 / 3)
+  assert factors([tilted])['m_pn2'] == 0 and factors([tilted])['sigma_box'] == pytest.approx(2 / 3)
   three = [front_of_face(0), front_of_face(0, y=0.6), front_of_face(0, y=-0.6)]
   f = factors([info(three)])
   assert f['m_pn2'] == 0 and f['m_pn3'] == 1  # three in the box: M_pn3's situation
@@ -164,7 +164,7 @@ def test_m_to_counts_turned_over_robots_anywhere():
   roll = [150 * DEG, -170 * DEG, 120 * DEG, 0.0]
   f = factors([info(pos, roll=roll)] * 3)
   assert f['m_to'] == pytest.approx(3 * 2 / 4)
-  assert f['sigma'] == 0  # the turned-over robot in front of the face is not in Σ
+  assert f['sigma_box'] == 0  # the turned-over robot in front of the face is not in Σ
 
 
 def test_factors_vmap_over_scenes_equals_a_loop():
@@ -196,7 +196,7 @@ def test_ch6_fitness_adds_climbs_and_factors_to_ch4_terms():
   assert terms['fitness_3'] == 3 * 2 + 1  # Eq 3.4 as ch3 counts it: climbs + still beyond
   assert terms['fitness_1'] == pytest.approx(float(ch4['fitness_1']))
   assert terms['total'] == pytest.approx(p.k1 * terms['fitness_1'] + p.k2 * terms['fitness_2'] + p.k3 * 7)
-  assert terms['sigma'] == pytest.approx(3 / 3) and terms['valid'] == 1.0
+  assert terms['sigma_box'] == pytest.approx(3 / 3) and terms['valid'] == 1.0
   assert set(sf.FACTORS) <= set(terms)
   bad = stack(steps[:2] + [steps[2].replace(pos=steps[2].pos.at[0, 0].set(jp.nan))])
   worst = fitness.accumulate(fit, bad, p)
@@ -287,6 +287,7 @@ def test_tiny_run_logs_the_factors_per_generation(tmp_path):
   evolve.evolve(config, tmp_path, progress=False)
   rows = runio.read_csv(tmp_path / 'metrics.csv')
   assert len(rows) == 2
+  assert float(rows[0]['sigma_mean']) == pytest.approx(0.005, rel=0.5)  # the ES's σ, not Σ's column
   for name in sf.FACTORS + ('fitness_3',):
     for stat in ('mean', 'max', 'best'):
       assert all(math.isfinite(float(r[f'{name}_{stat}'])) for r in rows), (name, stat)

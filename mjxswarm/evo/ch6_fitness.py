@@ -17,7 +17,7 @@ re-placing step arena).  Ch3's own fitness_1 form (Eq 3.2, no gate) is the same 
 
 The measurement factors Σ, M_kp, M_pn2, M_pn3, M_to (Eq 6.1-6.5,
 :mod:`mjxswarm.measures.step_factors`) are accumulated in the same scan and returned as
-terms (``sigma``, ``m_kp``, ``m_pn2``, ``m_pn3``, ``m_to``) with weight 0: logged per
+terms (``sigma_box``, ``m_kp``, ``m_pn2``, ``m_pn3``, ``m_to``) with weight 0: logged per
 generation (Fig 6.7), columns of re-evaluation tables (Fig 6.8), never selected on.
 
 Ours, where Ch6 is silent (:class:`Ch6Params`): the weights K_1, K_2, K_3, I, and the Σ box.
@@ -119,7 +119,7 @@ def ch6_fitness(config: FitnessConfig = FitnessConfig()) -> Fitness:
 
   Terms: those of ``ch4_fitness`` (``f1``, ``delta1``-``delta5``, ``chi3``-``chi5``,
   ``x_max``, ``gate``, ``gate_open``, ``fitness_1``, ``fitness_2``), ``fitness_3``,
-  ``total``, ``sigma``, ``m_kp``, ``m_pn2``, ``m_pn3``, ``m_to`` and ``valid`` (every term
+  ``total``, ``sigma_box``, ``m_kp``, ``m_pn2``, ``m_pn3``, ``m_to`` and ``valid`` (every term
   NaN for a non-finite scene).
   """
   ch4 = fitness.ch4_fitness(config)

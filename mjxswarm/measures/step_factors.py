@@ -5,7 +5,7 @@ over), accumulated once per control step inside the rollout scan::
 
     acc = init(robots)                        # O(1) memory in the episode length T
     acc = update(acc, info, params)           # info: a StepInfo (robot axis first)
-    factors = finalize(acc)                   # {'sigma', 'm_kp', 'm_pn2', 'm_pn3', 'm_to'}
+    factors = finalize(acc)                   # {'sigma_box', 'm_kp', 'm_pn2', 'm_pn3', 'm_to'}
 
 Everything is read from :class:`~mjxswarm.measures.stepinfo.StepInfo` as it is (torso
 position, roll, pitch, front axis); no field was added for these factors.
@@ -48,8 +48,9 @@ from mjxswarm.sim import arenas
 
 SIGMA_DEPTH = 1.0
 """Depth (m) of the Σ box in front of the step face (ours; module docstring)."""
-FACTORS = ('sigma', 'm_kp', 'm_pn2', 'm_pn3', 'm_to')
-"""Names of the factor terms :func:`finalize` returns (table and metrics columns)."""
+FACTORS = ('sigma_box', 'm_kp', 'm_pn2', 'm_pn3', 'm_to')
+"""Names of the factor terms :func:`finalize` returns (table and metrics columns).  Σ's is
+``sigma_box``: metrics.csv already has the ES's ``sigma_mean``."""
 
 
 @struct.dataclass
@@ -190,11 +191,11 @@ def update(acc: FactorAcc, info: StepInfo, p: FactorParams) -> FactorAcc:
 
 
 def finalize(acc: FactorAcc) -> dict:
-  """{'sigma': (1/N_r) Σ_t Σ_i Σ_t,i (robot-steps in the Σ box per robot), 'm_kp' (Eq 6.2,
+  """{'sigma_box': (1/N_r) Σ_t Σ_i Σ_t,i (robot-steps in the Σ box per robot), 'm_kp' (Eq 6.2,
   rad), 'm_pn2' (Eq 6.3, steps), 'm_pn3' (Eq 6.4, steps), 'm_to' (Eq 6.5, robot-steps per
   robot)}, each a () float32."""
   n = acc.sigma.shape[0]
-  out = dict(sigma=acc.sigma.sum() / n, m_kp=acc.kp.sum() / n, m_pn2=acc.pn2, m_pn3=acc.pn3, m_to=acc.to.sum() / n)
+  out = dict(sigma_box=acc.sigma.sum() / n, m_kp=acc.kp.sum() / n, m_pn2=acc.pn2, m_pn3=acc.pn3, m_to=acc.to.sum() / n)
   return {k: jp.asarray(v, jp.float32) for k, v in out.items()}
 
 
