@@ -128,8 +128,8 @@ def test_config_overrides_read_a_region_into_an_optional_field():
 
 
 def _hand_table():
-  """Two trials of two controllers, conditions I / II / III, 20 evaluations each; per
-  controller II is far below I (significant), III equal to I or far above it (not a decrease)."""
+  """Two trials of two controllers, conditions I / II / III, 20 evaluations each, every
+  condition I's values shifted by 0 (no change) or +-15 (a significant rise or fall)."""
   k = np.arange(20, dtype=float)
   rows = []
   plan = {  # controller: (trial, II shift, III shift)
@@ -288,3 +288,18 @@ def test_steps_on_a_run_without_a_step_fail_before_compiling(tmp_path, capsys, m
   args = ['evaluate', str(g), '--preset', 'ch4-exp1', '--setting', '1-A', '--conditions', 'ch3-steps']
   assert analyze.main(args + ['--out', str(tmp_path / 'o')]) == 2
   assert "'corridor' arena" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_one_robot_setting_d_gets_the_swarm_columns_as_nan(ablated):
+  """Setting D's one-robot rows sit in one table beside C's swarm rows (Fig 3.8): the same
+  columns, the measurement factors NaN."""
+  _, t, _, _ = ablated
+  d = configs.apply_overrides(presets.preset('ch3-step', 'D', seeded=False), ['steps=4', 'physics.impl=jax'])
+  assert d.stages[-1].scene.robots == 1
+  g = np.zeros((1, d.make_controller().genome_size), np.float32)
+  cond = condition_sets.condition_set('ch3-ablation', d)[0]
+  one = evaluate.Reevaluator(evaluations=1, batch=1)(d, ['d'], g, cond)
+  assert list(one) == [c for c in t if c != 'trial']
+  assert all(np.isnan(one[f]).all() for f in evaluate.FACTORS)
+  assert np.isfinite(one['total']).all()

@@ -125,7 +125,7 @@ def mask_overrides(mask: sensors.SensorMask) -> Tuple[str, ...]:
     if isinstance(value, bool):
       text = str(value).lower()
     elif isinstance(value, tuple):
-      text = ','.join(f'{v:g}' for v in value)
+      text = ','.join(repr(float(v)) for v in value)  # every digit: the region is exact
     else:
       text = str(value)
     out.append(f'sensors.mask.{f.name}={text}')

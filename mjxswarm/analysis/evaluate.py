@@ -19,7 +19,7 @@ ablations) are in :mod:`mjxswarm.analysis.condition_sets`.
 
 The result is one tidy table (:mod:`mjxswarm.analysis.table`): a row per (controller,
 condition, evaluation) with every fitness term, the final torso centroid's x, the swarm
-measurement factors of the final positions (Ch7 §7.3.4; swarms only), the physics flags and
+measurement factors of the final positions (Ch7 §7.3.4; NaN for one robot), the physics flags and
 ``physics_ok``.  A scene whose physics flagged (NaN, a budget overflow) keeps its row with
 ``physics_ok = 0`` and ``total = NaN``: it is reported, never averaged in.
 
@@ -97,8 +97,8 @@ class Timing(NamedTuple):
 
 class Reevaluator:
   """Re-evaluations that keep their compiled programs: one per distinct program shape
-  (:func:`mjxswarm.evo.evolve.program_key` of the condition's config, the batch and K), so
-  conditions, controller sets and configs of the same shape compile once.
+  (:func:`mjxswarm.evo.evolve.program_key` of the condition's config without its sensor masks,
+  the batch and K), so conditions, controller sets and configs of the same shape compile once.
 
       ev = Reevaluator(evaluations=100, seed=0, batch=50)
       t = ev(config, labels, genomes, Condition('k2=0', ('fitness.k2=0',)))
@@ -172,6 +172,8 @@ class Reevaluator:
       if swarm:
         f = swarm_metrics.swarm_factors(xy)
         terms.update({name: jp.asarray(getattr(f, name), jp.float32) for name in FACTORS})
+      else:  # the same columns as a swarm's, so one table holds both (Ch3 setting D beside C)
+        terms.update({name: jp.float32(jp.nan) for name in FACTORS})
       return terms
 
     run = jax.jit(lambda gs, ks, fp, m: jax.vmap(lambda g: jax.vmap(lambda k: one(g, k, fp, m))(ks))(gs))

@@ -281,8 +281,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
   if count_by is not None:
     side = {'two-sided': 'two-sided', 'less': 'one-sided, lower', 'greater': 'one-sided, higher'}[args.alternative]
     parts += [
-      f'## count_table: {args.by or "groups"} per {count_by} whose {args.value} is significantly lower than '
-      f'{args.group} {args.reference} (Mann-Whitney U, {side}, correction {args.correction}, p < {args.alpha:g})',
+      f'## count_table: per {count_by}, the number of {args.by or "groups"} values whose {args.value} is '
+      f'significantly lower than under {args.group} {args.reference} '
+      f'(Mann-Whitney U, {side}, correction {args.correction}, p < {args.alpha:g})',
       '',
       stats.markdown(res['count_table']),
       '',
