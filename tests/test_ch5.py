@@ -408,8 +408,8 @@ def test_setting_2_without_its_seeding_stage_runs(tmp_path):
 
 @pytest.fixture(scope='module')
 def every_setting(tmp_path_factory):
-  """Tiny runs of the three settings with their preliminary stage (1-3 minutes each on a
-  2-core CPU, compiling one program per stage)."""
+  """Tiny runs of the three settings with their preliminary stage (about 17 minutes for the
+  three on a loaded 2-core CPU, nearly all compiling one program per stage)."""
   out = {}
   for s in SETTINGS:
     run_dir = tmp_path_factory.mktemp(f'setting{s}')
