@@ -181,8 +181,8 @@ def build_parser() -> argparse.ArgumentParser:
     'directory with config.json, metrics.csv, checkpoints, best genomes, '
     'fitness.png.',
   )
-  evo.add_argument('preset', help='a preset (ch4-exp0, ch4-exp1)')
-  evo.add_argument('--setting', default=None, help='the preset setting (e.g. 0-C, 1-A)')
+  evo.add_argument('preset', help='an evolution preset (`mjxswarm info --list`: ch3-step, ch4-exp0, ch4-exp1, ...)')
+  evo.add_argument('--setting', default=None, help='the preset setting (e.g. 0-C, 1-A; `mjxswarm info PRESET`)')
   evo.add_argument(
     '--trials', type=_int_in(1), default=None, help='independent trials (vmapped; per point with --sweep)'
   )
