@@ -129,7 +129,7 @@ def test_a_c_d_start_env2_from_the_same_oscillator_env1_stage():
   # without the seeding stage (a run started --init-from an Env-1 run): Env-2 alone
   unseeded = presets.preset('ch3-step', 'C', seeded=False)
   assert unseeded.stages == configs_['C'].stages[1:]
-  with pytest.raises(ValueError, match="allowed: \\['A', 'B', 'C', 'D'\\]"):
+  with pytest.raises(ValueError, match="allowed: \\['A', 'B', 'C', 'D', 'env1-osc', 'env1-no-osc'\\]"):
     presets.ch3_step('E')
   assert presets.get('ch3-step').default == 'C'
 
@@ -149,3 +149,19 @@ def test_setting_c_runs_end_to_end_with_finite_fitness(tmp_path):
     assert best.shape == (1, 1) and np.isfinite(best).all()
   assert [int(x) for x in np.asarray(result.states[1].generation)] == [2]  # the count carries on
   assert (tmp_path / 'metrics.csv').exists()
+
+
+def test_env1_settings_are_the_shared_env1_phase_alone():
+  """§3.2.4: one Env-1 population with the oscillator seeds A, C and D (B has its own
+  without it); ``env1-osc`` / ``env1-no-osc`` run that phase alone, and its genomes fit the
+  Env-2 settings that continue it with ``--init-from``."""
+  osc, no_osc = presets.preset('ch3-step', 'env1-osc'), presets.preset('ch3-step', 'env1-no-osc')
+  assert len(osc.stages) == len(no_osc.stages) == 1
+  for env1, users in ((osc, ('A', 'C', 'D')), (no_osc, ('B',))):
+    for s in users:
+      c = presets.preset('ch3-step', s)
+      assert env1.stages[0] == c.stages[0]
+      assert env1.make_controller().genome_size == c.make_controller().genome_size
+      assert (env1.population, env1.strategy, env1.trials) == (c.population, c.strategy, c.trials)
+  assert dict(osc.controller_kwargs)['use_oscillator'] and not dict(no_osc.controller_kwargs)['use_oscillator']
+  assert info_json('env1-osc')['stages'][0]['steps'] == TABLE_3_2['steps'][0]

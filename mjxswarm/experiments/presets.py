@@ -139,7 +139,10 @@ def ch4_exp1(setting: str = '1-A', seeded: bool = True) -> EvolveConfig:
   return _ch4('ch4-exp1', stages)
 
 
-CH3_SETTINGS = ('A', 'B', 'C', 'D')
+CH3_SETTINGS = ('A', 'B', 'C', 'D', 'env1-osc', 'env1-no-osc')
+CH3_ENV1_SETTINGS = {'env1-osc': 'A', 'env1-no-osc': 'B'}
+"""The Env-1 phase alone, with the oscillator (the population §3.2.4 gives A, C and D) or
+without it (B's), each the controller of the setting it stands for."""
 CH3_GENERATIONS = 1000  # Table 3.1 total generations (each phase, ours: see ch3_step)
 CH3_POPULATION = 50  # Table 3.1 population size
 CH3_TOURNAMENT = 2  # Table 3.1 tournament size
@@ -180,9 +183,13 @@ def ch3_step(setting: str = 'C', seeded: bool = True) -> EvolveConfig:
   """Ch3 §3.2.4 setting A/B/C/D: Env-1, then Env-2 from Env-1's final population.
 
   ``seeded=False`` drops the Env-1 stage, for a run that brings its own population
-  (``mjxswarm evolve ch3-step --setting C --init-from RUN_DIR``): A, C and D may then share
+  (``mjxswarm evolve ch3-step --setting C --init-from RUN_DIR``): A, C and D then share
   one Env-1 run, as §3.2.4 has them ("Controllers with the oscillator evolved in Env-1 are
-  used as the initial population at setting A, C, and D").
+  used as the initial population at setting A, C, and D").  Settings ``env1-osc`` and
+  ``env1-no-osc`` are that Env-1 phase alone (with A's and B's controller), so that::
+
+      mjxswarm evolve ch3-step --setting env1-osc --out runs/ch3-env1
+      mjxswarm evolve ch3-step --setting C --init-from runs/ch3-env1 --out runs/ch3-C
 
   Values: Table 3.1 (G 1000, population 50, tournament 2, elite 1, σ 0.02) and Table 3.2
   (Env-1 / Env-2: T 1000 / 800, N_r 10, c1 1, c2 9.895e-2, α 0.5, S 45, I 20 / 12.5,
@@ -207,9 +214,13 @@ def ch3_step(setting: str = 'C', seeded: bool = True) -> EvolveConfig:
   """
   if setting not in CH3_SETTINGS:
     raise ValueError(f'ch3-step --setting={setting!r}; allowed: {list(CH3_SETTINGS)}')
-  stages = [_ch3_stage('env2', setting)]
-  if seeded:
-    stages.insert(0, _ch3_stage('env1', setting))
+  if setting in CH3_ENV1_SETTINGS:
+    setting = CH3_ENV1_SETTINGS[setting]
+    stages = [_ch3_stage('env1', setting)]
+  else:
+    stages = [_ch3_stage('env2', setting)]
+    if seeded:
+      stages.insert(0, _ch3_stage('env1', setting))
   cpg = controllers.ch3_setting(setting).controller
   return EvolveConfig(
     name='ch3-step',
