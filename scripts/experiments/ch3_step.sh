@@ -1,26 +1,26 @@
 #!/usr/bin/env bash
-# Ch3 end to end (docs/results/ch3.md): settings C and D of the ch3-step preset (A too when
-# HOURS >= A_HOURS), each Env-1 then Env-2 at the thesis's sizes (Table 3.1: population 50,
+# Ch3 end to end (docs/results/ch3.md): one Env-1 run with the oscillator (ch3-step
+# --setting env1-osc), whose final population starts Env-2 of settings C and D (and A when
+# HOURS >= A_HOURS), as Ch3 §3.2.4 has it, at the thesis's sizes (Table 3.1: population 50,
 # tournament 2, elite 1, sigma 0.02; Table 3.2: N_r 10, T 1000 / 800, M 1 / 3; 5 trials), with
-# the generations of both phases cut to fit HOURS; then the analyses of §3.3-3.4:
+# the generations cut to fit HOURS; then the analyses of §3.3-3.4:
 #   OUT_DIR/fig3_8       the best controller of each setting, 100 evaluations (Fig 3.8: climbs)
 #   OUT_DIR/steps        C's best on the seven steps of Fig 3.10, 100 evaluations each (Fig 3.11)
 #   OUT_DIR/ablation     C's top 10 per trial (50) under settings I-IX, 100 evaluations each,
 #                        Table 3.3's counts (Mann-Whitney U against I, one-sided, p < 0.05) and
 #                        Fig 3.14's box plots (I vs IX)
 #   OUT_DIR/alpha_beta   the same 50 under I, alpha, beta (Fig 3.13)
-#   OUT_DIR/curves       best fitness and best fitness_3 over generations (Fig 3.5, 3.7)
+#   OUT_DIR/curves*      best fitness (Env-1, Fig 3.5) and best fitness_3 (Env-2, Fig 3.7) over generations
 #   OUT_DIR/best.*       a replay of C's best controller: recording, paths, frame strip, mp4
 # Every evolution checkpoints every 10 generations and resumes when called again.
 #   bash scripts/experiments/ch3_step.sh OUT_DIR [HOURS] [extra mjxswarm evolve args]
-# Reductions (HOURS, default 8): the generations G of each phase of each setting are
-#   G = min(1000, HOURS_setting * 3600 / (SEC_ENV1 + SEC_ENV2_setting)),
-# HOURS_setting = the setting's share of (HOURS - 0.5 h for the analyses): C 0.5, D 0.15,
-# A 0.35 (without A: C 0.75, D 0.25).  SEC_* are the assumed seconds per generation
-# (default 4 s Env-1, 9 s Env-2, 2.5 s for D's one-robot Env-2: ~0.6M control-steps/s, the
-# Ch4 runs' GPU speed in docs/benchmarks.md); --max-minutes stops each run at its share in
-# any case.  T, N_r, population, M and the 5 trials are the thesis's.
-# Knobs for a smoke test (environment): CH3_GENERATIONS (both phases), CH3_EVALUATIONS (100),
+# Reductions (HOURS, default 8): every phase (Env-1, and Env-2 of each setting) runs
+#   G = min(1000, (HOURS - 0.5 h for the analyses) * 3600 / (SEC_ENV1 + sum of SEC_ENV2 of the settings))
+# generations.  SEC_* are the assumed seconds per generation (default 4 s Env-1, 9 s Env-2,
+# 2.5 s for D's one-robot Env-2: ~0.6M control-steps/s, the Ch4 runs' GPU speed in
+# docs/benchmarks.md); --max-minutes stops each run at its share in any case.  T, N_r,
+# population, M and the 5 trials are the thesis's.
+# Knobs for a smoke test (environment): CH3_GENERATIONS (every phase), CH3_EVALUATIONS (100),
 # CH3_TOP (10), CH3_SCREEN (placements ranking --top, 10), CH3_STEPS (replay steps, 800),
 # CH3_SET (space-separated --set items for every evolution), CH3_IMPL (physics backend of
 # every command, e.g. jax).
@@ -34,27 +34,31 @@ impl=(); [ -n "${CH3_IMPL:-}" ] && impl=(--set "physics.impl=$CH3_IMPL")
 with_a=$(python -c "print(int($hours >= $a_hours))")
 mjx() { python -m mjxswarm "$@"; }
 
-# generations and minutes of one setting: its share of the evolution hours
-budget() {  # share sec_env2 -> "G MINUTES"
-  python -c "
-h = max($hours - 0.5, $hours * 0.5) * $1
-g = min(1000, max(1, int(h * 3600 / ($sec1 + $2))))
-print(${CH3_GENERATIONS:-g}, max(1.0, h * 60))"
-}
-evolve() {  # SETTING SHARE SEC_ENV2 [extra evolve args]
-  local setting=$1 dir="$out/$1" gens minutes; read -r gens minutes <<<"$(budget "$2" "$3")"; shift 3
+# generations of every phase, and the minutes of a phase whose generation takes SEC seconds
+per_gen=$(python -c "print($sec1 + $sec2 + $sec2d + ($sec2 if $with_a else 0))")
+gens=${CH3_GENERATIONS:-$(python -c "print(min(1000, max(1, int(max($hours - 0.5, $hours * 0.5) * 3600 / $per_gen))))")}
+minutes() { python -c "print(max(1.0, 1.2 * $gens * $1 / 60))"; }
+evolve() {  # SETTING SEC [extra evolve args]
+  local setting=$1 dir="$out/$1" m; m=$(minutes "$2"); shift 2
   local resume=(); [ -f "$dir/checkpoint.json" ] && resume=(--resume)
-  echo "ch3-step $setting: $gens generations per phase, at most $minutes minutes" >&2
+  echo "ch3-step $setting: $gens generations, at most $m minutes" >&2
   mjx evolve ch3-step --setting "$setting" --generations "$gens" --out "$dir" "${resume[@]}" \
-    --set chunk=10 "${sets[@]}" "${impl[@]}" --max-minutes "$minutes" --no-progress "$@"
+    --set chunk=10 "${sets[@]}" "${impl[@]}" --max-minutes "$m" --no-progress "$@"
 }
-if [ "$with_a" = 1 ]; then share_c=0.5 share_d=0.15; else share_c=0.75 share_d=0.25; fi
-evolve C "$share_c" "$sec2" "$@"
-evolve D "$share_d" "$sec2d" "$@"
+from_env1() {  # continue the shared Env-1 population (a resumed run keeps its own)
+  [ -f "$out/$1/checkpoint.json" ] || echo --init-from "$out/env1-osc"
+}
+evolve env1-osc "$sec1" "$@"
+# shellcheck disable=SC2046
+evolve C "$sec2" $(from_env1 C) "$@"
+# shellcheck disable=SC2046
+evolve D "$sec2d" $(from_env1 D) "$@"
 runs=("$out/C" "$out/D")
-if [ "$with_a" = 1 ]; then evolve A 0.35 "$sec2" "$@"; runs+=("$out/A"); fi
+# shellcheck disable=SC2046
+if [ "$with_a" = 1 ]; then evolve A "$sec2" $(from_env1 A) "$@"; runs+=("$out/A"); fi
 
 # Fig 3.5 / 3.7: best fitness and best fitness_3 of each generation, mean over the trials
+mjx analyze figures "$out/env1-osc" --column best --out "$out/curves_env1"
 mjx analyze figures "${runs[@]}" --column best --column fitness_3_best --out "$out/curves"
 
 # Fig 3.8: each setting's best controller (its best trial), 100 fresh placements
