@@ -399,29 +399,20 @@ def check_run(config, result, run_dir):
   assert (run_dir / 'best_genomes.npy').is_file()
 
 
-@pytest.mark.slow
-def test_setting_2_without_its_seeding_stage_runs(tmp_path):
-  """One rough Env-2 stage, tiny (about 70 s on a 2-core CPU, nearly all compiling)."""
-  config, result = tiny_run('2', tmp_path, seeded=False)
-  check_run(config, result, tmp_path)
-
-
-@pytest.fixture(scope='module')
-def every_setting(tmp_path_factory):
-  """Tiny runs of the three settings with their preliminary stage (about 17 minutes for the
-  three on a loaded 2-core CPU, nearly all compiling one program per stage)."""
-  out = {}
+def test_every_setting_starts_from_the_same_preliminary_stage_and_seeded_false_drops_it():
+  """The preliminary walking stage (K2 = 0) is one and the same stage config in every setting,
+  so the same seed gives every setting the same starting population (determinism is tested in
+  test_evolve); ``seeded=False`` drops exactly that stage."""
+  full = {s: presets.preset('ch5-path', s) for s in SETTINGS}
+  assert full['1'].stages[0] == full['2'].stages[0] == full['3'].stages[0]
   for s in SETTINGS:
-    run_dir = tmp_path_factory.mktemp(f'setting{s}')
-    out[s] = (run_dir,) + tiny_run(s, run_dir)
-  return out
+    assert presets.preset('ch5-path', s, seeded=False).stages == full[s].stages[1:]
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize('setting', SETTINGS)
-def test_every_setting_runs_end_to_end(every_setting, setting):
-  run_dir, config, result = every_setting[setting]
-  check_run(config, result, run_dir)
-  # the preliminary stage is the same in every setting: same seed, same population P_G
-  first = lambda s: np.asarray(every_setting[s][2].metrics[0]['strategy']['best'])
-  np.testing.assert_array_equal(first(setting), first('1'))
+def test_setting_3_runs_every_stage_end_to_end(tmp_path):
+  """Setting 3, tiny: the preliminary stage, Env-1, Env-2 (0.1, 1.0) and Env-2 (0.2, 1.0), each
+  continuing the population of the one before (about 4 minutes on a 2-core CPU, nearly all
+  compiling one program per stage; settings 1 and 2 run a subset of these stages)."""
+  config, result = tiny_run('3', tmp_path)
+  check_run(config, result, tmp_path)
