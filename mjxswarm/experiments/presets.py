@@ -377,7 +377,7 @@ register(
     CH3_SETTINGS,
     'C',
     staged=True,
-    help='Ch3: GA-evolved CPG controllers, ten robots walk in the corridor, then climb the 0.36 m step over each other (A/B/C/D)',
+    help='Ch3: GA-evolved CPG controllers, ten robots walk in the corridor, then climb the 0.36 m step over each other (A/B/C/D; env1-osc/env1-no-osc: Env-1 alone)',
   )
 )
 register(
