@@ -14,6 +14,7 @@ import pytest
 
 from mjxswarm import runio
 from mjxswarm.evo import ch6_fitness, configs, evolve, fitness
+from mjxswarm.analysis import stats
 from mjxswarm.experiments import ch6, presets
 from mjxswarm.measures import step_factors as sf
 from mjxswarm.measures.stepinfo import StepInfo
@@ -269,11 +270,37 @@ def test_correlations_stack_one_row_per_controller_and_factor():
     'm_pn3': fit3 + rng.normal(0, 0.1, 2 * n),
     'm_pn2': np.zeros(2 * n),  # constant: no correlation defined
   }
-  c = ch6.correlations(t, ('m_kp', 'm_pn3', 'm_pn2'))
+  c = stats.correlations(t, ('m_kp', 'm_pn3', 'm_pn2'), 'fitness_3', by='controller')
   assert list(c['controller']) == ['a', 'b'] * 3 and list(c['x']) == ['m_kp'] * 2 + ['m_pn3'] * 2 + ['m_pn2'] * 2
   assert np.allclose(c['r'][:2], -1.0) and (c['r'][2:4] > 0.9).all() and np.isnan(c['r'][4:]).all()
-  with pytest.raises(ValueError, match='factors'):
-    ch6.correlations(t, 'm_kp')
+  with pytest.raises(ValueError, match='xs'):
+    stats.correlations(t, 'm_kp', 'fitness_3')
+
+
+def test_compare_writes_the_stacked_correlation_table_of_fig_6_8(tmp_path, capsys):
+  """`analyze compare --correlate A --correlate B`: one CSV with a row per controller and
+  factor, the table `analyze figures --value r --group x` box-plots."""
+  from mjxswarm import analyze
+  from mjxswarm.analysis import table
+
+  fit3 = np.tile(np.arange(8, dtype=float), 2)
+  t = {
+    'controller': np.repeat(['a', 'b'], 8),
+    'condition': np.repeat(['base'], 16),
+    'fitness_3': fit3,
+    'm_kp': -fit3,
+    'm_to': fit3**2,
+  }
+  csv = table.write_csv(tmp_path / 'evaluation.csv', t)
+  rc = analyze.main(
+    ['compare', str(csv), '--value', 'fitness_3', '--group', 'condition', '--by', 'controller']
+    + ['--correlate', 'm_kp', '--correlate', 'm_to', '--out', str(tmp_path / 'stats')]
+  )
+  assert rc == 0
+  capsys.readouterr()
+  c = table.read_csv(tmp_path / 'stats' / 'fitness_3_correlations.csv')
+  assert list(c['x']) == ['m_kp', 'm_kp', 'm_to', 'm_to'] and list(c['controller']) == ['a', 'b', 'a', 'b']
+  np.testing.assert_allclose(c['r'], [-1.0, -1.0, 1.0, 1.0])  # Spearman: monotone either way
 
 
 # ---------------------------------------------------------------------------- end to end

@@ -27,7 +27,7 @@ from typing import Dict, Iterator, List, Optional, Sequence, Tuple, Union
 import numpy as np
 from scipy import stats as scipy_stats
 
-from mjxswarm.analysis.table import Table, group_by, rows
+from mjxswarm.analysis.table import Table, concat, group_by, rows
 
 Columns = Union[None, str, Sequence[str]]
 Value = Union[str, float]  # a value of a text or numeric column
@@ -503,6 +503,15 @@ def correlation(table: Table, x: str, y: str, by: Columns = None, method: str = 
     rec.update(x=x, y=y, method=method, n=n, n_nan=int((~keep).sum()), r=r, p=p)
     records.append(rec)
   return _build(records, by + ['x', 'y', 'method', 'n', 'n_nan', 'r', 'p'], where)
+
+
+def correlations(table: Table, xs: Sequence[str], y: str, by: Columns = None, method: str = 'spearman') -> Table:
+  """:func:`correlation` of each column of ``xs`` with ``y``, stacked into one table (a row
+  per ``by`` group and column; ``x`` names the column): Ch6 Fig 6.8 is its box plot of ``r``
+  grouped by ``x``."""
+  if isinstance(xs, str) or not len(xs):
+    raise ValueError(f'correlations xs={xs!r}; give a sequence of one or more column names')
+  return concat([correlation(table, x, y, by=by, method=method) for x in xs])
 
 
 def compare(

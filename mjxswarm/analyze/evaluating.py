@@ -296,6 +296,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
       c = stats.correlation(t, x, args.value, by=args.by, method=args.method)
       res[f'correlation_{x}'] = c
       parts += [f'## {args.method} correlation of {x} with {args.value}', '', stats.markdown(c), '']
+    # all of them in one table (x names the column): `analyze figures
+    # VALUE_correlations.csv --value r --group x` draws a box of r per column (Fig 6.8)
+    res['correlations'] = stats.correlations(t, args.correlate, args.value, by=args.by, method=args.method)
   text = '\n'.join(parts)
   if args.out:
     out = pathlib.Path(args.out)

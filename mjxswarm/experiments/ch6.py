@@ -1,5 +1,6 @@
 """Ch6 collective step climbing (thesis Ch6 §6.1-6.3): the ``ch6-step`` preset
-(:func:`ch6_step`) and the correlation table behind Fig 6.8 (:func:`correlations`).
+(:func:`ch6_step`); the correlation table behind Fig 6.8 is ``mjxswarm analyze compare TABLE
+--value fitness_3 --by controller --correlate FACTOR ...`` (``analysis.stats.correlations``).
 
     mjxswarm evolve ch6-step --out runs/ch6                        # 0-C, 1-A, then Ch6
     mjxswarm evolve ch6-step --init-from runs/exp1 --out runs/ch6  # from a 1-A run (λ = 192)
@@ -33,20 +34,16 @@ population that walks and forms a line (§6.1: the Ch4 Exp-1 1-A line), and the 
 
 Fig 6.8 correlates each factor with the task's performance (fitness_3, the climbs) over the
 100 re-evaluations of each of 100 controllers (the best 10 of each of the ten processes):
-:func:`correlations` stacks ``analysis.stats.correlation`` over the factor columns of a
-re-evaluation table into one table (a row per controller and factor), whose ``r`` column
-``mjxswarm analyze figures TABLE --value r --group x`` draws as Fig 6.8's box plots.
+``analyze compare evaluation.csv --value fitness_3 --by controller --correlate m_kp ...`` writes
+them stacked into ``fitness_3_correlations.csv`` (a row per controller and factor), whose ``r``
+column ``mjxswarm analyze figures TABLE --value r --group x`` draws as Fig 6.8's box plots.
 """
 
 from __future__ import annotations
 
-import pathlib
-from typing import Optional, Sequence, Union
 
-from mjxswarm.analysis import stats, table as table_lib
 from mjxswarm.evo import ch6_fitness, strategies
 from mjxswarm.evo.configs import EvolveConfig, Stage
-from mjxswarm.measures import step_factors
 from mjxswarm.sim import arenas, robot, scene, sensors
 
 FACES = ('acute', 'vertical', 'obtuse')
@@ -102,30 +99,3 @@ def ch6_step(setting: str = 'acute', seeded: bool = True) -> EvolveConfig:
     strategy_params=strategies.es_params_ch4(),
     trials=TRIALS,
   )
-
-
-def correlations(
-  table: table_lib.Table,
-  factors: Sequence[str] = step_factors.FACTORS,
-  value: str = 'fitness_3',
-  by: Union[str, Sequence[str], None] = 'controller',
-  method: str = 'spearman',
-) -> table_lib.Table:
-  """One table of the correlation of each factor column with ``value`` per ``by`` group
-  (:func:`mjxswarm.analysis.stats.correlation`): columns ``by``, x (the factor), y, method,
-  n, n_nan, r, p; a row per group and factor (Fig 6.8: a box of r per factor)."""
-  if isinstance(factors, str) or not factors:
-    raise ValueError(f'correlations factors={factors!r}; give one or more column names')
-  return table_lib.concat([stats.correlation(table, x, value, by=by, method=method) for x in factors])
-
-
-def write_correlations(
-  path: Union[str, pathlib.Path],
-  out: Union[str, pathlib.Path],
-  factors: Sequence[str] = step_factors.FACTORS,
-  value: str = 'fitness_3',
-  by: Optional[str] = 'controller',
-  method: str = 'spearman',
-) -> pathlib.Path:
-  """:func:`correlations` of the CSV table ``path`` written as the CSV ``out``."""
-  return table_lib.write_csv(out, correlations(table_lib.read_csv(path), factors, value, by, method))

@@ -13,8 +13,8 @@
 #     their own) re-evaluated 100 times (Fig 6.8's 100 controllers x 100 trials), every factor
 #     a column of evaluation.csv.
 #  3. OUT_DIR/eval/stats: Spearman correlation of each factor with fitness_3 per controller
-#     (analyze compare); OUT_DIR/eval/correlations.csv: the same stacked into one table, and
-#     OUT_DIR/fig/correlations_r_box.png its box plots per factor (Fig 6.8).
+#     (analyze compare; OUT_DIR/eval/stats/fitness_3_correlations.csv stacks them into one
+#     table), and OUT_DIR/fig/ the box plots of r per factor (Fig 6.8).
 #  4. OUT_DIR/fig/<column>/curves.png: climbs (fitness_3, best and population mean, Fig 6.4)
 #     and each factor's population mean per generation (Fig 6.7), mean +- sd over trials.
 # The budget assumes RATE robot control-steps per second for the whole pipeline (default 5e5:
@@ -72,8 +72,7 @@ python -m mjxswarm analyze evaluate "$run" --top 10 --screen-evaluations 10 --ev
 correlate=(); for f in "${factors[@]}"; do correlate+=(--correlate "$f"); done
 python -m mjxswarm analyze compare "$out/eval/evaluation.csv" --value fitness_3 --by controller \
   "${correlate[@]}" --out "$out/eval/stats"
-python -c "from mjxswarm.experiments import ch6; print(ch6.write_correlations('$out/eval/evaluation.csv', '$out/eval/correlations.csv'))"
-python -m mjxswarm analyze figures "$out/eval/correlations.csv" --value r --group x --out "$out/fig"
+python -m mjxswarm analyze figures "$out/eval/stats/fitness_3_correlations.csv" --value r --group x --out "$out/fig"
 for col in fitness_3_best fitness_3_mean "${factors[@]/%/_mean}"; do
   python -m mjxswarm analyze figures "$run" --column "$col" --out "$out/fig/$col"
 done
