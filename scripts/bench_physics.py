@@ -56,15 +56,11 @@ def tripod_action(k: jax.Array, n: int, max_speed: float) -> jax.Array:
   return jp.broadcast_to(jp.concatenate([vel, jp.zeros(2)]), (n, 14))
 
 
-def bench_gpu(env, n, b, args, key, sense=None):
-  """Times T control steps of B scenes (then ``sense`` per step if given); returns the result
-  fields and the reset qpos/qvel/act."""
-  peak0 = peak_bytes()
-  t0 = time.perf_counter()
-  s0 = jax.block_until_ready(jax.jit(jax.vmap(env.reset))(jax.random.split(key, b)))
-  setup_s = time.perf_counter() - t0
+def rollout(env, n: int, b: int, steps: int, sense=None):
+  """``run(states) -> (states, acc)``: ``steps`` control steps of the ``b`` scenes of ``n``
+  robots walking the benchmark tripod in a ``lax.scan``, then ``sense`` per step if given (its
+  observation reduced into ``acc`` so that XLA cannot drop it)."""
   speed = float(env.scene.config.robot.max_joint_speed)
-  z_ix = np.asarray(env.scene.index.root_qpos) + 2
 
   def run(s):
     def body(carry, k):
@@ -75,7 +71,23 @@ def bench_gpu(env, n, b, args, key, sense=None):
         acc = acc + obs.sum(axis=(1, 2))
       return (s, acc), None
 
-    (s, acc), _ = jax.lax.scan(body, (s, jp.zeros(b)), jp.arange(args.steps))
+    return jax.lax.scan(body, (s, jp.zeros(b)), jp.arange(steps))[0]
+
+  return run
+
+
+def bench_gpu(env, n, b, args, key, sense=None):
+  """Times T control steps of B scenes (then ``sense`` per step if given); returns the result
+  fields and the reset qpos/qvel/act."""
+  peak0 = peak_bytes()
+  t0 = time.perf_counter()
+  s0 = jax.block_until_ready(jax.jit(jax.vmap(env.reset))(jax.random.split(key, b)))
+  setup_s = time.perf_counter() - t0
+  z_ix = np.asarray(env.scene.index.root_qpos) + 2
+  steps = rollout(env, n, b, args.steps, sense)
+
+  def run(s):
+    s, acc = steps(s)
     return s.flags, s.data.qpos[:, z_ix], acc
 
   t0 = time.perf_counter()

@@ -21,9 +21,8 @@ import os
 import sys
 
 import jax
-import jax.numpy as jp
 
-from bench_physics import tripod_action
+from bench_physics import rollout
 from mjxswarm.benchmarks import quiet_warp, versions
 from mjxswarm.sim import arenas, physics, scene, sensors
 
@@ -78,18 +77,10 @@ def main(argv=None):
   env = physics.Env(sc, cfg)
   sense = sensors.Sensors(env, sensors.SensorConfig(args.layout)) if args.layout else None
   n, b = args.robots, args.batch
-  speed = float(sc.config.robot.max_joint_speed)
+  steps = rollout(env, n, b, args.steps, sense)
 
   def run(s):
-    def body(carry, k):
-      s, acc = carry
-      s = jax.vmap(env.step, in_axes=(0, None))(s, tripod_action(k, n, speed))
-      if sense is not None:
-        obs, _ = jax.vmap(sense.observe)(s)
-        acc = acc + obs.sum(axis=(1, 2))
-      return (s, acc), None
-
-    (s, acc), _ = jax.lax.scan(body, (s, jp.zeros(b)), jp.arange(args.steps))
+    s, acc = steps(s)
     return s.flags, acc
 
   s0 = jax.block_until_ready(jax.jit(jax.vmap(env.reset))(jax.random.split(jax.random.key(0), b)))
