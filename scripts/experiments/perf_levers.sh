@@ -13,7 +13,8 @@
 #   6  a sweep-sized evolution batch (B = 1280 = 20 trials x 64) with CG 16/8  -> evolve_cg_b1280.jsonl
 #   7  re-evaluation throughput, 50 controllers x 2 conditions x 100 evaluations  -> bench_analyze.jsonl
 #   bash scripts/experiments/perf_levers.sh OUT_DIR [PARTS]
-# Each part has a wall-clock limit (timeout); its exit status goes to OUT_DIR/rc.txt.
+# Each step has a wall-clock limit (timeout; parts 1-3 fit one 10-minute call, 4-7 another); its exit
+# status goes to OUT_DIR/rc.txt.
 set -uo pipefail
 out=${1:?OUT_DIR}; parts=${2:-1 2 3 4 5 6 7}
 mkdir -p "$out"
@@ -40,21 +41,21 @@ if want 3; then
     --settings newton:5:5 cg:12:8 cg:16:8
 fi
 if want 4; then
-  step prof_newton 60 python scripts/profile_physics.py --robots 10 --batch 320 --steps 30 --out "$out/prof_newton"
-  step prof_cg 60 python scripts/profile_physics.py --robots 10 --batch 320 --steps 30 --solver cg --iterations 16 \
+  step prof_newton 50 python scripts/profile_physics.py --robots 10 --batch 320 --steps 30 --out "$out/prof_newton"
+  step prof_cg 50 python scripts/profile_physics.py --robots 10 --batch 320 --steps 30 --solver cg --iterations 16 \
     --ls-iterations 8 --out "$out/prof_cg"
   for p in newton cg; do cp "$out/prof_$p/profile.json" "$out/prof_$p.json" 2>/dev/null; rm -rf "$out/prof_$p"; done
 fi
 if want 5; then
-  step ppo16 240 python scripts/bench_ppo.py --setting D --seeds 10 --updates 200 --repeats 1 --out "$out/ppo16.jsonl"
-  step ppo256 90 python scripts/bench_ppo.py --setting D --seeds 10 --updates 10 --repeats 1 --set ppo.actors=256 \
+  step ppo16 220 python scripts/bench_ppo.py --setting D --seeds 10 --updates 200 --repeats 1 --out "$out/ppo16.jsonl"
+  step ppo256 80 python scripts/bench_ppo.py --setting D --seeds 10 --updates 10 --repeats 1 --set ppo.actors=256 \
     --out "$out/ppo256.jsonl"
 fi
 if want 6; then
-  step evolve_cg_b1280 90 $evo --trials 20 $cg16 --out "$out/evolve_cg_b1280.jsonl"
+  step evolve_cg_b1280 80 $evo --trials 20 $cg16 --out "$out/evolve_cg_b1280.jsonl"
 fi
 if want 7; then
-  step bench_analyze 90 python scripts/bench_analyze.py ch4-exp1 --setting 1-A --controllers 50 --evaluations 100 \
+  step bench_analyze 80 python scripts/bench_analyze.py ch4-exp1 --setting 1-A --controllers 50 --evaluations 100 \
     --vary fitness.k2=0,1 --set steps=1000 --set fitness.delta.chi_reference_steps=5000 --out "$out/bench_analyze.jsonl"
 fi
 echo done >> "$out/rc.txt"
