@@ -13,7 +13,7 @@
 #   6  a sweep-sized evolution batch (B = 1280 = 20 trials x 64) with CG 16/8  -> evolve_cg_b1280.jsonl
 #   7  re-evaluation throughput, 50 controllers x 2 conditions x 100 evaluations  -> bench_analyze.jsonl
 #   bash scripts/experiments/perf_levers.sh OUT_DIR [PARTS]
-# Each step has a wall-clock limit (timeout; parts 1-3 fit one 10-minute call, 4-7 another); its exit
+# Each step has a wall-clock limit (timeout: parts 1-3 take at most 500 s, parts 4-7 at most 560 s); its exit
 # status goes to OUT_DIR/rc.txt.
 set -uo pipefail
 out=${1:?OUT_DIR}; parts=${2:-1 2 3 4 5 6 7}
