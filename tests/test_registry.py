@@ -35,3 +35,14 @@ def test_every_preset_builds_and_names_its_settings():
     presets.get('ch4-exp0', 'train')
   with pytest.raises(ValueError, match='arena name'):
     presets.register(presets.Experiment('flat', 'evolve', presets.demo))
+
+
+def test_a_staged_preset_without_settings_drops_its_seeding_stages_when_unseeded():
+  """``seeded=False`` reaches the factory of a staged preset that has no settings too."""
+  from mjxswarm.experiments import presets as p
+
+  def factory(seeded=True):
+    return p.preset('ch4-exp1', '1-A', seeded=seeded)
+
+  e = p.Experiment('staged-plain', 'evolve', factory, staged=True)
+  assert len(e.make().stages) == 2 and len(e.make(seeded=False).stages) == 1

@@ -295,7 +295,8 @@ class Experiment:
     name: the CLI name (``ch4-exp0``).
     kind: ``'evolve'`` (factory returns an EvolveConfig) or ``'train'`` (a TrainConfig).
     factory: ``factory()`` or, with ``settings``, ``factory(setting)`` -> config; with
-      ``staged``, it also takes ``seeded=`` (whether the seeding stages are included).
+      ``staged``, it also takes ``seeded=`` (whether the seeding stages are included), with
+      settings or without.
     settings: allowed settings (empty: none); ``default`` the one used when none is given.
     staged: the factory takes ``seeded``.
     help: one line for ``mjxswarm info --list``.
@@ -322,7 +323,7 @@ class Experiment:
     if not self.settings:
       if setting is not None:
         raise ValueError(f'{self.name} --setting={setting!r}; {self.name} has no settings')
-      return self.factory()
+      return self.factory(seeded=seeded) if self.staged else self.factory()
     setting = self.default if setting is None else setting
     if setting not in self.settings:
       raise ValueError(f'{self.name} --setting={setting!r}; allowed: {list(self.settings)}')
