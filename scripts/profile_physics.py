@@ -5,8 +5,8 @@ physics + sensors rollout) of ``bench_physics.py``, reduced to a table of the to
   python scripts/profile_physics.py --robots 10 --batch 320 --solver cg --iterations 12 --ls-iterations 8
 
 The trace (Perfetto JSON, ``--out``/``*.trace.json.gz``; open it in ui.perfetto.dev) is
-reduced to device time per kernel name (GPU streams; on a CPU, the XLA ops), summed over the
-timed call: calls, total ms, share of the device time, µs per control step.  On a GPU the rows
+reduced to kernel time per kernel name (GPU streams; on a CPU, the XLA ops), summed over the
+timed call: calls, total ms, share of the kernel time, µs per control step.  On a GPU the rows
 are the kernels of the streams (they do not overlap on one stream); on a CPU they are the
 XLA thunks, which nest (a ``while`` row contains its body's rows), so shares there are rough.  The table goes to
 stdout and ``--out``/``profile.json``.
@@ -27,7 +27,7 @@ from mjxswarm.benchmarks import quiet_warp, versions
 from mjxswarm.sim import arenas, physics, scene, sensors
 
 
-def device_time(trace_path: str) -> tuple:
+def kernel_time(trace_path: str) -> tuple:
   """(per-name [calls, us], the threads counted) from a Perfetto trace: the 'X' events of the
   GPU streams (kernels; not the XLA-op rows that span them), or on a CPU of the XLA Eigen
   threads."""
@@ -94,7 +94,7 @@ def main(argv=None):
   )
   if not traces:
     sys.exit(f'no Perfetto trace under {args.out}')
-  per_name, procs = device_time(traces[-1])
+  per_name, procs = kernel_time(traces[-1])
   total = sum(us for _, us in per_name.values()) or 1.0
   rows = sorted(per_name.items(), key=lambda kv: -kv[1][1])
   table = [
@@ -102,7 +102,7 @@ def main(argv=None):
     for k, (c, us) in rows
   ]
   print(f'{env.impl} N={n} B={b} {args.solver} {args.iterations}/{args.ls_iterations} substeps {args.substeps}: ')
-  print(f'device time {total / 1e3:.1f} ms over {args.steps} control steps ({", ".join(procs)})')
+  print(f'kernel time {total / 1e3:.1f} ms over {args.steps} control steps ({", ".join(procs)})')
   print(f'{"share":>6} {"ms":>9} {"calls":>6}  kernel')
   for r in table[: args.top]:
     print(f'{r["share"]:6.1%} {r["ms"]:9.2f} {r["calls"]:6d}  {r["kernel"][:110]}')
@@ -118,7 +118,7 @@ def main(argv=None):
     ls_iterations=args.ls_iterations,
     substeps=args.substeps,
     layout=args.layout,
-    device_ms=round(total / 1e3, 3),
+    kernel_ms=round(total / 1e3, 3),
     kernels=table[: max(args.top, 50)],
     trace=traces[-1],
     command='python ' + ' '.join(sys.argv),
