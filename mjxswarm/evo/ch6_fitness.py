@@ -27,7 +27,6 @@ from __future__ import annotations
 
 from typing import Optional, Tuple
 
-import jax.numpy as jp
 from flax import struct
 
 from mjxswarm.config import check_instance, check_leaf, check_leaves, check_vector
@@ -132,11 +131,10 @@ def ch6_fitness(config: FitnessConfig = FitnessConfig()) -> Fitness:
 
   def finalize(acc: Ch6Acc, p: Ch6Params) -> dict:
     terms = ch4.finalize(acc.swarm, p)
-    s = acc.swarm
-    fit3 = (s.climbs + (s.pos[:, 0] > p.x_step)).sum().astype(jp.float32)
+    fit3 = fitness.climbs_total(acc.swarm, p.x_step)
     terms.update(fitness_3=fit3, total=terms['total'] + p.k3 * fit3, **step_factors.finalize(acc.factors))
     terms.pop('valid')
-    return fitness.mark_invalid(terms, s.gait.finite)
+    return fitness.mark_invalid(terms, acc.swarm.gait.finite)
 
   return Fitness(init, update, finalize)
 

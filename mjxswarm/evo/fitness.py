@@ -451,7 +451,6 @@ class SwarmAcc:
   follow: jax.Array  # (N,) int32 Σ_t f_2,t,i
   pos: jax.Array  # (N, 3) latest position
   climbs: jax.Array  # (N,) int32 latest cumulative climbs
-  beyond: jax.Array  # (N,) bool latest x_i > x_step
 
 
 def _swarm_init(robots: int, reference: Optional[StepInfo] = None) -> SwarmAcc:
@@ -460,19 +459,23 @@ def _swarm_init(robots: int, reference: Optional[StepInfo] = None) -> SwarmAcc:
     follow=jp.zeros(robots, jp.int32),
     pos=jp.zeros((robots, 3)),
     climbs=jp.zeros(robots, jp.int32),
-    beyond=jp.zeros(robots, bool),
   )
 
 
-def _swarm_update(acc: SwarmAcc, info: StepInfo, p, x_step=jp.inf) -> SwarmAcc:
+def _swarm_update(acc: SwarmAcc, info: StepInfo, p) -> SwarmAcc:
   follow = info.sees_led_front & (info.pos[:, 0] > p.follow_x)
   return acc.replace(
     gait=_gait_update(acc.gait, info, p.delta),
     follow=acc.follow + follow.astype(jp.int32),
     pos=info.pos,
     climbs=jp.asarray(info.climbs, jp.int32),
-    beyond=info.pos[:, 0] > x_step,
   )
+
+
+def climbs_total(acc: SwarmAcc, x_step: ArrayLike) -> jax.Array:
+  """fitness_3 of Eq 3.4 in the re-placing step arena: Σ_i (climbs_i + [x_i > x_step]) at
+  the end (every re-placement is a climb; a robot still past x_step counts once more)."""
+  return (acc.climbs + (acc.pos[:, 0] > x_step)).sum().astype(jp.float32)
 
 
 def ch3_fitness(config: FitnessConfig = FitnessConfig()) -> Fitness:
@@ -494,14 +497,11 @@ def ch3_fitness(config: FitnessConfig = FitnessConfig()) -> Fitness:
     f1 = walk_base(acc.pos, p.c1, p.c2, p.alpha, p.x_limit, p.x_target)
     fit1 = f1 * terms['delta1'] * terms['delta2']
     fit2 = acc.follow.sum().astype(jp.float32)
-    fit3 = (acc.climbs + acc.beyond).sum().astype(jp.float32)
+    fit3 = climbs_total(acc, p.x_step)
     terms.update(f1=f1, fitness_1=fit1, fitness_2=fit2, fitness_3=fit3, total=p.k1 * fit1 + p.k2 * fit2 + p.k3 * fit3)
     return mark_invalid(terms, acc.gait.finite)
 
-  def update(acc: SwarmAcc, info: StepInfo, p: Ch3Params) -> SwarmAcc:
-    return _swarm_update(acc, info, p, p.x_step)
-
-  return Fitness(_swarm_init, update, finalize)
+  return Fitness(_swarm_init, _swarm_update, finalize)
 
 
 def ch4_fitness(config: FitnessConfig = FitnessConfig()) -> Fitness:
