@@ -17,8 +17,10 @@ Kernels (shapes for one scene of N robots):
   :meth:`Sensors.roll_pitch` (N, 2), :meth:`Sensors.compass` (N, 2).
 * :meth:`Sensors.observe` -> (N, obs_size) in one of the named :data:`LAYOUTS`.
 
-Ablations (Ch3 §3.4) are a :class:`SensorMask`, applied inside the kernels so that a
-switched-off sensor returns exactly what it returns when it detects nothing (zeros).
+Ablations (Ch3 §3.4) are a :class:`~mjxswarm.sim.masks.SensorMask` (``sim/masks.py``), applied
+inside the kernels so that a switched-off sensor returns exactly what it returns when it
+detects nothing (zeros); the shared geometry (bearings, roll/pitch, the terrain surface and
+its rays) is ``sim/sensor_geometry.py``.  Both are re-exported here.
 """
 
 from __future__ import annotations
@@ -26,17 +28,28 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
-from typing import TYPE_CHECKING, Dict, NamedTuple, Optional, Tuple
+from typing import TYPE_CHECKING, Dict, Optional, Tuple
 
 import jax
 import jax.numpy as jp
 import mujoco
 import numpy as np
-from jax.typing import ArrayLike
 
-from mjxswarm.config import check_bool, check_choice, check_instance, check_int, check_numbers, check_range
+from mjxswarm.config import check_choice, check_instance, check_int, check_numbers, check_range
 from mjxswarm.sim import arenas, robot
+from mjxswarm.sim.masks import ABLATIONS as ABLATIONS
+from mjxswarm.sim.masks import IR_GROUPS as IR_GROUPS
+from mjxswarm.sim.masks import IR_MODES as IR_MODES
+from mjxswarm.sim.masks import MaskParams as MaskParams
+from mjxswarm.sim.masks import SensorMask as SensorMask
+from mjxswarm.sim.masks import ablation as ablation
+from mjxswarm.sim.masks import mask_params as mask_params
 from mjxswarm.sim.scene import Scene
+from mjxswarm.sim.sensor_geometry import bearing_of as bearing_of
+from mjxswarm.sim.sensor_geometry import hfield_surface as hfield_surface
+from mjxswarm.sim.sensor_geometry import ray_surface as ray_surface
+from mjxswarm.sim.sensor_geometry import roll_pitch_of as roll_pitch_of
+from mjxswarm.sim.sensor_geometry import surface_height as surface_height
 
 if TYPE_CHECKING:
   from mujoco import mjx
@@ -230,103 +243,6 @@ class IRConfig:
     return np.array([self.front_range, self.front_range, self.bottom_range, self.shell_range, self.shell_range])
 
 
-IR_MODES = ('all', 'robots', 'objects', 'off')
-IR_GROUPS = {'front': (0, 1), 'bottom': (2,), 'shell': (3, 4)}
-
-
-@dataclasses.dataclass(frozen=True)
-class SensorMask:
-  """Which sensors see what (Ch3 §3.4).  A switched-off input reads 0, as when nothing is seen.
-
-  Attributes:
-    camera: False deactivates the camera (setting II).
-    camera_off_x: (x_lo, x_hi): the camera reads nothing while the robot's x is inside
-      (settings α and β).
-    ir_front, ir_bottom, ir_shell: ``'all'``; ``'robots'`` (the sensor detects only robots:
-      its other-object channel reads 0); ``'objects'`` (it cannot detect robots: its robot
-      channel reads 0); ``'off'``.
-    ground: False deactivates the ground sensor (Ch5).
-  """
-
-  camera: bool = True
-  camera_off_x: Optional[Tuple[float, float]] = None
-  ir_front: str = 'all'
-  ir_bottom: str = 'all'
-  ir_shell: str = 'all'
-  ground: bool = True
-
-  def __post_init__(self):
-    check_bool('SensorMask', 'camera', self.camera)
-    check_bool('SensorMask', 'ground', self.ground)
-    for name in ('ir_front', 'ir_bottom', 'ir_shell'):
-      check_choice('SensorMask', name, getattr(self, name), list(IR_MODES))
-    if self.camera_off_x is not None:
-      check_numbers('SensorMask', 'camera_off_x', self.camera_off_x, 2, allow_inf=True, note=' (x_lo, x_hi) or None')
-      lo, hi = self.camera_off_x
-      if not lo < hi:
-        raise ValueError(f'SensorMask.camera_off_x={self.camera_off_x}; need x_lo < x_hi')
-
-  def ir_channels(self) -> np.ndarray:
-    """(5, 2) float: 1 where a (ray, channel) is active; channels (robot, other object)."""
-    keep = {'all': (1, 1), 'robots': (1, 0), 'objects': (0, 1), 'off': (0, 0)}
-    out = np.ones((5, 2), np.float32)
-    for group, rays in IR_GROUPS.items():
-      out[list(rays)] = keep[getattr(self, f'ir_{group}')]
-    return out
-
-
-class MaskParams(NamedTuple):
-  """A :class:`SensorMask` as arrays, what the kernels read: numpy constants when a
-  :class:`Sensors` is built, or traced values (:meth:`Sensors.with_mask`) so that one compiled
-  program evaluates several ablations (Ch3 §3.4) of one scene."""
-
-  camera: ArrayLike  # () 1 camera on, 0 off
-  camera_off_x: ArrayLike  # (2,) x_lo, x_hi of the camera-off region; (inf, inf): none
-  ir: ArrayLike  # (5, 2) 1 where an IR (ray, channel) is active (SensorMask.ir_channels)
-  ground: ArrayLike  # () 1 ground sensor on, 0 off
-
-
-def mask_params(mask: SensorMask) -> MaskParams:
-  """The arrays of ``mask`` (float32 numpy)."""
-  off = (math.inf, math.inf) if mask.camera_off_x is None else mask.camera_off_x
-  return MaskParams(
-    camera=np.float32(mask.camera),
-    camera_off_x=np.asarray(off, np.float32),
-    ir=mask.ir_channels(),
-    ground=np.float32(mask.ground),
-  )
-
-
-ABLATIONS = ('I', 'II', 'III', 'IV', 'V', 'VI', 'VII', 'VIII', 'IX', 'alpha', 'beta')
-
-
-def ablation(setting: str, split_x: float = 12.0) -> SensorMask:
-  """The sensor settings of Ch3 §3.4 as masks.
-
-  I: all on.  II: camera off.  III/IV: front IR only robots / never robots.  V/VI: bottom
-  IR, VII/VIII: shell IRs likewise.  IX: camera and every IR off.  ``alpha`` / ``beta``:
-  camera off in region α (x < ``split_x``) / β (x >= ``split_x``) of the step corridor
-  (Fig 3.12; the thesis draws β as the short stretch before the step; ``split_x`` = 12 m,
-  3 m before the face at 15 m, is ours).
-  """
-  table = {
-    'I': {},
-    'II': dict(camera=False),
-    'III': dict(ir_front='robots'),
-    'IV': dict(ir_front='objects'),
-    'V': dict(ir_bottom='robots'),
-    'VI': dict(ir_bottom='objects'),
-    'VII': dict(ir_shell='robots'),
-    'VIII': dict(ir_shell='objects'),
-    'IX': dict(camera=False, ir_front='off', ir_bottom='off', ir_shell='off'),
-    'alpha': dict(camera_off_x=(-math.inf, split_x)),
-    'beta': dict(camera_off_x=(split_x, math.inf)),
-  }
-  if setting not in table:
-    raise ValueError(f'ablation setting={setting!r}; allowed: {list(ABLATIONS)}')
-  return SensorMask(**table[setting])
-
-
 @dataclasses.dataclass(frozen=True)
 class SensorConfig:
   """Sensors of one experiment: the observation layout, camera, IR rays and ablation mask.
@@ -359,84 +275,6 @@ class SensorConfig:
 
 
 # ----------------------------------------------------------------------------- geometry helpers
-
-
-def bearing_of(local: jax.Array) -> jax.Array:
-  """Bearing (rad) of points in a robot's frame: 0 straight ahead (+y), + to the left (-x)."""
-  return jp.arctan2(-local[..., 0], local[..., 1])
-
-
-def roll_pitch_of(xmat: jax.Array) -> jax.Array:
-  """(..., 2) roll and pitch (rad) of torso rotation matrices (..., 3, 3).
-
-  Pitch is the front axis's elevation (nose up > 0); roll is the rotation about the front
-  axis (right side down > 0): for a rotation by φ about the robot's +y, roll = φ.
-  """
-  right_z, front_z, up_z = xmat[..., 2, 0], xmat[..., 2, 1], xmat[..., 2, 2]
-  pitch = jp.arcsin(jp.clip(front_z, -1.0, 1.0))
-  roll = jp.arctan2(-right_z, up_z)
-  return jp.stack([roll, pitch], axis=-1)
-
-
-_Surface = Tuple[np.ndarray, float, float, float, float]
-"""An :func:`hfield_surface`: (heights (nrow, ncol), x0, y0, dx, dy)."""
-
-
-def hfield_surface(terrain: arenas.Terrain) -> _Surface:
-  """The terrain's exact surface as MuJoCo builds it: (heights (nrow, ncol), x0, y0, dx, dy).
-
-  MuJoCo places sample (r, c) at x = x0 + c·dx, y = y0 + r·dy and splits every cell into two
-  triangles along the (r, c)-(r+1, c+1) diagonal (checked against ``mj_ray``).
-  """
-  x0, x1, y0, y1 = terrain.extent()
-  nrow, ncol = terrain.shape
-  return (terrain.samples().astype(np.float32), x0, y0, (x1 - x0) / (ncol - 1), (y1 - y0) / (nrow - 1))
-
-
-def surface_height(surface: _Surface, x: jax.Array, y: jax.Array) -> jax.Array:
-  """Height of an :func:`hfield_surface` at (x, y); -inf outside it (the floor is below)."""
-  heights, x0, y0, dx, dy = surface
-  nrow, ncol = heights.shape
-  c, r = (x - x0) / dx, (y - y0) / dy
-  inside = (c >= 0) & (c <= ncol - 1) & (r >= 0) & (r <= nrow - 1)
-  c0 = jp.clip(jp.floor(c), 0, ncol - 2).astype(jp.int32)
-  r0 = jp.clip(jp.floor(r), 0, nrow - 2).astype(jp.int32)
-  fc, fr = jp.clip(c - c0, 0.0, 1.0), jp.clip(r - r0, 0.0, 1.0)
-  h = jp.asarray(heights)
-  z00, z01, z10, z11 = h[r0, c0], h[r0, c0 + 1], h[r0 + 1, c0], h[r0 + 1, c0 + 1]
-  upper = z00 + fc * (z01 - z00) + fr * (z11 - z01)  # triangle (r0,c0) (r0,c1) (r1,c1)
-  lower = z00 + fr * (z10 - z00) + fc * (z11 - z10)  # triangle (r0,c0) (r1,c0) (r1,c1)
-  return jp.where(inside, jp.where(fc >= fr, upper, lower), -jp.inf)
-
-
-def ray_surface(
-  surface: _Surface, pnt: jax.Array, vec: jax.Array, max_dist: ArrayLike, samples: int, bisections: int
-) -> jax.Array:
-  """Distance along a unit ray to the terrain surface (inf if none within ``max_dist``).
-
-  Marches ``samples`` points to find the first one below the surface, then bisects.  The
-  surface is continuous and piecewise linear, so this finds the first crossing unless the
-  ray enters and leaves the terrain within one march step (grazing a ridge).
-  """
-  t = jp.linspace(0.0, max_dist, samples)
-  p = pnt[None, :] + t[:, None] * vec[None, :]
-  below = p[:, 2] <= surface_height(surface, p[:, 0], p[:, 1])
-  first = jp.argmax(below)
-  hit = below.any() & (first > 0)  # a ray starting inside the terrain reads nothing
-  hi = t[first]
-  lo = t[jp.maximum(first - 1, 0)]
-
-  def bisect(_, bounds):
-    a, b = bounds
-    mid = 0.5 * (a + b)
-    q = pnt + mid * vec
-    under = q[2] <= surface_height(surface, q[0], q[1])
-    return jp.where(under, a, mid), jp.where(under, mid, b)
-
-  lo, hi = jax.lax.fori_loop(0, bisections, bisect, (lo, hi))
-  return jp.where(hit, hi, jp.inf)
-
-
 # ----------------------------------------------------------------------------- sensors
 _PRIMITIVES = (
   mujoco.mjtGeom.mjGEOM_PLANE,
