@@ -280,6 +280,10 @@ def test_figures_of_a_recording_drawn_from_its_recipe(recorded, tmp_path, capsys
   assert table.rows(t) == 1 and t['flipped'][0] == 0 and t['flags'][0] == 0
   for k in ('x_end', 'y_end', 'pitch_sd_deg', 'roll_sd_deg'):
     assert t[k][0] == pytest.approx(stats[k]), k
+  # --last K: only the last K control steps (and the state before them) are drawn and measured
+  assert analyze.main(['figures', '--recording', str(path), '--last', '5', '--out', str(tmp_path / 'last')]) == 0
+  late = table.read_csv(tmp_path / 'last' / 'recordings.csv')
+  assert late['pitch_sd_deg'][0] == pytest.approx(torso.torso_stats(z['qpos'][-6:], root)['pitch_sd_deg'])
   assert t['total'][0] == pytest.approx(json.loads(str(z['terms']))['total'])
   bare = tmp_path / 'bare.npz'
   np.savez(bare, qpos=z['qpos'], leds=z['leds'])

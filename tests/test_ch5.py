@@ -360,22 +360,22 @@ def test_flexibility_table_joins_the_flat_and_rough_calls(tmp_path):
     ch5.flexibility_table([bad])
 
 
-def test_trim_recording_keeps_the_last_steps(tmp_path):
+def test_last_steps_keeps_the_last_control_steps_of_a_recording():
+  """`analyze figures --last K` (Fig 5.10's last 500 steps): the state before the last K steps
+  and those K, LEDs aligned per step, the label saying so; K beyond the recording keeps it all."""
+  from mjxswarm.analyze import recordings
+
   qpos = np.arange(11 * 3, dtype=float).reshape(11, 3)  # reset state + 10 steps
   leds = np.arange(10 * 2).reshape(10, 1, 2)  # one row per step
-  src = tmp_path / 'best.npz'
-  np.savez_compressed(src, qpos=qpos, leds=leds, steps=10, label='s1:0', terms='{}', flags=0)
-  out = ch5.trim_recording(src, 4)
-  assert out.name == 'best_last4.npz'
-  with np.load(out) as z:
-    np.testing.assert_array_equal(z['qpos'], qpos[-5:])
-    np.testing.assert_array_equal(z['leds'], leds[-4:])
-    assert int(z['steps']) == 4 and 'last 4' in str(z['label']) and str(z['terms']) == '{}'
-  longer = ch5.trim_recording(src, 50, tmp_path / 'all.npz')
-  with np.load(longer) as z:
-    np.testing.assert_array_equal(z['qpos'], qpos)
-  with pytest.raises(ValueError, match='last'):
-    ch5.trim_recording(src, 0)
+  data = dict(qpos=qpos, leds=leds, steps=np.asarray(10), label=np.asarray('s1:0'), terms={})
+  z = recordings.last_steps(data, 4)
+  np.testing.assert_array_equal(z['qpos'], qpos[-5:])
+  np.testing.assert_array_equal(z['leds'], leds[-4:])
+  assert int(z['steps']) == 4 and 'last 4' in str(z['label']) and z['terms'] == {}
+  np.testing.assert_array_equal(recordings.last_steps(data, 50)['qpos'], qpos)
+  assert data['qpos'] is qpos and len(data['leds']) == 10  # the input is left as it was
+  with pytest.raises(ValueError, match='--last'):
+    recordings.last_steps(data, 0)
 
 
 # ----------------------------------------------------------------------------- end to end

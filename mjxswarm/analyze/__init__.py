@@ -178,6 +178,9 @@ def parser() -> argparse.ArgumentParser:
     '--series', action='append', default=[], metavar='FILE.npz', help='paths, heat map and factors of a PPO series'
   )
   f.add_argument('--marks', default=None, metavar='S1,S2,...', help='mark every path at these steps')
+  f.add_argument(
+    '--last', type=int, default=None, metavar='K', help='draw only the last K control steps of each recording'
+  )
   f.add_argument('--episodes', type=int, default=3, help='episodes of a series whose paths are drawn')
   _config_args(f, 'recordings without a recipe')
   f.add_argument('--out', required=True)

@@ -171,8 +171,27 @@ def read_recording(path: PathLike, args: argparse.Namespace) -> Recorded:
   for k in ('terms', 'recipe'):
     if k in z:
       z[k] = json.loads(str(z[k]))
+  if getattr(args, 'last', None) is not None:
+    z = last_steps(z, args.last)
   label = str(z['label']) if 'label' in z else path.stem
   return Recorded(path.stem, label, z, config, sc)
+
+
+def last_steps(data: Dict[str, Any], last: int) -> Dict[str, Any]:
+  """A recording's arrays (``qpos``: the reset state and one per step; ``leds``: one row per
+  state or per step) cut to its last ``last`` control steps and the state before them, its
+  label saying so (``figures --last``: the trajectories of the last steps, Ch5 Fig 5.10)."""
+  if isinstance(last, bool) or not isinstance(last, int) or last < 1:
+    raise ValueError(f'--last {last!r}: must be an int >= 1 (control steps)')
+  out = dict(data)
+  total = len(out['qpos'])
+  keep = min(last + 1, total)
+  out['qpos'] = out['qpos'][-keep:]
+  if 'leds' in out and np.ndim(out['leds']) >= 1:
+    out['leds'] = out['leds'][len(out['leds']) - keep + (total - len(out['leds'])) :]
+  out['steps'] = np.asarray(keep - 1)
+  out['label'] = np.asarray(f'{out.get("label", "recording")} (last {keep - 1} steps)')
+  return out
 
 
 def read_series(path: PathLike, args: argparse.Namespace) -> Recorded:

@@ -50,14 +50,13 @@ only, so the Δh = 0 terrain is one call (Env-1) and the 3 × 3 rough terrains a
 :func:`flexibility_table` joins their tables and adds the ``setting``, ``delta_h``,
 ``omega`` and ``terrain`` columns that ``analyze compare --group setting --by terrain``
 (Kruskal–Wallis, Bonferroni-corrected Mann–Whitney U) and ``analyze figures`` need.
-:func:`trim_recording` keeps the last 500 steps of a recording (Fig 5.10, 5.11).
+``analyze figures --recording R --last 500`` draws the last 500 steps of a recording (Fig 5.10, 5.11).
 scripts/experiments/ch5_path.sh runs all of it.
 """
 
 from __future__ import annotations
 
 import os
-import pathlib
 import re
 from typing import Optional, Sequence, Tuple, Union
 
@@ -214,29 +213,3 @@ def flexibility_table(tables: Sequence[PathLike], out: Optional[PathLike] = None
   if out is not None:
     table_lib.write_csv(out, result)
   return result
-
-
-def trim_recording(path: PathLike, last: int = TRAJECTORY_STEPS, out: Optional[PathLike] = None) -> pathlib.Path:
-  """A copy of a recording (``analyze record``'s ``.npz``) holding only its last ``last``
-  control steps (and the state before them), for the trajectories of Fig 5.10 / 5.11;
-  ``out`` defaults to ``<stem>_last<last>.npz`` beside it.  ``analyze figures --recording``
-  draws it like any recording."""
-  path = pathlib.Path(path)
-  if isinstance(last, bool) or not isinstance(last, int) or last < 1:
-    raise ValueError(f'trim_recording last={last!r}; must be an int >= 1 (control steps)')
-  with np.load(path) as z:
-    data = {k: z[k] for k in z.files}
-  if 'qpos' not in data:
-    raise ValueError(f'trim_recording: {path} is not a recording (no qpos)')
-  total = len(data['qpos'])  # the reset state and one state per step
-  keep = min(last + 1, total)
-  data['qpos'] = data['qpos'][-keep:]
-  if 'leds' in data and data['leds'].ndim >= 1:  # one row per state or per step
-    data['leds'] = data['leds'][len(data['leds']) - keep + (total - len(data['leds'])) :]
-  data['steps'] = np.asarray(keep - 1)
-  label = str(data.get('label', path.stem))
-  data['label'] = np.asarray(f'{label} (last {keep - 1} steps)')
-  out = pathlib.Path(out) if out is not None else path.with_name(f'{path.stem}_last{last}.npz')
-  out.parent.mkdir(parents=True, exist_ok=True)
-  np.savez_compressed(out, **data)
-  return out

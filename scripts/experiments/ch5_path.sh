@@ -96,7 +96,7 @@ python -m mjxswarm analyze figures "$flex/flexibility.csv" --value total --group
 pics="$out/pictures"
 mkdir -p "$pics"
 marks="$((steps * 2 / 5)),$((steps * 3 / 5)),$((steps * 4 / 5))"  # 2000, 3000, 4000 of 5000 (Fig 5.7)
-recs=()
+recs=(); last=()
 for s in 1 2 3; do
   row=$(python -c 'import sys, numpy as np; print(int(np.nanargmax(np.load(sys.argv[1]).reshape(-1))))' \
     "$out/setting$s/best_fitness.npy")
@@ -108,10 +108,9 @@ for s in 1 2 3; do
     python -m mjxswarm analyze record "$flex/setting$s.npy:$row" --preset ch5-path --setting 2 --steps "$steps" \
       --set stage1.scene.arena.terrain.delta_h="${terrain#*:}" --set stage1.scene.arena.terrain.omega=1.0 \
       "${fit[@]}" "${sets[@]}" --out "$pics/setting${s}_${terrain%%:*}.npz"
-    python -c 'import sys; from mjxswarm.experiments import ch5; print(ch5.trim_recording(sys.argv[1], int(sys.argv[2])))' \
-      "$pics/setting${s}_${terrain%%:*}.npz" "$tenth"
-    recs+=(--recording "$pics/setting${s}_${terrain%%:*}_last${tenth}.npz")
+    last+=(--recording "$pics/setting${s}_${terrain%%:*}.npz")
   done
 done
 python -m mjxswarm analyze figures "${recs[@]}" --marks "$marks" --out "$pics/figures"
+python -m mjxswarm analyze figures "${last[@]}" --last "$tenth" --out "$pics/figures_last"
 echo "ch5: done; tables in $flex, figures in $out/figures, $flex/figures and $pics/figures" >&2
