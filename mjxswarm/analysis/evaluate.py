@@ -8,7 +8,8 @@ controllers, also in conditions they were not evolved in).
 Every (controller, placement) pair of a condition is one scene of one jitted, vmapped program:
 the stage's own scene, sensors, controller and fitness (:func:`mjxswarm.evo.program.episode`),
 ``batch`` controllers × K placements per call (default: as many as fit in half the device's
-memory, :meth:`Reevaluator.auto_batch`; the last call padded to keep the compiled shape).  The K placements come from ``seed`` alone, the same for every controller and every
+memory, :meth:`Reevaluator.auto_batch`; the last call padded to keep the compiled shape).
+The K placements come from ``seed`` alone, the same for every controller and every
 condition (common random numbers), and not from the run's generation keys, so a controller
 selected on its own lucky evaluation is re-tested.  A condition is any set of config
 overrides (the ``--set`` language); conditions whose configs differ only in fitness-parameter
