@@ -28,9 +28,9 @@ from mjxswarm.experiments import presets
 from mjxswarm.sim import arenas, physics, scene, sensors
 
 MODULES = ('mjxswarm.sim.arenas', 'mjxswarm.sim.scene', 'mjxswarm.sim.robot', 'mjxswarm.sim.physics',
-           'mjxswarm.sim.sensors', 'mjxswarm.evo.configs', 'mjxswarm.evo.strategies', 'mjxswarm.evo.fitness',
-           'mjxswarm.evo.controllers', 'mjxswarm.rl.train', 'mjxswarm.rl.ppo', 'mjxswarm.rl.rewards',
-           'mjxswarm.rl.swarm_env')
+           'mjxswarm.sim.sensors', 'mjxswarm.sim.masks', 'mjxswarm.evo.configs', 'mjxswarm.evo.strategies', 'mjxswarm.evo.fitness',
+           'mjxswarm.evo.controllers', 'mjxswarm.rl.train', 'mjxswarm.rl.ppo', 'mjxswarm.rl.networks', 'mjxswarm.rl.rewards',
+           'mjxswarm.rl.swarm_env', 'mjxswarm.evo.ch6_fitness', 'mjxswarm.measures.step_factors')
 
 NOT_CONFIGS = {
   'IndexTable': 'ids resolved by build_scene, not user input',
@@ -39,7 +39,7 @@ NOT_CONFIGS = {
   'Params': 'the runtime pytree of swept params; its parts are fuzzed as ESParams, Ch4Params...',
   'ESState': 'strategy state', 'GAState': 'strategy state',
   'GaitAcc': 'fitness accumulator', 'SwarmAcc': 'fitness accumulator', 'TargetAcc': 'fitness accumulator',
-  'DistanceAcc': 'fitness accumulator',
+  'DistanceAcc': 'fitness accumulator', 'Ch6Acc': 'fitness accumulator', 'FactorAcc': 'factor accumulator',
   'ElmanCarry': 'controller carry', 'NoCarry': 'controller carry', 'SineCarry': 'controller carry',
   'CpgCarry': 'controller carry', 'SineGait': 'a genome decoded by sine_gait',
   'ElmanNet': 'flax module', 'MlpNet': 'flax module', 'Perceptron': 'flax module', 'ActorCritic': 'flax module',
