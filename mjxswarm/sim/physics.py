@@ -14,6 +14,10 @@ capped slots are all in use, so a real contact may have been cut), ``CONSTRAINT_
 when Warp's per-scene constraint budget overflowed, and ``COLLISION_OVERFLOW`` for Warp's
 other collision buffers (CCD, height field, EPA).  :func:`ok` turns them into a mask that
 the evaluation layer uses to refuse or mark scenes.
+
+Importing this module lowers batched Cholesky factorisations on the CPU one matrix at a time
+on jaxlib < 0.11.2 (:mod:`mjxswarm.sim.cpu_cholesky`: bit-identical results, no thread-pool
+deadlock).
 """
 
 from __future__ import annotations
@@ -37,8 +41,10 @@ with contextlib.redirect_stdout(sys.stderr):
   from mujoco import mjx
 
 from mjxswarm.config import check_bool, check_choice, check_int
-from mjxswarm.sim import robot
+from mjxswarm.sim import cpu_cholesky, robot
 from mjxswarm.sim.scene import INT32_MAX, Scene, start_slots
+
+cpu_cholesky.install()  # jaxlib < 0.11.2: batched CPU Cholesky one matrix at a time (no pool deadlock)
 
 CONTROL_DT = 1.0 / 30.0
 """The thesis's control step: 5000 steps = 166 s (Ch7 §7.2.1), i.e. 30 Hz."""
@@ -93,8 +99,10 @@ class PhysicsConfig:
       solve (an upside-down robot flailing its legs was thrown at 3.6 m/s), 4
       up to 4.5 J, 5 at most 0.94 J (600 flailing runs, tests/test_drop.py).  The line
       search is not the limit (3/10 behaves as 3/5).  Cost: Warp's step went from 654k to
-      576k control-steps/s for 3/5 -> 4/6 (docs/benchmarks.md), so expect ~20 % less for
-      5/5 than 3/5 (not yet timed on the GPU).  Gaits need >= 3/5: a gait evolved
+      576k control-steps/s for 3/5 -> 4/6; the full Ch4 pipeline runs 481k control-steps/s
+      under 5/5 on an H200.  CG 16/8 runs it 1.83x faster and keeps gaits within 3 %, but a
+      robot resting on another's shell creeps (docs/benchmarks.md), so it is an option for
+      walking-only experiments, not the default.  Gaits need >= 3/5: a gait evolved
       under 4/6 walks 4.9 m of its 5.2 m under 3/5 but not at all under 2/4 or CG 4/6
       (docs/benchmarks.md).
     cone: friction cone, ``'pyramidal'`` or ``'elliptic'``.
