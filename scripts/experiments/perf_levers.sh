@@ -3,9 +3,9 @@
 # one GPU (Warp), every result a JSON line or a small text file under OUT_DIR as it goes, so a
 # call cut short keeps what it finished.  In order of value (PARTS picks some, e.g. "1 2"):
 #   1  physics at N = 10, B = 320 and 1024 against C MuJoCo on all host cores, same model and
-#      options: Newton 5/5 (default) and 3/5, CG 16/8 and 12/8            -> phys_*.jsonl
+#      options: Newton 5/5 (default) and 3/5, CG 24/8, 16/8 and 12/8      -> phys_*.jsonl
 #   2  the full evolution pipeline (ch4-exp1 1-A, B = 320 = 5 trials x 64, T = 1000): the default
-#      against CG 16/8                                                   -> evolve_*.jsonl
+#      against CG 16/8 and 24/8                                          -> evolve_*.jsonl
 #   3  the gait check on Warp (docs/data/demo_genome_newton55.npy)       -> gait_warp.txt
 #   4  kernel profiles of the physics step, default and CG 16/8          -> prof_*.json, prof_*.txt
 #   5  PPO on Warp, Ch7 setting D, 10 seeds x 16 actors, 200 updates; then 256 actors
@@ -13,7 +13,7 @@
 #   6  a sweep-sized evolution batch (B = 1280 = 20 trials x 64) with CG 16/8  -> evolve_cg_b1280.jsonl
 #   7  re-evaluation throughput, 50 controllers x 2 conditions x 100 evaluations  -> bench_analyze.jsonl
 #   bash scripts/experiments/perf_levers.sh OUT_DIR [PARTS]
-# Each step has a wall-clock limit (timeout: parts 1-3 take at most 500 s, parts 4-7 at most 560 s); its exit
+# Each step has a wall-clock limit (timeout: parts 1-3 take at most 600 s, parts 4-7 at most 560 s); its exit
 # status goes to OUT_DIR/rc.txt.
 set -uo pipefail
 out=${1:?OUT_DIR}; parts=${2:-1 2 3 4 5 6 7}
@@ -27,14 +27,16 @@ step() {  # NAME SECONDS COMMAND...: run with a limit, log to NAME.log, status t
 phys="python scripts/bench_physics.py --backends warp --robots 10 --batch 320 1024 --cpu-rollout"
 evo="python scripts/bench_evolve.py ch4-exp1 --setting 1-A --generations 1 --repeats 1 --set steps=1000 --set fitness.delta.chi_reference_steps=5000"
 cg16="--set physics.solver=cg --set physics.iterations=16 --set physics.ls_iterations=8"
+cg24="--set physics.solver=cg --set physics.iterations=24 --set physics.ls_iterations=8"
 nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv > "$out/gpu.txt" 2>&1 || true
 if want 1; then
   step phys_newton 100 $phys --solver newton --iterations 5 3 --ls-iterations 5 --time-budget 80 --out "$out/phys_newton.jsonl"
-  step phys_cg 100 $phys --solver cg --iterations 16 12 --ls-iterations 8 --time-budget 80 --out "$out/phys_cg.jsonl"
+  step phys_cg 100 $phys --solver cg --iterations 24 16 12 --ls-iterations 8 --time-budget 80 --out "$out/phys_cg.jsonl"
 fi
 if want 2; then
   step evolve_cg 100 $evo $cg16 --out "$out/evolve_cg.jsonl"
   step evolve_newton 100 $evo --out "$out/evolve_newton.jsonl"
+  step evolve_cg24 100 $evo $cg24 --out "$out/evolve_cg24.jsonl"
 fi
 if want 3; then
   step gait_warp 100 python scripts/gait_transfer.py --genome docs/data/demo_genome_newton55.npy --impl warp \
