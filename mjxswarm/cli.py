@@ -493,7 +493,7 @@ def smoke_run(impl: str) -> dict:
 
 def _cmd_check(args, parser) -> int:
   import jax
-  from mjxswarm.sim import physics
+  from mjxswarm.sim import cpu_cholesky, physics
 
   facts = dict(
     devices=[f'{d.platform}:{d.id} {d.device_kind}' for d in jax.devices()],
@@ -504,6 +504,7 @@ def _cmd_check(args, parser) -> int:
   if impl == 'warp' and not physics.warp_available():
     parser.error("argument --impl: 'warp' needs warp-lang (pip install 'mjxswarm[warp]'); allowed here: ['jax']")
   facts['physics_backend'] = impl
+  facts['cpu_cholesky'] = 'per matrix' if cpu_cholesky.installed() else 'batched'
   facts['versions'] = {d: _version(d) for d in ('mjxswarm', 'jax', 'jaxlib', 'mujoco', 'mujoco-mjx')}
   if not args.json:
     for k, v in facts.items():

@@ -239,6 +239,8 @@ def test_check_reports_the_set_up_and_a_finite_smoke_step(capsys):
   assert facts['jax_backend'] == jax_backend() and facts['devices']
   assert (facts['warp_lang'] is not None) == physics.warp_available()
   assert facts['physics_backend'] == physics.default_impl()
+  from mjxswarm.sim import cpu_cholesky
+  assert facts['cpu_cholesky'] == ('per matrix' if cpu_cholesky.needed() else 'batched')
   smoke = facts['smoke_run']
   assert smoke['ok'] and smoke['finite'] and smoke['flags'] == [] and smoke['impl'] == facts['physics_backend']
   assert smoke['first_s'] > smoke['step_s'] > 0  # the first call compiles

@@ -1,4 +1,4 @@
-"""Batched Cholesky on the CPU factored one matrix at a time (jaxlib < 0.11.2).
+"""Batched Cholesky on the CPU factored one matrix at a time (jaxlib < 0.11.2, few CPUs).
 
 A control step of the MJX JAX backend runs two independent batched Cholesky factorisations:
 the implicit-fast integrator's and the Newton solver's.  jaxlib 0.10 lowers each to LAPACK's
@@ -9,13 +9,14 @@ pool thread waits for work queued behind it: the program stops with no CPU use, 
 (``py-spy dump --native``: ``ParallelBatchMap`` under ``lapack_spotrf_ffi`` on every
 ``tf_XLAEigen`` thread).  jaxlib 0.11.2 runs the factorisation inline.
 
-:func:`install` (called when ``mjxswarm.sim.physics`` is imported) replaces, on the CPU and
-only for jaxlib below 0.11.2, the lowering of a *batched* ``cholesky_p`` by a ``lax.map``
+:func:`install` (called when ``mjxswarm.sim.physics`` is imported) replaces, on the CPU,
+where :func:`needed` says so (jaxlib below 0.11.2 and at most :data:`MAX_CPUS` CPUs, or
+``MJXSWARM_CPU_CHOLESKY=loop``), the lowering of a *batched* ``cholesky_p`` by a ``lax.map``
 over its matrices, each lowered by jaxlib's own LAPACK rule: the kernel runs a batch of one
 inline (``ParallelBatchMap`` fans out only a batch larger than its chunk), so no pool thread
 waits on the pool.  Each matrix is factored by the same ``potrf`` call as
-before, so results are bit for bit those of the batched kernel
-(``tests/test_physics.py::test_cpu_cholesky_is_per_matrix_and_exact``); GPUs are untouched.
+before, so results are bit for bit those of the batched kernel (tests/test_cpu_cholesky.py);
+GPUs are untouched.  ``mjxswarm check`` reports which lowering is in place.
 """
 
 from __future__ import annotations
@@ -31,11 +32,6 @@ FIXED_IN = (0, 11, 2)
 
 _installed = False
 
-
-def _version(text: str) -> Tuple[int, ...]:
-  return tuple(int(p) for p in re.findall(r'\d+', text)[:3])
-
-
 ENV = 'MJXSWARM_CPU_CHOLESKY'
 """Environment variable: ``loop`` installs the per-matrix lowering on any jaxlib, ``batched``
 keeps jaxlib's batched kernel; unset, :func:`needed` decides."""
@@ -44,6 +40,10 @@ MAX_CPUS = 4
 """Unset ``MJXSWARM_CPU_CHOLESKY``, the per-matrix lowering is installed on machines with at
 most this many schedulable CPUs: the deadlock needs every pool thread (one per CPU) waiting,
 and a step program runs at most two factorisations at once per device."""
+
+
+def _version(text: str) -> Tuple[int, ...]:
+  return tuple(int(p) for p in re.findall(r'\d+', text)[:3])
 
 
 def needed() -> bool:
@@ -67,7 +67,7 @@ def installed() -> bool:
 
 def install() -> bool:
   """Lowers batched ``cholesky_p`` on the CPU as a loop over its matrices (see the module
-  docstring); a no-op on jaxlib >= 0.11.2 and when already installed.  Returns
+  docstring); a no-op where :func:`needed` is False and when already installed.  Returns
   :func:`installed`.  Must run before the programs that use it are compiled."""
   global _installed  # pylint: disable=global-statement
   if _installed or not needed():
@@ -75,8 +75,8 @@ def install() -> bool:
   from jax._src.lax import linalg as jax_linalg  # pylint: disable=import-outside-toplevel
   from jax.interpreters import mlir  # pylint: disable=import-outside-toplevel
 
-  lapack = jax_linalg._cholesky_cpu_lowering  # pylint: disable=protected-access
-  prim = jax_linalg.cholesky_p
+  lapack = jax_linalg._cholesky_cpu_lowering  # pylint: disable=protected-access  (jaxlib's own rule)
+  prim = lax.linalg.cholesky_p
 
   def per_matrix(x):
     flat = x.reshape((-1,) + x.shape[-2:])
