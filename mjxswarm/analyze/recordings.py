@@ -188,7 +188,7 @@ def last_steps(data: Dict[str, Any], last: int) -> Dict[str, Any]:
   keep = min(last + 1, total)
   out['qpos'] = out['qpos'][-keep:]
   if 'leds' in out and np.ndim(out['leds']) >= 1:
-    out['leds'] = out['leds'][len(out['leds']) - keep + (total - len(out['leds'])) :]
+    out['leds'] = out['leds'][total - keep :]  # per state: the last `keep`; per step: the last `keep` - 1
   out['steps'] = np.asarray(keep - 1)
   out['label'] = np.asarray(f'{out.get("label", "recording")} (last {keep - 1} steps)')
   return out
