@@ -72,7 +72,8 @@ python -m mjxswarm analyze evaluate "$run" --top 10 --screen-evaluations 10 --ev
 correlate=(); for f in "${factors[@]}"; do correlate+=(--correlate "$f"); done
 python -m mjxswarm analyze compare "$out/eval/evaluation.csv" --value fitness_3 --by controller \
   "${correlate[@]}" --out "$out/eval/stats"
-python -m mjxswarm analyze figures "$out/eval/stats/fitness_3_correlations.csv" --value r --group x --out "$out/fig"
 for col in fitness_3_best fitness_3_mean "${factors[@]/%/_mean}"; do
   python -m mjxswarm analyze figures "$run" --column "$col" --out "$out/fig/$col"
 done
+# last: with a constant fitness_3 (no robot climbed) every r is undefined and this refuses, naming it
+python -m mjxswarm analyze figures "$out/eval/stats/fitness_3_correlations.csv" --value r --group x --out "$out/fig"
