@@ -22,6 +22,7 @@ from mujoco import mjx
 from mjxswarm.analysis import table
 from mjxswarm.evo import configs, evolve, fitness
 from mjxswarm.experiments import ch5, presets
+from mjxswarm.measures.stepinfo import StepInfo, speed_trapezoid
 from mjxswarm.sim import arenas, physics, robot, scene, sensors
 
 SETTINGS = ('1', '2', '3')
@@ -152,7 +153,7 @@ def trajectory(targets):
   front = np.zeros((t, n, 3))
   front[..., 1] = 1.0
   rng = np.array([[-0.5, 0.5]] * 12)
-  return fitness.StepInfo(
+  return StepInfo(
     pos=jp.zeros((t, n, 3)),
     vel=jp.zeros((t, n, 3)),
     front=jp.asarray(front),
@@ -222,7 +223,7 @@ def test_f_v_is_a_trapezoid_centred_on_v_max():
   with slope a, flat at v_max between v_max / a and 2 v_max - v_max / a, symmetric."""
   p = ch5.ch5_path('2').stages[-1].fitness_params
   v = np.linspace(0.0, 2 * p.v_max, 401)
-  f = np.asarray(fitness.speed_trapezoid(jp.asarray(v), p.a, p.v_max))
+  f = np.asarray(speed_trapezoid(jp.asarray(v), p.a, p.v_max))
   np.testing.assert_allclose(f, np.minimum(np.minimum(p.a * v, p.a * (2 * p.v_max - v)), p.v_max), atol=1e-7)
   np.testing.assert_allclose(f, f[::-1], atol=1e-6)  # symmetric about v_max
   assert f[0] == pytest.approx(0.0) and f[-1] == pytest.approx(0.0, abs=1e-7)

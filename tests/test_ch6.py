@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from mjxswarm import runio
-from mjxswarm.evo import ch6_fitness, configs, evolve, fitness
+from mjxswarm.evo import configs, evolve, fitness
 from mjxswarm.analysis import stats
 from mjxswarm.experiments import ch6, presets
 from mjxswarm.measures import step_factors as sf
@@ -89,7 +89,7 @@ def test_sigma_box_is_the_floor_just_before_the_step_face(face):
   (C MuJoCo mj_ray on the built scene); just past the face's front they hit the step top.
   The thesis's own x_Σ = 15.2 m would lie past this arena's face."""
   arena = arenas.Step(face=face)
-  p = ch6_fitness.ch6_params(arena).factors
+  p = fitness.ch6_params(arena).factors
   assert p.x_sigma == pytest.approx(arena.face_front - sf.SIGMA_DEPTH)
   assert sf.FactorParams().x_sigma > arena.face_front - 0.3  # why it is derived
   sc = scene.build_scene(scene.SceneConfig(arena=arena, robots=1, placement=scene.default_placement(arena, 1)))
@@ -188,7 +188,7 @@ def test_factor_params_refuse_bad_values_naming_the_field():
 
 # ---------------------------------------------------------------------------- the fitness
 def test_ch6_fitness_adds_climbs_and_factors_to_ch4_terms():
-  p = ch6_fitness.ch6_params(ARENA)
+  p = fitness.ch6_params(ARENA)
   fit = fitness.FITNESSES['ch6']()
   pos = [front_of_face(0), [16.8, 0.0, 0.52], [5.0, 0.0, FLOOR_Z]]  # one robot past x_step
   steps = [info(pos, climbs=0)] * 2 + [info(pos, climbs=2)]
@@ -207,7 +207,7 @@ def test_ch6_fitness_adds_climbs_and_factors_to_ch4_terms():
 def test_k3_fitness_3_dominates_the_other_terms():
   """§6.1: K_3 fitness_3 ≫ K_1 fitness_1, K_2 fitness_2: one climb outweighs the most the
   others can give ten robots over T = 5000 steps."""
-  p = ch6_fitness.Ch6Params()
+  p = fitness.Ch6Params()
   x_max = float(fitness.theoretical_x_max(p, 10))
   assert p.k3 > 30 * (p.k1 * x_max + p.k2 * 10 * 5000)
 

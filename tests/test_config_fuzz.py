@@ -30,7 +30,7 @@ from mjxswarm.sim import arenas, physics, scene, sensors
 MODULES = ('mjxswarm.sim.arenas', 'mjxswarm.sim.scene', 'mjxswarm.sim.robot', 'mjxswarm.sim.physics',
            'mjxswarm.sim.sensors', 'mjxswarm.sim.masks', 'mjxswarm.evo.configs', 'mjxswarm.evo.strategies', 'mjxswarm.evo.fitness',
            'mjxswarm.evo.controllers', 'mjxswarm.rl.train', 'mjxswarm.rl.ppo', 'mjxswarm.rl.networks', 'mjxswarm.rl.rewards',
-           'mjxswarm.rl.swarm_env', 'mjxswarm.evo.ch6_fitness', 'mjxswarm.measures.step_factors')
+           'mjxswarm.rl.swarm_env', 'mjxswarm.measures.step_factors')
 
 NOT_CONFIGS = {
   'IndexTable': 'ids resolved by build_scene, not user input',

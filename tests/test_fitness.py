@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from mjxswarm.evo import fitness as F
+from mjxswarm.measures.stepinfo import DeltaCurve, StepInfo
 
 N, T, J = 3, 12, 12
 RANGE = np.array([[-0.7, 0.7], [-0.5, 0.8]] * 6)  # (12, 2) lo, hi
@@ -29,9 +30,9 @@ run = jax.jit(F.accumulate, static_argnums=0)
 # curves saturate at a + b there).
 SENSITIVE = F.DeltaParams(
     c3=2.0, beta=2.0,
-    posture=F.DeltaCurve(c4=1.0, c5=0.5, gamma=1.5, a=0.7, b=0.3),
-    height=F.DeltaCurve(c4=1.2, c5=2.0, gamma=2.0, a=0.66, b=0.34),
-    reversal=F.DeltaCurve(c4=1.0, c5=1.0, gamma=1.0, a=1.0, b=0.0))
+    posture=DeltaCurve(c4=1.0, c5=0.5, gamma=1.5, a=0.7, b=0.3),
+    height=DeltaCurve(c4=1.2, c5=2.0, gamma=2.0, a=0.66, b=0.34),
+    reversal=DeltaCurve(c4=1.0, c5=1.0, gamma=1.0, a=1.0, b=0.0))
 
 
 # ---------------------------------------------------------------------------- trajectories
@@ -68,12 +69,12 @@ def random_traj(seed=0):
   return d
 
 
-def info(d) -> F.StepInfo:
-  return F.StepInfo(**{k: jp.asarray(v) for k, v in d.items()})
+def info(d) -> StepInfo:
+  return StepInfo(**{k: jp.asarray(v) for k, v in d.items()})
 
 
-def at(d, t) -> F.StepInfo:
-  return F.StepInfo(**{k: jp.asarray(v[t]) for k, v in d.items()})
+def at(d, t) -> StepInfo:
+  return StepInfo(**{k: jp.asarray(v[t]) for k, v in d.items()})
 
 
 def scalars(terms):

@@ -16,8 +16,8 @@ import jax.numpy as jp
 import numpy as np
 import pytest
 
-from mjxswarm.evo import fitness as F
 from mjxswarm.rl import rewards as R
+from mjxswarm.measures.stepinfo import DeltaCurve, StepInfo
 
 N, T, J, W = 3, 80, 12, 50
 DT = 1.0 / 30.0
@@ -31,9 +31,9 @@ run = jax.jit(R.rollout, static_argnums=0)
 # Eq A.8 curves that move with χ over a 50-step window (Table B.3's δ4 and δ5 saturate:
 # χ4 <= 26 and χ5 <= 50 keep them at a + b).
 SENSITIVE = dict(
-    posture=F.DeltaCurve(c4=1.0, c5=0.02, gamma=1.5, a=0.7, b=0.3),
-    height=F.DeltaCurve(c4=1.2, c5=0.05, gamma=2.0, a=0.66, b=0.34),
-    reversal=F.DeltaCurve(c4=1.0, c5=0.5, gamma=1.0, a=1.0, b=0.0))
+    posture=DeltaCurve(c4=1.0, c5=0.02, gamma=1.5, a=0.7, b=0.3),
+    height=DeltaCurve(c4=1.2, c5=0.05, gamma=2.0, a=0.66, b=0.34),
+    reversal=DeltaCurve(c4=1.0, c5=0.5, gamma=1.0, a=1.0, b=0.0))
 
 
 # ---------------------------------------------------------------------------- trajectories
@@ -81,12 +81,12 @@ def trajectory(seed=0):
   return d, ref
 
 
-def info(d) -> F.StepInfo:
-  return F.StepInfo(**{k: jp.asarray(v) for k, v in d.items()})
+def info(d) -> StepInfo:
+  return StepInfo(**{k: jp.asarray(v) for k, v in d.items()})
 
 
-def at(d, t) -> F.StepInfo:
-  return F.StepInfo(**{k: jp.asarray(v[t]) for k, v in d.items()})
+def at(d, t) -> StepInfo:
+  return StepInfo(**{k: jp.asarray(v[t]) for k, v in d.items()})
 
 
 def terms_of(reward, d, ref, p, episode=0):
@@ -195,9 +195,9 @@ def test_table_b3_defaults():
   p = R.RewardParams()
   assert (p.k1, p.a, p.v_max, p.k2, p.e_r_change, p.alpha) == (1.0, 1.25, 0.024, 0.3, 50, 0.04)
   assert (p.k_forward, p.window, p.k_legs, p.c, p.beta) == (0.02, 50, 1.0, 2.0, 4.0)
-  assert p.posture == F.DeltaCurve(10.0, 1.5e-2, 2.0, 0.7, 0.9)
-  assert p.height == F.DeltaCurve(300.0, 0.2, 2.0, 0.66, 0.94)
-  assert p.reversal == F.DeltaCurve(4.0e11, 8.0e-6, 6.0, 1.1, 0.9)
+  assert p.posture == DeltaCurve(10.0, 1.5e-2, 2.0, 0.7, 0.9)
+  assert p.height == DeltaCurve(300.0, 0.2, 2.0, 0.66, 0.94)
+  assert p.reversal == DeltaCurve(4.0e11, 8.0e-6, 6.0, 1.1, 0.9)
   assert p.b_pb == 0.5224
 
 

@@ -20,7 +20,6 @@ from flax import struct
 
 from mjxswarm import config as config_lib, runio, sharding
 from mjxswarm.evo import controllers, fitness as fitness_lib, strategies
-from mjxswarm.evo import ch6_fitness  # noqa: F401  (registers the fitness 'ch6')
 from mjxswarm.sim import physics, scene as scene_lib, sensors
 
 STRATEGIES = ('es', 'ga')

@@ -12,7 +12,7 @@ Values from the thesis: ten robots (Table B.1 N_r), the Elman 56-64-14 controlle
 the surface"), re-placement 5 m in front of the step after a climb (§6.1), T = 5000 and M = 1
 (Table B.1, "shared in ... Chapter 6"), ten evolutionary processes (§6.3), a start from a
 population that walks and forms a line (§6.1: the Ch4 Exp-1 1-A line), and the fitness of
-:mod:`mjxswarm.evo.ch6_fitness`.  Ours, where Ch6 is silent:
+:mod:`mjxswarm.evo.fitness.ch6`.  Ours, where Ch6 is silent:
 
 * G = 1000 generations per stage: Table 4.1's G_max ("the evolutionary algorithm setting
   [is] similar to Chapter 4"); Fig 6.7's turnovers fall "after around 500 generations".
@@ -42,7 +42,7 @@ column ``mjxswarm analyze figures TABLE --value r --group x`` draws as Fig 6.8's
 from __future__ import annotations
 
 
-from mjxswarm.evo import ch6_fitness, strategies
+from mjxswarm.evo import fitness, strategies
 from mjxswarm.evo.configs import EvolveConfig, Stage
 from mjxswarm.sim import arenas, robot, scene, sensors
 
@@ -70,7 +70,7 @@ def ch6_stage(face: str = 'acute') -> Stage:
     name=f'ch6-{face}',
     scene=scene.SceneConfig(arena=arena, robots=ROBOTS, robot=ROBOT),
     fitness='ch6',
-    fitness_params=ch6_fitness.ch6_params(arena),
+    fitness_params=fitness.ch6_params(arena),
     generations=GENERATIONS,
     steps=STEPS,
     evaluations=EVALUATIONS,

@@ -40,7 +40,7 @@ is evolved without it), C (walking state only), D (one robot in Env-2); five tri
 ``ch6-step`` -- Ch6 §6.1-6.3 (mjxswarm.experiments.ch6): Ch4 Exp-0 0-C and Exp-1 1-A, then
 ten robots with the thick shell climb the acute 0.36 m step (re-placed 5 m in front of it
 after a climb), Elman 56-64-14, (μ,λ)-ES with (64, 192), T 5000, M 1, ten trials, the Ch6
-fitness (mjxswarm.evo.ch6_fitness: K_3 fitness_3 ≫ K_1 fitness_1, K_2 fitness_2) with the
+fitness (mjxswarm.evo.fitness.ch6: K_3 fitness_3 ≫ K_1 fitness_1, K_2 fitness_2) with the
 measurement factors Σ, M_kp, M_pn2, M_pn3, M_to (Eq 6.1-6.5) as logged terms; settings: the
 step face (acute is Ch6's).  ``seeded=False`` (``--init-from``): the step stage alone.
 

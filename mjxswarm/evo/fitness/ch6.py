@@ -30,8 +30,9 @@ from typing import Optional, Tuple
 from flax import struct
 
 from mjxswarm.config import check_instance, check_leaf, check_leaves, check_vector
-from mjxswarm.evo import fitness
-from mjxswarm.evo.fitness import DeltaParams, Fitness, FitnessConfig, SwarmAcc
+from mjxswarm.evo.fitness.core import Fitness, FitnessConfig, mark_invalid
+from mjxswarm.evo.fitness.gait import DeltaParams
+from mjxswarm.evo.fitness.thesis import SwarmAcc, ch4_fitness, climbs_total
 from mjxswarm.measures import step_factors
 from mjxswarm.measures.step_factors import FactorAcc, FactorParams
 from mjxswarm.measures.stepinfo import StepInfo
@@ -121,7 +122,7 @@ def ch6_fitness(config: FitnessConfig = FitnessConfig()) -> Fitness:
   ``total``, ``sigma_box``, ``m_kp``, ``m_pn2``, ``m_pn3``, ``m_to`` and ``valid`` (every term
   NaN for a non-finite scene).
   """
-  ch4 = fitness.ch4_fitness(config)
+  ch4 = ch4_fitness(config)
 
   def init(robots: int, reference: Optional[StepInfo] = None) -> Ch6Acc:
     return Ch6Acc(swarm=ch4.init(robots, reference), factors=step_factors.init(robots))
@@ -131,12 +132,9 @@ def ch6_fitness(config: FitnessConfig = FitnessConfig()) -> Fitness:
 
   def finalize(acc: Ch6Acc, p: Ch6Params) -> dict:
     terms = ch4.finalize(acc.swarm, p)
-    fit3 = fitness.climbs_total(acc.swarm, p.x_step)
+    fit3 = climbs_total(acc.swarm, p.x_step)
     terms.update(fitness_3=fit3, total=terms['total'] + p.k3 * fit3, **step_factors.finalize(acc.factors))
     terms.pop('valid')
-    return fitness.mark_invalid(terms, acc.swarm.gait.finite)
+    return mark_invalid(terms, acc.swarm.gait.finite)
 
   return Fitness(init, update, finalize)
-
-
-fitness.register('ch6', ch6_fitness)
