@@ -85,7 +85,9 @@ class GaitAcc:
   finite: jax.Array  # () bool: every input so far was finite
 
 
-def gait_init(robots: int, reference: Optional[StepInfo]) -> GaitAcc:
+def gait_init(robots: int, reference: Optional[StepInfo] = None) -> GaitAcc:
+  """Empty sums for ``robots`` robots; ``reference`` (the t = 0 state) is θ_{t-1} of the
+  first update (without it the first update adds no joint-angle difference)."""
   z = jp.zeros(robots)
   zj = jp.zeros((robots, N_JOINTS))
   prev = zj if reference is None else jp.asarray(reference.joint_angle, zj.dtype)
@@ -108,6 +110,7 @@ def gait_init(robots: int, reference: Optional[StepInfo]) -> GaitAcc:
 
 
 def gait_update(g: GaitAcc, info: StepInfo, d: DeltaParams) -> GaitAcc:
+  """Adds one control step's cosine, speed, φ, χ3, χ4 and joint reversals (Eq 4.2, A.1-A.4)."""
   speed = jp.linalg.norm(info.vel, axis=-1)
   fnorm = jp.linalg.norm(info.front, axis=-1)
   moving = speed > d.v_eps
@@ -133,13 +136,15 @@ def gait_update(g: GaitAcc, info: StepInfo, d: DeltaParams) -> GaitAcc:
   )
 
 
-def robot_cos(g: GaitAcc, config: FitnessConfig):
+def robot_cos(g: GaitAcc, config: FitnessConfig) -> jax.Array:
+  """(N,) cos(front, velocity) per robot: the time mean, or the last step's (``config.velocity``)."""
   if config.velocity == 'final':
     return g.last_forward
   return g.forward / jp.maximum(g.steps, 1)
 
 
-def robot_speed(g: GaitAcc, config: FitnessConfig):
+def robot_speed(g: GaitAcc, config: FitnessConfig) -> jax.Array:
+  """(N,) speed per robot (m/s): the time mean, or the last step's (``config.velocity``)."""
   if config.velocity == 'final':
     return g.last_speed
   return g.speed / jp.maximum(g.steps, 1)

@@ -209,6 +209,7 @@ class SwarmAcc:
 
 
 def swarm_init(robots: int, reference: Optional[StepInfo] = None) -> SwarmAcc:
+  """The Ch3 / Ch4 accumulator's empty state (``reference``: as :func:`gait_init`)."""
   return SwarmAcc(
     gait=gait_init(robots, reference),
     follow=jp.zeros(robots, jp.int32),
@@ -217,7 +218,10 @@ def swarm_init(robots: int, reference: Optional[StepInfo] = None) -> SwarmAcc:
   )
 
 
-def swarm_update(acc: SwarmAcc, info: StepInfo, p) -> SwarmAcc:
+def swarm_update(acc: SwarmAcc, info: StepInfo, p: Any) -> SwarmAcc:
+  """One control step: the δ sums, Eq 3.3 / 4.6's following count past ``p.follow_x``, the
+  latest positions and climbs.  ``p``: any params with ``follow_x`` and ``delta``
+  (:class:`Ch3Params`, :class:`Ch4Params`, Ch6's)."""
   follow = info.sees_led_front & (info.pos[:, 0] > p.follow_x)
   return acc.replace(
     gait=gait_update(acc.gait, info, p.delta),
@@ -303,11 +307,13 @@ class TargetAcc:
 
 
 def target_init(robots: int, reference: Optional[StepInfo] = None) -> TargetAcc:
+  """The Ch5 accumulator's empty state; ``reference`` also says which area each robot starts in."""
   area = jp.full(robots, -1, jp.int32) if reference is None else jp.asarray(reference.target, jp.int32)
   return TargetAcc(gait=gait_init(robots, reference), entries=jp.zeros(robots, jp.int32), area=area, last=area)
 
 
 def target_update(acc: TargetAcc, info: StepInfo, p: Ch5Params) -> TargetAcc:
+  """One control step: the δ sums and the target-area entries of Eq 5.4."""
   target = jp.asarray(info.target, jp.int32)
   # Without a reference the first update only says where each robot starts.
   area = jp.where(acc.gait.started, acc.area, target)
