@@ -165,3 +165,56 @@ def test_env1_settings_are_the_shared_env1_phase_alone():
       assert (env1.population, env1.strategy, env1.trials) == (c.population, c.strategy, c.trials)
   assert dict(osc.controller_kwargs)['use_oscillator'] and not dict(no_osc.controller_kwargs)['use_oscillator']
   assert info_json('env1-osc')['stages'][0]['steps'] == TABLE_3_2['steps'][0]
+
+
+def test_env2_robots_start_within_reach_of_the_step():
+  """Env-2 starts on the re-placement line (5 m before the face): at the Ch3 oscillator's full
+  speed on this robot (about 0.5 m/s, docs/results/ch3.md) the farthest robot reaches the face
+  in under half of T = 800 steps; Env-1 still starts at the corridor's start."""
+  from mjxswarm.sim import physics, scene
+
+  for setting in SETTINGS:
+    config = presets.preset('ch3-step', setting)
+    env1, env2 = config.stages
+    arena = env2.scene.arena
+    x = scene.start_slots(env2.scene)[:, 0]
+    assert np.all(x < arena.x_face - 3.0), (setting, x)
+    assert np.mean(x) == pytest.approx(arena.x_face - arena.replace_back, abs=0.5), setting
+    farthest = arena.x_face - x.min() + env2.scene.placement.jitter
+    assert farthest < 0.5 * (0.5 * env2.steps * physics.CONTROL_DT), (setting, farthest)
+    assert np.all(np.abs(scene.start_slots(env1.scene)[:, 0]) < 2.0), setting
+
+
+def test_full_oscillator_genome_drives_every_joint_at_full_amplitude(tmp_path):
+  """scripts/ch3_full_oscillator.py: facing within ±π/4 of +x, every output is tanh(3 cos h) >=
+  0.97, so the joints follow the oscillator; facing -x they run it backwards."""
+  import importlib.util
+  import pathlib
+
+  import jax.numpy as jp
+
+  from mjxswarm.evo.controllers import gaits
+  from mjxswarm.sim import sensors
+
+  path = pathlib.Path(__file__).resolve().parents[1] / 'scripts' / 'ch3_full_oscillator.py'
+  spec = importlib.util.spec_from_file_location('ch3_full_oscillator', path)
+  script = importlib.util.module_from_spec(spec)
+  spec.loader.exec_module(script)
+  out = tmp_path / 'g.npy'
+  script.main(['--out', str(out)])
+  genome = np.load(out)
+  config = presets.preset('ch3-step', 'C')
+  controller = config.make_controller()
+  assert genome.shape == (1, controller.genome_size)
+  params = controller.unflatten(jp.asarray(genome[0]))
+  cos_input = sensors.layout_slices('ch3')['compass'][0] + 1
+  t = 20
+  osc = np.asarray(gaits.oscillator(controller.config.oscillator, t))
+  for heading, low in ((0.0, 0.99), (math.pi / 4, 0.97), (math.pi, None)):
+    obs = jp.zeros((1, controller.n_in)).at[0, cos_input].set(math.cos(heading))
+    action, _ = controller.apply(params, controller.init_carry(1), obs, t)
+    y = np.tanh(3.0 * math.cos(heading))
+    np.testing.assert_allclose(np.asarray(action)[0, :12], np.clip(y * osc, -1, 1), atol=1e-5)
+    if low is not None:
+      assert y >= low
+  assert np.count_nonzero(genome) == 14

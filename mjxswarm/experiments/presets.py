@@ -166,6 +166,8 @@ def _ch3_stage(env: str, setting: str) -> Stage:
   robots = controllers.ch3_setting(setting).robots if env == 'env2' else CH3_ROBOTS
   arena = arenas.Corridor() if env == 'env1' else arenas.Step()
   placement = dataclasses.replace(scene.default_placement(arena, robots), heading_spread=CH3_HEADING_SPREAD[env])
+  if env == 'env2':  # start on the re-placement line, 5 m before the face (ch3_step's docstring)
+    placement = dataclasses.replace(placement, origin=(arena.x_face - arena.replace_back, placement.origin[1]))
   params = fitness.ch3_params(env)  # Table 3.2 as printed, for D's one robot too (docstring)
   return Stage(
     name=f'{env}-{"no-osc" if setting == "B" else "osc"}' if env == 'env1' else f'env2-{setting}',
@@ -200,6 +202,11 @@ def ch3_step(setting: str = 'C', seeded: bool = True) -> EvolveConfig:
   * Env-1 is the closed corridor (``arenas.Corridor``, x_end = 45 m = S), Env-2 the same
     corridor with the step (``arenas.Step``: face at 15 m, x_step 16.5, re-placement at
     10 m); Fig 3.1 shows both without sizes.
+  * Env-2's start grid is centred on the re-placement line, ``x_face - replace_back`` = 10 m
+    ("5 m in front of the step", §3.1.1), so its rows are 4-6 m from the face; Env-1's is at
+    the corridor's start.  From there (15 m from the face) no robot could reach the face in
+    T = 800 steps (26.7 s): the Ch3 oscillator at full amplitude (every perceptron output 1)
+    walks about 0.5 m/s on this robot, at most 13 m in T (docs/results/ch3.md).
   * The controller is the setting's in both phases (``controllers.ch3_setting``): the
     genome is the perceptron alone, so B's Env-1 population is evolved without the
     oscillator and A, C, D's with it (§3.2.4); C's Env-1 phase also runs without the bridge
