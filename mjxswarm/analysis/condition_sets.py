@@ -37,10 +37,11 @@ NARROW_WIDTH = 2.0
 """Corridor width (m) of step 4 (ours): half the standard 4 m."""
 WIDE_WIDTH = 8.0
 """Corridor width (m) of step 5 (ours): twice the standard 4 m."""
-BETA_LENGTH = 3.0
+BETA_LENGTH = 1.5
 """Length (m) of region β, the stretch just before the step's face (Fig 3.12 draws β much
-shorter than α; ours): the camera is off at x >= x_face − 3 m in setting β, at x below it in
-α.  Robots re-placed after a climb (x_face − replace_back = 10 m) land in α."""
+shorter than α; ours): the camera is off at x >= x_face − 1.5 m in setting β, at x below it in
+α.  Env-2's robots start, and are re-placed after a climb, at x_face − replace_back = 10 m: in α,
+3.5 m before β (ch3-step's start grid spans 9-11 m)."""
 
 
 class Step(NamedTuple):
@@ -133,7 +134,7 @@ def mask_overrides(mask: sensors.SensorMask) -> Tuple[str, ...]:
 
 
 def split_x(config: Optional[configs.EvolveConfig]) -> float:
-  """The α/β boundary: ``BETA_LENGTH`` before the evaluated step's face (12 m for the standard
+  """The α/β boundary: ``BETA_LENGTH`` before the evaluated step's face (13.5 m for the standard
   step; the standard step without a config)."""
   arena = _step_arena(config, 'ch3-alpha-beta') or arenas.Step()
   return arena.face_front - BETA_LENGTH
