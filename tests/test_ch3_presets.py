@@ -210,11 +210,14 @@ def test_full_oscillator_genome_drives_every_joint_at_full_amplitude(tmp_path):
   cos_input = sensors.layout_slices('ch3')['compass'][0] + 1
   t = 20
   osc = np.asarray(gaits.oscillator(controller.config.oscillator, t))
+  assert np.abs(osc).min() > 0.01  # every joint moving at this step
   for heading, low in ((0.0, 0.99), (math.pi / 4, 0.97), (math.pi, None)):
     obs = jp.zeros((1, controller.n_in)).at[0, cos_input].set(math.cos(heading))
     action, _ = controller.apply(params, controller.init_carry(1), obs, t)
-    y = np.tanh(3.0 * math.cos(heading))
-    np.testing.assert_allclose(np.asarray(action)[0, :12], np.clip(y * osc, -1, 1), atol=1e-5)
-    if low is not None:
-      assert y >= low
+    joints = np.asarray(action)[0, :12]
+    np.testing.assert_allclose(joints, np.clip(np.tanh(3.0 * math.cos(heading)) * osc, -1, 1), atol=1e-5)
+    if low is not None:  # facing forward: at least `low` of the oscillator, in its direction
+      assert np.all(joints / osc >= low - 1e-6), (heading, joints / osc)
+    else:  # facing backward: the oscillator reversed
+      assert np.all(joints / osc < -0.9), joints / osc
   assert np.count_nonzero(genome) == 14

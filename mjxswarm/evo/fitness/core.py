@@ -29,7 +29,6 @@ class FitnessConfig:
     check_choice('FitnessConfig', 'velocity', self.velocity, ['final', 'mean'])
 
 
-# ---------------------------------------------------------------------------- accumulators
 class Fitness(NamedTuple):
   """``init(robots, reference=None) -> Acc``, ``update(acc, info, params) -> Acc``,
   ``finalize(acc, params) -> {term: ()}``.  All pure; vmap over scenes and params."""
