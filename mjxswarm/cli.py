@@ -20,13 +20,9 @@ import json
 import math
 import os
 import sys
-from typing import TYPE_CHECKING, Callable, List, Optional
+from typing import Callable, List, Optional
 
 import numpy as np
-
-if TYPE_CHECKING:  # the CLI imports the package lazily, per command
-  from mjxswarm.sim.physics import PhysicsConfig
-  from mjxswarm.sim.scene import SceneConfig
 
 
 def _experiments():
@@ -363,50 +359,9 @@ def _version(dist: str) -> str:
     return 'not installed'
 
 
-def _jsonable(x):
-  import numpy as np
-
-  if isinstance(x, dict):
-    return {k: _jsonable(v) for k, v in x.items()}
-  if isinstance(x, (list, tuple)):
-    return [_jsonable(v) for v in x]
-  if isinstance(x, np.generic):
-    return x.item()
-  if isinstance(x, np.ndarray):
-    return x.tolist()
-  return x
-
-
-def scene_facts(scene_cfg: SceneConfig, physics_cfg: PhysicsConfig, impl: str) -> dict:
-  """Facts of a scene and its physics settings; builds the MjModel only (no JAX)."""
-  import jax
-  from mjxswarm.sim import physics, scene
-
-  sc = scene.build_scene(scene_cfg)
-  facts = dict(sc.facts())
-  facts.update(
-    backend=impl,
-    jax_backend=jax.default_backend(),
-    warp_available=physics.warp_available(),
-    dt=physics_cfg.timestep,
-    control_dt=physics.CONTROL_DT,
-    substeps=physics_cfg.substeps,
-    solver=physics_cfg.solver,
-    iterations=physics_cfg.iterations,
-    ls_iterations=physics_cfg.ls_iterations,
-    cone=physics_cfg.cone,
-  )
-  if impl == 'warp':
-    facts['warp_budget'] = dict(scene_cfg.budget.warp(scene_cfg.robots, physics_cfg.batch), batch=physics_cfg.batch)
-  facts['versions'] = {d: _version(d) for d in ('mjxswarm', 'mujoco', 'mujoco-mjx', 'jax', 'jaxlib')}
-  if physics.warp_available():
-    facts['versions']['warp-lang'] = _version('warp-lang')
-  return _jsonable(facts)
-
-
 # --------------------------------------------------------------------------- commands
 def _cmd_info(args, parser) -> int:
-  from mjxswarm.sim import arenas
+  from mjxswarm.sim import arenas, diagnostics
 
   if args.list:
     print('arenas: ' + ', '.join(sorted(arenas.ARENAS)))
@@ -423,7 +378,7 @@ def _cmd_info(args, parser) -> int:
       parser.error(f'argument --layout: {args.layout!r}; allowed: {sorted(sensors.LAYOUTS)}')
     facts = sensors.layout_info(args.layout)
     if args.json:
-      print(json.dumps(_jsonable(facts)))
+      print(json.dumps(diagnostics.jsonable(facts)))
       return 0
     print(f"layout {facts['layout']}: obs_size {facts['obs_size']}")
     for k, v in facts['parts'].items():
@@ -431,11 +386,11 @@ def _cmd_info(args, parser) -> int:
     print('  camera: ' + ', '.join(f'{a}={b}' for a, b in facts['camera'].items()))
     return 0
   scene_cfg, physics_cfg, impl = _resolve(args, parser)
-  facts = scene_facts(scene_cfg, physics_cfg, impl)
+  facts = diagnostics.scene_facts(scene_cfg, physics_cfg, impl)
   if args.preset is not None and args.preset in _experiments().EXPERIMENTS:
     made = _experiments().preset(args.preset, args.setting)
     extra = made.facts() if hasattr(made, 'facts') else {}
-    facts = {'preset': args.preset, **_jsonable(extra), **facts}
+    facts = {'preset': args.preset, **diagnostics.jsonable(extra), **facts}
   if args.json:
     print(json.dumps(facts, sort_keys=False))
     return 0
@@ -447,53 +402,9 @@ def _cmd_info(args, parser) -> int:
   return 0
 
 
-SMOKE_SCENES = 2
-"""Scenes the smoke run of ``mjxswarm check`` steps together (vmapped, as runs do)."""
-
-
-def smoke_run(impl: str) -> dict:
-  """One reset and one 30 Hz control step (zero action) of :data:`SMOKE_SCENES` scenes of one
-  robot on the flat field, vmapped and jitted, on physics backend ``impl``: ``first_s`` (the
-  first call: compilation and run), ``step_s`` (a second call), ``finite`` (qpos, qvel and
-  act finite), ``flags`` (physics flags set in any scene) and ``ok`` (finite, no flags)."""
-  import time
-
-  import jax
-  import jax.numpy as jp
-  from mjxswarm.sim import arenas, physics, scene
-
-  env = physics.Env(
-    scene.build_scene(scene.SceneConfig(arena=arenas.Flat(), robots=1)),
-    physics.PhysicsConfig(impl=impl, batch=SMOKE_SCENES),
-  )
-  action = jp.zeros((env.robots, 14))
-  run = jax.jit(jax.vmap(lambda key: env.step(env.reset(key), action)))
-  keys = jax.random.split(jax.random.key(0), SMOKE_SCENES)
-  t0 = time.perf_counter()
-  state = jax.block_until_ready(run(keys))
-  first_s = time.perf_counter() - t0
-  t0 = time.perf_counter()
-  jax.block_until_ready(run(keys))
-  step_s = time.perf_counter() - t0
-  d = state.data
-  finite = all(bool(np.isfinite(np.asarray(x)).all()) for x in (d.qpos, d.qvel, d.act))
-  flags = sorted({name for f in np.asarray(state.flags).reshape(-1) for name in physics.describe_flags(f)})
-  return dict(
-    impl=env.impl,
-    scenes=SMOKE_SCENES,
-    robots=env.robots,
-    substeps=env.config.substeps,
-    first_s=first_s,
-    step_s=step_s,
-    finite=finite,
-    flags=flags,
-    ok=finite and not flags,
-  )
-
-
 def _cmd_check(args, parser) -> int:
   import jax
-  from mjxswarm.sim import cpu_cholesky, physics
+  from mjxswarm.sim import cpu_cholesky, diagnostics, physics
 
   facts = dict(
     devices=[f'{d.platform}:{d.id} {d.device_kind}' for d in jax.devices()],
@@ -511,11 +422,11 @@ def _cmd_check(args, parser) -> int:
       v = ', '.join(f'{a} {b}' for a, b in v.items()) if isinstance(v, dict) else v
       print(f'{k:<16} {", ".join(v) if isinstance(v, list) else ("not installed" if v is None else v)}')
     print(
-      f'{"smoke run":<16} one control step of {SMOKE_SCENES} scenes of one robot on the flat field ({impl}) …',
+      f'{"smoke run":<16} one control step of {diagnostics.SMOKE_SCENES} scenes of one robot on the flat field ({impl}) …',
       flush=True,
     )
   try:
-    smoke = smoke_run(impl)
+    smoke = diagnostics.smoke_run(impl)
   except Exception as e:  # pylint: disable=broad-except  (the set-up is what is being checked)
     smoke = dict(impl=impl, ok=False, error=f'{type(e).__name__}: {e}')
   facts['smoke_run'] = smoke
@@ -526,7 +437,7 @@ def _cmd_check(args, parser) -> int:
     hints.append("no warp-lang: pip install 'mjxswarm[warp]' for the fast physics backend on the GPU")
   facts['hints'] = hints
   if args.json:
-    print(json.dumps(_jsonable(facts)))
+    print(json.dumps(diagnostics.jsonable(facts)))
   else:
     if 'error' in smoke:
       print(f'{"":<16} failed: {smoke["error"]}')

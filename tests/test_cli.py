@@ -48,6 +48,20 @@ def _check_step_facts(facts):
   assert facts['backend'] in ('jax', 'warp')
 
 
+def test_scene_facts_from_python_match_the_command_and_name_a_bad_backend(cli):
+  """``mjxswarm.sim.diagnostics.scene_facts`` is what ``mjxswarm info`` prints, callable from a
+  notebook; a backend other than jax/warp is refused naming the allowed ones."""
+  from mjxswarm.sim import arenas, diagnostics, physics, scene
+  cfg = scene.SceneConfig(arena=arenas.arena_config('step'), robots=3)
+  facts = diagnostics.scene_facts(cfg, physics.PhysicsConfig(), 'jax')
+  _check_step_facts(facts)
+  code, out, err = cli('info', '--arena', 'step', '--robots', '3', '--impl', 'jax', '--json')
+  assert code == 0, err
+  assert json.loads(out) == json.loads(json.dumps(facts))
+  with pytest.raises(ValueError, match=r"impl: 'cuda'; allowed: \['jax', 'warp'\]"):
+    diagnostics.scene_facts(cfg, physics.PhysicsConfig(), 'cuda')
+
+
 def test_info_json_reports_scene_facts(cli, tmp_path, monkeypatch):
   monkeypatch.chdir(tmp_path)  # needs nothing from the working directory
   code, out, err = cli('info', '--arena', 'step', '--robots', '3', '--json')

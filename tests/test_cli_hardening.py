@@ -259,13 +259,14 @@ def jax_backend() -> str:
 ])
 def test_check_exits_1_when_the_smoke_run_fails(smoke, needle, capsys, monkeypatch):
   from mjxswarm import cli
+  from mjxswarm.sim import diagnostics
 
   def smoke_run(impl):
     if isinstance(smoke, Exception):
       raise smoke
     return dict(smoke, impl=impl)
 
-  monkeypatch.setattr(cli, 'smoke_run', smoke_run)
+  monkeypatch.setattr(diagnostics, 'smoke_run', smoke_run)
   assert cli.main(['check']) == 1
   out = capsys.readouterr().out
   assert needle in out and out.rstrip().endswith('FAILED')
