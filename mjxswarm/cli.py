@@ -225,6 +225,13 @@ def build_parser() -> argparse.ArgumentParser:
     help='stop after the chunk that passes this wall time, leaving a checkpoint to --resume',
   )
   evo.add_argument('--no-progress', action='store_true', help='no progress bar')
+  evo.add_argument(
+    '--compile-cache',
+    default=os.environ.get('MJXSWARM_COMPILE_CACHE'),
+    metavar='DIR',
+    help='keep compiled programs in DIR (JAX persistent compilation cache): a later run of the same '
+    'shape starts without recompiling (default: $MJXSWARM_COMPILE_CACHE, else off)',
+  )
   evo.set_defaults(handler=_cmd_evolve, parser=evo)
 
   trn = sub.add_parser(
@@ -258,6 +265,13 @@ def build_parser() -> argparse.ArgumentParser:
     help='stop after the chunk that passes this wall time, leaving a checkpoint to --resume',
   )
   trn.add_argument('--no-progress', action='store_true')
+  trn.add_argument(
+    '--compile-cache',
+    default=os.environ.get('MJXSWARM_COMPILE_CACHE'),
+    metavar='DIR',
+    help='keep compiled programs in DIR (JAX persistent compilation cache): a later run of the same '
+    'shape starts without recompiling (default: $MJXSWARM_COMPILE_CACHE, else off)',
+  )
   trn.set_defaults(handler=_cmd_train, parser=trn)
 
   chk = sub.add_parser(
@@ -605,6 +619,7 @@ def _cmd_evolve(args, parser) -> int:
       init_state = seeding.load_population(args.init_from, config)
     except (OSError, ValueError) as e:
       parser.error(f'argument --init-from: {e}')
+  _compile_cache(args, parser)
   _save_recipe(recipe, out, args.resume, parser)
   try:
     result = evolve.evolve(
@@ -614,6 +629,8 @@ def _cmd_evolve(args, parser) -> int:
       progress=not args.no_progress,
       init_state=init_state,
       time_limit_s=None if args.max_minutes is None else 60.0 * args.max_minutes,
+      # a cached program holds no host callback: with --compile-cache the bar moves per chunk
+      live_progress=not args.no_progress and not args.compile_cache,
     )
   except KeyboardInterrupt:
     return _interrupted('evolve', out)
@@ -643,6 +660,7 @@ def _cmd_train(args, parser) -> int:
   except ValueError as e:
     parser.error(str(e))
   out = _run_dir(args, parser, f'runs/{args.preset}-{args.setting or presets.get(args.preset).default}')
+  _compile_cache(args, parser)
   _save_recipe(recipe, out, args.resume, parser)
   try:
     state, metrics = train.train(
@@ -667,6 +685,16 @@ def _run_demo(argv: List[str]) -> int:
   from mjxswarm.experiments import demo  # pylint: disable=import-outside-toplevel
 
   return int(demo.main(list(argv)) or 0)
+
+
+def _compile_cache(args, parser) -> None:
+  if args.compile_cache:
+    from mjxswarm import runio  # pylint: disable=import-outside-toplevel
+
+    try:
+      runio.enable_compile_cache(args.compile_cache)
+    except ValueError as e:
+      parser.error(f'argument --compile-cache: {e}')
 
 
 def _save_recipe(recipe, out, resume: bool, parser) -> None:

@@ -79,6 +79,20 @@ def versions() -> dict:
   return out
 
 
+def enable_compile_cache(path: os.PathLike) -> pathlib.Path:
+  """Turns on JAX's persistent compilation cache in folder ``path`` (created if missing) for
+  every program compiled after the call, however short its compilation: a second process that
+  builds a program of the same shape reads the executable instead of compiling it (tracing
+  still runs).  Raises ``ValueError`` naming the folder where it cannot be written."""
+  path = pathlib.Path(path)
+  check_writable(path)
+  path.mkdir(parents=True, exist_ok=True)
+  jax.config.update('jax_compilation_cache_dir', str(path))
+  jax.config.update('jax_persistent_cache_min_compile_time_secs', 0.0)
+  jax.config.update('jax_persistent_cache_min_entry_size_bytes', 0)
+  return path
+
+
 def environment(physics_backend: str) -> dict:
   """Where a run ran (for its summary.json): device, JAX platform, device count, the physics
   backend and package versions."""

@@ -116,6 +116,39 @@ def test_check_writable_accepts_a_creatable_path_and_creates_nothing(tmp_path):
     runio.check_writable(tmp_path, folder=False)
 
 
+@pytest.mark.parametrize('command', ['evolve', 'train'])
+def test_compile_cache_through_a_file_is_refused_before_compiling(command, tmp_path, capsys, nothing_compiles):
+  (tmp_path / 'notes.txt').write_text('a file, not a folder')
+  argv = COMMANDS[command](str(tmp_path / 'run')) + ['--compile-cache', str(tmp_path / 'notes.txt')]
+  code, err = _cli(argv, capsys)
+  assert code == 2
+  assert 'argument --compile-cache: ' in err and "notes.txt' is a file, not a folder" in err, err
+
+
+_CACHED = """
+import sys, jax, jax.numpy as jp
+from jax._src import monitoring
+from mjxswarm import runio
+hits = []
+monitoring.register_event_listener(lambda e, **kw: hits.append(e) if e.endswith('cache_hits') else None)
+runio.enable_compile_cache(sys.argv[1])
+f = jax.jit(lambda x: jp.cumsum(jp.sin(x) ** 2))
+y = float(f(jp.arange(5.0))[-1])
+print(len(hits), y)
+"""
+
+
+def test_compile_cache_lets_a_second_process_read_the_program_instead_of_compiling(tmp_path):
+  """runio.enable_compile_cache (``--compile-cache``): the first process writes the compiled
+  program to the folder, a second one finds it there (a cache hit) and computes the same."""
+  run = lambda: subprocess.run([sys.executable, '-c', _CACHED, str(tmp_path / 'xla')], capture_output=True,
+                               text=True, timeout=300, check=True).stdout.split()
+  first = run()
+  assert first[0] == '0' and any((tmp_path / 'xla').iterdir())
+  second = run()
+  assert int(second[0]) >= 1 and second[1] == first[1]
+
+
 # ----------------------------------------------------------------------------- messages
 def test_runner_says_what_it_compiles_and_how_long_it_took(capsys):
   from mjxswarm import runio

@@ -439,3 +439,19 @@ def test_tripod_genome_is_the_stored_seed(name, kw):
   stored = np.load(pathlib.Path(__file__).parents[1] / 'docs' / 'data' / name)
   np.testing.assert_allclose(seeding.tripod_genome(presets.preset('ch4-exp0', '0-C'), **kw),
                              stored, rtol=0, atol=1e-6)
+
+
+def test_without_live_progress_the_run_program_holds_no_host_callback():
+  """JAX's persistent compilation cache (``--compile-cache``) skips programs with host
+  callbacks: an Evolver built with ``live_progress=False`` (``--no-progress``, or any run with
+  ``--compile-cache``) lowers its chunk without one; the live one calls back every generation."""
+  params = configs.trial_params(tiny_config())
+  key = jax.random.key(0)
+
+  def hlo(live):
+    prog, cache = (EV if live else evolve.Evolver(tiny_config(), live_progress=False)).stage(0)
+    state = jax.eval_shape(prog.init, key, params)
+    return cache['run'].lower(state, jax.numpy.int32(0), 2, key, params).as_text()
+
+  assert 'callback' in hlo(True)
+  assert 'callback' not in hlo(False)

@@ -67,13 +67,19 @@ class Evolver:
       ev = Evolver(config)
       a = ev.run(config, 'runs/a')
       b = ev.run(dataclasses.replace(config, seed=1))      # no recompilation
+
+  ``live_progress``: the programs call back to the host after every generation, so that the
+  progress bar moves inside a chunk.  With ``False`` they hold no host callback and the bar
+  moves once per chunk; only such programs can be kept in JAX's persistent compilation cache
+  (``runio.enable_compile_cache``), which does not store programs with host callbacks.
   """
 
-  def __init__(self, config: EvolveConfig):
+  def __init__(self, config: EvolveConfig, live_progress: bool = True):
     # devices and memory of every stage, before anything is shown or compiled; once: every
     # config this Evolver runs has its program key, so the same sizes and the same verdict
     check_stages(config)
     self.config = config
+    self.live_progress = bool(live_progress)
     self.key = program_key(config)
     self._stages: dict = {}
     self._loop: Optional[runio.Runner] = None
@@ -82,7 +88,7 @@ class Evolver:
     """(StageProgram, cache) of stage ``s``: cache holds the jitted ``init``/``run`` and the
     compiled chunks by (length, per_trial)."""
     if s not in self._stages:
-      prog = make_stage(self.config, s, on_generation=self._on_generation)
+      prog = make_stage(self.config, s, on_generation=self._on_generation if self.live_progress else None)
       self._stages[s] = (prog, {'init': jax.jit(prog.init), 'run': jax.jit(prog.run, static_argnums=2)})
     return self._stages[s]
 
@@ -156,7 +162,7 @@ class Evolver:
       progress=progress,
       stop_after=stop_after,
       time_limit_s=time_limit_s,
-      advanced_inside=True,
+      advanced_inside=self.live_progress,
     )
     self._loop = loop
     try:
@@ -187,6 +193,7 @@ class Evolver:
             time.perf_counter() - t0,
             _flatten_metrics(metrics, s, g, int(offsets[s]), labels),
             state,
+            _chunk_postfix(metrics, g + length - 1),
             stage=s,
             generation=g + length,
           )
@@ -229,10 +236,20 @@ def evolve(
   init_state: Optional[Union[strategies.GAState, strategies.ESState]] = None,
   stop_after: Optional[int] = None,
   time_limit_s: Optional[float] = None,
+  live_progress: Optional[bool] = None,
 ) -> EvolveResult:
-  """``Evolver(config).run(config, ...)``: one run (it compiles its programs; keep an
-  :class:`Evolver` to run several configs of one shape without compiling again)."""
-  return Evolver(config).run(config, run_dir, params, resume, progress, init_state, stop_after, time_limit_s)
+  """``Evolver(config, live_progress).run(config, ...)``: one run (it compiles its programs;
+  keep an :class:`Evolver` to run several configs of one shape without compiling again).
+  ``live_progress`` defaults to ``progress``: without a bar the programs hold no host callback."""
+  live = progress if live_progress is None else live_progress
+  return Evolver(config, live).run(config, run_dir, params, resume, progress, init_state, stop_after, time_limit_s)
+
+
+def _chunk_postfix(metrics, g: int) -> str:
+  """The progress bar's text after a chunk whose last generation is ``g`` (the bar moves per
+  chunk where the programs hold no per-generation host callback)."""
+  best, mean = metrics['strategy']['best'][-1], metrics['strategy']['mean'][-1]
+  return f'gen {g}  best {np.nanmax(best):.4g}  mean {np.nanmean(mean):.4g}'
 
 
 def _flatten_metrics(metrics, stage: int, g0: int, offset: int, labels: Sequence[str] = ()) -> list:

@@ -6,6 +6,7 @@ Both return plain JSON-ready dicts, for the command line and for a notebook alik
 from __future__ import annotations
 
 import time
+from typing import Any
 
 import jax
 import jax.numpy as jp
@@ -18,7 +19,7 @@ SMOKE_SCENES = 2
 """Scenes :func:`smoke_run` steps together (vmapped, as runs do)."""
 
 
-def jsonable(x):
+def jsonable(x: Any) -> Any:
   """``x`` (nested dicts, lists, tuples, NumPy scalars and arrays) as plain JSON values."""
   if isinstance(x, dict):
     return {k: jsonable(v) for k, v in x.items()}
