@@ -76,7 +76,7 @@ def _child(spec: str, sets: list) -> dict:
     task = config.task
     row = scene_row(
       'compile',
-      env.impl,
+      env.env.impl,
       name,
       setting,
       task.scene,
