@@ -55,7 +55,7 @@ def row_cells(r: dict) -> list:
   head = [
     r.get('date', '')[:10],
     r.get('device', ''),
-    r.get('pipeline', ''),
+    f"{r.get('pipeline', '')} ({r['kind']})" if r.get('kind') else r.get('pipeline', ''),  # compile: cold/warm
     r.get('backend', ''),
     r.get('N', ''),
     r.get('B', ''),
