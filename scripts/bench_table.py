@@ -78,7 +78,7 @@ def row_cells(r: dict) -> list:
   flagged = '–' if frac is None else ('0' if frac == 0 else f"**{frac:.1%}** {r.get('flag_counts', '')}")
   comp, ratio = r.get('compile_s'), r.get('ratio_gpu_over_cpu')
   return head + [
-    _si(r.get('control_steps_per_s')),
+    _si(r.get('control_steps_per_s', r.get('robot_control_steps_per_s'))),  # bench_ppo: robots x env-steps
     _si(r.get('robot_steps_per_s')),
     '–' if comp is None else f'{comp:.1f}',
     peak,
