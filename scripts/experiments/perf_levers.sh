@@ -7,16 +7,18 @@
 #   2  the full evolution pipeline (ch4-exp1 1-A, B = 320 = 5 trials x 64, T = 1000): the default
 #      against CG 16/8 and 24/8                                          -> evolve_*.jsonl
 #   3  the gait check on Warp (docs/data/demo_genome_newton55.npy)       -> gait_warp.txt
-#   4  kernel profiles of the physics step, default and CG 16/8          -> prof_*.json, prof_*.txt
+#   4  kernel profiles of the physics step, default and CG 16/8, then of the full evolution
+#      pipeline (ch4-exp1 1-A, T = 100) and of one PPO update (ch7-line D)   -> prof_*.json, prof_*.log
 #   5  PPO on Warp, Ch7 setting D, 10 seeds x 16 actors, 200 updates; then 256 actors
 #                                                                        -> ppo16.jsonl, ppo256.jsonl
 #   6  a sweep-sized evolution batch (B = 1280 = 20 trials x 64) with CG 16/8  -> evolve_cg_b1280.jsonl
 #   7  re-evaluation throughput, 50 controllers x 2 conditions x 100 evaluations  -> bench_analyze.jsonl
+#   8  compile times, cold and warm (JAX persistent cache), ch4-exp1 1-A and ch7-line D -> compile.jsonl
 #   bash scripts/experiments/perf_levers.sh OUT_DIR [PARTS]
-# Each step has a wall-clock limit (timeout: parts 1-3 take at most 600 s, parts 4-7 at most 560 s); its exit
+# Each step has a wall-clock limit (timeout: parts 1-3 take at most 740 s, parts 4-8 at most 1200 s); its exit
 # status goes to OUT_DIR/rc.txt.
 set -uo pipefail
-out=${1:?OUT_DIR}; parts=${2:-1 2 3 4 5 6 7}
+out=${1:?OUT_DIR}; parts=${2:-1 2 3 4 5 6 7 8}
 mkdir -p "$out"
 want() { [[ " $parts " == *" $1 "* ]]; }
 step() {  # NAME SECONDS COMMAND...: run with a limit, log to NAME.log, status to rc.txt
@@ -30,8 +32,9 @@ cg16="--set physics.solver=cg --set physics.iterations=16 --set physics.ls_itera
 cg24="--set physics.solver=cg --set physics.iterations=24 --set physics.ls_iterations=8"
 nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv > "$out/gpu.txt" 2>&1 || true
 if want 1; then
-  step phys_newton 100 $phys --solver newton --iterations 5 3 --ls-iterations 5 --time-budget 80 --out "$out/phys_newton.jsonl"
-  step phys_cg 100 $phys --solver cg --iterations 24 16 12 --ls-iterations 8 --time-budget 80 --out "$out/phys_cg.jsonl"
+  # the first call compiles Warp's kernels (about a minute cold): the time budget allows for it
+  step phys_newton 170 $phys --solver newton --iterations 5 3 --ls-iterations 5 --time-budget 150 --out "$out/phys_newton.jsonl"
+  step phys_cg 120 $phys --solver cg --iterations 24 16 12 --ls-iterations 8 --time-budget 100 --out "$out/phys_cg.jsonl"
 fi
 if want 2; then
   step evolve_cg 100 $evo $cg16 --out "$out/evolve_cg.jsonl"
@@ -46,11 +49,14 @@ if want 4; then
   step prof_newton 50 python scripts/profile_physics.py --robots 10 --batch 320 --steps 30 --out "$out/prof_newton"
   step prof_cg 50 python scripts/profile_physics.py --robots 10 --batch 320 --steps 30 --solver cg --iterations 16 \
     --ls-iterations 8 --out "$out/prof_cg"
-  for p in newton cg; do cp "$out/prof_$p/profile.json" "$out/prof_$p.json" 2>/dev/null; rm -rf "$out/prof_$p"; done
+  step prof_full 120 python scripts/profile_physics.py --preset ch4-exp1:1-A --set steps=100 \
+    --set fitness.delta.chi_reference_steps=5000 --out "$out/prof_full"
+  step prof_ppo 120 python scripts/profile_physics.py --preset ch7-line:D --updates 1 --out "$out/prof_ppo"
+  for p in newton cg full ppo; do cp "$out/prof_$p/profile.json" "$out/prof_$p.json" 2>/dev/null; rm -rf "$out/prof_$p"; done
 fi
 if want 5; then
-  step ppo16 220 python scripts/bench_ppo.py --setting D --seeds 10 --updates 200 --repeats 1 --out "$out/ppo16.jsonl"
-  step ppo256 80 python scripts/bench_ppo.py --setting D --seeds 10 --updates 10 --repeats 1 --set ppo.actors=256 \
+  step ppo16 400 python scripts/bench_ppo.py --setting D --seeds 10 --updates 200 --repeats 1 --out "$out/ppo16.jsonl"
+  step ppo256 120 python scripts/bench_ppo.py --setting D --seeds 10 --updates 10 --repeats 1 --set ppo.actors=256 \
     --out "$out/ppo256.jsonl"
 fi
 if want 6; then
@@ -59,5 +65,9 @@ fi
 if want 7; then
   step bench_analyze 80 python scripts/bench_analyze.py ch4-exp1 --setting 1-A --controllers 50 --evaluations 100 \
     --vary fitness.k2=0,1 --set steps=1000 --set fitness.delta.chi_reference_steps=5000 --out "$out/bench_analyze.jsonl"
+fi
+if want 8; then
+  step compile 400 python scripts/bench_compile.py ch4-exp1:1-A ch7-line:D --cache "$out/xla" --out "$out/compile.jsonl"
+  rm -rf "$out/xla"
 fi
 echo done >> "$out/rc.txt"
