@@ -36,3 +36,20 @@ def test_docs_stay_small():
   assert sum(sizes.values()) < 5_000_000, sorted(sizes.items(), key=lambda kv: -kv[1])[:5]
   big = {k: v for k, v in sizes.items() if v > 1_000_000}
   assert not big, big
+
+
+def test_experiment_recipes_parse_and_call_scripts_that_exist():
+  """Every shell recipe in scripts/experiments parses (``bash -n``) and every
+  ``python scripts/X.py`` it runs is a script of the repository (a recipe runs for hours on a
+  GPU; a typo must not surface there)."""
+  import re
+  recipes = sorted((ROOT / 'scripts' / 'experiments').glob('*.sh'))
+  assert recipes
+  missing = []
+  for path in recipes:
+    r = subprocess.run(['bash', '-n', str(path)], capture_output=True, text=True)
+    assert r.returncode == 0, f'{path.name}: {r.stderr}'
+    for script in re.findall(r'python3? (scripts/[\w/]+\.py)', path.read_text()):
+      if not (ROOT / script).is_file():
+        missing.append(f'{path.name}: {script}')
+  assert not missing, missing
