@@ -183,6 +183,10 @@ def test_bad_input_is_refused_before_compiling(tmp_path, capsys):
   np.save(tmp_path / 'g.npy', np.zeros((2, 3), np.float32))
   assert analyze.main(['evaluate', str(tmp_path / 'g.npy'), '--out', str(tmp_path / 'o')]) == 2
   assert 'needs --preset' in capsys.readouterr().err
+  (tmp_path / 'notes.txt').write_text('a file')
+  args = ['evaluate', str(tmp_path / 'g.npy'), '--compile-cache', str(tmp_path / 'notes.txt'), '--out', str(tmp_path / 'o')]
+  assert analyze.main(args) == 2
+  assert "--compile-cache: '" in capsys.readouterr().err
 
 
 def test_figures_of_a_table_and_of_a_run(evaluated, tmp_path):

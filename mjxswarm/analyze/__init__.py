@@ -35,6 +35,7 @@ policy's measurement factors over time (``.npz``, with the recipe) for ``figures
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from typing import Optional, Sequence
 
@@ -126,6 +127,12 @@ def parser() -> argparse.ArgumentParser:
   e.add_argument('--series', action='store_true', help='PPO runs: also OUT/series/<policy>.npz, the factors over time')
   e.add_argument('--rough', action='store_true', help='PPO runs of setting D″: evaluate on its rough task')
   e.add_argument('--out', required=True, help='writes OUT/evaluation.csv and OUT/evaluation.json')
+  e.add_argument(
+    '--compile-cache',
+    default=os.environ.get('MJXSWARM_COMPILE_CACHE'),
+    metavar='DIR',
+    help="keep compiled programs in DIR (JAX's persistent compilation cache; default $MJXSWARM_COMPILE_CACHE)",
+  )
   e.set_defaults(handler=cmd_evaluate)
 
   c = sub.add_parser('compare', help='statistics of a re-evaluation table')

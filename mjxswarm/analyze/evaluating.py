@@ -148,6 +148,11 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
   from mjxswarm import runio
   from mjxswarm.analysis import evaluate, table
 
+  if getattr(args, 'compile_cache', None):  # before anything is read or compiled
+    try:
+      runio.enable_compile_cache(args.compile_cache)
+    except ValueError as e:
+      raise ValueError(f'--compile-cache: {e}') from None
   if getattr(args, 'conditions', None) is not None:  # a bad name fails before any source is read
     from mjxswarm.analysis import condition_sets
 
