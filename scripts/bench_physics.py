@@ -202,7 +202,8 @@ def parse_args(argv=None):
     '--time-budget',
     type=float,
     default=None,
-    help='seconds; configurations not started by then are recorded as skipped',
+    help='seconds; configurations not started by then are recorded as skipped (not the C MuJoCo '
+    'baseline of an (N, B) whose GPU lines ran)',
   )
   p.add_argument('--seed', type=int, default=0)
   p.add_argument('--out', default='docs/benchmarks.jsonl')
@@ -268,7 +269,9 @@ def main(argv=None):
         row['layout'] = args.layout
       if f'{backend}:{n}:{b}' in args.skip:
         continue
-      if args.time_budget is not None and time.perf_counter() - start > args.time_budget:
+      over = args.time_budget is not None and time.perf_counter() - start > args.time_budget
+      # the C MuJoCo baseline of a group whose GPU lines ran is never skipped: their ratio needs it
+      if over and not (backend == 'mujoco-c' and any('seconds' in r for r in pending)):
         pending.append(dict(row, skipped='time budget'))  # shown, not written to --out
         continue
       try:
