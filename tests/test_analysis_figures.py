@@ -384,10 +384,19 @@ def test_curves_mean_over_trials_per_run_and_sweep_point(tmp_path):
   assert _png_size(out) == (300, 180)
   # PPO runs: updates and seeds
   _write_metrics(
-    tmp_path / 'D' / 'metrics.csv', ['update', 'seed', 'reward'], [(u, s, u * s) for u in range(3) for s in range(2)]
+    tmp_path / 'D' / 'metrics.csv', ['update', 'seed', 'env_steps', 'reward'],
+    [(u, s, (u + 1) * 4, u * s) for u in range(3) for s in range(2)],
   )
   ppo = figures.curves(tmp_path / 'D', 'reward', x='update', ax=_axes())
   np.testing.assert_allclose(ppo.lines[0].get_ydata(), [0.0, 0.5, 1.0])
+  # runs with 4x the actors per update compare per env step, not per update
+  _write_metrics(
+    tmp_path / 'D4' / 'metrics.csv', ['update', 'seed', 'env_steps', 'reward'], [(u, 0, (u + 1) * 16, u) for u in range(2)]
+  )
+  both = figures.curves([tmp_path / 'D', tmp_path / 'D4'], 'reward', x='env_steps', ax=_axes())
+  lines = [ln for ln in both.lines if ln.get_gid() == 'curve']
+  np.testing.assert_array_equal(lines[0].get_xdata(), [4, 8, 12])
+  np.testing.assert_array_equal(lines[1].get_xdata(), [16, 32])
   with pytest.raises(ValueError, match="no column 'generation'"):
     figures.curves(tmp_path / 'D', 'reward', ax=_axes())
   with pytest.raises(ValueError, match='is missing or has no rows'):

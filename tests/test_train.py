@@ -2,7 +2,9 @@
 resume equals uninterrupted, same seed same run, the ch7-line preset."""
 from __future__ import annotations
 
+import csv
 import dataclasses
+import io
 import json
 import os
 
@@ -194,6 +196,8 @@ def test_train_resume_equals_uninterrupted_across_the_task_switch(switch_run, tm
   np.testing.assert_array_equal(full['policy_loss'], again['policy_loss'])
   a = (run_a / 'metrics.csv').read_text()
   assert a.count('\n') == 1 + 2 * TINY.updates
+  rows = list(csv.DictReader(io.StringIO(a)))  # env steps per seed after each update
+  assert [int(r['env_steps']) for r in rows] == [(int(r['update']) + 1) * 4 * 2 for r in rows]
   summary = json.loads((run_a / 'summary.json').read_text())
   assert summary['updates_done'] == 3 and summary['env_steps_this_call'] == 3 * 4 * 2 * 2
   assert summary['updates'] == 3 and summary['environment']['physics_backend'] == 'jax'

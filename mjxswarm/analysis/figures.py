@@ -128,8 +128,8 @@ def curves(
   term of another stage) are left out and the curve is drawn through the rest.
 
   Evolution runs: ``x='generation'`` (across stages), ``column`` any of best, best_so_far,
-  mean, <term>_best ...; PPO runs: ``x='update'``, ``column='reward'`` or
-  ``'episode_return'``."""
+  mean, <term>_best ...; PPO runs: ``x='update'`` or ``'env_steps'`` (per seed: runs with other
+  actor counts compare on it), ``column='reward'`` or ``'episode_return'``."""
   _check_dpi(dpi)
   runs = [runs] if isinstance(runs, (str, os.PathLike)) else list(runs)
   cols = [column] if isinstance(column, str) else list(column)

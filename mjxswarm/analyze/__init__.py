@@ -173,7 +173,7 @@ def parser() -> argparse.ArgumentParser:
   f = sub.add_parser('figures', help='curves of runs, box plots of tables, pictures of recordings and series')
   f.add_argument('sources', nargs='*', metavar='RUN_DIR|TABLE.csv')
   f.add_argument('--column', action='append', default=None, help='metrics.csv column(s) of the curves')
-  f.add_argument('--x', default=None, choices=['generation', 'stage_generation', 'update'])
+  f.add_argument('--x', default=None, choices=['generation', 'stage_generation', 'update', 'env_steps'])
   f.add_argument('--value', default='total', help='the column of the box plots')
   f.add_argument('--group', default='condition')
   f.add_argument('--by', default=None)

@@ -193,13 +193,18 @@ class Programs:
     return self._tasks[task]
 
 
-def _rows(metrics, u0: int) -> list:
+def _rows(metrics, u0: int, steps_per_update: int) -> list:
+  """metrics.csv rows of a chunk starting at update ``u0``: per update and seed, its metrics and
+  ``env_steps``, the seed's env steps after that update (curves of runs with other actor counts
+  compare on it: ``analyze figures --x env_steps``)."""
   m = jax.tree.map(np.asarray, metrics)
   flat = {k: v for k, v in m.items() if k != 'info'}
   flat.update({f'info_{k}': v for k, v in m['info'].items()})
   seeds, length = next(iter(flat.values())).shape[:2]
   return [
-    dict(update=u0 + i, seed=s, **{k: float(v[s, i]) for k, v in flat.items()})
+    dict(
+      update=u0 + i, seed=s, env_steps=(u0 + i + 1) * steps_per_update, **{k: float(v[s, i]) for k, v in flat.items()}
+    )
     for i in range(length)
     for s in range(seeds)
   ]
@@ -300,7 +305,7 @@ def train(
       loop.record(
         length,
         time.perf_counter() - t_chunk,
-        _rows(metrics, u),
+        _rows(metrics, u, config.ppo.horizon * config.ppo.actors),
         _key_free(state),
         progress_line(metrics),
         update=u + length,
