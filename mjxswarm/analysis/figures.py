@@ -176,10 +176,11 @@ def curves(
         mu = np.array([v.mean() for v in vals])
         sd = np.array([v.std() for v in vals])
         text = label + ('' if sweep is None else f' [{sweep}]') + ('' if len(cols) == 1 else f' {col}')
-        a.plot(xs, mu, color=colour, ls=styles[k % len(styles)], lw=1.2, label=text, gid='curve')
+        marker = 'o' if len(xs) == 1 else None  # a run of one logged point is a dot, not an invisible line
+        a.plot(xs, mu, color=colour, ls=styles[k % len(styles)], lw=1.2, marker=marker, label=text, gid='curve')
         if any(len(v) > 1 for v in vals):
           a.fill_between(xs, mu - sd, mu + sd, color=colour, alpha=0.2, lw=0)
-  a.set_xlabel(xlabel or x)
+  a.set_xlabel(xlabel or {'env_steps': 'env steps per seed'}.get(x, x))
   a.set_ylabel(ylabel or (cols[0] if len(cols) == 1 else 'value'))
   over = ', '.join(f'{n} {rc}{"s" if n != 1 else ""}' for n, rc in sorted(per))
   a.set_title((f'{title}  ' if title else '') + f'(mean ± sd over {over})', fontsize=10)
