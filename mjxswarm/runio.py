@@ -83,7 +83,10 @@ def enable_compile_cache(path: os.PathLike) -> pathlib.Path:
   """Turns on JAX's persistent compilation cache in folder ``path`` (created if missing) for
   every program compiled after the call, however short its compilation: a second process that
   builds a program of the same shape reads the executable instead of compiling it (tracing
-  still runs).  Raises ``ValueError`` naming the folder where it cannot be written."""
+  still runs).  JAX does not store programs with host callbacks: an ``evo.evolve.Evolver`` keeps
+  its programs free of them with ``live_progress=False`` (what ``evolve(..., progress=False)``
+  and the CLI's ``--compile-cache`` use).  Raises ``ValueError`` naming the folder where it
+  cannot be written."""
   path = pathlib.Path(path)
   check_writable(path)
   path.mkdir(parents=True, exist_ok=True)
