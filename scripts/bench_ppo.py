@@ -7,6 +7,8 @@ line per configuration (``pipeline: "ppo"``) goes to stdout and to ``--out``.
 
 env-steps are scene steps of one actor (``horizon × actors`` per update and seed, as Table B.2
 counts its 1.6e7); robot-control-steps multiply them by the robots per scene.
+``--warmup K`` runs a K-update program first, so that every run of the timed program counts (one
+run of 200 updates then measures 200 updates, at half the device time).
 ``wall_s_for_1.6e7_steps`` is extrapolated from the measured per-seed rate (each seed of a
 vmapped program runs its own 1.6e7 steps, so it is also the wall time of that whole program).
 """
@@ -29,6 +31,13 @@ def main(argv=None):
   p.add_argument('--seeds', type=int, nargs='+', default=[1, 10])
   p.add_argument('--updates', type=int, default=4, help='updates per timed run')
   p.add_argument('--repeats', type=int, default=2)
+  p.add_argument(
+    '--warmup',
+    type=int,
+    default=0,
+    help='first run a program of this many updates (loads Warp kernels and device state), then time '
+    'every run of the --updates program, its first included; 0: the --updates program runs once untimed',
+  )
   p.add_argument('--set', action='append', default=[], metavar='KEY=VALUE')
   p.add_argument('--out', default='docs/benchmarks.jsonl')
   args = p.parse_args(argv)
@@ -38,12 +47,20 @@ def main(argv=None):
     config = dataclasses.replace(base, seeds=seeds)
     env, trainer, cache = train.Programs(config).task(config.task)
     state = cache['init'](jax.random.split(jax.random.key(0), seeds))
+    warmup_s = None
+    if args.warmup:
+      t0 = time.perf_counter()
+      short = jax.jit(jax.vmap(lambda s: trainer.run(s, args.warmup))).lower(state).compile()
+      state, _ = short(state)
+      jax.block_until_ready(state)
+      warmup_s = time.perf_counter() - t0
     run = jax.jit(jax.vmap(lambda s: trainer.run(s, args.updates)))
     t0 = time.perf_counter()
     compiled = run.lower(state).compile()
     xla_s = time.perf_counter() - t0
-    state, metrics = compiled(state)
-    jax.block_until_ready(state)
+    if not args.warmup:
+      state, metrics = compiled(state)
+      jax.block_until_ready(state)
     first_s = time.perf_counter() - t0
     times = []
     for _ in range(args.repeats):
@@ -72,8 +89,11 @@ def main(argv=None):
       agent_sampling=pc.agent_sampling,
       reset_pool=pc.reset_pool,
       updates=args.updates,
+      repeats=args.repeats,
+      warmup_updates=args.warmup,
+      warmup_s=None if warmup_s is None else round(warmup_s, 2),
       xla_compile_s=round(xla_s, 2),
-      compile_s=round(first_s - sec, 2),
+      compile_s=round(xla_s if args.warmup else first_s - sec, 2),
       update_s=sec / args.updates,
       env_steps_per_s_per_seed=per_seed,
       env_steps_per_s=per_seed * seeds,

@@ -55,7 +55,7 @@ if want 4; then
   for p in newton cg full ppo; do cp "$out/prof_$p/profile.json" "$out/prof_$p.json" 2>/dev/null; rm -rf "$out/prof_$p"; done
 fi
 if want 5; then
-  step ppo16 400 python scripts/bench_ppo.py --setting D --seeds 10 --updates 200 --repeats 1 --out "$out/ppo16.jsonl"
+  step ppo16 300 python scripts/bench_ppo.py --setting D --seeds 10 --updates 200 --repeats 1 --warmup 1 --out "$out/ppo16.jsonl"
   step ppo256 120 python scripts/bench_ppo.py --setting D --seeds 10 --updates 10 --repeats 1 --set ppo.actors=256 \
     --out "$out/ppo256.jsonl"
 fi
