@@ -103,6 +103,16 @@ def _scene_args(p: argparse.ArgumentParser, *, positional_help: str):
   )
 
 
+def _compile_cache_arg(p: argparse.ArgumentParser) -> None:
+  p.add_argument(
+    '--compile-cache',
+    default=os.environ.get('MJXSWARM_COMPILE_CACHE'),
+    metavar='DIR',
+    help='keep compiled programs in DIR (JAX persistent compilation cache): a later run of the same '
+    'shape starts without recompiling (default: $MJXSWARM_COMPILE_CACHE, else off)',
+  )
+
+
 def build_parser() -> argparse.ArgumentParser:
   from mjxswarm.sim import arenas, render
 
@@ -225,13 +235,7 @@ def build_parser() -> argparse.ArgumentParser:
     help='stop after the chunk that passes this wall time, leaving a checkpoint to --resume',
   )
   evo.add_argument('--no-progress', action='store_true', help='no progress bar')
-  evo.add_argument(
-    '--compile-cache',
-    default=os.environ.get('MJXSWARM_COMPILE_CACHE'),
-    metavar='DIR',
-    help='keep compiled programs in DIR (JAX persistent compilation cache): a later run of the same '
-    'shape starts without recompiling (default: $MJXSWARM_COMPILE_CACHE, else off)',
-  )
+  _compile_cache_arg(evo)
   evo.set_defaults(handler=_cmd_evolve, parser=evo)
 
   trn = sub.add_parser(
@@ -265,13 +269,7 @@ def build_parser() -> argparse.ArgumentParser:
     help='stop after the chunk that passes this wall time, leaving a checkpoint to --resume',
   )
   trn.add_argument('--no-progress', action='store_true')
-  trn.add_argument(
-    '--compile-cache',
-    default=os.environ.get('MJXSWARM_COMPILE_CACHE'),
-    metavar='DIR',
-    help='keep compiled programs in DIR (JAX persistent compilation cache): a later run of the same '
-    'shape starts without recompiling (default: $MJXSWARM_COMPILE_CACHE, else off)',
-  )
+  _compile_cache_arg(trn)
   trn.set_defaults(handler=_cmd_train, parser=trn)
 
   chk = sub.add_parser(
@@ -375,6 +373,7 @@ def _version(dist: str) -> str:
 
 # --------------------------------------------------------------------------- commands
 def _cmd_info(args, parser) -> int:
+  from mjxswarm import runio
   from mjxswarm.sim import arenas, diagnostics
 
   if args.list:
@@ -392,7 +391,7 @@ def _cmd_info(args, parser) -> int:
       parser.error(f'argument --layout: {args.layout!r}; allowed: {sorted(sensors.LAYOUTS)}')
     facts = sensors.layout_info(args.layout)
     if args.json:
-      print(json.dumps(diagnostics.jsonable(facts)))
+      print(json.dumps(runio.plain(facts)))
       return 0
     print(f"layout {facts['layout']}: obs_size {facts['obs_size']}")
     for k, v in facts['parts'].items():
@@ -404,7 +403,7 @@ def _cmd_info(args, parser) -> int:
   if args.preset is not None and args.preset in _experiments().EXPERIMENTS:
     made = _experiments().preset(args.preset, args.setting)
     extra = made.facts() if hasattr(made, 'facts') else {}
-    facts = {'preset': args.preset, **diagnostics.jsonable(extra), **facts}
+    facts = {'preset': args.preset, **runio.plain(extra), **facts}
   if args.json:
     print(json.dumps(facts, sort_keys=False))
     return 0
@@ -418,6 +417,7 @@ def _cmd_info(args, parser) -> int:
 
 def _cmd_check(args, parser) -> int:
   import jax
+  from mjxswarm import runio
   from mjxswarm.sim import cpu_cholesky, diagnostics, physics
 
   facts = dict(
@@ -430,7 +430,7 @@ def _cmd_check(args, parser) -> int:
     parser.error("argument --impl: 'warp' needs warp-lang (pip install 'mjxswarm[warp]'); allowed here: ['jax']")
   facts['physics_backend'] = impl
   facts['cpu_cholesky'] = 'per matrix' if cpu_cholesky.installed() else 'batched'
-  facts['versions'] = {d: _version(d) for d in ('mjxswarm', 'jax', 'jaxlib', 'mujoco', 'mujoco-mjx')}
+  facts['versions'] = {k: v for k, v in diagnostics.package_versions().items() if k != 'warp-lang'}
   if not args.json:
     for k, v in facts.items():
       v = ', '.join(f'{a} {b}' for a, b in v.items()) if isinstance(v, dict) else v
@@ -451,7 +451,7 @@ def _cmd_check(args, parser) -> int:
     hints.append("no warp-lang: pip install 'mjxswarm[warp]' for the fast physics backend on the GPU")
   facts['hints'] = hints
   if args.json:
-    print(json.dumps(diagnostics.jsonable(facts)))
+    print(json.dumps(runio.plain(facts)))
   else:
     if 'error' in smoke:
       print(f'{"":<16} failed: {smoke["error"]}')

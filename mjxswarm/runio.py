@@ -109,13 +109,18 @@ def environment(physics_backend: str) -> dict:
 
 
 def plain(tree: Any) -> Any:
-  """A dataclass / flax struct (nested) as plain Python values, for JSON."""
+  """A dataclass / flax struct, dict, list or tuple (nested), with NumPy / JAX arrays and
+  scalars in it, as plain Python values, for JSON."""
   if dataclasses.is_dataclass(tree):
     return {f.name: plain(getattr(tree, f.name)) for f in dataclasses.fields(tree)}
+  if isinstance(tree, dict):
+    return {k: plain(v) for k, v in tree.items()}
   if isinstance(tree, (tuple, list)):
     return [plain(v) for v in tree]
   if isinstance(tree, (np.ndarray, jax.Array)):
     return np.asarray(tree).tolist()
+  if isinstance(tree, np.generic):
+    return tree.item()
   return tree
 
 

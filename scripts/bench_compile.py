@@ -28,48 +28,39 @@ import time
 
 def _child(spec: str, sets: list) -> dict:
   """Times the run program of ``spec`` in this process (the cache is configured already)."""
-  import jax
-  import jax.numpy as jp
-
+  from bench_evolve import lower_generations, stage_program
+  from bench_ppo import lower_updates, ppo_program
   from mjxswarm.benchmarks import quiet_warp, scene_row, stage_row
-  from mjxswarm.evo import configs, program
   from mjxswarm.experiments import presets
   from mjxswarm.rl import train
 
   quiet_warp()
   name, _, setting = spec.partition(':')
   setting = setting or None
-  kind = presets.get(name).kind
-  if kind == 'evolve':
-    config = configs.apply_overrides(presets.preset(name, setting, seeded=False), sets)
-    s = len(config.stages) - 1
-    stage = config.stages[s]
-    prog = program.make_stage(config, s)
-    params = configs.default_params(config)
-    key = jax.random.key(0)
-    state = jax.jit(prog.init)(key, params)
+  if presets.get(name).kind == 'evolve':
+    config, stage, prog, state, key, params = stage_program(name, setting, sets)
     t0 = time.perf_counter()
-    lowered = jax.jit(prog.run, static_argnums=2).lower(state, jp.int32(0), config.chunk, key, params)
+    lowered = lower_generations(prog, state, key, params, config.chunk)
     t1 = time.perf_counter()
     lowered.compile()
     t2 = time.perf_counter()
+    b = config.trials * config.population * stage.evaluations
     row = stage_row(
       'compile',
       prog.env.impl,
       name,
       setting,
       stage,
-      B=config.trials * config.population * stage.evaluations,
+      B=b,
       trials=config.trials,
       population=config.population,
       chunk=config.chunk,
     )
   else:
     config = train.apply_overrides(presets.preset(name, setting), sets)
-    env, trainer, cache = train.Programs(config).task(config.task)
-    state = cache['init'](jax.random.split(jax.random.key(0), config.seeds))
+    env, trainer, state = ppo_program(config)
     t0 = time.perf_counter()
-    lowered = jax.jit(jax.vmap(lambda st: trainer.run(st, config.chunk))).lower(state)
+    lowered = lower_updates(trainer, state, config.chunk)
     t1 = time.perf_counter()
     lowered.compile()
     t2 = time.perf_counter()
@@ -95,7 +86,6 @@ def main(argv=None):
   p.add_argument('presets', nargs='+', metavar='PRESET[:SETTING]')
   p.add_argument('--cache', required=True, help='folder for the compilation caches (one per preset, emptied first)')
   p.add_argument('--set', action='append', default=[], metavar='KEY=VALUE')
-  p.add_argument('--kinds', nargs='+', default=['cold', 'warm'], choices=['cold', 'warm'])
   p.add_argument('--timeout', type=float, default=900, help='seconds per process')
   p.add_argument('--out', default='docs/benchmarks.jsonl')
   p.add_argument('--child', help=argparse.SUPPRESS)
@@ -118,7 +108,7 @@ def main(argv=None):
     cache = pathlib.Path(args.cache) / spec.replace(':', '_')
     shutil.rmtree(cache, ignore_errors=True)
     cache.mkdir(parents=True)
-    for kind in args.kinds:
+    for kind in ('cold', 'warm'):
       cmd = [sys.executable, os.path.abspath(__file__), spec, '--cache', str(cache), '--child', spec]
       for s in args.set:
         cmd += ['--set', s]

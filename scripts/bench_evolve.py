@@ -20,6 +20,23 @@ from mjxswarm.evo import configs, program
 from mjxswarm.experiments import presets
 
 
+def stage_program(preset: str, setting, sets, trials=None) -> tuple:
+  """(config, stage, prog, state, key, params) of a preset's last stage as a run builds it
+  (``trials`` and ``sets`` override the preset), its initial state computed."""
+  items = ([f'trials={trials}'] if trials is not None else []) + list(sets)
+  config = configs.apply_overrides(presets.preset(preset, setting, seeded=False), items)
+  prog = program.make_stage(config, len(config.stages) - 1)
+  params = configs.default_params(config)
+  key = jax.random.key(0)
+  return config, config.stages[-1], prog, jax.jit(prog.init)(key, params), key, params
+
+
+def lower_generations(prog, state, key, params, generations: int):
+  """The lowered chunk program of ``generations`` generations from generation 0 (what
+  ``Evolver`` compiles); call its compiled form with ``(state, jp.int32(0), key, params)``."""
+  return jax.jit(prog.run, static_argnums=2).lower(state, jp.int32(0), generations, key, params)
+
+
 def main(argv=None):
   p = argparse.ArgumentParser(description=__doc__.split('\n')[0])
   p.add_argument('preset', choices=sorted(n for n, e in presets.EXPERIMENTS.items() if e.kind == 'evolve'))
@@ -31,16 +48,9 @@ def main(argv=None):
   p.add_argument('--out', default='docs/benchmarks.jsonl')
   args = p.parse_args(argv)
   quiet_warp()
-  config = presets.preset(args.preset, args.setting, seeded=False)
-  config = configs.apply_overrides(config, [f'trials={args.trials}'] + args.set)
-  stage = config.stages[-1]
-  prog = program.make_stage(config, len(config.stages) - 1)
-  params = configs.default_params(config)
-  key = jax.random.key(0)
-  state = jax.jit(prog.init)(key, params)
-  run = jax.jit(prog.run, static_argnums=2)
+  config, stage, prog, state, key, params = stage_program(args.preset, args.setting, args.set, args.trials)
   t0 = time.perf_counter()
-  compiled = run.lower(state, jp.int32(0), args.generations, key, params).compile()
+  compiled = lower_generations(prog, state, key, params, args.generations).compile()
   xla_s = time.perf_counter() - t0
   out = compiled(state, jp.int32(0), key, params)
   jax.block_until_ready(out)

@@ -7,8 +7,8 @@ line per configuration (``pipeline: "ppo"``) goes to stdout and to ``--out``.
 
 env-steps are scene steps of one actor (``horizon × actors`` per update and seed, as Table B.2
 counts its 1.6e7); robot-control-steps multiply them by the robots per scene.
-``--warmup K`` runs a K-update program first, so that every run of the timed program counts (one
-run of 200 updates then measures 200 updates, at half the device time).
+``--warmup K`` runs a K-update program first, so that every run of the timed program counts: one
+run of 200 updates then measures 200 updates, with no untimed 200-update run before it.
 ``wall_s_for_1.6e7_steps`` is extrapolated from the measured per-seed rate (each seed of a
 vmapped program runs its own 1.6e7 steps, so it is also the wall time of that whole program).
 """
@@ -23,6 +23,19 @@ from mjxswarm.benchmarks import emit, quiet_warp, scene_row
 
 from mjxswarm.rl import train  # pylint: disable=wrong-import-position
 from mjxswarm.experiments import presets  # pylint: disable=wrong-import-position
+
+
+def ppo_program(config) -> tuple:
+  """(swarm env, trainer, initial state of every seed) of a train config, as ``train.train``
+  builds them."""
+  env, trainer, cache = train.Programs(config).task(config.task)
+  return env, trainer, cache['init'](jax.random.split(jax.random.key(0), config.seeds))
+
+
+def lower_updates(trainer, state, updates: int):
+  """The lowered program of ``updates`` PPO updates of every seed (what ``train.train``
+  compiles per chunk); call its compiled form with ``(state)``."""
+  return jax.jit(jax.vmap(lambda s: trainer.run(s, updates))).lower(state)
 
 
 def main(argv=None):
@@ -45,18 +58,15 @@ def main(argv=None):
   base = train.apply_overrides(presets.ch7_line(args.setting), args.set)
   for seeds in args.seeds:
     config = dataclasses.replace(base, seeds=seeds)
-    env, trainer, cache = train.Programs(config).task(config.task)
-    state = cache['init'](jax.random.split(jax.random.key(0), seeds))
+    env, trainer, state = ppo_program(config)
     warmup_s = None
     if args.warmup:
       t0 = time.perf_counter()
-      short = jax.jit(jax.vmap(lambda s: trainer.run(s, args.warmup))).lower(state).compile()
-      state, _ = short(state)
+      state, _ = lower_updates(trainer, state, args.warmup).compile()(state)
       jax.block_until_ready(state)
       warmup_s = time.perf_counter() - t0
-    run = jax.jit(jax.vmap(lambda s: trainer.run(s, args.updates)))
     t0 = time.perf_counter()
-    compiled = run.lower(state).compile()
+    compiled = lower_updates(trainer, state, args.updates).compile()
     xla_s = time.perf_counter() - t0
     if not args.warmup:
       state, metrics = compiled(state)

@@ -172,31 +172,24 @@ def preset_program(args) -> tuple:
   """(call, control steps per call, facts) of a preset's program: ``--generations`` of an
   evolve preset's last stage (B = trials × λ × M scenes), or ``--updates`` PPO updates of a
   train preset (B = seeds × actors)."""
-  from mjxswarm.evo import configs, program
+  from bench_evolve import lower_generations, stage_program
+  from bench_ppo import lower_updates, ppo_program
   from mjxswarm.experiments import presets
   from mjxswarm.rl import train
 
   name, _, setting = args.preset.partition(':')
   setting = setting or None
   if presets.get(name).kind == 'evolve':
-    config = presets.preset(name, setting, seeded=False)
-    config = configs.apply_overrides(config, [f'trials={args.trials}'] + args.set)
-    stage = config.stages[-1]
-    prog = program.make_stage(config, len(config.stages) - 1)
-    params = configs.default_params(config)
-    key = jax.random.key(0)
-    state = jax.jit(prog.init)(key, params)
-    run = jax.jit(prog.run, static_argnums=2)
-    compiled = run.lower(state, jp.int32(0), args.generations, key, params).compile()
+    config, stage, prog, state, key, params = stage_program(name, setting, args.set, args.trials)
+    compiled = lower_generations(prog, state, key, params, args.generations).compile()
     b = config.trials * config.population * stage.evaluations
     impl, sc, ph, steps = prog.env.impl, stage.scene, stage.physics, stage.steps * args.generations
     call = lambda: compiled(state, jp.int32(0), key, params)
     extra = dict(T=stage.steps, generations=args.generations, trials=config.trials, population=config.population)
   else:
     config = train.apply_overrides(presets.preset(name, setting), args.set)
-    env, trainer, cache = train.Programs(config).task(config.task)
-    state = cache['init'](jax.random.split(jax.random.key(0), config.seeds))
-    compiled = jax.jit(jax.vmap(lambda st: trainer.run(st, args.updates))).lower(state).compile()
+    env, trainer, state = ppo_program(config)
+    compiled = lower_updates(trainer, state, args.updates).compile()
     b = config.seeds * config.ppo.actors
     impl, sc, ph = env.env.impl, config.task.scene, config.task.physics
     steps = config.ppo.horizon * args.updates

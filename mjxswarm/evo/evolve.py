@@ -96,7 +96,7 @@ class Evolver:
     """Host callback of every generation: moves the progress bar of the run in flight."""
     if self._loop is not None:
       best, mean = np.asarray(best), np.asarray(mean)
-      self._loop.advance(1, f'gen {int(g)}  best {np.nanmax(best):.4g}  mean {np.nanmean(mean):.4g}')
+      self._loop.advance(1, _progress_text(int(g), best, mean))
 
   def _check(self, config: EvolveConfig):
     if program_key(config) != self.key:
@@ -193,7 +193,7 @@ class Evolver:
             time.perf_counter() - t0,
             _flatten_metrics(metrics, s, g, int(offsets[s]), labels),
             state,
-            _chunk_postfix(metrics, g + length - 1),
+            '' if self.live_progress else _chunk_postfix(metrics, g + length - 1),
             stage=s,
             generation=g + length,
           )
@@ -245,11 +245,15 @@ def evolve(
   return Evolver(config, live).run(config, run_dir, params, resume, progress, init_state, stop_after, time_limit_s)
 
 
+def _progress_text(g: int, best, mean) -> str:
+  """The progress bar's text at generation ``g``: the best and mean fitness over the trials."""
+  return f'gen {g}  best {np.nanmax(best):.4g}  mean {np.nanmean(mean):.4g}'
+
+
 def _chunk_postfix(metrics, g: int) -> str:
   """The progress bar's text after a chunk whose last generation is ``g`` (the bar moves per
   chunk where the programs hold no per-generation host callback)."""
-  best, mean = metrics['strategy']['best'][-1], metrics['strategy']['mean'][-1]
-  return f'gen {g}  best {np.nanmax(best):.4g}  mean {np.nanmean(mean):.4g}'
+  return _progress_text(g, metrics['strategy']['best'][-1], metrics['strategy']['mean'][-1])
 
 
 def _flatten_metrics(metrics, stage: int, g0: int, offset: int, labels: Sequence[str] = ()) -> list:

@@ -1,12 +1,11 @@
 """What a scene is and whether the physics runs here: :func:`scene_facts` (the sizes, contact
 budget and physics settings of a scene, from its MjModel alone; ``mjxswarm info``) and
 :func:`smoke_run` (one jitted, vmapped control step on a backend; ``mjxswarm check``).
-Both return plain JSON-ready dicts, for the command line and for a notebook alike."""
+Both return JSON-ready dicts (``runio.plain``), for the command line and for a notebook alike."""
 
 from __future__ import annotations
 
 import time
-from typing import Any
 
 import jax
 import jax.numpy as jp
@@ -17,19 +16,6 @@ from mjxswarm.sim import arenas, physics, scene
 
 SMOKE_SCENES = 2
 """Scenes :func:`smoke_run` steps together (vmapped, as runs do)."""
-
-
-def jsonable(x: Any) -> Any:
-  """``x`` (nested dicts, lists, tuples, NumPy scalars and arrays) as plain JSON values."""
-  if isinstance(x, dict):
-    return {k: jsonable(v) for k, v in x.items()}
-  if isinstance(x, (list, tuple)):
-    return [jsonable(v) for v in x]
-  if isinstance(x, np.generic):
-    return x.item()
-  if isinstance(x, np.ndarray):
-    return x.tolist()
-  return x
 
 
 def package_versions() -> dict:
@@ -65,7 +51,7 @@ def scene_facts(scene_cfg: scene.SceneConfig, physics_cfg: physics.PhysicsConfig
   if impl == 'warp':
     facts['warp_budget'] = dict(scene_cfg.budget.warp(scene_cfg.robots, physics_cfg.batch), batch=physics_cfg.batch)
   facts['versions'] = package_versions()
-  return jsonable(facts)
+  return runio.plain(facts)
 
 
 def smoke_run(impl: str, scenes: int = SMOKE_SCENES) -> dict:
