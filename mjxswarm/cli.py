@@ -113,12 +113,21 @@ def _compile_cache_arg(p: argparse.ArgumentParser) -> None:
   )
 
 
+def _strict_parser(**kwargs) -> argparse.ArgumentParser:
+  return argparse.ArgumentParser(allow_abbrev=False, **kwargs)
+
+
 def build_parser() -> argparse.ArgumentParser:
   from mjxswarm.sim import arenas, render
 
-  parser = argparse.ArgumentParser(prog='mjxswarm', description='Swarms of hexapod robots on MuJoCo MJX.')
+  parser = argparse.ArgumentParser(
+    prog='mjxswarm', description='Swarms of hexapod robots on MuJoCo MJX.', allow_abbrev=False
+  )
   parser.add_argument('--version', action='version', version=f'mjxswarm {_version("mjxswarm")}')
-  sub = parser.add_subparsers(dest='command', metavar='{info,check,render,evolve,train,demo,analyze}')
+  # no abbreviated options: `--set` must not silently read as `--setting`
+  sub = parser.add_subparsers(
+    dest='command', metavar='{info,check,render,evolve,train,demo,analyze}', parser_class=_strict_parser
+  )
   sub.required = True
   names = f'an arena ({", ".join(sorted(arenas.ARENAS))}) or a preset'
 

@@ -404,3 +404,19 @@ def test_a_ppo_batch_too_big_for_memory_is_refused_before_compiling(tmp_path, ca
   err = capsys.readouterr().err
   assert rc == 2 and 'GiB' in err and 'PPOConfig.actors' in err and 'Traceback' not in err, err
   assert time.perf_counter() - t0 < 30  # no compilation
+
+
+@pytest.mark.parametrize(
+  'argv',
+  [
+    ['info', 'ch7-line', '--setting', 'D', '--set', 'physics.solver=cg'],  # info takes no --set
+    ['evolve', 'demo', '--gen', '2', '--out', 'x'],
+    ['analyze', 'compare', 't.csv', '--val', 'total', '--out', 'x'],
+    ['demo', '--gen', '2'],
+  ],
+)
+def test_an_abbreviated_option_is_refused_not_read_as_another(argv, capsys, nothing_compiles):
+  """`--set` must not silently become `--setting` (nor `--gen` `--generations`): argparse's
+  prefix matching is off in every command."""
+  code, err = _cli(argv, capsys)
+  assert code == 2 and 'unrecognized arguments' in err, err

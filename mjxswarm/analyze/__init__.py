@@ -92,8 +92,12 @@ def _replay_args(p: argparse.ArgumentParser, required: bool) -> None:
 
 
 def parser() -> argparse.ArgumentParser:
-  p = argparse.ArgumentParser(prog='mjxswarm analyze', description=__doc__.split('\n')[0])
-  sub = p.add_subparsers(dest='command', metavar='{' + ','.join(COMMANDS) + '}')
+  p = argparse.ArgumentParser(prog='mjxswarm analyze', description=__doc__.split('\n')[0], allow_abbrev=False)
+  sub = p.add_subparsers(
+    dest='command',
+    metavar='{' + ','.join(COMMANDS) + '}',
+    parser_class=lambda **kw: argparse.ArgumentParser(allow_abbrev=False, **kw),
+  )
   sub.required = True
 
   e = sub.add_parser('evaluate', help='re-evaluate controllers on fresh placements across conditions')

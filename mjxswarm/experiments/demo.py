@@ -121,6 +121,7 @@ def parser() -> argparse.ArgumentParser:
     description='Evolve an open-loop sine gait so that one hexapod walks along +x on the flat '
     'field: the `demo` preset through the evolution engine (same as `mjxswarm evolve '
     'demo`), then a gait strip of the best genome.',
+    allow_abbrev=False,
   )
   p.add_argument('--generations', type=int, default=None, help=f'generations (default {stage.generations})')
   p.add_argument('--population', type=int, default=None, help=f'offspring per generation λ (default {base.population})')
