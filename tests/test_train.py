@@ -229,3 +229,20 @@ def test_train_on_warp_physics_vmapped_over_seeds():
   assert m['policy_loss'].shape == (2, 2)
   assert np.isfinite(m['policy_loss']).all() and np.isfinite(m['reward']).all()
   np.testing.assert_array_equal(m['episodes'][:, 1], 2)   # both actors' 6-step episodes end in update 2
+
+
+def test_a_checkpoint_leaves_out_the_next_episode_starts(switch_run):
+  """A checkpoint holds the state less the swarm's next-episode starts (each update redraws
+  them first): the other arrays, and fewer bytes than the whole state (the resume test above
+  shows the resumed run is the uninterrupted one)."""
+  from flax import serialization
+
+  config, programs, full_state, full, run_a = switch_run
+  saved = serialization.msgpack_restore((run_a / 'checkpoint.msgpack').read_bytes())
+  whole = jax.tree.leaves(full_state.replace(key=jax.random.key_data(full_state.key)))
+  rest = jax.tree.leaves(full_state.replace(key=jax.random.key_data(full_state.key)).replace(
+      env_state=full_state.env_state.replace(start=None)))
+  assert len(saved) == len(rest) < len(whole)
+  start_bytes = sum(x.nbytes for x in jax.tree.leaves(full_state.env_state.start))
+  assert sum(np.asarray(x).nbytes for x in saved.values()) == sum(x.nbytes for x in rest)
+  assert start_bytes > 0.2 * sum(x.nbytes for x in whole)  # a quarter at this tiny size

@@ -172,6 +172,21 @@ def _with_key(state):
   return state.replace(key=jax.random.wrap_key_data(state.key))
 
 
+def _saved(state):
+  """What a checkpoint holds: the state less the swarm's next-episode starts, which every
+  update redraws before it reads them (``SwarmEnv.prepare``, first thing in ``ppo``'s update):
+  they are one of the two ``mjx.Data`` per actor, so a checkpoint of the Ch7 program is about
+  half the size, and a resumed run is still the uninterrupted one."""
+  return _key_free(state.replace(env_state=state.env_state.replace(start=None)))
+
+
+def _restored(tree, template):
+  """A TrainState from ``_saved``'s tree: the starts are zeros of the template's shapes (the
+  next update overwrites them)."""
+  zeros = jax.tree.map(lambda t: jp.zeros(t.shape, t.dtype), template.env_state.start)
+  return _with_key(tree.replace(env_state=tree.env_state.replace(start=zeros)))
+
+
 class Programs:
   """The compiled programs of one training's shape (PPO config, seeds, task): per task the
   swarm env, the PPO trainer and its jitted ``init`` and chunk runs, built on first use and
@@ -241,8 +256,9 @@ def _load(config: TrainConfig, programs: Programs, run_dir: pathlib.Path):
   """(next update, seeds-stacked TrainState) of a run directory's checkpoint."""
   u = runio.checkpoint_meta(run_dir)['update']
   _, tr, _ = programs.task(_task_at(config, u - 1))  # the task the saved state ran on
-  tmpl = jax.eval_shape(lambda k: _key_free(jax.vmap(tr.init)(k)), _seed_keys(config))
-  return u, _with_key(runio.load_tree(run_dir / 'checkpoint.msgpack', tmpl))
+  tmpl = jax.eval_shape(jax.vmap(tr.init), _seed_keys(config))
+  saved = jax.eval_shape(_saved, tmpl)
+  return u, _restored(runio.load_tree(run_dir / 'checkpoint.msgpack', saved), tmpl)
 
 
 def train(
@@ -306,7 +322,7 @@ def train(
         length,
         time.perf_counter() - t_chunk,
         _rows(metrics, u, config.ppo.horizon * config.ppo.actors),
-        _key_free(state),
+        _saved(state),
         progress_line(metrics),
         update=u + length,
       )
