@@ -22,14 +22,17 @@
 # population, M and the 5 trials are the thesis's.
 # Knobs for a smoke test (environment): CH3_GENERATIONS (every phase), CH3_EVALUATIONS (100),
 # CH3_TOP (10), CH3_SCREEN (placements ranking --top, 10), CH3_STEPS (replay steps, 800),
-# CH3_SET (space-separated --set items for every evolution), CH3_IMPL (physics backend of
-# every command, e.g. jax).
+# CH3_SET (space-separated --set items for every evolution), CH3_ENV1_SET (the same for the
+# Env-1 run only: e.g. "physics.solver=cg physics.iterations=16 physics.ls_iterations=8", the
+# walking-only solver of docs/benchmarks.md, 1.8x faster; Env-2's climbs keep the default),
+# CH3_IMPL (physics backend of every command, e.g. jax).
 set -euo pipefail
 out=${1:?OUT_DIR}; hours=${2:-8}; shift $(( $# >= 2 ? 2 : 1 ))
 a_hours=${A_HOURS:-6}
 evals=${CH3_EVALUATIONS:-100}; top=${CH3_TOP:-10}; screen=${CH3_SCREEN:-10}; replay=${CH3_STEPS:-800}
 sec1=${SEC_ENV1:-4}; sec2=${SEC_ENV2:-9}; sec2d=${SEC_ENV2_D:-2.5}
 sets=(); for s in ${CH3_SET:-}; do sets+=(--set "$s"); done
+env1_sets=(); for s in ${CH3_ENV1_SET:-}; do env1_sets+=(--set "$s"); done
 impl=(); [ -n "${CH3_IMPL:-}" ] && impl=(--set "physics.impl=$CH3_IMPL")
 with_a=$(python -c "print(int($hours >= $a_hours))")
 mjx() { python -m mjxswarm "$@"; }
@@ -48,7 +51,7 @@ evolve() {  # SETTING SEC [extra evolve args]
 from_env1() {  # continue the shared Env-1 population (a resumed run keeps its own)
   [ -f "$out/$1/checkpoint.json" ] || echo --init-from "$out/env1-osc"
 }
-evolve env1-osc "$sec1" "$@"
+evolve env1-osc "$sec1" "${env1_sets[@]}" "$@"
 # shellcheck disable=SC2046
 evolve C "$sec2" $(from_env1 C) "$@"
 # shellcheck disable=SC2046
