@@ -9,13 +9,13 @@
 #   3  the gait check on Warp (docs/data/demo_genome_newton55.npy)       -> gait_warp.txt
 #   4  kernel profiles of the physics step, default and CG 16/8, then of the full evolution
 #      pipeline (ch4-exp1 1-A, T = 100) and of one PPO update (ch7-line D)   -> prof_*.json, prof_*.log
-#   5  PPO on Warp, Ch7 setting D, 10 seeds x 16 actors, 200 updates; then 256 actors
-#                                                                        -> ppo16.jsonl, ppo256.jsonl
+#   5  PPO on Warp, Ch7 setting D, 10 seeds x 16 actors, 200 updates, Newton 5/5 and CG 16/8;
+#      then 256 actors with CG 16/8                      -> ppo16.jsonl, ppo16_cg.jsonl, ppo256.jsonl
 #   6  a sweep-sized evolution batch (B = 1280 = 20 trials x 64) with CG 16/8  -> evolve_cg_b1280.jsonl
 #   7  re-evaluation throughput, 50 controllers x 2 conditions x 100 evaluations  -> bench_analyze.jsonl
 #   8  compile times, cold and warm (JAX persistent cache), ch4-exp1 1-A and ch7-line D -> compile.jsonl
 #   bash scripts/experiments/perf_levers.sh OUT_DIR [PARTS]
-# Each step has a wall-clock limit (timeout: parts 1-3 take at most 740 s, parts 4-8 at most 1200 s); its exit
+# Each step has a wall-clock limit (timeout: parts 1-3 take at most 740 s, parts 4-8 at most 1770 s); its exit
 # status goes to OUT_DIR/rc.txt.
 set -uo pipefail
 out=${1:?OUT_DIR}; parts=${2:-1 2 3 4 5 6 7 8}
@@ -52,12 +52,15 @@ if want 4; then
   step prof_full 120 python scripts/profile_physics.py --preset ch4-exp1:1-A --set steps=100 \
     --set fitness.delta.chi_reference_steps=5000 --out "$out/prof_full"
   step prof_ppo 120 python scripts/profile_physics.py --preset ch7-line:D --updates 1 --out "$out/prof_ppo"
-  for p in newton cg full ppo; do cp "$out/prof_$p/profile.json" "$out/prof_$p.json" 2>/dev/null; rm -rf "$out/prof_$p"; done
+  step prof_ppo_cg 120 python scripts/profile_physics.py --preset ch7-line:D --updates 1 $cg16 --out "$out/prof_ppo_cg"
+  for p in newton cg full ppo ppo_cg; do cp "$out/prof_$p/profile.json" "$out/prof_$p.json" 2>/dev/null; rm -rf "$out/prof_$p"; done
 fi
 if want 5; then
   step ppo16 300 python scripts/bench_ppo.py --setting D --seeds 10 --updates 200 --repeats 1 --warmup 1 --out "$out/ppo16.jsonl"
-  step ppo256 120 python scripts/bench_ppo.py --setting D --seeds 10 --updates 10 --repeats 1 --set ppo.actors=256 \
-    --out "$out/ppo256.jsonl"
+  step ppo16_cg 300 python scripts/bench_ppo.py --setting D --seeds 10 --updates 200 --repeats 1 --warmup 1 $cg16 \
+    --out "$out/ppo16_cg.jsonl"
+  step ppo256 150 python scripts/bench_ppo.py --setting D --seeds 10 --updates 20 --repeats 1 --warmup 1 $cg16 \
+    --set ppo.actors=256 --out "$out/ppo256.jsonl"
 fi
 if want 6; then
   step evolve_cg_b1280 80 $evo --trials 20 $cg16 --out "$out/evolve_cg_b1280.jsonl"
