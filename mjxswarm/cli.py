@@ -24,6 +24,8 @@ from typing import Callable, List, Optional
 
 import numpy as np
 
+from mjxswarm import cliargs
+
 
 def _experiments():
   from mjxswarm.experiments import presets  # pylint: disable=import-outside-toplevel
@@ -103,30 +105,13 @@ def _scene_args(p: argparse.ArgumentParser, *, positional_help: str):
   )
 
 
-def _compile_cache_arg(p: argparse.ArgumentParser) -> None:
-  p.add_argument(
-    '--compile-cache',
-    default=os.environ.get('MJXSWARM_COMPILE_CACHE'),
-    metavar='DIR',
-    help='keep compiled programs in DIR (JAX persistent compilation cache): a later run of the same '
-    'shape starts without recompiling (default: $MJXSWARM_COMPILE_CACHE, else off)',
-  )
-
-
-def _strict_parser(**kwargs) -> argparse.ArgumentParser:
-  return argparse.ArgumentParser(allow_abbrev=False, **kwargs)
-
-
 def build_parser() -> argparse.ArgumentParser:
   from mjxswarm.sim import arenas, render
 
-  parser = argparse.ArgumentParser(
-    prog='mjxswarm', description='Swarms of hexapod robots on MuJoCo MJX.', allow_abbrev=False
-  )
+  parser = cliargs.argument_parser(prog='mjxswarm', description='Swarms of hexapod robots on MuJoCo MJX.')
   parser.add_argument('--version', action='version', version=f'mjxswarm {_version("mjxswarm")}')
-  # no abbreviated options: `--set` must not silently read as `--setting`
   sub = parser.add_subparsers(
-    dest='command', metavar='{info,check,render,evolve,train,demo,analyze}', parser_class=_strict_parser
+    dest='command', metavar='{info,check,render,evolve,train,demo,analyze}', parser_class=cliargs.argument_parser
   )
   sub.required = True
   names = f'an arena ({", ".join(sorted(arenas.ARENAS))}) or a preset'
@@ -244,7 +229,7 @@ def build_parser() -> argparse.ArgumentParser:
     help='stop after the chunk that passes this wall time, leaving a checkpoint to --resume',
   )
   evo.add_argument('--no-progress', action='store_true', help='no progress bar')
-  _compile_cache_arg(evo)
+  cliargs.compile_cache_arg(evo)
   evo.set_defaults(handler=_cmd_evolve, parser=evo)
 
   trn = sub.add_parser(
@@ -278,7 +263,7 @@ def build_parser() -> argparse.ArgumentParser:
     help='stop after the chunk that passes this wall time, leaving a checkpoint to --resume',
   )
   trn.add_argument('--no-progress', action='store_true')
-  _compile_cache_arg(trn)
+  cliargs.compile_cache_arg(trn)
   trn.set_defaults(handler=_cmd_train, parser=trn)
 
   chk = sub.add_parser(

@@ -8,7 +8,7 @@ import pathlib
 import mjxswarm
 
 PKG = pathlib.Path(mjxswarm.__file__).parent
-RANK = {'config': 0, 'runio': 0, 'sharding': 0, 'benchmarks': 0, 'sim': 1, 'measures': 2, 'evo': 3, 'rl': 3,
+RANK = {'config': 0, 'cliargs': 0, 'runio': 0, 'sharding': 0, 'benchmarks': 0, 'sim': 1, 'measures': 2, 'evo': 3, 'rl': 3,
         'analysis': 4, 'experiments': 5, 'cli': 6, 'analyze': 6, '__main__': 6, '__init__': 6}
 
 

@@ -35,10 +35,10 @@ policy's measurement factors over time (``.npz``, with the recipe) for ``figures
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 from typing import Optional, Sequence
 
+from mjxswarm import cliargs
 from mjxswarm.analyze.common import COMMANDS, LAST_FRACTION, Source, best_by, load_sources
 from mjxswarm.analyze.evaluating import Series, cmd_compare, cmd_evaluate, save_series
 from mjxswarm.analyze.recordings import (
@@ -92,12 +92,8 @@ def _replay_args(p: argparse.ArgumentParser, required: bool) -> None:
 
 
 def parser() -> argparse.ArgumentParser:
-  p = argparse.ArgumentParser(prog='mjxswarm analyze', description=__doc__.split('\n')[0], allow_abbrev=False)
-  sub = p.add_subparsers(
-    dest='command',
-    metavar='{' + ','.join(COMMANDS) + '}',
-    parser_class=lambda **kw: argparse.ArgumentParser(allow_abbrev=False, **kw),
-  )
+  p = cliargs.argument_parser(prog='mjxswarm analyze', description=__doc__.split('\n')[0])
+  sub = p.add_subparsers(dest='command', metavar='{' + ','.join(COMMANDS) + '}', parser_class=cliargs.argument_parser)
   sub.required = True
 
   e = sub.add_parser('evaluate', help='re-evaluate controllers on fresh placements across conditions')
@@ -131,12 +127,7 @@ def parser() -> argparse.ArgumentParser:
   e.add_argument('--series', action='store_true', help='PPO runs: also OUT/series/<policy>.npz, the factors over time')
   e.add_argument('--rough', action='store_true', help='PPO runs of setting D″: evaluate on its rough task')
   e.add_argument('--out', required=True, help='writes OUT/evaluation.csv and OUT/evaluation.json')
-  e.add_argument(
-    '--compile-cache',
-    default=os.environ.get('MJXSWARM_COMPILE_CACHE'),
-    metavar='DIR',
-    help="keep compiled programs in DIR (JAX's persistent compilation cache; default $MJXSWARM_COMPILE_CACHE)",
-  )
+  cliargs.compile_cache_arg(e)
   e.set_defaults(handler=cmd_evaluate)
 
   c = sub.add_parser('compare', help='statistics of a re-evaluation table')

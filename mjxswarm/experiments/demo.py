@@ -26,7 +26,7 @@ import jax
 import numpy as np
 from jax.typing import ArrayLike
 
-from mjxswarm import runio
+from mjxswarm import cliargs, runio
 from mjxswarm.evo import configs, controllers, evolve, program
 from mjxswarm.experiments import presets, recipes
 from mjxswarm.sim import physics
@@ -116,12 +116,11 @@ def summary_line(config: configs.EvolveConfig, result: evolve.EvolveResult) -> s
 def parser() -> argparse.ArgumentParser:
   base = presets.demo()
   stage = base.stages[0]
-  p = argparse.ArgumentParser(
+  p = cliargs.argument_parser(
     prog='mjxswarm demo',
     description='Evolve an open-loop sine gait so that one hexapod walks along +x on the flat '
     'field: the `demo` preset through the evolution engine (same as `mjxswarm evolve '
     'demo`), then a gait strip of the best genome.',
-    allow_abbrev=False,
   )
   p.add_argument('--generations', type=int, default=None, help=f'generations (default {stage.generations})')
   p.add_argument('--population', type=int, default=None, help=f'offspring per generation λ (default {base.population})')
