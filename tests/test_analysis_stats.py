@@ -235,12 +235,12 @@ def test_compare_bundles_the_same_results():
 def test_markdown_has_a_header_and_one_line_per_row():
   t = _sensor_table()
   vr = stats.versus_reference(t, 'total', 'controller', 'condition', 'I')
-  md = stats.markdown(vr)
+  md = table.markdown(vr)
   lines = md.strip().split('\n')
   assert len(lines) == 2 + table.rows(vr)
   assert lines[0] == '| ' + ' | '.join(vr) + ' |' and set(lines[1]) <= set('|-')
   assert all(line.count('|') == len(vr) + 1 for line in lines)
-  some = stats.markdown(vr, ['controller', 'p', 'significant'], digits=2).strip().split('\n')
+  some = table.markdown(vr, ['controller', 'p', 'significant'], digits=2).strip().split('\n')
   assert some[0] == '| controller | p | significant |'
   assert some[2] == '| c0 | 1 | no |'  # c0's condition II repeats its reference: U = n²/2, p = 1
   c2 = [line for line in some[2:] if line.startswith('| c2 ')]
@@ -248,7 +248,7 @@ def test_markdown_has_a_header_and_one_line_per_row():
   tiny = table.make_table({
     'p': [1e-9, 0.0123456, 1.08e-5, np.nan], 'n': [3.0, 4.0, 5.0, 6.0], 'H': [1.23456, 2.0, 3.0, 0.00002]
   })
-  assert stats.markdown(tiny).strip().split('\n')[2:] == [
+  assert table.markdown(tiny).strip().split('\n')[2:] == [
     '| <1e-6 | 3 | 1.235 |', '| 0.0123 | 4 | 2.000 |', '| 1.08e-5 | 5 | 3.000 |', '| n/a | 6 | 2e-5 |'
   ]
 
@@ -276,7 +276,7 @@ def test_errors_name_the_bad_column_or_choice():
   with pytest.raises(ValueError, match="'condition' is both group and by"):
     stats.kruskal_wallis(t, 'total', 'condition', by='condition')
   with pytest.raises(ValueError, match="no column 'pvalue'"):
-    stats.markdown(stats.kruskal_wallis(t, 'total', 'condition'), ['H', 'pvalue'])
+    table.markdown(stats.kruskal_wallis(t, 'total', 'condition'), ['H', 'pvalue'])
 
 
 def test_results_survive_a_csv_round_trip(tmp_path):
@@ -295,7 +295,7 @@ def test_results_survive_a_csv_round_trip(tmp_path):
   again = stats.count_significant(back)
   for col in out['count']:
     np.testing.assert_array_equal(again[col], out['count'][col])
-  assert stats.markdown(back) == stats.markdown(out['versus_reference']).replace('| yes |', '| True |').replace(
+  assert table.markdown(back) == table.markdown(out['versus_reference']).replace('| yes |', '| True |').replace(
     '| no |', '| False |'
   )
 

@@ -13,9 +13,10 @@ included), else text (numpy ``str``).
 from __future__ import annotations
 
 import csv
+import math
 import os
 import pathlib
-from typing import Any, Dict, Iterator, List, Mapping, Sequence, Tuple, Union
+from typing import Any, Dict, Iterator, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -127,3 +128,68 @@ def write_csv(path: Union[str, os.PathLike], table: Table) -> pathlib.Path:
     for i in range(n):
       w.writerow([_format(v[i]) for v in table.values()])
   return path
+
+
+# ----------------------------------------------------------------------------- markdown
+def _g(v: float, digits: int) -> str:
+  """``v`` to ``digits`` significant digits, exponents written short (5.6e-5, not 5.6e-05)."""
+  text = f'{v:.{max(digits, 1)}g}'
+  if 'e' in text:
+    mantissa, exponent = text.split('e')
+    text = f'{mantissa}e{int(exponent)}'
+  return text
+
+
+def _column_kind(name: str, col: np.ndarray) -> str:
+  """How a column's cells are written: 'p' (p-values: columns 'p' and 'p_*'), 'bool',
+  'int' (integer dtype, or floats that are all whole, e.g. counts read back from CSV),
+  'float' or 'text'."""
+  if col.dtype == bool:
+    return 'bool'
+  if np.issubdtype(col.dtype, np.integer):
+    return 'int'
+  if np.issubdtype(col.dtype, np.floating):
+    if name == 'p' or name.startswith('p_'):
+      return 'p'
+    finite = col[np.isfinite(col)]
+    return 'int' if len(finite) and np.all(finite == np.round(finite)) and np.all(np.abs(finite) < 1e15) else 'float'
+  return 'text'
+
+
+def _cell(v, kind: str, digits: int, p_min: float) -> str:
+  if kind == 'bool':
+    return 'yes' if v else 'no'
+  if kind == 'text':
+    return str(v).replace('|', '\\|')
+  v = float(v)
+  if math.isnan(v):
+    return 'n/a'
+  if math.isinf(v):
+    return 'inf' if v > 0 else '-inf'
+  if kind == 'int':
+    return str(int(v))
+  if kind == 'p':
+    return f'<{_g(p_min, 1)}' if v < p_min else _g(v, digits)
+  if v != 0.0 and (abs(v) < 10.0**-digits or abs(v) >= 1e9):
+    return _g(v, digits)
+  return f'{v:.{digits}f}'
+
+
+def markdown(table: Table, columns: Optional[Sequence[str]] = None, digits: int = 3, p_min: float = 1e-6) -> str:
+  """``table`` as a GitHub markdown table (header, separator, one line per row): numbers with
+  ``digits`` decimals (a column of whole numbers as integers), p-values (columns 'p' and
+  'p_*') with ``digits`` significant digits or '<p_min' (e.g. '<1e-6'), booleans yes/no,
+  NaN as 'n/a'; ``columns`` picks and orders the columns shown."""
+  columns = list(table) if columns is None else list(columns)
+  for c in columns:
+    _column(table, c)
+  if not columns:
+    raise ValueError('markdown: no columns to show')
+  if not (isinstance(digits, int) and digits >= 0):
+    raise ValueError(f'markdown: digits={digits!r}; digits is an integer >= 0')
+  lines = ['| ' + ' | '.join(columns) + ' |', '|' + '|'.join('---' for _ in columns) + '|']
+  kinds = {c: _column_kind(c, table[c]) for c in columns}
+  for i in range(rows(table)):
+    cells = [_cell(table[c][i], kinds[c], digits, p_min) for c in columns]
+    lines.append('| ' + ' | '.join(cells) + ' |')
+  return '\n'.join(lines) + '\n'

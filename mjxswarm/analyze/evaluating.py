@@ -290,17 +290,17 @@ def cmd_compare(args: argparse.Namespace) -> int:
       f'significantly lower than under {args.group} {args.reference} '
       f'(Mann-Whitney U, {side}, correction {args.correction}, p < {args.alpha:g})',
       '',
-      stats.markdown(res['count_table']),
+      table.markdown(res['count_table']),
       '',
     ]
   for name, tab in res.items():
     if name != 'count_table':
-      parts += [f'## {name}', '', stats.markdown(tab), '']
+      parts += [f'## {name}', '', table.markdown(tab), '']
   if args.correlate:
     for x in args.correlate:
       c = stats.correlation(t, x, args.value, by=args.by, method=args.method)
       res[f'correlation_{x}'] = c
-      parts += [f'## {args.method} correlation of {x} with {args.value}', '', stats.markdown(c), '']
+      parts += [f'## {args.method} correlation of {x} with {args.value}', '', table.markdown(c), '']
     # all of them in one table (x names the column): `analyze figures
     # VALUE_correlations.csv --value r --group x` draws a box of r per column (Fig 6.8)
     res['correlations'] = stats.correlations(t, args.correlate, args.value, by=args.by, method=args.method)

@@ -94,7 +94,7 @@ def cmd_report(args: argparse.Namespace) -> int:
   ]
   for name in ('describe', 'kruskal', 'pairwise', 'paired', 'count'):
     if name in res:
-      md += [f'### {name}', '', stats.markdown(res[name]), '']
+      md += [f'### {name}', '', table.markdown(res[name]), '']
   figures.box_plot(result, value, group, by=by, pairwise=res['pairwise'], out=out / 'box.png')
   md += ['![box plot](box.png)', '']
   md += ['## Pictures', '']
