@@ -6,9 +6,10 @@ from __future__ import annotations
 
 import argparse
 import os
+from typing import Any
 
 
-def argument_parser(**kwargs) -> argparse.ArgumentParser:
+def argument_parser(**kwargs: Any) -> argparse.ArgumentParser:
   """An ``ArgumentParser`` without prefix matching (``--set`` must not read as ``--setting``,
   nor ``--gen`` as ``--generations``); pass it as ``add_subparsers(parser_class=...)`` too."""
   return argparse.ArgumentParser(allow_abbrev=False, **kwargs)
