@@ -181,12 +181,14 @@ def save_tree(path: pathlib.Path, tree: Any) -> None:
   atomic_write(path, serialization.msgpack_serialize(leaves))
 
 
-def load_tree(path: pathlib.Path, template: Any) -> Any:
+def load_tree(path: pathlib.Path, template: Any, prefix: bool = False) -> Any:
   """The pytree :func:`save_tree` wrote, with ``template``'s structure (arrays or
-  ``jax.ShapeDtypeStruct`` s), checked leaf by leaf."""
+  ``jax.ShapeDtypeStruct`` s), checked leaf by leaf.  ``prefix``: ``template`` describes the
+  first leaves of the saved tree only (a PPO policy, which precedes the backend-specific
+  physics state); the rest are not read."""
   saved = serialization.msgpack_restore(path.read_bytes())
   flat, treedef = jax.tree.flatten(template)
-  if len(saved) != len(flat):
+  if len(saved) < len(flat) or (len(saved) != len(flat) and not prefix):
     raise ValueError(f'{path}: {len(saved)} arrays, the configuration needs {len(flat)}')
   leaves = []
   for i, t in enumerate(flat):

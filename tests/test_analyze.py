@@ -8,6 +8,7 @@ and ``video``; and (slow) a PPO run's re-evaluation, factor series, figures and 
 import dataclasses
 import json
 
+import jax
 import jax.numpy as jnp
 import mujoco
 import numpy as np
@@ -187,6 +188,8 @@ def test_bad_input_is_refused_before_compiling(tmp_path, capsys):
   args = ['evaluate', str(tmp_path / 'g.npy'), '--compile-cache', str(tmp_path / 'notes.txt'), '--out', str(tmp_path / 'o')]
   assert analyze.main(args) == 2
   assert "--compile-cache: '" in capsys.readouterr().err
+  assert analyze.main(['evaluate', str(tmp_path / 'r'), '--untrained', '--out', str(tmp_path / 'o')]) == 2
+  assert '--untrained: r is an evolve source' in capsys.readouterr().err
 
 
 def test_figures_of_a_table_and_of_a_run(evaluated, tmp_path):
@@ -403,6 +406,42 @@ def test_evaluate_a_ppo_run_with_its_factor_series(ppo_run, tmp_path):
   assert analyze.main(['figures', '--series', str(out / 'series' / f'ch7_{best}.npz'), '--out', str(fig)]) == 0
   for name in ('factors.png', f'ch7_{best}_trajectories.png', f'ch7_{best}_heat_map.png'):
     assert (fig / name).stat().st_size > 1000, name
+
+
+@pytest.mark.slow
+def test_untrained_policies_are_where_the_run_started_and_load_from_any_backend(ppo_run, tmp_path, capsys):
+  """``train.initial_policy`` is the net each seed's training started from; ``load_policy``
+  reads the saved policy alone, so a checkpoint whose physics state has other arrays (the
+  other backend's) still gives it; ``evaluate --untrained`` scores both, labelled and with
+  their update."""
+  from mjxswarm.rl import train
+
+  config = recipes.Recipe.load(ppo_run).config()
+  start = train.Programs(config).task(config.task)[2]['init'](jax.random.split(jax.random.key(config.seed), config.seeds))
+  net0, stats0 = train.initial_policy(config)
+  for a, b in zip(jax.tree.leaves((start.net, start.obs_stats)), jax.tree.leaves((net0, stats0))):
+    np.testing.assert_array_equal(a, b)
+  net, stats, update = train.load_policy(config, ppo_run)
+  state = train.load_run(config, ppo_run)
+  assert update == config.ppo.updates
+  for a, b in zip(jax.tree.leaves((state.net, state.obs_stats)), jax.tree.leaves((net, stats))):
+    np.testing.assert_array_equal(a, b)
+  assert not np.allclose(jax.tree.leaves(net)[0], jax.tree.leaves(net0)[0])  # trained: the weights moved
+  other = tmp_path / 'other'  # the same policy before another backend's physics state
+  other.mkdir()
+  runio.save_checkpoint(other, (state.net, state.opt_state, state.obs_stats, {'q': np.zeros((7, 3))}), update=update)
+  for a, b in zip(jax.tree.leaves(net), jax.tree.leaves(train.load_policy(config, other)[0])):
+    np.testing.assert_array_equal(a, b)
+  with pytest.raises(ValueError, match='arrays, the configuration needs'):
+    train.load_run(config, other)
+
+  out = tmp_path / 'eval'
+  argv = ['evaluate', f'{ppo_run}:1', '--untrained', '--evaluations', '2', '--seed', '3', '--out', str(out)]
+  assert analyze.main(argv) == 0
+  t = table.read_csv(out / 'evaluation.csv')
+  assert list(t['controller']) == ['ch7:1', 'ch7:1', 'ch7:1:untrained', 'ch7:1:untrained']
+  assert list(t['update']) == [update, update, 0, 0]
+  assert not np.allclose(t['return'][:2], t['return'][2:])
 
 
 @pytest.mark.slow

@@ -14,6 +14,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -236,6 +237,24 @@ def _mjxswarm(*argv) -> subprocess.Popen:
 
 
 @pytest.mark.slow
+def test_a_checkpoint_reads_back_whole_or_by_its_leading_leaves(tmp_path):
+  """``load_tree`` checks the count of arrays; with ``prefix`` it reads the leading subtree
+  alone (a PPO policy ahead of the physics state) and still checks their shapes."""
+  from mjxswarm import runio
+
+  tree = ({'w': np.arange(6.0).reshape(2, 3)}, np.int32(4), {'physics': np.zeros(5)})
+  runio.save_tree(tmp_path / 't.msgpack', tree)
+  head = runio.load_tree(tmp_path / 't.msgpack', (np.zeros((2, 3)), np.int32(0)), prefix=True)
+  np.testing.assert_array_equal(head[0], tree[0]['w'])
+  assert int(head[1]) == 4
+  with pytest.raises(ValueError, match='3 arrays, the configuration needs 2'):
+    runio.load_tree(tmp_path / 't.msgpack', (np.zeros((2, 3)), np.int32(0)))
+  with pytest.raises(ValueError, match=r'array 0 has shape \(2, 3\), expected \(3, 2\)'):
+    runio.load_tree(tmp_path / 't.msgpack', (np.zeros((3, 2)),), prefix=True)
+  with pytest.raises(ValueError, match='3 arrays, the configuration needs 4'):
+    runio.load_tree(tmp_path / 't.msgpack', [np.zeros(1)] * 4, prefix=True)
+
+
 def test_ctrl_c_leaves_a_run_that_resumes_to_the_uninterrupted_one(tmp_path):
   """SIGINT once the first checkpoint exists: a clean exit (130, no traceback, how to resume);
   ``--resume`` then ends with metrics.csv and best genomes bit-identical to an uninterrupted

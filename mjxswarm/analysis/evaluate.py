@@ -298,11 +298,13 @@ def reevaluate_policy(
   seed: int = 0,
   steps: Optional[int] = None,
   rough: bool = False,
+  update: Optional[int] = None,
 ) -> Tuple[table_lib.Table, Dict[str, np.ndarray]]:
   """A trained policy (one seed's ``net`` and ``obs_stats`` of a :class:`mjxswarm.rl.train.TrainConfig`
   run) in ``episodes`` fresh episodes under ``condition`` (Ch7 §7.3.4).  Returns the table (a row
   per episode: ``return`` (the summed mean reward), the mean of r1 and r2, each measurement
-  factor at the last step and its mean over the episode, ``flagged``) and the factors over time
+  factor at the last step and its mean over the episode, ``flagged``; ``update``, the PPO update the
+  policy comes from, when given) and the factors over time
   ``{name: (episodes, T)}`` plus ``xy`` (episodes, T, N, 2) for figures."""
   from mjxswarm.rl import train  # pylint: disable=import-outside-toplevel
 
@@ -316,6 +318,8 @@ def reevaluate_policy(
     'evaluation': np.arange(episodes),
     'seed': np.full(episodes, seed),
   }
+  if update is not None:
+    cols['update'] = np.full(episodes, update)
   for key, value in condition.values:
     cols[key] = np.full(episodes, _number_or_text(value))
   cols['return'] = res['reward'].sum(axis=1)

@@ -126,6 +126,12 @@ def parser() -> argparse.ArgumentParser:
   e.add_argument('--batch', type=int, default=None, help='controllers per compiled call (memory)')
   e.add_argument('--series', action='store_true', help='PPO runs: also OUT/series/<policy>.npz, the factors over time')
   e.add_argument('--rough', action='store_true', help='PPO runs of setting D″: evaluate on its rough task')
+  e.add_argument(
+    '--untrained',
+    action='store_true',
+    help='PPO runs: also each seed\'s untrained policy (update 0, the weights its training started from), '
+    'labelled RUN:SEED:untrained',
+  )
   e.add_argument('--out', required=True, help='writes OUT/evaluation.csv and OUT/evaluation.json')
   cliargs.compile_cache_arg(e)
   e.set_defaults(handler=cmd_evaluate)

@@ -35,27 +35,32 @@ def evaluate_source(src: Source, conds: Sequence[Any], ev: Any, args: argparse.N
 
     import jax
 
-    state = train.load_run(src.config, src.run)
+    net, obs_stats, update = train.load_policy(src.config, src.run)
+    policies = [(src.labels, net, obs_stats, update)]
+    if getattr(args, 'untrained', False):  # each seed's policy before its first update
+      policies.append(([f'{label}:untrained' for label in src.labels], *train.initial_policy(src.config), 0))
     tables, series = [], []
-    for s, label in zip(src.trials, src.labels):
-      pick = lambda x, s=s: x[s]
-      for c in conds:
-        t0 = time.perf_counter()
-        tab, data = evaluate.reevaluate_policy(
-          src.config,
-          label,
-          jax.tree.map(pick, state.net),
-          jax.tree.map(pick, state.obs_stats),
-          c,
-          episodes=args.evaluations,
-          seed=args.seed,
-          steps=args.steps,
-          rough=args.rough,
-        )
-        log(f'{label} condition {c.label!r}: {args.evaluations} episodes in {time.perf_counter() - t0:.1f} s')
-        tables.append(tab)
-        recipe = dataclasses.replace(src.recipe, overrides=src.recipe.overrides + tuple(c.overrides))
-        series.append(Series(label, c, recipe, data))
+    for labels, net, obs_stats, update in policies:
+      for s, label in zip(src.trials, labels):
+        pick = lambda x, s=s: x[s]
+        for c in conds:
+          t0 = time.perf_counter()
+          tab, data = evaluate.reevaluate_policy(
+            src.config,
+            label,
+            jax.tree.map(pick, net),
+            jax.tree.map(pick, obs_stats),
+            c,
+            episodes=args.evaluations,
+            seed=args.seed,
+            steps=args.steps,
+            rough=args.rough,
+            update=update,
+          )
+          log(f'{label} condition {c.label!r}: {args.evaluations} episodes in {time.perf_counter() - t0:.1f} s')
+          tables.append(tab)
+          recipe = dataclasses.replace(src.recipe, overrides=src.recipe.overrides + tuple(c.overrides))
+          series.append(Series(label, c, recipe, data))
     return tables, series
   groups = {}  # sweep point -> indices: each trial is evaluated with its own point's params
   for i, t in enumerate(src.trials or [0] * len(src.labels)):
@@ -164,6 +169,10 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
       raise ValueError(
         f'--series: {src.name} is an evolve source; series are recorded of PPO runs '
         '(an evolved genome: analyze record, then figures --recording)'
+      )
+    if getattr(args, 'untrained', False) and src.kind != 'train':
+      raise ValueError(
+        f'--untrained: {src.name} is an evolve source; --untrained adds the untrained policies of a PPO run'
       )
     if args.rough and src.kind != 'train':
       raise ValueError(f'--rough: {src.name} is an evolve source; --rough is the rough task of a PPO run (D″)')

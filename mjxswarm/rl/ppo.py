@@ -39,7 +39,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-from typing import Any, Callable, List, NamedTuple, Optional, Protocol, Sequence
+from typing import Any, Callable, List, NamedTuple, Optional, Protocol, Sequence, Tuple
 
 import jax
 import jax.numpy as jp
@@ -431,12 +431,14 @@ class Trainer(NamedTuple):
 
   ``init(key) -> TrainState``; ``run(state, length, params=None) -> (state, metrics)`` does
   ``length`` updates (``length`` static).  The key lives in the state, so any split of the
-  updates into chunks gives the same run as one ``train``.
+  updates into chunks gives the same run as one ``train``.  ``init_policy(key) -> (net,
+  obs_stats)`` is the untrained policy that ``init(key)`` starts from, without the envs.
   """
 
   init: Callable
   run: Callable
   updates: int
+  init_policy: Callable
 
 
 def make_train(config: PPOConfig, env: VecAgentEnv) -> Callable:
@@ -617,14 +619,17 @@ def make_trainer(config: PPOConfig, env: VecAgentEnv) -> Trainer:
     )
     return state, metrics
 
+  def init_policy(key: jax.Array) -> Tuple[Any, ObsStats]:
+    return network.init(jax.random.split(key, 4)[0], jp.zeros((1, obs_size))), obs_stats_init(obs_size)
+
   def init(key: jax.Array) -> TrainState:
-    k_net, k_env, k_sel, k_run = jax.random.split(key, 4)
-    net = network.init(k_net, jp.zeros((1, obs_size)))
+    _, k_env, k_sel, k_run = jax.random.split(key, 4)
+    net, obs_stats = init_policy(key)
     env_state, obs = v_reset(jax.random.split(k_env, config.actors))
     return TrainState(
       net=net,
       opt_state=adam.init(net),
-      obs_stats=obs_stats_init(obs_size),
+      obs_stats=obs_stats,
       env_state=env_state,
       obs=obs,
       ep_return=jp.zeros((config.actors, agents)),
@@ -637,4 +642,4 @@ def make_trainer(config: PPOConfig, env: VecAgentEnv) -> Trainer:
     p = config.params if params is None else params
     return jax.lax.scan(lambda s, x: update_step(s, x, p), state, None, length=length)
 
-  return Trainer(init=init, run=run, updates=updates)
+  return Trainer(init=init, run=run, updates=updates, init_policy=init_policy)

@@ -399,6 +399,28 @@ def load_run(config: TrainConfig, run_dir: os.PathLike, programs: Optional[Progr
   return _load(config, Programs(config) if programs is None else programs, pathlib.Path(run_dir))[1]
 
 
+def load_policy(config: TrainConfig, run_dir: os.PathLike) -> Tuple[Any, ppo.ObsStats, int]:
+  """(net, obs_stats, update): the seeds-stacked policy of a run directory's checkpoint and the
+  update it was saved after.  Only the policy is read (it precedes the physics state in a
+  checkpoint), so a policy trained on one physics backend loads on the other (Warp on a GPU,
+  the JAX backend on a CPU)."""
+  run_dir = pathlib.Path(run_dir)
+  u = runio.checkpoint_meta(run_dir)['update']
+  _, tr, _ = Programs(config).task(_task_at(config, u - 1))
+  tmpl = jax.eval_shape(jax.vmap(tr.init), _seed_keys(config))
+  net, _, obs_stats = runio.load_tree(
+    run_dir / 'checkpoint.msgpack', (tmpl.net, tmpl.opt_state, tmpl.obs_stats), prefix=True
+  )
+  return net, obs_stats, u
+
+
+def initial_policy(config: TrainConfig) -> Tuple[Any, ppo.ObsStats]:
+  """(net, obs_stats): the seeds-stacked untrained policies that a run of ``config`` starts
+  from (update 0, the same weights as ``train``'s first state)."""
+  _, tr, _ = Programs(config).task(_task_at(config, 0))
+  return jax.vmap(tr.init_policy)(_seed_keys(config))
+
+
 EVALUATION_PROGRAMS: Dict[str, Callable] = {}
 """Compiled re-evaluation programs by (task, PPO config, episodes, steps): the policy's
 parameters are arguments, so every seed of a run (and every run of that shape) shares one."""
