@@ -401,3 +401,24 @@ def test_curves_mean_over_trials_per_run_and_sweep_point(tmp_path):
     figures.curves(tmp_path / 'D', 'reward', ax=_axes())
   with pytest.raises(ValueError, match='is missing or has no rows'):
     figures.curves(tmp_path / 'nothing', ax=_axes())
+
+
+def test_curves_in_panels_and_smoothed_per_trial(tmp_path):
+  """``panels``: one Axes per column; ``smooth``: each seed's values are averaged over a
+  centred window before the mean and sd over seeds (a term that alternates every update
+  smooths to its mean)."""
+  rows = [(u, s, (u + 1) * 4, s + (-1) ** u, 100 * u) for u in range(6) for s in range(2)]
+  _write_metrics(tmp_path / 'D' / 'metrics.csv', ['update', 'seed', 'env_steps', 'r2', 'episode_return'], rows)
+  axes = figures.curves(tmp_path / 'D', ['r2', 'episode_return'], x='update', panels=True, ax=list(Figure().subplots(1, 2)))
+  assert [a.get_ylabel() for a in axes] == ['r2', 'episode_return']
+  np.testing.assert_allclose(axes[0].lines[0].get_ydata(), [1.5, -0.5, 1.5, -0.5, 1.5, -0.5])
+  smooth = figures.curves(tmp_path / 'D', ['r2', 'episode_return'], x='update', panels=True, smooth=2, ax=list(Figure().subplots(1, 2)))
+  np.testing.assert_allclose(smooth[0].lines[0].get_ydata(), [1.5] + [0.5] * 5)  # windows (u-1, u), u = 0 alone
+  np.testing.assert_allclose(smooth[1].lines[0].get_ydata(), [0, 50, 150, 250, 350, 450])
+  assert 'moving mean of 2 points' in smooth[0].figure.get_suptitle()
+  out = figures.curves(tmp_path / 'D', ['r2', 'episode_return'], tmp_path / 'p.png', x='update', panels=True, dpi=50)
+  assert _png_size(out) == (460, 160)
+  with pytest.raises(ValueError, match="smooth=0; must be an int >= 1"):
+    figures.curves(tmp_path / 'D', 'r2', x='update', smooth=0, ax=_axes())
+  with pytest.raises(ValueError, match="ax: 1 Axes given; curves draws 2 panel"):
+    figures.curves(tmp_path / 'D', ['r2', 'episode_return'], x='update', panels=True, ax=_axes())

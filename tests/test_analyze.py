@@ -13,6 +13,7 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 import pytest
+from PIL import Image
 
 from mjxswarm import analyze, runio
 from mjxswarm.analysis import evaluate, table, torso
@@ -198,6 +199,10 @@ def test_figures_of_a_table_and_of_a_run(evaluated, tmp_path):
   assert analyze.main(args + ['--out', str(tmp_path)]) == 0
   for name in ('curves.png', 'evaluation_x_final_box.png'):
     assert (tmp_path / name).stat().st_size > 1000, name
+  args = ['figures', str(run), '--column', 'best', '--column', 'mean', '--panels', '--smooth', '2', '--out']
+  assert analyze.main(args + [str(tmp_path / 'panels')]) == 0
+  with Image.open(tmp_path / 'panels' / 'curves.png') as two, Image.open(tmp_path / 'curves.png') as one:
+    assert two.size[0] > 1.3 * one.size[0]  # two panels side by side
 
 
 def test_report_of_a_run(evaluated, tmp_path):

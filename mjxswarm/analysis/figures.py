@@ -113,7 +113,9 @@ def curves(
   x: str = 'generation',
   *,
   run_col: Optional[str] = None,
-  ax: Optional['Axes'] = None,
+  panels: bool = False,
+  smooth: int = 1,
+  ax: AxesArg = None,
   title: Optional[str] = None,
   ylabel: Optional[str] = None,
   xlabel: Optional[str] = None,
@@ -129,8 +131,17 @@ def curves(
 
   Evolution runs: ``x='generation'`` (across stages), ``column`` any of best, best_so_far,
   mean, <term>_best ...; PPO runs: ``x='update'`` or ``'env_steps'`` (per seed: runs with other
-  actor counts compare on it), ``column='reward'`` or ``'episode_return'``."""
+  actor counts compare on it), ``column='reward'`` or ``'episode_return'``.
+
+  ``panels``: one panel per column (terms of different scales, e.g. r1, r2 and the episode
+  return); otherwise every column shares one.  ``smooth``: each trial's values are first
+  averaged over a centred window of that many logged points (a PPO term that swings with the
+  episode's phase); the sd is then over trials of the smoothed values."""
   _check_dpi(dpi)
+  if not isinstance(panels, bool):
+    raise ValueError(f'panels={panels!r}; must be True or False')
+  if isinstance(smooth, bool) or not isinstance(smooth, (int, np.integer)) or smooth < 1:
+    raise ValueError(f'smooth={smooth!r}; must be an int >= 1 (1: no smoothing)')
   runs = [runs] if isinstance(runs, (str, os.PathLike)) else list(runs)
   cols = [column] if isinstance(column, str) else list(column)
   if not runs:
@@ -141,11 +152,12 @@ def curves(
     labels = [_run_csv(r).parent.name or str(r) for r in runs]
   if len(labels) != len(runs):
     raise ValueError(f'labels: {len(labels)} given for {len(runs)} runs; give one per run')
-  if ax is None:
-    fig, axes = _new_figure(1, 1, (6.4, 3.8), figsize, dpi)
+  n_panels = len(cols) if panels else 1
+  axes = _axes(ax, n_panels, 'curves')
+  if axes is None:
+    fig, axes = _new_figure(n_panels, min(n_panels, 3), (6.4, 3.8) if n_panels == 1 else (4.6, 3.2), figsize, dpi)
   else:
-    fig, axes = ax.figure, [ax]
-  a = axes[0]
+    fig = axes[0].figure
   styles = ['-', '--', ':', '-.']
   curve = 0
   per = set()
@@ -166,26 +178,48 @@ def curves(
       colour = f'C{curve % 10}'
       curve += 1
       for k, col in enumerate(cols):
-        by_x: Dict[float, Dict[str, float]] = {}
+        by_trial: Dict[str, Dict[float, float]] = {}
         for r in sel:
           v = _float(r.get(col))
           if math.isfinite(v):
-            by_x.setdefault(float(r[x]), {})[r[rc]] = v
+            by_trial.setdefault(r[rc], {})[float(r[x])] = v
+        by_x: Dict[float, List[float]] = {}
+        for series in by_trial.values():
+          at = sorted(series)
+          for xv, v in zip(at, _moving_mean(np.array([series[t] for t in at]), smooth)):
+            by_x.setdefault(xv, []).append(v)
         xs = np.array(sorted(by_x))
-        vals = [np.array(list(by_x[v].values())) for v in xs]
+        vals = [np.array(by_x[v]) for v in xs]
         mu = np.array([v.mean() for v in vals])
         sd = np.array([v.std() for v in vals])
-        text = label + ('' if sweep is None else f' [{sweep}]') + ('' if len(cols) == 1 else f' {col}')
+        a = axes[k if panels else 0]
+        text = label + ('' if sweep is None else f' [{sweep}]') + ('' if len(cols) == 1 or panels else f' {col}')
         marker = 'o' if len(xs) == 1 else None  # a run of one logged point is a dot, not an invisible line
-        a.plot(xs, mu, color=colour, ls=styles[k % len(styles)], lw=1.2, marker=marker, label=text, gid='curve')
+        ls = '-' if panels else styles[k % len(styles)]
+        a.plot(xs, mu, color=colour, ls=ls, lw=1.2, marker=marker, label=text, gid='curve')
         if any(len(v) > 1 for v in vals):
           a.fill_between(xs, mu - sd, mu + sd, color=colour, alpha=0.2, lw=0)
-  a.set_xlabel(xlabel or {'env_steps': 'env steps per seed'}.get(x, x))
-  a.set_ylabel(ylabel or (cols[0] if len(cols) == 1 else 'value'))
   over = ', '.join(f'{n} {rc}{"s" if n != 1 else ""}' for n, rc in sorted(per))
-  a.set_title((f'{title}  ' if title else '') + f'(mean ± sd over {over})', fontsize=10)
-  a.legend(fontsize=7)
+  over += '' if smooth == 1 else f'; moving mean of {smooth} points'
+  for k, a in enumerate(axes):
+    a.set_xlabel(xlabel or {'env_steps': 'env steps per seed'}.get(x, x))
+    a.set_ylabel(ylabel or (cols[k] if panels else cols[0] if len(cols) == 1 else 'value'))
+    a.legend(fontsize=7)
+  if panels and len(axes) > 1:
+    fig.suptitle((f'{title}  ' if title else '') + f'(mean ± sd over {over})', fontsize=10)
+  else:
+    axes[0].set_title((f'{title}  ' if title else '') + f'(mean ± sd over {over})', fontsize=10)
   return _finish(fig, axes, out, dpi)
+
+
+def _moving_mean(v: np.ndarray, k: int) -> np.ndarray:
+  """Centred moving mean of ``v`` over ``k`` points (fewer at the ends)."""
+  if k == 1 or len(v) == 0:
+    return v
+  c = np.concatenate([[0.0], np.cumsum(v)])
+  i = np.arange(len(v))
+  lo, hi = np.maximum(i - k // 2, 0), np.minimum(i - k // 2 + k, len(v))
+  return (c[hi] - c[lo]) / (hi - lo)
 
 
 # ----------------------------------------------------------------------------- box plots

@@ -175,6 +175,10 @@ def parser() -> argparse.ArgumentParser:
   f.add_argument('sources', nargs='*', metavar='RUN_DIR|TABLE.csv')
   f.add_argument('--column', action='append', default=None, help='metrics.csv column(s) of the curves')
   f.add_argument('--x', default=None, choices=['generation', 'stage_generation', 'update', 'env_steps'])
+  f.add_argument('--panels', action='store_true', help='curves: one panel per --column (terms of different scales)')
+  f.add_argument(
+    '--smooth', type=int, default=1, metavar='K', help='curves: moving mean of each trial over K logged points'
+  )
   f.add_argument('--value', default='total', help='the column of the box plots')
   f.add_argument('--group', default='condition')
   f.add_argument('--by', default=None)

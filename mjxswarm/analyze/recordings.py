@@ -320,7 +320,7 @@ def cmd_figures(args: argparse.Namespace) -> int:
   if runs:
     x = args.x or ('update' if (runs[0] / 'metrics.csv').read_text().startswith('update') else 'generation')
     column = args.column or (['reward'] if x == 'update' else ['best_so_far', 'mean'])
-    written.append(figures.curves(runs, column, out / 'curves.png', x=x))
+    written.append(figures.curves(runs, column, out / 'curves.png', x=x, panels=args.panels, smooth=args.smooth))
   for path in tables:
     t = table.read_csv(path)
     pairs = stats.pairwise_mannwhitney(t, args.value, args.group, by=args.by, correction=args.correction)
