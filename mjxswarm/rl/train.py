@@ -287,10 +287,7 @@ def train(
     run_dir.mkdir(parents=True, exist_ok=True)
     runio.check_resume(run_dir, runio.as_json(config.facts()), resume)
   if resume:
-    u, state = _load(config, programs, run_dir)
-    runio.truncate_csv(run_dir / 'metrics.csv', 'update', u)
-  else:
-    state = programs.task(_task_at(config, 0))[2]['init'](keys)
+    u = runio.checkpoint_meta(run_dir)['update']
   all_metrics = []
   with runio.Runner(
     run_dir,
@@ -301,7 +298,13 @@ def train(
     progress=progress,
     stop_after=stop_after,
     time_limit_s=time_limit_s,
-  ) as loop:
+  ) as loop:  # its clock (the time limit's) includes the first state and its compilation
+    if resume:
+      u, state = _load(config, programs, run_dir)
+      runio.truncate_csv(run_dir / 'metrics.csv', 'update', u)
+    else:
+      with loop.compiling("the first state (every actor's reset)"):
+        state = jax.block_until_ready(programs.task(_task_at(config, 0))[2]['init'](keys))
     while u < total and loop.more():
       _, tr, cache = programs.task(_task_at(config, u))
       if u > 0 and u == config.switch_update:  # D'': fresh episodes on the rough task
