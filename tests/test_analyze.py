@@ -7,6 +7,8 @@ and ``video``; and (slow) a PPO run's re-evaluation, factor series, figures and 
 
 import dataclasses
 import json
+import os
+import pathlib
 
 import jax
 import jax.numpy as jnp
@@ -445,8 +447,41 @@ def test_untrained_policies_are_where_the_run_started_and_load_from_any_backend(
   assert analyze.main(argv) == 0
   t = table.read_csv(out / 'evaluation.csv')
   assert list(t['controller']) == ['ch7:1', 'ch7:1', 'ch7:1:untrained', 'ch7:1:untrained']
-  assert list(t['update']) == [update, update, 0, 0]
+  assert list(t['update']) == [update, update, 0, 0] and list(t['trial']) == [1, 1, 1, 1]
+  c = tmp_path / 'c'
+  argv = ['compare', str(out / 'evaluation.csv'), '--value', 'return', '--group', 'update', '--by', 'trial']
+  assert analyze.main([*argv, '--out', str(c)]) == 0
+  pairs = table.read_csv(c / 'return_pairwise.csv')  # one pair per seed: trained against untrained
+  assert table.rows(pairs) == 1 and {float(pairs['a'][0]), float(pairs['b'][0])} == {0.0, float(update)}
   assert not np.allclose(t['return'][:2], t['return'][2:])
+
+
+@pytest.mark.slow
+def test_the_ch7_reevaluation_recipe_compares_trained_with_untrained(ppo_run, tmp_path):
+  """scripts/experiments/ch7_reevaluate.sh on a tiny run: the table of both policies of every
+  seed, the pooled and per-seed tests of each factor, the best seed's figures."""
+  import shutil
+  import subprocess
+
+  run = tmp_path / 'ch7'
+  shutil.copytree(ppo_run, run)
+  root = pathlib.Path(__file__).resolve().parents[1]
+  r = subprocess.run(
+    ['bash', str(root / 'scripts/experiments/ch7_reevaluate.sh'), str(run)],
+    env={**os.environ, 'CH7_EPISODES': '2'},
+    capture_output=True,
+    text=True,
+    cwd=root,
+  )
+  assert r.returncode == 0, r.stderr[-2000:]
+  t = table.read_csv(run / 'eval' / 'evaluation.csv')
+  assert sorted(set(t['controller'])) == ['ch7:0', 'ch7:0:untrained', 'ch7:1', 'ch7:1:untrained']
+  for v in ('n_largest_cluster', 'mean_x', 'd_major', 'd_minor', 'return'):
+    assert table.rows(table.read_csv(run / 'eval' / 'stats' / f'{v}_pairwise.csv')) == 1, v
+    assert table.rows(table.read_csv(run / 'eval' / 'stats_per_seed' / f'{v}_pairwise.csv')) == 2, v
+  best = analyze.best_by(run, 'info_r1', [0, 1])
+  figs = sorted(p.name for p in (run / 'eval' / 'fig').glob('*.png'))
+  assert figs == sorted(['factors.png', *(f'ch7_{best}{u}_{k}.png' for u in ('', '_untrained') for k in ('trajectories', 'heat_map'))])
 
 
 @pytest.mark.slow

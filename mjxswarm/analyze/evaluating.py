@@ -58,7 +58,7 @@ def evaluate_source(src: Source, conds: Sequence[Any], ev: Any, args: argparse.N
             update=update,
           )
           log(f'{label} condition {c.label!r}: {args.evaluations} episodes in {time.perf_counter() - t0:.1f} s')
-          tables.append(tab)
+          tables.append(_with_trial(tab, {label: s}))  # the PPO seed, trained or not
           recipe = dataclasses.replace(src.recipe, overrides=src.recipe.overrides + tuple(c.overrides))
           series.append(Series(label, c, recipe, data))
     return tables, series
@@ -83,7 +83,9 @@ def evaluate_source(src: Source, conds: Sequence[Any], ev: Any, args: argparse.N
 
 def _with_trial(t: Dict[str, np.ndarray], trial_of: Dict[str, int]) -> Dict[str, np.ndarray]:
   """``t`` with a ``trial`` column after ``controller``: each controller's evolution trial
-  (-1 for genomes of a file), what Table 3.3's rows count by (``compare --count-by trial``)."""
+  (-1 for genomes of a file), what Table 3.3's rows count by (``compare --count-by trial``);
+  of a PPO policy, its seed (``compare --group update --by trial``: trained against untrained
+  per seed)."""
   out = {}
   for k, v in t.items():
     out[k] = v
