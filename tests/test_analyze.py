@@ -146,6 +146,12 @@ def test_compare_reads_the_table(evaluated, tmp_path, capsys):
   # controllers 0 and 3 are the same genome g: equal on every placement
   same = table.where(paired, a=table.read_csv(out / 'evaluation.csv')['controller'][0])
   assert (same['ties'][-1] == 2) and '## paired' in text
+  argv = ['compare', str(out / 'evaluation.csv'), '--value', 'x_final', '--value', 'total', '--out', str(tmp_path / 'two')]
+  assert analyze.main(argv) == 0
+  assert '# x_final by condition' in (text := capsys.readouterr().out) and '# total by condition' in text
+  assert {p.name for p in (tmp_path / 'two').glob('*_stats.md')} == {'x_final_stats.md', 'total_stats.md'}
+  assert analyze.main(['compare', str(out / 'evaluation.csv'), '--value', 'total', '--value', 'nope']) == 2
+  assert '--value nope: ' in capsys.readouterr().err
 
 
 def test_a_scene_condition_changes_the_scene():

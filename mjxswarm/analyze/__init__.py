@@ -138,7 +138,9 @@ def parser() -> argparse.ArgumentParser:
 
   c = sub.add_parser('compare', help='statistics of a re-evaluation table')
   c.add_argument('table', help='evaluation.csv (or any tidy CSV)')
-  c.add_argument('--value', default='total', help='the column compared')
+  c.add_argument(
+    '--value', action='append', default=None, help='the column compared (default total); repeat it for several'
+  )
   c.add_argument('--group', default='condition', help='the column whose values are compared')
   c.add_argument('--by', default=None, help='compare within each value of this column (e.g. controller)')
   c.add_argument('--reference', default=None, help='test every group against this one (Table 3.3 counts)')

@@ -264,9 +264,22 @@ def _physics_backend(sources) -> str:
 
 # --------------------------------------------------------------------------- compare
 def cmd_compare(args: argparse.Namespace) -> int:
-  from mjxswarm.analysis import stats, table
+  from mjxswarm.analysis import table
 
   t = table.read_csv(args.table)
+  values = [args.value] if isinstance(args.value, str) else (args.value or ['total'])
+  for v in values:  # a missing column fails before any output
+    if v not in t:
+      raise ValueError(f'--value {v}: {args.table} has no such column; columns: {", ".join(t)}')
+  for v in values:
+    _compare_one(argparse.Namespace(**{**vars(args), 'value': v}), t)
+  return 0
+
+
+def _compare_one(args: argparse.Namespace, t: Dict[str, np.ndarray]) -> None:
+  """``compare`` of one ``--value``: prints the markdown, writes the tables under ``--out``."""
+  from mjxswarm.analysis import stats, table
+
   count_by = getattr(args, 'count_by', None)
   by = args.by
   if count_by is not None:
@@ -323,7 +336,6 @@ def cmd_compare(args: argparse.Namespace) -> int:
       table.write_csv(out / f'{args.value}_{name}.csv', tab)
     (out / f'{args.value}_stats.md').write_text(text)
   print(text)
-  return 0
 
 
 def count_table(count: Dict[str, np.ndarray], total: Dict[str, np.ndarray], rows: str) -> Dict[str, np.ndarray]:

@@ -10,11 +10,10 @@
 set -euo pipefail
 run=${1:?RUN_DIR}; episodes=${CH7_EPISODES:-50}; ev=$run/eval
 python -m mjxswarm analyze evaluate "$run" --untrained --evaluations "$episodes" --seed 123 --series --out "$ev"
-for v in n_largest_cluster mean_x d_major d_minor return; do
-  python -m mjxswarm analyze compare "$ev/evaluation.csv" --value "$v" --group update --out "$ev/stats" > /dev/null
-  python -m mjxswarm analyze compare "$ev/evaluation.csv" --value "$v" --group update --by trial \
-    --out "$ev/stats_per_seed" > /dev/null
-done
+values=(); for v in n_largest_cluster mean_x d_major d_minor return; do values+=(--value "$v"); done
+python -m mjxswarm analyze compare "$ev/evaluation.csv" "${values[@]}" --group update --out "$ev/stats" > /dev/null
+python -m mjxswarm analyze compare "$ev/evaluation.csv" "${values[@]}" --group update --by trial \
+  --out "$ev/stats_per_seed" > /dev/null
 best=$(python -c "import json, pathlib; from mjxswarm import analyze
 seeds = json.load(open('$run/config.json'))['seeds']
 print(analyze.best_by(pathlib.Path('$run'), 'info_r1', list(range(seeds))))")
