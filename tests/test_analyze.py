@@ -422,11 +422,10 @@ def test_evaluate_a_ppo_run_with_its_factor_series(ppo_run, tmp_path):
 
 
 @pytest.mark.slow
-def test_untrained_policies_are_where_the_run_started_and_load_from_any_backend(ppo_run, tmp_path, capsys):
+def test_untrained_policies_are_where_the_run_started_and_load_from_any_backend(ppo_run, tmp_path):
   """``train.initial_policy`` is the net each seed's training started from; ``load_policy``
   reads the saved policy alone, so a checkpoint whose physics state has other arrays (the
-  other backend's) still gives it; ``evaluate --untrained`` scores both, labelled and with
-  their update."""
+  other backend's) still gives it."""
   from mjxswarm.rl import train
 
   config = recipes.Recipe.load(ppo_run).config()
@@ -448,24 +447,13 @@ def test_untrained_policies_are_where_the_run_started_and_load_from_any_backend(
   with pytest.raises(ValueError, match='arrays, the configuration needs'):
     train.load_run(config, other)
 
-  out = tmp_path / 'eval'
-  argv = ['evaluate', f'{ppo_run}:1', '--untrained', '--evaluations', '2', '--seed', '3', '--out', str(out)]
-  assert analyze.main(argv) == 0
-  t = table.read_csv(out / 'evaluation.csv')
-  assert list(t['controller']) == ['ch7:1', 'ch7:1', 'ch7:1:untrained', 'ch7:1:untrained']
-  assert list(t['update']) == [update, update, 0, 0] and list(t['trial']) == [1, 1, 1, 1]
-  c = tmp_path / 'c'
-  argv = ['compare', str(out / 'evaluation.csv'), '--value', 'return', '--group', 'update', '--by', 'trial']
-  assert analyze.main([*argv, '--out', str(c)]) == 0
-  pairs = table.read_csv(c / 'return_pairwise.csv')  # one pair per seed: trained against untrained
-  assert table.rows(pairs) == 1 and {float(pairs['a'][0]), float(pairs['b'][0])} == {0.0, float(update)}
-  assert not np.allclose(t['return'][:2], t['return'][2:])
-
 
 @pytest.mark.slow
 def test_the_ch7_reevaluation_recipe_compares_trained_with_untrained(ppo_run, tmp_path):
   """scripts/experiments/ch7_reevaluate.sh on a tiny run: the table of both policies of every
-  seed, the pooled and per-seed tests of each factor, the best seed's figures."""
+  seed (``evaluate --untrained``: labelled, with their update and seed), the pooled and
+  per-seed tests of each factor (``compare --value ... --group update [--by trial]``), the
+  best seed's figures."""
   import shutil
   import subprocess
 
@@ -480,8 +468,11 @@ def test_the_ch7_reevaluation_recipe_compares_trained_with_untrained(ppo_run, tm
     cwd=root,
   )
   assert r.returncode == 0, r.stderr[-2000:]
-  t = table.read_csv(run / 'eval' / 'evaluation.csv')
-  assert sorted(set(t['controller'])) == ['ch7:0', 'ch7:0:untrained', 'ch7:1', 'ch7:1:untrained']
+  t = table.read_csv(run / 'eval' / 'evaluation.csv')  # evaluate --untrained: both policies, labelled
+  assert list(t['controller']) == [c for c in ('ch7:0', 'ch7:1', 'ch7:0:untrained', 'ch7:1:untrained') for _ in range(2)]
+  updates = recipes.Recipe.load(run).config().ppo.updates
+  assert list(t['update']) == [updates] * 4 + [0] * 4 and list(t['trial']) == [0, 0, 1, 1] * 2
+  assert not np.allclose(t['return'][:4], t['return'][4:])
   for v in ('n_largest_cluster', 'mean_x', 'd_major', 'd_minor', 'return'):
     assert table.rows(table.read_csv(run / 'eval' / 'stats' / f'{v}_pairwise.csv')) == 1, v
     assert table.rows(table.read_csv(run / 'eval' / 'stats_per_seed' / f'{v}_pairwise.csv')) == 2, v

@@ -242,17 +242,17 @@ def test_a_checkpoint_reads_back_whole_or_by_its_leading_leaves(tmp_path):
   alone (a PPO policy ahead of the physics state) and still checks their shapes."""
   from mjxswarm import runio
 
-  tree = ({'w': np.arange(6.0).reshape(2, 3)}, np.int32(4), {'physics': np.zeros(5)})
+  tree = ({'w': np.arange(6, dtype=np.float32).reshape(2, 3)}, np.int32(4), {'physics': np.zeros(5, np.float32)})
   runio.save_tree(tmp_path / 't.msgpack', tree)
-  head = runio.load_tree(tmp_path / 't.msgpack', (np.zeros((2, 3)), np.int32(0)), prefix=True)
+  head = runio.load_tree(tmp_path / 't.msgpack', (np.zeros((2, 3), np.float32), np.int32(0)), prefix=True)
   np.testing.assert_array_equal(head[0], tree[0]['w'])
   assert int(head[1]) == 4
   with pytest.raises(ValueError, match='3 arrays, the configuration needs 2'):
-    runio.load_tree(tmp_path / 't.msgpack', (np.zeros((2, 3)), np.int32(0)))
+    runio.load_tree(tmp_path / 't.msgpack', (np.zeros((2, 3), np.float32), np.int32(0)))
   with pytest.raises(ValueError, match=r'array 0 has shape \(2, 3\), expected \(3, 2\)'):
-    runio.load_tree(tmp_path / 't.msgpack', (np.zeros((3, 2)),), prefix=True)
+    runio.load_tree(tmp_path / 't.msgpack', (np.zeros((3, 2), np.float32),), prefix=True)
   with pytest.raises(ValueError, match='3 arrays, the configuration needs 4'):
-    runio.load_tree(tmp_path / 't.msgpack', [np.zeros(1)] * 4, prefix=True)
+    runio.load_tree(tmp_path / 't.msgpack', [np.zeros(1, np.float32)] * 4, prefix=True)
 
 
 def test_ctrl_c_leaves_a_run_that_resumes_to_the_uninterrupted_one(tmp_path):
