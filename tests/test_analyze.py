@@ -446,6 +446,18 @@ def test_untrained_policies_are_where_the_run_started_and_load_from_any_backend(
     np.testing.assert_array_equal(a, b)
   with pytest.raises(ValueError, match='arrays, the configuration needs'):
     train.load_run(config, other)
+  # several policies in one program (here one per call) score as each alone, on the same placements
+  many = evaluate.reevaluate_policies(config, ['a', 'b'], net, stats, episodes=2, seed=3, updates=[5, 6], batch=1)
+  for s, (tab, series) in enumerate(many):
+    alone, _ = evaluate.reevaluate_policy(
+      config, 'x', jax.tree.map(lambda x, s=s: x[s], net), jax.tree.map(lambda x, s=s: x[s], stats), episodes=2, seed=3
+    )
+    np.testing.assert_allclose(tab['return'], alone['return'], rtol=1e-5, atol=1e-7)
+    np.testing.assert_allclose(tab['mean_x'], alone['mean_x'], rtol=1e-5, atol=1e-6)
+    assert list(tab['controller']) == ['ab'[s]] * 2 and list(tab['update']) == [5 + s] * 2
+    assert series['xy'].shape == (2, config.task.episode_steps, 2, 2)
+  with pytest.raises(ValueError, match='updates has 1 values for 2 labels'):
+    evaluate.reevaluate_policies(config, ['a', 'b'], net, stats, episodes=2, updates=[5])
 
 
 @pytest.mark.slow

@@ -25,7 +25,8 @@ measurement factors of the final positions (Ch7 §7.3.4; NaN for one robot), the
 ``physics_ok = 0`` and ``total = NaN``: it is reported, never averaged in.
 
 :func:`reevaluate_policy` does the same for a trained PPO policy (Ch7): per episode, the return,
-the reward terms and the measurement factors, final and averaged over the episode.
+the reward terms and the measurement factors, final and averaged over the episode;
+:func:`reevaluate_policies` for several policies in one program.
 """
 
 from __future__ import annotations
@@ -311,6 +312,56 @@ def reevaluate_policy(
   check_int('reevaluate_policy', 'episodes', episodes)
   config = policy_config(config, condition)
   res = train.evaluate_policy(config, net, obs_stats, jax.random.key(seed), episodes, steps, rough)
+  return _policy_rows(res, label, condition, episodes, seed, update)
+
+
+def reevaluate_policies(
+  config: Any,
+  labels: Sequence[str],
+  nets: Any,
+  obs_stats: Any,
+  condition: Condition = BASE,
+  episodes: int = 50,
+  seed: int = 0,
+  steps: Optional[int] = None,
+  rough: bool = False,
+  updates: Optional[Sequence[int]] = None,
+  batch: Optional[int] = None,
+  log: Optional[Callable[[str], None]] = None,
+) -> List[Tuple[table_lib.Table, Dict[str, np.ndarray]]]:
+  """:func:`reevaluate_policy` of several policies (``nets``, ``obs_stats`` stacked on a leading
+  axis, one per label) on the same placements, ``batch`` policies per compiled call (default
+  all): one (table, series) per policy, in order."""
+  from mjxswarm.rl import train  # pylint: disable=import-outside-toplevel
+
+  check_int('reevaluate_policies', 'episodes', episodes)
+  n = len(labels)
+  batch = n if batch is None else batch
+  check_int('reevaluate_policies', 'batch', batch)
+  if updates is not None and len(updates) != n:
+    raise ValueError(f'reevaluate_policies: updates has {len(updates)} values for {n} labels; give one per label')
+  config = policy_config(config, condition)
+  out = []
+  for i in range(0, n, batch):
+    t0 = time.perf_counter()
+    idx = np.arange(i, min(i + batch, n))
+    pick = lambda x, idx=idx: x[idx]
+    res = train.evaluate_policies(
+      config, jax.tree.map(pick, nets), jax.tree.map(pick, obs_stats), jax.random.key(seed), episodes, steps, rough
+    )
+    for j, p in enumerate(idx):
+      one = {k: v[j] for k, v in res.items()}
+      out.append(_policy_rows(one, labels[p], condition, episodes, seed, None if updates is None else updates[p]))
+    if log is not None:
+      log(
+        f'{len(idx)} policies, condition {condition.label!r}: {episodes} episodes each in {time.perf_counter() - t0:.1f} s'
+      )
+  return out
+
+
+def _policy_rows(
+  res: Dict[str, np.ndarray], label: str, condition: Condition, episodes: int, seed: int, update: Optional[int]
+) -> Tuple[table_lib.Table, Dict[str, np.ndarray]]:
   factors = FACTORS
   cols: Dict[str, Any] = {
     'controller': np.full(episodes, label),

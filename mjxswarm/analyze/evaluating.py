@@ -36,31 +36,39 @@ def evaluate_source(src: Source, conds: Sequence[Any], ev: Any, args: argparse.N
     import jax
 
     net, obs_stats, update = train.load_policy(src.config, src.run)
-    policies = [(src.labels, net, obs_stats, update)]
+    seeds = np.asarray(src.trials)
+    pick = lambda x: x[seeds]
+    labels, trial_of = list(src.labels), dict(zip(src.labels, src.trials))
+    nets, stats, updates = [jax.tree.map(pick, net)], [jax.tree.map(pick, obs_stats)], [update] * len(seeds)
     if getattr(args, 'untrained', False):  # each seed's policy before its first update
-      policies.append(([f'{label}:untrained' for label in src.labels], *train.initial_policy(src.config), 0))
+      net0, stats0 = train.initial_policy(src.config)
+      labels += [f'{label}:untrained' for label in src.labels]
+      trial_of.update(zip(labels[len(src.labels) :], src.trials))
+      nets.append(jax.tree.map(pick, net0))
+      stats.append(jax.tree.map(pick, stats0))
+      updates += [0] * len(seeds)
+    stack = lambda *xs: jax.numpy.concatenate(xs)
+    nets, stats = jax.tree.map(stack, *nets), jax.tree.map(stack, *stats)
     tables, series = [], []
-    for labels, net, obs_stats, update in policies:
-      for s, label in zip(src.trials, labels):
-        pick = lambda x, s=s: x[s]
-        for c in conds:
-          t0 = time.perf_counter()
-          tab, data = evaluate.reevaluate_policy(
-            src.config,
-            label,
-            jax.tree.map(pick, net),
-            jax.tree.map(pick, obs_stats),
-            c,
-            episodes=args.evaluations,
-            seed=args.seed,
-            steps=args.steps,
-            rough=args.rough,
-            update=update,
-          )
-          log(f'{label} condition {c.label!r}: {args.evaluations} episodes in {time.perf_counter() - t0:.1f} s')
-          tables.append(_with_trial(tab, {label: s}))  # the PPO seed, trained or not
-          recipe = dataclasses.replace(src.recipe, overrides=src.recipe.overrides + tuple(c.overrides))
-          series.append(Series(label, c, recipe, data))
+    for c in conds:
+      results = evaluate.reevaluate_policies(
+        src.config,
+        labels,
+        nets,
+        stats,
+        c,
+        episodes=args.evaluations,
+        seed=args.seed,
+        steps=args.steps,
+        rough=args.rough,
+        updates=updates,
+        batch=args.batch,
+        log=log,
+      )
+      recipe = dataclasses.replace(src.recipe, overrides=src.recipe.overrides + tuple(c.overrides))
+      for label, (tab, data) in zip(labels, results):
+        tables.append(_with_trial(tab, trial_of))  # the PPO seed, trained or not
+        series.append(Series(label, c, recipe, data))
     return tables, series
   groups = {}  # sweep point -> indices: each trial is evaluated with its own point's params
   for i, t in enumerate(src.trials or [0] * len(src.labels)):

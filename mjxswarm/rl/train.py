@@ -429,10 +429,12 @@ EVALUATION_PROGRAMS: Dict[str, Callable] = {}
 parameters are arguments, so every seed of a run (and every run of that shape) shares one."""
 
 
-def _evaluation_program(config: TrainConfig, task: swarm_env.SwarmTask, episodes: int, steps: int) -> Callable:
+def _evaluation_program(
+  config: TrainConfig, task: swarm_env.SwarmTask, episodes: int, steps: int, stacked: bool = False
+) -> Callable:
   from mjxswarm.measures import swarm_metrics  # pylint: disable=import-outside-toplevel
 
-  cache_key = repr((task, config.ppo, episodes, steps))
+  cache_key = repr((task, config.ppo, episodes, steps, stacked))
   if cache_key in EVALUATION_PROGRAMS:
     return EVALUATION_PROGRAMS[cache_key]
   env = swarm_env.SwarmEnv(task, actors=episodes)
@@ -463,9 +465,20 @@ def _evaluation_program(config: TrainConfig, task: swarm_env.SwarmTask, episodes
     out['flagged'] = flagged
     return out
 
-  program = jax.jit(jax.vmap(one, in_axes=(None, None, 0)))
+  per_episode = jax.vmap(one, in_axes=(None, None, 0))
+  program = jax.jit(jax.vmap(per_episode, in_axes=(0, 0, None)) if stacked else per_episode)
   EVALUATION_PROGRAMS[cache_key] = program
   return program
+
+
+def _evaluation_task(config: TrainConfig, episodes: int, steps: Optional[int], rough: bool, what: str):
+  task = config.rough_task if (rough and config.rough_task is not None) else config.task
+  steps = task.episode_steps if steps is None else steps
+  config_lib.check_int(what, 'episodes', episodes)
+  config_lib.check_int(
+    what, 'steps', steps, note=f' (at most the episode length {task.episode_steps})', high=task.episode_steps
+  )
+  return task, steps
 
 
 def evaluate_policy(
@@ -485,18 +498,27 @@ def evaluate_policy(
   when ``steps`` is the episode length, is recorded as it ended, and a flagged scene goes
   on flagged.  The compiled program is kept per (task, PPO config, episodes, steps): the
   seeds of a run are evaluated by one program."""
-  task = config.rough_task if (rough and config.rough_task is not None) else config.task
-  steps = task.episode_steps if steps is None else steps
-  config_lib.check_int('evaluate_policy', 'episodes', episodes)
-  config_lib.check_int(
-    'evaluate_policy',
-    'steps',
-    steps,
-    note=f' (at most the episode length {task.episode_steps})',
-    high=task.episode_steps,
-  )
+  task, steps = _evaluation_task(config, episodes, steps, rough, 'evaluate_policy')
   program = _evaluation_program(config, task, episodes, steps)
   out = program(net, obs_stats, jax.random.split(key, episodes))
+  return jax.tree.map(np.asarray, out)
+
+
+def evaluate_policies(
+  config: TrainConfig,
+  nets: Any,
+  obs_stats: ppo.ObsStats,
+  key: jax.Array,
+  episodes: int = 50,
+  steps: Optional[int] = None,
+  rough: bool = False,
+) -> dict:
+  """:func:`evaluate_policy` of P stacked policies (``nets`` and ``obs_stats`` with a leading
+  policy axis: seeds of a run, trained and untrained) in one program, every policy on the same
+  ``episodes`` placements (``key``): the arrays gain a leading P axis."""
+  task, steps = _evaluation_task(config, episodes, steps, rough, 'evaluate_policies')
+  program = _evaluation_program(config, task, episodes, steps, stacked=True)
+  out = program(nets, obs_stats, jax.random.split(key, episodes))
   return jax.tree.map(np.asarray, out)
 
 
