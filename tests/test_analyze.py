@@ -422,7 +422,7 @@ def test_evaluate_a_ppo_run_with_its_factor_series(ppo_run, tmp_path):
 
 
 @pytest.mark.slow
-def test_untrained_policies_are_where_the_run_started_and_load_from_any_backend(ppo_run, tmp_path):
+def test_untrained_policies_are_where_the_run_started_and_load_from_any_backend(ppo_run, tmp_path, monkeypatch):
   """``train.initial_policy`` is the net each seed's training started from; ``load_policy``
   reads the saved policy alone, so a checkpoint whose physics state has other arrays (the
   other backend's) still gives it."""
@@ -446,16 +446,21 @@ def test_untrained_policies_are_where_the_run_started_and_load_from_any_backend(
     np.testing.assert_array_equal(a, b)
   with pytest.raises(ValueError, match='arrays, the configuration needs'):
     train.load_run(config, other)
-  # several policies in one program (here one per call) score as each alone, on the same placements
-  many = evaluate.reevaluate_policies(config, ['a', 'b'], net, stats, episodes=2, seed=3, updates=[5, 6], batch=1)
-  for s, (tab, series) in enumerate(many):
-    alone, _ = evaluate.reevaluate_policy(
-      config, 'x', jax.tree.map(lambda x, s=s: x[s], net), jax.tree.map(lambda x, s=s: x[s], stats), episodes=2, seed=3
-    )
-    np.testing.assert_allclose(tab['return'], alone['return'], rtol=1e-5, atol=1e-7)
-    np.testing.assert_allclose(tab['mean_x'], alone['mean_x'], rtol=1e-5, atol=1e-6)
+  # two policies in one program score as each alone (one per call), on the same placements; the
+  # program's env is sized for all its scenes (Warp's contact budget is a total over the batch)
+  built = []
+  real_env = train.swarm_env.SwarmEnv
+  monkeypatch.setattr(train, 'EVALUATION_PROGRAMS', {})  # programs built here, not earlier in the module
+  monkeypatch.setattr(train.swarm_env, 'SwarmEnv', lambda task, actors: built.append(actors) or real_env(task, actors))
+  both = evaluate.reevaluate_policies(config, ['a', 'b'], net, stats, episodes=2, seed=3, updates=[5, 6])
+  alone = evaluate.reevaluate_policies(config, ['a', 'b'], net, stats, episodes=2, seed=3, updates=[5, 6], batch=1)
+  assert built == [4, 2]  # 2 policies x 2 episodes, then 1 x 2
+  for s, ((tab, series), (tab1, _)) in enumerate(zip(both, alone)):
+    np.testing.assert_allclose(tab['return'], tab1['return'], rtol=1e-5, atol=1e-7)
+    np.testing.assert_allclose(tab['mean_x'], tab1['mean_x'], rtol=1e-5, atol=1e-6)
     assert list(tab['controller']) == ['ab'[s]] * 2 and list(tab['update']) == [5 + s] * 2
     assert series['xy'].shape == (2, config.task.episode_steps, 2, 2)
+  assert not np.allclose(both[0][0]['return'], both[1][0]['return'])  # two policies, two scores
   with pytest.raises(ValueError, match='updates has 1 values for 2 labels'):
     evaluate.reevaluate_policies(config, ['a', 'b'], net, stats, episodes=2, updates=[5])
 

@@ -307,12 +307,20 @@ def reevaluate_policy(
   factor at the last step and its mean over the episode, ``flagged``; ``update``, the PPO update the
   policy comes from, when given) and the factors over time
   ``{name: (episodes, T)}`` plus ``xy`` (episodes, T, N, 2) for figures."""
-  from mjxswarm.rl import train  # pylint: disable=import-outside-toplevel
-
-  check_int('reevaluate_policy', 'episodes', episodes)
-  config = policy_config(config, condition)
-  res = train.evaluate_policy(config, net, obs_stats, jax.random.key(seed), episodes, steps, rough)
-  return _policy_rows(res, label, condition, episodes, seed, update)
+  stack = lambda x: x[None]
+  (one,) = reevaluate_policies(
+    config,
+    [label],
+    jax.tree.map(stack, net),
+    jax.tree.map(stack, obs_stats),
+    condition,
+    episodes,
+    seed,
+    steps,
+    rough,
+    None if update is None else [update],
+  )
+  return one
 
 
 def reevaluate_policies(
@@ -331,7 +339,8 @@ def reevaluate_policies(
 ) -> List[Tuple[table_lib.Table, Dict[str, np.ndarray]]]:
   """:func:`reevaluate_policy` of several policies (``nets``, ``obs_stats`` stacked on a leading
   axis, one per label) on the same placements, ``batch`` policies per compiled call (default
-  all): one (table, series) per policy, in order."""
+  all): one (table, series) per policy, in order.  The compiled program is kept per (task,
+  PPO config, policies per call, episodes, steps)."""
   from mjxswarm.rl import train  # pylint: disable=import-outside-toplevel
 
   check_int('reevaluate_policies', 'episodes', episodes)

@@ -35,13 +35,14 @@ def evaluate_source(src: Source, conds: Sequence[Any], ev: Any, args: argparse.N
 
     import jax
 
-    net, obs_stats, update = train.load_policy(src.config, src.run)
+    programs = train.Programs(src.config)  # one env for the checkpoint's and the untrained policies' shapes
+    net, obs_stats, update = train.load_policy(src.config, src.run, programs)
     seeds = np.asarray(src.trials)
     pick = lambda x: x[seeds]
     labels, trial_of = list(src.labels), dict(zip(src.labels, src.trials))
     nets, stats, updates = [jax.tree.map(pick, net)], [jax.tree.map(pick, obs_stats)], [update] * len(seeds)
     if getattr(args, 'untrained', False):  # each seed's policy before its first update
-      net0, stats0 = train.initial_policy(src.config)
+      net0, stats0 = train.initial_policy(src.config, programs)
       labels += [f'{label}:untrained' for label in src.labels]
       trial_of.update(zip(labels[len(src.labels) :], src.trials))
       nets.append(jax.tree.map(pick, net0))

@@ -252,11 +252,16 @@ def _seed_keys(config: TrainConfig):
   return jax.random.split(jax.random.key(config.seed), config.seeds)
 
 
+def _state_template(config: TrainConfig, programs: Programs, update: int) -> ppo.TrainState:
+  """Shapes of the seeds-stacked TrainState saved after ``update`` (on the task it ran on)."""
+  _, tr, _ = programs.task(_task_at(config, update - 1))
+  return jax.eval_shape(jax.vmap(tr.init), _seed_keys(config))
+
+
 def _load(config: TrainConfig, programs: Programs, run_dir: pathlib.Path):
   """(next update, seeds-stacked TrainState) of a run directory's checkpoint."""
   u = runio.checkpoint_meta(run_dir)['update']
-  _, tr, _ = programs.task(_task_at(config, u - 1))  # the task the saved state ran on
-  tmpl = jax.eval_shape(jax.vmap(tr.init), _seed_keys(config))
+  tmpl = _state_template(config, programs, u)
   saved = jax.eval_shape(_saved, tmpl)
   return u, _restored(runio.load_tree(run_dir / 'checkpoint.msgpack', saved), tmpl)
 
@@ -402,42 +407,43 @@ def load_run(config: TrainConfig, run_dir: os.PathLike, programs: Optional[Progr
   return _load(config, Programs(config) if programs is None else programs, pathlib.Path(run_dir))[1]
 
 
-def load_policy(config: TrainConfig, run_dir: os.PathLike) -> Tuple[Any, ppo.ObsStats, int]:
+def load_policy(
+  config: TrainConfig, run_dir: os.PathLike, programs: Optional[Programs] = None
+) -> Tuple[Any, ppo.ObsStats, int]:
   """(net, obs_stats, update): the seeds-stacked policy of a run directory's checkpoint and the
   update it was saved after.  Only the policy is read (it precedes the physics state in a
   checkpoint), so a policy trained on one physics backend loads on the other (Warp on a GPU,
   the JAX backend on a CPU)."""
   run_dir = pathlib.Path(run_dir)
   u = runio.checkpoint_meta(run_dir)['update']
-  _, tr, _ = Programs(config).task(_task_at(config, u - 1))
-  tmpl = jax.eval_shape(jax.vmap(tr.init), _seed_keys(config))
+  tmpl = _state_template(config, Programs(config) if programs is None else programs, u)
   net, _, obs_stats = runio.load_tree(
     run_dir / 'checkpoint.msgpack', (tmpl.net, tmpl.opt_state, tmpl.obs_stats), prefix=True
   )
   return net, obs_stats, u
 
 
-def initial_policy(config: TrainConfig) -> Tuple[Any, ppo.ObsStats]:
+def initial_policy(config: TrainConfig, programs: Optional[Programs] = None) -> Tuple[Any, ppo.ObsStats]:
   """(net, obs_stats): the seeds-stacked untrained policies that a run of ``config`` starts
   from (update 0, the same weights as ``train``'s first state)."""
-  _, tr, _ = Programs(config).task(_task_at(config, 0))
+  _, tr, _ = (Programs(config) if programs is None else programs).task(_task_at(config, 0))
   return jax.vmap(tr.init_policy)(_seed_keys(config))
 
 
 EVALUATION_PROGRAMS: Dict[str, Callable] = {}
-"""Compiled re-evaluation programs by (task, PPO config, episodes, steps): the policy's
-parameters are arguments, so every seed of a run (and every run of that shape) shares one."""
+"""Compiled re-evaluation programs by (task, PPO config, policies, episodes, steps): the
+policies' parameters are arguments, so every run of that shape shares one."""
 
 
 def _evaluation_program(
-  config: TrainConfig, task: swarm_env.SwarmTask, episodes: int, steps: int, stacked: bool = False
+  config: TrainConfig, task: swarm_env.SwarmTask, policies: int, episodes: int, steps: int
 ) -> Callable:
   from mjxswarm.measures import swarm_metrics  # pylint: disable=import-outside-toplevel
 
-  cache_key = repr((task, config.ppo, episodes, steps, stacked))
+  cache_key = repr((task, config.ppo, policies, episodes, steps))
   if cache_key in EVALUATION_PROGRAMS:
     return EVALUATION_PROGRAMS[cache_key]
-  env = swarm_env.SwarmEnv(task, actors=episodes)
+  env = swarm_env.SwarmEnv(task, actors=policies * episodes)  # the batch Warp's budgets are sized for
   act = ppo.make_policy(config.ppo, env.action_size)
   torso = env.scene.index.torso_body
 
@@ -466,19 +472,9 @@ def _evaluation_program(
     return out
 
   per_episode = jax.vmap(one, in_axes=(None, None, 0))
-  program = jax.jit(jax.vmap(per_episode, in_axes=(0, 0, None)) if stacked else per_episode)
+  program = jax.jit(jax.vmap(per_episode, in_axes=(0, 0, None)))
   EVALUATION_PROGRAMS[cache_key] = program
   return program
-
-
-def _evaluation_task(config: TrainConfig, episodes: int, steps: Optional[int], rough: bool, what: str):
-  task = config.rough_task if (rough and config.rough_task is not None) else config.task
-  steps = task.episode_steps if steps is None else steps
-  config_lib.check_int(what, 'episodes', episodes)
-  config_lib.check_int(
-    what, 'steps', steps, note=f' (at most the episode length {task.episode_steps})', high=task.episode_steps
-  )
-  return task, steps
 
 
 def evaluate_policy(
@@ -496,12 +492,9 @@ def evaluate_policy(
   ``mean_x``, ``d_major``, ``d_minor``, ``reward``, ``r1``, ``r2`` (E, T), ``flagged`` (E,).
   An episode never restarts inside (``SwarmEnv.advance``): its last step, the time limit
   when ``steps`` is the episode length, is recorded as it ended, and a flagged scene goes
-  on flagged.  The compiled program is kept per (task, PPO config, episodes, steps): the
-  seeds of a run are evaluated by one program."""
-  task, steps = _evaluation_task(config, episodes, steps, rough, 'evaluate_policy')
-  program = _evaluation_program(config, task, episodes, steps)
-  out = program(net, obs_stats, jax.random.split(key, episodes))
-  return jax.tree.map(np.asarray, out)
+  on flagged.  One policy of :func:`evaluate_policies`."""
+  one = evaluate_policies(config, *jax.tree.map(lambda x: x[None], (net, obs_stats)), key, episodes, steps, rough)
+  return {k: v[0] for k, v in one.items()}
 
 
 def evaluate_policies(
@@ -516,8 +509,18 @@ def evaluate_policies(
   """:func:`evaluate_policy` of P stacked policies (``nets`` and ``obs_stats`` with a leading
   policy axis: seeds of a run, trained and untrained) in one program, every policy on the same
   ``episodes`` placements (``key``): the arrays gain a leading P axis."""
-  task, steps = _evaluation_task(config, episodes, steps, rough, 'evaluate_policies')
-  program = _evaluation_program(config, task, episodes, steps, stacked=True)
+  task = config.rough_task if (rough and config.rough_task is not None) else config.task
+  steps = task.episode_steps if steps is None else steps
+  config_lib.check_int('evaluate_policies', 'episodes', episodes)
+  config_lib.check_int(
+    'evaluate_policies',
+    'steps',
+    steps,
+    note=f' (at most the episode length {task.episode_steps})',
+    high=task.episode_steps,
+  )
+  policies = jax.tree.leaves(nets)[0].shape[0]
+  program = _evaluation_program(config, task, policies, episodes, steps)
   out = program(nets, obs_stats, jax.random.split(key, episodes))
   return jax.tree.map(np.asarray, out)
 
