@@ -12,7 +12,8 @@
 #   OUT_DIR/alpha_beta   the same 50 under I, alpha, beta (Fig 3.13)
 #   OUT_DIR/curves*      best fitness (Env-1, Fig 3.5) and best fitness_3 (Env-2, Fig 3.7) over generations
 #   OUT_DIR/best.*       a replay of C's best controller: recording, paths, frame strip, mp4
-# Every evolution checkpoints every 10 generations and resumes when called again.
+# Every evolution checkpoints every 10 generations and resumes when called again; a phase
+# that stops unfinished (--max-minutes, which extra args may lower) ends the call there.
 #   bash scripts/experiments/ch3_step.sh OUT_DIR [HOURS] [extra mjxswarm evolve args]
 # Reductions (HOURS, default 8): every phase (Env-1, and Env-2 of each setting) runs
 #   G = min(1000, (HOURS - 0.5 h for the analyses) * 3600 / (SEC_ENV1 + sum of SEC_ENV2 of the settings))
@@ -47,6 +48,13 @@ evolve() {  # SETTING SEC [extra evolve args]
   echo "ch3-step $setting: $gens generations, at most $m minutes" >&2
   mjx evolve ch3-step --setting "$setting" --generations "$gens" --out "$dir" "${resume[@]}" \
     --set chunk=10 "${sets[@]}" "${impl[@]}" --max-minutes "$m" --no-progress "$@"
+  # a phase stopped by its time limit ends the recipe here: the next phases start from its
+  # final population, so they wait for a call that resumes and completes it
+  if ! python -c "import json, sys; s = json.load(open('$dir/summary.json'))
+sys.exit(s['generations_done'] < s['generations'])"; then
+    echo "ch3-step $setting stopped before generation $gens: call the recipe again to resume" >&2
+    exit 0
+  fi
 }
 from_env1() {  # continue the shared Env-1 population (a resumed run keeps its own)
   [ -f "$out/$1/checkpoint.json" ] || echo --init-from "$out/env1-osc"
