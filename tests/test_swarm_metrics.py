@@ -180,6 +180,37 @@ def test_ellipse_recovers_known_ellipse():
   assert abs(np.asarray(e.axes[:, 0]) @ rot[:, 0]) == pytest.approx(1.0, abs=1e-5)
 
 
+def test_ellipse_of_thin_triangles_is_the_steiner_ellipse():
+  # three robots nearly in a row (snapshots of a Ch7 re-evaluation, where the unwhitened
+  # iteration gave NaN or 6e15 m), and thin triangles down to a width/length of 1e-4: the
+  # minimum ellipse of a triangle is its Steiner circumellipse, A = S^-1 / 2 about the
+  # centroid with S the points' covariance (float64 reference)
+  snapshots = np.array([
+    [[52.5102, -9.4444], [54.0222, -9.3241], [56.1566, -9.1550]],
+    [[70.0532, -11.1643], [71.1297, -11.2183], [74.9839, -11.4096]],
+    [[35.6962, 10.6888], [39.0616, 5.0776], [36.9832, 8.5438]],
+  ])
+  rng = np.random.default_rng(6)
+  thin = []
+  for ratio in (1e-1, 1e-2, 1e-3, 1e-4):
+    t = rng.uniform(0, 2 * np.pi)
+    along, across = np.array([np.cos(t), np.sin(t)]), np.array([-np.sin(t), np.cos(t)])
+    a = np.array([0.0, rng.uniform(0.2, 0.8), 1.0]) * rng.uniform(2, 8)
+    c = np.array([0.0, 1.0, -0.5]) * ratio * a[2]
+    thin.append(rng.uniform(-50, 50, 2) + np.outer(a, along) + np.outer(c, across))
+  pts = np.concatenate([snapshots, np.stack(thin)])
+  e = ellipse_batch(jp.asarray(pts, jp.float32), jp.ones(pts.shape[:2], bool))
+  for i, p in enumerate(pts):
+    d = p - p.mean(0)
+    a = np.linalg.inv(d.T @ d / 3) / 2
+    w, v = np.linalg.eigh(a)
+    major, minor = 2 / np.sqrt(w)
+    assert float(e.major[i]) == pytest.approx(major, rel=1e-4)
+    assert float(e.minor[i]) == pytest.approx(minor, rel=1e-2)
+    np.testing.assert_allclose(np.asarray(e.center[i]), p.mean(0), atol=1e-3)
+    assert abs(np.asarray(e.axes[i][:, 0]) @ v[:, 0]) == pytest.approx(1, abs=1e-5)
+
+
 def test_ellipse_degenerate_sets():
   rng = np.random.default_rng(4)
   base = rng.uniform(-5, 5, size=(6, 2))

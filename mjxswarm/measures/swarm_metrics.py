@@ -166,11 +166,15 @@ def enclosing_ellipse(
   """Minimum-area ellipse containing the points ``xy[mask]`` (Ch7 §7.3.4, factor 3).
 
   ``xy`` (N, 2), ``mask`` (N,) bool (all points if None).  Löwner-John ellipse by
-  :func:`_khachiyan` on points centred and scaled to unit size (so ``reg``, the ridge on
-  the scatter matrix, and the tolerances do not depend on metres); the result is then
-  scaled up by the largest (x - c)ᵀ A (x - c) over the points, so every point is inside
+  :func:`_khachiyan` on points centred, turned onto their principal axes and scaled to unit
+  spread along each axis (so ``reg``, the ridge on the scatter matrix, and the tolerances
+  do not depend on metres, and a thin set, e.g. three robots nearly in a row, is as well
+  conditioned as a round one: the minimum ellipse commutes with affine maps); the result is
+  then scaled up by the largest (x - c)ᵀ A (x - c) over the points, so every point is inside
   even when the iterations stop early, and the area exceeds the optimum only by the
-  remaining Khachiyan gap.  All 2 × 2 algebra is in closed form (no batched LAPACK calls).
+  remaining Khachiyan gap.  All 2 × 2 algebra is in closed form (no batched LAPACK calls);
+  the small eigenvalue (the major axis) is the determinant over the large one, so a
+  diameter ratio far beyond float32's precision keeps both diameters accurate.
 
   Degenerate sets are explicit: no point gives centre 0 and diameters 0; a single point
   gives that point and diameters 0; points on one line (two points included; spread
@@ -202,19 +206,31 @@ def enclosing_ellipse(
   seg_center = jp.where(k > 0, seg_center, jp.zeros(2, xy.dtype))
   seg_axes = jp.stack([along, across], 1)
 
-  # full ellipse: A = (1/d) S⁻¹ with d = 2, then grown to hold every point
-  u = _khachiyan(p, mask, iters, reg)
-  c, s = _moments(p, u, reg)
-  a = _sym2_inv(s) / 2.0
-  d = p - c
-  m = jp.sum((d @ a) * d, axis=1)
-  a = a / jp.max(jp.where(mask, m, 0.0))
-  small, large, v_small, v_large = _sym2_eig(a)  # the small eigenvalue is the major axis
-  # the floor keeps the unselected branch finite for degenerate sets
+  # full ellipse, in the whitened frame q = (proj_a / half_a, proj_c / half_c):
+  # A_q = (1/d) S⁻¹ with d = 2, grown to hold every point; the floors keep the unselected
+  # branch finite for degenerate sets
+  half_a = jp.maximum(jp.max(jp.where(mask, jp.abs(proj_a), 0.0)), 1e-12)
+  half_c = jp.maximum(jp.max(jp.where(mask, jp.abs(proj_c), 0.0)), 1e-12 * half_a)
+  q = jp.where(mask[:, None], jp.stack([proj_a / half_a, proj_c / half_c], 1), 0.0)
+  u = _khachiyan(q, mask, iters, reg)
+  c, s = _moments(q, u, reg)
+  aq = _sym2_inv(s) / 2.0
+  d = q - c
+  m = jp.sum((d @ aq) * d, axis=1)
+  aq = aq / jp.max(jp.where(mask, m, 0.0))
+  # A in the (along, across) frame: diag(1 / half) A_q diag(1 / half)
+  a11, a12, a22 = aq[0, 0] / half_a**2, aq[0, 1] / (half_a * half_c), aq[1, 1] / half_c**2
+  det = (aq[0, 0] * aq[1, 1] - aq[0, 1] ** 2) / (half_a * half_c) ** 2
+  large = 0.5 * (a11 + a22) + jp.hypot(0.5 * (a11 - a22), a12)
+  small = det / large  # the major axis
+  theta = 0.5 * jp.arctan2(2.0 * a12, a11 - a22)  # the large eigenvalue's direction
+  frame = jp.stack([along, across], 1)
+  v_large = frame @ jp.stack([jp.cos(theta), jp.sin(theta)])
+  v_small = frame @ jp.stack([-jp.sin(theta), jp.cos(theta)])
   major = 2.0 / jp.sqrt(jp.maximum(small, 1e-30)) * scale
   minor = 2.0 / jp.sqrt(jp.maximum(large, 1e-30)) * scale
   ell_axes = jp.stack([v_small, v_large], 1)
-  ell_center = mean + scale * c
+  ell_center = mean + scale * (frame @ (c * jp.stack([half_a, half_c])))
 
   return Ellipse(
     center=jp.where(degenerate, seg_center, ell_center),
