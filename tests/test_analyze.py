@@ -152,6 +152,20 @@ def test_compare_reads_the_table(evaluated, tmp_path, capsys):
   assert {p.name for p in (tmp_path / 'two').glob('*_stats.md')} == {'x_final_stats.md', 'total_stats.md'}
   assert analyze.main(['compare', str(out / 'evaluation.csv'), '--value', 'total', '--value', 'nope']) == 2
   assert '--value nope: ' in capsys.readouterr().err
+  # several tables (e.g. two checkpoints' re-evaluations) are compared as one
+  full = table.read_csv(out / 'evaluation.csv')
+  first = full['controller'] == full['controller'][0]
+  table.write_csv(tmp_path / 'a.csv', table.select(full, first))
+  table.write_csv(tmp_path / 'b.csv', table.select(full, ~first))
+  argv = ['--value', 'x_final', '--group', 'controller', '--by', 'condition']
+  assert analyze.main(['compare', str(out / 'evaluation.csv'), *argv, '--out', str(tmp_path / 'one')]) == 0
+  assert analyze.main(['compare', str(tmp_path / 'a.csv'), str(tmp_path / 'b.csv'), *argv, '--out', str(tmp_path / 'ab')]) == 0
+  one, ab = (table.read_csv(tmp_path / d / 'x_final_pairwise.csv') for d in ('one', 'ab'))
+  np.testing.assert_array_equal(np.sort(one['p']), np.sort(ab['p']))
+  table.write_csv(tmp_path / 'c.csv', {k: v for k, v in full.items() if k != 'total'})
+  capsys.readouterr()
+  assert analyze.main(['compare', str(tmp_path / 'a.csv'), str(tmp_path / 'c.csv'), '--value', 'x_final']) == 2
+  assert 'differ from' in capsys.readouterr().err
 
 
 def test_a_scene_condition_changes_the_scene():

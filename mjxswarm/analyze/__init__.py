@@ -137,7 +137,9 @@ def parser() -> argparse.ArgumentParser:
   e.set_defaults(handler=cmd_evaluate)
 
   c = sub.add_parser('compare', help='statistics of a re-evaluation table')
-  c.add_argument('table', help='evaluation.csv (or any tidy CSV)')
+  c.add_argument(
+    'table', nargs='+', help='evaluation.csv (or any tidy CSV); several with the same columns are one table'
+  )
   c.add_argument(
     '--value', action='append', default=None, help='the column compared (default total); repeat it for several'
   )

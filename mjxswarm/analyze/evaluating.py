@@ -275,13 +275,19 @@ def _physics_backend(sources) -> str:
 def cmd_compare(args: argparse.Namespace) -> int:
   from mjxswarm.analysis import table
 
-  t = table.read_csv(args.table)
+  paths = [args.table] if isinstance(args.table, str) else list(args.table)
+  parts = [table.read_csv(p) for p in paths]
+  for p, part in zip(paths[1:], parts[1:]):  # rows of several tables (e.g. two checkpoints') are one table
+    if list(part) != list(parts[0]):
+      raise ValueError(f'table {p}: columns {", ".join(part)} differ from {paths[0]}\'s: {", ".join(parts[0])}')
+  t = table.concat(parts)
+  name = ' + '.join(paths)
   values = [args.value] if isinstance(args.value, str) else (args.value or ['total'])
   for v in values:  # a missing column fails before any output
     if v not in t:
-      raise ValueError(f'--value {v}: {args.table} has no such column; columns: {", ".join(t)}')
+      raise ValueError(f'--value {v}: {name} has no such column; columns: {", ".join(t)}')
   for v in values:
-    _compare_one(argparse.Namespace(**{**vars(args), 'value': v}), t)
+    _compare_one(argparse.Namespace(**{**vars(args), 'value': v, 'table': name}), t)
   return 0
 
 
