@@ -3,14 +3,14 @@
 # policy and its untrained policy (the weights its training started from) in CH7_EPISODES (50)
 # fresh episodes of the whole episode length, with the measurement factors over time;
 # Mann-Whitney U of trained against untrained, pooled over seeds (stats/) and per seed
-# (stats_per_seed/), for the largest cluster, the cluster's mean x, the ellipse's diameters and
-# the return at the last step; the paths (Fig 7.7) and factors over time (Fig 7.8) of the seed
+# (stats_per_seed/), for the largest cluster, the cluster's mean x, the ellipse's diameters (at
+# the last step), r2 per step and the return (over the episode); the paths (Fig 7.7) and factors over time (Fig 7.8) of the seed
 # with the highest r1 over the last 20 % of updates, trained and untrained (fig/).
 #   bash scripts/experiments/ch7_reevaluate.sh RUN_DIR
 set -euo pipefail
 run=${1:?RUN_DIR}; episodes=${CH7_EPISODES:-50}; ev=$run/eval
 python -m mjxswarm analyze evaluate "$run" --untrained --evaluations "$episodes" --seed 123 --series --out "$ev"
-values=(); for v in n_largest_cluster mean_x d_major d_minor return; do values+=(--value "$v"); done
+values=(); for v in n_largest_cluster mean_x d_major d_minor r2 return; do values+=(--value "$v"); done
 python -m mjxswarm analyze compare "$ev/evaluation.csv" "${values[@]}" --group update --out "$ev/stats" > /dev/null
 python -m mjxswarm analyze compare "$ev/evaluation.csv" "${values[@]}" --group update --by trial \
   --out "$ev/stats_per_seed" > /dev/null
