@@ -18,6 +18,7 @@ import pytest
 from PIL import Image
 
 from mjxswarm import analyze, runio
+from mjxswarm.analyze import evaluating
 from mjxswarm.analysis import evaluate, table, torso
 from mjxswarm.evo import seeding
 from mjxswarm.experiments import presets, recipes
@@ -166,6 +167,19 @@ def test_compare_reads_the_table(evaluated, tmp_path, capsys):
   capsys.readouterr()
   assert analyze.main(['compare', str(tmp_path / 'a.csv'), str(tmp_path / 'c.csv'), '--value', 'x_final']) == 2
   assert 'differ from' in capsys.readouterr().err
+
+
+def test_nonfinite_measurement_factors_are_counted():
+  # an unflagged episode with a NaN or infinite factor, at the last step or as an episode mean,
+  # counts once; a flagged one is already reported as flagged
+  t = {
+    'd_major': np.array([1.0, np.nan, 2.0, np.inf, 3.0]),
+    'd_major_mean': np.array([1.0, 1.0, np.nan, 1.0, np.nan]),
+    'mean_x': np.array([0.0, np.inf, 0.0, 0.0, 0.0]),
+    'flagged': np.array([0.0, 0.0, 0.0, 1.0, 0.0]),
+  }
+  assert evaluating.nonfinite_factor_rows(t) == 3
+  assert evaluating.nonfinite_factor_rows({'total': np.array([np.nan])}) == 0  # no factor columns
 
 
 def test_a_scene_condition_changes_the_scene():
@@ -429,6 +443,7 @@ def test_evaluate_a_ppo_run_with_its_factor_series(ppo_run, tmp_path):
   assert recipes.Recipe(**json.loads(str(z['recipe']))).config() == recipes.Recipe.load(ppo_run).config()
   meta = json.loads((out / 'evaluation.json').read_text())
   assert meta['series'] == [dict(file=f'series/ch7_{best}.npz', controller=f'ch7:{best}', condition='base')]
+  assert meta['nonfinite_factor_rows'] == 0
   fig = tmp_path / 'fig'
   assert analyze.main(['figures', '--series', str(out / 'series' / f'ch7_{best}.npz'), '--out', str(fig)]) == 0
   for name in ('factors.png', f'ch7_{best}_trajectories.png', f'ch7_{best}_heat_map.png'):

@@ -231,6 +231,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     set=list(args.set),
     rows=table.rows(result),
     flagged_rows=_flagged(result),
+    nonfinite_factor_rows=nonfinite_factor_rows(result) if all(s.kind == 'train' for s in sources) else None,
     series=[
       dict(file=str(w.relative_to(out)), controller=s.label, condition=s.condition.label)
       for w, s in zip(written, series)
@@ -246,6 +247,11 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
       f"warning: {meta['flagged_rows']} of {table.rows(result)} evaluations flagged by the physics "
       '(physics_ok = 0, total = NaN; the flags column names the bits: mjxswarm.sim.physics.FLAG_NAMES)'
     )
+  if meta['nonfinite_factor_rows']:
+    log(
+      f"warning: {meta['nonfinite_factor_rows']} of {table.rows(result)} unflagged episodes have a "
+      'non-finite measurement factor (n_largest_cluster, mean_x, d_major, d_minor or their episode means)'
+    )
   log(f'{table.rows(result)} rows in {wall:.1f} s -> {csv}')
   print(csv)
   for w in written:
@@ -258,6 +264,20 @@ def _flagged(t) -> int:
   if 'physics_ok' in t:
     return int(np.sum(np.asarray(t['physics_ok']) < 1))
   return int(np.sum(np.asarray(t.get('flagged', [])) > 0))
+
+
+def nonfinite_factor_rows(t) -> int:
+  """Unflagged rows of a PPO table with a non-finite measurement factor (Ch7 §7.3.4) at the
+  last step or as an episode mean: a fault of the factor kernels, never of the physics."""
+  from mjxswarm.analysis.evaluate import FACTORS
+
+  names = [c for f in FACTORS for c in (f, f'{f}_mean') if c in t]
+  if not names:
+    return 0
+  bad = np.zeros(len(t[names[0]]), bool)
+  for c in names:
+    bad |= ~np.isfinite(np.asarray(t[c], np.float64))
+  return int(np.sum(bad & (np.asarray(t.get('flagged', np.zeros(len(bad)))) <= 0)))
 
 
 def _physics_backend(sources) -> str:
