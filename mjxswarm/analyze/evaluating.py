@@ -266,7 +266,7 @@ def _flagged(t) -> int:
   return int(np.sum(np.asarray(t.get('flagged', [])) > 0))
 
 
-def nonfinite_factor_rows(t) -> int:
+def nonfinite_factor_rows(t: Dict[str, np.ndarray]) -> int:
   """Unflagged rows of a PPO table with a non-finite measurement factor (Ch7 §7.3.4) at the
   last step or as an episode mean: a fault of the factor kernels, never of the physics."""
   from mjxswarm.analysis.evaluate import FACTORS
