@@ -295,7 +295,7 @@ def _physics_backend(sources) -> str:
 def cmd_compare(args: argparse.Namespace) -> int:
   from mjxswarm.analysis import table
 
-  paths = [args.table] if isinstance(args.table, str) else list(args.table)
+  paths = list(args.table)  # one or more CSVs (nargs '+')
   parts = [table.read_csv(p) for p in paths]
   for p, part in zip(paths[1:], parts[1:]):  # rows of several tables (e.g. two checkpoints') are one table
     if list(part) != list(parts[0]):

@@ -204,7 +204,7 @@ def enclosing_ellipse(
   # segment: midpoint of the extremes along the principal axis
   seg_center = mean + scale * (0.5 * (lo_a + hi_a) * along + 0.5 * (lo_c + hi_c) * across)
   seg_center = jp.where(k > 0, seg_center, jp.zeros(2, xy.dtype))
-  seg_axes = jp.stack([along, across], 1)
+  frame = jp.stack([along, across], 1)  # columns: the principal axes (the segment's axes)
 
   # full ellipse, in the whitened frame q = (proj_a / half_a, proj_c / half_c):
   # A_q = (1/d) S⁻¹ with d = 2, grown to hold every point; the floors keep the unselected
@@ -224,7 +224,6 @@ def enclosing_ellipse(
   large = 0.5 * (a11 + a22) + jp.hypot(0.5 * (a11 - a22), a12)
   small = det / large  # the major axis
   theta = 0.5 * jp.arctan2(2.0 * a12, a11 - a22)  # the large eigenvalue's direction
-  frame = jp.stack([along, across], 1)
   v_large = frame @ jp.stack([jp.cos(theta), jp.sin(theta)])
   v_small = frame @ jp.stack([-jp.sin(theta), jp.cos(theta)])
   major = 2.0 / jp.sqrt(jp.maximum(small, 1e-30)) * scale
@@ -234,7 +233,7 @@ def enclosing_ellipse(
 
   return Ellipse(
     center=jp.where(degenerate, seg_center, ell_center),
-    axes=jp.where(degenerate, seg_axes, ell_axes),
+    axes=jp.where(degenerate, frame, ell_axes),
     major=jp.where(degenerate, length * scale, major),
     minor=jp.where(degenerate, 0.0, minor),
   )

@@ -4,8 +4,9 @@
 # fresh episodes of the whole episode length, with the measurement factors over time;
 # Mann-Whitney U of trained against untrained, pooled over seeds (stats/) and per seed
 # (stats_per_seed/), for the largest cluster, the cluster's mean x, the ellipse's diameters (at
-# the last step), r2 per step and the return (over the episode); the paths (Fig 7.7) and factors over time (Fig 7.8) of the seed
-# with the highest r1 over the last 20 % of updates, trained and untrained (fig/).
+# the last step), r2 per step and the return (over the episode); the paths (Fig 7.7) and
+# factors over time (Fig 7.8) of the seed with the highest r1 over the last 20 % of updates,
+# trained and untrained (fig/).
 #   bash scripts/experiments/ch7_reevaluate.sh RUN_DIR
 set -euo pipefail
 run=${1:?RUN_DIR}; episodes=${CH7_EPISODES:-50}; ev=$run/eval
