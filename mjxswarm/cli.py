@@ -125,7 +125,9 @@ def build_parser() -> argparse.ArgumentParser:
   _scene_args(info, positional_help=f'{names}; `mjxswarm info --list` lists them')
   info.add_argument('--json', action='store_true', help='print one JSON object')
   info.add_argument('--list', action='store_true', help='list the arenas and presets and exit')
-  info.add_argument('--setting', default=None, help="a preset's setting (e.g. 0-A, 1-C)")
+  info.add_argument(
+    '--setting', default=None, help="a preset's setting (e.g. 0-A, 1-C; ch7-line: D, or a comma list A,B,C,D)"
+  )
   info.add_argument(
     '--layout',
     default=None,
@@ -243,9 +245,10 @@ def build_parser() -> argparse.ArgumentParser:
   trn.add_argument(
     '--setting',
     default=None,
-    help='the preset\'s setting (ch7-line: reward setting A, B, C, D, D1 (D′), D2 (D″); default D)',
+    help='the preset\'s setting (ch7-line: reward setting A, B, C, D, D1 (D′), D2 (D″); default D), '
+    'or a comma list of A-D (e.g. A,B,C,D): those settings side by side in one program, --seeds each',
   )
-  trn.add_argument('--seeds', type=_int_in(1), default=None, help='learning trials (vmapped)')
+  trn.add_argument('--seeds', type=_int_in(1), default=None, help='learning trials (vmapped; per setting)')
   trn.add_argument(
     '--set',
     action='append',
@@ -375,7 +378,8 @@ def _cmd_info(args, parser) -> int:
     experiments = _experiments().EXPERIMENTS
     print('presets: ' + ', '.join(sorted(experiments)))
     for name, e in sorted(experiments.items()):
-      settings = f" [settings {', '.join(e.settings)}; default {e.default}]" if e.settings else ''
+      combine = f"; {','.join(e.combinable)} as a comma list" if e.combinable else ''
+      settings = f" [settings {', '.join(e.settings)}; default {e.default}{combine}]" if e.settings else ''
       print(f'  {name} ({e.kind}): {e.help}{settings}')
     return 0
   if args.layout is not None:
@@ -668,9 +672,12 @@ def _cmd_train(args, parser) -> int:
     return _interrupted('train', out)
   done = int(np.asarray(state.update).reshape(-1)[0])
   del state
+  per, over = f'{config.seeds} seeds', 'seeds'
+  if config.settings:
+    per, over = f'{len(config.settings)} settings x {per}', 'trainings'
   print(
-    f'{config.name} {config.task.setting}: {done} of {config.ppo.updates} updates x {config.seeds} seeds; '
-    f'reward/step {train.last_reward(metrics):.4g} (last update, mean over seeds); run directory {out}'
+    f'{config.name} {config.setting_label}: {done} of {config.ppo.updates} updates x {per}; '
+    f'reward/step {train.last_reward(metrics):.4g} (last update, mean over {over}); run directory {out}'
   )
   return 0
 

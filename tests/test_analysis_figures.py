@@ -397,6 +397,14 @@ def test_curves_mean_over_trials_per_run_and_sweep_point(tmp_path):
   lines = [ln for ln in both.lines if ln.get_gid() == 'curve']
   np.testing.assert_array_equal(lines[0].get_xdata(), [4, 8, 12])
   np.testing.assert_array_equal(lines[1].get_xdata(), [16, 32])
+  # a run of several reward settings: one curve per setting, over its own seeds
+  _write_metrics(
+    tmp_path / 'AD' / 'metrics.csv', ['update', 'seed', 'setting', 'env_steps', 'reward'],
+    [(u, s, 'AD'[s // 2], (u + 1) * 4, u + 10 * (s // 2) + s % 2) for u in range(3) for s in range(4)],
+  )
+  lines = [ln for ln in figures.curves(tmp_path / 'AD', 'reward', x='update', ax=_axes()).lines if ln.get_gid() == 'curve']
+  assert [ln.get_label() for ln in lines] == ['AD [A]', 'AD [D]']
+  np.testing.assert_allclose(lines[1].get_ydata(), [10.5, 11.5, 12.5])
   with pytest.raises(ValueError, match="no column 'generation'"):
     figures.curves(tmp_path / 'D', 'reward', ax=_axes())
   with pytest.raises(ValueError, match='is missing or has no rows'):

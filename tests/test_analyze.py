@@ -285,6 +285,28 @@ def test_sources_pick_trials_by_index_or_by_their_metrics(evaluated, tmp_path):
     _labels(f'{run}:2')
 
 
+def test_sources_of_a_run_of_several_settings_pick_the_best_seed_of_each(tmp_path):
+  """A PPO run of settings A and D (2 seeds each: trainings 0-3): ``RUN:S`` picks trainings,
+  ``--best-by`` the best of each setting; the evaluation labels each with its setting and
+  evaluates it with that setting's reward."""
+  run = tmp_path / 'ad'
+  recipe = recipes.Recipe('train', 'ch7-line', 'A,D', TINY_PPO, trials=2)
+  recipe.save(run)
+  rows = [(u, s, 'AD'[s // 2], [1, 3, 2, 0][s] * u) for u in range(5) for s in range(4)]
+  (run / 'metrics.csv').write_text('update,seed,setting,info_r1\n' + ''.join(f'{u},{s},{x},{v}\n' for u, s, x, v in rows))
+  assert _labels(f'{run}:3,0') == ['ad:3', 'ad:0']
+  assert _labels(str(run), '--best-by', 'info_r1') == ['ad:1', 'ad:2']  # A's best is 1, D's 2
+  assert _labels(f'{run}:0,1', '--best-by', 'info_r1') == ['ad:1']
+  with pytest.raises(ValueError, match='seeds'):
+    _labels(f'{run}:4')
+  config = recipe.config()
+  assert config.training_settings == ('A', 'A', 'D', 'D')
+  with pytest.raises(ValueError, match=r"trains settings A,D; give settings=, one of \['A', 'D'\] per policy"):
+    evaluate.reevaluate_policies(config, ['x'], *[{'w': np.zeros((1, 1))}] * 2)
+  with pytest.raises(ValueError, match=r"settings\[...\]='B'; allowed: \['A', 'D'\]"):
+    evaluate.reevaluate_policies(config, ['x'], *[{'w': np.zeros((1, 1))}] * 2, settings=['B'])
+
+
 # --------------------------------------------------------------------------- recordings
 
 

@@ -414,3 +414,31 @@ def test_gate_boundary_and_combine():
     got, _ = R.combine(r1, r2, R.reward_params('C'), episode)
     np.testing.assert_allclose(got, values, rtol=1e-6, err_msg=str(episode))
   assert np.isnan(R.gate(jp.asarray(np.nan), 0.04))
+
+
+def test_trainings_of_several_settings_reward_as_their_settings():
+  """The stacked per-training params of a run of settings A-D (``train.training_reward_params``,
+  vmapped like the trainings): A's trainings weight r2 by 0, B's by 1, C's by 0 before
+  E_r_change, D's by the gate g(r1); each training's terms equal its single setting's."""
+  import dataclasses
+  from mjxswarm.experiments import presets
+  from mjxswarm.rl import train
+  d, ref = trajectory()
+  c = presets.ch7_line('A,B,C,D')  # the task's constants (k2 here) are every setting's
+  c = dataclasses.replace(c, seeds=2, task=dataclasses.replace(c.task, reward_params=R.reward_params('A', k2=0.5)))
+  stacked = train.training_reward_params(c)
+  assert jax.tree.leaves(stacked)[0].shape == (8,)
+  many = jax.jit(jax.vmap(lambda q: R.rollout(REWARD, info(d), info(ref), q, jp.asarray(3, jp.int32))))
+  got = jax.device_get(many(stacked))
+  for i, s in enumerate(c.training_settings):
+    one = terms_of(REWARD, d, ref, R.reward_params(s, k2=0.5), 3)
+    np.testing.assert_allclose(got['reward'][i], one['reward'], rtol=1e-6, atol=1e-9, err_msg=s)
+    w, r1 = got['r2_weight'][i], got['r1'][i]
+    if s in ('A', 'C'):
+      np.testing.assert_array_equal(w, 0.0)
+      np.testing.assert_array_equal(got['reward'][i], r1)
+    elif s == 'B':
+      np.testing.assert_array_equal(w, 1.0)
+    else:
+      np.testing.assert_array_equal(w, (r1 >= 0.04).astype(np.float32))
+      assert (w == 0).any() and (w == 1).any()  # the gate shuts r2 somewhere, opens it elsewhere

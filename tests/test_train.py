@@ -13,8 +13,9 @@ import jax.numpy as jp
 import numpy as np
 import pytest
 
+from mjxswarm import runio
 from mjxswarm.sim import physics
-from mjxswarm.rl import ppo, swarm_env, train
+from mjxswarm.rl import ppo, rewards, swarm_env, train
 from mjxswarm.experiments import presets
 
 
@@ -106,6 +107,10 @@ def test_ch7_line_preset():
     (['ch7-line', '--set', 'ppo.bogus=1'], "no field 'bogus'"),
     (['ch7-line', '--set', 'ppo.minibatch_size=1000'], 'minibatch_size'),
     (['ch4-exp0'], "preset 'ch4-exp0' is for `mjxswarm evolve`; allowed: ['ch7-line']"),
+    (['ch7-line', '--setting', 'A,E'], "--setting='A,E': unknown setting 'E'; allowed in a list: ['A', 'B', 'C', 'D']"),
+    (['ch7-line', '--setting', 'A,D1'], "--setting='A,D1': 'D1' cannot train beside other settings"),
+    (['ch7-line', '--setting', 'B,B'], "--setting='B,B': B given twice; allowed: each of ['A', 'B', 'C', 'D'] once"),
+    (['ch7-line', '--setting', 'A,B', '--set', 'reward.use_gate=1'], 'reward_params.use_gate=1.0; allowed with'),
 ])
 def test_train_cli_rejects_bad_input(args, needle, tmp_path, capsys, monkeypatch):
   """`mjxswarm train` exits 2 naming the bad argument before anything trains (called in this
@@ -127,6 +132,38 @@ def test_train_cli_rejects_bad_input(args, needle, tmp_path, capsys, monkeypatch
   assert exit_.value.code == 2, err
   assert needle in err
   assert not (tmp_path / 'x').exists()
+
+
+def test_train_and_info_take_a_comma_list_of_settings(tmp_path, capsys, monkeypatch):
+  """``--setting A,B --seeds 2`` is one run of 2 × 2 trainings (its recipe keeps the list);
+  ``info --setting A,B --json`` shows the settings and each one's reward params."""
+  from mjxswarm import cli
+  from mjxswarm.experiments import recipes
+
+  seen = []
+
+  def fake_train(config, out, **kw):
+    seen.append(config)
+    raise KeyboardInterrupt  # stops before anything compiles; the CLI says where the run stands
+
+  monkeypatch.setattr(train, 'train', fake_train)
+  for var in ('MUJOCO_GL', 'PYOPENGL_PLATFORM'):
+    if var in os.environ:
+      monkeypatch.setenv(var, os.environ[var])
+    else:
+      monkeypatch.delenv(var, raising=False)
+  out = tmp_path / 'ab'
+  assert cli.main(['train', 'ch7-line', '--setting', 'A,B', '--seeds', '2', '--out', str(out)]) == cli.INTERRUPTED
+  (config,) = seen
+  assert config.settings == ('A', 'B') and config.seeds == 2 and config.trainings == 4
+  assert recipes.Recipe.load(out).setting == 'A,B' and recipes.Recipe.load(out).config() == config
+  capsys.readouterr()
+  assert cli.main(['info', 'ch7-line', '--setting', 'A,B', '--json']) == 0
+  facts = json.loads(capsys.readouterr().out)
+  assert facts['setting'] == 'A,B' and facts['settings'] == ['A', 'B'] and facts['trainings'] == 20
+  assert {s: facts['reward_params'][s]['use_r2'] for s in 'AB'} == {'A': 0.0, 'B': 1.0}
+  assert cli.main(['info', '--list']) == 0
+  assert 'default D; A,B,C,D as a comma list' in capsys.readouterr().out
 
 
 def _second_task():
@@ -246,3 +283,172 @@ def test_a_checkpoint_leaves_out_the_next_episode_starts(switch_run):
   start_bytes = sum(x.nbytes for x in jax.tree.leaves(full_state.env_state.start))
   assert sum(np.asarray(x).nbytes for x in saved.values()) == sum(x.nbytes for x in rest)
   assert start_bytes > 0.2 * sum(x.nbytes for x in whole)  # a quarter at this tiny size
+
+
+# ----------------------------------------------------------------------------- several settings
+SINGLE_METRICS = ['update', 'seed', 'env_steps', 'approx_kl', 'clip_fraction', 'entropy', 'episode_return',
+                  'episodes', 'grad_norm', 'policy_loss', 'reward', 'value_loss', 'info_flagged', 'info_r1', 'info_r2']
+SINGLE_FACTS = ['name', 'setting', 'obs_size', 'robots', 'arena', 'actors', 'horizon', 'episode_steps',
+                'total_steps', 'updates', 'seeds', 'ppo', 'reward_params', 'rough_after_episode']
+
+
+def test_a_single_setting_run_keeps_its_files_and_state(switch_run):
+  """A run of one setting is as it was before several could train together: metrics.csv's
+  columns, config.json's facts, no reward params in the env state (the checkpoint holds the
+  same arrays: see the checkpoint test above), one training per seed."""
+  config, programs, full_state, _, run_a = switch_run
+  assert not config.settings and config.trainings == config.seeds == 2
+  assert config.training_settings == ('D', 'D') and config.setting_label == 'D'
+  with open(run_a / 'metrics.csv') as f:
+    assert next(csv.reader(f)) == SINGLE_METRICS
+  facts = json.loads((run_a / 'config.json').read_text())
+  assert list(facts) == SINGLE_FACTS and facts['setting'] == 'D' and facts['seeds'] == 2
+  assert facts['reward_params'] == runio.as_json(runio.plain(config.task.reward_params))
+  assert full_state.env_state.reward_params is None
+  assert 'training_settings' not in json.loads((run_a / 'summary.json').read_text())
+  assert programs.reward_params is None
+
+
+def multi_config(**kw):
+  """B and D side by side, the tiny run's two seeds each (seed 1): trainings 0, 1 are B's seeds
+  0, 1 and trainings 2, 3 D's."""
+  base = dict(task=tiny_task(setting='B'), settings=('B', 'D'))
+  base.update(kw)
+  return tiny_config(**base)
+
+
+@pytest.fixture(scope='module')
+def multi_run(tmp_path_factory):
+  """(config, programs, final state, metrics, run directory) of the tiny run of settings B and
+  D in one program, 2 updates."""
+  config = multi_config()
+  programs = train.Programs(config)
+  out = tmp_path_factory.mktemp('multi') / 'bd'
+  state, metrics = train.train(config, out, progress=False, programs=programs, stop_after=2)
+  return config, programs, state, metrics, out
+
+
+def _assert_same_metrics(a, b, what):
+  for k in sorted(set(a) - {'info'}):
+    np.testing.assert_allclose(a[k], b[k], rtol=1e-5, atol=1e-6 if 'loss' in k else 1e-8, err_msg=f'{what}: {k}')
+  for k in a['info']:
+    np.testing.assert_allclose(a['info'][k], b['info'][k], rtol=1e-5, atol=1e-8, err_msg=f'{what}: info {k}')
+
+
+def test_several_settings_in_one_program_train_as_each_alone(multi_run, switch_run):
+  """Setting D's trainings of the B,D program equal the single-setting D run of the same seed
+  and seeds (the tiny run above, before its task switch), update by update; B's reward every
+  step is r1 + r2 (so its mean per-step reward is r1's plus r2's) while D's gate stays shut at
+  r1 < α = 0.04, so the two settings' trainings part where a robot saw an LED.  metrics.csv,
+  config.json and summary.json say each training's setting; the checkpoint resumes exactly."""
+  config, programs, state, m, out = multi_run
+  _, _, _, single, _ = switch_run
+  assert config.trainings == 4 and config.training_settings == ('B', 'B', 'D', 'D')
+  params = state.env_state.reward_params  # (trainings, actors) per leaf
+  np.testing.assert_array_equal(params.use_r2, [[1, 1]] * 4)
+  np.testing.assert_array_equal(params.use_gate, [[0, 0], [0, 0], [1, 1], [1, 1]])
+  d = jax.tree.map(lambda x: x[2:], m)
+  _assert_same_metrics(d, jax.tree.map(lambda x: x[:, :2], single), 'setting D')
+  b = jax.tree.map(lambda x: x[:2], m)
+  np.testing.assert_allclose(b['reward'], b['info']['r1'] + b['info']['r2'], rtol=1e-5, atol=1e-9)
+  np.testing.assert_allclose(d['reward'], d['info']['r1'], rtol=1e-5, atol=1e-9)
+  assert (b['info']['r2'] > 0).any()  # LEDs were seen: B's reward differs from D's
+  assert not np.allclose(b['reward'], d['reward'])
+  rows = list(csv.DictReader(io.StringIO((out / 'metrics.csv').read_text())))
+  assert list(rows[0])[:4] == ['update', 'seed', 'setting', 'env_steps'] and list(rows[0])[4:] == SINGLE_METRICS[3:]
+  assert [(r['seed'], r['setting']) for r in rows[:4]] == [('0', 'B'), ('1', 'B'), ('2', 'D'), ('3', 'D')]
+  np.testing.assert_allclose([float(r['reward']) for r in rows[:4]], m['reward'][:, 0], rtol=1e-6)
+  facts = json.loads((out / 'config.json').read_text())
+  assert facts['setting'] == 'B,D' and facts['settings'] == ['B', 'D'] and facts['seeds'] == 2
+  assert facts['trainings'] == 4 and facts['training_settings'] == ['B', 'B', 'D', 'D']
+  assert facts['reward_params']['B']['use_gate'] == 0.0 and facts['reward_params']['D']['use_gate'] == 1.0
+  assert json.loads((out / 'summary.json').read_text())['training_settings'] == ['B', 'B', 'D', 'D']
+  # stopped after update 1, resumed: the uninterrupted run (reward params restored from the checkpoint)
+  part = out.parent / 'part'
+  train.train(config, part, progress=False, programs=programs, stop_after=1)
+  rest, _ = train.train(config, part, progress=False, resume=True, programs=programs, stop_after=1)
+  jax.tree.map(np.testing.assert_array_equal, state.net, rest.net)
+  for a, b in zip(jax.tree.leaves(state.env_state.reward_params), jax.tree.leaves(rest.env_state.reward_params)):
+    np.testing.assert_array_equal(a, b)
+  assert (part / 'metrics.csv').read_text() == (out / 'metrics.csv').read_text()
+  with pytest.raises(ValueError, match='settings'):
+    train.train(tiny_config(), None, progress=False, programs=programs)
+
+
+@pytest.mark.slow
+def test_the_other_setting_of_a_multi_setting_run_equals_its_single_setting_run(multi_run):
+  """Setting B's trainings of the B,D program equal the single-setting B run of the same seed
+  and seeds (a program of its own: B's params are its constants)."""
+  config, _, _, m, _ = multi_run
+  single = dataclasses.replace(config, settings=())
+  assert single.task.setting == 'B'
+  _, alone = train.train(single, None, progress=False, stop_after=2)
+  _assert_same_metrics(jax.tree.map(lambda x: x[:2], m), alone, 'setting B')
+
+
+@pytest.mark.slow
+def test_a_multi_setting_run_is_reevaluated_with_each_trainings_setting(multi_run):
+  """``reevaluate_policies`` with each policy's setting: the table says it, and a policy's
+  return is its setting's reward (B: r1 + r2 every step, D: r1 while the gate is shut); B's
+  policies rewarded as D instead run the same episodes and lose exactly their r2."""
+  from mjxswarm.analysis import evaluate
+  config, _, state, _, _ = multi_run
+  order = np.array([0, 1, 2, 3, 0, 1])
+  settings = [*config.training_settings, 'D', 'D']
+  labels = [f'bd:{i}' for i in range(4)] + ['bd:0 as D', 'bd:1 as D']
+  pick = lambda x: x[order]
+  # the policies with their LEDs lit (mean LED actions 1 > 0.5), so that robots see LEDs and earn r2
+  lit = lambda path, x: x.at[..., 12:].add(1.0) if 'bias' in jax.tree_util.keystr(path) and x.shape[-1] == 14 else x
+  nets = jax.tree_util.tree_map_with_path(lit, jax.tree.map(pick, state.net))
+  res = evaluate.reevaluate_policies(config, labels, nets, jax.tree.map(pick, state.obs_stats), episodes=16, seed=4,
+                                     settings=settings)
+  steps = config.task.episode_steps
+  for (tab, _), setting in zip(res, settings):
+    assert list(tab['setting']) == [setting] * 16
+    want = tab['r1'] + (tab['r2'] if setting == 'B' else 0.0)
+    np.testing.assert_allclose(tab['return'], steps * want, rtol=1e-5, atol=1e-8)
+  for (b, _), (as_d, _) in zip(res[:2], res[4:]):  # one policy, two rewards: the same episodes
+    np.testing.assert_allclose(as_d['mean_x'], b['mean_x'], rtol=1e-6)
+    np.testing.assert_allclose(as_d['return'], b['return'] - steps * b['r2'], rtol=1e-5, atol=1e-6)  # float32 sums
+  assert all((t['r2'] > 0).any() for t, _ in res[:2])  # they saw LEDs: B's and D's rewards part
+
+
+@pytest.mark.parametrize('settings,needle', [
+    (('A', 'D1'), "'D1' cannot train beside other settings (it changes the terrain"),
+    (('A', 'D2'), "'D2' cannot train beside other settings"),
+    (('A', 'E'), "unknown setting 'E'; allowed in a list: ['A', 'B', 'C', 'D']"),
+    (('A', 'A'), "A given twice; allowed: each of ['A', 'B', 'C', 'D'] once"),
+    (('A',), "allowed: two or more of ['A', 'B', 'C', 'D']"),
+    (['A', 'B'], 'must be a tuple of setting names'),
+])
+def test_train_config_settings_are_checked(settings, needle):
+  """``TrainConfig.settings`` names the field and the allowed values before anything compiles;
+  so do the preset (``ch7-line --setting A,D1``) and the task/flag/D″ combinations."""
+  with pytest.raises(ValueError) as e:
+    multi_config(task=tiny_task(setting=settings[0]), settings=settings)
+  assert 'TrainConfig.settings=' in str(e.value) and needle in str(e.value)
+  if isinstance(settings, tuple) and len(settings) > 1:
+    with pytest.raises(ValueError) as e:
+      presets.ch7_line(','.join(settings))
+    assert f"ch7-line --setting='{','.join(settings)}'" in str(e.value) and needle in str(e.value)
+
+
+def test_train_config_settings_combinations():
+  with pytest.raises(ValueError, match=r"TrainConfig.task.setting='D'; allowed: 'B'"):
+    multi_config(task=tiny_task(setting='D'))
+  with pytest.raises(ValueError, match='TrainConfig.rough_task is set; allowed with TrainConfig.settings: None'):
+    multi_config(rough_task=_second_task())
+  c = presets.ch7_line('A,B,C,D')
+  with pytest.raises(ValueError, match=r'reward_params.use_r2=1.0; allowed with TrainConfig.settings: 0.0'):
+    train.apply_overrides(c, ['reward.use_r2=1'])
+  c = train.apply_overrides(c, ['seeds=3', 'reward.k2=0.5'])  # a constant applies to every setting
+  assert c.trainings == 12 and c.training_settings == tuple('AAABBBCCCDDD') and c.setting_label == 'A,B,C,D'
+  assert all(c.reward_params_of(s) == rewards.reward_params(s, k2=0.5) for s in 'ABCD')
+  stacked = train.training_reward_params(c)
+  np.testing.assert_array_equal(stacked.use_switch, [0] * 6 + [1] * 3 + [0] * 3)
+  np.testing.assert_array_equal(stacked.k2, np.full(12, 0.5, np.float32))
+  keys = jax.random.key_data(train._seed_keys(c))  # seed k of every setting: the single-setting run's key
+  alone = jax.random.key_data(train._seed_keys(dataclasses.replace(presets.ch7_line('C'), seeds=3)))
+  np.testing.assert_array_equal(keys, np.concatenate([alone] * 4))
+  with pytest.raises(ValueError, match=r"setting='D1'; allowed: \['A', 'B', 'C', 'D'\]"):
+    c.reward_params_of('D1')

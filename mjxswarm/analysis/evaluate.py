@@ -300,12 +300,14 @@ def reevaluate_policy(
   steps: Optional[int] = None,
   rough: bool = False,
   update: Optional[int] = None,
+  setting: Optional[str] = None,
 ) -> Tuple[table_lib.Table, Dict[str, np.ndarray]]:
   """A trained policy (one seed's ``net`` and ``obs_stats`` of a :class:`mjxswarm.rl.train.TrainConfig`
   run) in ``episodes`` fresh episodes under ``condition`` (Ch7 §7.3.4).  Returns the table (a row
-  per episode: ``return`` (the summed mean reward), the mean of r1 and r2, each measurement
-  factor at the last step and its mean over the episode, ``flagged``; ``update``, the PPO update the
-  policy comes from, when given) and the factors over time
+  per episode: ``setting``, the reward setting it is evaluated with (``setting``, needed for a
+  run of several; default the task's), ``return`` (the summed mean reward), the mean of r1 and
+  r2, each measurement factor at the last step and its mean over the episode, ``flagged``;
+  ``update``, the PPO update the policy comes from, when given) and the factors over time
   ``{name: (episodes, T)}`` plus ``xy`` (episodes, T, N, 2) for figures."""
   stack = lambda x: x[None]
   (one,) = reevaluate_policies(
@@ -319,6 +321,7 @@ def reevaluate_policy(
     steps,
     rough,
     None if update is None else [update],
+    settings=None if setting is None else [setting],
   )
   return one
 
@@ -336,11 +339,13 @@ def reevaluate_policies(
   updates: Optional[Sequence[int]] = None,
   batch: Optional[int] = None,
   log: Optional[Callable[[str], None]] = None,
+  settings: Optional[Sequence[str]] = None,
 ) -> List[Tuple[table_lib.Table, Dict[str, np.ndarray]]]:
   """:func:`reevaluate_policy` of several policies (``nets``, ``obs_stats`` stacked on a leading
   axis, one per label) on the same placements, ``batch`` policies per compiled call (default
-  all): one (table, series) per policy, in order.  The compiled program is kept per (task,
-  PPO config, policies per call, episodes, steps)."""
+  all): one (table, series) per policy, in order.  ``settings``: each policy's reward setting
+  (one per label; a run of several settings needs them).  The compiled program is kept per
+  (task, PPO config, policies per call, episodes, steps)."""
   from mjxswarm.rl import train  # pylint: disable=import-outside-toplevel
 
   check_int('reevaluate_policies', 'episodes', episodes)
@@ -349,18 +354,29 @@ def reevaluate_policies(
   check_int('reevaluate_policies', 'batch', batch)
   if updates is not None and len(updates) != n:
     raise ValueError(f'reevaluate_policies: updates has {len(updates)} values for {n} labels; give one per label')
+  if settings is not None and len(settings) != n:
+    raise ValueError(f'reevaluate_policies: settings has {len(settings)} names for {n} labels; give one per label')
   config = policy_config(config, condition)
+  setting_of = list(settings) if settings is not None else [config.task.setting] * n
   out = []
   for i in range(0, n, batch):
     t0 = time.perf_counter()
     idx = np.arange(i, min(i + batch, n))
     pick = lambda x, idx=idx: x[idx]
     res = train.evaluate_policies(
-      config, jax.tree.map(pick, nets), jax.tree.map(pick, obs_stats), jax.random.key(seed), episodes, steps, rough
+      config,
+      jax.tree.map(pick, nets),
+      jax.tree.map(pick, obs_stats),
+      jax.random.key(seed),
+      episodes,
+      steps,
+      rough,
+      None if settings is None else [setting_of[p] for p in idx],
     )
     for j, p in enumerate(idx):
       one = {k: v[j] for k, v in res.items()}
-      out.append(_policy_rows(one, labels[p], condition, episodes, seed, None if updates is None else updates[p]))
+      update = None if updates is None else updates[p]
+      out.append(_policy_rows(one, labels[p], setting_of[p], condition, episodes, seed, update))
     if log is not None:
       log(
         f'{len(idx)} policies, condition {condition.label!r}: {episodes} episodes each in {time.perf_counter() - t0:.1f} s'
@@ -369,11 +385,18 @@ def reevaluate_policies(
 
 
 def _policy_rows(
-  res: Dict[str, np.ndarray], label: str, condition: Condition, episodes: int, seed: int, update: Optional[int]
+  res: Dict[str, np.ndarray],
+  label: str,
+  setting: str,
+  condition: Condition,
+  episodes: int,
+  seed: int,
+  update: Optional[int],
 ) -> Tuple[table_lib.Table, Dict[str, np.ndarray]]:
   factors = FACTORS
   cols: Dict[str, Any] = {
     'controller': np.full(episodes, label),
+    'setting': np.full(episodes, setting),
     'condition': np.full(episodes, condition.label),
     'evaluation': np.arange(episodes),
     'seed': np.full(episodes, seed),

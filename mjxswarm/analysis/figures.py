@@ -126,8 +126,9 @@ def curves(
   (one name or several, e.g. ``['best', 'mean']`` as Ch5 Fig 5.5) against ``x``, as the mean ±
   sd over the run's trials (``run_col``; default ``trial``, or ``seed`` for a PPO run),
   one curve per run (``labels``, default the directory names) and per sweep point (a
-  ``sweep`` column).  Empty cells (an episode return logged only where an episode ended, a
-  term of another stage) are left out and the curve is drawn through the rest.
+  ``sweep`` column) or reward setting (a ``setting`` column: a PPO run of several).  Empty
+  cells (an episode return logged only where an episode ended, a term of another stage) are
+  left out and the curve is drawn through the rest.
 
   Evolution runs: ``x='generation'`` (across stages), ``column`` any of best, best_so_far,
   mean, <term>_best ...; PPO runs: ``x='update'`` or ``'env_steps'`` (per seed: runs with other
@@ -171,9 +172,10 @@ def curves(
     for name in [x, rc, *cols]:
       if name not in header:
         raise ValueError(f'{path} has no column {name!r} (x / run_col / column); columns: {", ".join(header)}')
-    sweeps = list(dict.fromkeys(r['sweep'] for r in data)) if 'sweep' in header else [None]
+    group = next((g for g in ('sweep', 'setting') if g in header), None)
+    sweeps = list(dict.fromkeys(r[group] for r in data)) if group else [None]
     for sweep in sweeps:
-      sel = [r for r in data if sweep is None or r['sweep'] == sweep]
+      sel = [r for r in data if sweep is None or r[group] == sweep]
       per.add((len({r[rc] for r in sel}), rc))
       colour = f'C{curve % 10}'
       curve += 1

@@ -23,7 +23,9 @@ re-evaluation on placements of their own, ``seed + 1``, so the reported evaluati
 one they were picked on), every seed's policy of a PPO run (``RUN:S,S...`` those seeds), or the
 rows of a ``.npy`` file (``FILE.npy[:ROW,...]``, with ``--preset``).  ``--best-by COLUMN``
 keeps of each run the trial or seed whose metrics.csv COLUMN has the highest mean over the
-last 20 % of its generations or updates.
+last 20 % of its generations or updates (of a PPO run of several reward settings, ``--setting
+A,B,C,D``, the best seed of each setting; its seeds are the trainings 0..settings × seeds - 1,
+and every policy is evaluated with its own setting's reward, the table's ``setting`` column).
 
 A recording (``analyze record``: one replay of an evolved genome, ``.npz``) holds the replay's
 qpos, LEDs, fitness terms and physics flags with the run's recipe, trial and seed, so it can
@@ -105,7 +107,8 @@ def parser() -> argparse.ArgumentParser:
     '--best-by',
     default=None,
     metavar='COLUMN',
-    help='of each run only the trial/seed with the highest mean metrics.csv COLUMN over the last 20 %% of its run',
+    help='of each run only the trial/seed with the highest mean metrics.csv COLUMN over the last 20 %% of its run '
+    '(a PPO run of several settings: one per setting)',
   )
   e.add_argument(
     '--vary', action='append', default=[], metavar='KEY=V1,V2,...', help='conditions: the product of all --vary'

@@ -28,7 +28,8 @@ def log(msg: str) -> None:
 @dataclasses.dataclass
 class Source:
   """Controllers of one config: ``labels`` and either ``genomes`` (evolution) or a PPO run
-  whose seeds ``trials`` are evaluated."""
+  whose seeds ``trials`` are evaluated (a run of several reward settings: the training indices,
+  ``config.training_settings`` saying each one's setting)."""
 
   name: str
   kind: str  # 'evolve' | 'train'
@@ -144,9 +145,11 @@ def load_sources(args: argparse.Namespace) -> List[Source]:
       recipe = recipe_of(path, args)
       if recipe.kind == 'train':
         config = recipe.config()
-        seeds = _rows(rows, config.seeds, f'{path}: seeds')
-        if args.best_by:
-          seeds = [best_by(path, args.best_by, seeds)]
+        seeds = _rows(rows, config.trainings, f'{path}: seeds')
+        if args.best_by:  # of a run of several reward settings, the best of each setting
+          of = config.training_settings
+          groups = [[s for s in seeds if of[s] == name] for name in dict.fromkeys(of)]
+          seeds = [best_by(path, args.best_by, g) for g in groups if g]
         labels = [f'{path.name}:{s}' for s in seeds]
         out.append(Source(path.name, 'train', config, labels, trials=seeds, run=path, recipe=recipe))
       else:

@@ -26,7 +26,8 @@ class Series(NamedTuple):
 
 def evaluate_source(src: Source, conds: Sequence[Any], ev: Any, args: argparse.Namespace) -> Tuple[list, List[Series]]:
   """(tables, series): the source's tables per condition; for a PPO run also each seed's
-  factors over time."""
+  factors over time.  A PPO policy is evaluated with its training's reward setting (the
+  table's ``setting`` column)."""
   from mjxswarm.analysis import evaluate
   from mjxswarm.evo import configs
 
@@ -41,6 +42,7 @@ def evaluate_source(src: Source, conds: Sequence[Any], ev: Any, args: argparse.N
     pick = lambda x: x[seeds]
     labels, trial_of = list(src.labels), dict(zip(src.labels, src.trials))
     nets, stats, updates = [jax.tree.map(pick, net)], [jax.tree.map(pick, obs_stats)], [update] * len(seeds)
+    settings = [src.config.training_settings[s] for s in src.trials]
     if getattr(args, 'untrained', False):  # each seed's policy before its first update
       net0, stats0 = train.initial_policy(src.config, programs)
       labels += [f'{label}:untrained' for label in src.labels]
@@ -48,6 +50,7 @@ def evaluate_source(src: Source, conds: Sequence[Any], ev: Any, args: argparse.N
       nets.append(jax.tree.map(pick, net0))
       stats.append(jax.tree.map(pick, stats0))
       updates += [0] * len(seeds)
+      settings += settings
     stack = lambda *xs: jax.numpy.concatenate(xs)
     nets, stats = jax.tree.map(stack, *nets), jax.tree.map(stack, *stats)
     tables, series = [], []
@@ -65,6 +68,7 @@ def evaluate_source(src: Source, conds: Sequence[Any], ev: Any, args: argparse.N
         updates=updates,
         batch=args.batch,
         log=log,
+        settings=settings,
       )
       recipe = dataclasses.replace(src.recipe, overrides=src.recipe.overrides + tuple(c.overrides))
       for label, (tab, data) in zip(labels, results):

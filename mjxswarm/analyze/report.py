@@ -33,6 +33,8 @@ def _md_facts(config, recipe) -> str:
         )
       )
   else:
+    if config.settings:
+      rows.append(('settings', f'{", ".join(config.settings)} side by side ({config.trainings} trainings)'))
     rows += [('seeds', str(config.seeds)), ('updates', str(config.ppo.updates))]
   return '\n'.join(['| | |', '|---|---|'] + [f'| {a} | {b} |' for a, b in rows])
 

@@ -27,7 +27,9 @@ field"), the block field of §7.5 for D′ and for D″ after its switch, 5000-s
 reward setting A/B/C/D/D1 (D′)/D2 (D″), Table B.2 PPO, 10 learning trials.  The block
 region is §7.5's {−30 ≤ x ≤ 30, −10 ≤ y ≤ 150} with its axes turned to our direction of
 travel (+x): 160 m long from 10 m behind the start, 60 m wide, so that the 120 m an episode
-can cover at v_max = 0.024 m/step (Table B.3) lies on the blocks (docs/results/ch7.md).
+can cover at v_max = 0.024 m/step (Table B.3) lies on the blocks (docs/results/ch7.md).  A
+comma list of A-D (``A,B,C,D``) trains those settings side by side in one program, 10 trials
+each (``TrainConfig.settings``).
 
 ``ch3-step`` -- Ch3 §3.2.4: the CPG controller (``'cpg'``, a 56->14 perceptron times a tripod
 oscillator, inside the walking/bridge state machine) evolved by the GA of Table 3.1 in two
@@ -65,7 +67,7 @@ from mjxswarm.evo import controllers, fitness, strategies
 from mjxswarm.evo.configs import EvolveConfig, Stage
 from mjxswarm.experiments import ch5
 from mjxswarm.experiments import ch6
-from mjxswarm.rl import ppo, rewards, swarm_env
+from mjxswarm.rl import ppo, rewards, swarm_env, train
 from mjxswarm.rl.train import TrainConfig
 
 CH4_EXP0_SETTINGS = ('0-A', '0-B', '0-C')
@@ -249,7 +251,13 @@ CH7_SETTINGS = rewards.SETTINGS
 def ch7_line(setting: str = 'D') -> TrainConfig:
   """Ch7 line forming (PPO): reward setting A/B/C/D on the flat field, D1 (D′) on the block
   field, D2 (D″: flat, then the block field after 70 episodes), no walls (module docstring),
-  Table B.2 PPO, 10 learning trials."""
+  Table B.2 PPO, 10 learning trials.  A comma list of A-D (``'A,B,C,D'``): those settings side
+  by side in one program, 10 trials each (``TrainConfig.settings``)."""
+  if isinstance(setting, str) and ',' in setting:
+    settings = train.split_settings(setting)
+    train.check_settings('ch7-line --setting', settings, shown=repr(setting))
+    task = swarm_env.SwarmTask(scene=swarm_env.ch7_scene(10, 'flat'), setting=settings[0])
+    return TrainConfig(name='ch7-line', task=task, ppo=ppo.PPOConfig(auto_reset=False), seeds=10, settings=settings)
   if setting not in CH7_SETTINGS:
     raise ValueError(f'ch7-line --setting={setting!r}; allowed: {list(CH7_SETTINGS)}')
   task = swarm_env.SwarmTask(scene=swarm_env.ch7_scene(10, 'rough' if setting == 'D1' else 'flat'), setting=setting)
@@ -305,6 +313,8 @@ class Experiment:
       ``staged``, it also takes ``seeded=`` (whether the seeding stages are included), with
       settings or without.
     settings: allowed settings (empty: none); ``default`` the one used when none is given.
+    combinable: settings that may also be given as a comma list (``A,B,C,D``), trained side by
+      side in one program; the factory takes the list and checks it.
     staged: the factory takes ``seeded``.
     help: one line for ``mjxswarm info --list``.
   """
@@ -314,6 +324,7 @@ class Experiment:
   factory: Callable[..., Any]
   settings: Tuple[str, ...] = ()
   default: Optional[str] = None
+  combinable: Tuple[str, ...] = ()
   staged: bool = False
   help: str = ''
 
@@ -332,6 +343,8 @@ class Experiment:
         raise ValueError(f'{self.name} --setting={setting!r}; {self.name} has no settings')
       return self.factory(seeded=seeded) if self.staged else self.factory()
     setting = self.default if setting is None else setting
+    if self.combinable and isinstance(setting, str) and ',' in setting:
+      return self.factory(setting, seeded=seeded) if self.staged else self.factory(setting)
     if setting not in self.settings:
       raise ValueError(f'{self.name} --setting={setting!r}; allowed: {list(self.settings)}')
     return self.factory(setting, seeded=seeded) if self.staged else self.factory(setting)
@@ -417,6 +430,7 @@ register(
     ch7_line,
     CH7_SETTINGS,
     'D',
+    combinable=rewards.FLAT_SETTINGS,
     help='Ch7: PPO, ten robots walk along x and form a line on a field without walls (reward settings A/B/C/D/D1/D2)',
   )
 )

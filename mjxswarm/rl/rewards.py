@@ -88,6 +88,10 @@ from mjxswarm.sim.robot import N_JOINTS
 
 SETTINGS = ('A', 'B', 'C', 'D', 'D1', 'D2')
 """Ch7 reward settings: §7.4's A-D, §7.5's D′ ('D1', rough terrain) and D″ ('D2', flat then rough)."""
+FLAT_SETTINGS = ('A', 'B', 'C', 'D')
+"""The settings of one task (the flat field): they differ in :class:`RewardParams`' ``use_*`` flags
+alone, so they can train side by side in one program (``mjxswarm.rl.train.TrainConfig.settings``).
+D′ and D″ change the terrain."""
 E_TERRAIN_CHANGE = 70
 """D″ trains on the flat field for this many episodes, then on the rough field (§7.5)."""
 
@@ -167,11 +171,19 @@ def reward_params(setting: str, **overrides: Any) -> RewardParams:
   unknown = sorted(set(overrides) - set(fields))
   if unknown:
     raise ValueError(f'reward_params(..., {unknown[0]}=...); allowed fields: {fields}')
-  flags = dict(A=(0.0, 0.0, 0.0), B=(1.0, 0.0, 0.0), C=(1.0, 1.0, 0.0))
-  use_r2, use_switch, use_gate = flags.get(setting, (1.0, 0.0, 1.0))
-  values = dict(use_r2=use_r2, use_switch=use_switch, use_gate=use_gate)
+  values = setting_flags(setting)
   values.update(overrides)
   return RewardParams(**values)
+
+
+def setting_flags(setting: str) -> Dict[str, float]:
+  """``{'use_r2': .., 'use_switch': .., 'use_gate': ..}``: the :class:`RewardParams` flags that
+  make ``setting`` (see :func:`combine`)."""
+  if setting not in SETTINGS:
+    raise ValueError(f'setting_flags(setting={setting!r}); allowed: {list(SETTINGS)}')
+  flags = dict(A=(0.0, 0.0, 0.0), B=(1.0, 0.0, 0.0), C=(1.0, 1.0, 0.0))
+  use_r2, use_switch, use_gate = flags.get(setting, (1.0, 0.0, 1.0))
+  return dict(use_r2=use_r2, use_switch=use_switch, use_gate=use_gate)
 
 
 def terrain_is_rough(setting: str, episode: ArrayLike) -> jax.Array:

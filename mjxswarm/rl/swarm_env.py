@@ -18,6 +18,12 @@ state, reward kernel state and obs.  ``prepare(state, key)`` redraws it; the lea
 it once per rollout (``ppo.make_trainer``), so starts cost one ``mjx.forward`` per actor per
 rollout (128 steps) instead of one per step, and ``step`` only selects the start where the
 episode ended (under ``vmap`` over actors a restart is a select, never a branch).
+
+The reward's :class:`~mjxswarm.rl.rewards.RewardParams` are the task's (constants of the
+compiled program) unless the state carries its own, ``SwarmState.reward_params``
+(:meth:`SwarmEnv.with_reward_params`, an input like any other leaf): then actors of one
+program can train different reward settings (A-D, ``mjxswarm.rl.train.TrainConfig.settings``).
+A restart keeps them.
 """
 
 from __future__ import annotations
@@ -82,6 +88,9 @@ class SwarmState:
   t: jax.Array  # () int32 control steps in this episode
   episode: jax.Array  # () int32 episodes this actor has finished
   start: EpisodeStart  # where the next episode starts (``SwarmEnv.prepare``)
+  # this actor's rewards.RewardParams, or None: the task's (no leaves, so a state without them
+  # has the arrays, and a checkpoint the layout, that it had before this field existed)
+  reward_params: Any = None
 
 
 class SwarmEnv:
@@ -97,8 +106,8 @@ class SwarmEnv:
         self.scene,
         task.physics,
         actors,
-        f'SwarmEnv: {actors} parallel scenes (PPOConfig.actors × TrainConfig.seeds, or evaluation episodes)',
-        'reduce PPOConfig.actors, TrainConfig.seeds or the episodes evaluated',
+        f'SwarmEnv: {actors} parallel scenes (PPOConfig.actors × TrainConfig.seeds × settings, or evaluation episodes)',
+        'reduce PPOConfig.actors, TrainConfig.seeds, the settings trained together or the episodes evaluated',
       )
     self.env = physics.Env(self.scene, dataclasses.replace(task.physics, batch=actors))
     self.sensors = sensors.Sensors(self.scene, task.sensors)
@@ -126,6 +135,15 @@ class SwarmEnv:
     so every restart within one rollout starts from this one start)."""
     return state.replace(start=self._start(key))
 
+  def with_reward_params(self, state: SwarmState, params: rewards.RewardParams) -> SwarmState:
+    """``state`` rewarded with ``params`` (traced leaves) instead of the task's from now on, its
+    restarts included.  ``params.window`` must be the task's (it fixes the reward state's shape)."""
+    if params.window != self.task.reward_params.window:
+      raise ValueError(
+        f'SwarmEnv.with_reward_params: window={params.window}; allowed: the task\'s {self.task.reward_params.window}'
+      )
+    return state.replace(reward_params=params)
+
   def advance(self, state: SwarmState, action: jax.Array) -> tuple[SwarmState, jax.Array, jax.Array, jax.Array, dict]:
     """One control step that never restarts: ``(state, obs, reward, done, info)``.
 
@@ -134,7 +152,8 @@ class SwarmEnv:
     """
     env_state = self.env.step(state.env, action)
     obs, info = self._observe(env_state)
-    rstate, reward, terms = rewards.step(state.reward, info, self.task.reward_params, state.episode)
+    params = self.task.reward_params if state.reward_params is None else state.reward_params
+    rstate, reward, terms = rewards.step(state.reward, info, params, state.episode)
     ok = physics.ok(env_state)
     reward = jp.where(ok, reward, 0.0)
     t = state.t + 1

@@ -6,11 +6,19 @@ jitted chunks (``Trainer.run``), with metrics.csv (per update and seed), atomic 
 exact ``resume`` and a progress bar.  Setting D″ (``'D2'``) trains on the flat corridor and
 moves to the rough region after ``switch_episode`` episodes (Ch7 §7.5: 70): the second task
 starts fresh episodes and keeps the policy, the optimiser and the observation statistics.
+
+Several reward settings of one task (A-D, ``TrainConfig.settings``) train side by side in the
+same program: len(settings) × seeds trainings, setting-major (training i is setting
+i // seeds, seed i % seeds, with the PRNG key of seed i % seeds of a single-setting run), each
+actor's :class:`~mjxswarm.rl.rewards.RewardParams` carried in its env state
+(``SwarmEnv.with_reward_params``), so the compiled program is the same whatever the settings.
+metrics.csv then has a ``setting`` column beside ``seed`` (the training index).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import math
 import os
@@ -22,7 +30,7 @@ import jax
 import jax.numpy as jp
 import numpy as np
 
-from mjxswarm.rl import ppo, swarm_env
+from mjxswarm.rl import ppo, rewards, swarm_env
 from mjxswarm import config as config_lib, runio
 
 if TYPE_CHECKING:
@@ -41,6 +49,11 @@ class TrainConfig:
   chunk: updates per jitted chunk (metrics and checkpoints between chunks).
   seed: root seed.
   rough_task: for D″, the task used after ``switch_episode`` episodes.
+  settings: () (the task's setting alone), or two or more of ``rewards.FLAT_SETTINGS`` (A-D)
+    trained side by side in one program, ``seeds`` trainings each (:attr:`trainings`,
+    setting-major); ``task.setting`` is the first.  Setting s rewards with the task's
+    ``reward_params`` and s's ``use_*`` flags (:meth:`reward_params_of`), so ``--set
+    reward.<field>`` applies to every setting and the flags are not overridden.
   """
 
   name: str
@@ -51,6 +64,7 @@ class TrainConfig:
   seed: int = 0
   rough_task: Optional[swarm_env.SwarmTask] = None
   switch_episode: int = 70
+  settings: Tuple[str, ...] = ()
 
   def __post_init__(self):
     config_lib.check_instance('TrainConfig', 'name', self.name, str)
@@ -62,6 +76,8 @@ class TrainConfig:
     config_lib.check_int('TrainConfig', 'switch_episode', self.switch_episode, 0)
     if self.ppo.auto_reset:
       raise ValueError('TrainConfig.ppo.auto_reset=True; the swarm env restarts its own episodes: use False')
+    if self.settings != ():
+      self._check_settings()
     p = self.ppo
     samples = p.horizon * p.actors * (self.task.scene.robots if p.agent_sampling == 'all' else 1)
     if samples % p.minibatch_size:
@@ -69,6 +85,46 @@ class TrainConfig:
         f'TrainConfig.ppo.minibatch_size={p.minibatch_size} must divide the {samples} '
         f'samples of one update (horizon × actors{" × robots" if p.agent_sampling == "all" else ""})'
       )
+
+  def _check_settings(self):
+    check_settings('TrainConfig.settings', self.settings)
+    if self.task.setting != self.settings[0]:
+      raise ValueError(
+        f'TrainConfig.task.setting={self.task.setting!r}; allowed: {self.settings[0]!r}, the first of '
+        f'TrainConfig.settings={self.settings!r}'
+      )
+    if self.rough_task is not None:
+      raise ValueError('TrainConfig.rough_task is set; allowed with TrainConfig.settings: None (D″ trains alone)')
+    own = rewards.setting_flags(self.task.setting)
+    for name, value in own.items():
+      if getattr(self.task.reward_params, name) != value:
+        raise ValueError(
+          f'TrainConfig.task.reward_params.{name}={getattr(self.task.reward_params, name)!r}; allowed with '
+          f'TrainConfig.settings: {value!r} (setting {self.task.setting}\'s: each setting sets {", ".join(own)})'
+        )
+
+  @property
+  def trainings(self) -> int:
+    """Trainings in the program: ``seeds`` per setting."""
+    return self.seeds * max(1, len(self.settings))
+
+  @property
+  def training_settings(self) -> Tuple[str, ...]:
+    """The reward setting of each training (setting-major: training i is setting i // seeds)."""
+    return tuple(s for s in (self.settings or (self.task.setting,)) for _ in range(self.seeds))
+
+  @property
+  def setting_label(self) -> str:
+    """The setting, or the settings as a comma list (``--setting A,B,C,D``)."""
+    return ','.join(self.settings) if self.settings else self.task.setting
+
+  def reward_params_of(self, setting: str) -> rewards.RewardParams:
+    """The :class:`~mjxswarm.rl.rewards.RewardParams` that ``setting``'s trainings reward with."""
+    allowed = self.settings or (self.task.setting,)
+    config_lib.check_choice('TrainConfig.reward_params_of', 'setting', setting, allowed)
+    if not self.settings:
+      return self.task.reward_params
+    return dataclasses.replace(self.task.reward_params, **rewards.setting_flags(setting))
 
   @property
   def scene(self) -> SceneConfig:  # for `mjxswarm info <preset>`
@@ -86,10 +142,14 @@ class TrainConfig:
     return int(math.ceil(self.switch_episode * self.task.episode_steps / self.ppo.horizon))
 
   def facts(self) -> dict:
+    """What config.json holds (a resume must match it).  With ``settings``: also ``settings``,
+    ``trainings`` and ``training_settings``, and ``reward_params`` per setting."""
     t = self.task
+    many = bool(self.settings)
     return dict(
       name=self.name,
-      setting=t.setting,
+      setting=self.setting_label,
+      **(dict(settings=list(self.settings)) if many else {}),
       obs_size=t.sensors.obs_size,
       robots=t.scene.robots,
       arena=t.scene.arena.name,
@@ -99,10 +159,41 @@ class TrainConfig:
       total_steps=self.ppo.total_steps,
       updates=self.ppo.updates,
       seeds=self.seeds,
+      **(dict(trainings=self.trainings, training_settings=list(self.training_settings)) if many else {}),
       ppo=dataclasses.asdict(self.ppo),
-      reward_params=runio.plain(t.reward_params),
+      reward_params=(
+        {s: runio.plain(self.reward_params_of(s)) for s in self.settings} if many else runio.plain(t.reward_params)
+      ),
       rough_after_episode=self.switch_episode if self.rough_task is not None else None,
     )
+
+
+def check_settings(owner: str, settings: Sequence[str], shown: Optional[str] = None) -> None:
+  """``settings`` can train side by side: two or more distinct names of
+  ``rewards.FLAT_SETTINGS``; ``ValueError`` naming ``owner`` (``=shown``, default the
+  tuple) and the allowed values."""
+  allowed = list(rewards.FLAT_SETTINGS)
+  what = f'{owner}={settings!r}' if shown is None else f'{owner}={shown}'
+  if not isinstance(settings, tuple) or not all(isinstance(s, str) for s in settings):
+    raise ValueError(f'{what}; must be a tuple of setting names, two or more of {allowed}')
+  for s in settings:
+    if s in rewards.SETTINGS and s not in allowed:
+      raise ValueError(
+        f'{what}: {s!r} cannot train beside other settings (it changes the terrain, so it trains alone); '
+        f'allowed in a list: {allowed}'
+      )
+    if s not in allowed:
+      raise ValueError(f'{what}: unknown setting {s!r}; allowed in a list: {allowed}')
+  if len(set(settings)) != len(settings):
+    twice = sorted({s for s in settings if settings.count(s) > 1})
+    raise ValueError(f'{what}: {", ".join(twice)} given twice; allowed: each of {allowed} once')
+  if len(settings) < 2:
+    raise ValueError(f'{what}; allowed: two or more of {allowed} (one setting: leave it empty)')
+
+
+def split_settings(text: str) -> Tuple[str, ...]:
+  """``'A,B,C,D'`` -> ``('A', 'B', 'C', 'D')`` (spaces around a name are dropped)."""
+  return tuple(s.strip() for s in text.split(','))
 
 
 def apply_overrides(config: TrainConfig, items: Iterable[str]) -> TrainConfig:
@@ -187,38 +278,86 @@ def _restored(tree, template):
   return _with_key(tree.replace(env_state=tree.env_state.replace(start=zeros)))
 
 
+def stack_params(params: Sequence[rewards.RewardParams]) -> rewards.RewardParams:
+  """``params`` stacked on a leading axis (one entry per training or policy); their static
+  ``window`` must agree."""
+  windows = sorted({p.window for p in params})
+  if len(windows) != 1:
+    raise ValueError(f'stack_params: RewardParams.window differs ({windows}); allowed: one window for all')
+  return jax.tree.map(lambda *xs: jp.stack([jp.asarray(x) for x in xs]), *params)
+
+
+def training_reward_params(config: TrainConfig) -> Optional[rewards.RewardParams]:
+  """Each training's RewardParams stacked (leading axis ``config.trainings``) for a run with
+  ``settings``; None for a single-setting run (its params are the task's, constants of the
+  program)."""
+  if not config.settings:
+    return None
+  return stack_params([config.reward_params_of(s) for s in config.training_settings])
+
+
 class Programs:
-  """The compiled programs of one training's shape (PPO config, seeds, task): per task the
-  swarm env, the PPO trainer and its jitted ``init`` and chunk runs, built on first use and
-  kept for the object's lifetime (a resume, or D″'s two tasks, reuse them)."""
+  """The compiled programs of one training's shape (PPO config, seeds, settings, task): per
+  task the swarm env, the PPO trainer and its jitted ``init`` and chunk runs, built on first
+  use and kept for the object's lifetime (a resume, or D″'s two tasks, reuse them)."""
 
   def __init__(self, config: TrainConfig):
-    self.ppo, self.seeds = config.ppo, config.seeds
+    self.ppo, self.seeds, self.settings = config.ppo, config.seeds, config.settings
+    self.trainings = config.trainings
+    self.reward_params = training_reward_params(config)
+    self._params_of = _params_key(config)
     self._tasks: dict = {}
 
   def compatible(self, config: TrainConfig) -> bool:
-    return (config.ppo, config.seeds) == (self.ppo, self.seeds)
+    return (config.ppo, config.seeds, config.settings, _params_key(config)) == (
+      self.ppo,
+      self.seeds,
+      self.settings,
+      self._params_of,
+    )
 
   def task(self, task: swarm_env.SwarmTask) -> Tuple[swarm_env.SwarmEnv, ppo.Trainer, dict]:
-    """(env, trainer, cache) of ``task``; cache: ``'init'`` and compiled runs by chunk length."""
+    """(env, trainer, cache) of ``task``; cache: ``'init'`` (seeds-stacked keys -> TrainState;
+    with settings, each training's env state carries its RewardParams) and compiled runs by
+    chunk length."""
     if task not in self._tasks:
-      env = swarm_env.SwarmEnv(task, actors=self.ppo.actors * self.seeds)
+      env = swarm_env.SwarmEnv(task, actors=self.ppo.actors * self.trainings)
       trainer = ppo.make_trainer(self.ppo, env)
-      self._tasks[task] = (env, trainer, {'init': jax.jit(jax.vmap(trainer.init))})
+      if self.reward_params is None:
+        init = jax.jit(jax.vmap(trainer.init))
+      else:
+
+        def one(key, params):
+          state = trainer.init(key)
+          each = jax.vmap(env.with_reward_params, in_axes=(0, None))  # every actor of the training
+          return state.replace(env_state=each(state.env_state, params))
+
+        init = functools.partial(jax.jit(jax.vmap(one)), params=self.reward_params)
+      self._tasks[task] = (env, trainer, {'init': init})
     return self._tasks[task]
 
 
-def _rows(metrics, u0: int, steps_per_update: int) -> list:
+def _params_key(config: TrainConfig) -> tuple:
+  """What a program's ``init`` binds: each setting's RewardParams (nothing without settings)."""
+  return tuple(config.reward_params_of(s) for s in config.settings)
+
+
+def _rows(metrics, u0: int, steps_per_update: int, settings: Sequence[str] = ()) -> list:
   """metrics.csv rows of a chunk starting at update ``u0``: per update and seed, its metrics and
   ``env_steps``, the seed's env steps after that update (curves of runs with other actor counts
-  compare on it: ``analyze figures --x env_steps``)."""
+  compare on it: ``analyze figures --x env_steps``).  ``settings``: each training's setting, a
+  ``setting`` column after ``seed`` (the training index) in a run with several."""
   m = jax.tree.map(np.asarray, metrics)
   flat = {k: v for k, v in m.items() if k != 'info'}
   flat.update({f'info_{k}': v for k, v in m['info'].items()})
   seeds, length = next(iter(flat.values())).shape[:2]
   return [
     dict(
-      update=u0 + i, seed=s, env_steps=(u0 + i + 1) * steps_per_update, **{k: float(v[s, i]) for k, v in flat.items()}
+      update=u0 + i,
+      seed=s,
+      **(dict(setting=settings[s]) if settings else {}),
+      env_steps=(u0 + i + 1) * steps_per_update,
+      **{k: float(v[s, i]) for k, v in flat.items()},
     )
     for i in range(length)
     for s in range(seeds)
@@ -249,13 +388,18 @@ def _task_at(config: TrainConfig, update: int) -> swarm_env.SwarmTask:
 
 
 def _seed_keys(config: TrainConfig):
-  return jax.random.split(jax.random.key(config.seed), config.seeds)
+  """One key per training: seed k's of ``seeds``, for every setting (a run with settings
+  reproduces the single-setting runs of the same ``seed`` and ``seeds``)."""
+  keys = jax.random.split(jax.random.key(config.seed), config.seeds)
+  return keys if not config.settings else keys[np.arange(config.trainings) % config.seeds]
 
 
 def _state_template(config: TrainConfig, programs: Programs, update: int) -> ppo.TrainState:
   """Shapes of the seeds-stacked TrainState saved after ``update`` (on the task it ran on)."""
-  _, tr, _ = programs.task(_task_at(config, update - 1))
-  return jax.eval_shape(jax.vmap(tr.init), _seed_keys(config))
+  _, tr, cache = programs.task(_task_at(config, update - 1))
+  if not config.settings:
+    return jax.eval_shape(jax.vmap(tr.init), _seed_keys(config))
+  return jax.eval_shape(cache['init'], _seed_keys(config))
 
 
 def _load(config: TrainConfig, programs: Programs, run_dir: pathlib.Path):
@@ -283,7 +427,7 @@ def train(
   again."""
   programs = Programs(config) if programs is None else programs
   if not programs.compatible(config):
-    raise ValueError('train: programs were built for another PPO config or number of seeds')
+    raise ValueError('train: programs were built for another PPO config, number of seeds or settings')
   run_dir = None if run_dir is None else pathlib.Path(run_dir)
   total = config.ppo.updates
   keys = _seed_keys(config)
@@ -298,7 +442,7 @@ def train(
     run_dir,
     total=total,
     initial=u,
-    desc=f'{config.name} {config.task.setting}',
+    desc=f'{config.name} {config.setting_label}',
     unit='update',
     progress=progress,
     stop_after=stop_after,
@@ -329,7 +473,7 @@ def train(
       loop.record(
         length,
         time.perf_counter() - t_chunk,
-        _rows(metrics, u, config.ppo.horizon * config.ppo.actors),
+        _rows(metrics, u, config.ppo.horizon * config.ppo.actors, config.training_settings if config.settings else ()),
         _saved(state),
         progress_line(metrics),
         update=u + length,
@@ -338,7 +482,7 @@ def train(
   wall = loop.wall_s
   merged = jax.tree.map(lambda *x: np.concatenate(x, axis=1), *all_metrics) if all_metrics else {}
   if run_dir is not None:
-    per_update = config.ppo.horizon * config.ppo.actors * config.seeds
+    per_update = config.ppo.horizon * config.ppo.actors * config.trainings
     steps = loop.done * per_update
     # the steady rate: chunks after the first (which compiles), each timed to its results
     chunk_s = loop.chunk_times
@@ -359,6 +503,7 @@ def train(
           env_steps_per_s_per_seed_after_first_chunk=(
             later_n * config.ppo.horizon * config.ppo.actors / later_s if later_s > 0 else None
           ),
+          **(dict(training_settings=list(config.training_settings)) if config.settings else {}),
         ),
         indent=2,
       ),
@@ -367,15 +512,16 @@ def train(
       run_dir / 'metrics.csv',
       run_dir / 'training.png',
       config.ppo.horizon * config.ppo.actors,
-      title=f'{config.name} {config.task.setting}',
+      title=f'{config.name} {config.setting_label}',
     )
   return state, merged
 
 
 def plot_training(csv_path: os.PathLike, png_path: os.PathLike, steps_per_update: int, title: str = '') -> None:
   """Learning curves of a run's metrics.csv against env steps (per seed), mean ± sd over
-  seeds: the per-step reward and its r1/r2 parts, the episode return, the losses, the
-  entropy, and the clip fraction and approx-KL.  Columns a run lacks are left out."""
+  seeds (per setting, with a ``setting`` column): the per-step reward and its r1/r2 parts,
+  the episode return, the losses, the entropy, and the clip fraction and approx-KL.  Columns a
+  run lacks are left out."""
 
   def panels(cols):
     have = lambda *names: [c for c in names if c in cols]
@@ -398,6 +544,7 @@ def plot_training(csv_path: os.PathLike, png_path: os.PathLike, steps_per_update
     runs='seed(s)',
     x_of=lambda u: (u + 1) * steps_per_update,
     symlog=('losses',),
+    group_col='setting',
   )
 
 
@@ -447,8 +594,10 @@ def _evaluation_program(
   act = ppo.make_policy(config.ppo, env.action_size)
   torso = env.scene.index.torso_body
 
-  def one(net, obs_stats, k):
+  def one(net, obs_stats, k, params):
     state, obs = env.reset(k)
+    if params is not None:  # the policy's reward setting (else the task's)
+      state = env.with_reward_params(state, params)
 
     def body(carry, _):
       state, obs, flagged = carry
@@ -471,8 +620,8 @@ def _evaluation_program(
     out['flagged'] = flagged
     return out
 
-  per_episode = jax.vmap(one, in_axes=(None, None, 0))
-  program = jax.jit(jax.vmap(per_episode, in_axes=(0, 0, None)))
+  per_episode = jax.vmap(one, in_axes=(None, None, 0, None))
+  program = jax.jit(jax.vmap(per_episode, in_axes=(0, 0, None, 0)))
   EVALUATION_PROGRAMS[cache_key] = program
   return program
 
@@ -485,6 +634,7 @@ def evaluate_policy(
   episodes: int = 50,
   steps: Optional[int] = None,
   rough: bool = False,
+  setting: Optional[str] = None,
 ) -> dict:
   """Re-evaluation of a trained policy (Ch7 §7.3.4: 50 episodes): the deterministic policy
   (clipped mean action) in ``episodes`` fresh episodes, with the swarm measurement factors
@@ -492,8 +642,17 @@ def evaluate_policy(
   ``mean_x``, ``d_major``, ``d_minor``, ``reward``, ``r1``, ``r2`` (E, T), ``flagged`` (E,).
   An episode never restarts inside (``SwarmEnv.advance``): its last step, the time limit
   when ``steps`` is the episode length, is recorded as it ended, and a flagged scene goes
-  on flagged.  One policy of :func:`evaluate_policies`."""
-  one = evaluate_policies(config, *jax.tree.map(lambda x: x[None], (net, obs_stats)), key, episodes, steps, rough)
+  on flagged.  ``setting``: the reward setting (one of ``config.settings``; None: the
+  task's).  One policy of :func:`evaluate_policies`."""
+  one = evaluate_policies(
+    config,
+    *jax.tree.map(lambda x: x[None], (net, obs_stats)),
+    key,
+    episodes,
+    steps,
+    rough,
+    None if setting is None else [setting],
+  )
   return {k: v[0] for k, v in one.items()}
 
 
@@ -505,10 +664,14 @@ def evaluate_policies(
   episodes: int = 50,
   steps: Optional[int] = None,
   rough: bool = False,
+  settings: Optional[Sequence[str]] = None,
 ) -> dict:
   """:func:`evaluate_policy` of P stacked policies (``nets`` and ``obs_stats`` with a leading
   policy axis: seeds of a run, trained and untrained) in one program, every policy on the same
-  ``episodes`` placements (``key``): the arrays gain a leading P axis."""
+  ``episodes`` placements (``key``): the arrays gain a leading P axis.  ``settings``: each
+  policy's reward setting (of :attr:`TrainConfig.training_settings`), needed for a config with
+  ``settings``; None, or the task's own setting throughout, rewards with the task's params (the
+  single-setting program)."""
   task = config.rough_task if (rough and config.rough_task is not None) else config.task
   steps = task.episode_steps if steps is None else steps
   config_lib.check_int('evaluate_policies', 'episodes', episodes)
@@ -520,9 +683,29 @@ def evaluate_policies(
     high=task.episode_steps,
   )
   policies = jax.tree.leaves(nets)[0].shape[0]
+  params = _policy_reward_params(config, settings, policies)
   program = _evaluation_program(config, task, policies, episodes, steps)
-  out = program(nets, obs_stats, jax.random.split(key, episodes))
+  out = program(nets, obs_stats, jax.random.split(key, episodes), params)
   return jax.tree.map(np.asarray, out)
+
+
+def _policy_reward_params(config: TrainConfig, settings: Optional[Sequence[str]], policies: int):
+  """The stacked RewardParams of ``policies`` policies of ``settings`` (None: the task's)."""
+  if settings is None:
+    if config.settings:
+      raise ValueError(
+        f'evaluate_policies: the config trains settings {config.setting_label}; '
+        f'give settings=, one of {list(config.settings)} per policy'
+      )
+    return None
+  settings = list(settings)
+  if len(settings) != policies:
+    raise ValueError(f'evaluate_policies: settings has {len(settings)} names for {policies} policies; give one each')
+  for s in settings:
+    config_lib.check_choice('evaluate_policies', 'settings[...]', s, list(config.settings or (config.task.setting,)))
+  if not config.settings:
+    return None  # the task's own setting: its params are the program's constants
+  return stack_params([config.reward_params_of(s) for s in settings])
 
 
 def plot_evaluation(
