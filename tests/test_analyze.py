@@ -163,10 +163,15 @@ def test_compare_reads_the_table(evaluated, tmp_path, capsys):
   assert analyze.main(['compare', str(tmp_path / 'a.csv'), str(tmp_path / 'b.csv'), *argv, '--out', str(tmp_path / 'ab')]) == 0
   one, ab = (table.read_csv(tmp_path / d / 'x_final_pairwise.csv') for d in ('one', 'ab'))
   np.testing.assert_array_equal(np.sort(one['p']), np.sort(ab['p']))
-  table.write_csv(tmp_path / 'c.csv', {k: v for k, v in full.items() if k != 'total'})
+  # a table without a column (an older table's): the shared columns are compared, the rest said
+  table.write_csv(tmp_path / 'c.csv', {k: v for k, v in table.select(full, ~first).items() if k != 'total'})
   capsys.readouterr()
-  assert analyze.main(['compare', str(tmp_path / 'a.csv'), str(tmp_path / 'c.csv'), '--value', 'x_final']) == 2
-  assert 'differ from' in capsys.readouterr().err
+  assert analyze.main(['compare', str(tmp_path / 'a.csv'), str(tmp_path / 'c.csv'), *argv, '--out', str(tmp_path / 'ac')]) == 0
+  assert 'left out, not in every table: total' in capsys.readouterr().err
+  ac = table.read_csv(tmp_path / 'ac' / 'x_final_pairwise.csv')
+  np.testing.assert_array_equal(np.sort(one['p']), np.sort(ac['p']))
+  assert analyze.main(['compare', str(tmp_path / 'a.csv'), str(tmp_path / 'c.csv'), '--value', 'total']) == 2
+  assert f'--value total: {tmp_path / "c.csv"} has no such column' in capsys.readouterr().err
 
 
 def test_nonfinite_measurement_factors_are_counted():

@@ -376,17 +376,6 @@ def test_several_settings_in_one_program_train_as_each_alone(multi_run, switch_r
 
 
 @pytest.mark.slow
-def test_the_other_setting_of_a_multi_setting_run_equals_its_single_setting_run(multi_run):
-  """Setting B's trainings of the B,D program equal the single-setting B run of the same seed
-  and seeds (a program of its own: B's params are its constants)."""
-  config, _, _, m, _ = multi_run
-  single = dataclasses.replace(config, settings=())
-  assert single.task.setting == 'B'
-  _, alone = train.train(single, None, progress=False, stop_after=2)
-  _assert_same_metrics(jax.tree.map(lambda x: x[:2], m), alone, 'setting B')
-
-
-@pytest.mark.slow
 def test_a_multi_setting_run_is_reevaluated_with_each_trainings_setting(multi_run):
   """``reevaluate_policies`` with each policy's setting: the table says it, and a policy's
   return is its setting's reward (B: r1 + r2 every step, D: r1 while the gate is shut); B's
