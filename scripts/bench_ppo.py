@@ -7,6 +7,9 @@ line per configuration (``pipeline: "ppo"``) goes to stdout and to ``--out``.
 
 env-steps are scene steps of one actor (``horizon × actors`` per update and seed, as Table B.2
 counts its 1.6e7); robot-control-steps multiply them by the robots per scene.
+``--setting A,B,C,D`` benches several reward settings side by side in one program
+(``TrainConfig.settings``: ``--seeds`` trainings each, ``trainings`` in the line), against
+``--setting D`` in the same call for the rate of one setting's program.
 ``--warmup K`` runs a K-update program first, so that every run of the timed program counts: one
 run of 200 updates then measures 200 updates, with no untimed 200-update run before it.
 ``wall_s_for_1.6e7_steps`` is extrapolated from the measured per-seed rate (each seed of a
@@ -26,10 +29,11 @@ from mjxswarm.experiments import presets  # pylint: disable=wrong-import-positio
 
 
 def ppo_program(config) -> tuple:
-  """(swarm env, trainer, initial state of every seed) of a train config, as ``train.train``
-  builds them."""
+  """(swarm env, trainer, initial state of every training) of a train config, as
+  ``train.train`` builds them (with several settings, each training's reward params in its
+  state)."""
   env, trainer, cache = train.Programs(config).task(config.task)
-  return env, trainer, cache['init'](jax.random.split(jax.random.key(0), config.seeds))
+  return env, trainer, cache['init'](jax.random.split(jax.random.key(0), config.trainings))
 
 
 def lower_updates(trainer, state, updates: int):
@@ -40,7 +44,7 @@ def lower_updates(trainer, state, updates: int):
 
 def main(argv=None):
   p = argparse.ArgumentParser(description=__doc__.split('\n')[0])
-  p.add_argument('--setting', default='D')
+  p.add_argument('--setting', default='D', help='a ch7-line setting, or a comma list of A-D (one program)')
   p.add_argument('--seeds', type=int, nargs='+', default=[1, 10])
   p.add_argument('--updates', type=int, default=4, help='updates per timed run')
   p.add_argument('--repeats', type=int, default=2)
@@ -81,18 +85,20 @@ def main(argv=None):
     sec = min(times)
     pc = config.ppo
     per_seed = pc.horizon * pc.actors * args.updates / sec
+    n = config.trainings  # seeds x settings
     flagged = float(jax.numpy.mean(metrics['info']['flagged'])) if 'flagged' in metrics['info'] else None
     task = config.task
     row = scene_row(
       'ppo',
       env.env.impl,
       'ch7-line',
-      args.setting,
+      config.setting_label,
       task.scene,
       task.physics,
       seeds=seeds,
+      **({'trainings': n} if config.settings else {}),
       actors=pc.actors,
-      B=seeds * pc.actors,
+      B=n * pc.actors,
       horizon=pc.horizon,
       epochs=pc.epochs,
       minibatch_size=pc.minibatch_size,
@@ -106,8 +112,8 @@ def main(argv=None):
       compile_s=round(xla_s if args.warmup else first_s - sec, 2),
       update_s=sec / args.updates,
       env_steps_per_s_per_seed=per_seed,
-      env_steps_per_s=per_seed * seeds,
-      robot_control_steps_per_s=per_seed * seeds * task.scene.robots,
+      env_steps_per_s=per_seed * n,
+      robot_control_steps_per_s=per_seed * n * task.scene.robots,
       **{'wall_s_for_1.6e7_steps': 1.6e7 / per_seed, 'wall_s_for_1.6e7_steps_kind': 'extrapolated'},
       flagged_fraction=flagged,
     )
