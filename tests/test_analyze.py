@@ -505,9 +505,10 @@ def test_untrained_policies_are_where_the_run_started_and_load_from_any_backend(
   # two policies in one program score as each alone (one per call), on the same placements; the
   # program's env is sized for all its scenes (Warp's contact budget is a total over the batch)
   built = []
-  real_env = train.swarm_env.SwarmEnv
-  monkeypatch.setattr(train, 'EVALUATION_PROGRAMS', {})  # programs built here, not earlier in the module
-  monkeypatch.setattr(train.swarm_env, 'SwarmEnv', lambda task, actors: built.append(actors) or real_env(task, actors))
+  from mjxswarm.rl import evaluation
+  real_env = evaluation.swarm_env.SwarmEnv
+  monkeypatch.setattr(evaluation, 'EVALUATION_PROGRAMS', {})  # programs built here, not earlier in the module
+  monkeypatch.setattr(evaluation.swarm_env, 'SwarmEnv', lambda task, actors: built.append(actors) or real_env(task, actors))
   both = evaluate.reevaluate_policies(config, ['a', 'b'], net, stats, episodes=2, seed=3, updates=[5, 6])
   alone = evaluate.reevaluate_policies(config, ['a', 'b'], net, stats, episodes=2, seed=3, updates=[5, 6], batch=1)
   assert built == [4, 2]  # 2 policies x 2 episodes, then 1 x 2

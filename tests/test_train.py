@@ -15,7 +15,7 @@ import pytest
 
 from mjxswarm import runio
 from mjxswarm.sim import physics
-from mjxswarm.rl import ppo, rewards, swarm_env, train
+from mjxswarm.rl import evaluation, ppo, rewards, swarm_env, train
 from mjxswarm.experiments import presets
 
 
@@ -187,16 +187,16 @@ def switch_run(tmp_path_factory):
   return config, programs, state, metrics, out
 
 
-def test_evaluate_policy_factors_and_plots(switch_run, tmp_path):
+def test_evaluate_policy_factors(switch_run):
   """evaluate_policy records whole episodes without restarts (the last step ends on the time
-  limit inside the loop), the swarm factors of the recorded positions, and its plots; a
-  longer evaluation than the episode is refused.  The policy is seed 0 of the tiny run."""
+  limit inside the loop) and the swarm factors of the recorded positions; a longer
+  evaluation than the episode is refused.  The policy is seed 0 of the tiny run."""
   from mjxswarm.measures import swarm_metrics
   config, _, trained, _, _ = switch_run
   net, obs_stats = (jax.tree.map(lambda x: x[0], t) for t in (trained.net, trained.obs_stats))
   # on config.task, the corridor (not rough): the whole 6-step episode, whose last step ends
   # it on the time limit, inside the loop
-  res = train.evaluate_policy(config, net, obs_stats, jax.random.key(1), episodes=2)
+  res = evaluation.evaluate_policy(config, net, obs_stats, jax.random.key(1), episodes=2)
   assert res['xy'].shape == (2, 6, 2, 2) and res['mean_x'].shape == (2, 6)
   assert not res['flagged'].any()
   # ...and is recorded as it ended, not as a restart (a fresh start is up to 0.1 m away)
@@ -208,15 +208,13 @@ def test_evaluate_policy_factors_and_plots(switch_run, tmp_path):
   # robots 1 m apart on a line: one cluster of 2 (link 4.5 m), major diameter about 1 m
   assert (res['n_largest_cluster'] == 2).all()
   assert np.all(np.abs(res['d_major'] - 1.0) < 0.4)
-  paths = train.plot_evaluation(res, tmp_path, snapshot_steps=(2, 5))
-  assert all(p.exists() and p.stat().st_size > 1000 for p in paths)
   with pytest.raises(ValueError, match='at most the episode length'):
-    train.evaluate_policy(config, net, obs_stats, jax.random.key(1), episodes=1, steps=7)
+    evaluation.evaluate_policy(config, net, obs_stats, jax.random.key(1), episodes=1, steps=7)
   # seed 1's policy reuses seed 0's compiled program (the parameters are its arguments)
-  programs = len(train.EVALUATION_PROGRAMS)
+  programs = len(evaluation.EVALUATION_PROGRAMS)
   net1, stats1 = (jax.tree.map(lambda x: x[1], t) for t in (trained.net, trained.obs_stats))
-  res1 = train.evaluate_policy(config, net1, stats1, jax.random.key(1), episodes=2)
-  assert len(train.EVALUATION_PROGRAMS) == programs
+  res1 = evaluation.evaluate_policy(config, net1, stats1, jax.random.key(1), episodes=2)
+  assert len(evaluation.EVALUATION_PROGRAMS) == programs
   assert not np.array_equal(res1['xy'], res['xy'])
 
 

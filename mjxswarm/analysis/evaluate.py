@@ -346,7 +346,7 @@ def reevaluate_policies(
   all): one (table, series) per policy, in order.  ``settings``: each policy's reward setting
   (one per label; a run of several settings needs them).  The compiled program is kept per
   (task, PPO config, policies per call, episodes, steps)."""
-  from mjxswarm.rl import train  # pylint: disable=import-outside-toplevel
+  from mjxswarm.rl import evaluation  # pylint: disable=import-outside-toplevel
 
   check_int('reevaluate_policies', 'episodes', episodes)
   n = len(labels)
@@ -363,7 +363,7 @@ def reevaluate_policies(
     t0 = time.perf_counter()
     idx = np.arange(i, min(i + batch, n))
     pick = lambda x, idx=idx: x[idx]
-    res = train.evaluate_policies(
+    res = evaluation.evaluate_policies(
       config,
       jax.tree.map(pick, nets),
       jax.tree.map(pick, obs_stats),

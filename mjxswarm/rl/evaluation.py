@@ -1,0 +1,148 @@
+"""Re-evaluation of trained PPO policies (Ch7 §7.3.4): the deterministic policy (clipped mean
+action) of each of P policies in E fresh episodes that never restart inside, with the swarm
+measurement factors (:mod:`mjxswarm.measures.swarm_metrics`) at every step, as one compiled
+program per (task, PPO config, P, E, steps) whose policies are its arguments.  The analysis
+layer (``mjxswarm.analysis.evaluate.reevaluate_policies``, ``mjxswarm analyze evaluate``) builds
+its tables and figures on it."""
+
+from __future__ import annotations
+
+from typing import Any, Callable, Dict, Optional, Sequence
+
+import jax
+import jax.numpy as jp
+import numpy as np
+
+from mjxswarm import config as config_lib
+from mjxswarm.rl import ppo, swarm_env
+from mjxswarm.rl.train import TrainConfig, stack_params
+
+EVALUATION_PROGRAMS: Dict[str, Callable] = {}
+"""Compiled re-evaluation programs by (task, PPO config, policies, episodes, steps): the
+policies' parameters are arguments, so every run of that shape shares one."""
+
+
+def _evaluation_program(
+  config: TrainConfig, task: swarm_env.SwarmTask, policies: int, episodes: int, steps: int
+) -> Callable:
+  from mjxswarm.measures import swarm_metrics  # pylint: disable=import-outside-toplevel
+
+  cache_key = repr((task, config.ppo, policies, episodes, steps))
+  if cache_key in EVALUATION_PROGRAMS:
+    return EVALUATION_PROGRAMS[cache_key]
+  env = swarm_env.SwarmEnv(task, actors=policies * episodes)  # the batch Warp's budgets are sized for
+  act = ppo.make_policy(config.ppo, env.action_size)
+  torso = env.scene.index.torso_body
+
+  def one(net, obs_stats, k, params):
+    state, obs = env.reset(k)
+    if params is not None:  # the policy's reward setting (else the task's)
+      state = env.with_reward_params(state, params)
+
+    def body(carry, _):
+      state, obs, flagged = carry
+      state, obs, reward, _, info = env.advance(state, act(net, obs_stats, obs))
+      xy = state.env.data.xpos[torso][:, :2]
+      f = swarm_metrics.swarm_factors(xy)
+      out = dict(
+        xy=xy,
+        n_largest_cluster=f.n_largest_cluster,
+        mean_x=f.mean_x,
+        d_major=f.d_major,
+        d_minor=f.d_minor,
+        reward=reward.mean(),
+        r1=info['r1'],
+        r2=info['r2'],
+      )
+      return (state, obs, flagged | (info['flagged'] > 0)), out
+
+    (_, _, flagged), out = jax.lax.scan(body, (state, obs, jp.asarray(False)), None, length=steps)
+    out['flagged'] = flagged
+    return out
+
+  per_episode = jax.vmap(one, in_axes=(None, None, 0, None))
+  program = jax.jit(jax.vmap(per_episode, in_axes=(0, 0, None, 0)))
+  EVALUATION_PROGRAMS[cache_key] = program
+  return program
+
+
+def evaluate_policy(
+  config: TrainConfig,
+  net: Any,
+  obs_stats: ppo.ObsStats,
+  key: jax.Array,
+  episodes: int = 50,
+  steps: Optional[int] = None,
+  rough: bool = False,
+  setting: Optional[str] = None,
+) -> dict:
+  """Re-evaluation of a trained policy (Ch7 §7.3.4: 50 episodes): the deterministic policy
+  (clipped mean action) in ``episodes`` fresh episodes, with the swarm measurement factors
+  at every step.  Returns numpy arrays: ``xy`` (E, T, N, 2), ``n_largest_cluster``,
+  ``mean_x``, ``d_major``, ``d_minor``, ``reward``, ``r1``, ``r2`` (E, T), ``flagged`` (E,).
+  An episode never restarts inside (``SwarmEnv.advance``): its last step, the time limit
+  when ``steps`` is the episode length, is recorded as it ended, and a flagged scene goes
+  on flagged.  ``setting``: the reward setting (one of ``config.settings``; None: the
+  task's).  One policy of :func:`evaluate_policies`."""
+  one = evaluate_policies(
+    config,
+    *jax.tree.map(lambda x: x[None], (net, obs_stats)),
+    key,
+    episodes,
+    steps,
+    rough,
+    None if setting is None else [setting],
+  )
+  return {k: v[0] for k, v in one.items()}
+
+
+def evaluate_policies(
+  config: TrainConfig,
+  nets: Any,
+  obs_stats: ppo.ObsStats,
+  key: jax.Array,
+  episodes: int = 50,
+  steps: Optional[int] = None,
+  rough: bool = False,
+  settings: Optional[Sequence[str]] = None,
+) -> dict:
+  """:func:`evaluate_policy` of P stacked policies (``nets`` and ``obs_stats`` with a leading
+  policy axis: seeds of a run, trained and untrained) in one program, every policy on the same
+  ``episodes`` placements (``key``): the arrays gain a leading P axis.  ``settings``: each
+  policy's reward setting (of :attr:`TrainConfig.training_settings`), needed for a config with
+  ``settings``; None, or the task's own setting throughout, rewards with the task's params (the
+  single-setting program)."""
+  task = config.rough_task if (rough and config.rough_task is not None) else config.task
+  steps = task.episode_steps if steps is None else steps
+  config_lib.check_int('evaluate_policies', 'episodes', episodes)
+  config_lib.check_int(
+    'evaluate_policies',
+    'steps',
+    steps,
+    note=f' (at most the episode length {task.episode_steps})',
+    high=task.episode_steps,
+  )
+  policies = jax.tree.leaves(nets)[0].shape[0]
+  params = _policy_reward_params(config, settings, policies)
+  program = _evaluation_program(config, task, policies, episodes, steps)
+  out = program(nets, obs_stats, jax.random.split(key, episodes), params)
+  return jax.tree.map(np.asarray, out)
+
+
+def _policy_reward_params(config: TrainConfig, settings: Optional[Sequence[str]], policies: int):
+  """The stacked RewardParams of ``policies`` policies of ``settings`` (None: the task's)."""
+  if settings is None:
+    if config.settings:
+      raise ValueError(
+        f'evaluate_policies: the config trains settings {config.setting_label}; '
+        f'give settings=, one of {list(config.settings)} per policy'
+      )
+    return None
+  settings = list(settings)
+  if len(settings) != policies:
+    raise ValueError(f'evaluate_policies: settings has {len(settings)} names for {policies} policies; give one each')
+  for s in settings:
+    config_lib.check_choice('evaluate_policies', 'settings[...]', s, list(config.settings or (config.task.setting,)))
+  if not config.settings:
+    return None  # the task's own setting: its params are the program's constants
+  return stack_params([config.reward_params_of(s) for s in settings])
