@@ -172,10 +172,11 @@ def curves(
     for name in [x, rc, *cols]:
       if name not in header:
         raise ValueError(f'{path} has no column {name!r} (x / run_col / column); columns: {", ".join(header)}')
+    # one curve per sweep point or reward setting (a PPO run of several)
     group = next((g for g in ('sweep', 'setting') if g in header), None)
-    sweeps = list(dict.fromkeys(r[group] for r in data)) if group else [None]
-    for sweep in sweeps:
-      sel = [r for r in data if sweep is None or r[group] == sweep]
+    points = list(dict.fromkeys(r[group] for r in data)) if group else [None]
+    for point in points:
+      sel = [r for r in data if point is None or r[group] == point]
       per.add((len({r[rc] for r in sel}), rc))
       colour = f'C{curve % 10}'
       curve += 1
@@ -195,7 +196,7 @@ def curves(
         mu = np.array([v.mean() for v in vals])
         sd = np.array([v.std() for v in vals])
         a = axes[k if panels else 0]
-        text = label + ('' if sweep is None else f' [{sweep}]') + ('' if len(cols) == 1 or panels else f' {col}')
+        text = label + ('' if point is None else f' [{point}]') + ('' if len(cols) == 1 or panels else f' {col}')
         marker = 'o' if len(xs) == 1 else None  # a run of one logged point is a dot, not an invisible line
         ls = '-' if panels else styles[k % len(styles)]
         a.plot(xs, mu, color=colour, ls=ls, lw=1.2, marker=marker, label=text, gid='curve')
