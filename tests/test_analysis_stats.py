@@ -21,13 +21,15 @@ def _evaluations(seed=0, controllers=('c0', 'c1'), conditions=('I', 'II', 'III')
   rows = [(c, k, e) for c in controllers for k in conditions for e in range(per)]
   shift = {k: i for i, k in enumerate(conditions)}
   total = np.round([rng.normal(shift[k] * 0.6, 1.0) for _, k, _ in rows], 1)
-  return table.make_table({
-    'controller': [r[0] for r in rows],
-    'condition': [r[1] for r in rows],
-    'evaluation': [float(r[2]) for r in rows],
-    'total': total,
-    'factor': rng.normal(size=len(rows)) + 0.5 * total,
-  })
+  return table.make_table(
+    {
+      'controller': [r[0] for r in rows],
+      'condition': [r[1] for r in rows],
+      'evaluation': [float(r[2]) for r in rows],
+      'total': total,
+      'factor': rng.normal(size=len(rows)) + 0.5 * total,
+    }
+  )
 
 
 def _finite(t, **equal):
@@ -203,8 +205,11 @@ def test_correlation_equals_scipy_per_group():
   t = _evaluations()
   t['factor'][[1, 40]] = np.nan
   t['total'][2] = -np.inf
-  for method, fn in [('spearman', scipy_stats.spearmanr), ('pearson', scipy_stats.pearsonr),
-                     ('kendall', scipy_stats.kendalltau)]:
+  for method, fn in [
+    ('spearman', scipy_stats.spearmanr),
+    ('pearson', scipy_stats.pearsonr),
+    ('kendall', scipy_stats.kendalltau),
+  ]:
     r = stats.correlation(t, 'factor', 'total', by='controller', method=method)
     assert list(r['controller']) == ['c0', 'c1'] and set(r['method']) == {method}
     for i, c in enumerate(r['controller']):
@@ -245,11 +250,14 @@ def test_markdown_has_a_header_and_one_line_per_row():
   assert some[2] == '| c0 | 1 | no |'  # c0's condition II repeats its reference: U = n²/2, p = 1
   c2 = [line for line in some[2:] if line.startswith('| c2 ')]
   assert c2[0].endswith('| yes |') and c2[1].endswith('| no |')
-  tiny = table.make_table({
-    'p': [1e-9, 0.0123456, 1.08e-5, np.nan], 'n': [3.0, 4.0, 5.0, 6.0], 'H': [1.23456, 2.0, 3.0, 0.00002]
-  })
+  tiny = table.make_table(
+    {'p': [1e-9, 0.0123456, 1.08e-5, np.nan], 'n': [3.0, 4.0, 5.0, 6.0], 'H': [1.23456, 2.0, 3.0, 0.00002]}
+  )
   assert table.markdown(tiny).strip().split('\n')[2:] == [
-    '| <1e-6 | 3 | 1.235 |', '| 0.0123 | 4 | 2.000 |', '| 1.08e-5 | 5 | 3.000 |', '| n/a | 6 | 2e-5 |'
+    '| <1e-6 | 3 | 1.235 |',
+    '| 0.0123 | 4 | 2.000 |',
+    '| 1.08e-5 | 5 | 3.000 |',
+    '| n/a | 6 | 2e-5 |',
   ]
 
 
@@ -332,3 +340,16 @@ def test_paired_tests_match_scipy_and_a_hand_case():
   dup = dict(t, evaluation=np.zeros(18, int))
   with pytest.raises(ValueError, match='more than once'):
     stats.pairwise_paired(dup, 'total', 'controller')
+
+
+def test_concat_shared_keeps_the_common_columns_in_order():
+  """Tables of two checkpoints, the later with a new column: the rows of both in the columns
+  they share, the new column named once."""
+  a = make_table({'update': [1, 1], 'x': [0.5, 0.7]})
+  b = make_table({'update': [2], 'setting': ['D'], 'x': [0.9]})
+  c = make_table({'x': [1.1], 'update': [3], 'setting': ['A']})
+  t, left_out = table.concat_shared([a, b, c])
+  assert list(t) == ['update', 'x'] and left_out == ['setting']
+  np.testing.assert_array_equal(t['update'], [1, 1, 2, 3])
+  np.testing.assert_allclose(t['x'], [0.5, 0.7, 0.9, 1.1])
+  assert table.concat_shared([a, a])[1] == [] and table.rows(table.concat_shared([a, a])[0]) == 4

@@ -147,7 +147,16 @@ def test_compare_reads_the_table(evaluated, tmp_path, capsys):
   # controllers 0 and 3 are the same genome g: equal on every placement
   same = table.where(paired, a=table.read_csv(out / 'evaluation.csv')['controller'][0])
   assert (same['ties'][-1] == 2) and '## paired' in text
-  argv = ['compare', str(out / 'evaluation.csv'), '--value', 'x_final', '--value', 'total', '--out', str(tmp_path / 'two')]
+  argv = [
+    'compare',
+    str(out / 'evaluation.csv'),
+    '--value',
+    'x_final',
+    '--value',
+    'total',
+    '--out',
+    str(tmp_path / 'two'),
+  ]
   assert analyze.main(argv) == 0
   assert '# x_final by condition' in (text := capsys.readouterr().out) and '# total by condition' in text
   assert {p.name for p in (tmp_path / 'two').glob('*_stats.md')} == {'x_final_stats.md', 'total_stats.md'}
@@ -160,13 +169,19 @@ def test_compare_reads_the_table(evaluated, tmp_path, capsys):
   table.write_csv(tmp_path / 'b.csv', table.select(full, ~first))
   argv = ['--value', 'x_final', '--group', 'controller', '--by', 'condition']
   assert analyze.main(['compare', str(out / 'evaluation.csv'), *argv, '--out', str(tmp_path / 'one')]) == 0
-  assert analyze.main(['compare', str(tmp_path / 'a.csv'), str(tmp_path / 'b.csv'), *argv, '--out', str(tmp_path / 'ab')]) == 0
+  assert (
+    analyze.main(['compare', str(tmp_path / 'a.csv'), str(tmp_path / 'b.csv'), *argv, '--out', str(tmp_path / 'ab')])
+    == 0
+  )
   one, ab = (table.read_csv(tmp_path / d / 'x_final_pairwise.csv') for d in ('one', 'ab'))
   np.testing.assert_array_equal(np.sort(one['p']), np.sort(ab['p']))
   # a table without a column (an older table's): the shared columns are compared, the rest said
   table.write_csv(tmp_path / 'c.csv', {k: v for k, v in table.select(full, ~first).items() if k != 'total'})
   capsys.readouterr()
-  assert analyze.main(['compare', str(tmp_path / 'a.csv'), str(tmp_path / 'c.csv'), *argv, '--out', str(tmp_path / 'ac')]) == 0
+  assert (
+    analyze.main(['compare', str(tmp_path / 'a.csv'), str(tmp_path / 'c.csv'), *argv, '--out', str(tmp_path / 'ac')])
+    == 0
+  )
   assert 'left out, not in every table: total' in capsys.readouterr().err
   ac = table.read_csv(tmp_path / 'ac' / 'x_final_pairwise.csv')
   np.testing.assert_array_equal(np.sort(one['p']), np.sort(ac['p']))
@@ -227,7 +242,14 @@ def test_bad_input_is_refused_before_compiling(tmp_path, capsys):
   assert analyze.main(['evaluate', str(tmp_path / 'g.npy'), '--out', str(tmp_path / 'o')]) == 2
   assert 'needs --preset' in capsys.readouterr().err
   (tmp_path / 'notes.txt').write_text('a file')
-  args = ['evaluate', str(tmp_path / 'g.npy'), '--compile-cache', str(tmp_path / 'notes.txt'), '--out', str(tmp_path / 'o')]
+  args = [
+    'evaluate',
+    str(tmp_path / 'g.npy'),
+    '--compile-cache',
+    str(tmp_path / 'notes.txt'),
+    '--out',
+    str(tmp_path / 'o'),
+  ]
   assert analyze.main(args) == 2
   assert "--compile-cache: '" in capsys.readouterr().err
   assert analyze.main(['evaluate', str(tmp_path / 'r'), '--untrained', '--out', str(tmp_path / 'o')]) == 2
@@ -240,6 +262,15 @@ def test_figures_of_a_table_and_of_a_run(evaluated, tmp_path):
   assert analyze.main(args + ['--out', str(tmp_path)]) == 0
   for name in ('curves.png', 'evaluation_x_final_box.png'):
     assert (tmp_path / name).stat().st_size > 1000, name
+  # several tables are one (as in compare), several --value give one box plot each
+  full = table.read_csv(out / 'evaluation.csv')
+  first = full['controller'] == full['controller'][0]
+  table.write_csv(tmp_path / 'a.csv', table.select(full, first))
+  table.write_csv(tmp_path / 'b.csv', {k: v for k, v in table.select(full, ~first).items() if k != 'total'})
+  two = [str(tmp_path / 'a.csv'), str(tmp_path / 'b.csv'), '--group', 'controller', '--out', str(tmp_path / 'ab')]
+  assert analyze.main(['figures', *two, '--value', 'x_final', '--value', 'evaluation']) == 0
+  assert {p.name for p in (tmp_path / 'ab').glob('*.png')} == {'tables_x_final_box.png', 'tables_evaluation_box.png'}
+  assert analyze.main(['figures', *two, '--value', 'total']) == 2  # b.csv lacks it: said before drawing
   args = ['figures', str(run), '--column', 'best', '--column', 'mean', '--panels', '--smooth', '2', '--out']
   assert analyze.main(args + [str(tmp_path / 'panels')]) == 0
   with Image.open(tmp_path / 'panels' / 'curves.png') as two, Image.open(tmp_path / 'curves.png') as one:
@@ -298,7 +329,9 @@ def test_sources_of_a_run_of_several_settings_pick_the_best_seed_of_each(tmp_pat
   recipe = recipes.Recipe('train', 'ch7-line', 'A,D', TINY_PPO, trials=2)
   recipe.save(run)
   rows = [(u, s, 'AD'[s // 2], [1, 3, 2, 0][s] * u) for u in range(5) for s in range(4)]
-  (run / 'metrics.csv').write_text('update,seed,setting,info_r1\n' + ''.join(f'{u},{s},{x},{v}\n' for u, s, x, v in rows))
+  (run / 'metrics.csv').write_text(
+    'update,seed,setting,info_r1\n' + ''.join(f'{u},{s},{x},{v}\n' for u, s, x, v in rows)
+  )
   assert _labels(f'{run}:3,0') == ['ad:3', 'ad:0']
   assert _labels(str(run), '--best-by', 'info_r1') == ['ad:1', 'ad:2']  # A's best is 1, D's 2
   assert _labels(f'{run}:0,1', '--best-by', 'info_r1') == ['ad:1']
@@ -485,7 +518,9 @@ def test_untrained_policies_are_where_the_run_started_and_load_from_any_backend(
   from mjxswarm.rl import train
 
   config = recipes.Recipe.load(ppo_run).config()
-  start = train.Programs(config).task(config.task)[2]['init'](jax.random.split(jax.random.key(config.seed), config.seeds))
+  start = train.Programs(config).task(config.task)[2]['init'](
+    jax.random.split(jax.random.key(config.seed), config.seeds)
+  )
   net0, stats0 = train.initial_policy(config)
   for a, b in zip(jax.tree.leaves((start.net, start.obs_stats)), jax.tree.leaves((net0, stats0))):
     np.testing.assert_array_equal(a, b)
@@ -506,9 +541,12 @@ def test_untrained_policies_are_where_the_run_started_and_load_from_any_backend(
   # program's env is sized for all its scenes (Warp's contact budget is a total over the batch)
   built = []
   from mjxswarm.rl import evaluation
+
   real_env = evaluation.swarm_env.SwarmEnv
   monkeypatch.setattr(evaluation, 'EVALUATION_PROGRAMS', {})  # programs built here, not earlier in the module
-  monkeypatch.setattr(evaluation.swarm_env, 'SwarmEnv', lambda task, actors: built.append(actors) or real_env(task, actors))
+  monkeypatch.setattr(
+    evaluation.swarm_env, 'SwarmEnv', lambda task, actors: built.append(actors) or real_env(task, actors)
+  )
   both = evaluate.reevaluate_policies(config, ['a', 'b'], net, stats, episodes=2, seed=3, updates=[5, 6])
   alone = evaluate.reevaluate_policies(config, ['a', 'b'], net, stats, episodes=2, seed=3, updates=[5, 6], batch=1)
   assert built == [4, 2]  # 2 policies x 2 episodes, then 1 x 2
@@ -527,7 +565,7 @@ def test_the_ch7_reevaluation_recipe_compares_trained_with_untrained(ppo_run, tm
   """scripts/experiments/ch7_reevaluate.sh on a tiny run: the table of both policies of every
   seed (``evaluate --untrained``: labelled, with their update and seed), the pooled and
   per-seed tests of each factor (``compare --value ... --group update [--by trial]``), the
-  best seed's figures."""
+  box plots, the best seed's figures."""
   import shutil
   import subprocess
 
@@ -543,16 +581,21 @@ def test_the_ch7_reevaluation_recipe_compares_trained_with_untrained(ppo_run, tm
   )
   assert r.returncode == 0, r.stderr[-2000:]
   t = table.read_csv(run / 'eval' / 'evaluation.csv')  # evaluate --untrained: both policies, labelled
-  assert list(t['controller']) == [c for c in ('ch7:0', 'ch7:1', 'ch7:0:untrained', 'ch7:1:untrained') for _ in range(2)]
+  assert list(t['controller']) == [
+    c for c in ('ch7:0', 'ch7:1', 'ch7:0:untrained', 'ch7:1:untrained') for _ in range(2)
+  ]
   updates = recipes.Recipe.load(run).config().ppo.updates
   assert list(t['update']) == [updates] * 4 + [0] * 4 and list(t['trial']) == [0, 0, 1, 1] * 2
   assert not np.allclose(t['return'][:4], t['return'][4:])
   for v in ('n_largest_cluster', 'mean_x', 'd_major', 'd_minor', 'return'):
     assert table.rows(table.read_csv(run / 'eval' / 'stats' / f'{v}_pairwise.csv')) == 1, v
     assert table.rows(table.read_csv(run / 'eval' / 'stats_per_seed' / f'{v}_pairwise.csv')) == 2, v
+    assert (run / 'eval' / 'box' / f'evaluation_{v}_box.png').stat().st_size > 1000, v
   best = analyze.best_by(run, 'info_r1', [0, 1])
   figs = sorted(p.name for p in (run / 'eval' / 'fig').glob('*.png'))
-  assert figs == sorted(['factors.png', *(f'ch7_{best}{u}_{k}.png' for u in ('', '_untrained') for k in ('trajectories', 'heat_map'))])
+  assert figs == sorted(
+    ['factors.png', *(f'ch7_{best}{u}_{k}.png' for u in ('', '_untrained') for k in ('trajectories', 'heat_map'))]
+  )
 
 
 @pytest.mark.slow

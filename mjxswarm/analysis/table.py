@@ -54,6 +54,16 @@ def concat(tables: Sequence[Table]) -> Table:
   return {k: np.concatenate([t[k] for t in tables]) for k in names}
 
 
+def concat_shared(tables: Sequence[Table]) -> Tuple[Table, List[str]]:
+  """Rows of ``tables`` one after another in the columns that every one of them has (e.g. the
+  re-evaluations of two checkpoints, one written before a column was added), in the first
+  table's order; also the names of the columns left out, each once."""
+  tables = list(tables)
+  shared = [c for c in tables[0] if all(c in t for t in tables[1:])] if tables else []
+  left_out = list(dict.fromkeys(c for t in tables for c in t if c not in shared))
+  return concat([{c: t[c] for c in shared} for t in tables]), left_out
+
+
 def select(table: Table, mask: np.ndarray) -> Table:
   """The rows where ``mask`` is true (or the rows at integer indices ``mask``)."""
   return {k: v[mask] for k, v in table.items()}

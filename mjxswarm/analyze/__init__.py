@@ -186,7 +186,9 @@ def parser() -> argparse.ArgumentParser:
   f.add_argument(
     '--smooth', type=int, default=1, metavar='K', help='curves: moving mean of each trial over K logged points'
   )
-  f.add_argument('--value', default='total', help='the column of the box plots')
+  f.add_argument(
+    '--value', action='append', default=None, help='the column of the box plots (default total); repeat it for several'
+  )
   f.add_argument('--group', default='condition')
   f.add_argument('--by', default=None)
   f.add_argument('--correction', default='bonferroni', choices=['bonferroni', 'holm', 'none'])

@@ -8,7 +8,7 @@ import dataclasses
 import os
 import pathlib
 import sys
-from typing import Any, List, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -165,3 +165,23 @@ def load_sources(args: argparse.Namespace) -> List[Source]:
     else:
       raise ValueError(f'{spec}: neither a run directory nor a .npy file')
   return out
+
+
+def read_tables(
+  paths: Sequence[str], value: Union[str, Sequence[str], None], command: str
+) -> Tuple[Dict[str, np.ndarray], List[str]]:
+  """The rows of one or more tidy CSVs as one table (the columns they share; a column that only
+  some have, a newer table's, is left out and said so on stderr) and the ``--value`` columns
+  (default ``total``), each checked to be in it before any statistic or figure is made."""
+  from mjxswarm.analysis import table
+
+  parts = [table.read_csv(p) for p in paths]
+  t, left_out = table.concat_shared(parts)
+  if left_out:
+    print(f'{command}: left out, not in every table: {", ".join(left_out)}', file=sys.stderr)
+  values = [value] if isinstance(value, str) else list(value or ['total'])
+  for v in values:
+    if v not in t:
+      lacking = [str(p) for p, part in zip(paths, parts) if v not in part]
+      raise ValueError(f'--value {v}: {", ".join(lacking)} has no such column; columns: {", ".join(t)}')
+  return t, values

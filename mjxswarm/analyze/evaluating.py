@@ -7,12 +7,11 @@ import dataclasses
 import json
 import pathlib
 import re
-import sys
 import time
 from typing import Any, Dict, List, NamedTuple, Sequence, Tuple
 
 import numpy as np
-from mjxswarm.analyze.common import PathLike, Source, load_sources, log
+from mjxswarm.analyze.common import PathLike, Source, load_sources, log, read_tables
 
 
 # --------------------------------------------------------------------------- evaluate
@@ -298,23 +297,9 @@ def _physics_backend(sources) -> str:
 
 # --------------------------------------------------------------------------- compare
 def cmd_compare(args: argparse.Namespace) -> int:
-  from mjxswarm.analysis import table
-
   paths = list(args.table)  # one or more CSVs (nargs '+')
-  parts = [table.read_csv(p) for p in paths]
-  # rows of several tables (e.g. two checkpoints' re-evaluations) are one table of the columns
-  # they share; a column that only some have (a newer table's) is left out, and said so
-  shared = [c for c in parts[0] if all(c in part for part in parts[1:])]
-  left_out = [c for part in parts for c in part if c not in shared]
-  if left_out:
-    print(f'compare: left out, not in every table: {", ".join(dict.fromkeys(left_out))}', file=sys.stderr)
-  t = table.concat([{c: part[c] for c in shared} for part in parts])
+  t, values = read_tables(paths, args.value, 'compare')
   name = ' + '.join(paths)
-  values = [args.value] if isinstance(args.value, str) else (args.value or ['total'])
-  for v in values:  # a missing column fails before any output
-    if v not in t:
-      lacking = [p for p, part in zip(paths, parts) if v not in part]
-      raise ValueError(f'--value {v}: {", ".join(lacking)} has no such column; columns: {", ".join(t)}')
   for v in values:
     _compare_one(argparse.Namespace(**{**vars(args), 'value': v, 'table': name}), t)
   return 0

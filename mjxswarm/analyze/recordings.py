@@ -11,7 +11,7 @@ import time
 from typing import Any, Dict, List, NamedTuple, Optional, Sequence, Tuple
 
 import numpy as np
-from mjxswarm.analyze.common import PathLike, best_genomes, genome_file, log, recipe_of
+from mjxswarm.analyze.common import PathLike, best_genomes, genome_file, log, read_tables, recipe_of
 
 
 # --------------------------------------------------------------------------- recordings
@@ -298,7 +298,7 @@ def series_figures(
 def cmd_figures(args: argparse.Namespace) -> int:
   """Curves of run directories, box plots of a table (with its pairwise tests), paths, heat
   maps and torso attitude of recordings, factors over time of PPO series."""
-  from mjxswarm.analysis import figures, stats, table
+  from mjxswarm.analysis import figures, stats
 
   if not (args.sources or args.recording or args.series):
     raise ValueError('nothing to draw: give run directories, .csv tables, --recording or --series')
@@ -321,14 +321,20 @@ def cmd_figures(args: argparse.Namespace) -> int:
     x = args.x or ('update' if (runs[0] / 'metrics.csv').read_text().startswith('update') else 'generation')
     column = args.column or (['reward'] if x == 'update' else ['best_so_far', 'mean'])
     written.append(figures.curves(runs, column, out / 'curves.png', x=x, panels=args.panels, smooth=args.smooth))
-  for path in tables:
-    t = table.read_csv(path)
-    pairs = stats.pairwise_mannwhitney(t, args.value, args.group, by=args.by, correction=args.correction)
-    written.append(
-      figures.box_plot(
-        t, args.value, args.group, by=args.by, pairwise=pairs, out=out / f'{path.stem}_{args.value}_box.png'
+  if tables:  # several tables are one (their shared columns), as in ``compare``
+    t, values = read_tables(tables, args.value, 'figures')
+    stem = tables[0].stem if len(tables) == 1 else 'tables'
+    if args.group not in t:
+      raise ValueError(f'--group {args.group}: no such column; columns: {", ".join(t)}')
+    numeric = np.issubdtype(np.asarray(t[args.group]).dtype, np.number)
+    order = np.unique(t[args.group]).tolist() if numeric else None  # numbers ascending, else as they come
+    for value in values:
+      pairs = stats.pairwise_mannwhitney(t, value, args.group, by=args.by, correction=args.correction)
+      written.append(
+        figures.box_plot(
+          t, value, args.group, by=args.by, order=order, pairwise=pairs, out=out / f'{stem}_{value}_box.png'
+        )
       )
-    )
   written += _recording_figures(recs, out, marks)
   written += series_figures(sers, out, marks, args.episodes)
   for w in written:
