@@ -168,6 +168,26 @@ def bench_cpu(env, n, b, args, init):
 _DEFAULT = physics.PhysicsConfig()  # the library's defaults are the benchmark's
 
 
+GRAPH_MODES = {'warp': 'WARP', 'warp_staged': 'WARP_STAGED', 'warp_staged_ex': 'WARP_STAGED_EX'}
+
+
+def with_graph_mode(model, mode: str):
+  """``model`` (an MJX Warp model) whose Warp calls capture their CUDA graphs in ``mode``
+  (a key of GRAPH_MODES); read when a step is traced, so set it before any jit."""
+  import warp
+
+  value = getattr(warp.JaxCallableGraphMode, GRAPH_MODES[mode])
+  opt_impl = model.opt._impl.replace(graph_mode=value)  # pylint: disable=protected-access
+  return model.replace(opt=model.opt.replace(_impl=opt_impl))
+
+
+def graph_mode_name(model) -> str:
+  """The CUDA-graph mode of an MJX Warp model's calls, e.g. ``'warp'`` or ``'jax'``."""
+  import warp
+
+  return warp.JaxCallableGraphMode(int(model.opt._impl.graph_mode)).name.lower()  # pylint: disable=protected-access
+
+
 def parse_args(argv=None):
   p = argparse.ArgumentParser(description=__doc__.split('\n')[0])
   p.add_argument('--backends', nargs='+', default=['warp', 'jax'], choices=['warp', 'jax'])
@@ -186,6 +206,15 @@ def parse_args(argv=None):
   )
   p.add_argument('--solver', nargs='+', default=[_DEFAULT.solver], choices=['newton', 'cg'])
   p.add_argument('--cone', default='pyramidal', choices=['pyramidal', 'elliptic'])
+  p.add_argument(
+    '--graph-mode',
+    nargs='+',
+    default=['warp'],
+    choices=list(GRAPH_MODES),
+    help="Warp backend: who captures each mjx.step's CUDA graph (warp.JaxCallableGraphMode; 'warp', "
+    "MJX's default on a GPU, captures one graph per new set of buffer addresses, up to 32 kept; the staged "
+    'modes capture once and copy through fixed buffers); one line per mode',
+  )
   p.add_argument('--arena', default='corridor')
   p.add_argument('--pipelines', nargs='+', default=['physics'], choices=['physics', 'physics+sensors'])
   p.add_argument(
@@ -240,8 +269,13 @@ def main(argv=None):
     # C MuJoCo runs last, from the reset states of the GPU runs; lines are written once the
     # (N, B) group is done so that the GPU lines can carry ratio_gpu_over_cpu.
     pending = []
-    jobs = [(bk, pl) for bk in backends for pl in (args.pipelines if bk != 'mujoco-c' else ['physics'])]
-    for backend, pipeline in jobs:
+    jobs = [
+      (bk, pl, gm)
+      for bk in backends
+      for pl in (args.pipelines if bk != 'mujoco-c' else ['physics'])
+      for gm in (args.graph_mode if bk == 'warp' else [None])
+    ]
+    for backend, pipeline, graph_mode in jobs:
       cfg = physics.PhysicsConfig(
         impl='warp' if backend == 'warp' else 'jax',
         substeps=sub,
@@ -278,6 +312,10 @@ def main(argv=None):
         if n not in scenes:
           scenes[n] = scene.build_scene(scene.SceneConfig(arena=arenas.arena_config(args.arena), robots=n))
         env = physics.Env(scenes[n], cfg)
+        if graph_mode not in (None, 'warp'):
+          env.model = with_graph_mode(env.model, graph_mode)
+        if backend == 'warp':  # the mode in effect (on a CPU device MJX uses JAX's)
+          row['graph_mode'] = graph_mode_name(env.model)
         row['budgets'] = env.budget
         if backend == 'jax':
           from mujoco.mjx._src import collision_driver  # pinned mujoco-mjx==3.17.0
@@ -304,7 +342,15 @@ def main(argv=None):
     cpu = next((r for r in pending if r['backend'] == 'mujoco-c' and 'seconds' in r), None)
     for row in pending:
       base = next(
-        (r for r in pending if r['backend'] == row['backend'] and r['pipeline'] == 'physics' and 'seconds' in r), None
+        (
+          r
+          for r in pending
+          if r['backend'] == row['backend']
+          and r.get('graph_mode') == row.get('graph_mode')
+          and r['pipeline'] == 'physics'
+          and 'seconds' in r
+        ),
+        None,
       )
       if row['pipeline'] != 'physics' and base is not None and 'seconds' in row:
         row['sensor_overhead'] = row['seconds'] / base['seconds'] - 1.0

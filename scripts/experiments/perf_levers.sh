@@ -14,8 +14,10 @@
 #   6  a sweep-sized evolution batch (B = 1280 = 20 trials x 64) with CG 16/8  -> evolve_cg_b1280.jsonl
 #   7  re-evaluation throughput, 50 controllers x 2 conditions x 100 evaluations  -> bench_analyze.jsonl
 #   8  compile times, cold and warm (JAX persistent cache), ch4-exp1 1-A and ch7-line D -> compile.jsonl
+#   9  Warp's CUDA-graph modes (warp, warp_staged, warp_staged_ex) of the physics at N = 10,
+#      B = 320 and 1024, CG 16/8 and Newton 5/5                           -> phys_graph.jsonl
 #   bash scripts/experiments/perf_levers.sh OUT_DIR [PARTS]
-# Each step has a wall-clock limit (timeout: parts 1-3 take at most 740 s, parts 4-8 at most 1770 s); its exit
+# Each step has a wall-clock limit (timeout: parts 1-3 take at most 740 s, parts 4-9 at most 1910 s); its exit
 # status goes to OUT_DIR/rc.txt.
 set -uo pipefail
 out=${1:?OUT_DIR}; parts=${2:-1 2 3 4 5 6 7 8}
@@ -72,5 +74,10 @@ fi
 if want 8; then
   step compile 400 python scripts/bench_compile.py ch4-exp1:1-A ch7-line:D --cache "$out/xla" --out "$out/compile.jsonl"
   rm -rf "$out/xla"
+fi
+if want 9; then
+  graph="python scripts/bench_physics.py --backends warp --robots 10 --batch 320 1024 --graph-mode warp warp_staged warp_staged_ex"
+  step phys_graph_cg 70 $graph --solver cg --iterations 16 --ls-iterations 8 --time-budget 55 --out "$out/phys_graph.jsonl"
+  step phys_graph_newton 70 $graph --time-budget 55 --out "$out/phys_graph.jsonl"
 fi
 echo done >> "$out/rc.txt"
