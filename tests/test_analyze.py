@@ -511,6 +511,41 @@ def test_evaluate_a_ppo_run_with_its_factor_series(ppo_run, tmp_path):
 
 
 @pytest.mark.slow
+def test_record_of_a_ppo_policy_is_the_episode_the_evaluation_measures(ppo_run, tmp_path, capsys):
+  """``analyze record`` of a PPO run: one episode of a seed's policy, qpos and LEDs from the
+  reset on, its robots' paths those of the same placement's re-evaluation; recordings of it
+  draw (figures --recording) without a genome."""
+  from mjxswarm.rl import evaluation, train
+
+  config = recipes.Recipe.load(ppo_run).config()
+  net, stats, _ = train.load_policy(config, ppo_run)
+  one = jax.tree.map(lambda x: x[1], (net, stats))
+  key = jax.random.split(jax.random.key(3), 2)[0]  # evaluate's first episode of placement seed 3
+  series = evaluation.evaluate_policy(config, *one, jax.random.key(3), episodes=2)
+  rec = evaluation.record_policy(config, *one, key)
+  sc = scene_lib.build_scene(config.task.scene)
+  steps = config.task.episode_steps
+  assert rec['qpos'].shape == (steps + 1, sc.model.nq) and rec['leds'].shape == (steps + 1, sc.robots, 2)
+  for k in ('reward', 'r1', 'r2'):  # the same episode: the same rewards at every step
+    np.testing.assert_allclose(rec[k], series[k][0], rtol=1e-4, atol=1e-7, err_msg=k)
+  # the series holds the torso bodies' xpos, computed before a step's last substep integrates
+  # (MuJoCo's order): within one substep (dt 1/60 s) of the recorded qpos
+  xy = torso.torso_xy(rec['qpos'][1:], sc.index.root_qpos)  # (robots, T, 2)
+  np.testing.assert_allclose(xy.transpose(1, 0, 2), series['xy'][0], atol=5e-3)
+  path = tmp_path / 'p.npz'
+  argv = ['record', str(ppo_run), '--trial', '1', '--seed', '3', '--out', str(path)]
+  assert analyze.main(argv) == 0
+  z = np.load(path)
+  assert 'genome' not in z and int(z['trial']) == 1 and str(z['label']) == 'ch7:1' and int(z['flags']) == 0
+  assert z['qpos'].shape == rec['qpos'].shape and set(json.loads(str(z['terms']))) == {'return', 'r1', 'r2'}
+  assert analyze.main(['figures', '--recording', str(path), '--out', str(tmp_path / 'f')]) == 0
+  assert (tmp_path / 'f' / 'p_trajectories.png').stat().st_size > 1000
+  capsys.readouterr()
+  assert analyze.main(['record', str(ppo_run), '--trial', '2', '--out', str(path)]) == 2
+  assert '--trial 2: the run has 2 trainings; allowed 0..1' in capsys.readouterr().err
+
+
+@pytest.mark.slow
 def test_untrained_policies_are_where_the_run_started_and_load_from_any_backend(ppo_run, tmp_path, monkeypatch):
   """``train.initial_policy`` is the net each seed's training started from; ``load_policy``
   reads the saved policy alone, so a checkpoint whose physics state has other arrays (the

@@ -11,7 +11,7 @@ import time
 from typing import Any, Dict, List, NamedTuple, Optional, Sequence, Tuple
 
 import numpy as np
-from mjxswarm.analyze.common import PathLike, best_genomes, genome_file, log, read_tables, recipe_of
+from mjxswarm.analyze.common import PathLike, best_by, best_genomes, genome_file, log, read_tables, recipe_of
 
 
 # --------------------------------------------------------------------------- recordings
@@ -61,9 +61,7 @@ def _genome_to_record(args) -> Tuple[Any, Any, int, np.ndarray, str]:
   if path.is_dir():
     recipe = recipe_of(path, args)
     if recipe.kind != 'evolve':
-      raise ValueError(
-        f'{path}: a {recipe.kind} run; recordings are of evolved genomes (a PPO policy: analyze evaluate --series)'
-      )
+      raise ValueError(f'{path}: a {recipe.kind} run; recordings are of evolved genomes or PPO policies')
     trial, cfg, genome = trial_genome(path, recipe.config(), args.trial, args.among)
     return recipe, cfg, trial, genome, f'{path.name}:{trial}'
   if head.endswith('.npy'):
@@ -80,12 +78,61 @@ def _genome_to_record(args) -> Tuple[Any, Any, int, np.ndarray, str]:
   raise ValueError(f'{args.source}: neither a run directory nor a .npy file')
 
 
+def _policy_run(args) -> Optional[pathlib.Path]:
+  """``args.source`` when it is a PPO run directory, else None."""
+  path = pathlib.Path(args.source.partition(':')[0])
+  if not path.is_dir() or args.preset is not None:
+    return None
+  return path if recipe_of(path, args).kind == 'train' else None
+
+
+def _record_policy(args, run: pathlib.Path):
+  """One episode of a PPO run's policy: the seed ``--trial`` (default: the highest mean info_r1
+  over the last 20 % of its updates, as ``ch7_reevaluate.sh`` picks), on the placement of
+  ``--seed``.  The same tuple as :func:`_replay` (genome None)."""
+  import jax
+
+  from mjxswarm.rl import evaluation, train
+
+  if args.among is not None:
+    raise ValueError('--among picks among an evolution\'s trials; a PPO run\'s seed is --trial')
+  if ':' in args.source:
+    raise ValueError(f'{args.source}: a PPO run\'s seed is --trial, not RUN_DIR:SEED')
+  recipe = recipe_of(run, args)
+  config = recipe.config()
+  trainings = config.trainings
+  trial = best_by(run, 'info_r1', list(range(trainings))) if args.trial is None else args.trial
+  if not 0 <= trial < trainings:
+    raise ValueError(f'--trial {trial}: the run has {trainings} trainings; allowed 0..{trainings - 1}')
+  net, obs_stats, update = train.load_policy(config, run)
+  net, obs_stats = jax.tree.map(lambda x: x[trial], (net, obs_stats))
+  setting = config.training_settings[trial] if config.settings else None
+  label = f'{run.name}:{trial}'
+  t0 = time.perf_counter()
+  rec = evaluation.record_policy(config, net, obs_stats, jax.random.key(args.seed), args.steps, setting=setting)
+  log(
+    f'{label} (update {update}): {len(rec["qpos"]) - 1} steps in {time.perf_counter() - t0:.1f} s (compilation included)'
+  )
+  terms = {'return': float(rec['reward'].sum()), 'r1': float(rec['r1'].mean()), 'r2': float(rec['r2'].mean())}
+  return recipe, config, trial, label, None, rec['qpos'], rec['leds'], terms, int(rec['flagged'])
+
+
+def _scene_config(config):
+  """The scene a recording of ``config`` ran in: an evolution's last stage's, a PPO task's."""
+  stages = getattr(config, 'stages', None)
+  return stages[-1].scene if stages else config.task.scene
+
+
 def _replay(args):
-  """Replays ``args.source``'s genome: (recipe, config, trial, label, genome, qpos, leds, terms, flags)."""
+  """Replays ``args.source``'s genome, or runs its PPO policy for one episode: (recipe, config,
+  trial, label, genome, qpos, leds, terms, flags)."""
   import jax
 
   from mjxswarm.evo import program
 
+  run = _policy_run(args)
+  if run is not None:
+    return _record_policy(args, run)
   recipe, cfg, trial, genome, label = _genome_to_record(args)
   t0 = time.perf_counter()
   qpos, leds, terms, flags = program.Replay(cfg, steps=args.steps)(genome, jax.random.key(args.seed))
@@ -94,7 +141,8 @@ def _replay(args):
 
 
 def cmd_record(args: argparse.Namespace) -> int:
-  """One replay of an evolved genome, saved for figures and videos made elsewhere."""
+  """One replay of an evolved genome (or one episode of a PPO run's policy), saved for figures
+  and videos made elsewhere."""
   out = pathlib.Path(args.out)
   if out.suffix != '.npz':
     raise ValueError(f'--out {out}: a recording is an .npz file')
@@ -110,8 +158,8 @@ def cmd_record(args: argparse.Namespace) -> int:
     trial=trial,
     seed=args.seed,
     steps=len(qpos) - 1,
-    genome=np.asarray(genome, np.float32),
     label=label,
+    **({} if genome is None else {'genome': np.asarray(genome, np.float32)}),
   )
   log(f'{label}: flags {flags}; ' + ', '.join(f'{k} {v:.4g}' for k, v in sorted(terms.items())))
   print(out)
@@ -160,10 +208,11 @@ def read_recording(path: PathLike, args: argparse.Namespace) -> Recorded:
   from mjxswarm.sim import scene as scene_lib
 
   path, z = _npz(path, ('qpos',), 'a recording (analyze record writes one)')
-  recipe = _stored_recipe(path, z, args, 'evolve')
+  stored = json.loads(str(z['recipe'])).get('kind') if 'recipe' in z and args.preset is None else None
+  recipe = _stored_recipe(path, z, args, 'train' if stored == 'train' else 'evolve')
   trial = int(z['trial']) if 'trial' in z else -1
-  config = _narrow(recipe.config(), trial)
-  sc = scene_lib.build_scene(config.stages[-1].scene)
+  config = recipe.config() if recipe.kind == 'train' else _narrow(recipe.config(), trial)
+  sc = scene_lib.build_scene(_scene_config(config))
   if z['qpos'].ndim != 2 or z['qpos'].shape[1] != sc.model.nq:
     raise ValueError(
       f'{path}: qpos of shape {z["qpos"].shape}; its config\'s scene has nq = {sc.model.nq} (another --preset/--set?)'
@@ -369,7 +418,7 @@ def cmd_video(args: argparse.Namespace) -> int:
     from mjxswarm.sim import scene as scene_lib
 
     _, cfg, _, label, _, qpos, leds, terms, flags = _replay(args)
-    scene = scene_lib.build_scene(cfg.stages[-1].scene)
+    scene = scene_lib.build_scene(_scene_config(cfg))
   stop = len(qpos) if args.stop is None else min(args.stop, len(qpos))
   if not 0 <= args.start < stop:
     raise ValueError(f'--start {args.start} / --stop {args.stop}: allowed 0 <= start < stop <= {len(qpos)}')

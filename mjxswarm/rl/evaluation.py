@@ -129,6 +129,70 @@ def evaluate_policies(
   return jax.tree.map(np.asarray, out)
 
 
+RECORD_PROGRAMS: Dict[str, Callable] = {}
+"""Compiled one-episode recordings by (task, PPO config, steps); the policy is an argument."""
+
+
+def _record_program(config: TrainConfig, task: swarm_env.SwarmTask, steps: int) -> Callable:
+  cache_key = repr((task, config.ppo, steps))
+  if cache_key in RECORD_PROGRAMS:
+    return RECORD_PROGRAMS[cache_key]
+  env = swarm_env.SwarmEnv(task, actors=1)
+  act = ppo.make_policy(config.ppo, env.action_size)
+
+  def run(net, obs_stats, k, params):
+    start, obs = env.reset(k)
+    if params is not None:
+      start = env.with_reward_params(start, params)
+
+    def body(carry, _):
+      state, obs, flagged = carry
+      state, obs, reward, _, info = env.advance(state, act(net, obs_stats, obs))
+      out = (state.env.data.qpos, state.env.leds, reward.mean(), info['r1'], info['r2'])
+      return (state, obs, flagged | (info['flagged'] > 0)), out
+
+    (_, _, flagged), (qpos, leds, reward, r1, r2) = jax.lax.scan(
+      body, (start, obs, jp.asarray(False)), None, length=steps
+    )
+    return dict(
+      qpos=jp.concatenate([start.env.data.qpos[None], qpos]),
+      leds=jp.concatenate([start.env.leds[None], leds]),
+      reward=reward,
+      r1=r1,
+      r2=r2,
+      flagged=flagged,
+    )
+
+  program = jax.jit(run)
+  RECORD_PROGRAMS[cache_key] = program
+  return program
+
+
+def record_policy(
+  config: TrainConfig,
+  net: Any,
+  obs_stats: ppo.ObsStats,
+  key: jax.Array,
+  steps: Optional[int] = None,
+  rough: bool = False,
+  setting: Optional[str] = None,
+) -> dict:
+  """One episode of a policy (one seed's ``net`` and ``obs_stats``, no seed axis) recorded for
+  pictures and videos: the deterministic policy of :func:`evaluate_policy` on the placement of
+  ``key``.  Returns numpy arrays: ``qpos`` (T+1, nq) and ``leds`` (T+1, N, 2) from the reset
+  on, ``reward``, ``r1``, ``r2`` (T,) and ``flagged`` (whether physics flagged the scene)."""
+  task = config.rough_task if (rough and config.rough_task is not None) else config.task
+  steps = task.episode_steps if steps is None else steps
+  config_lib.check_int(
+    'record_policy', 'steps', steps, note=f' (at most the episode length {task.episode_steps})', high=task.episode_steps
+  )
+  params = _policy_reward_params(config, None if setting is None else [setting], 1)
+  if params is not None:
+    params = jax.tree.map(lambda x: x[0], params)
+  out = _record_program(config, task, steps)(net, obs_stats, key, params)
+  return jax.tree.map(np.asarray, out)
+
+
 def _policy_reward_params(config: TrainConfig, settings: Optional[Sequence[str]], policies: int):
   """The stacked RewardParams of ``policies`` policies of ``settings`` (None: the task's)."""
   if settings is None:
