@@ -247,6 +247,17 @@ def test_ir_matches_mj_ray_robots_walls_step_floor(step_scene):
   assert ir[2, 2, 1] == pytest.approx(sensors.B_IRB, abs=0.01)
 
 
+def test_bottom_ir_sees_the_floor_beyond_its_drawn_rectangle():
+  """The floor plane collides everywhere but is drawn (and ray-tested by MuJoCo) only to
+  Flat.size: a robot standing past it (Ch7 swarms walk 120 m) still reads the floor below."""
+  sc = scene.build_scene(scene.SceneConfig(arena=arenas.Flat(size=20.0), robots=2))
+  s = sensors.Sensors(sc, sensors.SensorConfig('ch7'))
+  d = c_state(sc, [(5.0, 0.0, robot.STAND_HEIGHT, 0.0), (35.0, 3.0, robot.STAND_HEIGHT, 0.0)])
+  dist, is_robot = map(np.asarray, jax.jit(s.ir_hits)(to_mjx(sc, d)))
+  np.testing.assert_allclose(dist[:, 2], robot.BODY_CLEARANCE, atol=2e-3)  # both: 0.10 m to the floor
+  assert not is_robot[:, 2].any()
+
+
 @pytest.mark.parametrize('face', ['acute', 'obtuse'])
 def test_ir_matches_mj_ray_on_slanted_step(face):
   sc = scene.build_scene(scene.SceneConfig(arena=arenas.Step(face=face), robots=2))

@@ -322,7 +322,13 @@ class Sensors:
       ids = np.nonzero(collide & (m.geom_type == gtype))[0]
       if ids.size:  # MJX's own ray-primitive test of this geom type
         fn = mjx_ray._RAY_FUNC[GeomType(int(gtype))]  # pylint: disable=protected-access
-        self._ray_groups.append((fn, ids.astype(np.int32), m.geom_size[ids].astype(np.float32)))
+        size = m.geom_size[ids].astype(np.float32)
+        if gtype == mujoco.mjtGeom.mjGEOM_PLANE:
+          # a plane collides everywhere, but MuJoCo's ray test stops at its drawn rectangle
+          # (size); robots walk past it (Ch7: 120 m in an episode, the field drawn to 100 m),
+          # so the rays see the plane as the feet feel it: size 0 is unbounded
+          size = np.zeros_like(size)
+        self._ray_groups.append((fn, ids.astype(np.int32), size))
     self._meshes = []
     for g in np.nonzero(collide & (m.geom_type == mujoco.mjtGeom.mjGEOM_MESH))[0]:
       mid = m.geom_dataid[g]
