@@ -22,6 +22,28 @@ EVALUATION_PROGRAMS: Dict[str, Callable] = {}
 policies' parameters are arguments, so every run of that shape shares one."""
 
 
+def _episode(env: swarm_env.SwarmEnv, act: Callable, steps: int, per_step: Callable) -> Callable:
+  """``(net, obs_stats, key, params) -> (start, out)``: one episode of the deterministic policy
+  from the reset of ``key`` that never restarts inside; ``out`` holds per step the swarm's mean
+  reward, r1, r2 and ``per_step(state)``, and ``flagged`` (whether physics flagged the scene)."""
+
+  def run(net, obs_stats, k, params):
+    start, obs = env.reset(k)
+    if params is not None:  # the policy's reward setting (else the task's)
+      start = env.with_reward_params(start, params)
+
+    def body(carry, _):
+      state, obs, flagged = carry
+      state, obs, reward, _, info = env.advance(state, act(net, obs_stats, obs))
+      out = dict(reward=reward.mean(), r1=info['r1'], r2=info['r2'], **per_step(state))
+      return (state, obs, flagged | (info['flagged'] > 0)), out
+
+    (_, _, flagged), out = jax.lax.scan(body, (start, obs, jp.asarray(False)), None, length=steps)
+    return start, dict(out, flagged=flagged)
+
+  return run
+
+
 def _evaluation_program(
   config: TrainConfig, task: swarm_env.SwarmTask, policies: int, episodes: int, steps: int
 ) -> Callable:
@@ -31,36 +53,15 @@ def _evaluation_program(
   if cache_key in EVALUATION_PROGRAMS:
     return EVALUATION_PROGRAMS[cache_key]
   env = swarm_env.SwarmEnv(task, actors=policies * episodes)  # the batch Warp's budgets are sized for
-  act = ppo.make_policy(config.ppo, env.action_size)
   torso = env.scene.index.torso_body
 
-  def one(net, obs_stats, k, params):
-    state, obs = env.reset(k)
-    if params is not None:  # the policy's reward setting (else the task's)
-      state = env.with_reward_params(state, params)
+  def factors(state):
+    xy = state.env.data.xpos[torso][:, :2]
+    f = swarm_metrics.swarm_factors(xy)
+    return dict(xy=xy, n_largest_cluster=f.n_largest_cluster, mean_x=f.mean_x, d_major=f.d_major, d_minor=f.d_minor)
 
-    def body(carry, _):
-      state, obs, flagged = carry
-      state, obs, reward, _, info = env.advance(state, act(net, obs_stats, obs))
-      xy = state.env.data.xpos[torso][:, :2]
-      f = swarm_metrics.swarm_factors(xy)
-      out = dict(
-        xy=xy,
-        n_largest_cluster=f.n_largest_cluster,
-        mean_x=f.mean_x,
-        d_major=f.d_major,
-        d_minor=f.d_minor,
-        reward=reward.mean(),
-        r1=info['r1'],
-        r2=info['r2'],
-      )
-      return (state, obs, flagged | (info['flagged'] > 0)), out
-
-    (_, _, flagged), out = jax.lax.scan(body, (state, obs, jp.asarray(False)), None, length=steps)
-    out['flagged'] = flagged
-    return out
-
-  per_episode = jax.vmap(one, in_axes=(None, None, 0, None))
+  episode = _episode(env, ppo.make_policy(config.ppo, env.action_size), steps, factors)
+  per_episode = jax.vmap(lambda *a: episode(*a)[1], in_axes=(None, None, 0, None))
   program = jax.jit(jax.vmap(per_episode, in_axes=(0, 0, None, 0)))
   EVALUATION_PROGRAMS[cache_key] = program
   return program
@@ -138,30 +139,13 @@ def _record_program(config: TrainConfig, task: swarm_env.SwarmTask, steps: int) 
   if cache_key in RECORD_PROGRAMS:
     return RECORD_PROGRAMS[cache_key]
   env = swarm_env.SwarmEnv(task, actors=1)
-  act = ppo.make_policy(config.ppo, env.action_size)
+  pose = lambda state: dict(qpos=state.env.data.qpos, leds=state.env.leds)
+  episode = _episode(env, ppo.make_policy(config.ppo, env.action_size), steps, pose)
 
   def run(net, obs_stats, k, params):
-    start, obs = env.reset(k)
-    if params is not None:
-      start = env.with_reward_params(start, params)
-
-    def body(carry, _):
-      state, obs, flagged = carry
-      state, obs, reward, _, info = env.advance(state, act(net, obs_stats, obs))
-      out = (state.env.data.qpos, state.env.leds, reward.mean(), info['r1'], info['r2'])
-      return (state, obs, flagged | (info['flagged'] > 0)), out
-
-    (_, _, flagged), (qpos, leds, reward, r1, r2) = jax.lax.scan(
-      body, (start, obs, jp.asarray(False)), None, length=steps
-    )
-    return dict(
-      qpos=jp.concatenate([start.env.data.qpos[None], qpos]),
-      leds=jp.concatenate([start.env.leds[None], leds]),
-      reward=reward,
-      r1=r1,
-      r2=r2,
-      flagged=flagged,
-    )
+    start, out = episode(net, obs_stats, k, params)
+    first = pose(start)  # the reset state, before the first step
+    return dict(out, **{key: jp.concatenate([first[key][None], out[key]]) for key in first})
 
   program = jax.jit(run)
   RECORD_PROGRAMS[cache_key] = program
