@@ -78,15 +78,16 @@ def _genome_to_record(args) -> Tuple[Any, Any, int, np.ndarray, str]:
   raise ValueError(f'{args.source}: neither a run directory nor a .npy file')
 
 
-def _policy_run(args) -> Optional[pathlib.Path]:
-  """``args.source`` when it is a PPO run directory, else None."""
+def _policy_run(args) -> Optional[Tuple[pathlib.Path, Any]]:
+  """``(run, recipe)`` when ``args.source`` is a PPO run directory, else None."""
   path = pathlib.Path(args.source.partition(':')[0])
   if not path.is_dir() or args.preset is not None:
     return None
-  return path if recipe_of(path, args).kind == 'train' else None
+  recipe = recipe_of(path, args)
+  return (path, recipe) if recipe.kind == 'train' else None
 
 
-def _record_policy(args, run: pathlib.Path):
+def _record_policy(args, run: pathlib.Path, recipe: Any):
   """One episode of a PPO run's policy: the seed ``--trial`` (default: the highest mean info_r1
   over the last 20 % of its updates, as ``ch7_reevaluate.sh`` picks), on the placement of
   ``--seed``.  The same tuple as :func:`_replay` (genome None)."""
@@ -98,7 +99,6 @@ def _record_policy(args, run: pathlib.Path):
     raise ValueError('--among picks among an evolution\'s trials; a PPO run\'s seed is --trial')
   if ':' in args.source:
     raise ValueError(f'{args.source}: a PPO run\'s seed is --trial, not RUN_DIR:SEED')
-  recipe = recipe_of(run, args)
   config = recipe.config()
   trainings = config.trainings
   trial = best_by(run, 'info_r1', list(range(trainings))) if args.trial is None else args.trial
@@ -130,9 +130,9 @@ def _replay(args):
 
   from mjxswarm.evo import program
 
-  run = _policy_run(args)
-  if run is not None:
-    return _record_policy(args, run)
+  policy = _policy_run(args)
+  if policy is not None:
+    return _record_policy(args, *policy)
   recipe, cfg, trial, genome, label = _genome_to_record(args)
   t0 = time.perf_counter()
   qpos, leds, terms, flags = program.Replay(cfg, steps=args.steps)(genome, jax.random.key(args.seed))
