@@ -76,6 +76,30 @@ def evaluated(tmp_path_factory):
   return run, out, table.read_csv(out / 'evaluation.csv'), json.loads((out / 'evaluation.json').read_text())
 
 
+def test_a_sweep_run_is_evaluated_with_each_points_params_and_labelled(tmp_path, capsys):
+  """A run of a sweep (K1 = 1, 3; one trial each, the same best genome): each trial is
+  re-evaluated with its own point's fitness params on the same placements, so trial 1 scores
+  3 x trial 0, and the table's ``sweep`` column is metrics.csv's label, what ``compare --group
+  sweep`` tests (Ch4 1-A against 1-C of one run)."""
+  recipe = dataclasses.replace(RECIPE, overrides=RECIPE.overrides[1:], sweep=('fitness.k1=1,3',), trials=1)
+  config = recipe.config()
+  assert config.trials == 2
+  g = seeding.tripod_genome(config)
+  run = tmp_path / 'run'
+  _hand_run(run, config, np.stack([[g, 0.8 * g]] * 2).astype(np.float32))
+  recipe.save(run)
+  out = tmp_path / 'eval'
+  assert analyze.main(['evaluate', str(run), '--evaluations', '2', '--batch', '3', '--out', str(out)]) == 0
+  t = table.read_csv(out / 'evaluation.csv')
+  assert list(t)[:4] == ['controller', 'trial', 'sweep', 'condition']
+  assert t['sweep'].tolist() == ['fitness.k1=1'] * 2 + ['fitness.k1=3'] * 2
+  np.testing.assert_allclose(t['total'][2:], 3 * t['total'][:2], rtol=1e-5)
+  assert np.all(t['total'] > 0)
+  capsys.readouterr()
+  assert analyze.main(['compare', str(out / 'evaluation.csv'), '--group', 'sweep', '--out', str(tmp_path / 's')]) == 0
+  assert 'fitness.k1=3' in capsys.readouterr().out
+
+
 def test_conditions_are_the_product_of_the_varied_keys():
   c = evaluate.conditions(['a.b=1,2', 'c=x,y,z'], fixed=['steps=10'])
   assert len(c) == 6 and c[0].label == 'a.b=1 c=x' and c[-1].label == 'a.b=2 c=z'

@@ -319,6 +319,26 @@ def test_sweep_runs_each_trial_with_its_point(run_a, tmp_path):
     program.replay(cfg, np.zeros(swept.states[0].theta.shape[-1]), jax.random.key(0))
 
 
+def test_every_sweep_point_starts_from_the_earlier_runs_population(run_a):
+  """--init-from into a sweep (Ch4 1-A and 1-C as one program from one 0-C run): point p's
+  trial i starts from the earlier run's trial i; other trial counts are refused, naming them."""
+  _, out_a = run_a
+  k1 = tiny_config().stages[0].fitness_params.k1
+  saved = seeding.load_population(out_a, tiny_config())
+  cfg = tiny_config(trials=4, sweep=(('fitness.k1', (str(k1), str(3 * k1))),))
+  state = seeding.load_population(out_a, cfg)
+  theta, sigma = np.asarray(state.theta), np.asarray(state.sigma)
+  assert theta.shape[0] == 4
+  for p in range(2):
+    np.testing.assert_array_equal(theta[2 * p:2 * p + 2], np.asarray(saved.theta))
+    np.testing.assert_array_equal(sigma[2 * p:2 * p + 2], np.asarray(saved.sigma))
+  assert not np.array_equal(theta[0], theta[1])  # the trials are the earlier run's two
+  with pytest.raises(ValueError, match=r'it has 2 trials, this run 6 \(3 per sweep point\)'):
+    seeding.load_population(out_a, tiny_config(trials=6, sweep=cfg.sweep))
+  with pytest.raises(ValueError, match='it has 2 trials, this run 4;'):
+    seeding.load_population(out_a, tiny_config(trials=4))
+
+
 def test_sweep_of_strategy_params_reaches_each_trials_population():
   """σ_init swept over trials: each trial's first population has its own step sizes, from
   a fresh init and from given genomes alike."""

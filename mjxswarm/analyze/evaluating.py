@@ -8,7 +8,7 @@ import json
 import pathlib
 import re
 import time
-from typing import Any, Dict, List, NamedTuple, Sequence, Tuple
+from typing import Any, Dict, List, NamedTuple, Optional, Sequence, Tuple
 
 import numpy as np
 from mjxswarm.analyze.common import PathLike, Source, load_sources, log, read_tables
@@ -80,7 +80,7 @@ def evaluate_source(src: Source, conds: Sequence[Any], ev: Any, args: argparse.N
     key = configs.sweep_label(configs.trial_point(src.config, t)) if src.trials is not None else ''
     groups.setdefault(key, (t, []))[1].append(i)
   tables = []
-  for _, (trial, idx) in groups.items():
+  for point, (trial, idx) in groups.items():
     cfg = configs.trial_config(src.config, trial) if src.trials is not None else src.config
     if args.steps is not None:
       cfg = configs.apply_overrides(cfg, [f'steps={args.steps}'])
@@ -90,20 +90,42 @@ def evaluate_source(src: Source, conds: Sequence[Any], ev: Any, args: argparse.N
       labels, genomes = _screen(cfg, labels, genomes, src.trials, idx, args)
     trial_of = dict(zip(src.labels, src.trials if src.trials is not None else [-1] * len(src.labels)))
     for c in conds:
-      tables.append(_with_trial(ev(cfg, labels, genomes, c), trial_of))
+      tables.append(_with_trial(ev(cfg, labels, genomes, c), trial_of, point if src.config.sweep else None))
   return tables, []
 
 
-def _with_trial(t: Dict[str, np.ndarray], trial_of: Dict[str, int]) -> Dict[str, np.ndarray]:
+def _with_trial(
+  t: Dict[str, np.ndarray], trial_of: Dict[str, int], sweep: Optional[str] = None
+) -> Dict[str, np.ndarray]:
   """``t`` with a ``trial`` column after ``controller``: each controller's evolution trial
   (-1 for genomes of a file), what Table 3.3's rows count by (``compare --count-by trial``);
   of a PPO policy, its seed (``compare --group update --by trial``: trained against untrained
-  per seed)."""
+  per seed).  ``sweep``: the trials' sweep point (metrics.csv's ``sweep`` label), a ``sweep``
+  column after ``trial`` (``compare --group sweep``: e.g. Ch4 1-A against 1-C of one run)."""
   out = {}
   for k, v in t.items():
     out[k] = v
     if k == 'controller':
       out['trial'] = np.asarray([trial_of[str(c)] for c in v], np.int64)
+      if sweep is not None:
+        out['sweep'] = np.full(len(v), sweep)
+  return out
+
+
+def _sweep_everywhere(tables: List[Dict[str, np.ndarray]]) -> List[Dict[str, np.ndarray]]:
+  """Where some sources have a sweep and others not, the others get an empty ``sweep``
+  column too, so that the tables concatenate."""
+  if not any('sweep' in t for t in tables):
+    return tables
+  return [t if 'sweep' in t else _with_column_after(t, 'trial', 'sweep', '') for t in tables]
+
+
+def _with_column_after(t: Dict[str, np.ndarray], after: str, name: str, value: str) -> Dict[str, np.ndarray]:
+  out = {}
+  for k, v in t.items():
+    out[k] = v
+    if k == after:
+      out[name] = np.full(len(v), value)
   return out
 
 
@@ -209,7 +231,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     tables += tabs
     series += ser
   wall = time.perf_counter() - t0
-  result = table.concat(tables)
+  result = table.concat(_sweep_everywhere(tables))
   csv = table.write_csv(out / 'evaluation.csv', result)
   written = []
   if args.series:

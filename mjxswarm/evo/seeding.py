@@ -20,7 +20,7 @@ from jax.typing import ArrayLike
 from mjxswarm import runio
 from mjxswarm.config import check_int
 from mjxswarm.evo import controllers, strategies
-from mjxswarm.evo.configs import EvolveConfig, Params, default_params, trial_params
+from mjxswarm.evo.configs import EvolveConfig, Params, default_params, sweep_points, trial_params
 from mjxswarm.evo.program import make_stage, trial_axis, trial_keys
 from mjxswarm.sim import physics, sensors
 from mjxswarm.sim.robot import N_JOINTS
@@ -29,19 +29,28 @@ from mjxswarm.sim.robot import N_JOINTS
 def load_population(run_dir: os.PathLike, config: EvolveConfig) -> Union[strategies.GAState, strategies.ESState]:
   """The final strategy state of an earlier run (its checkpoint), to seed a new one.
 
-  The earlier run must have the same genome size and strategy; a 1-trial population is
-  broadcast to ``config.trials`` trials."""
+  The earlier run must have the same genome size and strategy, and either as many trials as
+  this run, or one trial (broadcast to ``config.trials``), or -- when this run has a sweep --
+  as many trials as each of its points: every point then starts from the earlier run's
+  trials, point ``p``'s trial ``i`` from trial ``i`` (e.g. Ch4 1-A and 1-C, a sweep of
+  ``fitness.k2``, both from one 0-C run)."""
   run_dir = pathlib.Path(run_dir)
   tmpl = jax.eval_shape(make_stage(config, 0).init, jax.random.key(0), default_params(config))
   trials = json.loads((run_dir / 'config.json').read_text())['trials']
   tmpl = jax.tree.map(lambda s: jax.ShapeDtypeStruct((trials,) + s.shape[1:], s.dtype), tmpl)
   state = runio.load_tree(run_dir / 'checkpoint.msgpack', tmpl)
+  points = len(sweep_points(config)) if config.sweep else 1
   if trials != config.trials:
-    if trials != 1:
+    if trials == 1:
+      state = jax.tree.map(lambda x: jp.repeat(x, config.trials, axis=0), state)
+    elif points > 1 and trials * points == config.trials:
+      state = jax.tree.map(lambda x: jp.concatenate([x] * points, axis=0), state)
+    else:
+      per_point = f' ({config.trials // points} per sweep point)' if points > 1 else ''
       raise ValueError(
-        f'init from {run_dir}: it has {trials} trials, this run {config.trials}; use the same number or a 1-trial run'
+        f'init from {run_dir}: it has {trials} trials, this run {config.trials}{per_point}; use as many '
+        'trials as the earlier run (per sweep point with --sweep) or a 1-trial run'
       )
-    state = jax.tree.map(lambda x: jp.repeat(x, config.trials, axis=0), state)
   return strategies.forget_best(state)
 
 
