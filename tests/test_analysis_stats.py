@@ -353,3 +353,30 @@ def test_concat_shared_keeps_the_common_columns_in_order():
   np.testing.assert_array_equal(t['update'], [1, 1, 2, 3])
   np.testing.assert_allclose(t['x'], [0.5, 0.7, 0.9, 1.1])
   assert table.concat_shared([a, a])[1] == [] and table.rows(table.concat_shared([a, a])[0]) == 4
+
+
+def test_compare_labels_each_table_by_its_folder_with_source_column(tmp_path, capsys):
+  """Two re-evaluations of one checkpoint on the same placements (say before and after a
+  sensor fix): ``--source-column`` gives every row its table's folder name, so the two are
+  grouped and tested against each other, with the test scipy gives on the same numbers."""
+  from mjxswarm import analyze
+  from scipy import stats as sps
+
+  vals = {'before': [1.0, 2.0, 3.0, 4.0, 5.0], 'after': [3.0, 4.0, 5.0, 6.0, 7.5]}
+  paths = []
+  for name, v in vals.items():
+    (tmp_path / name).mkdir()
+    paths.append(
+      table.write_csv(tmp_path / name / 'evaluation.csv', make_table({'evaluation': list(range(5)), 'x': v}))
+    )
+  out = tmp_path / 'stats'
+  argv = ['compare', *map(str, paths), '--value', 'x', '--source-column', 'kernel', '--group', 'kernel']
+  assert analyze.main(argv + ['--out', str(out)]) == 0
+  pw = table.read_csv(out / 'x_pairwise.csv')
+  assert {pw['a'][0], pw['b'][0]} == {'before', 'after'}
+  np.testing.assert_allclose(pw['p'][0], sps.mannwhitneyu(vals['before'], vals['after']).pvalue, rtol=1e-9)
+  capsys.readouterr()
+  assert analyze.main(['compare', str(paths[0]), '--value', 'x', '--source-column', 'kernel']) == 2
+  assert 'two or more tables' in capsys.readouterr().err
+  assert analyze.main(['compare', *map(str, paths), '--value', 'x', '--source-column', 'evaluation']) == 2
+  assert "already has a column 'evaluation'" in capsys.readouterr().err

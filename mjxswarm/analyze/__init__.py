@@ -93,6 +93,16 @@ def _replay_args(p: argparse.ArgumentParser, required: bool) -> None:
   p.add_argument('--seed', type=int, default=0, help='the placement of the replay (its PRNG key)')
 
 
+def _source_column_arg(p: argparse.ArgumentParser) -> None:
+  p.add_argument(
+    '--source-column',
+    default=None,
+    metavar='NAME',
+    help="a column NAME holding each table's folder name, to --group or --by (e.g. two "
+    're-evaluations of one checkpoint on the same placements)',
+  )
+
+
 def parser() -> argparse.ArgumentParser:
   p = cliargs.argument_parser(prog='mjxswarm analyze', description=__doc__.split('\n')[0])
   sub = p.add_subparsers(dest='command', metavar='{' + ','.join(COMMANDS) + '}', parser_class=cliargs.argument_parser)
@@ -147,6 +157,7 @@ def parser() -> argparse.ArgumentParser:
     '--value', action='append', default=None, help='the column compared (default total); repeat it for several'
   )
   c.add_argument('--group', default='condition', help='the column whose values are compared')
+  _source_column_arg(c)
   c.add_argument('--by', default=None, help='compare within each value of this column (e.g. controller)')
   c.add_argument('--reference', default=None, help='test every group against this one (Table 3.3 counts)')
   c.add_argument('--correction', default='bonferroni', choices=['bonferroni', 'holm', 'none'])
@@ -190,6 +201,7 @@ def parser() -> argparse.ArgumentParser:
     '--value', action='append', default=None, help='the column of the box plots (default total); repeat it for several'
   )
   f.add_argument('--group', default='condition')
+  _source_column_arg(f)
   f.add_argument('--by', default=None)
   f.add_argument('--correction', default='bonferroni', choices=['bonferroni', 'holm', 'none'])
   f.add_argument(

@@ -168,14 +168,28 @@ def load_sources(args: argparse.Namespace) -> List[Source]:
 
 
 def read_tables(
-  paths: Sequence[str], value: Union[str, Sequence[str], None], command: str
+  paths: Sequence[str], value: Union[str, Sequence[str], None], command: str, source: Optional[str] = None
 ) -> Tuple[Dict[str, np.ndarray], List[str]]:
   """The rows of one or more tidy CSVs as one table (the columns they share; a column that only
   some have, a newer table's, is left out and said so on stderr) and the ``--value`` columns
-  (default ``total``), each checked to be in it before any statistic or figure is made."""
+  (default ``total``), each checked to be in it before any statistic or figure is made.
+  ``source``: a column of that name, first, holding each table's label -- the name of the
+  folder it lies in, or its path where two folders share a name -- to compare tables that
+  share their other columns (two re-evaluations of one checkpoint, e.g. before and after a
+  sensor fix, on the same placements)."""
   from mjxswarm.analysis import table
 
   parts = [table.read_csv(p) for p in paths]
+  if source is not None:
+    if len(paths) < 2:
+      raise ValueError(f'--source-column {source}: give two or more tables to label')
+    taken = [c for c in parts[0] if c == source]
+    if taken:
+      raise ValueError(f'--source-column {source}: {paths[0]} already has a column {source!r}; choose another name')
+    names = [pathlib.Path(p).parent.name or str(p) for p in paths]
+    if len(set(names)) < len(names):
+      names = [str(p) for p in paths]
+    parts = [{source: np.full(table.rows(t), n), **t} for t, n in zip(parts, names)]
   t, left_out = table.concat_shared(parts)
   if left_out:
     print(f'{command}: left out, not in every table: {", ".join(left_out)}', file=sys.stderr)

@@ -320,7 +320,7 @@ def _physics_backend(sources) -> str:
 # --------------------------------------------------------------------------- compare
 def cmd_compare(args: argparse.Namespace) -> int:
   paths = list(args.table)  # one or more CSVs (nargs '+')
-  t, values = read_tables(paths, args.value, 'compare')
+  t, values = read_tables(paths, args.value, 'compare', getattr(args, 'source_column', None))
   name = ' + '.join(paths)
   for v in values:
     _compare_one(argparse.Namespace(**{**vars(args), 'value': v, 'table': name}), t)

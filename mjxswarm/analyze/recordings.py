@@ -371,7 +371,7 @@ def cmd_figures(args: argparse.Namespace) -> int:
     column = args.column or (['reward'] if x == 'update' else ['best_so_far', 'mean'])
     written.append(figures.curves(runs, column, out / 'curves.png', x=x, panels=args.panels, smooth=args.smooth))
   if tables:  # several tables are one (their shared columns), as in ``compare``
-    t, values = read_tables(tables, args.value, 'figures')
+    t, values = read_tables(tables, args.value, 'figures', getattr(args, 'source_column', None))
     stem = tables[0].stem if len(tables) == 1 else 'tables'
     if args.group not in t:
       raise ValueError(f'--group {args.group}: no such column; columns: {", ".join(t)}')
