@@ -122,13 +122,19 @@ def _wrap_scene(name, cfg):
   }.get(name, lambda: None)()
 
 
+BUILT_ROBOTS = 64
+"""Accepted scenes up to this many robots are built; larger ones (a draw of 300 robots takes
+10 s to compile as MJCF, and the time grows with the square of the count) are only
+constructed: the model compiler's scaling is MuJoCo's, not a config check."""
+
+
 def use(name, cfg):
   """What an accepted config must then do without error (beyond construction)."""
   try:
     wrapped = _wrap_scene(name, cfg)
   except ValueError:
     return  # a combination refused by the wrapping config (e.g. robots that cannot fit)
-  if wrapped is not None:
+  if wrapped is not None and wrapped.robots <= BUILT_ROBOTS:
     _build(wrapped)
   elif name == 'PhysicsConfig':
     m = physics.with_options(_SCENE.model, cfg)
