@@ -405,6 +405,18 @@ def test_curves_mean_over_trials_per_run_and_sweep_point(tmp_path):
   lines = [ln for ln in figures.curves(tmp_path / 'AD', 'reward', x='update', ax=_axes()).lines if ln.get_gid() == 'curve']
   assert [ln.get_label() for ln in lines] == ['AD [A]', 'AD [D]']
   np.testing.assert_allclose(lines[1].get_ydata(), [10.5, 11.5, 12.5])
+  # sweep points named (Ch4: 0-A and 0-B are one sweep run); a name for no point is refused
+  named = figures.curves([tmp_path / '1-A', tmp_path / '1-C'], point_labels={'c5=2': 'setting X'}, ax=_axes())
+  assert [ln.get_label() for ln in named.lines if ln.get_gid() == 'curve'] == ['1-A', '1-C [c5=1]', 'setting X']
+  with pytest.raises(ValueError, match=r"\['c5=3'\] name no sweep point.*\['c5=1', 'c5=2'\]"):
+    figures.curves(tmp_path / '1-C', point_labels={'c5=3': 'Y'}, ax=_axes())
+  from mjxswarm import analyze
+  argv = ['figures', str(tmp_path / '1-A'), str(tmp_path / '1-C'), '--label', 'A', '--label', 'C', '--point-label',
+          'c5=1=C one', '--column', 'best', '--out', str(tmp_path / 'named')]
+  assert analyze.main(argv) == 0 and (tmp_path / 'named' / 'curves.png').stat().st_size > 1000
+  assert analyze.main(argv[:3] + ['--label', 'A', '--out', str(tmp_path / 'bad')]) == 2  # one label, two runs
+  assert analyze.main(argv[:3] + ['--point-label', 'c5', '--out', str(tmp_path / 'bad')]) == 2
+  assert not (tmp_path / 'bad').exists()
   with pytest.raises(ValueError, match="no column 'generation'"):
     figures.curves(tmp_path / 'D', 'reward', ax=_axes())
   with pytest.raises(ValueError, match='is missing or has no rows'):

@@ -113,6 +113,7 @@ def curves(
   x: str = 'generation',
   *,
   run_col: Optional[str] = None,
+  point_labels: Optional[Mapping[str, str]] = None,
   panels: bool = False,
   smooth: int = 1,
   ax: AxesArg = None,
@@ -133,6 +134,10 @@ def curves(
   Evolution runs: ``x='generation'`` (across stages), ``column`` any of best, best_so_far,
   mean, <term>_best ...; PPO runs: ``x='update'`` or ``'env_steps'`` (per seed: runs with other
   actor counts compare on it), ``column='reward'`` or ``'episode_return'``.
+
+  ``point_labels``: a legend label per sweep point or reward setting (its ``sweep`` /
+  ``setting`` value, e.g. ``{'fitness.use_deltas=0': '0-A'}``) in place of ``run [point]``;
+  a key that no run has is refused, naming the points there are.
 
   ``panels``: one panel per column (terms of different scales, e.g. r1, r2 and the episode
   return); otherwise every column shares one.  ``smooth``: each trial's values are first
@@ -162,6 +167,8 @@ def curves(
   styles = ['-', '--', ':', '-.']
   curve = 0
   per = set()
+  point_labels = dict(point_labels or {})
+  seen_points = []
   for run, label in zip(runs, labels):
     path = _run_csv(run)
     data = runio.read_csv(path)
@@ -175,6 +182,7 @@ def curves(
     # one curve per sweep point or reward setting (a PPO run of several)
     group = next((g for g in ('sweep', 'setting') if g in header), None)
     points = list(dict.fromkeys(r[group] for r in data)) if group else [None]
+    seen_points += [q for q in points if q is not None]
     for point in points:
       sel = [r for r in data if point is None or r[group] == point]
       per.add((len({r[rc] for r in sel}), rc))
@@ -196,12 +204,16 @@ def curves(
         mu = np.array([v.mean() for v in vals])
         sd = np.array([v.std() for v in vals])
         a = axes[k if panels else 0]
-        text = label + ('' if point is None else f' [{point}]') + ('' if len(cols) == 1 or panels else f' {col}')
+        name = point_labels.get(point, label + ('' if point is None else f' [{point}]'))
+        text = name + ('' if len(cols) == 1 or panels else f' {col}')
         marker = 'o' if len(xs) == 1 else None  # a run of one logged point is a dot, not an invisible line
         ls = '-' if panels else styles[k % len(styles)]
         a.plot(xs, mu, color=colour, ls=ls, lw=1.2, marker=marker, label=text, gid='curve')
         if any(len(v) > 1 for v in vals):
           a.fill_between(xs, mu - sd, mu + sd, color=colour, alpha=0.2, lw=0)
+  unknown = [q for q in point_labels if q not in seen_points]
+  if unknown:
+    raise ValueError(f'point_labels: {unknown} name no sweep point or setting of these runs; they have: {seen_points}')
   over = ', '.join(f'{n} {rc}{"s" if n != 1 else ""}' for n, rc in sorted(per))
   over += '' if smooth == 1 else f'; moving mean of {smooth} points'
   for k, a in enumerate(axes):

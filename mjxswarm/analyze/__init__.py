@@ -195,6 +195,16 @@ def parser() -> argparse.ArgumentParser:
   f.add_argument('--x', default=None, choices=['generation', 'stage_generation', 'update', 'env_steps'])
   f.add_argument('--panels', action='store_true', help='curves: one panel per --column (terms of different scales)')
   f.add_argument(
+    '--label', action='append', default=None, metavar='TEXT', help='curves: the legend label of each run, in order'
+  )
+  f.add_argument(
+    '--point-label',
+    action='append',
+    default=[],
+    metavar='POINT=TEXT',
+    help="curves: the legend label of a sweep point or setting, e.g. 'fitness.use_deltas=0=0-A' (split at the last =)",
+  )
+  f.add_argument(
     '--smooth', type=int, default=1, metavar='K', help='curves: moving mean of each trial over K logged points'
   )
   f.add_argument(

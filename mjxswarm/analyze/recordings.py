@@ -344,6 +344,17 @@ def series_figures(
   return written
 
 
+def _point_labels(items: Sequence[str]) -> Dict[str, str]:
+  """``--point-label POINT=TEXT`` items, split at the last ``=`` (a sweep point holds one)."""
+  out = {}
+  for item in items:
+    point, eq, text = item.rpartition('=')
+    if not (eq and point and text):
+      raise ValueError(f'--point-label {item!r}: expected POINT=TEXT, e.g. fitness.use_deltas=0=0-A')
+    out[point] = text
+  return out
+
+
 def cmd_figures(args: argparse.Namespace) -> int:
   """Curves of run directories, box plots of a table (with its pairwise tests), paths, heat
   maps and torso attitude of recordings, factors over time of PPO series."""
@@ -357,6 +368,10 @@ def cmd_figures(args: argparse.Namespace) -> int:
   if other:
     raise ValueError(f'{other[0]}: neither a run directory nor a .csv table')
   marks = _marks(args.marks)
+  labels = getattr(args, 'label', None)
+  if labels is not None and len(labels) != len(runs):
+    raise ValueError(f'--label: {len(labels)} given for {len(runs)} run directories; give one per run')
+  point_labels = _point_labels(getattr(args, 'point_label', []))
   recs = [read_recording(p, args) for p in args.recording]  # read (and checked) before drawing
   sers = [read_series(p, args) for p in args.series]
   names = [r.name for r in recs + sers]
@@ -369,7 +384,18 @@ def cmd_figures(args: argparse.Namespace) -> int:
   if runs:
     x = args.x or ('update' if (runs[0] / 'metrics.csv').read_text().startswith('update') else 'generation')
     column = args.column or (['reward'] if x == 'update' else ['best_so_far', 'mean'])
-    written.append(figures.curves(runs, column, out / 'curves.png', x=x, panels=args.panels, smooth=args.smooth))
+    written.append(
+      figures.curves(
+        runs,
+        column,
+        out / 'curves.png',
+        labels=labels,
+        x=x,
+        point_labels=point_labels,
+        panels=args.panels,
+        smooth=args.smooth,
+      )
+    )
   if tables:  # several tables are one (their shared columns), as in ``compare``
     t, values = read_tables(tables, args.value, 'figures', getattr(args, 'source_column', None))
     stem = tables[0].stem if len(tables) == 1 else 'tables'

@@ -48,15 +48,17 @@ case "$job" in
     an=$out/analysis; mkdir -p "$an"
     exp0=(); for d in exp0-AB exp0-C; do [ -f "$out/$d/metrics.csv" ] && exp0+=("$out/$d"); done
     exp1=(); for d in exp1-AC exp1-B; do [ -f "$out/$d/metrics.csv" ] && exp1+=("$out/$d"); done
+    names=(--point-label fitness.use_deltas=0=0-A --point-label fitness.use_deltas=1=0-B)
     if [ ${#exp0[@]} -gt 0 ]; then
-      python -m mjxswarm analyze figures "${exp0[@]}" --column x_final_best --out "$an/fig4_4" > /dev/null
+      python -m mjxswarm analyze figures "${exp0[@]}" "${names[@]}" --column x_final_best --out "$an/fig4_4" > /dev/null
     fi
+    names=(--point-label fitness.k2=4e-4=1-A --point-label fitness.k2=0=1-C)
     if [ ${#exp1[@]} -gt 0 ]; then
-      python -m mjxswarm analyze figures "${exp1[@]}" --column fitness_1_best --column fitness_2_best --panels \
-        --out "$an/fig4_6" > /dev/null
-      python -m mjxswarm analyze figures "${exp1[@]}" --column x_final_best --out "$an/fig4_7" > /dev/null
+      python -m mjxswarm analyze figures "${exp1[@]}" "${names[@]}" --column fitness_1_best --column fitness_2_best \
+        --panels --out "$an/fig4_6" > /dev/null
+      python -m mjxswarm analyze figures "${exp1[@]}" "${names[@]}" --column x_final_best --out "$an/fig4_7" > /dev/null
       d=(); for k in 1 2 3 4 5; do d+=(--column "delta${k}_best"); done
-      python -m mjxswarm analyze figures "${exp1[@]}" "${d[@]}" --panels --out "$an/fig4_8" > /dev/null
+      python -m mjxswarm analyze figures "${exp1[@]}" "${names[@]}" "${d[@]}" --panels --out "$an/fig4_8" > /dev/null
     fi
     python -m mjxswarm analyze evaluate "$out/exp1-AC" --evaluations "$minutes" --seed 123 "${short[@]}" "$@" \
       --out "$an/retest"
