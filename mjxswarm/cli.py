@@ -212,8 +212,9 @@ def build_parser() -> argparse.ArgumentParser:
   evo.add_argument(
     '--init-from',
     default=None,
-    metavar='DIR',
-    help="start from an earlier run's final population (e.g. Exp-1 from Exp-0)",
+    metavar='DIR[:T,...]',
+    help="start from an earlier run's final population (e.g. Exp-1 from Exp-0); :T,... only those "
+    'of its trials (e.g. one sweep point of it)',
   )
   evo.add_argument(
     '--init-genome',
@@ -578,6 +579,14 @@ def _begun_seeded(args, presets) -> bool:
   return names != later
 
 
+def _init_from(spec: str):
+  """``DIR`` or ``DIR:T,T,...`` -> ``(DIR, picks or None)``."""
+  head, sep, tail = spec.rpartition(':')
+  if sep and head and tail and all(t.strip().isdigit() for t in tail.split(',')):
+    return head, [int(t) for t in tail.split(',')]
+  return spec, None
+
+
 def _cmd_evolve(args, parser) -> int:
   from mjxswarm.evo import evolve  # pylint: disable=import-outside-toplevel
   from mjxswarm.evo import seeding
@@ -614,7 +623,8 @@ def _cmd_evolve(args, parser) -> int:
   out = _run_dir(args, parser, _evolve_default_out(args))
   if args.init_from is not None:
     try:
-      init_state = seeding.load_population(args.init_from, config)
+      from_dir, picks = _init_from(args.init_from)
+      init_state = seeding.load_population(from_dir, config, picks)
     except (OSError, ValueError) as e:
       parser.error(f'argument --init-from: {e}')
   _compile_cache(args, parser)

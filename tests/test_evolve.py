@@ -337,6 +337,16 @@ def test_every_sweep_point_starts_from_the_earlier_runs_population(run_a):
     seeding.load_population(out_a, tiny_config(trials=6, sweep=cfg.sweep))
   with pytest.raises(ValueError, match='it has 2 trials, this run 4;'):
     seeding.load_population(out_a, tiny_config(trials=4))
+  # picked trials of the earlier run (one sweep point of it), in the order given
+  picked = seeding.load_population(out_a, tiny_config(trials=1), [1])
+  np.testing.assert_array_equal(np.asarray(picked.theta)[0], np.asarray(saved.theta)[1])
+  two = seeding.load_population(out_a, tiny_config(), [1, 0])
+  np.testing.assert_array_equal(np.asarray(two.theta), np.asarray(saved.theta)[::-1])
+  with pytest.raises(ValueError, match=r'trials \[2\]; allowed 0..1'):
+    seeding.load_population(out_a, tiny_config(), [2])
+  from mjxswarm import cli
+  assert cli._init_from('runs/a:3,4') == ('runs/a', [3, 4]) and cli._init_from('runs/a') == ('runs/a', None)
+  assert cli._init_from('C:/runs/a') == ('C:/runs/a', None)
 
 
 def test_sweep_of_strategy_params_reaches_each_trials_population():

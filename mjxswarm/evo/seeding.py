@@ -10,7 +10,7 @@ import dataclasses
 import json
 import os
 import pathlib
-from typing import Optional, Union
+from typing import Optional, Sequence, Union
 
 import jax
 import jax.numpy as jp
@@ -26,19 +26,29 @@ from mjxswarm.sim import physics, sensors
 from mjxswarm.sim.robot import N_JOINTS
 
 
-def load_population(run_dir: os.PathLike, config: EvolveConfig) -> Union[strategies.GAState, strategies.ESState]:
+def load_population(
+  run_dir: os.PathLike, config: EvolveConfig, picks: Optional[Sequence[int]] = None
+) -> Union[strategies.GAState, strategies.ESState]:
   """The final strategy state of an earlier run (its checkpoint), to seed a new one.
 
   The earlier run must have the same genome size and strategy, and either as many trials as
   this run, or one trial (broadcast to ``config.trials``), or -- when this run has a sweep --
   as many trials as each of its points: every point then starts from the earlier run's
   trials, point ``p``'s trial ``i`` from trial ``i`` (e.g. Ch4 1-A and 1-C, a sweep of
-  ``fitness.k2``, both from one 0-C run)."""
+  ``fitness.k2``, both from one 0-C run).  ``picks``: only these trials of the earlier run,
+  in this order (e.g. one sweep point's: ``mjxswarm evolve --init-from RUN:5,6,7,8,9``)."""
   run_dir = pathlib.Path(run_dir)
   tmpl = jax.eval_shape(make_stage(config, 0).init, jax.random.key(0), default_params(config))
-  trials = json.loads((run_dir / 'config.json').read_text())['trials']
-  tmpl = jax.tree.map(lambda s: jax.ShapeDtypeStruct((trials,) + s.shape[1:], s.dtype), tmpl)
+  saved = json.loads((run_dir / 'config.json').read_text())['trials']
+  tmpl = jax.tree.map(lambda s: jax.ShapeDtypeStruct((saved,) + s.shape[1:], s.dtype), tmpl)
   state = runio.load_tree(run_dir / 'checkpoint.msgpack', tmpl)
+  trials = saved
+  if picks is not None:
+    bad = [t for t in picks if not 0 <= t < saved]
+    if bad or not picks:
+      raise ValueError(f'init from {run_dir}: trials {list(picks)}; allowed 0..{saved - 1}, at least one')
+    state = jax.tree.map(lambda x: x[np.asarray(picks)], state)
+    trials = len(picks)
   points = len(sweep_points(config)) if config.sweep else 1
   if trials != config.trials:
     if trials == 1:
@@ -48,7 +58,8 @@ def load_population(run_dir: os.PathLike, config: EvolveConfig) -> Union[strateg
     else:
       per_point = f' ({config.trials // points} per sweep point)' if points > 1 else ''
       raise ValueError(
-        f'init from {run_dir}: it has {trials} trials, this run {config.trials}{per_point}; use as many '
+        f'init from {run_dir}: {"its picked" if picks is not None else "it has"} {trials} trials, this run '
+        f'{config.trials}{per_point}; use as many '
         'trials as the earlier run (per sweep point with --sweep) or a 1-trial run'
       )
   return strategies.forget_best(state)
