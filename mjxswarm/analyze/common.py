@@ -183,9 +183,9 @@ def read_tables(
   if source is not None:
     if len(paths) < 2:
       raise ValueError(f'--source-column {source}: give two or more tables to label')
-    taken = [c for c in parts[0] if c == source]
+    taken = [str(p) for p, t in zip(paths, parts) if source in t]
     if taken:
-      raise ValueError(f'--source-column {source}: {paths[0]} already has a column {source!r}; choose another name')
+      raise ValueError(f'--source-column {source}: {taken[0]} already has a column {source!r}; choose another name')
     names = [pathlib.Path(p).parent.name or str(p) for p in paths]
     if len(set(names)) < len(names):
       names = [str(p) for p in paths]

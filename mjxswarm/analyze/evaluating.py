@@ -102,14 +102,8 @@ def _with_trial(
   of a PPO policy, its seed (``compare --group update --by trial``: trained against untrained
   per seed).  ``sweep``: the trials' sweep point (metrics.csv's ``sweep`` label), a ``sweep``
   column after ``trial`` (``compare --group sweep``: e.g. Ch4 1-A against 1-C of one run)."""
-  out = {}
-  for k, v in t.items():
-    out[k] = v
-    if k == 'controller':
-      out['trial'] = np.asarray([trial_of[str(c)] for c in v], np.int64)
-      if sweep is not None:
-        out['sweep'] = np.full(len(v), sweep)
-  return out
+  out = _insert_after(t, 'controller', 'trial', np.asarray([trial_of[str(c)] for c in t['controller']], np.int64))
+  return out if sweep is None else _insert_after(out, 'trial', 'sweep', np.full(len(out['trial']), sweep))
 
 
 def _sweep_everywhere(tables: List[Dict[str, np.ndarray]]) -> List[Dict[str, np.ndarray]]:
@@ -117,15 +111,16 @@ def _sweep_everywhere(tables: List[Dict[str, np.ndarray]]) -> List[Dict[str, np.
   column too, so that the tables concatenate."""
   if not any('sweep' in t for t in tables):
     return tables
-  return [t if 'sweep' in t else _with_column_after(t, 'trial', 'sweep', '') for t in tables]
+  return [t if 'sweep' in t else _insert_after(t, 'trial', 'sweep', np.full(len(t['trial']), '')) for t in tables]
 
 
-def _with_column_after(t: Dict[str, np.ndarray], after: str, name: str, value: str) -> Dict[str, np.ndarray]:
+def _insert_after(t: Dict[str, np.ndarray], after: str, name: str, values: np.ndarray) -> Dict[str, np.ndarray]:
+  """``t`` with column ``name`` placed right after column ``after``."""
   out = {}
   for k, v in t.items():
     out[k] = v
     if k == after:
-      out[name] = np.full(len(v), value)
+      out[name] = values
   return out
 
 
