@@ -18,8 +18,12 @@ function per scene shape on a 2-core CPU), so:
   are selected (``-m golden``: their files were recorded with the default emitters, see
   tests/golden_runs.py), with ``MJXSWARM_TEST_XLA_OPT=1``, and where this jaxlib does not
   know the flag (checked once in a subprocess).
-* ``MJXSWARM_TEST_JAX_CACHE=DIR`` turns on JAX's persistent compilation cache in DIR
-  (re-runs then skip most compiles).  Off by default so CI always compiles from scratch.
+* JAX's persistent compilation cache is on, in a fresh folder per run that the workers and
+  every process the suite starts share (``JAX_COMPILATION_CACHE_DIR``), removed at the end: a
+  program that several test files (or CLI subprocesses) build is compiled by XLA once per run;
+  tracing still runs every time.  Each run still compiles from scratch.
+  ``MJXSWARM_TEST_JAX_CACHE=DIR`` keeps the cache in DIR instead (re-runs then skip most
+  compiles); a ``JAX_COMPILATION_CACHE_DIR`` set by the caller is left as it is.
 * Every jitted function is built once per module (module-scoped fixtures) and its inputs
   are committed to the device first: jit keys its cache on whether an argument is
   committed, and a state assembled eagerly (``jp.zeros``...) is not, while a state that
@@ -44,8 +48,8 @@ FULL_XLA = os.environ.get('MJXSWARM_TEST_XLA_OPT', '0') == '1'
 if not FULL_XLA:
   jax.config.update('jax_disable_most_optimizations', True)
 if os.environ.get('MJXSWARM_TEST_JAX_CACHE'):
-  jax.config.update('jax_compilation_cache_dir', os.environ['MJXSWARM_TEST_JAX_CACHE'])
-  jax.config.update('jax_persistent_cache_min_compile_time_secs', 1.0)
+  os.environ['JAX_COMPILATION_CACHE_DIR'] = os.environ['MJXSWARM_TEST_JAX_CACHE']
+_RUN_CACHE: list = []  # the per-run cache folder this process made (removed at the end)
 
 CLASSIC_EMITTER = '--xla_cpu_use_fusion_emitters=false'
 
@@ -67,7 +71,21 @@ def _jaxlib_takes(flag: str) -> bool:
   return probe.returncode == 0
 
 
+def _use_compile_cache(config):
+  """The run's compilation cache (module docstring), set up by the xdist controller (or the
+  one pytest process) before the workers start; they, and every subprocess, inherit it."""
+  if not _is_worker(config) and not os.environ.get('JAX_COMPILATION_CACHE_DIR'):
+    _RUN_CACHE.append(tempfile.mkdtemp(prefix='mjxswarm-xla-'))
+    os.environ['JAX_COMPILATION_CACHE_DIR'] = _RUN_CACHE[0]
+  if not os.environ.get('JAX_COMPILATION_CACHE_DIR'):
+    return
+  os.environ.setdefault('JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS', '1')
+  jax.config.update('jax_compilation_cache_dir', os.environ['JAX_COMPILATION_CACHE_DIR'])
+  jax.config.update('jax_persistent_cache_min_compile_time_secs', float(os.environ['JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS']))
+
+
 def pytest_configure(config):
+  _use_compile_cache(config)
   # Before anything starts JAX's CPU backend (collection imports the test modules), and in the
   # xdist controller before it starts the workers, which inherit the environment.
   if _is_worker(config) or 'xla_cpu_use_fusion_emitters' in os.environ.get('XLA_FLAGS', ''):
@@ -165,6 +183,8 @@ def pytest_collection_modifyitems(session, config, items):
 
 def pytest_sessionfinish(session, exitstatus):
   del exitstatus
+  for folder in _RUN_CACHE:
+    shutil.rmtree(folder, ignore_errors=True)
   folder = _SHARDED.get('folder')
   if folder is None or _is_worker(session.config):
     return

@@ -178,7 +178,14 @@ class Reevaluator:
         terms.update({name: jp.float32(jp.nan) for name in FACTORS})
       return terms
 
-    run = jax.jit(lambda gs, ks, fp, m: jax.vmap(lambda g: jax.vmap(lambda k: one(g, k, fp, m))(ks))(gs))
+    def run(gs, ks, fp, m):
+      # one vmap over (controller, placement) pairs, not two nested ones: JAX batches the
+      # episode's time scan once per vmap level, which is most of the program's compile time
+      c, k = gs.shape[0], ks.shape[0]
+      flat = jax.vmap(lambda i: one(gs[i // k], ks[i % k], fp, m))(jp.arange(c * k))
+      return jax.tree.map(lambda x: x.reshape((c, k) + x.shape[1:]), flat)
+
+    run = jax.jit(run)
     self._programs[key] = run
     return run, True
 

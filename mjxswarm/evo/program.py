@@ -154,19 +154,50 @@ def make_stage(config: EvolveConfig, index: int, on_generation: Optional[Callabl
     terms['total'] = jp.where(good, terms['total'], jp.nan)
     return terms
 
-  def evaluate(genomes, key, fparams) -> dict:
-    keys = jax.random.split(key, stage.evaluations)  # shared by all individuals
-    per_individual = lambda gs, ks, fp: jax.vmap(lambda g: jax.vmap(lambda k: rollout(g, k, fp))(ks))(gs)
-    per = sharding.over_population(per_individual, mesh, (True, False, False))(genomes, keys, fparams)
+  m = stage.evaluations
+
+  def evaluate_trials(genomes, keys, fparams, per_trial: bool) -> dict:
+    """Every trial's λ genomes (trials, λ, n) × M evaluations with the trial's M reset keys
+    (``split(keys[t], M)``, shared by its individuals) in one flat vmap over (trial,
+    individual, evaluation), not three nested ones: JAX batches the episode's time scan and
+    the reset once per vmap level, and that tracing is most of a stage's compile time.
+    Returns the terms averaged over M, (trials, λ)."""
+    trials, lam = genomes.shape[:2]
+    ekeys = jax.vmap(lambda k: jax.random.split(k, m))(keys)  # (trials, M)
+
+    def flat(idx, genomes, ekeys, fparams):
+      def one(i):
+        t, j, e = i // (lam * m), (i // m) % lam, i % m
+        fp = jax.tree.map(lambda x: x[t], fparams) if per_trial else fparams
+        return rollout(genomes[t, j], ekeys[t, e], fp)
+
+      return jax.vmap(one)(idx)
+
+    idx = jp.arange(trials * lam * m)
+    per = sharding.over_population(flat, mesh, (True, False, False, False))(idx, genomes, ekeys, fparams)
     # M evaluations averaged (Eq 3.5, 4.7); a NaN in any evaluation stays NaN
-    return jax.tree.map(lambda x: x.mean(axis=1), per)
+    return jax.tree.map(lambda x: x.reshape((trials, lam, m) + x.shape[1:]).mean(axis=2), per)
+
+  def evaluate(genomes, key, fparams) -> dict:
+    """One trial's λ genomes (λ, n), M evaluations each: terms (λ,)."""
+    return jax.tree.map(lambda x: x[0], evaluate_trials(genomes[None], key[None], fparams, False))
 
   def generation(sstate, key, params: Params):
-    k_ask, k_eval, k_tell = jax.random.split(key, 3)
-    genomes, sstate = strategy.ask(k_ask, sstate, params.strategy)
-    terms = evaluate(genomes, k_eval, params.fitness[index])
-    sstate, smetrics = strategy.tell(k_tell, genomes, terms['total'], sstate, params.strategy)
-    return sstate, dict(strategy=smetrics, terms=_term_stats(terms))
+    """One trial's generation (ask, evaluate, tell); ``run`` does all trials' at once."""
+    out = generations(jax.tree.map(lambda x: x[None], sstate), key[None], params, False)
+    return jax.tree.map(lambda x: x[0], out)
+
+  def generations(sstate, keys, params: Params, per_trial: bool):
+    """Every trial's generation: the strategy vmapped over trials, the rollouts in one flat
+    vmap (:func:`evaluate_trials`)."""
+    tax = 0 if per_trial else None
+    k = jax.vmap(lambda kk: jax.random.split(kk, 3))(keys)
+    genomes, sstate = jax.vmap(strategy.ask, in_axes=(0, 0, tax))(k[:, 0], sstate, params.strategy)
+    terms = evaluate_trials(genomes, k[:, 1], params.fitness[index], per_trial)
+    sstate, smetrics = jax.vmap(strategy.tell, in_axes=(0, 0, 0, 0, tax))(
+      k[:, 2], genomes, terms['total'], sstate, params.strategy
+    )
+    return sstate, dict(strategy=smetrics, terms=jax.vmap(_term_stats)(terms))
 
   def init(key, params: Params):
     def one(k, sparams):
@@ -182,7 +213,7 @@ def make_stage(config: EvolveConfig, index: int, on_generation: Optional[Callabl
   def run(sstate, g0, length: int, key, params: Params):
     def body(sstate, g):
       gkeys = jax.vmap(lambda t: generation_key(key, t, g))(jp.arange(config.trials))
-      sstate, metrics = jax.vmap(generation, in_axes=(0, 0, trial_axis(params)))(sstate, gkeys, params)
+      sstate, metrics = generations(sstate, gkeys, params, params.per_trial)
       if on_generation is not None:
         jax.debug.callback(on_generation, g, metrics['strategy']['best'], metrics['strategy']['mean'])
       return sstate, metrics

@@ -61,8 +61,17 @@ def _evaluation_program(
     return dict(xy=xy, n_largest_cluster=f.n_largest_cluster, mean_x=f.mean_x, d_major=f.d_major, d_minor=f.d_minor)
 
   episode = _episode(env, ppo.make_policy(config.ppo, env.action_size), steps, factors)
-  per_episode = jax.vmap(lambda *a: episode(*a)[1], in_axes=(None, None, 0, None))
-  program = jax.jit(jax.vmap(per_episode, in_axes=(0, 0, None, 0)))
+
+  def program(nets, stats, keys, params):
+    # one vmap over (policy, episode) pairs, not two nested ones: JAX batches the episode's
+    # time scan once per vmap level, which is most of the program's compile time
+    e = keys.shape[0]
+    take = lambda tree, i: jax.tree.map(lambda x: x[i], tree)
+    one = lambda i: episode(take(nets, i // e), take(stats, i // e), keys[i % e], take(params, i // e))[1]
+    flat = jax.vmap(one)(jp.arange(policies * e))
+    return jax.tree.map(lambda x: x.reshape((policies, e) + x.shape[1:]), flat)
+
+  program = jax.jit(program)
   EVALUATION_PROGRAMS[cache_key] = program
   return program
 
