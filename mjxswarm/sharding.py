@@ -16,6 +16,7 @@ import math
 from typing import Callable, Optional, Sequence
 
 import jax
+import jax.numpy as jp
 from jax.sharding import Mesh, PartitionSpec as P
 
 from mjxswarm.config import check_int
@@ -66,3 +67,27 @@ def over_population(fn: Callable, m: Optional[Mesh], sharded: Sequence[bool]) ->
   in_specs = tuple(P(AXIS) if s else P() for s in sharded)
   # check_vma off: the physics' lax.cond branches mix per-device and replicated values
   return jax.shard_map(fn, mesh=m, in_specs=in_specs, out_specs=P(AXIS), check_vma=False)
+
+
+def vmap_product(fn: Callable, sizes: Sequence[int], args: tuple = (), m: Optional[Mesh] = None):
+  """``fn(i_0, ..., i_k, *args)`` for every index tuple of the grid ``sizes`` (row-major) in
+  one ``vmap`` over the flat grid, each output reshaped to ``sizes + its shape``.
+
+  One flat vmap rather than one per axis: JAX batches a ``lax.scan`` (an episode's time loop)
+  and everything traced under ``vmap`` once per level, so nested vmaps around an episode
+  multiply its tracing time.  ``m``: the flat grid is split over the mesh's devices
+  (:func:`over_population`), ``args`` replicated; pass traced values as ``args`` there."""
+  sizes = tuple(int(n) for n in sizes)
+
+  def flat(idx, *args):
+    def one(i):
+      index = []
+      for n in reversed(sizes):
+        index.append(i % n)
+        i = i // n
+      return fn(*reversed(index), *args)
+
+    return jax.vmap(one)(idx)
+
+  out = over_population(flat, m, (True,) + (False,) * len(args))(jp.arange(math.prod(sizes)), *args)
+  return jax.tree.map(lambda x: x.reshape(sizes + x.shape[1:]), out)

@@ -55,3 +55,20 @@ def test_ppo_actors_not_divisible_by_devices_is_refused():
     ppo.PPOConfig(devices=3)
   with pytest.raises(ValueError, match=r'PPOConfig.devices=8 but JAX sees 1 device'):
     ppo.make_trainer(ppo.PPOConfig(actors=8, devices=8, total_steps=8 * 128), pendulum.Pendulum())
+
+
+def test_vmap_product_is_the_nested_vmaps_in_row_major_order():
+  """One flat vmap over a (2, 3, 4) grid gives what three nested vmaps give, index for index,
+  with the replicated args passed through (what the evolve program rolls out per (trial,
+  individual, evaluation))."""
+  import jax
+  import jax.numpy as jp
+
+  a = jp.arange(2 * 3 * 5, dtype=jp.float32).reshape(2, 3, 5)
+  f = lambda t, j, e, a, s: {'v': a[t, j] * (e + 1) + s, 'ijk': jp.stack([t, j, e])}
+  nested = jax.vmap(lambda t: jax.vmap(lambda j: jax.vmap(lambda e: f(t, j, e, a, 0.5))(jp.arange(4)))(jp.arange(3)))(jp.arange(2))
+  flat = jax.jit(lambda a: sharding.vmap_product(f, (2, 3, 4), (a, 0.5)))(a)
+  assert flat['v'].shape == (2, 3, 4, 5)
+  np.testing.assert_array_equal(flat['v'], nested['v'])
+  np.testing.assert_array_equal(flat['ijk'][1, 2, 3], [1, 2, 3])
+  np.testing.assert_array_equal(flat['ijk'], nested['ijk'])

@@ -40,6 +40,7 @@ import jax
 import jax.numpy as jp
 import numpy as np
 
+from mjxswarm import sharding
 from mjxswarm.analysis import table as table_lib
 from mjxswarm.config import check_int
 from mjxswarm.evo import configs, evolve, program
@@ -178,12 +179,8 @@ class Reevaluator:
         terms.update({name: jp.float32(jp.nan) for name in FACTORS})
       return terms
 
-    def run(gs, ks, fp, m):
-      # one vmap over (controller, placement) pairs, not two nested ones: JAX batches the
-      # episode's time scan once per vmap level, which is most of the program's compile time
-      c, k = gs.shape[0], ks.shape[0]
-      flat = jax.vmap(lambda i: one(gs[i // k], ks[i % k], fp, m))(jp.arange(c * k))
-      return jax.tree.map(lambda x: x.reshape((c, k) + x.shape[1:]), flat)
+    def run(gs, ks, fp, m):  # (controllers, placements) in one flat vmap
+      return sharding.vmap_product(lambda c, k: one(gs[c], ks[k], fp, m), (gs.shape[0], ks.shape[0]))
 
     run = jax.jit(run)
     self._programs[key] = run

@@ -154,29 +154,21 @@ def make_stage(config: EvolveConfig, index: int, on_generation: Optional[Callabl
     terms['total'] = jp.where(good, terms['total'], jp.nan)
     return terms
 
-  m = stage.evaluations
-
   def evaluate_trials(genomes, keys, fparams, per_trial: bool) -> dict:
     """Every trial's λ genomes (trials, λ, n) × M evaluations with the trial's M reset keys
-    (``split(keys[t], M)``, shared by its individuals) in one flat vmap over (trial,
-    individual, evaluation), not three nested ones: JAX batches the episode's time scan and
-    the reset once per vmap level, and that tracing is most of a stage's compile time.
-    Returns the terms averaged over M, (trials, λ)."""
-    trials, lam = genomes.shape[:2]
-    ekeys = jax.vmap(lambda k: jax.random.split(k, m))(keys)  # (trials, M)
+    (``split(keys[t], M)``, shared by its individuals), in one flat vmap over (trial,
+    individual, evaluation) (:func:`sharding.vmap_product`).  ``per_trial``: ``fparams``
+    has a leading trial axis.  Returns the terms averaged over M, (trials, λ)."""
+    ekeys = jax.vmap(lambda k: jax.random.split(k, stage.evaluations))(keys)  # (trials, M)
 
-    def flat(idx, genomes, ekeys, fparams):
-      def one(i):
-        t, j, e = i // (lam * m), (i // m) % lam, i % m
-        fp = jax.tree.map(lambda x: x[t], fparams) if per_trial else fparams
-        return rollout(genomes[t, j], ekeys[t, e], fp)
+    def one(t, j, e, genomes, ekeys, fparams):
+      fp = jax.tree.map(lambda x: x[t], fparams) if per_trial else fparams
+      return rollout(genomes[t, j], ekeys[t, e], fp)
 
-      return jax.vmap(one)(idx)
-
-    idx = jp.arange(trials * lam * m)
-    per = sharding.over_population(flat, mesh, (True, False, False, False))(idx, genomes, ekeys, fparams)
+    grid = genomes.shape[:2] + (stage.evaluations,)
+    per = sharding.vmap_product(one, grid, (genomes, ekeys, fparams), mesh)
     # M evaluations averaged (Eq 3.5, 4.7); a NaN in any evaluation stays NaN
-    return jax.tree.map(lambda x: x.reshape((trials, lam, m) + x.shape[1:]).mean(axis=2), per)
+    return jax.tree.map(lambda x: x.mean(axis=2), per)
 
   def evaluate(genomes, key, fparams) -> dict:
     """One trial's λ genomes (λ, n), M evaluations each: terms (λ,)."""
@@ -184,16 +176,18 @@ def make_stage(config: EvolveConfig, index: int, on_generation: Optional[Callabl
 
   def generation(sstate, key, params: Params):
     """One trial's generation (ask, evaluate, tell); ``run`` does all trials' at once."""
-    out = generations(jax.tree.map(lambda x: x[None], sstate), key[None], params, False)
+    if params.per_trial:
+      raise ValueError('generation: one trial takes shared params (configs.default_params), not per-trial ones')
+    out = generations(jax.tree.map(lambda x: x[None], sstate), key[None], params)
     return jax.tree.map(lambda x: x[0], out)
 
-  def generations(sstate, keys, params: Params, per_trial: bool):
+  def generations(sstate, keys, params: Params):
     """Every trial's generation: the strategy vmapped over trials, the rollouts in one flat
     vmap (:func:`evaluate_trials`)."""
-    tax = 0 if per_trial else None
+    tax = trial_axis(params)
     k = jax.vmap(lambda kk: jax.random.split(kk, 3))(keys)
     genomes, sstate = jax.vmap(strategy.ask, in_axes=(0, 0, tax))(k[:, 0], sstate, params.strategy)
-    terms = evaluate_trials(genomes, k[:, 1], params.fitness[index], per_trial)
+    terms = evaluate_trials(genomes, k[:, 1], params.fitness[index], params.per_trial)
     sstate, smetrics = jax.vmap(strategy.tell, in_axes=(0, 0, 0, 0, tax))(
       k[:, 2], genomes, terms['total'], sstate, params.strategy
     )
@@ -213,7 +207,7 @@ def make_stage(config: EvolveConfig, index: int, on_generation: Optional[Callabl
   def run(sstate, g0, length: int, key, params: Params):
     def body(sstate, g):
       gkeys = jax.vmap(lambda t: generation_key(key, t, g))(jp.arange(config.trials))
-      sstate, metrics = generations(sstate, gkeys, params, params.per_trial)
+      sstate, metrics = generations(sstate, gkeys, params)
       if on_generation is not None:
         jax.debug.callback(on_generation, g, metrics['strategy']['best'], metrics['strategy']['mean'])
       return sstate, metrics

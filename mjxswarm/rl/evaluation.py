@@ -13,7 +13,7 @@ import jax
 import jax.numpy as jp
 import numpy as np
 
-from mjxswarm import config as config_lib
+from mjxswarm import config as config_lib, sharding
 from mjxswarm.rl import ppo, swarm_env
 from mjxswarm.rl.train import TrainConfig, stack_params
 
@@ -62,14 +62,10 @@ def _evaluation_program(
 
   episode = _episode(env, ppo.make_policy(config.ppo, env.action_size), steps, factors)
 
-  def program(nets, stats, keys, params):
-    # one vmap over (policy, episode) pairs, not two nested ones: JAX batches the episode's
-    # time scan once per vmap level, which is most of the program's compile time
-    e = keys.shape[0]
+  def program(nets, stats, keys, params):  # (policies, episodes) in one flat vmap
     take = lambda tree, i: jax.tree.map(lambda x: x[i], tree)
-    one = lambda i: episode(take(nets, i // e), take(stats, i // e), keys[i % e], take(params, i // e))[1]
-    flat = jax.vmap(one)(jp.arange(policies * e))
-    return jax.tree.map(lambda x: x.reshape((policies, e) + x.shape[1:]), flat)
+    one = lambda p, e: episode(take(nets, p), take(stats, p), keys[e], take(params, p))[1]
+    return sharding.vmap_product(one, (policies, keys.shape[0]))
 
   program = jax.jit(program)
   EVALUATION_PROGRAMS[cache_key] = program
