@@ -13,7 +13,7 @@ anything; ``jax.devices()`` then lists every host's devices and the same mesh sp
 from __future__ import annotations
 
 import math
-from typing import Callable, Optional, Sequence
+from typing import Any, Callable, Optional, Sequence
 
 import jax
 import jax.numpy as jp
@@ -69,7 +69,7 @@ def over_population(fn: Callable, m: Optional[Mesh], sharded: Sequence[bool]) ->
   return jax.shard_map(fn, mesh=m, in_specs=in_specs, out_specs=P(AXIS), check_vma=False)
 
 
-def vmap_product(fn: Callable, sizes: Sequence[int], args: tuple = (), m: Optional[Mesh] = None):
+def vmap_product(fn: Callable, sizes: Sequence[int], args: tuple = (), m: Optional[Mesh] = None) -> Any:
   """``fn(i_0, ..., i_k, *args)`` for every index tuple of the grid ``sizes`` (row-major) in
   one ``vmap`` over the flat grid, each output reshaped to ``sizes + its shape``.
 

@@ -213,7 +213,9 @@ def curves(
           a.fill_between(xs, mu - sd, mu + sd, color=colour, alpha=0.2, lw=0)
   unknown = [q for q in point_labels if q not in seen_points]
   if unknown:
-    raise ValueError(f'point_labels: {unknown} name no sweep point or setting of these runs; they have: {list(dict.fromkeys(seen_points))}')
+    raise ValueError(
+      f'point_labels: {unknown} name no sweep point or setting of these runs; they have: {list(dict.fromkeys(seen_points))}'
+    )
   over = ', '.join(f'{n} {rc}{"s" if n != 1 else ""}' for n, rc in sorted(per))
   over += '' if smooth == 1 else f'; moving mean of {smooth} points'
   for k, a in enumerate(axes):
