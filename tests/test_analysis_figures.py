@@ -1,4 +1,4 @@
-"""mjxswarm.analysis.figures: every figure writes a PNG of figsize × dpi pixels and draws what
+"""mjxswarm.analysis.figures and maps: every figure writes a PNG of figsize × dpi pixels and draws what
 its data says; the arena outline is the geometry of the compiled scene (its walls, step and
 target discs where the arena configs put them).  C MuJoCo scenes only, no JAX rollouts."""
 
@@ -13,7 +13,7 @@ import pytest
 from matplotlib.figure import Figure
 from PIL import Image
 
-from mjxswarm.analysis import figures, outline, stats, torso
+from mjxswarm.analysis import figures, maps, outline, stats, torso
 from mjxswarm.analysis.table import make_table, rows
 from mjxswarm.sim import arenas, scene
 
@@ -175,9 +175,9 @@ def test_torso_xy_reads_every_robots_free_joint(step_scene):
 
 def test_trajectories_png_size_and_markers(step_scene, tmp_path):
   xy = _walk(robots=3, steps=120)
-  out = figures.trajectories(xy, tmp_path / 't.png', model=step_scene.model, every=25, figsize=(5, 3), dpi=80)
+  out = maps.trajectories(xy, tmp_path / 't.png', model=step_scene.model, every=25, figsize=(5, 3), dpi=80)
   assert _png_size(out) == (400, 240)
-  ax = figures.trajectories(xy, model=step_scene.model, every=25, ax=_axes())
+  ax = maps.trajectories(xy, model=step_scene.model, every=25, ax=_axes())
   by_gid = {}
   for c in ax.collections:
     by_gid.setdefault(c.get_gid(), []).append(c)
@@ -196,33 +196,33 @@ def test_trajectories_of_episodes_one_panel_each_with_marked_steps(target_scene,
   shapes = outline.arena_outline(target_scene.model)
   fig = Figure(figsize=(9, 3))
   axes = fig.subplots(1, 3)
-  figures.trajectories(xy, arena_outline=shapes, every=[10, 40, 500], labels=['a', 'b', 'c'], ax=axes)
+  maps.trajectories(xy, arena_outline=shapes, every=[10, 40, 500], labels=['a', 'b', 'c'], ax=axes)
   for e, a in enumerate(axes):
     assert a.get_title() == 'abc'[e]
     marked = [c for c in a.collections if c.get_gid() == 'step 40']
     np.testing.assert_allclose(np.concatenate([c.get_offsets() for c in marked]), xy[e, :, 40])
     assert not [c for c in a.collections if c.get_gid() == 'step 500']  # past the end: left out
-  out = figures.trajectories(xy, tmp_path / 'e.png', arena_outline=shapes, overlay=True, figsize=(4, 4), dpi=50)
+  out = maps.trajectories(xy, tmp_path / 'e.png', arena_outline=shapes, overlay=True, figsize=(4, 4), dpi=50)
   assert _png_size(out) == (200, 200)
   # recordings of different lengths: each ends where it ends
-  a = figures.trajectories([xy[0], xy[1, :, :30]], overlay=True, every=[], ax=_axes())
+  a = maps.trajectories([xy[0], xy[1, :, :30]], overlay=True, every=[], ax=_axes())
   ends = np.concatenate([c.get_offsets() for c in a.collections if c.get_gid() == 'end'])
   np.testing.assert_allclose(ends, np.concatenate([xy[0, :, -1], xy[1, :, 29]]))
 
 
 def test_trajectories_reject_bad_shapes_and_arguments(step_scene):
   with pytest.raises(ValueError, match=r'xy has shape \(3, 10\)'):
-    figures.trajectories(np.zeros((3, 10)), ax=_axes())
+    maps.trajectories(np.zeros((3, 10)), ax=_axes())
   with pytest.raises(ValueError, match=r'xy has shape \(2, 10, 3\)'):
-    figures.trajectories(np.zeros((2, 10, 3)), ax=_axes())
+    maps.trajectories(np.zeros((2, 10, 3)), ax=_axes())
   with pytest.raises(ValueError, match='labels: 1 given for 2 robots'):
-    figures.trajectories(np.zeros((2, 10, 2)), labels=['a'], ax=_axes())
+    maps.trajectories(np.zeros((2, 10, 2)), labels=['a'], ax=_axes())
   with pytest.raises(ValueError, match='every=0'):
-    figures.trajectories(np.zeros((2, 10, 2)), every=0, ax=_axes())
+    maps.trajectories(np.zeros((2, 10, 2)), every=0, ax=_axes())
   with pytest.raises(ValueError, match='model and arena_outline'):
-    figures.trajectories(np.zeros((2, 10, 2)), model=step_scene.model, arena_outline=[], ax=_axes())
+    maps.trajectories(np.zeros((2, 10, 2)), model=step_scene.model, arena_outline=[], ax=_axes())
   with pytest.raises(ValueError, match='ax: 1 Axes given; trajectories draws 2'):
-    figures.trajectories(np.zeros((2, 2, 10, 2)), ax=_axes())
+    maps.trajectories(np.zeros((2, 2, 10, 2)), ax=_axes())
 
 
 # ----------------------------------------------------------------------------- heat map
@@ -232,7 +232,7 @@ def test_heat_map_counts_the_points_inside_its_extent(step_scene, tmp_path):
   xy = _walk(robots=4, steps=200, seed=3)
   xy[0, 5] = np.nan  # a gap counts nowhere
   extent = (-2.5, 1.0, -0.8, 0.8)
-  ax = figures.heat_map(xy, model=step_scene.model, bins=20, extent=extent, ax=_axes())
+  ax = maps.heat_map(xy, model=step_scene.model, bins=20, extent=extent, ax=_axes())
   (im,) = [i for i in ax.images if i.get_gid() == 'occupancy']
   p = xy.reshape(-1, 2)
   inside = (p[:, 0] >= extent[0]) & (p[:, 0] <= extent[1]) & (p[:, 1] >= extent[2]) & (p[:, 1] <= extent[3])
@@ -241,19 +241,19 @@ def test_heat_map_counts_the_points_inside_its_extent(step_scene, tmp_path):
   assert im.get_array().shape == (round(20 * 1.6 / 3.5), 20)  # square cells: (ny, nx)
   assert tuple(im.get_extent()) == extent
   # without an extent every finite point is counted
-  ax = figures.heat_map(xy, bins=(7, 5), ax=_axes())
+  ax = maps.heat_map(xy, bins=(7, 5), ax=_axes())
   assert ax.images[0].get_array().sum() == np.isfinite(p).all(1).sum()
-  out = figures.heat_map(xy, tmp_path / 'h.png', model=step_scene.model, figsize=(6, 2.5), dpi=60, log=True)
+  out = maps.heat_map(xy, tmp_path / 'h.png', model=step_scene.model, figsize=(6, 2.5), dpi=60, log=True)
   assert _png_size(out) == (360, 150)
 
 
 def test_heat_map_rejects_bad_shapes():
   with pytest.raises(ValueError, match=r'xy has shape \(5, 3\)'):
-    figures.heat_map(np.zeros((5, 3)), ax=_axes())
+    maps.heat_map(np.zeros((5, 3)), ax=_axes())
   with pytest.raises(ValueError, match='bins=0'):
-    figures.heat_map(np.zeros((5, 2)), bins=0, ax=_axes())
+    maps.heat_map(np.zeros((5, 2)), bins=0, ax=_axes())
   with pytest.raises(ValueError, match='extent='):
-    figures.heat_map(np.zeros((5, 2)), extent=(1, 0, 0, 1), ax=_axes())
+    maps.heat_map(np.zeros((5, 2)), extent=(1, 0, 0, 1), ax=_axes())
 
 
 # ----------------------------------------------------------------------------- box plots
@@ -442,3 +442,14 @@ def test_curves_in_panels_and_smoothed_per_trial(tmp_path):
     figures.curves(tmp_path / 'D', 'r2', x='update', smooth=0, ax=_axes())
   with pytest.raises(ValueError, match="ax: 1 Axes given; curves draws 2 panel"):
     figures.curves(tmp_path / 'D', ['r2', 'episode_return'], x='update', panels=True, ax=_axes())
+
+
+@pytest.mark.parametrize('dt', [0, -1.0, True, '0.1'])
+def test_every_figure_with_a_time_axis_refuses_a_bad_dt_before_drawing(dt):
+  xy = np.zeros((2, 10, 2))
+  with pytest.raises(ValueError, match=r'dt=.*must be a number > 0'):
+    maps.trajectories(xy, dt=dt, ax=_axes())
+  with pytest.raises(ValueError, match=r'dt=.*must be a number > 0'):
+    figures.factor_series({'Sigma': np.zeros((2, 10))}, dt=dt, ax=_axes())
+  with pytest.raises(ValueError, match=r'dpi=.*must be a number > 0'):
+    maps.heat_map(xy, dpi=dt if dt != '0.1' else 0, ax=_axes())

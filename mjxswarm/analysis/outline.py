@@ -1,7 +1,7 @@
 """Top-down footprints of an arena's static geometry, read from the compiled MuJoCo model:
 walls, the step, obstacles, terrain and target areas as rectangles, circles, polygons and
-extents, and their drawing under robot paths and heat maps (``figures.trajectories``,
-``figures.heat_map``).  Computed from the model, never from the arena config, so a figure
+extents, and their drawing under robot paths and heat maps (``maps.trajectories``,
+``maps.heat_map``).  Computed from the model, never from the arena config, so a figure
 shows what the robots met (Ch3 Env-1/2, Ch4, Ch5 Fig 5.1, Ch7 Fig 7.9)."""
 
 from __future__ import annotations

@@ -28,7 +28,7 @@ def torso_xy(qpos: np.ndarray, roots: Union[int, Sequence[int], np.ndarray] = 0)
   """(robots, T, 2) torso x, y of the robots whose free joints' qpos start at ``roots``
   (``scene.index.root_qpos``; one int for one robot) in a recorded qpos (T, nq) -- a
   :class:`mjxswarm.evo.program.Replay`'s (T+1, nq) -- for path figures
-  (``figures.trajectories``); leading axes are kept: (E, T, nq) gives (E, robots, T, 2)."""
+  (``maps.trajectories``); leading axes are kept: (E, T, nq) gives (E, robots, T, 2)."""
   q = np.asarray(qpos)
   r = np.atleast_1d(np.asarray(roots))
   if q.ndim < 2:

@@ -275,7 +275,7 @@ def _recording_figures(recs: List[Recorded], out: pathlib.Path, marks) -> List[p
   of every recording over time (mean ± sd over its robots); recordings.csv: per recording
   and robot the path's end, the torso's steadiness, flipped (|roll| or |pitch| past 90°),
   the flags and the fitness terms."""
-  from mjxswarm.analysis import figures, table, torso
+  from mjxswarm.analysis import figures, maps, plotting, table, torso
 
   written, rows, axes = [], [], None
   for r in recs:
@@ -283,10 +283,8 @@ def _recording_figures(recs: List[Recorded], out: pathlib.Path, marks) -> List[p
     roots = np.asarray(r.scene.index.root_qpos)
     xy = torso.torso_xy(qpos, roots)
     model = r.scene.model
-    written.append(
-      figures.trajectories(xy, out / f'{r.name}_trajectories.png', model=model, every=marks, title=r.label)
-    )
-    written.append(figures.heat_map(xy, out / f'{r.name}_heat_map.png', model=model, title=f'{r.label}: occupancy'))
+    written.append(maps.trajectories(xy, out / f'{r.name}_trajectories.png', model=model, every=marks, title=r.label))
+    written.append(maps.heat_map(xy, out / f'{r.name}_heat_map.png', model=model, title=f'{r.label}: occupancy'))
     rp = np.stack([torso.torso_roll_pitch(qpos, int(k)) for k in roots])  # (robots, T, 2)
     axes = figures.factor_series(
       {'torso roll (deg)': rp[..., 0], 'torso pitch (deg)': rp[..., 1]}, label=r.name, ax=axes, columns=2
@@ -302,7 +300,7 @@ def _recording_figures(recs: List[Recorded], out: pathlib.Path, marks) -> List[p
     axes = axes if isinstance(axes, list) else [axes]
     axes[0].figure.suptitle('torso roll and pitch (mean ± sd over robots)', fontsize=10)
     path = out / 'torso.png'
-    axes[0].figure.savefig(path, dpi=figures.DPI)
+    axes[0].figure.savefig(path, dpi=plotting.DPI)
     written.append(path)
     cols = list(dict.fromkeys(k for row in rows for k in row))
     text = ('recording', 'controller')
@@ -317,7 +315,7 @@ def series_figures(
   """Per series its first ``episodes`` episodes' paths over the arena (Ch7 Fig 7.7) and a heat
   map of all; factors.png: the measurement factors over time of every series, mean ± sd
   over its episodes (Fig 7.8)."""
-  from mjxswarm.analysis import evaluate, figures
+  from mjxswarm.analysis import evaluate, figures, maps, plotting
 
   written, axes = [], None
   for s in sers:
@@ -325,7 +323,7 @@ def series_figures(
     model = s.scene.model
     shown = xy[:episodes]
     written.append(
-      figures.trajectories(
+      maps.trajectories(
         shown,
         out / f'{s.name}_trajectories.png',
         model=model,
@@ -334,12 +332,12 @@ def series_figures(
         title=s.label,
       )
     )
-    written.append(figures.heat_map(xy, out / f'{s.name}_heat_map.png', model=model, title=f'{s.label}: occupancy'))
+    written.append(maps.heat_map(xy, out / f'{s.name}_heat_map.png', model=model, title=f'{s.label}: occupancy'))
     axes = figures.factor_series({f: s.data[f] for f in evaluate.FACTORS}, label=s.name, ax=axes)
   if axes is not None:
     axes[0].figure.suptitle('measurement factors (mean ± sd over episodes)', fontsize=10)
     path = out / 'factors.png'
-    axes[0].figure.savefig(path, dpi=figures.DPI)
+    axes[0].figure.savefig(path, dpi=plotting.DPI)
     written.append(path)
   return written
 

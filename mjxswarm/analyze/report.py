@@ -43,7 +43,7 @@ def cmd_report(args: argparse.Namespace) -> int:
   """A markdown page of one run: configuration, curves, re-evaluation with statistics, pictures."""
   import jax
 
-  from mjxswarm.analysis import evaluate, figures, stats, table, torso, video
+  from mjxswarm.analysis import evaluate, figures, maps, stats, table, torso, video
   from mjxswarm.evo import program
   from mjxswarm.experiments import recipes
 
@@ -114,8 +114,8 @@ def cmd_report(args: argparse.Namespace) -> int:
     qpos, leds, terms, flags = rep(genome, jax.random.key(args.seed))
     xy = torso.torso_xy(qpos, rep.env.scene.index.root_qpos)
     model = rep.env.scene.model
-    figures.trajectories(xy, out / 'trajectories.png', model=model, every=max(1, len(qpos) // 5), title=best_label)
-    figures.heat_map(xy, out / 'heat_map.png', model=model, title=best_label)
+    maps.trajectories(xy, out / 'trajectories.png', model=model, every=max(1, len(qpos) // 5), title=best_label)
+    maps.heat_map(xy, out / 'heat_map.png', model=model, title=best_label)
     md += [
       f'Replay of `{best_label}` (best mean {value} {means[best_label]:.4g}; this placement: total '
       f'{terms.get("total", float("nan")):.4g}, physics flags {flags}).',
