@@ -671,3 +671,45 @@ def test_report_of_a_ppo_run(ppo_run, tmp_path):
   t = table.read_csv(tmp_path / 'evaluation.csv')
   assert table.rows(t) == 2 * 2 and sorted(set(t['controller'])) == ['ch7:0', 'ch7:1']
   assert np.load(tmp_path / 'series.npz')['mean_x'].shape == (2, 6)
+
+
+def test_initial_adds_generation_0_drawn_again_from_the_runs_seed(tmp_path, capsys):
+  """A one-generation run: its best-so-far genome is one of the generation-0 individuals that
+  ``seeding.initial_population`` draws again from the run's seed, so they are the ones the run
+  evaluated; ``--initial K`` re-tests K of them next to the evolved ones, each row with its
+  generation (0, or the generations the run had done)."""
+  from mjxswarm.evo import evolve
+
+  recipe = dataclasses.replace(RECIPE, overrides=RECIPE.overrides + ('generations=1',))
+  config = recipe.config()
+  run = tmp_path / 'run'
+  evolve.evolve(config, run, progress=False)
+  recipe.save(run)
+  first = seeding.initial_population(config)
+  best = np.load(run / 'best_genomes.npy')
+  assert first.shape == (2, 2, best.shape[-1])
+  for t in range(2):
+    assert any(np.array_equal(best[t], g) for g in first[t]), f'trial {t}: the best is not of generation 0'
+  assert not np.array_equal(first[0], first[1])  # each trial draws its own
+  out = tmp_path / 'eval'
+  assert analyze.main(['evaluate', str(run), '--initial', '2', '--evaluations', '1', '--out', str(out)]) == 0
+  t = table.read_csv(out / 'evaluation.csv')
+  assert list(t)[:4] == ['controller', 'trial', 'generation', 'condition']
+  gen_of = dict(zip(t['controller'], t['generation']))
+  assert gen_of == {'run:0': 1, 'run:1': 1, 'run:0:initial:0': 0, 'run:0:initial:1': 0,
+                    'run:1:initial:0': 0, 'run:1:initial:1': 0}  # fmt: skip
+  # the initial draw that became the best scores as the best does on the same placement
+  for tr in range(2):
+    i = next(i for i, g in enumerate(first[tr]) if np.array_equal(best[tr], g))
+    score = dict(zip(t['controller'], t['total']))
+    assert score[f'run:{tr}'] == score[f'run:{tr}:initial:{i}']
+  # refused: more than the population, with --top, a run begun from a population
+  assert analyze.main(['evaluate', str(run), '--initial', '3', '--out', str(out)]) == 2
+  err = capsys.readouterr().err
+  assert '--initial 3: ' in err and 'allowed 1..2' in err
+  with pytest.raises(SystemExit):
+    analyze.main(['evaluate', str(run), '--initial', '1', '--top', '1', '--out', str(out)])
+  assert 'not allowed with --top' in capsys.readouterr().err
+  (run / 'recipe.json').write_text(json.dumps(dict(json.loads((run / 'recipe.json').read_text()), seeded=False)))
+  assert analyze.main(['evaluate', str(run), '--initial', '1', '--out', str(out)]) == 2
+  assert 'began from --init-from' in capsys.readouterr().err

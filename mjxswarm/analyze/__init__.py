@@ -20,7 +20,9 @@ items are applied after the recipe's.  Controllers are, per source: a run's best
 of every trial (``RUN``; ``RUN:T,T...`` those trials), every individual of its final population
 (``--population``), the ``--top K`` of that population per trial (ranked by a screening
 re-evaluation on placements of their own, ``seed + 1``, so the reported evaluation is not the
-one they were picked on), every seed's policy of a PPO run (``RUN:S,S...`` those seeds), or the
+one they were picked on), with ``--initial K`` also K individuals of each trial's generation 0
+(drawn again from the run's seed: the baseline the evolved ones improved on; a ``generation``
+column tells them apart), every seed's policy of a PPO run (``RUN:S,S...`` those seeds), or the
 rows of a ``.npy`` file (``FILE.npy[:ROW,...]``, with ``--preset``).  ``--best-by COLUMN``
 keeps of each run the trial or seed whose metrics.csv COLUMN has the highest mean over the
 last 20 % of its generations or updates (of a PPO run of several reward settings, ``--setting
@@ -145,6 +147,15 @@ def parser() -> argparse.ArgumentParser:
     help='PPO runs: also each seed\'s untrained policy (update 0, the weights its training started from), '
     'labelled RUN:SEED:untrained',
   )
+  e.add_argument(
+    '--initial',
+    type=int,
+    default=None,
+    metavar='K',
+    help='evolution runs: also K individuals of each trial\'s generation 0, drawn again from the run\'s seed '
+    '(unselected draws of its initial population), labelled RUN:T:initial:I; every row gets a generation column '
+    '(0, or the generations the run had done)',
+  )
   e.add_argument('--out', required=True, help='writes OUT/evaluation.csv and OUT/evaluation.json')
   cliargs.compile_cache_arg(e)
   e.set_defaults(handler=cmd_evaluate)
@@ -268,7 +279,7 @@ def parser() -> argparse.ArgumentParser:
 
 
 def _check(args, p) -> None:
-  for name in ('evaluations', 'batch', 'top', 'screen_evaluations', 'steps', 'every', 'per_row', 'episodes'):
+  for name in ('evaluations', 'batch', 'top', 'screen_evaluations', 'steps', 'every', 'per_row', 'episodes', 'initial'):
     v = getattr(args, name, None)
     if v is not None and v < 1:
       p.error(f'argument --{name.replace("_", "-")}: {v}; must be >= 1')
@@ -278,6 +289,8 @@ def _check(args, p) -> None:
       p.error(f'argument --{name}: {v}; must be >= 0')
   if getattr(args, 'top', None) and getattr(args, 'population', False):
     p.error('argument --top: not allowed with --population')
+  if getattr(args, 'top', None) and getattr(args, 'initial', None):
+    p.error('argument --initial: not allowed with --top (the screening would rank generation 0 with the rest)')
   if getattr(args, 'trial', None) is not None and getattr(args, 'among', None) is not None:
     p.error('argument --among: not allowed with --trial (it picks the best trial of a range)')
 

@@ -39,6 +39,7 @@ class Source:
   trials: Optional[List[int]] = None  # the trial of each genome (a sweep's point), or the PPO seed
   run: Optional[pathlib.Path] = None
   recipe: Any = None  # the recipes.Recipe whose config() is ``config``
+  generation: Optional[List[int]] = None  # with --initial: each genome's generation (0: the initial draws)
 
 
 def recipe_of(run: Optional[pathlib.Path], args: argparse.Namespace, kind: Optional[str] = None) -> Any:
@@ -118,6 +119,9 @@ def _evolve_sources(run: pathlib.Path, rows: str, recipe, args) -> Source:
   from mjxswarm.evo import seeding
 
   name, config = run.name, recipe.config()
+  initial = getattr(args, 'initial', None)
+  if initial is not None:  # before any genome is read or program built
+    _check_initial(run, recipe, config, initial)
   if args.population or args.top:
     pop = seeding.final_population(run, config)  # (trials, individuals, dim)
     trials = _rows(rows, pop.shape[0], f'{run}: trials')
@@ -125,12 +129,39 @@ def _evolve_sources(run: pathlib.Path, rows: str, recipe, args) -> Source:
       trials = [best_by(run, args.best_by, trials)]
     labels = [f'{name}:{t}:{i}' for t in trials for i in range(pop.shape[1])]
     per = [t for t in trials for _ in range(pop.shape[1])]
-    return Source(name, 'evolve', config, labels, pop[trials].reshape(-1, pop.shape[-1]), per, run, recipe)
-  best = best_genomes(run)
-  trials = _rows(rows, len(best), f'{run}: trials')
-  if args.best_by:
-    trials = [best_by(run, args.best_by, trials)]
-  return Source(name, 'evolve', config, [f'{name}:{t}' for t in trials], best[trials], trials, run, recipe)
+    genomes = pop[trials].reshape(-1, pop.shape[-1])
+  else:
+    best = best_genomes(run)
+    trials = _rows(rows, len(best), f'{run}: trials')
+    if args.best_by:
+      trials = [best_by(run, args.best_by, trials)]
+    labels, per, genomes = [f'{name}:{t}' for t in trials], list(trials), best[trials]
+  if initial is None:
+    return Source(name, 'evolve', config, labels, genomes, per, run, recipe)
+  first = seeding.initial_population(config)[trials, :initial]  # (trials, K, dim)
+  done = [generations_done(run, config)] * len(labels)
+  labels += [f'{name}:{t}:initial:{i}' for t in trials for i in range(initial)]
+  per += [t for t in trials for _ in range(initial)]
+  genomes = np.concatenate([genomes, first.reshape(-1, first.shape[-1])])
+  return Source(name, 'evolve', config, labels, genomes, per, run, recipe, done + [0] * (len(trials) * initial))
+
+
+def _check_initial(run: pathlib.Path, recipe, config, k: int) -> None:
+  if not recipe.seeded:
+    raise ValueError(
+      f'--initial: {run} began from --init-from / --init-genome, so its generation 0 is that population, '
+      'not a draw from its seed; re-test the run it came from instead'
+    )
+  if k > config.population:
+    raise ValueError(f'--initial {k}: {run} has a population of {config.population}; allowed 1..{config.population}')
+
+
+def generations_done(run: pathlib.Path, config: Any) -> int:
+  """The generations an evolution run has done, over all its stages (its checkpoint's)."""
+  from mjxswarm import runio
+
+  meta = runio.checkpoint_meta(run)
+  return int(sum(s.generations for s in config.stages[: meta['stage']]) + meta['generation'])
 
 
 def load_sources(args: argparse.Namespace) -> List[Source]:

@@ -90,7 +90,12 @@ def evaluate_source(src: Source, conds: Sequence[Any], ev: Any, args: argparse.N
       labels, genomes = _screen(cfg, labels, genomes, src.trials, idx, args)
     trial_of = dict(zip(src.labels, src.trials if src.trials is not None else [-1] * len(src.labels)))
     for c in conds:
-      tables.append(_with_trial(ev(cfg, labels, genomes, c), trial_of, point if src.config.sweep else None))
+      tab = _with_trial(ev(cfg, labels, genomes, c), trial_of, point if src.config.sweep else None)
+      if src.generation is not None:  # --initial: the evolved controllers against generation 0
+        gen_of = dict(zip(src.labels, src.generation))
+        after = 'sweep' if 'sweep' in tab else 'trial'
+        tab = _insert_after(tab, after, 'generation', np.asarray([gen_of[str(c)] for c in tab['controller']], np.int64))
+      tables.append(tab)
   return tables, []
 
 
@@ -205,6 +210,12 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     if getattr(args, 'untrained', False) and src.kind != 'train':
       raise ValueError(
         f'--untrained: {src.name} is an evolve source; --untrained adds the untrained policies of a PPO run'
+      )
+    if getattr(args, 'initial', None) is not None and src.kind != 'evolve':
+      raise ValueError(f'--initial: {src.name} is a PPO run; its untrained policies are --untrained')
+    if getattr(args, 'initial', None) is not None and src.run is None:
+      raise ValueError(
+        f'--initial: {src.name} is a file of genomes; generation 0 is drawn from a run directory\'s seed'
       )
     if args.rough and src.kind != 'train':
       raise ValueError(f'--rough: {src.name} is an evolve source; --rough is the rough task of a PPO run (D″)')

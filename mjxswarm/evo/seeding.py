@@ -83,6 +83,20 @@ def final_population(run_dir: os.PathLike, config: EvolveConfig) -> np.ndarray:
   return np.asarray(jax.vmap(lambda st: ask(None, st, None)[0])(state))
 
 
+def initial_population(config: EvolveConfig) -> np.ndarray:
+  """(trials, population, dim) genomes of generation 0 of a fresh run of ``config``: what the
+  first stage's first ``ask`` hands out, drawn from ``config.seed`` as ``evolve`` draws them
+  (each trial's key and params; the GA's population, the ES's θ^(i)).  The baseline that an
+  evolved controller is re-tested against (``analyze evaluate --initial``).  Not the
+  generation 0 of a run begun from ``--init-from`` or ``--init-genome``: that one is the
+  loaded population."""
+  params = trial_params(config)
+  prog = make_stage(config, 0)
+  state = jax.jit(prog.init)(jax.random.key(config.seed), params)
+  ask = config.make_strategy().ask  # it needs neither key nor params
+  return np.asarray(jax.vmap(lambda st: ask(None, st, None)[0])(state))
+
+
 def tripod_genome(
   config: EvolveConfig,
   stage: int = 0,
