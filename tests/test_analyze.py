@@ -692,17 +692,17 @@ def test_initial_adds_generation_0_drawn_again_from_the_runs_seed(tmp_path, caps
     assert any(np.array_equal(best[t], g) for g in first[t]), f'trial {t}: the best is not of generation 0'
   assert not np.array_equal(first[0], first[1])  # each trial draws its own
   out = tmp_path / 'eval'
-  assert analyze.main(['evaluate', str(run), '--initial', '2', '--evaluations', '1', '--out', str(out)]) == 0
+  assert analyze.main(['evaluate', str(run), '--initial', '2', '--evaluations', '2', '--batch', '3', '--out', str(out)]) == 0
   t = table.read_csv(out / 'evaluation.csv')
   assert list(t)[:4] == ['controller', 'trial', 'generation', 'condition']
   gen_of = dict(zip(t['controller'], t['generation']))
   assert gen_of == {'run:0': 1, 'run:1': 1, 'run:0:initial:0': 0, 'run:0:initial:1': 0,
                     'run:1:initial:0': 0, 'run:1:initial:1': 0}  # fmt: skip
-  # the initial draw that became the best scores as the best does on the same placement
+  # the initial draw that became the best scores as the best does on the same placements
   for tr in range(2):
     i = next(i for i, g in enumerate(first[tr]) if np.array_equal(best[tr], g))
-    score = dict(zip(t['controller'], t['total']))
-    assert score[f'run:{tr}'] == score[f'run:{tr}:initial:{i}']
+    score = lambda c: t['total'][t['controller'] == c]
+    np.testing.assert_array_equal(score(f'run:{tr}'), score(f'run:{tr}:initial:{i}'))
   # refused: more than the population, with --top, a run begun from a population
   assert analyze.main(['evaluate', str(run), '--initial', '3', '--out', str(out)]) == 2
   err = capsys.readouterr().err
