@@ -713,3 +713,22 @@ def test_initial_adds_generation_0_drawn_again_from_the_runs_seed(tmp_path, caps
   (run / 'recipe.json').write_text(json.dumps(dict(json.loads((run / 'recipe.json').read_text()), seeded=False)))
   assert analyze.main(['evaluate', str(run), '--initial', '1', '--out', str(out)]) == 2
   assert 'began from --init-from' in capsys.readouterr().err
+
+
+def test_evaluations_that_replay_one_scene_are_reported(evaluated):
+  """A placement without randomness gives K equal rows, which a test must not count as K
+  samples: ``identical_evaluations`` names such pairs; equal scores at different end
+  positions (a robot that never scores) are not such a pair."""
+  t = {
+    'controller': np.array(['a', 'a', 'b', 'b', 'c', 'c']),
+    'condition': np.array(['base'] * 6),
+    'evaluation': np.array([0, 1, 0, 1, 0, 1]),
+    'total': np.array([2.0, 2.0, 0.0, 0.0, np.nan, np.nan]),
+    'x_final': np.array([1.5, 1.5, 0.1, 0.3, 0.2, 0.2]),
+  }
+  assert evaluating.identical_evaluations(t) == [
+    dict(controller='a', condition='base'),
+    dict(controller='c', condition='base'),
+  ]
+  _, _, _, meta = evaluated  # the fixture's placements have a heading spread: no pair replays one scene
+  assert meta['identical_evaluations'] == []

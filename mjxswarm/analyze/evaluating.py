@@ -99,6 +99,26 @@ def evaluate_source(src: Source, conds: Sequence[Any], ev: Any, args: argparse.N
   return tables, []
 
 
+def identical_evaluations(t: Dict[str, np.ndarray]) -> List[Dict[str, str]]:
+  """The (controller, condition) pairs whose evaluations (two or more) gave equal rows: every
+  score and measurement (``total``, ``x_final``, ...) the same.  A placement without
+  randomness replays one scene, and such rows are not independent samples for a test."""
+  skip = {'controller', 'condition', 'evaluation', 'seed', 'trial', 'generation', 'update', 'sweep', 'setting'}
+  values = [np.asarray(v, np.float64) for k, v in t.items() if k not in skip and np.asarray(v).dtype.kind in 'fiub']
+  if not values:
+    return []
+  rows = np.stack(values, axis=1)
+  groups: Dict[Tuple[str, str], list] = {}
+  for i, (c, k) in enumerate(zip(t['controller'], t['condition'])):
+    groups.setdefault((str(c), str(k)), []).append(i)
+  same = lambda a, b: bool(np.all((a == b) | (np.isnan(a) & np.isnan(b))))
+  return [
+    dict(controller=c, condition=k)
+    for (c, k), idx in groups.items()
+    if len(idx) > 1 and all(same(rows[idx[0]], rows[i]) for i in idx[1:])
+  ]
+
+
 def _with_trial(
   t: Dict[str, np.ndarray], trial_of: Dict[str, int], sweep: Optional[str] = None
 ) -> Dict[str, np.ndarray]:
@@ -264,6 +284,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     rows=table.rows(result),
     flagged_rows=_flagged(result),
     nonfinite_factor_rows=nonfinite_factor_rows(result) if all(s.kind == 'train' for s in sources) else None,
+    identical_evaluations=identical_evaluations(result),
     series=[
       dict(file=str(w.relative_to(out)), controller=s.label, condition=s.condition.label)
       for w, s in zip(written, series)
@@ -283,6 +304,15 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     log(
       f"warning: {meta['nonfinite_factor_rows']} of {table.rows(result)} unflagged episodes have a "
       'non-finite measurement factor (n_largest_cluster, mean_x, d_major, d_minor or their episode means)'
+    )
+  if meta['identical_evaluations']:
+    same = meta['identical_evaluations']
+    log(
+      f'warning: all {args.evaluations} evaluations gave equal rows for {len(same)} of '
+      f"{len(set(zip(result['controller'], result['condition'])))} (controller, condition) pairs (e.g. "
+      f"{same[0]['controller']} under {same[0]['condition']}): their placements are one scene (no heading "
+      'spread or jitter, scene.placement), so a test over these rows counts one scene many times; '
+      'compare across trials or vary the placement'
     )
   log(f'{table.rows(result)} rows in {wall:.1f} s -> {csv}')
   print(csv)
