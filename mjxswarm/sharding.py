@@ -80,14 +80,7 @@ def vmap_product(fn: Callable, sizes: Sequence[int], args: tuple = (), m: Option
   sizes = tuple(int(n) for n in sizes)
 
   def flat(idx, *args):
-    def one(i):
-      index = []
-      for n in reversed(sizes):
-        index.append(i % n)
-        i = i // n
-      return fn(*reversed(index), *args)
-
-    return jax.vmap(one)(idx)
+    return jax.vmap(lambda i: fn(*jp.unravel_index(i, sizes), *args))(idx)
 
   out = over_population(flat, m, (True,) + (False,) * len(args))(jp.arange(math.prod(sizes)), *args)
   return jax.tree.map(lambda x: x.reshape(sizes + x.shape[1:]), out)

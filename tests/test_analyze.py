@@ -278,6 +278,12 @@ def test_bad_input_is_refused_before_compiling(tmp_path, capsys):
   assert "--compile-cache: '" in capsys.readouterr().err
   assert analyze.main(['evaluate', str(tmp_path / 'r'), '--untrained', '--out', str(tmp_path / 'o')]) == 2
   assert '--untrained: r is an evolve source' in capsys.readouterr().err
+  args = ['evaluate', str(tmp_path / 'g.npy'), '--preset', 'ch4-exp0', '--initial', '1', '--out', str(tmp_path / 'o')]
+  assert analyze.main(args) == 2
+  assert 'g.npy is a file of genomes' in capsys.readouterr().err
+  recipes.Recipe('train', 'ch7-line', 'D').save(tmp_path / 'ppo')
+  assert analyze.main(['evaluate', str(tmp_path / 'ppo'), '--initial', '1', '--out', str(tmp_path / 'o')]) == 2
+  assert 'ppo is a PPO run; its untrained policies are --untrained' in capsys.readouterr().err
 
 
 def test_figures_of_a_table_and_of_a_run(evaluated, tmp_path):

@@ -175,6 +175,8 @@ def load_sources(args: argparse.Namespace) -> List[Source]:
     if path.is_dir():
       recipe = recipe_of(path, args)
       if recipe.kind == 'train':
+        if getattr(args, 'initial', None) is not None:
+          raise ValueError(f'--initial: {path} is a PPO run; its untrained policies are --untrained')
         config = recipe.config()
         seeds = _rows(rows, config.trainings, f'{path}: seeds')
         if args.best_by:  # of a run of several reward settings, the best of each setting
@@ -188,6 +190,8 @@ def load_sources(args: argparse.Namespace) -> List[Source]:
     elif head.endswith('.npy'):
       if args.preset is None:
         raise ValueError(f'{spec}: a .npy file of genomes needs --preset (and --setting, --set) to say its config')
+      if getattr(args, 'initial', None) is not None:
+        raise ValueError(f"--initial: {spec} is a file of genomes; generation 0 is drawn from a run directory's seed")
       presets.get(args.preset, 'evolve')
       recipe = recipes.Recipe('evolve', args.preset, args.setting, tuple(args.set))
       genomes, labels = genome_file(spec)

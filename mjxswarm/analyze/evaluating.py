@@ -89,10 +89,10 @@ def evaluate_source(src: Source, conds: Sequence[Any], ev: Any, args: argparse.N
     if args.top:
       labels, genomes = _screen(cfg, labels, genomes, src.trials, idx, args)
     trial_of = dict(zip(src.labels, src.trials if src.trials is not None else [-1] * len(src.labels)))
+    gen_of = dict(zip(src.labels, src.generation or []))  # --initial: evolved against generation 0
     for c in conds:
       tab = _with_trial(ev(cfg, labels, genomes, c), trial_of, point if src.config.sweep else None)
-      if src.generation is not None:  # --initial: the evolved controllers against generation 0
-        gen_of = dict(zip(src.labels, src.generation))
+      if src.generation is not None:
         after = 'sweep' if 'sweep' in tab else 'trial'
         tab = _insert_after(tab, after, 'generation', np.asarray([gen_of[str(c)] for c in tab['controller']], np.int64))
       tables.append(tab)
@@ -103,20 +103,17 @@ def identical_evaluations(t: Dict[str, np.ndarray]) -> List[Dict[str, str]]:
   """The (controller, condition) pairs whose evaluations (two or more) gave equal rows: every
   score and measurement (``total``, ``x_final``, ...) the same.  A placement without
   randomness replays one scene, and such rows are not independent samples for a test."""
-  skip = {'controller', 'condition', 'evaluation', 'seed', 'trial', 'generation', 'update', 'sweep', 'setting'}
-  values = [np.asarray(v, np.float64) for k, v in t.items() if k not in skip and np.asarray(v).dtype.kind in 'fiub']
-  if not values:
-    return []
-  rows = np.stack(values, axis=1)
-  groups: Dict[Tuple[str, str], list] = {}
-  for i, (c, k) in enumerate(zip(t['controller'], t['condition'])):
-    groups.setdefault((str(c), str(k)), []).append(i)
-  same = lambda a, b: bool(np.all((a == b) | (np.isnan(a) & np.isnan(b))))
-  return [
-    dict(controller=c, condition=k)
-    for (c, k), idx in groups.items()
-    if len(idx) > 1 and all(same(rows[idx[0]], rows[i]) for i in idx[1:])
-  ]
+  from mjxswarm.analysis import table
+
+  labels = {'controller', 'condition', 'evaluation', 'seed', 'trial', 'generation', 'update', 'sweep', 'setting'}
+  out = []
+  for (c, k), sub in table.group_by(t, ['controller', 'condition']):
+    values = [
+      np.asarray(v, np.float64) for n, v in sub.items() if n not in labels and np.asarray(v).dtype.kind in 'fiub'
+    ]
+    if table.rows(sub) > 1 and values and all(np.array_equal(v, np.full_like(v, v[0]), equal_nan=True) for v in values):
+      out.append(dict(controller=str(c), condition=str(k)))
+  return out
 
 
 def _with_trial(
@@ -230,12 +227,6 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     if getattr(args, 'untrained', False) and src.kind != 'train':
       raise ValueError(
         f'--untrained: {src.name} is an evolve source; --untrained adds the untrained policies of a PPO run'
-      )
-    if getattr(args, 'initial', None) is not None and src.kind != 'evolve':
-      raise ValueError(f'--initial: {src.name} is a PPO run; its untrained policies are --untrained')
-    if getattr(args, 'initial', None) is not None and src.run is None:
-      raise ValueError(
-        f'--initial: {src.name} is a file of genomes; generation 0 is drawn from a run directory\'s seed'
       )
     if args.rough and src.kind != 'train':
       raise ValueError(f'--rough: {src.name} is an evolve source; --rough is the rough task of a PPO run (D″)')
