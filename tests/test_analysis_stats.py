@@ -380,3 +380,70 @@ def test_compare_labels_each_table_by_its_folder_with_source_column(tmp_path, ca
   assert 'two or more tables' in capsys.readouterr().err
   assert analyze.main(['compare', *map(str, paths), '--value', 'x', '--source-column', 'evaluation']) == 2
   assert "already has a column 'evaluation'" in capsys.readouterr().err
+
+
+def test_aggregate_gives_one_row_per_controller_with_its_median():
+  """Three controllers of two settings, 4 placements each: one row per controller, each value
+  the median (or mean) of its finite rows, the setting kept (constant per controller), the
+  placement dropped (it is not); bad arguments are named."""
+  t = make_table(
+    {
+      'controller': ['a'] * 4 + ['b'] * 4 + ['c'] * 4,
+      'sweep': ['k2=0'] * 8 + ['k2=4e-4'] * 4,
+      'evaluation': list(range(4)) * 3,
+      'x': [1.0, 2.0, 3.0, 10.0, 5.0, 5.0, 6.0, np.nan, np.nan, np.nan, np.nan, np.nan],
+    }
+  )
+  a = table.aggregate(t, ['controller'], ['x'])
+  assert list(a['controller']) == ['a', 'b', 'c'] and list(a['sweep']) == ['k2=0', 'k2=0', 'k2=4e-4']
+  assert 'evaluation' not in a and list(a['n']) == [4, 4, 4]
+  np.testing.assert_allclose(a['x'][:2], [2.5, 5.0])
+  assert np.isnan(a['x'][2])
+  np.testing.assert_allclose(table.aggregate(t, ['controller'], ['x'], 'mean')['x'][:2], [4.0, 16 / 3])
+  with pytest.raises(ValueError, match="statistic 'max'; allowed: median, mean"):
+    table.aggregate(t, ['controller'], ['x'], 'max')
+  with pytest.raises(ValueError, match="value column 'sweep' is not numeric"):
+    table.aggregate(t, ['controller'], ['sweep'])
+  with pytest.raises(ValueError, match="no column 'trial'"):
+    table.aggregate(t, ['trial'], ['x'])
+
+
+def test_compare_per_controller_tests_controllers_not_placements(tmp_path, capsys):
+  """Five controllers per setting, 20 placements each, the settings' controllers drawn from one
+  distribution but each controller offset: over the 100 + 100 rows a test finds a difference
+  that over the 5 + 5 controllers it does not.  ``--per controller`` gives the 5 vs 5 test,
+  equal to scipy on the controllers' medians; the box plot draws 5 points a box."""
+  from mjxswarm import analyze
+  from scipy import stats as sps
+
+  rng = np.random.default_rng(0)
+  offsets = {'A': [0.0, 1.0, 2.0, 3.0, 4.5], 'C': [0.5, 1.5, 2.5, 3.5, 5.0]}
+  cols = {'controller': [], 'sweep': [], 'evaluation': [], 'x': []}
+  for s, offs in offsets.items():
+    for i, o in enumerate(offs):
+      cols['controller'] += [f'{s}{i}'] * 20
+      cols['sweep'] += [s] * 20
+      cols['evaluation'] += list(range(20))
+      cols['x'] += list(o + 0.1 * rng.standard_normal(20))
+  path = table.write_csv(tmp_path / 'evaluation.csv', make_table(cols))
+  med = {
+    s: [np.median(np.asarray(cols['x'])[np.asarray(cols['controller']) == f'{s}{i}']) for i in range(5)]
+    for s in offsets
+  }
+  out = tmp_path / 'stats'
+  base = ['compare', str(path), '--value', 'x', '--group', 'sweep']
+  assert analyze.main(base + ['--out', str(tmp_path / 'pooled')]) == 0
+  assert analyze.main(base + ['--per', 'controller', '--out', str(out)]) == 0
+  pooled = table.read_csv(tmp_path / 'pooled' / 'x_pairwise.csv')
+  pw = table.read_csv(out / 'x_pairwise.csv')
+  assert pooled['n_a'][0] == 100 and pooled['p'][0] < 0.05
+  assert pw['n_a'][0] == 5 and pw['n_b'][0] == 5 and pw['p'][0] > 0.3
+  np.testing.assert_allclose(pw['p'][0], sps.mannwhitneyu(med['A'], med['C']).pvalue, rtol=1e-9)
+  fig = tmp_path / 'fig'
+  argv = ['figures', str(path), '--value', 'x', '--group', 'sweep', '--per', 'controller', '--out', str(fig)]
+  assert analyze.main(argv) == 0 and (fig / 'evaluation_x_box.png').stat().st_size > 0
+  capsys.readouterr()
+  assert analyze.main(base + ['--per', 'trial']) == 2
+  assert '--per trial: no such column' in capsys.readouterr().err
+  assert analyze.main(base + ['--per', 'controller', '--paired', 'evaluation']) == 2
+  assert '--paired evaluation: with --per controller' in capsys.readouterr().err

@@ -89,6 +89,46 @@ def group_by(table: Table, columns: Sequence[str]) -> Iterator[Tuple[Tuple, Tabl
     yield key, select(table, np.asarray(idx, int))
 
 
+AGGREGATES = ('median', 'mean')
+
+
+def aggregate(table: Table, per: Sequence[str], values: Sequence[str], statistic: str = 'median') -> Table:
+  """One row per distinct combination of the ``per`` columns (in order of first appearance):
+  those columns, ``n`` (the rows it stands for), each of ``values`` reduced by ``statistic``
+  ('median' or 'mean', over its finite values; NaN when it has none), and every other column
+  that is constant within every group (e.g. a controller's sweep point and trial).  A
+  re-evaluation's K rows per controller become one observation per controller, so a test
+  over controllers (trials) does not count one controller's placements as independent."""
+  if statistic not in AGGREGATES:
+    raise ValueError(f'aggregate: statistic {statistic!r}; allowed: {", ".join(AGGREGATES)}')
+  per, values = list(per), list(values)
+  if not per:
+    raise ValueError('aggregate: per names no column')
+  for name in per + values:
+    _column(table, name)
+  for name in values:
+    if name in per:
+      raise ValueError(f'aggregate: {name!r} is both a per column and a value')
+    if table[name].dtype.kind not in 'fiub':
+      raise ValueError(f'aggregate: value column {name!r} is not numeric')
+  groups = list(group_by(table, per))
+  reduce = np.nanmedian if statistic == 'median' else np.nanmean
+  out: Dict[str, List] = {name: [key[i] for key, _ in groups] for i, name in enumerate(per)}
+  out['n'] = [rows(sub) for _, sub in groups]
+  for name in values:
+    col = []
+    for _, sub in groups:
+      x = np.asarray(sub[name], np.float64)
+      col.append(float(reduce(x)) if np.isfinite(x).any() else float('nan'))
+    out[name] = col
+  for name, col in table.items():
+    if name in out:
+      continue
+    if all(len(set(_scalar(v) for v in sub[name])) == 1 for _, sub in groups):
+      out[name] = [_scalar(sub[name][0]) for _, sub in groups]
+  return make_table(out)
+
+
 def _column(table: Table, name: str) -> np.ndarray:
   if name not in table:
     raise ValueError(f'table has no column {name!r}; columns: {", ".join(table)}')

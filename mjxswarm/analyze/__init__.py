@@ -105,6 +105,16 @@ def _source_column_arg(p: argparse.ArgumentParser) -> None:
   )
 
 
+def _per_arg(p: argparse.ArgumentParser) -> None:
+  p.add_argument(
+    '--per',
+    default=None,
+    metavar='COLUMN',
+    help='one observation per value of COLUMN (e.g. controller: the median of its evaluations) '
+    'before the tests, so that they count controllers, not placements',
+  )
+
+
 def parser() -> argparse.ArgumentParser:
   p = cliargs.argument_parser(prog='mjxswarm analyze', description=__doc__.split('\n')[0])
   sub = p.add_subparsers(dest='command', metavar='{' + ','.join(COMMANDS) + '}', parser_class=cliargs.argument_parser)
@@ -170,6 +180,7 @@ def parser() -> argparse.ArgumentParser:
   c.add_argument('--group', default='condition', help='the column whose values are compared')
   _source_column_arg(c)
   c.add_argument('--by', default=None, help='compare within each value of this column (e.g. controller)')
+  _per_arg(c)
   c.add_argument('--reference', default=None, help='test every group against this one (Table 3.3 counts)')
   c.add_argument('--correction', default='bonferroni', choices=['bonferroni', 'holm', 'none'])
   c.add_argument('--alpha', type=float, default=0.05)
@@ -224,6 +235,7 @@ def parser() -> argparse.ArgumentParser:
   f.add_argument('--group', default='condition')
   _source_column_arg(f)
   f.add_argument('--by', default=None)
+  _per_arg(f)
   f.add_argument('--correction', default='bonferroni', choices=['bonferroni', 'holm', 'none'])
   f.add_argument(
     '--recording', action='append', default=[], metavar='FILE.npz', help='paths, heat map and torso of a recording'

@@ -234,3 +234,24 @@ def read_tables(
       lacking = [str(p) for p, part in zip(paths, parts) if v not in part]
       raise ValueError(f'--value {v}: {", ".join(lacking)} has no such column; columns: {", ".join(t)}')
   return t, values
+
+
+def per_rows(
+  t: Dict[str, np.ndarray], values: Sequence[str], per: Optional[str], keep: Sequence[Optional[str]], command: str
+) -> Dict[str, np.ndarray]:
+  """``--per COLUMN``: the table with one row per value of COLUMN (and of the ``keep`` columns:
+  the ``--group`` and ``--by`` that the tests and figures use), each ``--value`` the median of
+  its rows (``table.aggregate``); the table unchanged without ``--per``.  Tests over the
+  result count controllers, not placements: a re-evaluation's K rows of one controller are
+  not K independent trials of the setting it was evolved in."""
+  from mjxswarm.analysis import table
+
+  if per is None:
+    return t
+  if per not in t:
+    raise ValueError(f'{command} --per {per}: no such column; columns: {", ".join(t)}')
+  cols = list(dict.fromkeys([per] + [k for k in keep if k]))
+  for k in cols:
+    if k not in t:
+      raise ValueError(f'{command} --per {per}: no column {k!r} to keep; columns: {", ".join(t)}')
+  return table.aggregate(t, cols, [v for v in values if v not in cols])

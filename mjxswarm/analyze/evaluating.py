@@ -11,7 +11,7 @@ import time
 from typing import Any, Dict, List, NamedTuple, Optional, Sequence, Tuple
 
 import numpy as np
-from mjxswarm.analyze.common import PathLike, Source, load_sources, log, read_tables
+from mjxswarm.analyze.common import PathLike, Source, load_sources, log, per_rows, read_tables
 
 
 # --------------------------------------------------------------------------- evaluate
@@ -348,6 +348,13 @@ def _physics_backend(sources) -> str:
 def cmd_compare(args: argparse.Namespace) -> int:
   paths = list(args.table)  # one or more CSVs (nargs '+')
   t, values = read_tables(paths, args.value, 'compare', getattr(args, 'source_column', None))
+  per = getattr(args, 'per', None)
+  t = per_rows(t, values, per, [args.group, args.by, getattr(args, 'count_by', None)], 'compare')
+  if per is not None and args.paired is not None and (args.paired == per or args.paired not in t):
+    raise ValueError(
+      f'--paired {args.paired}: with --per {per} a pair column must be constant within each {per} '
+      '(e.g. a lineage column), not one that --per reduces'
+    )
   name = ' + '.join(paths)
   for v in values:
     _compare_one(argparse.Namespace(**{**vars(args), 'value': v, 'table': name}), t)

@@ -11,7 +11,7 @@ import time
 from typing import Any, Dict, List, NamedTuple, Optional, Sequence, Tuple
 
 import numpy as np
-from mjxswarm.analyze.common import PathLike, best_by, best_genomes, genome_file, log, read_tables, recipe_of
+from mjxswarm.analyze.common import PathLike, best_by, best_genomes, genome_file, log, per_rows, read_tables, recipe_of
 
 
 # --------------------------------------------------------------------------- recordings
@@ -396,6 +396,7 @@ def cmd_figures(args: argparse.Namespace) -> int:
     )
   if tables:  # several tables are one (their shared columns), as in ``compare``
     t, values = read_tables(tables, args.value, 'figures', getattr(args, 'source_column', None))
+    t = per_rows(t, values, getattr(args, 'per', None), [args.group, args.by], 'figures')
     stem = tables[0].stem if len(tables) == 1 else 'tables'
     if args.group not in t:
       raise ValueError(f'--group {args.group}: no such column; columns: {", ".join(t)}')

@@ -13,7 +13,8 @@
 #            and delta_1-5 (fig4_8) of Exp-1, mean +- sd over trials per setting; then the best
 #            genome of every Exp-1 trial on the same K fresh placements (K in MINUTES' place,
 #            e.g. 20), each with its setting's params, with Mann-Whitney U of 1-A against 1-C
-#            (retest/stats, retest/box) for fitness_1, fitness_2, x and the swarm factors
+#            (retest/stats over the placements, retest/stats_per_controller over the 5 + 5 trials'
+#            controllers, retest/box) for fitness_1, fitness_2, x and the swarm factors
 # MINUTES bounds the job's wall time (a later call resumes); the remaining arguments go to
 # `mjxswarm evolve` (e.g. --generations 300 --set physics.solver=cg).  The analyze job takes
 # the re-test's placements (default 20) as MINUTES' place, and the overrides the same way.
@@ -48,11 +49,11 @@ case "$job" in
     an=$out/analysis; mkdir -p "$an"
     exp0=(); for d in exp0-AB exp0-C; do [ -f "$out/$d/metrics.csv" ] && exp0+=("$out/$d"); done
     exp1=(); for d in exp1-AC exp1-B; do [ -f "$out/$d/metrics.csv" ] && exp1+=("$out/$d"); done
-    names=(--point-label fitness.use_deltas=0=0-A --point-label fitness.use_deltas=1=0-B)
+    names=(); [ -f "$out/exp0-AB/metrics.csv" ] && names=(--point-label fitness.use_deltas=0=0-A --point-label fitness.use_deltas=1=0-B)
     if [ ${#exp0[@]} -gt 0 ]; then
       python -m mjxswarm analyze figures "${exp0[@]}" "${names[@]}" --column x_final_best --out "$an/fig4_4" > /dev/null
     fi
-    names=(--point-label fitness.k2=4e-4=1-A --point-label fitness.k2=0=1-C)
+    names=(); [ -f "$out/exp1-AC/metrics.csv" ] && names=(--point-label fitness.k2=4e-4=1-A --point-label fitness.k2=0=1-C)
     if [ ${#exp1[@]} -gt 0 ]; then
       python -m mjxswarm analyze figures "${exp1[@]}" "${names[@]}" --column fitness_1_best --column fitness_2_best \
         --panels --out "$an/fig4_6" > /dev/null
@@ -65,6 +66,8 @@ case "$job" in
     values=(); for v in fitness_1 fitness_2 x_final n_largest_cluster d_major d_minor; do values+=(--value "$v"); done
     python -m mjxswarm analyze compare "$an/retest/evaluation.csv" "${values[@]}" --group sweep \
       --out "$an/retest/stats" > /dev/null
+    python -m mjxswarm analyze compare "$an/retest/evaluation.csv" "${values[@]}" --group sweep --per controller \
+      --out "$an/retest/stats_per_controller" > /dev/null
     python -m mjxswarm analyze figures "$an/retest/evaluation.csv" "${values[@]}" --group sweep \
       --out "$an/retest/box" > /dev/null
     ;;
