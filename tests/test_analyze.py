@@ -309,12 +309,16 @@ def test_figures_of_a_table_and_of_a_run(evaluated, tmp_path):
 
 def test_report_of_a_run(evaluated, tmp_path):
   """``analyze report``: the page names the configuration, links every picture it wrote, and
-  its re-evaluation table has a row per best genome and placement."""
+  its re-evaluation table has a row per best genome and placement.  Here the placement has no
+  randomness (Exp-0's one robot at the origin, facing +x), so the page warns that its two
+  evaluations per controller are one scene replayed."""
   run, _, _, _ = evaluated
-  assert analyze.main(['report', str(run), '--evaluations', '2', '--out', str(tmp_path)]) == 0
+  still = ['--set', 'scene.placement.heading_spread=0', '--set', 'scene.placement.jitter=0']
+  assert analyze.main(['report', str(run), '--evaluations', '2', *still, '--out', str(tmp_path)]) == 0
   page = (tmp_path / 'report.md').read_text()
   for needle in ('ch4-exp0', '## Re-evaluation', '### pairwise', 'mjxswarm analyze report'):
     assert needle in page, needle
+  assert '**Warning:** all 2 evaluations gave equal rows for 2 of 2 (controller, condition) pairs' in page
   for png in ('curves.png', 'box.png', 'trajectories.png', 'heat_map.png'):
     assert f']({png})' in page and (tmp_path / png).stat().st_size > 1000, png
   t = table.read_csv(tmp_path / 'evaluation.csv')
@@ -698,7 +702,9 @@ def test_initial_adds_generation_0_drawn_again_from_the_runs_seed(tmp_path, caps
     assert any(np.array_equal(best[t], g) for g in first[t]), f'trial {t}: the best is not of generation 0'
   assert not np.array_equal(first[0], first[1])  # each trial draws its own
   out = tmp_path / 'eval'
-  assert analyze.main(['evaluate', str(run), '--initial', '2', '--evaluations', '2', '--batch', '3', '--out', str(out)]) == 0
+  assert (
+    analyze.main(['evaluate', str(run), '--initial', '2', '--evaluations', '2', '--batch', '3', '--out', str(out)]) == 0
+  )
   t = table.read_csv(out / 'evaluation.csv')
   assert list(t)[:4] == ['controller', 'trial', 'generation', 'condition']
   gen_of = dict(zip(t['controller'], t['generation']))
@@ -738,3 +744,8 @@ def test_evaluations_that_replay_one_scene_are_reported(evaluated):
   ]
   _, _, _, meta = evaluated  # the fixture's placements have a heading spread: no pair replays one scene
   assert meta['identical_evaluations'] == []
+  same = dict(flagged_rows=1, identical_evaluations=evaluating.identical_evaluations(t))
+  warnings = evaluating.evaluation_warnings(t, same)
+  assert len(warnings) == 2 and warnings[0].startswith('1 of 6 evaluations flagged by the physics')
+  assert warnings[1].startswith('all 2 evaluations gave equal rows for 2 of 3 (controller, condition) pairs')
+  assert evaluating.evaluation_warnings(t, dict(flagged_rows=0, identical_evaluations=[])) == []

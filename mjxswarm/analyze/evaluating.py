@@ -116,6 +116,40 @@ def identical_evaluations(t: Dict[str, np.ndarray]) -> List[Dict[str, str]]:
   return out
 
 
+def evaluation_warnings(t: Dict[str, np.ndarray], meta: Dict[str, Any]) -> List[str]:
+  """What a reader of a re-evaluation table must know before testing it, one sentence each:
+  evaluations flagged by the physics, PPO episodes with a non-finite measurement factor, and
+  (controller, condition) pairs whose evaluations replayed one scene (``meta``: the
+  ``flagged_rows``, ``nonfinite_factor_rows`` and ``identical_evaluations`` of
+  evaluation.json).  ``analyze evaluate`` logs them; ``analyze report`` also puts them on its
+  page."""
+  from mjxswarm.analysis import table
+
+  n = table.rows(t)
+  out = []
+  if meta.get('flagged_rows'):
+    out.append(
+      f"{meta['flagged_rows']} of {n} evaluations flagged by the physics "
+      '(physics_ok = 0, total = NaN; the flags column names the bits: mjxswarm.sim.physics.FLAG_NAMES)'
+    )
+  if meta.get('nonfinite_factor_rows'):
+    out.append(
+      f"{meta['nonfinite_factor_rows']} of {n} unflagged episodes have a "
+      'non-finite measurement factor (n_largest_cluster, mean_x, d_major, d_minor or their episode means)'
+    )
+  same = meta.get('identical_evaluations') or []
+  if same:
+    k = max(table.rows(sub) for _, sub in table.group_by(t, ['controller', 'condition']))
+    out.append(
+      f'all {k} evaluations gave equal rows for {len(same)} of '
+      f"{len(set(zip(t['controller'], t['condition'])))} (controller, condition) pairs (e.g. "
+      f"{same[0]['controller']} under {same[0]['condition']}): their placements are one scene (no heading "
+      'spread or jitter, scene.placement), so a test over these rows counts one scene many times; '
+      'compare across trials (compare --per controller) or vary the placement'
+    )
+  return out
+
+
 def _with_trial(
   t: Dict[str, np.ndarray], trial_of: Dict[str, int], sweep: Optional[str] = None
 ) -> Dict[str, np.ndarray]:
@@ -273,7 +307,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     seed=args.seed,
     set=list(args.set),
     rows=table.rows(result),
-    flagged_rows=_flagged(result),
+    flagged_rows=flagged_rows(result),
     nonfinite_factor_rows=nonfinite_factor_rows(result) if all(s.kind == 'train' for s in sources) else None,
     identical_evaluations=identical_evaluations(result),
     series=[
@@ -286,25 +320,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     environment=runio.environment(_physics_backend(sources)),
   )
   runio.atomic_write(out / 'evaluation.json', json.dumps(runio.plain(meta), indent=2))
-  if meta['flagged_rows']:
-    log(
-      f"warning: {meta['flagged_rows']} of {table.rows(result)} evaluations flagged by the physics "
-      '(physics_ok = 0, total = NaN; the flags column names the bits: mjxswarm.sim.physics.FLAG_NAMES)'
-    )
-  if meta['nonfinite_factor_rows']:
-    log(
-      f"warning: {meta['nonfinite_factor_rows']} of {table.rows(result)} unflagged episodes have a "
-      'non-finite measurement factor (n_largest_cluster, mean_x, d_major, d_minor or their episode means)'
-    )
-  if meta['identical_evaluations']:
-    same = meta['identical_evaluations']
-    log(
-      f'warning: all {args.evaluations} evaluations gave equal rows for {len(same)} of '
-      f"{len(set(zip(result['controller'], result['condition'])))} (controller, condition) pairs (e.g. "
-      f"{same[0]['controller']} under {same[0]['condition']}): their placements are one scene (no heading "
-      'spread or jitter, scene.placement), so a test over these rows counts one scene many times; '
-      'compare across trials or vary the placement'
-    )
+  for w in evaluation_warnings(result, meta):
+    log(f'warning: {w}')
   log(f'{table.rows(result)} rows in {wall:.1f} s -> {csv}')
   print(csv)
   for w in written:
@@ -312,7 +329,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
   return 0
 
 
-def _flagged(t) -> int:
+def flagged_rows(t: Dict[str, np.ndarray]) -> int:
   """Rows whose scene the physics flagged (NaN, a budget overflow), or whose policy episode was."""
   if 'physics_ok' in t:
     return int(np.sum(np.asarray(t['physics_ok']) < 1))
