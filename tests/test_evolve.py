@@ -92,6 +92,30 @@ def test_same_seed_same_run_and_resume_equals_uninterrupted(run_a, tmp_path):
   assert not np.array_equal(other.metrics[0]['strategy']['best'], result.metrics[0]['strategy']['best'])
 
 
+def _with_generations(n: int) -> configs.EvolveConfig:
+  config = tiny_config()
+  return dataclasses.replace(config, stages=(dataclasses.replace(config.stages[0], generations=n),))
+
+
+def test_resume_may_change_the_generation_budget(run_a, tmp_path):
+  """A run stopped at generation 4 of 12 resumed with 8 generations ends at 8, bit for bit the
+  first 8 generations of the uninterrupted 12; resumed again with 12 it continues to 12 and
+  equals the uninterrupted run.  A budget below the generation reached is refused, naming it."""
+  result, out_a = run_a
+  out = tmp_path / 'run'
+  EV.run(tiny_config(), out, progress=False, stop_after=4)
+  with pytest.raises(ValueError, match='generations 2 is below the 4 that .* has reached; allowed: 4 or more'):
+    EV.run(_with_generations(2), out, progress=False, resume=True)
+  EV.run(_with_generations(8), out, progress=False, resume=True)
+  summary = json.loads((out / 'summary.json').read_text())
+  assert (summary['generations_done'], summary['generations']) == (8, 8)
+  assert json.loads((out / 'config.json').read_text())['generations'] == 8
+  assert read_csv(out / 'metrics.csv') == read_csv(out_a / 'metrics.csv')[: 8 * 2]
+  rest = EV.run(tiny_config(), out, progress=False, resume=True)
+  assert read_csv(out / 'metrics.csv') == read_csv(out_a / 'metrics.csv')
+  jax.tree.map(np.testing.assert_array_equal, jax.device_get(result.states[0]), jax.device_get(rest.states[0]))
+
+
 def test_resume_refuses_a_different_config(run_a):
   _, out = run_a
   with pytest.raises(ValueError, match='differs from this configuration'):

@@ -4,7 +4,8 @@ chunks through the one chunk loop (:class:`mjxswarm.runio.Runner`: progress bar,
 metrics.csv, atomic checkpoints, exact ``resume``), then writes the best genomes, the
 fitness-curve PNG and summary.json.  :func:`evolve` is ``Evolver(config).run(...)``.
 
-Run directory: ``config.json`` (the config's facts; a resume must match them),
+Run directory: ``config.json`` (the config's facts; a resume must match them, except for the
+generation budget, which a resume may extend, or end at the generation reached),
 ``metrics.csv`` (one row per generation and trial: the strategy's metrics and every fitness
 term's max/mean/std/best), ``checkpoint.msgpack`` + ``checkpoint.json`` (the strategy state
 after the last whole chunk), ``best_genomes.npy`` / ``best_fitness.npy`` (best so far per
@@ -18,6 +19,7 @@ import json
 import math
 import os
 import pathlib
+import sys
 import time
 from typing import Optional, Sequence, Tuple, Union
 
@@ -143,7 +145,10 @@ class Evolver:
     start_stage, start_gen, state = 0, 0, None
     if run_dir is not None:
       run_dir.mkdir(parents=True, exist_ok=True)
-      runio.check_resume(run_dir, runio.as_json(config.facts()), resume)
+      facts = runio.as_json(config.facts())
+      if resume:
+        _accept_new_budget(run_dir, facts)
+      runio.check_resume(run_dir, facts, resume)
     if resume:
       meta = runio.checkpoint_meta(run_dir)
       start_stage, start_gen = meta['stage'], meta['generation']
@@ -225,6 +230,46 @@ class Evolver:
       )
       runio.atomic_write(run_dir / 'summary.json', json.dumps(summary, indent=2))
     return result
+
+
+def _without_budget(facts: dict) -> dict:
+  out = {k: v for k, v in facts.items() if k != 'generations'}
+  if isinstance(out.get('stages'), list):
+    out['stages'] = [{k: v for k, v in st.items() if k != 'generations'} for st in out['stages']]
+  return out
+
+
+def _accept_new_budget(run_dir: pathlib.Path, facts: dict) -> None:
+  """A resume whose config differs from the run's config.json only in its generation budget
+  (``--generations``: a run extended past, or ended at, its original length) rewrites
+  config.json to the new budget, provided the stages already finished keep their lengths and
+  the current one is not cut below the generation its checkpoint has reached.  Any other
+  difference is left to ``runio.check_resume``, which refuses it."""
+  cfg, ckpt = run_dir / 'config.json', run_dir / 'checkpoint.json'
+  if not (cfg.exists() and ckpt.exists()):
+    return
+  old = json.loads(cfg.read_text())
+  if old == facts or _without_budget(old) != _without_budget(facts):
+    return
+  meta = runio.checkpoint_meta(run_dir)
+  stage, gen = int(meta['stage']), int(meta['generation'])
+  was = [int(st['generations']) for st in old['stages']]
+  now = [int(st['generations']) for st in facts['stages']]
+  for s in range(min(stage, len(now))):
+    if was[s] != now[s]:
+      raise ValueError(
+        f'resume: stage {s + 1} ({old["stages"][s]["name"]}) has finished its {was[s]} generations; '
+        f'its length cannot change (asked for {now[s]})'
+      )
+  if stage < len(now) and now[stage] < gen:
+    raise ValueError(
+      f'resume: generations {facts["generations"]} is below the {sum(was[:stage]) + gen} that '
+      f'{run_dir} has reached; allowed: {sum(was[:stage]) + gen} or more'
+    )
+  runio.atomic_write(cfg, json.dumps(facts, indent=2))
+  print(
+    f'resume: {run_dir} continues with {facts["generations"]} generations (was {old["generations"]})', file=sys.stderr
+  )
 
 
 def evolve(
