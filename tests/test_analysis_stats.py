@@ -441,8 +441,11 @@ def test_compare_per_controller_tests_controllers_not_placements(tmp_path, capsy
   np.testing.assert_allclose(pw['p'][0], sps.mannwhitneyu(med['A'], med['C']).pvalue, rtol=1e-9)
   fig = tmp_path / 'fig'
   argv = ['figures', str(path), '--value', 'x', '--group', 'sweep', '--per', 'controller', '--out', str(fig)]
-  assert analyze.main(argv) == 0 and (fig / 'evaluation_x_box.png').stat().st_size > 0
+  assert analyze.main(argv + ['--point-label', 'A=1-A', '--point-label', 'C=1-C']) == 0
+  assert (fig / 'evaluation_x_box.png').stat().st_size > 0
   capsys.readouterr()
+  assert analyze.main(argv + ['--point-label', 'B=1-B']) == 2
+  assert "--point-label B: no value of sweep is 'B'; values: A, C" in capsys.readouterr().err
   assert analyze.main(base + ['--per', 'trial']) == 2
   assert '--per trial: no such column' in capsys.readouterr().err
   assert analyze.main(base + ['--per', 'controller', '--paired', 'evaluation']) == 2

@@ -224,7 +224,8 @@ def parser() -> argparse.ArgumentParser:
     action='append',
     default=[],
     metavar='POINT=TEXT',
-    help="curves: the legend label of a sweep point or setting, e.g. 'fitness.use_deltas=0=0-A' (split at the last =)",
+    help="the label of a sweep point or setting in the curves' legend and on the box plots' groups, "
+    "e.g. 'fitness.use_deltas=0=0-A' (split at the last =)",
   )
   f.add_argument(
     '--smooth', type=int, default=1, metavar='K', help='curves: moving mean of each trial over K logged points'

@@ -353,6 +353,24 @@ def _point_labels(items: Sequence[str]) -> Dict[str, str]:
   return out
 
 
+def _relabel(t: Dict[str, np.ndarray], columns: Sequence[Optional[str]], labels: Dict[str, str], strict: bool):
+  """``t`` with the values of the text ``columns`` that ``labels`` names replaced by their
+  labels (a box plot's groups: ``--group sweep`` with ``--point-label fitness.k2=0=1-C``).
+  ``strict``: a label that names no value of those columns is an error."""
+  cols = [c for c in dict.fromkeys(columns) if c and c in t and np.asarray(t[c]).dtype.kind in 'US']
+  seen = {str(v) for c in cols for v in t[c]}
+  missing = [k for k in labels if k not in seen]
+  if strict and missing:
+    raise ValueError(
+      f'--point-label {missing[0]}: no value of {" or ".join(cols) or "the --group column"} is {missing[0]!r}; '
+      f'values: {", ".join(sorted(seen))}'
+    )
+  out = dict(t)
+  for c in cols:
+    out[c] = np.asarray([labels.get(str(v), str(v)) for v in t[c]])
+  return out
+
+
 def cmd_figures(args: argparse.Namespace) -> int:
   """Curves of run directories, box plots of a table (with its pairwise tests), paths, heat
   maps and torso attitude of recordings, factors over time of PPO series."""
@@ -400,6 +418,8 @@ def cmd_figures(args: argparse.Namespace) -> int:
     stem = tables[0].stem if len(tables) == 1 else 'tables'
     if args.group not in t:
       raise ValueError(f'--group {args.group}: no such column; columns: {", ".join(t)}')
+    if point_labels:
+      t = _relabel(t, [args.group, args.by], point_labels, strict=not runs)
     numeric = np.issubdtype(np.asarray(t[args.group]).dtype, np.number)
     order = np.unique(t[args.group]).tolist() if numeric else None  # numbers ascending, else as they come
     for value in values:
