@@ -645,6 +645,9 @@ def _cmd_evolve(args, parser) -> int:
   m = result.metrics[-1]
   best = float(np.nanmax(m['strategy']['best_so_far'][-1])) if m is not None else float('nan')
   done = sum(len(x['strategy']['best']) for x in result.metrics if x is not None)
+  if done == 0:
+    print(f'{config.name}: {out} has all {config.generations} generations already; nothing ran')
+    return 0
   print(
     f'{config.name}: {done} of {config.generations} generations x {config.trials} trials in '
     f'{result.wall_s:.1f} s ({result.generation_s:.3f} s/generation); best fitness {best:.4g}; '

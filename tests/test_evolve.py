@@ -106,9 +106,11 @@ def test_resume_may_change_the_generation_budget(run_a, tmp_path):
   EV.run(tiny_config(), out, progress=False, stop_after=4)
   with pytest.raises(ValueError, match='generations 2 is below the 4 that .* has reached; allowed: 4 or more'):
     EV.run(_with_generations(2), out, progress=False, resume=True)
+  before = json.loads((out / 'summary.json').read_text())
   EV.run(_with_generations(4), out, progress=False, resume=True)  # ends the run where it stands
   summary = json.loads((out / 'summary.json').read_text())
   assert (summary['generations_done'], summary['generations']) == (4, 4)
+  assert summary['generation_s'] == before['generation_s']  # nothing ran: the last timings stay
   EV.run(_with_generations(8), out, progress=False, resume=True)
   summary = json.loads((out / 'summary.json').read_text())
   assert (summary['generations_done'], summary['generations']) == (8, 8)

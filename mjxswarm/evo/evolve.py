@@ -228,7 +228,11 @@ class Evolver:
         trials=config.trials,
         environment=runio.environment(self.stage(0)[0].env.impl),
       )
-      runio.atomic_write(run_dir / 'summary.json', json.dumps(summary, indent=2))
+      last = run_dir / 'summary.json'
+      if not loop.chunk_times and last.is_file():  # nothing ran: keep the last call's timings
+        before = json.loads(last.read_text())
+        summary.update({k: before[k] for k in ('wall_s', 'generation_s', 'environment') if k in before})
+      runio.atomic_write(last, json.dumps(summary, indent=2))
     return result
 
 
