@@ -284,6 +284,20 @@ def test_bad_input_is_refused_before_compiling(tmp_path, capsys):
   recipes.Recipe('train', 'ch7-line', 'D').save(tmp_path / 'ppo')
   assert analyze.main(['evaluate', str(tmp_path / 'ppo'), '--initial', '1', '--out', str(tmp_path / 'o')]) == 2
   assert 'ppo is a PPO run; its untrained policies are --untrained' in capsys.readouterr().err
+  # a run with its recipe.json keeps its config: --preset is for .npy genomes (its best_genomes.npy)
+  args = [
+    'evaluate',
+    str(tmp_path / 'r'),
+    str(tmp_path / 'g.npy'),
+    '--preset',
+    'ch4-exp1',
+    '--out',
+    str(tmp_path / 'o'),
+  ]
+  assert analyze.main(args) == 2
+  err = capsys.readouterr().err
+  assert 'r has its own recipe.json, which says its config' in err
+  assert 'r/best_genomes.npy with --preset instead' in err
 
 
 def test_figures_of_a_table_and_of_a_run(evaluated, tmp_path):

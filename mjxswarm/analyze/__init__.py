@@ -75,7 +75,7 @@ __all__ = [
 
 # --------------------------------------------------------------------------- parser
 def _config_args(p: argparse.ArgumentParser, what: str) -> None:
-  p.add_argument('--preset', default=None, help=f'the config of {what} (instead of a recipe.json)')
+  p.add_argument('--preset', default=None, help=f'the config of {what} (or of a run directory without a recipe.json)')
   p.add_argument('--setting', default=None)
   p.add_argument('--set', action='append', default=[], metavar='KEY=VALUE', help='overrides after the recipe\'s')
 

@@ -43,10 +43,17 @@ class Source:
 
 
 def recipe_of(run: Optional[pathlib.Path], args: argparse.Namespace, kind: Optional[str] = None) -> Any:
-  """The recipe of ``run`` (or of ``--preset``, which takes precedence) with ``--set`` after
-  its own overrides."""
+  """The recipe of ``run`` (or of ``--preset``: for .npy genomes, and for a run directory of an
+  older version, which has no recipe.json) with ``--set`` after its own overrides.  A run
+  directory that has its recipe.json refuses ``--preset``: its genomes evaluated under another
+  config are its ``best_genomes.npy`` with that ``--preset``."""
   from mjxswarm.experiments import presets, recipes
 
+  if run is not None and args.preset is not None and (pathlib.Path(run) / recipes.FILE).is_file():
+    raise ValueError(
+      f'--preset {args.preset}: {run} has its own {recipes.FILE}, which says its config; to evaluate its '
+      f'genomes under another config, give {pathlib.Path(run) / "best_genomes.npy"} with --preset instead'
+    )
   if args.preset is not None:
     kind = presets.get(args.preset, kind).kind
     return recipes.Recipe(kind, args.preset, args.setting, tuple(args.set))
