@@ -392,10 +392,12 @@ def test_aggregate_gives_one_row_per_controller_with_its_median():
       'sweep': ['k2=0'] * 8 + ['k2=4e-4'] * 4,
       'evaluation': list(range(4)) * 3,
       'x': [1.0, 2.0, 3.0, 10.0, 5.0, 5.0, 6.0, np.nan, np.nan, np.nan, np.nan, np.nan],
+      'd_major': [np.nan] * 4 + [2.0] * 8,  # constant per controller, NaN for one robot
     }
   )
   a = table.aggregate(t, ['controller'], ['x'])
   assert list(a['controller']) == ['a', 'b', 'c'] and list(a['sweep']) == ['k2=0', 'k2=0', 'k2=4e-4']
+  np.testing.assert_array_equal(a['d_major'], [np.nan, 2.0, 2.0])
   assert 'evaluation' not in a and list(a['n']) == [4, 4, 4]
   np.testing.assert_allclose(a['x'][:2], [2.5, 5.0])
   assert np.isnan(a['x'][2])

@@ -122,11 +122,16 @@ def aggregate(table: Table, per: Sequence[str], values: Sequence[str], statistic
       col.append(float(reduce(x)) if np.isfinite(x).any() else float('nan'))
     out[name] = col
   for name, col in table.items():
-    if name in out:
-      continue
-    if all(len(set(_scalar(v) for v in sub[name])) == 1 for _, sub in groups):
+    if name not in out and all(_constant(sub[name]) for _, sub in groups):
       out[name] = [_scalar(sub[name][0]) for _, sub in groups]
   return make_table(out)
+
+
+def _constant(col: np.ndarray) -> bool:
+  """Whether every value of ``col`` equals the first (NaN equal to NaN)."""
+  if col.dtype.kind == 'f':
+    return bool(np.all((col == col[0]) | (np.isnan(col) & np.isnan(col[0]))))
+  return bool(np.all(col == col[0]))
 
 
 def _column(table: Table, name: str) -> np.ndarray:
