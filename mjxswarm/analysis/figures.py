@@ -284,7 +284,17 @@ def box_plot(
     bp['boxes'][0].set(fc=(*_rgb(colour), 0.35), ec='k')
     if points:
       v = data[(cl, gr)]
-      a.scatter(pos[(cl, gr)] + rng.uniform(-0.18, 0.18, len(v)), v, s=7, c=colour, alpha=0.6, lw=0, zorder=3)
+      few = len(v) <= 20  # one point per controller (--per): each one visible, edged
+      a.scatter(
+        pos[(cl, gr)] + rng.uniform(-0.18, 0.18, len(v)),
+        v,
+        s=28 if few else 7,
+        c=colour,
+        alpha=0.9 if few else 0.6,
+        lw=0.6 if few else 0,
+        edgecolors='k' if few else 'none',
+        zorder=3,
+      )
   if by is None:
     a.set_xticks([pos[k] for k in keys], [names[gr] for _, gr in keys])
     a.set_xlabel(group)
