@@ -116,13 +116,23 @@ def identical_evaluations(t: Dict[str, np.ndarray]) -> List[Dict[str, str]]:
   return out
 
 
+def evaluation_checks(t: Dict[str, np.ndarray], policies: bool) -> Dict[str, Any]:
+  """What evaluation.json records of a re-evaluation table's soundness: ``flagged_rows``,
+  ``nonfinite_factor_rows`` (of PPO policies' episodes, ``policies``; else None) and
+  ``identical_evaluations``."""
+  return dict(
+    flagged_rows=flagged_rows(t),
+    nonfinite_factor_rows=nonfinite_factor_rows(t) if policies else None,
+    identical_evaluations=identical_evaluations(t),
+  )
+
+
 def evaluation_warnings(t: Dict[str, np.ndarray], meta: Dict[str, Any]) -> List[str]:
   """What a reader of a re-evaluation table must know before testing it, one sentence each:
   evaluations flagged by the physics, PPO episodes with a non-finite measurement factor, and
   (controller, condition) pairs whose evaluations replayed one scene (``meta``: the
-  ``flagged_rows``, ``nonfinite_factor_rows`` and ``identical_evaluations`` of
-  evaluation.json).  ``analyze evaluate`` logs them; ``analyze report`` also puts them on its
-  page."""
+  :func:`evaluation_checks` of ``t``, as evaluation.json holds them).  ``analyze evaluate``
+  logs them; ``analyze report`` also puts them on its page."""
   from mjxswarm.analysis import table
 
   n = table.rows(t)
@@ -307,9 +317,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     seed=args.seed,
     set=list(args.set),
     rows=table.rows(result),
-    flagged_rows=flagged_rows(result),
-    nonfinite_factor_rows=nonfinite_factor_rows(result) if all(s.kind == 'train' for s in sources) else None,
-    identical_evaluations=identical_evaluations(result),
+    **evaluation_checks(result, policies=all(s.kind == 'train' for s in sources)),
     series=[
       dict(file=str(w.relative_to(out)), controller=s.label, condition=s.condition.label)
       for w, s in zip(written, series)

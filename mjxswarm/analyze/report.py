@@ -9,14 +9,7 @@ from typing import List
 
 import numpy as np
 from mjxswarm.analyze.common import load_sources, log
-from mjxswarm.analyze.evaluating import (
-  evaluate_source,
-  evaluation_warnings,
-  flagged_rows,
-  identical_evaluations,
-  nonfinite_factor_rows,
-  save_series,
-)
+from mjxswarm.analyze.evaluating import evaluate_source, evaluation_checks, evaluation_warnings, save_series
 from mjxswarm.analyze.recordings import Recorded, series_figures, trial_genome
 
 
@@ -101,12 +94,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     f'conditions: {", ".join(c.label for c in conds)}. Table: [evaluation.csv](evaluation.csv).',
     '',
   ]
-  meta = dict(
-    flagged_rows=flagged_rows(result),
-    nonfinite_factor_rows=nonfinite_factor_rows(result) if recipe.kind == 'train' else None,
-    identical_evaluations=identical_evaluations(result),
-  )
-  for w in evaluation_warnings(result, meta):
+  for w in evaluation_warnings(result, evaluation_checks(result, policies=recipe.kind == 'train')):
     log(f'warning: {w}')
     md += [f'**Warning:** {w}.', '']
   for name in ('describe', 'kruskal', 'pairwise', 'paired', 'count'):

@@ -78,9 +78,7 @@ def final_population(run_dir: os.PathLike, config: EvolveConfig) -> np.ndarray:
     )
   sizes = ('trials', 'population', 'parents', 'tournament', 'elite')
   config = dataclasses.replace(config, **{k: saved[k] for k in sizes if k in saved})
-  state = load_population(run_dir, config)
-  ask = config.make_strategy().ask  # it needs neither key nor params
-  return np.asarray(jax.vmap(lambda st: ask(None, st, None)[0])(state))
+  return _asked(config, load_population(run_dir, config))
 
 
 def initial_population(config: EvolveConfig) -> np.ndarray:
@@ -90,9 +88,12 @@ def initial_population(config: EvolveConfig) -> np.ndarray:
   evolved controller is re-tested against (``analyze evaluate --initial``).  Not the
   generation 0 of a run begun from ``--init-from`` or ``--init-genome``: that one is the
   loaded population."""
-  params = trial_params(config)
-  prog = make_stage(config, 0)
-  state = jax.jit(prog.init)(jax.random.key(config.seed), params)
+  state = jax.jit(make_stage(config, 0).init)(jax.random.key(config.seed), trial_params(config))
+  return _asked(config, state)
+
+
+def _asked(config: EvolveConfig, state) -> np.ndarray:
+  """(trials, population, dim): what ``ask`` hands out of a trial-stacked strategy state."""
   ask = config.make_strategy().ask  # it needs neither key nor params
   return np.asarray(jax.vmap(lambda st: ask(None, st, None)[0])(state))
 
