@@ -1,5 +1,7 @@
 """The ``ch3-step`` preset (Ch3 §3.2.4 settings A-D) against Tables 3.1 and 3.2, the settings'
 differences, and a tiny end-to-end run of setting C."""
+
+import dataclasses
 import contextlib
 import io
 import json
@@ -140,7 +142,16 @@ def test_setting_c_runs_end_to_end_with_finite_fitness(tmp_path):
   60 s on a 2-core CPU, nearly all of it compiling the two stages' programs)."""
   config = configs.apply_overrides(
     presets.preset('ch3-step', 'C'),
-    ['trials=1', 'population=4', 'robots=2', 'steps=6', 'generations=1', 'evaluations=1', 'chunk=1', 'physics.impl=jax'],
+    [
+      'trials=1',
+      'population=4',
+      'robots=2',
+      'steps=6',
+      'generations=1',
+      'evaluations=1',
+      'chunk=1',
+      'physics.impl=jax',
+    ],
   )
   result = evolve.evolve(config, tmp_path, progress=False)
   assert len(result.metrics) == 2
@@ -221,3 +232,28 @@ def test_full_oscillator_genome_drives_every_joint_at_full_amplitude(tmp_path):
     else:  # facing backward: the oscillator reversed
       assert np.all(joints / osc < -0.9), joints / osc
   assert np.count_nonzero(genome) == 14
+
+
+def test_settings_a_and_c_in_one_program_are_each_setting_run_alone(tmp_path):
+  """``--setting A,C`` sweeps the controller's use_bridge switch: its trial 0 is setting A's
+  trial 0 and its trial 1 setting C's trial 1, number for number.  The bridge trigger is set
+  to fire always (the bottom IR's floor reading), so A's robots stand still and C's walk:
+  the two halves of the program must differ, and each must match its setting."""
+  from mjxswarm.evo import controllers
+
+  bottom = controllers.ir_index('ir_bottom', 'other')
+  always = controllers.BridgeConfig(trigger_inputs=(bottom,), threshold=0.0)
+  tiny = ['trials=2', 'population=3', 'robots=2', 'steps=8', 'generations=1', 'chunk=1', 'physics.impl=jax']
+
+  def run(setting, name):
+    config = configs.apply_overrides(presets.preset('ch3-step', setting, seeded=False), tiny)
+    kwargs = dict(config.controller_kwargs, bridge=always)
+    config = dataclasses.replace(config, controller_kwargs=tuple(kwargs.items()))
+    m = evolve.evolve(config, tmp_path / name, progress=False).metrics[0]
+    return np.asarray(m['terms']['total']['mean'])[0], np.asarray(m['terms']['x_final']['max'])[0]
+
+  both, a, c = run('A,C', 'ac'), run('A', 'a'), run('C', 'c')
+  for i in range(2):
+    np.testing.assert_array_equal(both[i][0], a[i][0])
+    np.testing.assert_array_equal(both[i][1], c[i][1])
+  assert not np.array_equal(a[1][1], c[1][1])  # trial 1: frozen (A) against walking (C)

@@ -1,5 +1,6 @@
 """Controllers (mjxswarm.evo.controllers): weight counts, genome codec, forward passes checked
 against hand-written numpy, per-robot state, the Ch3 oscillator/FSM and settings A-D."""
+
 import math
 
 import jax
@@ -114,7 +115,9 @@ def test_elman_direct_connections_matter():
   assert np.abs(np.asarray(y) - np.asarray(y_cut)).max() > 1e-2
   # and without them the output is tanh(W_out h) alone
   h = np.tanh(np.asarray(obs, np.float64) @ np.asarray(params['params']['input']['kernel']))
-  np.testing.assert_allclose(np.asarray(y_cut), np.tanh(h @ np.asarray(params['params']['output']['kernel'])), atol=2e-5)
+  np.testing.assert_allclose(
+    np.asarray(y_cut), np.tanh(h @ np.asarray(params['params']['output']['kernel'])), atol=2e-5
+  )
 
 
 def test_recurrent_state_is_per_robot():
@@ -362,8 +365,9 @@ def tripod_run():
   KNOCK_AT: (genome, {run: (set-points (600, 12), oscillator phase ψ (600,), actions (600, 14))})."""
   cfg = C.ElmanConfig()
   ranges = robot.RobotConfig().ranges
-  genome = seeding.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, latch_input=COMPASS_COS_AT,
-                                 joint_angle_offset=JOINT_ANGLE_AT)
+  genome = seeding.elman_tripod_genome(
+    cfg, TRIPOD_GAIT, ranges, latch_input=COMPASS_COS_AT, joint_angle_offset=JOINT_ANGLE_AT
+  )
   ctrl = C.make_elman(cfg)
   params = ctrl.unflatten(jp.asarray(genome))
   lo, hi = jp.asarray(ranges[:, 0]), jp.asarray(ranges[:, 1])
@@ -374,10 +378,11 @@ def tripod_run():
       h, s = carry
       s = s + jp.where(t == KNOCK_AT, knock, 0.0)
       obs = jp.zeros((1, cfg.n_in)).at[0, COMPASS_COS_AT].set(1.0)
-      obs = obs.at[0, JOINT_ANGLE_AT:JOINT_ANGLE_AT + 12].set(2 * (s - lo) / (hi - lo) - 1)
+      obs = obs.at[0, JOINT_ANGLE_AT : JOINT_ANGLE_AT + 12].set(2 * (s - lo) / (hi - lo) - 1)
       y, h = ctrl.apply(params, h, obs)
       s = jp.clip(s + y[0, :12] * per_step, lo, hi)
       return (h, s), (s, jp.arctan2(h.hidden[0, 1], h.hidden[0, 0]), y[0])
+
     _, out = jax.lax.scan(step, (ctrl.init_carry(1), jp.zeros(12)), jp.arange(600))
     return out
 
@@ -405,20 +410,20 @@ def test_elman_tripod_genome_drives_the_set_points_along_the_tripod(tripod_run):
   t0 = [robot.LEGS.index(leg) for leg in robot.TRIPODS[0]]
   t1 = [robot.LEGS.index(leg) for leg in robot.TRIPODS[1]]
   assert np.corrcoef(swings[:, t0[0]], swings[:, t1[0]])[0, 1] < -0.99  # the tripods in antiphase
-  assert np.corrcoef(swings[:, t0[0]], swings[:, t0[1]])[0, 1] > 0.99   # one tripod together
-  assert np.all(y[:, 12:] < 0.5)                                          # LEDs off
+  assert np.corrcoef(swings[:, t0[0]], swings[:, t0[1]])[0, 1] > 0.99  # one tripod together
+  assert np.all(y[:, 12:] < 0.5)  # LEDs off
   assert np.all(np.abs(y[:, :12]) < 1.0)
 
 
 def test_elman_tripod_genome_feedback_pulls_a_displaced_set_point_back(tripod_run):
   """A set-point knocked 0.3 rad off the cycle returns to it (the direct joint-angle link)."""
   gaps = _gap_to_tripod(*tripod_run[1]['knocked'][:2])[:, 0]
-  assert gaps[200:KNOCK_AT - 1].max() < 0.03
-  assert gaps[KNOCK_AT] > 0.2                                   # knocked off
-  assert gaps[KNOCK_AT + 70:].max() < 0.03, gaps[KNOCK_AT + 70:].max()  # and back on the cycle
+  assert gaps[200 : KNOCK_AT - 1].max() < 0.03
+  assert gaps[KNOCK_AT] > 0.2  # knocked off
+  assert gaps[KNOCK_AT + 70 :].max() < 0.03, gaps[KNOCK_AT + 70 :].max()  # and back on the cycle
 
 
-FLOOR_AT = sensors.ir_input('ch4')   # the bottom ray's floor channel
+FLOOR_AT = sensors.ir_input('ch4')  # the bottom ray's floor channel
 COMPASS_SIN_AT = _CH4['compass'][0]
 
 
@@ -427,9 +432,16 @@ def test_elman_tripod_genome_steers_by_scaling_the_swing_amplitudes_and_lights_i
   the right ones by 1 - steer s (ideal servos, latch on a positive input as the floor IR
   gives); the lifts keep their amplitude, and ``leds`` lights both LEDs from the start."""
   cfg, ranges, steer = C.ElmanConfig(), robot.RobotConfig().ranges, 0.5
-  genome = seeding.elman_tripod_genome(cfg, TRIPOD_GAIT, ranges, latch_input=FLOOR_AT,
-                                 joint_angle_offset=JOINT_ANGLE_AT, steer_input=COMPASS_SIN_AT,
-                                 steer=steer, leds=True)
+  genome = seeding.elman_tripod_genome(
+    cfg,
+    TRIPOD_GAIT,
+    ranges,
+    latch_input=FLOOR_AT,
+    joint_angle_offset=JOINT_ANGLE_AT,
+    steer_input=COMPASS_SIN_AT,
+    steer=steer,
+    leds=True,
+  )
   ctrl = C.make_elman(cfg)
   params = ctrl.unflatten(jp.asarray(genome))
   lo, hi = jp.asarray(ranges[:, 0]), jp.asarray(ranges[:, 1])
@@ -439,21 +451,22 @@ def test_elman_tripod_genome_steers_by_scaling_the_swing_amplitudes_and_lights_i
     def step(carry, _):
       h, s = carry
       obs = jp.zeros((1, cfg.n_in)).at[0, FLOOR_AT].set(0.52).at[0, COMPASS_SIN_AT].set(sin_heading)
-      obs = obs.at[0, JOINT_ANGLE_AT:JOINT_ANGLE_AT + 12].set(2 * (s - lo) / (hi - lo) - 1)
+      obs = obs.at[0, JOINT_ANGLE_AT : JOINT_ANGLE_AT + 12].set(2 * (s - lo) / (hi - lo) - 1)
       y, h = ctrl.apply(params, h, obs)
       s = jp.clip(s + y[0, :12] * per_step, lo, hi)
       return (h, s), (s, y[0])
+
     return jax.lax.scan(step, (ctrl.init_carry(1), jp.zeros(12)), None, length=500)[1]
 
   sins = jp.asarray([-0.6, 0.0, 0.6])
   s, y = (np.asarray(a) for a in jax.jit(jax.vmap(closed_loop))(sins))
-  amp = (s[:, 200:].max(1) - s[:, 200:].min(1)) / 2          # (3, 12)
+  amp = (s[:, 200:].max(1) - s[:, 200:].min(1)) / 2  # (3, 12)
   left = np.arange(12) < 6
   for k, sin_heading in enumerate(np.asarray(sins)):
     want = np.where(left, 1 + steer * sin_heading, 1 - steer * sin_heading) * TRIPOD_GAIT.swing
     np.testing.assert_allclose(amp[k, 0::2], want[0::2], rtol=0.1, err_msg=f's={sin_heading}')
     np.testing.assert_allclose(amp[k, 1::2], TRIPOD_GAIT.lift, rtol=0.1, err_msg=f's={sin_heading}')
-  assert np.all(y[:, 1:, 12:] > 0.5)                                     # LEDs lit
+  assert np.all(y[:, 1:, 12:] > 0.5)  # LEDs lit
 
 
 def test_elman_tripod_genome_bad_arguments_name_the_field():
@@ -517,8 +530,10 @@ def test_sine_commands_integrate_onto_the_sine_within_speed_and_range():
     assert (np.asarray(action[:, 12:]) == 0).all()  # LEDs off
     want = gait.offset + gait.amplitude * jp.sin(2 * jp.pi * gait.freq * (t + 1) * cfg.dt + gait.phase)
     np.testing.assert_allclose(carry.setpoint, np.broadcast_to(want, (3, 12)), atol=1e-5)
-  fast = controllers.sine_genome(cfg, tripod.replace(freq=np.float32(2.9), amplitude=np.full(12, 0.45, np.float32),
-                                                     offset=np.full(12, 0.24, np.float32)))
+  fast = controllers.sine_genome(
+    cfg,
+    tripod.replace(freq=np.float32(2.9), amplitude=np.full(12, 0.45, np.float32), offset=np.full(12, 0.24, np.float32)),
+  )
   carry = ctrl.init_carry(1)
   lo = np.tile([-0.785, -0.611], 6)
   hi = np.tile([0.785, 1.396], 6)
@@ -526,3 +541,38 @@ def test_sine_commands_integrate_onto_the_sine_within_speed_and_range():
     action, carry = ctrl.apply(jp.asarray(fast), carry, obs[:1], t)
     sp = np.asarray(carry.setpoint[0])
     assert (sp >= lo - 1e-6).all() and (sp <= hi + 1e-6).all()
+
+
+def test_traced_bridge_switch_acts_as_each_settings_controller():
+  """``apply(..., switches={'use_bridge': v})`` (a sweep of settings A and C in one program)
+  gives exactly setting A's actions at v = 1 and setting C's at v = 0, step by step through
+  bridge triggers (both jitted); vmapped over v, the same within float rounding."""
+  bridge = C.BridgeConfig(exit_steps=3)
+  ctrl_a = C.make_controller(C.ch3_setting('A', bridge=bridge).controller)
+  ctrl_c = C.make_controller(C.ch3_setting('C', bridge=bridge).controller)
+  assert ctrl_a.switches == ('use_bridge',) and C.switch_values(ctrl_c) == {'use_bridge': 0.0}
+  params = ctrl_a.init(KEY)
+  shell = C.ir_index('ir_shell_f', 'robot')
+  obs = np.array(jax.random.uniform(jax.random.key(3), (12, 3, 56), maxval=0.4))
+  obs[[2, 3, 7], 0, shell] = 0.9  # robot 0 is climbed on at steps 2, 3 and 7
+  obs[5, 2, shell] = 0.8
+  static = {
+    k: jax.jit(lambda c, o, t, ctrl=ctrl: ctrl.apply(params, c, o, t)) for k, ctrl in (('A', ctrl_a), ('C', ctrl_c))
+  }
+  traced = jax.jit(lambda c, o, t, v: ctrl_a.apply(params, c, o, t, switches={'use_bridge': v}))
+  both = jax.jit(jax.vmap(lambda c, o, t, v: ctrl_a.apply(params, c, o, t, switches={'use_bridge': v})))
+  carries = {k: ctrl_a.init_carry(3) for k in ('A', 'C', 'tA', 'tC')}
+  vcarry = jax.tree.map(lambda x: jp.stack([x, x]), ctrl_a.init_carry(3))
+  froze = 0
+  for t in range(12):
+    o = jp.asarray(obs[t])
+    want, got = {}, {}
+    for k, v in (('A', 1.0), ('C', 0.0)):
+      want[k], carries[k] = static[k](carries[k], o, t)
+      got[k], carries['t' + k] = traced(carries['t' + k], o, t, v)
+      np.testing.assert_array_equal(np.asarray(got[k]), np.asarray(want[k]))
+    pair, vcarry = both(vcarry, jp.stack([o, o]), jp.array([t, t]), jp.array([1.0, 0.0]))
+    np.testing.assert_allclose(np.asarray(pair[0]), np.asarray(want['A']), atol=1e-6)
+    np.testing.assert_allclose(np.asarray(pair[1]), np.asarray(want['C']), atol=1e-6)
+    froze += int(np.all(np.asarray(want['A'])[0, :12] == 0.0))
+  assert froze >= 3  # the trigger did freeze A's robot, so the two settings really differ

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
-from typing import Any, Sequence, Tuple, Union
+from typing import Any, Optional, Sequence, Tuple, Union
 
 import jax
 import jax.numpy as jp
@@ -304,6 +304,9 @@ def apply_overrides(config: EvolveConfig, items: Sequence[str]) -> EvolveConfig:
         )
       strategy[path[1]] = (config_lib.coerce(getattr(config.strategy_params, path[1]), text, key), text)
       continue
+    elif path[0] == 'controller' and len(path) == 2:
+      config = _set_controller_field(config, path[1], text, key)
+      continue
     elif len(path) == 1 and path[0] not in STAGE_KEYS:
       if path[0] not in fields or path[0] in ('stages', 'strategy_params', 'sweep'):
         allowed = sorted(set(fields) - {'stages', 'strategy_params', 'sweep'}) + list(STAGE_KEYS)
@@ -344,12 +347,37 @@ def apply_overrides(config: EvolveConfig, items: Sequence[str]) -> EvolveConfig:
   return config
 
 
+def _set_controller_field(config: EvolveConfig, name: str, text: str, key: str) -> EvolveConfig:
+  """``--set controller.<field>=value``: one field of the controller's config
+  (``controller_kwargs``), its type that of the controller's current value."""
+  current = config.make_controller().config
+  names = sorted(f.name for f in dataclasses.fields(current))
+  if name not in names:
+    raise ValueError(f'--set {key}: the {config.controller} controller has no field {name!r}; allowed: {names}')
+  kwargs = dict(config.controller_kwargs)
+  kwargs[name] = config_lib.coerce(getattr(current, name), text, key)
+  try:
+    return dataclasses.replace(config, controller_kwargs=tuple(kwargs.items()))
+  except ValueError as e:
+    raise ValueError(f'--set {key}={text}: {e}') from None
+
+
 def with_params(
-  config: EvolveConfig, strategy_params: Union[strategies.ESParams, strategies.GAParams], fitness_params: Sequence[Any]
+  config: EvolveConfig,
+  strategy_params: Union[strategies.ESParams, strategies.GAParams],
+  fitness_params: Sequence[Any],
+  switches: Optional[dict] = None,
 ) -> EvolveConfig:
-  """``config`` with these strategy and per-stage fitness params (what :class:`Params` carries)."""
+  """``config`` with these strategy and per-stage fitness params and, if given, controller
+  switch values (``{name: value}``, :attr:`mjxswarm.evo.controllers.Controller.switches`):
+  what :class:`Params` carries."""
   stages = tuple(dataclasses.replace(s, fitness_params=f) for s, f in zip(config.stages, fitness_params))
-  return dataclasses.replace(config, strategy_params=strategy_params, stages=stages)
+  config = dataclasses.replace(config, strategy_params=strategy_params, stages=stages)
+  if switches:
+    kwargs = dict(config.controller_kwargs)
+    kwargs.update({name: bool(float(v) > 0.5) for name, v in switches.items()})
+    config = dataclasses.replace(config, controller_kwargs=tuple(kwargs.items()))
+  return config
 
 
 def sweep_points(config: EvolveConfig) -> list:
@@ -372,11 +400,14 @@ def sweep_points(config: EvolveConfig) -> list:
       cfg = apply_overrides(base, [f'{k}={v}' for k, v in point.items()])
     except ValueError as e:
       raise ValueError(f'EvolveConfig.sweep: {e}') from None
-    if with_params(cfg, base.strategy_params, [s.fitness_params for s in base.stages]) != base:
+    switches = controllers.switch_values(base.make_controller())
+    if with_params(cfg, base.strategy_params, [s.fitness_params for s in base.stages], switches) != with_params(
+      base, base.strategy_params, [s.fitness_params for s in base.stages], switches
+    ):
       raise ValueError(
         f'EvolveConfig.sweep: {sorted(point)} change more than the strategy/fitness '
-        'params; a sweep may only vary es.*, ga.* and fitness.* values (one program '
-        'for every trial)'
+        'params; a sweep may only vary es.*, ga.*, fitness.* values and the controller\'s '
+        f'switches (controller.{{{",".join(switches) or "none"}}}): one program for every trial'
       )
     points.append((point, cfg))
   if config.trials % len(points):
@@ -389,19 +420,25 @@ def sweep_points(config: EvolveConfig) -> list:
 
 @struct.dataclass
 class Params:
-  """What a sweep may vary without recompiling: strategy and per-stage fitness params.
+  """What a sweep may vary without recompiling: strategy and per-stage fitness params, and the
+  controller's switches (``{name: 0/1}``, :attr:`mjxswarm.evo.controllers.Controller.switches`).
 
   ``per_trial``: every leaf has a leading trial axis (one value per trial, a sweep), instead
   of one value shared by all trials."""
 
   strategy: Any
   fitness: Tuple[Any, ...]
+  controller: Any = struct.field(default_factory=dict)  # {switch: float32}, Controller.switches
   per_trial: bool = struct.field(pytree_node=False, default=False)
 
 
 def default_params(config: EvolveConfig) -> Params:
   """The config's own params, shared by every trial (``config.sweep`` is not applied)."""
-  return Params(strategy=config.strategy_params, fitness=tuple(s.fitness_params for s in config.stages))
+  return Params(
+    strategy=config.strategy_params,
+    fitness=tuple(s.fitness_params for s in config.stages),
+    controller=controllers.switch_values(config.make_controller()),
+  )
 
 
 def trial_params(config: EvolveConfig) -> Params:

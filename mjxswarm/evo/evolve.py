@@ -44,10 +44,11 @@ from mjxswarm.evo.program import StageProgram, check_stages, make_stage
 def program_key(config: EvolveConfig) -> EvolveConfig:
   """What fixes the compiled programs of a config: everything but the seed, chunk, name, sweep,
   the stages' generation counts (host-side loop bounds) and the values of the strategy and
-  fitness params (those are arguments of the program)."""
+  fitness params and of the controller's switches (those are arguments of the program)."""
   stages = tuple(dataclasses.replace(s, generations=1) for s in config.stages)
   plain = dataclasses.replace(config, seed=0, chunk=1, name='', sweep=(), stages=stages)
-  return with_params(plain, type(config.strategy_params)(), [type(s.fitness_params)() for s in config.stages])
+  off = {name: 0.0 for name in config.make_controller().switches}  # arguments of the program too
+  return with_params(plain, type(config.strategy_params)(), [type(s.fitness_params)() for s in config.stages], off)
 
 
 @dataclasses.dataclass

@@ -42,8 +42,8 @@ class StageProgram(NamedTuple):
   sensors: sensors.Sensors
   controller: controllers.Controller
   strategy: strategies.Strategy
-  rollout: Callable  # (genome, key, fitness_params) -> terms
-  evaluate: Callable  # (genomes (λ, n), key, fitness_params) -> terms (λ,)
+  rollout: Callable  # (genome, key, fitness_params[, switches]) -> terms
+  evaluate: Callable  # (genomes (λ, n), key, fitness_params[, switches]) -> terms (λ,)
   generation: Callable  # one trial: (state, key, params) -> (state, metrics)
   generation_key: Callable  # (root key, trial, generation) -> that generation's key
   init: Callable  # (key, params) -> trial-stacked strategy state
@@ -60,10 +60,13 @@ def episode(
   key: jax.Array,
   fparams: Any,
   record: bool = False,
+  switches: Optional[dict] = None,
 ) -> Tuple[physics.EnvState, Any, Optional[Tuple[jax.Array, jax.Array]]]:
   """One evaluation of ``genome``: reset, then ``steps`` × (controller -> physics -> sensors
   -> fitness update) in a ``lax.scan``.  Returns (final EnvState, fitness accumulator,
-  (qpos (steps + 1, nq), leds (steps + 1, N, 2)) from the reset on if ``record`` else None)."""
+  (qpos (steps + 1, nq), leds (steps + 1, N, 2)) from the reset on if ``record`` else None).
+  ``switches``: traced values of the controller's switches (``Params.controller``; None: its
+  config's)."""
   n = env.robots
   cparams = ctrl.unflatten(genome)
   state = env.reset(key)
@@ -72,7 +75,10 @@ def episode(
 
   def body(carry, t):
     state, ccarry, acc, obs = carry
-    action, ccarry = ctrl.apply(cparams, ccarry, obs, t)
+    if switches is not None and ctrl.switches:
+      action, ccarry = ctrl.apply(cparams, ccarry, obs, t, switches=switches)
+    else:
+      action, ccarry = ctrl.apply(cparams, ccarry, obs, t)
     state = env.step(state, action)
     obs, parts = sense.observe(state)
     acc = fit.update(acc, stepinfo.step_info(env, state, parts), fparams)
@@ -143,9 +149,9 @@ def make_stage(config: EvolveConfig, index: int, on_generation: Optional[Callabl
   sc, env, sense, ctrl, fit = stage_parts(config, index, config.trials * config.population * stage.evaluations)
   strategy = config.make_strategy()
 
-  def rollout(genome, key, fparams) -> dict:
+  def rollout(genome, key, fparams, switches=None) -> dict:
     """One evaluation: reset, T control steps, fitness terms (scalars)."""
-    state, acc, _ = episode(env, sense, ctrl, fit, stage.steps, genome, key, fparams)
+    state, acc, _ = episode(env, sense, ctrl, fit, stage.steps, genome, key, fparams, switches=switches)
     terms = fit.finalize(acc, fparams)
     terms = {k: jp.asarray(v, jp.float32) for k, v in terms.items()}
     terms['x_final'] = state.data.xpos[sc.index.torso_body][:, 0].mean()
@@ -154,25 +160,25 @@ def make_stage(config: EvolveConfig, index: int, on_generation: Optional[Callabl
     terms['total'] = jp.where(good, terms['total'], jp.nan)
     return terms
 
-  def evaluate_trials(genomes, keys, fparams, per_trial: bool) -> dict:
+  def evaluate_trials(genomes, keys, fparams, switches, per_trial: bool) -> dict:
     """Every trial's λ genomes (trials, λ, n) × M evaluations with the trial's M reset keys
     (``split(keys[t], M)``, shared by its individuals), in one flat vmap over (trial,
     individual, evaluation) (:func:`sharding.vmap_product`).  ``per_trial``: ``fparams``
-    has a leading trial axis.  Returns the terms averaged over M, (trials, λ)."""
+    and ``switches`` have a leading trial axis.  Returns the terms averaged over M, (trials, λ)."""
     ekeys = jax.vmap(lambda k: jax.random.split(k, stage.evaluations))(keys)  # (trials, M)
 
-    def one(t, j, e, genomes, ekeys, fparams):
-      fp = jax.tree.map(lambda x: x[t], fparams) if per_trial else fparams
-      return rollout(genomes[t, j], ekeys[t, e], fp)
+    def one(t, j, e, genomes, ekeys, fparams, switches):
+      fp, sw = jax.tree.map(lambda x: x[t], (fparams, switches)) if per_trial else (fparams, switches)
+      return rollout(genomes[t, j], ekeys[t, e], fp, sw)
 
     grid = genomes.shape[:2] + (stage.evaluations,)
-    per = sharding.vmap_product(one, grid, (genomes, ekeys, fparams), mesh)
+    per = sharding.vmap_product(one, grid, (genomes, ekeys, fparams, switches), mesh)
     # M evaluations averaged (Eq 3.5, 4.7); a NaN in any evaluation stays NaN
     return jax.tree.map(lambda x: x.mean(axis=2), per)
 
-  def evaluate(genomes, key, fparams) -> dict:
+  def evaluate(genomes, key, fparams, switches=None) -> dict:
     """One trial's λ genomes (λ, n), M evaluations each: terms (λ,)."""
-    return jax.tree.map(lambda x: x[0], evaluate_trials(genomes[None], key[None], fparams, False))
+    return jax.tree.map(lambda x: x[0], evaluate_trials(genomes[None], key[None], fparams, switches, False))
 
   def generation(sstate, key, params: Params):
     """One trial's generation (ask, evaluate, tell); ``run`` does all trials' at once."""
@@ -187,7 +193,7 @@ def make_stage(config: EvolveConfig, index: int, on_generation: Optional[Callabl
     tax = trial_axis(params)
     k = jax.vmap(lambda kk: jax.random.split(kk, 3))(keys)
     genomes, sstate = jax.vmap(strategy.ask, in_axes=(0, 0, tax))(k[:, 0], sstate, params.strategy)
-    terms = evaluate_trials(genomes, k[:, 1], params.fitness[index], params.per_trial)
+    terms = evaluate_trials(genomes, k[:, 1], params.fitness[index], params.controller, params.per_trial)
     sstate, smetrics = jax.vmap(strategy.tell, in_axes=(0, 0, 0, 0, tax))(
       k[:, 2], genomes, terms['total'], sstate, params.strategy
     )

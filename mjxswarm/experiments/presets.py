@@ -221,6 +221,8 @@ def ch3_step(setting: str = 'C', seeded: bool = True) -> EvolveConfig:
   * Start headings :data:`CH3_HEADING_SPREAD`; the robot :data:`CH3_ROBOT`; x_t and the δ1,
     δ2 constants as ``fitness.Ch3Params`` documents.
   """
+  if isinstance(setting, str) and ',' in setting:
+    return _ch3_together(setting, seeded)
   if setting not in CH3_SETTINGS:
     raise ValueError(f'ch3-step --setting={setting!r}; allowed: {list(CH3_SETTINGS)}')
   if setting in CH3_ENV1_SETTINGS:
@@ -242,6 +244,33 @@ def ch3_step(setting: str = 'C', seeded: bool = True) -> EvolveConfig:
     elite=CH3_ELITE,
     strategy_params=strategies.GAParams(sigma=CH3_SIGMA),
     trials=CH3_TRIALS,
+  )
+
+
+CH3_COMBINABLE = ('A', 'C')
+"""The Ch3 settings that run side by side in one program (``--setting A,C``): the same scene,
+the same Env-1 population, and controllers that differ only in a switch (``use_bridge``)."""
+
+
+def _ch3_together(setting: str, seeded: bool) -> EvolveConfig:
+  """``ch3-step --setting A,C``: settings A and C as one program, a sweep of the controller's
+  ``use_bridge`` switch with 5 trials each (trials 0-4 the first setting listed, 5-9 the
+  second), every other value the settings' own (they share scene, fitness and GA).  With
+  ``--init-from`` a 5-trial Env-1 run, trial t of either setting starts from its trial t mod 5."""
+  names = [n.strip() for n in setting.split(',')]
+  if len(set(names)) != len(names) or not set(names) <= set(CH3_COMBINABLE) or len(names) < 2:
+    raise ValueError(
+      f'ch3-step --setting={setting!r}; a comma list takes two or more distinct settings of {list(CH3_COMBINABLE)} '
+      '(B has its own Env-1 population, D one robot: each runs alone)'
+    )
+  base = ch3_step(names[0], seeded)
+  values = tuple(str(controllers.ch3_setting(n).controller.use_bridge) for n in names)
+  label = ','.join(names)
+  stages = tuple(
+    dataclasses.replace(st, name=f'env2-{label}') if st.name.startswith('env2-') else st for st in base.stages
+  )
+  return dataclasses.replace(
+    base, stages=stages, trials=CH3_TRIALS * len(names), sweep=(('controller.use_bridge', values),)
   )
 
 
@@ -397,6 +426,7 @@ register(
     ch3_step,
     CH3_SETTINGS,
     'C',
+    combinable=CH3_COMBINABLE,
     staged=True,
     help='Ch3: GA-evolved CPG controllers, ten robots walk in the corridor, then climb the 0.36 m step over each other (A/B/C/D; env1-osc/env1-no-osc: Env-1 alone)',
   )

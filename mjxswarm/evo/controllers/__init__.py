@@ -46,6 +46,7 @@ from mjxswarm.evo.controllers.base import (  # noqa: F401  (the package's public
   Controller,
   build_config,
   ir_index,
+  switch_values,
 )
 from mjxswarm.evo.controllers.cpg import (  # noqa: F401
   BridgeConfig,

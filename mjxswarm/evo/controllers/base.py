@@ -8,6 +8,7 @@ from typing import Any, Callable, NamedTuple, Tuple
 
 import jax
 import jax.numpy as jp
+import numpy as np
 from jax.flatten_util import ravel_pytree
 
 from mjxswarm.config import (
@@ -56,6 +57,12 @@ class Controller(NamedTuple):
       ``t`` is the control step (int, may be traced).
     flatten: ``flatten(params) -> genome (genome_size,)``.
     unflatten: ``unflatten(genome (genome_size,)) -> params``; jittable and vmappable.
+    switches: boolean config fields that may also come as traced values, so that runs which
+      differ only in them share one compiled program (a sweep: Ch3's settings A and C).  A
+      controller with switches takes ``apply(..., t, switches={name: value})``: each value a
+      scalar (> 0.5 is on) that replaces the config's field; without ``switches`` the config
+      decides, as for a controller without any.  Either way the action is the same for the
+      same switch values.
   """
 
   name: str
@@ -68,6 +75,13 @@ class Controller(NamedTuple):
   apply: Callable[[Any, Any, jax.Array, jax.Array], Tuple[jax.Array, Any]]
   flatten: Callable[[Any], jax.Array]
   unflatten: Callable[[jax.Array], Any]
+  switches: Tuple[str, ...] = ()
+
+
+def switch_values(controller: Controller) -> dict:
+  """``{name: float32 0/1}``: the config's values of ``controller.switches`` (what a run
+  passes as ``apply(..., switches=)`` when no sweep varies them)."""
+  return {name: np.float32(bool(getattr(controller.config, name))) for name in controller.switches}
 
 
 def check_activation(owner: str, name: str, v: Any) -> None:

@@ -166,20 +166,26 @@ def make_cpg(config: CpgConfig = CpgConfig()) -> Controller:
       state=jp.full((robots,), WALKING, jp.int32), quiet=jp.full((robots,), config.bridge.exit_steps, jp.int32)
     )
 
-  def apply(params, carry: CpgCarry, obs, t=0):
+  def apply(params, carry: CpgCarry, obs, t=0, switches=None):
     check_obs('cpg', obs, config.n_in)
     y = net.apply(params, obs)
     joints = y[..., :N_JOINTS]
     if config.use_oscillator:
       joints = joints * oscillator(config.oscillator, t)
     joints = jp.clip(joints, -1.0, 1.0)
-    if config.use_bridge:
+    if switches is not None:  # use_bridge traced: the FSM runs, and freezes only when on
+      carry = fsm_step(config.bridge, carry, bridge_trigger(config.bridge, obs))
+      frozen = (switches['use_bridge'] > 0.5) & (carry.state == BRIDGE)
+      joints = jp.where(frozen[..., None], 0.0, joints)
+    elif config.use_bridge:
       carry = fsm_step(config.bridge, carry, bridge_trigger(config.bridge, obs))
       joints = jp.where((carry.state == BRIDGE)[..., None], 0.0, joints)
     return jp.concatenate([joints, y[..., N_JOINTS:]], axis=-1), carry
 
   size, flatten, unflatten = genome_codec(init)
-  return Controller('cpg', config, config.n_in, N_ACTION, size, init, init_carry, apply, flatten, unflatten)
+  return Controller(
+    'cpg', config, config.n_in, N_ACTION, size, init, init_carry, apply, flatten, unflatten, switches=('use_bridge',)
+  )
 
 
 class Ch3Setting(NamedTuple):
