@@ -40,6 +40,7 @@ TABLE_3_2 = dict(
   k3=(0.0, 3.0),  # K_3
   evaluations=(1, 3),  # M
 )
+TABLE_3_1_TRIALS = 5  # §3.2.4: five trials per setting
 FITNESS_KEYS = ('c1', 'c2', 'alpha', 'x_limit', 'follow_x', 'x_step', 'k1', 'k2', 'k3')
 
 
@@ -257,3 +258,16 @@ def test_settings_a_and_c_in_one_program_are_each_setting_run_alone(tmp_path):
     np.testing.assert_array_equal(both[i][0], a[i][0])
     np.testing.assert_array_equal(both[i][1], c[i][1])
   assert not np.array_equal(a[1][1], c[1][1])  # trial 1: frozen (A) against walking (C)
+
+
+def test_info_of_a_and_c_together_shows_the_sweep_and_each_settings_trials():
+  info = info_json('A,C')
+  assert info['trials'] == 2 * TABLE_3_1_TRIALS and info['sweep'] == {'controller.use_bridge': ['True', 'False']}
+  config = presets.preset('ch3-step', 'A,C')
+  for t, setting in ((0, 'A'), (4, 'A'), (5, 'C'), (9, 'C')):
+    alone = presets.preset('ch3-step', setting)
+    assert configs.trial_config(config, t).controller_kwargs == alone.controller_kwargs
+    assert configs.trial_config(config, t).stages[1].fitness_params == alone.stages[1].fitness_params
+  for bad in ('A,D', 'B,C', 'A,A', 'C,'):
+    with pytest.raises(ValueError, match='comma list'):
+      presets.preset('ch3-step', bad)
