@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Ch3 end to end (docs/results/ch3.md): one Env-1 run with the oscillator (ch3-step
-# --setting env1-osc), whose final population starts Env-2 of settings C and D (and A when
-# HOURS >= A_HOURS), as Ch3 §3.2.4 has it, at the thesis's sizes (Table 3.1: population 50,
+# --setting env1-osc), whose final population starts Env-2 of settings A and C (one program,
+# --setting A,C: OUT_DIR/AC, trials 0-4 A, 5-9 C) and D, as Ch3 §3.2.4 has it, at the
+# thesis's sizes (Table 3.1: population 50,
 # tournament 2, elite 1, sigma 0.02; Table 3.2: N_r 10, T 1000 / 800, M 1 / 3; 5 trials), with
 # the generations cut to fit HOURS; then the analyses of §3.3-3.4:
 #   OUT_DIR/fig3_8       the best controller of each setting, 100 evaluations (Fig 3.8: climbs)
@@ -16,11 +17,12 @@
 # that stops unfinished (--max-minutes, which extra args may lower) ends the call there.
 #   bash scripts/experiments/ch3_step.sh OUT_DIR [HOURS] [extra mjxswarm evolve args]
 # Reductions (HOURS, default 8): every phase (Env-1, and Env-2 of each setting) runs
-#   G = min(1000, (HOURS - 0.5 h for the analyses) * 3600 / (SEC_ENV1 + sum of SEC_ENV2 of the settings))
-# generations.  SEC_* are the assumed seconds per generation (default 4 s Env-1, 9 s Env-2,
-# 2.5 s for D's one-robot Env-2: ~0.6M control-steps/s, the Ch4 runs' GPU speed in
-# docs/benchmarks.md); --max-minutes stops each run at its share in any case.  T, N_r,
-# population, M and the 5 trials are the thesis's.
+#   G = min(1000, (HOURS - 0.5 h for the analyses) * 3600 / (SEC_ENV1 + SEC_ENV2_AC + SEC_ENV2_D))
+# generations.  SEC_* are seconds per generation measured on one H200 (docs/benchmarks.md,
+# "Ch3 alone on the GPU"): Env-1 6.6 s under Newton 5/5 (3.3 s with CH3_ENV1_SET's CG 16/8:
+# set SEC_ENV1=3.3 with it), A and C's Env-2 together 9.9 s, D's one-robot Env-2 1.1 s;
+# --max-minutes stops each run at 1.2 times its share in any case.  T, N_r, population, M and
+# the 5 trials are the thesis's.
 # Knobs for a smoke test (environment): CH3_GENERATIONS (every phase), CH3_EVALUATIONS (100),
 # CH3_TOP (10), CH3_SCREEN (placements ranking --top, 10), CH3_STEPS (replay steps, 800),
 # CH3_SET (space-separated --set items for every evolution), CH3_ENV1_SET (the same for the
@@ -29,21 +31,19 @@
 # CH3_IMPL (physics backend of every command, e.g. jax).
 set -euo pipefail
 out=${1:?OUT_DIR}; hours=${2:-8}; shift $(( $# >= 2 ? 2 : 1 ))
-a_hours=${A_HOURS:-6}
 evals=${CH3_EVALUATIONS:-100}; top=${CH3_TOP:-10}; screen=${CH3_SCREEN:-10}; replay=${CH3_STEPS:-800}
-sec1=${SEC_ENV1:-4}; sec2=${SEC_ENV2:-9}; sec2d=${SEC_ENV2_D:-2.5}
+sec1=${SEC_ENV1:-6.6}; sec2=${SEC_ENV2_AC:-9.9}; sec2d=${SEC_ENV2_D:-1.1}
 sets=(); for s in ${CH3_SET:-}; do sets+=(--set "$s"); done
 env1_sets=(); for s in ${CH3_ENV1_SET:-}; do env1_sets+=(--set "$s"); done
 impl=(); [ -n "${CH3_IMPL:-}" ] && impl=(--set "physics.impl=$CH3_IMPL")
-with_a=$(python -c "print(int($hours >= $a_hours))")
 mjx() { python -m mjxswarm "$@"; }
 
 # generations of every phase, and the minutes of a phase whose generation takes SEC seconds
-per_gen=$(python -c "print($sec1 + $sec2 + $sec2d + ($sec2 if $with_a else 0))")
+per_gen=$(python -c "print($sec1 + $sec2 + $sec2d)")
 gens=${CH3_GENERATIONS:-$(python -c "print(min(1000, max(1, int(max($hours - 0.5, $hours * 0.5) * 3600 / $per_gen))))")}
 minutes() { python -c "print(max(1.0, 1.2 * $gens * $1 / 60))"; }
-evolve() {  # SETTING SEC [extra evolve args]
-  local setting=$1 dir="$out/$1" m; m=$(minutes "$2"); shift 2
+evolve() {  # SETTING DIR_NAME SEC [extra evolve args]
+  local setting=$1 dir="$out/$2" m; m=$(minutes "$3"); shift 3
   local resume=(); [ -f "$dir/checkpoint.json" ] && resume=(--resume)
   echo "ch3-step $setting: $gens generations, at most $m minutes" >&2
   mjx evolve ch3-step --setting "$setting" --generations "$gens" --out "$dir" "${resume[@]}" \
@@ -59,26 +59,29 @@ sys.exit(s['generations_done'] < s['generations'])"; then
 from_env1() {  # continue the shared Env-1 population (a resumed run keeps its own)
   [ -f "$out/$1/checkpoint.json" ] || echo --init-from "$out/env1-osc"
 }
-evolve env1-osc "$sec1" "${env1_sets[@]}" "$@"
+evolve env1-osc env1-osc "$sec1" "${env1_sets[@]}" "$@"
+# A and C: one program (a sweep of the controller's use_bridge switch), each trial t from
+# Env-1's trial t mod 5
 # shellcheck disable=SC2046
-evolve C "$sec2" $(from_env1 C) "$@"
+evolve A,C AC "$sec2" $(from_env1 AC) "$@"
 # shellcheck disable=SC2046
-evolve D "$sec2d" $(from_env1 D) "$@"
-runs=("$out/C" "$out/D")
-# shellcheck disable=SC2046
-if [ "$with_a" = 1 ]; then evolve A "$sec2" $(from_env1 A) "$@"; runs+=("$out/A"); fi
+evolve D D "$sec2d" $(from_env1 D) "$@"
+half=$(python -c "import json; print(json.load(open('$out/AC/config.json'))['trials'] // 2)")
+A_RUN="$out/AC:$(seq -s, 0 $((half - 1)))"; C_RUN="$out/AC:$(seq -s, "$half" $((2 * half - 1)))"
+names=(--point-label controller.use_bridge=True=A --point-label controller.use_bridge=False=C)
 
 # Fig 3.5 / 3.7: best fitness and best fitness_3 of each generation, mean over the trials
 mjx analyze figures "$out/env1-osc" --column best --out "$out/curves_env1"
-mjx analyze figures "${runs[@]}" --column best --column fitness_3_best --out "$out/curves"
+mjx analyze figures "$out/AC" "$out/D" "${names[@]}" --column best --column fitness_3_best --out "$out/curves"
 
 # Fig 3.8: each setting's best controller (its best trial), 100 fresh placements
-mjx analyze evaluate "${runs[@]}" --best-by best_so_far --evaluations "$evals" "${impl[@]}" --out "$out/fig3_8"
+mjx analyze evaluate "$A_RUN" "$C_RUN" "$out/D" --best-by best_so_far --evaluations "$evals" "${impl[@]}" \
+  --out "$out/fig3_8"
 mjx analyze compare "$out/fig3_8/evaluation.csv" --value fitness_3 --group controller --out "$out/fig3_8"
 mjx analyze figures "$out/fig3_8/evaluation.csv" --value fitness_3 --group controller --out "$out/fig3_8"
 
 # Fig 3.10 / 3.11: C's best controller on the seven steps
-mjx analyze evaluate "$out/C" --best-by best_so_far --conditions ch3-steps --evaluations "$evals" "${impl[@]}" \
+mjx analyze evaluate "$C_RUN" --best-by best_so_far --conditions ch3-steps --evaluations "$evals" "${impl[@]}" \
   --out "$out/steps"
 mjx analyze compare "$out/steps/evaluation.csv" --value fitness_3 --group condition --reference step1 \
   --out "$out/steps"
@@ -88,7 +91,7 @@ mjx analyze figures "$out/steps/evaluation.csv" --value fitness_3 --group condit
 # climbs (fitness_3) fell significantly below I, per trial and in total
 for set in ablation alpha-beta; do
   dir="$out/${set/-/_}"
-  mjx analyze evaluate "$out/C" --top "$top" --screen-evaluations "$screen" --conditions "ch3-$set" \
+  mjx analyze evaluate "$C_RUN" --top "$top" --screen-evaluations "$screen" --conditions "ch3-$set" \
     --evaluations "$evals" "${impl[@]}" --out "$dir"
   for value in fitness_3 total; do
     mjx analyze compare "$dir/evaluation.csv" --value "$value" --group condition --by controller --reference I \
@@ -100,7 +103,7 @@ done
 
 # C's best controller replayed once: paths and heat map, a frame strip and an mp4 (drawing
 # needs OpenGL: where there is none, draw best.npz elsewhere with the same two commands)
-mjx analyze record "$out/C" --steps "$replay" "${impl[@]}" --out "$out/best.npz"
+mjx analyze record "$out/AC" --among "$half:$((2 * half))" --steps "$replay" "${impl[@]}" --out "$out/best.npz"
 mjx analyze figures --recording "$out/best.npz" --marks "$((replay / 2)),$replay" --out "$out/best"
 if ! { mjx analyze video --recording "$out/best.npz" --every 40 --out "$out/best_strip.png" &&
   mjx analyze video --recording "$out/best.npz" --every 2 --camera overview --out "$out/best.mp4"; }; then
