@@ -186,7 +186,10 @@ def build_parser() -> argparse.ArgumentParser:
   evo.add_argument('preset', help='an evolution preset (`mjxswarm info --list`: ch3-step, ch4-exp0, ch4-exp1, ...)')
   evo.add_argument('--setting', default=None, help='the preset setting (e.g. 0-C, 1-A; `mjxswarm info PRESET`)')
   evo.add_argument(
-    '--trials', type=_int_in(1), default=None, help='independent trials (vmapped; per point with --sweep)'
+    '--trials',
+    type=_int_in(1),
+    default=None,
+    help='independent trials (vmapped; per point with --sweep, and per setting of a list: --setting A,C)',
   )
   evo.add_argument(
     '--generations', type=_int_in(1), default=None, help='generations of every stage (default: the preset, 1000)'

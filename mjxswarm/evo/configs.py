@@ -93,7 +93,10 @@ class EvolveConfig:
       vmapped program, keys as in :func:`apply_overrides` but only ones that change
       ``Params`` (``es.*``/``ga.*`` and ``fitness.*``; not shapes, steps or scenes).  The
       points are the product of the value lists; ``trials`` is split evenly over them,
-      trial ``t`` running point ``t // (trials // points)`` (:func:`sweep_points`).
+      trial ``t`` running point ``t // (trials // points)`` (:func:`sweep_points`).  A
+      key ``k1:k2`` with values ``v1:v2`` varies several keys together (paired, not a
+      product): ``('fitness.use_deltas:fitness.use_gate', ('0:0', '1:0', '1:1'))`` is Ch4
+      Exp-0's three settings.
   """
 
   name: str
@@ -386,16 +389,27 @@ def sweep_points(config: EvolveConfig) -> list:
   naming the key for a bad key or value, a key that changes more than ``Params``, or
   ``trials`` not divisible by the number of points."""
   base = dataclasses.replace(config, sweep=())
-  keys = []
+  keys, choices = [], []
   for entry in config.sweep:
     if not (isinstance(entry, tuple) and len(entry) == 2 and isinstance(entry[1], tuple) and entry[1]):
       raise ValueError(f'EvolveConfig.sweep entry {entry!r}: expected (key, (value, ...)) with at least one value')
-    keys.append(entry[0])
+    names = str(entry[0]).split(':')
+    keys += names
+    each = []
+    for v in entry[1]:
+      parts = str(v).split(':') if len(names) > 1 else [str(v)]
+      if len(parts) != len(names):
+        raise ValueError(
+          f'EvolveConfig.sweep {entry[0]}={v}: {len(names)} keys paired, so each value needs {len(names)} '
+          "parts joined by ':'"
+        )
+      each.append(dict(zip(names, parts)))
+    choices.append(each)
   if len(set(keys)) != len(keys):
     raise ValueError(f'EvolveConfig.sweep: key given twice in {keys}')
   points = []
-  for values in itertools.product(*(v for _, v in config.sweep)):
-    point = dict(zip(keys, (str(v) for v in values)))
+  for parts in itertools.product(*choices):
+    point = {k: v for part in parts for k, v in part.items()}
     try:
       cfg = apply_overrides(base, [f'{k}={v}' for k, v in point.items()])
     except ValueError as e:

@@ -120,7 +120,22 @@ def _ch4(name: str, stages) -> EvolveConfig:
 
 
 def ch4_exp0(setting: str = '0-C') -> EvolveConfig:
-  """Ch4 Exp-0 (one robot, flat field, K_2 = 0)."""
+  """Ch4 Exp-0 (one robot, flat field, K_2 = 0).  A comma list (``'0-A,0-B,0-C'``): those
+  settings as one program, a paired sweep of the fitness params that tell them apart
+  (``use_deltas``, ``use_gate``), 5 trials each in the order listed."""
+  if isinstance(setting, str) and ',' in setting:
+    names = [n.strip() for n in setting.split(',')]
+    if len(set(names)) != len(names) or not set(names) <= set(CH4_EXP0_SETTINGS) or len(names) < 2:
+      raise ValueError(
+        f'ch4-exp0 --setting={setting!r}; a comma list takes two or more distinct settings of {list(CH4_EXP0_SETTINGS)}'
+      )
+    base = ch4_exp0(names[0])
+    params = [fitness.ch4_params(n) for n in names]
+    differ = [f.name for f in dataclasses.fields(params[0]) if len({repr(getattr(p, f.name)) for p in params}) > 1]
+    key = ':'.join(f'fitness.{f}' for f in differ)
+    values = tuple(':'.join(repr(getattr(p, f)) for f in differ) for p in params)
+    stage = dataclasses.replace(base.stages[0], name=f'exp0-{",".join(names)}')
+    return dataclasses.replace(base, stages=(stage,), trials=TRIALS * len(names), sweep=((key, values),))
   if setting not in CH4_EXP0_SETTINGS:
     raise ValueError(f'ch4-exp0 --setting={setting!r}; allowed: {list(CH4_EXP0_SETTINGS)}')
   return _ch4('ch4-exp0', [_exp0_stage(setting)])
@@ -405,6 +420,7 @@ register(
     ch4_exp0,
     CH4_EXP0_SETTINGS,
     '0-C',
+    combinable=CH4_EXP0_SETTINGS,
     help='Ch4 Exp-0: one robot evolves a gait on the flat field (settings 0-A/0-B/0-C)',
   )
 )

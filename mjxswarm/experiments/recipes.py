@@ -64,12 +64,14 @@ class Recipe:
       return train.apply_overrides(made, items)
     from mjxswarm.evo import configs  # pylint: disable=import-outside-toplevel
 
-    if self.trials is not None:
-      made = dataclasses.replace(made, trials=self.trials)
+    if self.trials is not None:  # per point of the preset's own sweep (ch3-step --setting A,C)
+      made = dataclasses.replace(made, trials=self.trials * math.prod(len(v) for _, v in made.sweep))
     made = configs.apply_overrides(made, items)
-    if self.sweep:
+    if self.sweep:  # after the preset's own sweep points, a product with them
       sweep = parse_sweep(self.sweep)
-      made = dataclasses.replace(made, sweep=sweep, trials=made.trials * math.prod(len(v) for _, v in sweep))
+      made = dataclasses.replace(
+        made, sweep=made.sweep + sweep, trials=made.trials * math.prod(len(v) for _, v in sweep)
+      )
     return made
 
   def save(self, run_dir: os.PathLike, resume: bool = False) -> pathlib.Path:

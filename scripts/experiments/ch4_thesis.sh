@@ -3,10 +3,13 @@
 # steps per evaluation with the chi sums rescaled to 5000 steps and I = 8 m (40 m x 1000/5000);
 # Table 4.1 and Table B.1 otherwise, 5 trials per setting.  One job per call, each resuming its
 # checkpoint when called again, so the jobs of a stage may run side by side:
+#   exp0     Exp-0 0-A, 0-B and 0-C as one program (--setting 0-A,0-B,0-C; trials 0-4, 5-9,
+#            10-14), from random populations                                     -> OUT/exp0
 #   exp0-c   Exp-0 0-C from a random population                                 -> OUT/exp0-C
 #   exp0-ab  Exp-0 0-A and 0-B (a sweep of fitness.use_deltas = 0, 1: one program) -> OUT/exp0-AB
 #   exp1     Exp-1 1-A and 1-C (a sweep of fitness.k2 = 4e-4, 0: one program), every trial from
-#            the final population of 0-C's trial of the same index (--init-from) -> OUT/exp1-AC
+#            the final population of 0-C's trial of the same index (--init-from OUT/exp0-C, or
+#            OUT/exp0's 0-C trials 10-14)                                        -> OUT/exp1-AC
 #   exp1-b   Exp-1 1-B from a random population                                 -> OUT/exp1-B
 #   analyze  the figures and the re-test (OUT/analysis): the best individual's final x per
 #            generation of Exp-0 (fig4_4, Fig 4.4), fitness_1 and fitness_2 (fig4_6), x (fig4_7)
@@ -38,11 +41,14 @@ evolve() {  # DIR ARGS...: begin DIR, or resume it
 }
 extra=("${short[@]}" "$@")
 case "$job" in
+  exp0) evolve "$out/exp0" ch4-exp0 --setting 0-A,0-B,0-C --trials 5 --set chunk=10 ;;
   exp0-c) evolve "$out/exp0-C" ch4-exp0 --setting 0-C --trials 5 --set chunk=10 ;;
   exp0-ab) evolve "$out/exp0-AB" ch4-exp0 --setting 0-A --trials 5 --sweep fitness.use_deltas=0,1 --set chunk=10 ;;
   exp1)
-    [ -f "$out/exp0-C/checkpoint.json" ] || { echo "exp1 needs $out/exp0-C (job exp0-c)" >&2; exit 2; }
-    init=(--init-from "$out/exp0-C"); [ -f "$out/exp1-AC/checkpoint.json" ] && init=()
+    if [ -f "$out/exp0-C/checkpoint.json" ]; then init=(--init-from "$out/exp0-C")
+    elif [ -f "$out/exp0/checkpoint.json" ]; then init=(--init-from "$out/exp0:10,11,12,13,14")
+    else echo "exp1 needs $out/exp0-C (job exp0-c) or $out/exp0 (job exp0)" >&2; exit 2; fi
+    [ -f "$out/exp1-AC/checkpoint.json" ] && init=()
     evolve "$out/exp1-AC" ch4-exp1 --setting 1-A --trials 5 --sweep fitness.k2=4e-4,0 --set chunk=5 "${init[@]}" ;;
   exp1-b) evolve "$out/exp1-B" ch4-exp1 --setting 1-B --trials 5 --set chunk=5 ;;
   analyze)
@@ -50,6 +56,13 @@ case "$job" in
     exp0=(); for d in exp0-AB exp0-C; do [ -f "$out/$d/metrics.csv" ] && exp0+=("$out/$d"); done
     exp1=(); for d in exp1-AC exp1-B; do [ -f "$out/$d/metrics.csv" ] && exp1+=("$out/$d"); done
     names=(); [ -f "$out/exp0-AB/metrics.csv" ] && names=(--point-label fitness.use_deltas=0=0-A --point-label fitness.use_deltas=1=0-B)
+    if [ -f "$out/exp0/metrics.csv" ]; then  # the one-program Exp-0 stands for the other two
+      exp0=("$out/exp0"); names=()
+      for p in 0.0:0.0:0-A 1.0:0.0:0-B 1.0:1.0:0-C; do
+        IFS=: read -r d g n <<< "$p"
+        names+=(--point-label "fitness.use_deltas=$d fitness.use_gate=$g=$n")
+      done
+    fi
     if [ ${#exp0[@]} -gt 0 ]; then
       python -m mjxswarm analyze figures "${exp0[@]}" "${names[@]}" --column x_final_best --out "$an/fig4_4" > /dev/null
     fi
@@ -71,5 +84,5 @@ case "$job" in
     python -m mjxswarm analyze figures "$an/retest/evaluation.csv" "${values[@]}" --group sweep \
       --out "$an/retest/box" > /dev/null
     ;;
-  *) echo "JOB: exp0-c, exp0-ab, exp1, exp1-b or analyze, got $job" >&2; exit 2 ;;
+  *) echo "JOB: exp0, exp0-c, exp0-ab, exp1, exp1-b or analyze, got $job" >&2; exit 2 ;;
 esac
