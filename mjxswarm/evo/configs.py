@@ -1,7 +1,7 @@
 """Configuration of an evolution (thesis Ch3 §3.2, Ch4 §4.2, Ch5 §5.2): :class:`Stage` (one
 scene, sensors, fitness and number of generations), :class:`EvolveConfig` (controller,
 strategy, stages, trials), the ``--set`` overrides and sweeps, and :class:`Params` -- what a
-sweep varies without recompiling (strategy and per-stage fitness params, per trial).
+sweep varies without recompiling (strategy and per-stage fitness params, the controller's switches, per trial).
 
 Frozen dataclasses, validated at construction: a bad value raises ``ValueError`` naming the
 field and the allowed values before anything compiles.
