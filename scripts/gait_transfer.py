@@ -14,24 +14,9 @@ import numpy as np
 
 from mjxswarm.evo import program
 from mjxswarm.experiments import demo
+from solver_checks import parse_setting
 
-SETTINGS = (
-  ('newton', 5, 5),
-  ('newton', 4, 6),
-  ('newton', 3, 5),
-  ('newton', 2, 4),
-  ('cg', 4, 6),
-  ('cg', 6, 6),
-  ('cg', 8, 8),
-  ('cg', 12, 8),
-)
-
-
-def _setting(text: str) -> tuple:
-  parts = text.split(':')
-  if len(parts) not in (3, 4):
-    raise ValueError(text)
-  return (parts[0],) + tuple(int(x) for x in parts[1:])
+SETTINGS = ('newton:5:5', 'newton:4:6', 'newton:3:5', 'newton:2:4', 'cg:4:6', 'cg:6:6', 'cg:8:8', 'cg:12:8')
 
 
 def main(argv=None):
@@ -42,29 +27,32 @@ def main(argv=None):
   p.add_argument(
     '--settings',
     nargs='+',
-    default=None,
+    default=list(SETTINGS),
     metavar='SOLVER:IT:LS[:SUB]',
     help='instead of the built-in list, e.g. cg:16:8 or newton:5:5:1 (SUB physics substeps per control step)',
   )
   args = p.parse_args(argv)
+  try:
+    settings = [parse_setting(s) for s in args.settings]
+  except ValueError as e:
+    p.error(str(e))
   evolved = np.load(args.genome)
-  settings = SETTINGS
-  if args.settings:
-    try:
-      settings = [_setting(s) for s in args.settings]
-    except (IndexError, ValueError):
-      p.error(f'--settings {args.settings}: expected SOLVER:ITERATIONS:LS_ITERATIONS[:SUBSTEPS] items, e.g. cg:16:8')
-  for solver, it, ls, *sub in settings:
-    subs = [f'physics.substeps={sub[0]}'] if sub else []
+  for phys in settings:
     config = demo.make_config(
       steps=args.steps,
       impl=args.impl,
-      overrides=[f'physics.solver={solver}', f'physics.iterations={it}', f'physics.ls_iterations={ls}'] + subs,
+      overrides=[
+        f'physics.solver={phys.solver}',
+        f'physics.iterations={phys.iterations}',
+        f'physics.ls_iterations={phys.ls_iterations}',
+        f'physics.substeps={phys.substeps}',
+      ],
     )
     replay = program.Replay(config)
     tri, evo = (demo.walk(replay, g) for g in (demo.tripod_genome(config), evolved))
     print(
-      f"{solver} {it}/{ls}{', ' + str(sub[0]) + ' substeps' if sub else ''}: tripod {tri['terms']['forward']:+.2f} m forward ({tri['terms']['lateral']:+.2f} "
+      f"{phys.solver} {phys.iterations}/{phys.ls_iterations}, {phys.substeps} substeps: tripod "
+      f"{tri['terms']['forward']:+.2f} m forward ({tri['terms']['lateral']:+.2f} "
       f"lateral) | evolved {evo['terms']['forward']:+.2f} m forward ({evo['terms']['lateral']:+.2f} lateral) | "
       f"flags {[tri['flags'], evo['flags']]}",
       flush=True,

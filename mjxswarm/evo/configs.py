@@ -407,6 +407,9 @@ def sweep_points(config: EvolveConfig) -> list:
     choices.append(each)
   if len(set(keys)) != len(keys):
     raise ValueError(f'EvolveConfig.sweep: key given twice in {keys}')
+  switches = controllers.switch_values(base.make_controller())
+  kept = [s.fitness_params for s in base.stages]
+  plain = with_params(base, base.strategy_params, kept, switches)
   points = []
   for parts in itertools.product(*choices):
     point = {k: v for part in parts for k, v in part.items()}
@@ -414,10 +417,7 @@ def sweep_points(config: EvolveConfig) -> list:
       cfg = apply_overrides(base, [f'{k}={v}' for k, v in point.items()])
     except ValueError as e:
       raise ValueError(f'EvolveConfig.sweep: {e}') from None
-    switches = controllers.switch_values(base.make_controller())
-    if with_params(cfg, base.strategy_params, [s.fitness_params for s in base.stages], switches) != with_params(
-      base, base.strategy_params, [s.fitness_params for s in base.stages], switches
-    ):
+    if with_params(cfg, base.strategy_params, kept, switches) != plain:
       raise ValueError(
         f'EvolveConfig.sweep: {sorted(point)} change more than the strategy/fitness '
         'params; a sweep may only vary es.*, ga.*, fitness.* values and the controller\'s '

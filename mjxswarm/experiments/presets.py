@@ -60,10 +60,11 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 from typing import Any, Callable, Dict, Optional, Tuple, Union
 
 from mjxswarm.sim import arenas, robot, scene, sensors
-from mjxswarm.evo import controllers, fitness, strategies
+from mjxswarm.evo import configs, controllers, fitness, strategies
 from mjxswarm.evo.configs import EvolveConfig, Stage
 from mjxswarm.experiments import ch5
 from mjxswarm.experiments import ch6
@@ -121,21 +122,10 @@ def _ch4(name: str, stages) -> EvolveConfig:
 
 def ch4_exp0(setting: str = '0-C') -> EvolveConfig:
   """Ch4 Exp-0 (one robot, flat field, K_2 = 0).  A comma list (``'0-A,0-B,0-C'``): those
-  settings as one program, a paired sweep of the fitness params that tell them apart
-  (``use_deltas``, ``use_gate``), 5 trials each in the order listed."""
+  settings as one program (:func:`settings_together`: a paired sweep of ``use_deltas`` and
+  ``use_gate``), 5 trials each in the order listed."""
   if isinstance(setting, str) and ',' in setting:
-    names = [n.strip() for n in setting.split(',')]
-    if len(set(names)) != len(names) or not set(names) <= set(CH4_EXP0_SETTINGS) or len(names) < 2:
-      raise ValueError(
-        f'ch4-exp0 --setting={setting!r}; a comma list takes two or more distinct settings of {list(CH4_EXP0_SETTINGS)}'
-      )
-    base = ch4_exp0(names[0])
-    params = [fitness.ch4_params(n) for n in names]
-    differ = [f.name for f in dataclasses.fields(params[0]) if len({repr(getattr(p, f.name)) for p in params}) > 1]
-    key = ':'.join(f'fitness.{f}' for f in differ)
-    values = tuple(':'.join(repr(getattr(p, f)) for f in differ) for p in params)
-    stage = dataclasses.replace(base.stages[0], name=f'exp0-{",".join(names)}')
-    return dataclasses.replace(base, stages=(stage,), trials=TRIALS * len(names), sweep=((key, values),))
+    return settings_together('ch4-exp0', setting, CH4_EXP0_SETTINGS, ch4_exp0, TRIALS)
   if setting not in CH4_EXP0_SETTINGS:
     raise ValueError(f'ch4-exp0 --setting={setting!r}; allowed: {list(CH4_EXP0_SETTINGS)}')
   return _ch4('ch4-exp0', [_exp0_stage(setting)])
@@ -237,7 +227,7 @@ def ch3_step(setting: str = 'C', seeded: bool = True) -> EvolveConfig:
     δ2 constants as ``fitness.Ch3Params`` documents.
   """
   if isinstance(setting, str) and ',' in setting:
-    return _ch3_together(setting, seeded)
+    return settings_together('ch3-step', setting, CH3_SETTINGS, lambda n: ch3_step(n, seeded), CH3_TRIALS)
   if setting not in CH3_SETTINGS:
     raise ValueError(f'ch3-step --setting={setting!r}; allowed: {list(CH3_SETTINGS)}')
   if setting in CH3_ENV1_SETTINGS:
@@ -264,29 +254,66 @@ def ch3_step(setting: str = 'C', seeded: bool = True) -> EvolveConfig:
 
 CH3_COMBINABLE = ('A', 'C')
 """The Ch3 settings that run side by side in one program (``--setting A,C``): the same scene,
-the same Env-1 population, and controllers that differ only in a switch (``use_bridge``)."""
+the same Env-1 population, and controllers that differ only in a switch (``use_bridge``); B
+has its own Env-1 population and controller, D one robot."""
 
 
-def _ch3_together(setting: str, seeded: bool) -> EvolveConfig:
-  """``ch3-step --setting A,C``: settings A and C as one program, a sweep of the controller's
-  ``use_bridge`` switch with 5 trials each (trials 0-4 the first setting listed, 5-9 the
-  second), every other value the settings' own (they share scene, fitness and GA).  With
-  ``--init-from`` a 5-trial Env-1 run, trial t of either setting starts from its trial t mod 5."""
+def settings_together(
+  preset: str, setting: str, allowed: Tuple[str, ...], make: Callable[[str], EvolveConfig], trials: int
+) -> EvolveConfig:
+  """A comma list of a preset's settings (``'A,C'``) as one program: a paired sweep of what
+  tells their configs apart -- fitness params (``fitness.<field>``, ``stage<k>.fitness.<field>``
+  with several stages) and controller switches (``controller.<name>``) -- with ``trials``
+  trials per setting in the order listed.  The sweep is derived from the settings' own
+  configs (``make(name)``) and checked: every trial's config (``configs.trial_config``) must be
+  its setting's, up to stage names and the trial count; settings that differ in anything else
+  (scene, robots, controller structure, stages) are refused, naming them."""
   names = [n.strip() for n in setting.split(',')]
-  if len(set(names)) != len(names) or not set(names) <= set(CH3_COMBINABLE) or len(names) < 2:
+  if len(names) < 2 or len(set(names)) != len(names) or not set(names) <= set(allowed):
     raise ValueError(
-      f'ch3-step --setting={setting!r}; a comma list takes two or more distinct settings of {list(CH3_COMBINABLE)} '
-      '(B has its own Env-1 population, D one robot: each runs alone)'
+      f'{preset} --setting={setting!r}; a comma list takes two or more distinct settings of {list(allowed)}'
     )
-  base = ch3_step(names[0], seeded)
-  values = tuple(str(controllers.ch3_setting(n).controller.use_bridge) for n in names)
-  label = ','.join(names)
+  made = [make(n) for n in names]
+  refused = ValueError(
+    f'{preset} --setting={setting!r}: a comma list takes settings whose configs differ only in fitness params '
+    'and controller switches, so that they share one program; these differ in more: run each alone'
+  )
+  base, keys, parts = made[0], [], []
+  if any(len(m.stages) != len(base.stages) for m in made):
+    raise refused
+  for k, stage in enumerate(base.stages):
+    prefix = 'fitness' if len(base.stages) == 1 else f'stage{k}.fitness'
+    for f in dataclasses.fields(stage.fitness_params):
+      parts.append([repr(getattr(m.stages[k].fitness_params, f.name)) for m in made])
+      keys.append(f'{prefix}.{f.name}')
+  for name in base.make_controller().switches:
+    parts.append([repr(bool(getattr(m.make_controller().config, name))) for m in made])
+    keys.append(f'controller.{name}')
+  keys, parts = [k for k, p in zip(keys, parts) if len(set(p)) > 1], [p for p in parts if len(set(p)) > 1]
+  if not keys:
+    raise refused
   stages = tuple(
-    dataclasses.replace(st, name=f'env2-{label}') if st.name.startswith('env2-') else st for st in base.stages
+    dataclasses.replace(st, name=_joined_name([m.stages[k].name for m in made])) for k, st in enumerate(base.stages)
   )
-  return dataclasses.replace(
-    base, stages=stages, trials=CH3_TRIALS * len(names), sweep=(('controller.use_bridge', values),)
+  values = tuple(':'.join(p[i] for p in parts) for i in range(len(names)))
+  try:
+    together = dataclasses.replace(base, stages=stages, trials=trials * len(names), sweep=((':'.join(keys), values),))
+  except ValueError:
+    raise refused from None
+  plain = lambda c: dataclasses.replace(
+    c, trials=trials, stages=tuple(dataclasses.replace(st, name='') for st in c.stages)
   )
+  if any(plain(configs.trial_config(together, i * trials)) != plain(m) for i, m in enumerate(made)):
+    raise refused
+  return together
+
+
+def _joined_name(names) -> str:
+  """``['env2-A', 'env2-C']`` -> ``'env2-A,C'``: the shared prefix, then each one's rest."""
+  if len(set(names)) == 1:
+    return names[0]
+  head = os.path.commonprefix(list(names))
+  return head + ','.join(n[len(head) :] for n in names)
 
 
 CH7_SETTINGS = rewards.SETTINGS

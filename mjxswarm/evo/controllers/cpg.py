@@ -173,13 +173,12 @@ def make_cpg(config: CpgConfig = CpgConfig()) -> Controller:
     if config.use_oscillator:
       joints = joints * oscillator(config.oscillator, t)
     joints = jp.clip(joints, -1.0, 1.0)
-    if switches is not None:  # use_bridge traced: the FSM runs, and freezes only when on
+    if switches is not None or config.use_bridge:  # traced use_bridge: the FSM runs, freezing only when on
       carry = fsm_step(config.bridge, carry, bridge_trigger(config.bridge, obs))
-      frozen = (switches['use_bridge'] > 0.5) & (carry.state == BRIDGE)
+      frozen = carry.state == BRIDGE
+      if switches is not None:
+        frozen = frozen & (switches['use_bridge'] > 0.5)
       joints = jp.where(frozen[..., None], 0.0, joints)
-    elif config.use_bridge:
-      carry = fsm_step(config.bridge, carry, bridge_trigger(config.bridge, obs))
-      joints = jp.where((carry.state == BRIDGE)[..., None], 0.0, joints)
     return jp.concatenate([joints, y[..., N_JOINTS:]], axis=-1), carry
 
   size, flatten, unflatten = genome_codec(init)
