@@ -5,6 +5,9 @@ step face, shell, carapace and gait kind (mjxswarm.analysis.climbing).  Writes o
   python scripts/climb_feasibility.py --out runs/climb --jobs 16                # every gait, 3 seeds
   python scripts/climb_feasibility.py --out runs/climb --every 3 --seeds 2 --scenarios alone stones-2 on-stones-2
   python scripts/climb_feasibility.py --out runs/climb --carapace 0 0.3         # with and without
+  # the Ch3 controller's widest gait (climbing.OscillatorGait), one row per SWING:LIFT:FREQ
+  python scripts/climb_feasibility.py --out runs/climb --scenarios onto --joint-range narrow --carapace 0.3 \
+    --shells normal --oscillators 0.35:0.3:2 0.35:0.9:2 --seeds 16
 """
 
 from __future__ import annotations
@@ -17,9 +20,25 @@ import pathlib
 import time
 
 from mjxswarm.analysis import climbing
+from mjxswarm.evo.controllers.gaits import OscillatorConfig
 from mjxswarm.sim import robot
 
 _PROBES = {}
+
+
+def oscillator_gait(spec: str) -> climbing.OscillatorGait:
+  """``'SWING:LIFT:FREQ'`` (rad, rad, Hz) -> the oscillator gait at full perceptron output."""
+  try:
+    swing, lift, freq = (float(v) for v in spec.split(':'))
+  except ValueError:
+    raise ValueError(f'--oscillators {spec!r}; expected SWING:LIFT:FREQ, e.g. 0.35:0.3:2') from None
+  return climbing.OscillatorGait(OscillatorConfig(freq=freq, swing=swing, lift=lift))
+
+
+def _gaits(kind: str, every: int) -> list:
+  if kind.startswith('osc:'):
+    return [oscillator_gait(kind[4:])]
+  return list(climbing.gait_sample(kind, every))
 
 
 def _attempts(task):
@@ -29,7 +48,7 @@ def _attempts(task):
   if case not in _PROBES:
     rc = robot.RobotConfig(shell=shell, joint_range=joint_range, carapace=carapace)
     _PROBES[case] = climbing.build_probe(name, rc, face='vertical' if face == '-' else face)
-  gait = climbing.gait_sample(kind, every)[gait_index]
+  gait = _gaits(kind, every)[gait_index]
   return case, [climbing.attempt(_PROBES[case], gait, s, steps) for s in range(seeds)]
 
 
@@ -49,6 +68,13 @@ def main(argv=None):
   p.add_argument('--joint-range', default='wide', choices=sorted(robot.JOINT_RANGES))
   p.add_argument('--kinds', nargs='+', default=list(climbing.GAITS), choices=climbing.GAITS)
   p.add_argument(
+    '--oscillators',
+    nargs='+',
+    metavar='SWING:LIFT:FREQ',
+    help='instead of --kinds: the Ch3 tripod oscillator at full output (climbing.OscillatorGait), '
+    'one case per amplitude setting; Ch3 preset: 0.35:0.3:2',
+  )
+  p.add_argument(
     '--every', type=int, default=1, help='use every k-th gait of the grid (climbing.gait_sample: a shuffled order)'
   )
   p.add_argument('--seeds', type=int, default=3, help='placements per gait')
@@ -59,22 +85,26 @@ def main(argv=None):
     p.error('--every, --seeds, --steps and --jobs must be >= 1')
   for c in a.carapace:
     robot.RobotConfig(carapace=c)  # refuse a bad value before any work
+  try:
+    kinds = [f'osc:{spec}' for spec in a.oscillators if oscillator_gait(spec)] if a.oscillators else a.kinds
+  except ValueError as e:
+    p.error(str(e))
   out = pathlib.Path(a.out)
   out.mkdir(parents=True, exist_ok=True)
   path = out / 'feasibility.jsonl'
   cases = [
     (name, c, shell, kind, face, a.joint_range)
-    for name, c, shell, kind in itertools.product(a.scenarios, a.carapace, a.shells, a.kinds)
+    for name, c, shell, kind in itertools.product(a.scenarios, a.carapace, a.shells, kinds)
     for face in (['-'] if name == 'onto' else a.faces)
   ]
-  n_gaits = len(climbing.gait_sample('tripod', a.every))
-  tasks = [(case, g, a.seeds, a.steps, a.every) for case in cases for g in range(n_gaits)]
+  n_gaits = {case: len(_gaits(case[3], a.every)) for case in cases}
+  tasks = [(case, g, a.seeds, a.steps, a.every) for case in cases for g in range(n_gaits[case])]
   results = {case: [] for case in cases}
   t0 = time.time()
   with multiprocessing.get_context('spawn').Pool(a.jobs) if a.jobs > 1 else _Serial() as pool:
     for case, rs in pool.imap_unordered(_attempts, tasks):
       results[case].append(rs)
-      if len(results[case]) < n_gaits:
+      if len(results[case]) < n_gaits[case]:
         continue
       name, c, shell, kind, face, jr = case
       flat = [r for rs in results[case] for r in rs]
@@ -85,7 +115,7 @@ def main(argv=None):
         carapace=c,
         joint_range=jr,
         gait=kind,
-        gaits=n_gaits,
+        gaits=n_gaits[case],
         seeds=a.seeds,
         steps=a.steps,
         attempts=len(flat),

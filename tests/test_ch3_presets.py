@@ -83,6 +83,7 @@ def test_info_shows_table_3_1_and_table_3_2_for_setting_c():
   assert info['x_face'] - info['replace_x'] == pytest.approx(5.0)
   assert info['x_face'] < info['x_step']
   assert info['joint_range'] == 'narrow'  # Ch3 Fig 3.3
+  assert info['carapace'] == pytest.approx(0.3)  # ours: the climbing carapace
   assert info['obs_size'] == 56 and info['controller'] == 'cpg'  # §3.2.1: 56 inputs, 14 outputs
 
 

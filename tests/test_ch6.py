@@ -232,6 +232,7 @@ def test_preset_has_chapter_6_values():
   assert got['strategy_params']['sigma_init'] == pytest.approx(0.005)  # Table 4.1
   assert (got['strategy_params']['sigma_min'], got['strategy_params']['sigma_max']) == pytest.approx((0.0005, 0.15))
   assert got['shell'] == 'thick' and got['joint_range'] == 'wide'  # §6.1, Fig 6.2
+  assert got['carapace'] == pytest.approx(0.3)  # ours, for climbing (xml/README.md)
   assert got['step_height'] == pytest.approx(0.36) and got['x_face'] - got['replace_x'] == pytest.approx(5.0)
   names = [s['name'] for s in got['stages']]
   assert names == ['exp0-0-C', 'exp1-1-A', 'ch6-acute']  # from the Ch4 line (§6.1)

@@ -192,3 +192,29 @@ def test_a_diverged_attempt_is_reported_although_mujoco_reset_the_state():
   d.qvel[:] = 1e30
   mujoco.mj_step(probe.model, d)
   assert np.isfinite(d.qpos).all() and climbing.diverged(d)
+
+
+def test_oscillator_gait_is_the_ch3_controllers_angle_trajectory():
+  """At full perceptron output the Ch3 controller's set-points follow the tripod oscillator's
+  angle trajectory; a scale outside tanh's range is refused by name."""
+  from mjxswarm.evo.controllers import gaits
+
+  g = climbing.OscillatorGait()
+  for k in (0, 5, 15, 16, 40, 333):
+    want = np.asarray(gaits.oscillator_angles(g.oscillator, k))
+    np.testing.assert_allclose(g.setpoints(k / 30.0, 0.0), want, atol=1e-5)  # float32 phase
+  np.testing.assert_allclose(climbing.OscillatorGait(scale=-0.5).setpoints(0.4, 0.0), -0.5 * g.setpoints(0.4, 0.0))
+  with pytest.raises(ValueError, match='OscillatorGait.scale'):
+    climbing.OscillatorGait(scale=1.5)
+
+
+def test_ch3_oscillator_gets_the_ch3_robot_onto_a_robot_but_not_up_the_step_alone():
+  """The Ch3 robot (narrow ranges, climbing carapace) walking the Ch3 preset's oscillator at
+  full output gets onto a standing robot from most placements (docs/climbing.md: 14 of 16),
+  and never up the 0.36 m step on its own."""
+  rc = robot.RobotConfig(joint_range='narrow', carapace=robot.CARAPACE_CLIMB)
+  gait = climbing.OscillatorGait()
+  onto = climbing.build_probe('onto', rc)
+  assert sum(climbing.attempt(onto, gait, s, steps=450)['ok'] for s in range(4)) >= 3
+  alone = climbing.build_probe('alone', rc)
+  assert not any(climbing.attempt(alone, gait, s, steps=450)['ok'] for s in range(2))

@@ -30,7 +30,8 @@ from typing import Sequence
 import mujoco
 import numpy as np
 
-from mjxswarm.config import check_int
+from mjxswarm.config import check_int, check_instance, check_range
+from mjxswarm.evo.controllers.gaits import OscillatorConfig
 from mjxswarm.sim import arenas, robot, scene
 from mjxswarm.sim.physics import Env, PhysicsConfig
 from mjxswarm.sim.robot import yaw_quat
@@ -98,6 +99,37 @@ class ClimbGait:
       out[2 * k] = ease * self.swing * math.sin(phi)
       out[2 * k + 1] = up * min(1.0, self.sharp * c) if c > 0 else self.lift_stance + self.k_pitch * pitch * along
     return out
+
+
+@dataclasses.dataclass(frozen=True)
+class OscillatorGait:
+  """The Ch3 controller's largest walking gait as set-points: every joint follows the tripod
+  oscillator (Fig 3.4) scaled by ``scale``, the perceptron output it is multiplied by.
+
+  With constant outputs ``y`` the Ch3 controller's velocity commands ``y · oscillator(t)``
+  integrate to ``y · q(t)`` (:func:`~mjxswarm.evo.controllers.gaits.oscillator_angles`); at
+  ``|y| = 1`` (the bound of tanh) that is the widest such gait, so what it cannot climb no
+  constant-output genome climbs.  No pitch feedback.
+  """
+
+  oscillator: OscillatorConfig = OscillatorConfig()
+  scale: float = 1.0
+
+  def __post_init__(self):
+    check_instance('OscillatorGait', 'oscillator', self.oscillator, OscillatorConfig)
+    check_range('OscillatorGait', 'scale', self.scale, -1.0, 1.0, note=' (a tanh output)')
+
+  @property
+  def max_speed(self) -> float:
+    return self.oscillator.max_joint_speed
+
+  def setpoints(self, t: float, pitch: float) -> np.ndarray:
+    """(12,) joint set-points (rad) in controller order at time ``t`` (s); ``pitch`` unused."""
+    cfg = self.oscillator
+    amp, phase = cfg.tables()
+    k = t / cfg.dt
+    ramp = 1.0 if cfg.ramp_steps == 0 else min(k / cfg.ramp_steps, 1.0)
+    return self.scale * ramp * amp * np.sin(2.0 * np.pi * (cfg.freq * cfg.dt * k + phase))
 
 
 def pitch_of(xmat: np.ndarray) -> float:

@@ -257,6 +257,7 @@ class Scene:
       contact_budget=budget,
       joint_range=self.config.robot.joint_range,
       shell=self.config.robot.shell,
+      carapace=self.config.robot.carapace,
       **{k: v for k, v in self.info.items() if k != 'arena'},
     )
 
