@@ -80,6 +80,14 @@ def main(argv=None):
   p.add_argument('--seeds', type=int, default=3, help='placements per gait')
   p.add_argument('--steps', type=int, default=600, help='control steps per attempt (30 Hz)')
   p.add_argument('--jobs', type=int, default=1, help='worker processes')
+  p.add_argument(
+    '--strip',
+    metavar='PNG',
+    help='instead of a sweep: draw one attempt (the first case and gait, placement --strip-seed) as a frame strip',
+  )
+  p.add_argument('--strip-seed', type=int, default=0)
+  p.add_argument('--strip-every', type=int, default=100, help='control steps between frames')
+  p.add_argument('--strip-camera', default='track', help="'track' (follows the climber) or a rollout_frames camera")
   a = p.parse_args(argv)
   if min(a.every, a.seeds, a.steps, a.jobs) < 1:
     p.error('--every, --seeds, --steps and --jobs must be >= 1')
@@ -89,6 +97,8 @@ def main(argv=None):
     kinds = [f'osc:{spec}' for spec in a.oscillators if oscillator_gait(spec)] if a.oscillators else a.kinds
   except ValueError as e:
     p.error(str(e))
+  if a.strip:
+    return draw(a, kinds[0])
   out = pathlib.Path(a.out)
   out.mkdir(parents=True, exist_ok=True)
   path = out / 'feasibility.jsonl'
@@ -129,6 +139,21 @@ def main(argv=None):
       with path.open('a') as f:
         f.write(json.dumps(row) + '\n')
       print(json.dumps(row), flush=True)
+
+
+def draw(a, kind: str) -> None:
+  """One attempt of the first case drawn as a strip (``--strip``), its outcome printed."""
+  from mjxswarm.analysis import video
+  from mjxswarm.sim import render
+
+  name, face = a.scenarios[0], a.faces[0]
+  rc = robot.RobotConfig(shell=a.shells[0], joint_range=a.joint_range, carapace=a.carapace[0])
+  probe = climbing.build_probe(name, rc, face=face)
+  r = climbing.attempt(probe, _gaits(kind, a.every)[0], a.strip_seed, a.steps, record=True)
+  camera = f'track:{probe.climber}' if a.strip_camera == 'track' else a.strip_camera
+  frames = video.rollout_frames(probe.scene, r.pop('qpos'), camera=camera, every=a.strip_every, size=(400, 300))
+  render.render_strip(list(frames), a.strip)
+  print(json.dumps(dict(scenario=name, face=face, gait=kind, seed=a.strip_seed, strip=a.strip, **r)))
 
 
 class _Serial:

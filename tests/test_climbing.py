@@ -215,6 +215,11 @@ def test_ch3_oscillator_gets_the_ch3_robot_onto_a_robot_but_not_up_the_step_alon
   rc = robot.RobotConfig(joint_range='narrow', carapace=robot.CARAPACE_CLIMB)
   gait = climbing.OscillatorGait()
   onto = climbing.build_probe('onto', rc)
-  assert sum(climbing.attempt(onto, gait, s, steps=450)['ok'] for s in range(4)) >= 3
+  runs = [climbing.attempt(onto, gait, s, steps=450, record=s == 0) for s in range(4)]
+  assert sum(r['ok'] for r in runs) >= 3
+  qpos = runs[0]['qpos']  # the recording a strip is drawn from: the climber's torso track
+  assert qpos.shape == (450, onto.model.nq)
+  z = qpos[:, onto.scene.index.root_qpos[onto.climber] + 2]
+  assert z.max() == pytest.approx(runs[0]['z_max'], abs=0.005)  # xpos lags qpos by one substep
   alone = climbing.build_probe('alone', rc)
   assert not any(climbing.attempt(alone, gait, s, steps=450)['ok'] for s in range(2))

@@ -297,14 +297,17 @@ def diverged(d: mujoco.MjData) -> bool:
   return any(d.warning[w].number > 0 for w in bad)
 
 
-def attempt(probe: Probe, gait: ClimbGait, seed: int, steps: int = 600) -> dict:
-  """One randomised attempt: the climber walks ``gait`` for ``steps`` control steps (30 Hz)."""
+def attempt(probe: Probe, gait: ClimbGait, seed: int, steps: int = 600, record: bool = False) -> dict:
+  """One randomised attempt: the climber walks ``gait`` for ``steps`` control steps (30 Hz).
+
+  ``record``: also return ``qpos`` (steps, nq), the scene's positions after each control step
+  (for :func:`mjxswarm.analysis.video.rollout_frames` on ``probe.scene``)."""
   d = start(probe, np.random.default_rng(seed))
   m, ix = probe.model, probe.scene.index
   torso = ix.torso_body[probe.climber]
   hold = np.zeros(len(robot.JOINTS))
   substeps = int(round((1.0 / 30.0) / m.opt.timestep))
-  track, up, flipped = [], [], False
+  track, up, flipped, qpos = [], [], False, []
   for k in range(steps):
     for i in probe.stones:
       d.ctrl[ix.actuator[i]] = _ctrl(probe, d, i, hold, gait.max_speed)
@@ -318,14 +321,19 @@ def attempt(probe: Probe, gait: ClimbGait, seed: int, steps: int = 600) -> dict:
     track.append(d.xpos[torso].copy())
     up.append(d.xmat[torso].reshape(3, 3)[2, 2])
     flipped |= bool(up[-1] < 0)
+    if record:
+      qpos.append(d.qpos.copy())
   track = np.asarray(track)
-  return dict(
+  out = dict(
     ok=succeeded(probe, track, np.asarray(up)),
     nonfinite=False,
     flipped=flipped,
     z_max=float(track[:, 2].max()),
     x_max=float(track[:, 0].max()),
   )
+  if record:
+    out['qpos'] = np.asarray(qpos)
+  return out
 
 
 def gait_grid(kind: str = 'tripod') -> Sequence[ClimbGait]:
