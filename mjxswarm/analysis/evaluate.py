@@ -43,7 +43,7 @@ import numpy as np
 from mjxswarm import sharding
 from mjxswarm.analysis import table as table_lib
 from mjxswarm.config import check_int
-from mjxswarm.evo import configs, evolve, program
+from mjxswarm.evo import configs, controllers, evolve, program
 from mjxswarm.measures import swarm_metrics
 from mjxswarm.sim import physics, scene as scene_lib, sensors
 
@@ -161,9 +161,9 @@ class Reevaluator:
     torso = sc.index.torso_body
     swarm = sc.robots > 1
 
-    def one(genome, key, fparams, mask):
+    def one(genome, key, fparams, mask, switches):
       sense = base_sense.with_mask(mask)
-      state, acc, _ = program.episode(env, sense, ctrl, fit, stage.steps, genome, key, fparams)
+      state, acc, _ = program.episode(env, sense, ctrl, fit, stage.steps, genome, key, fparams, switches=switches)
       terms = {k: jp.asarray(v, jp.float32) for k, v in fit.finalize(acc, fparams).items()}
       xy = state.data.xpos[torso][:, :2]
       terms['x_final'] = xy[:, 0].mean()
@@ -179,8 +179,8 @@ class Reevaluator:
         terms.update({name: jp.float32(jp.nan) for name in FACTORS})
       return terms
 
-    def run(gs, ks, fp, m):  # (controllers, placements) in one flat vmap
-      return sharding.vmap_product(lambda c, k: one(gs[c], ks[k], fp, m), (gs.shape[0], ks.shape[0]))
+    def run(gs, ks, fp, m, sw):  # (controllers, placements) in one flat vmap
+      return sharding.vmap_product(lambda c, k: one(gs[c], ks[k], fp, m, sw), (gs.shape[0], ks.shape[0]))
 
     run = jax.jit(run)
     self._programs[key] = run
@@ -209,13 +209,16 @@ class Reevaluator:
     run, fresh = self._program(cfg, s, batch)
     fparams = cfg.stages[s].fitness_params
     mask = sensors.mask_params(cfg.stages[s].sensors.mask)
+    # the controller's switches are arguments too: the program is shared by configs that differ
+    # only in them (program_key), so each condition passes its own values
+    switches = controllers.switch_values(cfg.make_controller()) or None
     keys = self.keys()
     parts, compile_s, t_run = [], 0.0, 0.0
     for i in range(0, len(genomes), batch):
       chunk = genomes[i : i + batch]
       padded = np.concatenate([chunk, np.repeat(chunk[-1:], batch - len(chunk), 0)])
       t0 = time.perf_counter()
-      out = jax.block_until_ready(run(jp.asarray(padded), keys, fparams, mask))
+      out = jax.block_until_ready(run(jp.asarray(padded), keys, fparams, mask, switches))
       dt = time.perf_counter() - t0
       if fresh and i == 0:
         compile_s = dt  # the first call compiles (and runs once)
