@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Sequence
+from typing import Sequence, Union
 
 import mujoco
 import numpy as np
@@ -108,8 +108,7 @@ class OscillatorGait:
 
   With constant outputs ``y`` the Ch3 controller's velocity commands ``y · oscillator(t)``
   integrate to ``y · q(t)`` (:func:`~mjxswarm.evo.controllers.gaits.oscillator_angles`); at
-  ``|y| = 1`` (the bound of tanh) that is the widest such gait, so what it cannot climb no
-  constant-output genome climbs.  No pitch feedback.
+  ``|y| = 1`` (the bound of tanh) that is the widest such gait.  No pitch feedback.
   """
 
   oscillator: OscillatorConfig = OscillatorConfig()
@@ -130,6 +129,10 @@ class OscillatorGait:
     k = t / cfg.dt
     ramp = 1.0 if cfg.ramp_steps == 0 else min(k / cfg.ramp_steps, 1.0)
     return self.scale * ramp * amp * np.sin(2.0 * np.pi * (cfg.freq * cfg.dt * k + phase))
+
+
+Gait = Union[ClimbGait, OscillatorGait]
+"""What drives a probe's climber: ``setpoints(t, pitch)`` and ``max_speed``."""
 
 
 def pitch_of(xmat: np.ndarray) -> float:
@@ -297,7 +300,7 @@ def diverged(d: mujoco.MjData) -> bool:
   return any(d.warning[w].number > 0 for w in bad)
 
 
-def attempt(probe: Probe, gait: ClimbGait, seed: int, steps: int = 600, record: bool = False) -> dict:
+def attempt(probe: Probe, gait: Gait, seed: int, steps: int = 600, record: bool = False) -> dict:
   """One randomised attempt: the climber walks ``gait`` for ``steps`` control steps (30 Hz).
 
   ``record``: also return ``qpos`` (steps, nq), the scene's positions after each control step
@@ -359,7 +362,7 @@ def gait_sample(kind: str = 'tripod', every: int = 1) -> Sequence[ClimbGait]:
   return [grid[i] for i in sorted(order)]
 
 
-def feasibility(probe: Probe, gaits: Sequence[ClimbGait], seeds: Sequence[int], steps: int = 600) -> dict:
+def feasibility(probe: Probe, gaits: Sequence[Gait], seeds: Sequence[int], steps: int = 600) -> dict:
   """Every gait × seed attempt of ``probe``: counts of successes, flips and NaNs."""
   ok = flips = nans = 0
   per_gait = []
