@@ -223,3 +223,17 @@ def test_ch3_oscillator_gets_the_ch3_robot_onto_a_robot_but_not_up_the_step_alon
   assert z.max() == pytest.approx(runs[0]['z_max'], abs=0.005)  # xpos lags qpos by one substep
   alone = climbing.build_probe('alone', rc)
   assert not any(climbing.attempt(alone, gait, s, steps=450)['ok'] for s in range(2))
+
+
+def test_six_stones_stand_in_three_rows_of_two_at_the_face_with_the_climber_behind():
+  rc = robot.RobotConfig(joint_range='narrow', carapace=robot.CARAPACE_CLIMB)
+  probe = climbing.build_probe('stones-6', rc)
+  assert probe.model.nbody > 0 and probe.stones == tuple(range(6)) and probe.climber == 6
+  d = climbing.start(probe, np.random.default_rng(0))
+  xy = np.array([d.qpos[probe.scene.index.root_qpos[i] : probe.scene.index.root_qpos[i] + 2] for i in range(7)])
+  rows = xy[:6, 0].reshape(3, 2)
+  assert np.all(probe.x_face - rows[0] < 0.35)  # the front row at the face
+  assert np.all(np.diff(rows.mean(axis=1)) < -0.55) and np.all(np.diff(rows.mean(axis=1)) > -0.75)
+  assert np.all(np.sign(xy[:6, 1].reshape(3, 2)) == [1, -1])  # two side by side in each row
+  assert xy[6, 0] < rows[2].min() - 0.8  # the climber walks in from behind the rear row
+  assert climbing.build_probe('on-stones-6', rc).climber == 6

@@ -19,6 +19,7 @@ Scenarios (the step's face at ``x_face``, thesis Ch3 §3.1.1, Ch6 §6.1):
 | `stones-4` | 2 × 2 stones at the face, climber 2.2 m behind | torso on the step top |
 | `on-stones-2` | as `stones-2`, the climber standing on the two stones | torso on the step top |
 | `on-stones-4` | as `stones-4`, the climber standing on the rear row | torso on the step top |
+| `stones-6`, `on-stones-6` | as `stones-4` and `on-stones-4` with 3 × 2 stones | torso on the step top |
 """
 
 from __future__ import annotations
@@ -36,7 +37,17 @@ from mjxswarm.sim import arenas, robot, scene
 from mjxswarm.sim.physics import Env, PhysicsConfig
 from mjxswarm.sim.robot import yaw_quat
 
-SCENARIOS = ('onto', 'alone', 'platform', 'stones-2', 'stones-4', 'on-stones-2', 'on-stones-4')
+SCENARIOS = (
+  'onto',
+  'alone',
+  'platform',
+  'stones-2',
+  'stones-4',
+  'stones-6',
+  'on-stones-2',
+  'on-stones-4',
+  'on-stones-6',
+)
 STONE_SPACING = (0.46, 0.52)
 """Centre distances (m) of two stones side by side: a stone's feet (0.31 m to each side) stay
 clear of its neighbour's shell.  With a carapace the stones stand 0.01-0.07 m further apart than
@@ -163,9 +174,7 @@ def build_probe(
   """The scene of scenario ``name`` (``SCENARIOS``) with the Env's physics options."""
   if name not in SCENARIOS:
     raise ValueError(f'scenario={name!r}; allowed: {list(SCENARIOS)}')
-  robots = {'onto': 2, 'alone': 1, 'platform': 1, 'stones-2': 3, 'stones-4': 5, 'on-stones-2': 3, 'on-stones-4': 5}[
-    name
-  ]
+  robots = {'onto': 2, 'alone': 1, 'platform': 1}.get(name) or _stones(name) + 1
   arena = arenas.Flat() if name == 'onto' else arenas.Step(height=0.36, face=face)
   cfg = scene.SceneConfig(
     arena=arena, robots=robots, robot=robot_config, placement=scene.Placement(spacing=1.0, jitter=0.0)
@@ -208,6 +217,11 @@ def _platform_scene(cfg: scene.SceneConfig, top: float) -> scene.Scene:
   return scene.Scene(config=cfg, model=model, index=scene.index_table(model, cfg), info=info)
 
 
+def _stones(name: str) -> int:
+  """Stones of a ``stones-K`` / ``on-stones-K`` scenario: K, in rows of two."""
+  return int(name.rsplit('-', 1)[1])
+
+
 def _place(probe: Probe, d: mujoco.MjData, i: int, x: float, y: float, z: float, heading: float):
   a = probe.scene.index.root_qpos[i]
   d.qpos[a : a + 7] = [x, y, z] + np.asarray(yaw_quat(heading)).tolist()
@@ -235,7 +249,7 @@ def start(probe: Probe, rng: np.random.Generator) -> mujoco.MjData:
   elif probe.name == 'platform':
     _place(probe, d, 0, xf - 0.7 + rng.uniform(-0.1, 0.1), rng.uniform(-0.2, 0.2), z + SHELL_TOP, heading(0.2))
   else:
-    rows = 1 if probe.name.endswith('stones-2') else 2
+    rows = _stones(probe.name) // 2
     k = 0
     for row in range(rows):
       x = at_face - row * rng.uniform(0.6, 0.7)
