@@ -17,14 +17,19 @@ import jax.numpy as jp
 from mjxswarm.benchmarks import emit, quiet_warp, stage_row
 
 from mjxswarm.evo import configs, program
-from mjxswarm.experiments import presets
+from mjxswarm.experiments import presets, recipes
+
+
+def bench_config(preset: str, setting, sets, trials=None) -> configs.EvolveConfig:
+  """The config a run of ``preset`` builds, ``trials`` and ``sets`` overriding it as
+  ``mjxswarm evolve --trials --set`` do (trials per setting of a settings list)."""
+  return recipes.Recipe('evolve', preset, setting, overrides=tuple(sets), trials=trials, seeded=False).config()
 
 
 def stage_program(preset: str, setting, sets, trials=None) -> tuple:
   """(config, stage, prog, state, key, params) of a preset's last stage as a run builds it
-  (``trials`` and ``sets`` override the preset), its initial state computed."""
-  items = ([f'trials={trials}'] if trials is not None else []) + list(sets)
-  config = configs.apply_overrides(presets.preset(preset, setting, seeded=False), items)
+  (:func:`bench_config`), its initial state computed."""
+  config = bench_config(preset, setting, sets, trials)
   prog = program.make_stage(config, len(config.stages) - 1)
   params = configs.default_params(config)
   key = jax.random.key(0)
