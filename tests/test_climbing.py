@@ -202,7 +202,7 @@ def test_oscillator_gait_is_the_ch3_controllers_angle_trajectory():
   g = climbing.OscillatorGait()
   for k in (0, 5, 15, 16, 40, 333):
     want = np.asarray(gaits.oscillator_angles(g.oscillator, k))
-    np.testing.assert_allclose(g.setpoints(k / 30.0, 0.0), want, atol=1e-5)  # float32 phase
+    np.testing.assert_allclose(g.setpoints(k / 30.0, 0.0), want, atol=1e-6)
   np.testing.assert_allclose(climbing.OscillatorGait(scale=-0.5).setpoints(0.4, 0.0), -0.5 * g.setpoints(0.4, 0.0))
   with pytest.raises(ValueError, match='OscillatorGait.scale'):
     climbing.OscillatorGait(scale=1.5)
@@ -210,7 +210,7 @@ def test_oscillator_gait_is_the_ch3_controllers_angle_trajectory():
 
 def test_ch3_oscillator_gets_the_ch3_robot_onto_a_robot_but_not_up_the_step_alone():
   """The Ch3 robot (narrow ranges, climbing carapace) walking the Ch3 preset's oscillator at
-  full output gets onto a standing robot from most placements (docs/climbing.md: 14 of 16),
+  full output gets onto a standing robot from most placements (docs/climbing.md: 13 of 16),
   and never up the 0.36 m step on its own."""
   rc = robot.RobotConfig(joint_range='narrow', carapace=robot.CARAPACE_CLIMB)
   gait = climbing.OscillatorGait()
@@ -228,7 +228,7 @@ def test_ch3_oscillator_gets_the_ch3_robot_onto_a_robot_but_not_up_the_step_alon
 def test_six_stones_stand_in_three_rows_of_two_at_the_face_with_the_climber_behind():
   rc = robot.RobotConfig(joint_range='narrow', carapace=robot.CARAPACE_CLIMB)
   probe = climbing.build_probe('stones-6', rc)
-  assert probe.model.nbody > 0 and probe.stones == tuple(range(6)) and probe.climber == 6
+  assert probe.stones == tuple(range(6)) and probe.climber == 6
   d = climbing.start(probe, np.random.default_rng(0))
   xy = np.array([d.qpos[probe.scene.index.root_qpos[i] : probe.scene.index.root_qpos[i] + 2] for i in range(7)])
   rows = xy[:6, 0].reshape(3, 2)

@@ -28,11 +28,12 @@ import dataclasses
 import math
 from typing import Sequence, Union
 
+import jax
 import mujoco
 import numpy as np
 
 from mjxswarm.config import check_int, check_instance, check_range
-from mjxswarm.evo.controllers.gaits import OscillatorConfig
+from mjxswarm.evo.controllers.gaits import OscillatorConfig, oscillator_angles
 from mjxswarm.sim import arenas, robot, scene
 from mjxswarm.sim.physics import Env, PhysicsConfig
 from mjxswarm.sim.robot import yaw_quat
@@ -135,11 +136,11 @@ class OscillatorGait:
 
   def setpoints(self, t: float, pitch: float) -> np.ndarray:
     """(12,) joint set-points (rad) in controller order at time ``t`` (s); ``pitch`` unused."""
-    cfg = self.oscillator
-    amp, phase = cfg.tables()
-    k = t / cfg.dt
-    ramp = 1.0 if cfg.ramp_steps == 0 else min(k / cfg.ramp_steps, 1.0)
-    return self.scale * ramp * amp * np.sin(2.0 * np.pi * (cfg.freq * cfg.dt * k + phase))
+    return self.scale * np.asarray(_oscillator_angles(self.oscillator, t / self.oscillator.dt))
+
+
+_oscillator_angles = jax.jit(oscillator_angles, static_argnums=0)
+"""The controller's own angle trajectory, one compiled call per control step of a probe."""
 
 
 Gait = Union[ClimbGait, OscillatorGait]
