@@ -24,14 +24,15 @@
 # --max-minutes stops each run at 1.2 times its share in any case.  T, N_r, population, M and
 # the 5 trials are the thesis's.
 # Knobs for a smoke test (environment): CH3_GENERATIONS (every phase), CH3_EVALUATIONS (100),
-# CH3_TOP (10), CH3_SCREEN (placements ranking --top, 10), CH3_STEPS (replay steps, 800),
+# CH3_ABLATION_EVALUATIONS (the ablation and alpha/beta sets' evaluations per controller and
+# condition, default CH3_EVALUATIONS), CH3_TOP (10), CH3_SCREEN (placements ranking --top, 10), CH3_STEPS (replay steps, 800),
 # CH3_SET (space-separated --set items for every evolution), CH3_ENV1_SET (the same for the
 # Env-1 run only: e.g. "physics.solver=cg physics.iterations=16 physics.ls_iterations=8", the
 # walking-only solver of docs/benchmarks.md, 1.8x faster; Env-2's climbs keep the default),
 # CH3_IMPL (physics backend of every command, e.g. jax).
 set -euo pipefail
 out=${1:?OUT_DIR}; hours=${2:-8}; shift $(( $# >= 2 ? 2 : 1 ))
-evals=${CH3_EVALUATIONS:-100}; top=${CH3_TOP:-10}; screen=${CH3_SCREEN:-10}; replay=${CH3_STEPS:-800}
+evals=${CH3_EVALUATIONS:-100}; aevals=${CH3_ABLATION_EVALUATIONS:-$evals}; top=${CH3_TOP:-10}; screen=${CH3_SCREEN:-10}; replay=${CH3_STEPS:-800}
 sec1=${SEC_ENV1:-6.6}; sec2=${SEC_ENV2_AC:-9.9}; sec2d=${SEC_ENV2_D:-1.1}
 sets=(); for s in ${CH3_SET:-}; do sets+=(--set "$s"); done
 env1_sets=(); for s in ${CH3_ENV1_SET:-}; do env1_sets+=(--set "$s"); done
@@ -92,7 +93,7 @@ mjx analyze figures "$out/steps/evaluation.csv" --value fitness_3 --group condit
 for set in ablation alpha-beta; do
   dir="$out/${set/-/_}"
   mjx analyze evaluate "$C_RUN" --top "$top" --screen-evaluations "$screen" --conditions "ch3-$set" \
-    --evaluations "$evals" "${impl[@]}" --out "$dir"
+    --evaluations "$aevals" "${impl[@]}" --out "$dir"
   for value in fitness_3 total; do
     mjx analyze compare "$dir/evaluation.csv" --value "$value" --group condition --by controller --reference I \
       --count-by trial --correction none --alternative less --out "$dir/per_controller"
