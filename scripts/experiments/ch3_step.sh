@@ -23,9 +23,11 @@
 # set SEC_ENV1=3.3 with it), A and C's Env-2 together 9.9 s, D's one-robot Env-2 1.1 s;
 # --max-minutes stops each run at 1.2 times its share in any case.  T, N_r, population, M and
 # the 5 trials are the thesis's.
-# Knobs for a smoke test (environment): CH3_GENERATIONS (every phase), CH3_EVALUATIONS (100),
-# CH3_ABLATION_EVALUATIONS (the ablation and alpha/beta sets' evaluations per controller and
-# condition, default CH3_EVALUATIONS), CH3_TOP (10), CH3_SCREEN (placements ranking --top, 10), CH3_STEPS (replay steps, 800),
+# Knobs (environment): CH3_GENERATIONS (every phase), CH3_ENV1_GENERATIONS (Env-1 alone,
+# default CH3_GENERATIONS: e.g. to take Env-2 further from an Env-1 run that has ended),
+# CH3_EVALUATIONS (100), CH3_ABLATION_EVALUATIONS (the ablation and alpha/beta sets'
+# evaluations per controller and condition, default CH3_EVALUATIONS), CH3_TOP (10),
+# CH3_SCREEN (placements ranking --top, 10), CH3_STEPS (replay steps, 800),
 # CH3_SET (space-separated --set items for every evolution), CH3_ENV1_SET (the same for the
 # Env-1 run only: e.g. "physics.solver=cg physics.iterations=16 physics.ls_iterations=8", the
 # walking-only solver of docs/benchmarks.md, 1.8x faster; Env-2's climbs keep the default),
@@ -42,31 +44,32 @@ mjx() { python -m mjxswarm "$@"; }
 # generations of every phase, and the minutes of a phase whose generation takes SEC seconds
 per_gen=$(python -c "print($sec1 + $sec2 + $sec2d)")
 gens=${CH3_GENERATIONS:-$(python -c "print(min(1000, max(1, int(max($hours - 0.5, $hours * 0.5) * 3600 / $per_gen))))")}
-minutes() { python -c "print(max(1.0, 1.2 * $gens * $1 / 60))"; }
-evolve() {  # SETTING DIR_NAME SEC [extra evolve args]
-  local setting=$1 dir="$out/$2" m; m=$(minutes "$3"); shift 3
+gens1=${CH3_ENV1_GENERATIONS:-$gens}
+minutes() { python -c "print(max(1.0, 1.2 * $2 * $1 / 60))"; }  # SEC GENERATIONS
+evolve() {  # SETTING DIR_NAME SEC GENERATIONS [extra evolve args]
+  local setting=$1 dir="$out/$2" g=$4 m; m=$(minutes "$3" "$4"); shift 4
   local resume=(); [ -f "$dir/checkpoint.json" ] && resume=(--resume)
-  echo "ch3-step $setting: $gens generations, at most $m minutes" >&2
-  mjx evolve ch3-step --setting "$setting" --generations "$gens" --out "$dir" "${resume[@]}" \
+  echo "ch3-step $setting: $g generations, at most $m minutes" >&2
+  mjx evolve ch3-step --setting "$setting" --generations "$g" --out "$dir" "${resume[@]}" \
     --set chunk=10 "${sets[@]}" "${impl[@]}" --max-minutes "$m" --no-progress "$@"
   # a phase stopped by its time limit ends the recipe here: the next phases start from its
   # final population, so they wait for a call that resumes and completes it
   if ! python -c "import json, sys; s = json.load(open('$dir/summary.json'))
 sys.exit(s['generations_done'] < s['generations'])"; then
-    echo "ch3-step $setting stopped before generation $gens: call the recipe again to resume" >&2
+    echo "ch3-step $setting stopped before generation $g: call the recipe again to resume" >&2
     exit 0
   fi
 }
 from_env1() {  # continue the shared Env-1 population (a resumed run keeps its own)
   [ -f "$out/$1/checkpoint.json" ] || echo --init-from "$out/env1-osc"
 }
-evolve env1-osc env1-osc "$sec1" "${env1_sets[@]}" "$@"
+evolve env1-osc env1-osc "$sec1" "$gens1" "${env1_sets[@]}" "$@"
 # A and C: one program (a sweep of the controller's use_bridge switch), each trial t from
 # Env-1's trial t mod 5
 # shellcheck disable=SC2046
-evolve A,C AC "$sec2" $(from_env1 AC) "$@"
+evolve A,C AC "$sec2" "$gens" $(from_env1 AC) "$@"
 # shellcheck disable=SC2046
-evolve D D "$sec2d" $(from_env1 D) "$@"
+evolve D D "$sec2d" "$gens" $(from_env1 D) "$@"
 half=$(python -c "import json; print(json.load(open('$out/AC/config.json'))['trials'] // 2)")
 A_RUN="$out/AC:$(seq -s, 0 $((half - 1)))"; C_RUN="$out/AC:$(seq -s, "$half" $((2 * half - 1)))"
 names=(--point-label controller.use_bridge=True=A --point-label controller.use_bridge=False=C)
