@@ -277,6 +277,20 @@ def test_s_clamp_of_fitness_1():
   assert results[2] < results[1]                              # below S it still matters
 
 
+def test_table_3_2_c2_leaves_one_robot_no_fitness_1():
+  """Eq 3.2 with Table 3.2's c2 (set for ten robots) is 0 for one robot anywhere up to S, so
+  setting D's Env-2 fitness_1 carries no selection; ten robots score, more the further on."""
+  p = F.ch3_params('env2')
+  walk = lambda x: float(F.walk_base(jp.stack([x, jp.zeros_like(x), jp.zeros_like(x)], -1),
+                                     p.c1, p.c2, p.alpha, p.x_limit, p.x_target))
+  for x in (-2.0, 0.0, 10.0, 16.5, 45.0, 60.0):
+    assert walk(jp.array([x])) == 0.0
+  ten = [walk(jp.full(10, x)) for x in (0.0, 10.0, 12.0, 45.0)]
+  assert 0.0 < ten[0] < ten[1] < ten[2] < ten[3]
+  # about 5e-6 per metre for the ten near x = 0: c2 cancels the start value (pseudo-linear)
+  np.testing.assert_allclose(ten[1] - ten[0], 10 / (1 + math.sqrt(9990.0)) - 10 / 101.0, rtol=1e-2)
+
+
 def test_follow_counted_only_while_beyond_I():
   d = blank()
   d['pos'][:, :, 0] = np.arange(T)[:, None]                  # x = 0, 1, ..., 11
