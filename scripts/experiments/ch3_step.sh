@@ -73,20 +73,31 @@ evolve D D "$sec2d" "$gens" $(from_env1 D) "$@"
 half=$(python -c "import json; print(json.load(open('$out/AC/config.json'))['trials'] // 2)")
 A_RUN="$out/AC:$(seq -s, 0 $((half - 1)))"; C_RUN="$out/AC:$(seq -s, "$half" $((2 * half - 1)))"
 names=(--point-label controller.use_bridge=True=A --point-label controller.use_bridge=False=C)
+# an analysis output newer than every evolution's checkpoint is kept, so that a call stopped
+# in the analyses goes on where it stopped (a checkpoint is rewritten only when generations run;
+# delete an output to redo it, e.g. with other CH3_EVALUATIONS)
+current() {  # FILE
+  local ck
+  [ -f "$1" ] || return 1
+  for ck in "$out"/{env1-osc,AC,D}/checkpoint.msgpack; do [ "$1" -nt "$ck" ] || return 1; done
+  echo "$1 is newer than the runs' checkpoints: kept" >&2
+}
 
 # Fig 3.5 / 3.7: best fitness and best fitness_3 of each generation, mean over the trials
 mjx analyze figures "$out/env1-osc" --column best --out "$out/curves_env1"
 mjx analyze figures "$out/AC" "$out/D" "${names[@]}" --column best --column fitness_3_best --out "$out/curves"
 
 # Fig 3.8: each setting's best controller (its best trial), 100 fresh placements
-mjx analyze evaluate "$A_RUN" "$C_RUN" "$out/D" --best-by best_so_far --evaluations "$evals" "${impl[@]}" \
-  --out "$out/fig3_8"
+current "$out/fig3_8/evaluation.csv" ||
+  mjx analyze evaluate "$A_RUN" "$C_RUN" "$out/D" --best-by best_so_far --evaluations "$evals" "${impl[@]}" \
+    --out "$out/fig3_8"
 mjx analyze compare "$out/fig3_8/evaluation.csv" --value fitness_3 --group controller --out "$out/fig3_8"
 mjx analyze figures "$out/fig3_8/evaluation.csv" --value fitness_3 --group controller --out "$out/fig3_8"
 
 # Fig 3.10 / 3.11: C's best controller on the seven steps
-mjx analyze evaluate "$C_RUN" --best-by best_so_far --conditions ch3-steps --evaluations "$evals" "${impl[@]}" \
-  --out "$out/steps"
+current "$out/steps/evaluation.csv" ||
+  mjx analyze evaluate "$C_RUN" --best-by best_so_far --conditions ch3-steps --evaluations "$evals" "${impl[@]}" \
+    --out "$out/steps"
 mjx analyze compare "$out/steps/evaluation.csv" --value fitness_3 --group condition --reference step1 \
   --out "$out/steps"
 mjx analyze figures "$out/steps/evaluation.csv" --value fitness_3 --group condition --out "$out/steps"
@@ -95,8 +106,9 @@ mjx analyze figures "$out/steps/evaluation.csv" --value fitness_3 --group condit
 # climbs (fitness_3) fell significantly below I, per trial and in total
 for set in ablation alpha-beta; do
   dir="$out/${set/-/_}"
-  mjx analyze evaluate "$C_RUN" --top "$top" --screen-evaluations "$screen" --conditions "ch3-$set" \
-    --evaluations "$aevals" "${impl[@]}" --out "$dir"
+  current "$dir/evaluation.csv" ||
+    mjx analyze evaluate "$C_RUN" --top "$top" --screen-evaluations "$screen" --conditions "ch3-$set" \
+      --evaluations "$aevals" "${impl[@]}" --out "$dir"
   for value in fitness_3 total; do
     mjx analyze compare "$dir/evaluation.csv" --value "$value" --group condition --by controller --reference I \
       --count-by trial --correction none --alternative less --out "$dir/per_controller"
@@ -107,7 +119,8 @@ done
 
 # C's best controller replayed once: paths and heat map, a frame strip and an mp4 (drawing
 # needs OpenGL: where there is none, draw best.npz elsewhere with the same two commands)
-mjx analyze record "$out/AC" --among "$half:$((2 * half))" --steps "$replay" "${impl[@]}" --out "$out/best.npz"
+current "$out/best.npz" ||
+  mjx analyze record "$out/AC" --among "$half:$((2 * half))" --steps "$replay" "${impl[@]}" --out "$out/best.npz"
 mjx analyze figures --recording "$out/best.npz" --marks "$((replay / 2)),$replay" --out "$out/best"
 if ! { mjx analyze video --recording "$out/best.npz" --every 40 --out "$out/best_strip.png" &&
   mjx analyze video --recording "$out/best.npz" --every 2 --camera overview --out "$out/best.mp4"; }; then
