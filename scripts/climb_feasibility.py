@@ -93,10 +93,14 @@ def main(argv=None):
     p.error('--every, --seeds, --steps and --jobs must be >= 1')
   for c in a.carapace:
     robot.RobotConfig(carapace=c)  # refuse a bad value before any work
-  try:
-    kinds = [f'osc:{spec}' for spec in a.oscillators if oscillator_gait(spec)] if a.oscillators else a.kinds
-  except ValueError as e:
-    p.error(str(e))
+  kinds = a.kinds
+  if a.oscillators:
+    try:
+      for spec in a.oscillators:
+        oscillator_gait(spec)  # refuse a bad spec before any work
+    except ValueError as e:
+      p.error(str(e))
+    kinds = [f'osc:{spec}' for spec in a.oscillators]
   if a.strip:
     return draw(a, kinds[0])
   out = pathlib.Path(a.out)
