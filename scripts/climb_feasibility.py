@@ -87,7 +87,11 @@ def main(argv=None):
   )
   p.add_argument('--strip-seed', type=int, default=0)
   p.add_argument('--strip-every', type=int, default=100, help='control steps between frames')
-  p.add_argument('--strip-camera', default='track', help="'track' (follows the climber) or a rollout_frames camera")
+  p.add_argument(
+    '--strip-camera',
+    default='track',
+    help="'track' (follows the climber), 'face' (a fixed side view of the face) or a rollout_frames camera",
+  )
   a = p.parse_args(argv)
   if min(a.every, a.seeds, a.steps, a.jobs) < 1:
     p.error('--every, --seeds, --steps and --jobs must be >= 1')
@@ -140,6 +144,9 @@ def main(argv=None):
         elapsed_s=round(time.time() - t0, 1),
       )
       row['fraction'] = row['succeeded'] / row['attempts']
+      if name.startswith('walking-'):  # every robot walks: how many got up, how many stones turned over
+        row['robots_climbed'] = sum(r.get('climbed', 0) for r in flat)
+        row['stones_flipped'] = sum(r.get('stones_flipped', 0) for r in flat)
       with path.open('a') as f:
         f.write(json.dumps(row) + '\n')
       print(json.dumps(row), flush=True)
@@ -154,8 +161,12 @@ def draw(a, kind: str) -> None:
   rc = robot.RobotConfig(shell=a.shells[0], joint_range=a.joint_range, carapace=a.carapace[0])
   probe = climbing.build_probe(name, rc, face=face)
   r = climbing.attempt(probe, _gaits(kind, a.every)[0], a.strip_seed, a.steps, record=True)
-  camera = f'track:{probe.climber}' if a.strip_camera == 'track' else a.strip_camera
-  frames = video.rollout_frames(probe.scene, r.pop('qpos'), camera=camera, every=a.strip_every, size=(400, 300))
+  camera, view = a.strip_camera, {}
+  if camera == 'track':
+    camera = f'track:{probe.climber}'
+  elif camera == 'face':  # a fixed side view of the last 1.5 m before the face
+    camera, view = 'swarm', dict(lookat=[probe.x_face - 0.7, 0.0, 0.2], distance=2.8, azimuth=90.0, elevation=-12.0)
+  frames = video.rollout_frames(probe.scene, r.pop('qpos'), camera=camera, every=a.strip_every, size=(400, 300), **view)
   render.render_strip(list(frames), a.strip)
   print(json.dumps(dict(scenario=name, face=face, gait=kind, seed=a.strip_seed, strip=a.strip, **r)))
 

@@ -237,3 +237,35 @@ def test_six_stones_stand_in_three_rows_of_two_at_the_face_with_the_climber_behi
   assert np.all(np.sign(xy[:6, 1].reshape(3, 2)) == [1, -1])  # two side by side in each row
   assert xy[6, 0] < rows[2].min() - 0.8  # the climber walks in from behind the rear row
   assert climbing.build_probe('on-stones-6', rc).climber == 6
+
+
+def test_walking_stones_walk_the_gait_each_from_its_own_phase_and_standing_stones_hold():
+  """In `walking-K` every stone follows the climber's gait from its own phase (the thesis's
+  stones keep walking at the face, Ch3 §3.3); in `stones-K` they hold their joints at 0."""
+  rc = robot.RobotConfig(joint_range='narrow', carapace=robot.CARAPACE_CLIMB)
+  gait = climbing.OscillatorGait()
+  lifts = {}
+  for name in ('walking-2', 'stones-2'):
+    probe = climbing.build_probe(name, rc)
+    r = climbing.attempt(probe, gait, 0, steps=60, record=True)
+    m, ix = probe.model, probe.scene.index
+    # the front-left lift joint of each robot over the last 45 steps (past the oscillator's ramp)
+    lifts[name] = np.stack([r['qpos'][15:, m.jnt_qposadr[ix.joint[i][1]]] for i in range(3)])
+    assert not r['nonfinite']
+  walking, standing = lifts['walking-2'], lifts['stones-2']
+  assert np.abs(standing[:2]).max() < 0.1  # standing stones: servos hold 0
+  assert (walking.max(axis=1) - walking.min(axis=1) > 0.3).all()  # every robot swings its legs
+  # three robots, three phases: no two lift trajectories move in step
+  for i, j in ((0, 1), (0, 2), (1, 2)):
+    assert np.abs(walking[i] - walking[j]).max() > 0.1
+
+
+def test_with_walking_stones_any_robot_on_the_step_top_counts():
+  probe = climbing.build_probe('walking-2')
+  assert probe.walking and not climbing.build_probe('stones-2').walking
+  xf, h = probe.x_face, probe.step_height
+  below = [xf - 0.5, 0.0, 0.155]
+  track = np.array([[below, below, below], [below, [xf + 0.4, 0.0, h + 0.06], below]])
+  assert climbing.succeeded(probe, track, np.ones((2, 3)))
+  assert not climbing.succeeded(probe, track, np.array([[1, 1, 1], [1, -1, 1]]))  # upside down
+  assert not climbing.succeeded(probe, track[:1], np.ones((1, 3)))

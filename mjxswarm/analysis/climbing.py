@@ -20,6 +20,11 @@ Scenarios (the step's face at ``x_face``, thesis Ch3 §3.1.1, Ch6 §6.1):
 | `on-stones-2` | as `stones-2`, the climber standing on the two stones | torso on the step top |
 | `on-stones-4` | as `stones-4`, the climber standing on the rear row | torso on the step top |
 | `stones-6`, `on-stones-6` | as `stones-4` and `on-stones-4` with 3 × 2 stones | torso on the step top |
+| `walking-2`, `walking-4`, `walking-6`, `walking-10` | as `stones-K` (K/2 rows of two at the face, one robot behind), every robot walking the gait, each from its own random phase | any robot's torso on the step top, upright |
+
+In the `walking-K` scenarios the stones are what the thesis describes (Ch3 §3.3, after
+Fig 3.8): robots that keep walking toward the step and so press their shells against its face,
+rather than robots that stand still.
 """
 
 from __future__ import annotations
@@ -48,6 +53,10 @@ SCENARIOS = (
   'on-stones-2',
   'on-stones-4',
   'on-stones-6',
+  'walking-2',
+  'walking-4',
+  'walking-6',
+  'walking-10',
 )
 STONE_SPACING = (0.46, 0.52)
 """Centre distances (m) of two stones side by side: a stone's feet (0.31 m to each side) stay
@@ -165,6 +174,11 @@ class Probe:
   x_face: float
   step_height: float
 
+  @property
+  def walking(self) -> bool:
+    """Whether the stones walk the climber's gait (``walking-K``) rather than stand."""
+    return self.name.startswith('walking-')
+
 
 def build_probe(
   name: str,
@@ -219,7 +233,7 @@ def _platform_scene(cfg: scene.SceneConfig, top: float) -> scene.Scene:
 
 
 def _stones(name: str) -> int:
-  """Stones of a ``stones-K`` / ``on-stones-K`` scenario: K, in rows of two."""
+  """Stones of a ``stones-K`` / ``on-stones-K`` / ``walking-K`` scenario: K, in rows of two."""
   return int(name.rsplit('-', 1)[1])
 
 
@@ -299,8 +313,12 @@ def succeeded(probe: Probe, xyz: np.ndarray, up: np.ndarray) -> bool:
   """Whether a climber torso track (T, 3) reached the scenario's goal, upright there.
 
   ``up`` (T,) is the z component of the torso's up axis: a robot that lands upside down on
-  the step top has not climbed it.
+  the step top has not climbed it.  Tracks of several robots, (T, R, 3) and (T, R), succeed
+  where any robot's does.
   """
+  xyz, up = np.asarray(xyz), np.asarray(up)
+  if xyz.ndim == 3:
+    return any(succeeded(probe, xyz[:, i], up[:, i]) for i in range(xyz.shape[1]))
   x, z = xyz[:, 0], xyz[:, 2]
   upright = np.asarray(up) > 0.5
   if probe.name == 'onto':
@@ -319,36 +337,48 @@ def attempt(probe: Probe, gait: Gait, seed: int, steps: int = 600, record: bool 
   """One randomised attempt: the climber walks ``gait`` for ``steps`` control steps (30 Hz).
 
   ``record``: also return ``qpos`` (steps, nq), the scene's positions after each control step
-  (for :func:`mjxswarm.analysis.video.rollout_frames` on ``probe.scene``)."""
-  d = start(probe, np.random.default_rng(seed))
+  (for :func:`mjxswarm.analysis.video.rollout_frames` on ``probe.scene``).  ``flipped``,
+  ``z_max`` and ``x_max`` are the climber's; in a ``walking-K`` scenario ``ok`` is any robot's
+  climb, ``climbed`` counts the robots that reached the step top and ``stones_flipped`` the
+  stones that turned over."""
+  rng = np.random.default_rng(seed)
+  d = start(probe, rng)
   m, ix = probe.model, probe.scene.index
-  torso = ix.torso_body[probe.climber]
+  torsos = np.asarray(ix.torso_body)
   hold = np.zeros(len(robot.JOINTS))
+  # walking stones: each its own phase of the gait (a time offset within one period)
+  period = 1.0 / (gait.oscillator.freq if isinstance(gait, OscillatorGait) else gait.freq)
+  offset = rng.uniform(0.0, period, len(probe.stones)) if probe.walking else None
   substeps = int(round((1.0 / 30.0) / m.opt.timestep))
-  track, up, flipped, qpos = [], [], False, []
+  track, up, qpos = [], [], []
   for k in range(steps):
-    for i in probe.stones:
-      d.ctrl[ix.actuator[i]] = _ctrl(probe, d, i, hold, gait.max_speed)
-    sp = gait.setpoints(k / 30.0, pitch_of(d.xmat[torso]))
+    for j, i in enumerate(probe.stones):
+      sp = hold if offset is None else gait.setpoints(k / 30.0 + offset[j], pitch_of(d.xmat[torsos[i]]))
+      d.ctrl[ix.actuator[i]] = _ctrl(probe, d, i, sp, gait.max_speed)
+    sp = gait.setpoints(k / 30.0, pitch_of(d.xmat[torsos[probe.climber]]))
     d.ctrl[ix.actuator[probe.climber]] = _ctrl(probe, d, probe.climber, sp, gait.max_speed)
     for _ in range(substeps):
       mujoco.mj_step(m, d)
     # C MuJoCo resets the state after a divergence (finite again): its warning counter says so
     if not np.isfinite(d.qpos).all() or diverged(d):
+      flipped = bool(len(up) and (np.asarray(up)[:, probe.climber] < 0).any())
       return dict(ok=False, nonfinite=True, flipped=flipped, z_max=float('nan'))
-    track.append(d.xpos[torso].copy())
-    up.append(d.xmat[torso].reshape(3, 3)[2, 2])
-    flipped |= bool(up[-1] < 0)
+    track.append(d.xpos[torsos].copy())
+    up.append(d.xmat[torsos][:, 8].copy())
     if record:
       qpos.append(d.qpos.copy())
-  track = np.asarray(track)
+  track, up = np.asarray(track), np.asarray(up)
+  c = probe.climber
   out = dict(
-    ok=succeeded(probe, track, np.asarray(up)),
+    ok=succeeded(probe, track if probe.walking else track[:, c], up if probe.walking else up[:, c]),
     nonfinite=False,
-    flipped=flipped,
-    z_max=float(track[:, 2].max()),
-    x_max=float(track[:, 0].max()),
+    flipped=bool((up[:, c] < 0).any()),
+    z_max=float(track[:, c, 2].max()),
+    x_max=float(track[:, c, 0].max()),
   )
+  if probe.walking:
+    out['climbed'] = sum(succeeded(probe, track[:, i], up[:, i]) for i in range(track.shape[1]))
+    out['stones_flipped'] = int((up[:, list(probe.stones)] < 0).any(axis=0).sum())
   if record:
     out['qpos'] = np.asarray(qpos)
   return out
@@ -378,8 +408,9 @@ def gait_sample(kind: str = 'tripod', every: int = 1) -> Sequence[ClimbGait]:
 
 
 def feasibility(probe: Probe, gaits: Sequence[Gait], seeds: Sequence[int], steps: int = 600) -> dict:
-  """Every gait × seed attempt of ``probe``: counts of successes, flips and NaNs."""
-  ok = flips = nans = 0
+  """Every gait × seed attempt of ``probe``: counts of successes, flips and NaNs (and, with
+  walking stones, of the robots that climbed and the stones that turned over)."""
+  ok = flips = nans = climbed = stones_flipped = 0
   per_gait = []
   for g in gaits:
     n_ok = 0
@@ -388,6 +419,8 @@ def feasibility(probe: Probe, gaits: Sequence[Gait], seeds: Sequence[int], steps
       n_ok += r['ok']
       flips += r['flipped']
       nans += r['nonfinite']
+      climbed += r.get('climbed', 0)
+      stones_flipped += r.get('stones_flipped', 0)
     ok += n_ok
     per_gait.append(n_ok)
   n = len(gaits) * len(seeds)
@@ -400,4 +433,5 @@ def feasibility(probe: Probe, gaits: Sequence[Gait], seeds: Sequence[int], steps
     nonfinite=nans,
     best_gait_successes=max(per_gait),
     seeds=len(seeds),
+    **(dict(robots_climbed=climbed, stones_flipped=stones_flipped) if probe.walking else {}),
   )
