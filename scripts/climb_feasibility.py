@@ -144,9 +144,11 @@ def main(argv=None):
         elapsed_s=round(time.time() - t0, 1),
       )
       row['fraction'] = row['succeeded'] / row['attempts']
-      if name.startswith('walking-'):  # every robot walks: how many got up, how many stones turned over
-        row['robots_climbed'] = sum(r.get('climbed', 0) for r in flat)
-        row['stones_flipped'] = sum(r.get('stones_flipped', 0) for r in flat)
+      if name.startswith(('walking-', 'bridge-')):  # every robot walks: how many got up, how many turned over
+        row['robots_climbed'] = sum(r['climbed'] for r in flat if not r['nonfinite'])
+        row['stones_flipped'] = sum(r['stones_flipped'] for r in flat if not r['nonfinite'])
+      if name.startswith('bridge-'):  # robot-steps spent in the bridge state
+        row['bridge_steps'] = sum(r['bridge_steps'] for r in flat if not r['nonfinite'])
       with path.open('a') as f:
         f.write(json.dumps(row) + '\n')
       print(json.dumps(row), flush=True)

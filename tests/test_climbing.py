@@ -269,3 +269,24 @@ def test_with_walking_stones_any_robot_on_the_step_top_counts():
   assert climbing.succeeded(probe, track, np.ones((2, 3)))
   assert not climbing.succeeded(probe, track, np.array([[1, 1, 1], [1, -1, 1]]))  # upside down
   assert not climbing.succeeded(probe, track[:1], np.ones((1, 3)))
+
+
+def test_the_bridge_rule_sees_a_robot_on_ones_back_and_not_a_neighbour_beside_one():
+  """`bridge-K`'s trigger (`climbing.carried`): a robot lying on another's back marks the one
+  below, not itself; the stones side by side at the face, plates nearly touching, mark none."""
+  rc = robot.RobotConfig(joint_range='narrow', carapace=robot.CARAPACE_CLIMB)
+  probe = climbing.build_probe('bridge-4', rc)
+  assert probe.bridge and probe.walking and not climbing.build_probe('walking-4').bridge
+  m, ix = probe.model, probe.scene.index
+  d = climbing.start(probe, np.random.default_rng(0))
+  for _ in range(30):
+    mujoco.mj_step(m, d)
+  assert not climbing.carried(probe, d).any()  # standing side by side, the climber behind
+  a, b = ix.root_qpos[probe.climber], ix.root_qpos[0]
+  d.qpos[a:a + 3] = d.qpos[b:b + 3] + [0.0, 0.0, climbing.SHELL_TOP + 0.02]
+  d.qpos[a + 3:a + 7] = d.qpos[b + 3:b + 7]
+  d.qvel[:] = 0.0
+  for _ in range(60):
+    mujoco.mj_step(m, d)
+  on = climbing.carried(probe, d)
+  assert on[0] and not on[probe.climber], on

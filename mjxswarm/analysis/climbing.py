@@ -21,10 +21,14 @@ Scenarios (the step's face at ``x_face``, thesis Ch3 §3.1.1, Ch6 §6.1):
 | `on-stones-4` | as `stones-4`, the climber standing on the rear row | torso on the step top |
 | `stones-6`, `on-stones-6` | as `stones-4` and `on-stones-4` with 3 × 2 stones | torso on the step top |
 | `walking-2`, `walking-4`, `walking-6`, `walking-10` | as `stones-K` (K/2 rows of two at the face, one robot behind), every robot walking the gait, each from its own random phase | any robot's torso on the step top, upright |
+| `bridge-4`, `bridge-6`, `bridge-10` | as `walking-K`, each robot frozen while another is on its back (the bridge state) | as `walking-K` |
 
 In the `walking-K` scenarios the stones are what the thesis describes (Ch3 §3.3, after
 Fig 3.8): robots that keep walking toward the step and so press their shells against its face,
-rather than robots that stand still.
+rather than robots that stand still.  The `bridge-K` scenarios add the Ch3 controller's bridge
+state (``controllers.cpg.BridgeConfig``'s rule, read from contacts rather than the shell IR):
+a robot another robot stands on freezes its joints, and walks again after ``BRIDGE_EXIT``
+control steps without one on its back.
 """
 
 from __future__ import annotations
@@ -57,12 +61,18 @@ SCENARIOS = (
   'walking-4',
   'walking-6',
   'walking-10',
+  'bridge-4',
+  'bridge-6',
+  'bridge-10',
 )
 STONE_SPACING = (0.46, 0.52)
 """Centre distances (m) of two stones side by side: a stone's feet (0.31 m to each side) stay
 clear of its neighbour's shell.  With a carapace the stones stand 0.01-0.07 m further apart than
 its width, so the plates nearly touch."""
 GAITS = ('tripod', 'bound')
+BRIDGE_EXIT = 30
+"""Control steps without a robot on its back that end a `bridge-K` robot's bridge state (as
+``BridgeConfig.exit_steps``)."""
 SHELL_TOP = robot.STAND_HEIGHT + 0.055
 """Height (m) of a standing stone's shell top (and of its carapace's top)."""
 
@@ -176,8 +186,13 @@ class Probe:
 
   @property
   def walking(self) -> bool:
-    """Whether the stones walk the climber's gait (``walking-K``) rather than stand."""
-    return self.name.startswith('walking-')
+    """Whether the stones walk the climber's gait (``walking-K``, ``bridge-K``) rather than stand."""
+    return self.name.startswith(('walking-', 'bridge-'))
+
+  @property
+  def bridge(self) -> bool:
+    """Whether a robot freezes while another stands on it (``bridge-K``)."""
+    return self.name.startswith('bridge-')
 
 
 def build_probe(
@@ -233,7 +248,7 @@ def _platform_scene(cfg: scene.SceneConfig, top: float) -> scene.Scene:
 
 
 def _stones(name: str) -> int:
-  """Stones of a ``stones-K`` / ``on-stones-K`` / ``walking-K`` scenario: K, in rows of two."""
+  """Stones of a ``stones-K`` / ``on-stones-K`` / ``walking-K`` / ``bridge-K`` scenario: K, in rows of two."""
   return int(name.rsplit('-', 1)[1])
 
 
@@ -326,6 +341,28 @@ def succeeded(probe: Probe, xyz: np.ndarray, up: np.ndarray) -> bool:
   return bool(((x > probe.x_face + 0.3) & (z > probe.step_height + 0.03) & upright).any())
 
 
+def carried(probe: Probe, d: mujoco.MjData) -> np.ndarray:
+  """(robots,) bool: another robot presses down on one's body geoms (shell, tail, carapace):
+  a contact above its torso's centre whose normal points up to the other robot within 45° of
+  vertical -- a robot stands or lies on its back (a neighbour's plate edge touching from the
+  side, or a plate this robot's own slid onto, does not count)."""
+  ix = probe.scene.index
+  body = {int(g): i for i, geoms in enumerate(ix.body_geom) for g in geoms}
+  out = np.zeros(len(ix.torso_body), bool)
+  for c in d.contact[: d.ncon]:
+    # the contact normal points from geom1 to geom2: up from robot i's geom to the other's
+    for a, b, sign in ((c.geom1, c.geom2, 1.0), (c.geom2, c.geom1, -1.0)):
+      i = body.get(int(a))
+      if (
+        i is not None
+        and ix.geom_robot[b] not in (-1, i)
+        and c.pos[2] > d.xpos[ix.torso_body[i], 2]
+        and sign * c.frame[2] > 0.7
+      ):
+        out[i] = True
+  return out
+
+
 def diverged(d: mujoco.MjData) -> bool:
   """Whether C MuJoCo met a NaN/Inf or huge value in ``d`` (it then resets the state, so a
   finite ``qpos`` alone does not show it)."""
@@ -351,12 +388,20 @@ def attempt(probe: Probe, gait: Gait, seed: int, steps: int = 600, record: bool 
   offset = rng.uniform(0.0, period, len(probe.stones)) if probe.walking else None
   substeps = int(round((1.0 / 30.0) / m.opt.timestep))
   track, up, qpos = [], [], []
+  quiet = np.full(len(torsos), BRIDGE_EXIT)  # control steps since a robot was last on one's back
+  bridged = np.zeros(len(torsos), int)
   for k in range(steps):
     for j, i in enumerate(probe.stones):
       sp = hold if offset is None else gait.setpoints(k / 30.0 + offset[j], pitch_of(d.xmat[torsos[i]]))
       d.ctrl[ix.actuator[i]] = _ctrl(probe, d, i, sp, gait.max_speed)
     sp = gait.setpoints(k / 30.0, pitch_of(d.xmat[torsos[probe.climber]]))
     d.ctrl[ix.actuator[probe.climber]] = _ctrl(probe, d, probe.climber, sp, gait.max_speed)
+    if probe.bridge:  # the bridge state: no joint motion while a robot is on one's back
+      quiet = np.where(carried(probe, d), 0, quiet + 1)
+      frozen = quiet < BRIDGE_EXIT
+      bridged += frozen
+      for i in np.flatnonzero(frozen):
+        d.ctrl[ix.actuator[i]] = 0.0
     for _ in range(substeps):
       mujoco.mj_step(m, d)
     # C MuJoCo resets the state after a divergence (finite again): its warning counter says so
@@ -379,6 +424,8 @@ def attempt(probe: Probe, gait: Gait, seed: int, steps: int = 600, record: bool 
   if probe.walking:
     out['climbed'] = sum(succeeded(probe, track[:, i], up[:, i]) for i in range(track.shape[1]))
     out['stones_flipped'] = int((up[:, list(probe.stones)] < 0).any(axis=0).sum())
+  if probe.bridge:
+    out['bridge_steps'] = int(bridged.sum())
   if record:
     out['qpos'] = np.asarray(qpos)
   return out
@@ -419,8 +466,9 @@ def feasibility(probe: Probe, gaits: Sequence[Gait], seeds: Sequence[int], steps
       n_ok += r['ok']
       flips += r['flipped']
       nans += r['nonfinite']
-      climbed += r.get('climbed', 0)
-      stones_flipped += r.get('stones_flipped', 0)
+      if probe.walking and not r['nonfinite']:
+        climbed += r['climbed']
+        stones_flipped += r['stones_flipped']
     ok += n_ok
     per_gait.append(n_ok)
   n = len(gaits) * len(seeds)
