@@ -77,6 +77,19 @@ def test_the_step_is_climbable_from_a_shell_top_high_platform():
   assert sum(r['ok'] for r in results) >= 2, results
 
 
+def test_a_shell_high_box_stops_the_ch3_oscillator_that_climbs_onto_a_robot():
+  """`up-platform`: the box a climber gets up the step from (`platform`) cannot itself be
+  climbed from the floor -- the Ch3 oscillator walks into its side and stays on the floor, where
+  the same gait gets onto a standing robot's back (docs/climbing.md, 0 of 16 against 13)."""
+  rc = robot.RobotConfig(joint_range='narrow', carapace=robot.CARAPACE_CLIMB)
+  gait = climbing.OscillatorGait()  # the Ch3 preset's oscillator, 0.35 : 0.3 : 2 Hz
+  up = climbing.build_probe('up-platform', rc)
+  runs = [climbing.attempt(up, gait, seed, steps=400) for seed in range(2)]
+  assert all(not r['ok'] and not r['flipped'] and r['z_max'] < climbing.SHELL_TOP + 0.1 for r in runs), runs
+  box_back = up.x_face - 1.0
+  assert all(box_back - 0.5 < r['x_max'] < box_back for r in runs), runs  # pressed against its side
+
+
 def test_two_carapace_stones_carry_a_climber_up_the_step():
   """Standing on two carapace robots at the face, a scripted tripod gets onto the 0.36 m step
   top, upright, from a good share of randomised placements; the same gait from the same

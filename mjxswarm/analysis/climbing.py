@@ -15,6 +15,7 @@ Scenarios (the step's face at ``x_face``, thesis Ch3 §3.1.1, Ch6 §6.1):
 | `onto`     | climber behind one standing robot on flat ground | torso over the stone's and above 0.30 m, upright |
 | `alone`    | climber 1 m before the 0.36 m face | torso on the step top, upright |
 | `platform` | climber on a 0.21 m box (a stone's shell-top height) at the face | torso on the step top |
+| `up-platform` | as `platform`, the climber on the floor 0.6 m behind the box | torso on the step top |
 | `stones-2` | two stones side by side at the face, climber 1.6 m behind | torso on the step top |
 | `stones-4` | 2 × 2 stones at the face, climber 2.2 m behind | torso on the step top |
 | `on-stones-2` | as `stones-2`, the climber standing on the two stones | torso on the step top |
@@ -51,6 +52,7 @@ SCENARIOS = (
   'onto',
   'alone',
   'platform',
+  'up-platform',
   'stones-2',
   'stones-4',
   'stones-6',
@@ -204,12 +206,12 @@ def build_probe(
   """The scene of scenario ``name`` (``SCENARIOS``) with the Env's physics options."""
   if name not in SCENARIOS:
     raise ValueError(f'scenario={name!r}; allowed: {list(SCENARIOS)}')
-  robots = {'onto': 2, 'alone': 1, 'platform': 1}.get(name) or _stones(name) + 1
+  robots = {'onto': 2, 'alone': 1, 'platform': 1, 'up-platform': 1}.get(name) or _stones(name) + 1
   arena = arenas.Flat() if name == 'onto' else arenas.Step(height=0.36, face=face)
   cfg = scene.SceneConfig(
     arena=arena, robots=robots, robot=robot_config, placement=scene.Placement(spacing=1.0, jitter=0.0)
   )
-  if name == 'platform':
+  if name in ('platform', 'up-platform'):
     sc = _platform_scene(cfg, top=SHELL_TOP)
   else:
     sc = scene.build_scene(cfg)
@@ -278,6 +280,8 @@ def start(probe: Probe, rng: np.random.Generator) -> mujoco.MjData:
     _place(probe, d, 0, xf - 1.0, rng.uniform(-0.3, 0.3), z, heading(0.2))
   elif probe.name == 'platform':
     _place(probe, d, 0, xf - 0.7 + rng.uniform(-0.1, 0.1), rng.uniform(-0.2, 0.2), z + SHELL_TOP, heading(0.2))
+  elif probe.name == 'up-platform':  # the box spans x_face - 1 .. x_face
+    _place(probe, d, 0, xf - 1.6 + rng.uniform(-0.1, 0.1), rng.uniform(-0.2, 0.2), z, heading(0.2))
   else:
     rows = _stones(probe.name) // 2
     k = 0
