@@ -1,10 +1,11 @@
 """Scripted-climb feasibility sweep (C MuJoCo, CPU): what fraction of randomised placements a
 scripted gait with pitch feedback gets onto a robot or up the 0.36 m step, per scenario,
-step face, shell, carapace and gait kind (mjxswarm.analysis.climbing).  Writes one JSON line per case.
+step face, shell, carapace, ramp and gait kind (mjxswarm.analysis.climbing).  Writes one JSON line per case.
 
   python scripts/climb_feasibility.py --out runs/climb --jobs 16                # every gait, 3 seeds
   python scripts/climb_feasibility.py --out runs/climb --every 3 --seeds 2 --scenarios alone stones-2 on-stones-2
   python scripts/climb_feasibility.py --out runs/climb --carapace 0 0.3         # with and without
+  python scripts/climb_feasibility.py --out runs/climb --carapace 0.3 --ramp 0 0.3   # a ramp behind the carapace
   # the Ch3 controller's widest gait (climbing.OscillatorGait), one row per SWING:LIFT:FREQ
   python scripts/climb_feasibility.py --out runs/climb --scenarios onto --joint-range narrow --carapace 0.3 \
     --shells normal --oscillators 0.35:0.3:2 0.35:0.9:2 --seeds 16
@@ -44,9 +45,9 @@ def _gaits(kind: str, every: int) -> list:
 def _attempts(task):
   """Worker: every seed of one gait in one case; the probe is built once per process."""
   case, gait_index, seeds, steps, every = task
-  name, carapace, shell, kind, face, joint_range = case
+  name, carapace, ramp, shell, kind, face, joint_range = case
   if case not in _PROBES:
-    rc = robot.RobotConfig(shell=shell, joint_range=joint_range, carapace=carapace)
+    rc = robot.RobotConfig(shell=shell, joint_range=joint_range, carapace=carapace, ramp=ramp)
     _PROBES[case] = climbing.build_probe(name, rc, face='vertical' if face == '-' else face)
   gait = _gaits(kind, every)[gait_index]
   return case, [climbing.attempt(_PROBES[case], gait, s, steps) for s in range(seeds)]
@@ -64,6 +65,9 @@ def main(argv=None):
     nargs='+',
     default=[0.0],
     help='RobotConfig.carapace half-widths (0: none; 0.3 = robot.CARAPACE_CLIMB)',
+  )
+  p.add_argument(
+    '--ramp', type=float, nargs='+', default=[0.0], help='RobotConfig.ramp lengths (0: none; needs a carapace)'
   )
   p.add_argument('--joint-range', default='wide', choices=sorted(robot.JOINT_RANGES))
   p.add_argument('--kinds', nargs='+', default=list(climbing.GAITS), choices=climbing.GAITS)
@@ -95,8 +99,11 @@ def main(argv=None):
   a = p.parse_args(argv)
   if min(a.every, a.seeds, a.steps, a.jobs) < 1:
     p.error('--every, --seeds, --steps and --jobs must be >= 1')
-  for c in a.carapace:
-    robot.RobotConfig(carapace=c)  # refuse a bad value before any work
+  try:
+    for c, r in itertools.product(a.carapace, a.ramp):
+      robot.RobotConfig(carapace=c, ramp=r)  # refuse a bad value before any work
+  except ValueError as e:
+    p.error(str(e))
   kinds = a.kinds
   if a.oscillators:
     try:
@@ -111,11 +118,11 @@ def main(argv=None):
   out.mkdir(parents=True, exist_ok=True)
   path = out / 'feasibility.jsonl'
   cases = [
-    (name, c, shell, kind, face, a.joint_range)
-    for name, c, shell, kind in itertools.product(a.scenarios, a.carapace, a.shells, kinds)
+    (name, c, r, shell, kind, face, a.joint_range)
+    for name, c, r, shell, kind in itertools.product(a.scenarios, a.carapace, a.ramp, a.shells, kinds)
     for face in (['-'] if name == 'onto' else a.faces)
   ]
-  n_gaits = {case: len(_gaits(case[3], a.every)) for case in cases}
+  n_gaits = {case: len(_gaits(case[4], a.every)) for case in cases}
   tasks = [(case, g, a.seeds, a.steps, a.every) for case in cases for g in range(n_gaits[case])]
   results = {case: [] for case in cases}
   t0 = time.time()
@@ -124,13 +131,14 @@ def main(argv=None):
       results[case].append(rs)
       if len(results[case]) < n_gaits[case]:
         continue
-      name, c, shell, kind, face, jr = case
+      name, c, r, shell, kind, face, jr = case
       flat = [r for rs in results[case] for r in rs]
       row = dict(
         scenario=name,
         face=face,
         shell=shell,
         carapace=c,
+        ramp=r,
         joint_range=jr,
         gait=kind,
         gaits=n_gaits[case],
@@ -144,6 +152,8 @@ def main(argv=None):
         elapsed_s=round(time.time() - t0, 1),
       )
       row['fraction'] = row['succeeded'] / row['attempts']
+      if name.startswith(('stones-', 'walking-', 'bridge-')):  # the climber got onto the stones' backs
+        row['climber_on_stones'] = sum(r['on_stones'] for r in flat if not r['nonfinite'])
       if name.startswith(('walking-', 'bridge-')):  # every robot walks: how many got up, how many turned over
         row['robots_climbed'] = sum(r['climbed'] for r in flat if not r['nonfinite'])
         row['stones_flipped'] = sum(r['stones_flipped'] for r in flat if not r['nonfinite'])
@@ -160,7 +170,7 @@ def draw(a, kind: str) -> None:
   from mjxswarm.sim import render
 
   name, face = a.scenarios[0], a.faces[0]
-  rc = robot.RobotConfig(shell=a.shells[0], joint_range=a.joint_range, carapace=a.carapace[0])
+  rc = robot.RobotConfig(shell=a.shells[0], joint_range=a.joint_range, carapace=a.carapace[0], ramp=a.ramp[0])
   probe = climbing.build_probe(name, rc, face=face)
   r = climbing.attempt(probe, _gaits(kind, a.every)[0], a.strip_seed, a.steps, record=True)
   camera, view = a.strip_camera, {}

@@ -1,5 +1,5 @@
-"""scripts/climb_feasibility.py's --oscillators: SWING:LIFT:FREQ becomes the Ch3 oscillator gait,
-and a malformed value is refused by name before any probe is built."""
+"""scripts/climb_feasibility.py: --oscillators SWING:LIFT:FREQ becomes the Ch3 oscillator gait,
+and a malformed value (or a ramp without a carapace) is refused by name before any probe is built."""
 
 from __future__ import annotations
 
@@ -22,4 +22,11 @@ def test_a_malformed_spec_is_refused_before_any_work(spec, tmp_path, capsys):
   with pytest.raises(SystemExit):
     climb_feasibility.main(['--out', str(tmp_path / 'out'), '--oscillators', spec])
   assert '--oscillators' in capsys.readouterr().err
+  assert not (tmp_path / 'out').exists()
+
+
+def test_a_ramp_without_a_carapace_is_refused_before_any_work(tmp_path, capsys):
+  with pytest.raises(SystemExit):
+    climb_feasibility.main(['--out', str(tmp_path / 'out'), '--carapace', '0', '0.3', '--ramp', '0.3'])
+  assert 'RobotConfig.ramp=0.3 needs a carapace' in capsys.readouterr().err
   assert not (tmp_path / 'out').exists()

@@ -183,6 +183,50 @@ def test_carapace_geometry(shell):
       robot.RobotConfig(carapace=bad)
 
 
+def test_ramp_geometry():
+  """The ramp's top surface starts on the carapace's rear top edge and slopes down behind at
+  RAMP_ANGLE, ending 0.06 m above the floor (0.3 m long, normal shell); the mass stays 2.68 kg;
+  a ramp without a carapace or of a bad length is refused, naming the field."""
+  rc = robot.RobotConfig(carapace=0.3, ramp=0.3)
+  sc = scene.build_scene(scene.SceneConfig(arena=arenas.Flat(), robots=1, robot=rc))
+  m, ix = sc.model, sc.index
+  d = mujoco.MjData(m)
+  d.qpos[ix.root_qpos[0] + 2] = robot.STAND_HEIGHT
+  mujoco.mj_forward(m, d)
+  plate, ramp = ix.body_geom[0][3], ix.body_geom[0][4]
+  assert m.geom(ramp).name.endswith('ramp') and rc.body_geoms[-1] == 'ramp'
+  torso = ix.torso_body[0]
+  local = lambda p: d.xmat[torso].reshape(3, 3).T @ (p - d.xpos[torso]) + [0, 0, robot.STAND_HEIGHT]
+  rot = d.geom_xmat[ramp].reshape(3, 3)
+  top_mid = d.geom_xpos[ramp] + rot[:, 2] * m.geom_size[ramp, 2]
+  upper = local(top_mid + rot[:, 1] * m.geom_size[ramp, 1])  # robot frame (front +y), z over the floor
+  lower = local(top_mid - rot[:, 1] * m.geom_size[ramp, 1])
+  centre = local(d.geom_xpos[plate])
+  plate_top, plate_rear = centre[2] + m.geom_size[plate, 2], centre[1] - m.geom_size[plate, 1]
+  assert upper[2] == pytest.approx(plate_top, abs=1e-9) and upper[1] == pytest.approx(plate_rear, abs=1e-9)
+  assert lower[2] == pytest.approx(0.06, abs=0.005) and lower[1] < plate_rear - 0.25
+  assert np.degrees(np.arctan2(upper[2] - lower[2], upper[1] - lower[1])) == pytest.approx(30.0)
+  assert m.geom_size[ramp, 0] == pytest.approx(0.3)
+  assert m.body_subtreemass[ix.torso_body[0]] == pytest.approx(2.68)
+  with pytest.raises(ValueError, match='RobotConfig.ramp=0.3 needs a carapace'):
+    robot.RobotConfig(ramp=0.3)
+  for bad in (-0.1, 0.05, 0.5, float('nan')):
+    with pytest.raises(ValueError, match='RobotConfig.ramp'):
+      robot.RobotConfig(carapace=0.3, ramp=bad)
+
+
+def test_a_ramp_gets_the_ch3_oscillator_from_the_floor_onto_the_stones():
+  """`stones-2`, the Ch3 preset's oscillator: with a 0.3 m ramp behind each carapace the climber
+  ends up standing level on the two stones' backs, without one it never does
+  (docs/climbing.md: 13 against 0 of 16 placements)."""
+  gait = climbing.OscillatorGait()
+  on = {}
+  for ramp in (0.0, 0.3):
+    probe = climbing.build_probe('stones-2', robot.RobotConfig(joint_range='narrow', carapace=0.3, ramp=ramp))
+    on[ramp] = [climbing.attempt(probe, gait, seed, steps=400)['on_stones'] for seed in range(3)]
+  assert sum(on[0.3]) >= 2 and not any(on[0.0]), on
+
+
 def test_pitch_is_the_sensors_pitch():
   """climbing.pitch_of (numpy, for the C loop) equals the pitch of sensors.roll_pitch_of."""
   from mjxswarm.sim import sensors

@@ -77,6 +77,9 @@ BRIDGE_EXIT = 30
 ``BridgeConfig.exit_steps``)."""
 SHELL_TOP = robot.STAND_HEIGHT + 0.055
 """Height (m) of a standing stone's shell top (and of its carapace's top)."""
+ON_STONES_Z = SHELL_TOP + 0.12
+"""Torso height (m) above which a level climber (up axis z > 0.9) stands on the stones' backs
+(there: 0.365 m; with its feet on the floor at most 0.22 m, level)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -381,7 +384,8 @@ def attempt(probe: Probe, gait: Gait, seed: int, steps: int = 600, record: bool 
   (for :func:`mjxswarm.analysis.video.rollout_frames` on ``probe.scene``).  ``flipped``,
   ``z_max`` and ``x_max`` are the climber's; in a ``walking-K`` scenario ``ok`` is any robot's
   climb, ``climbed`` counts the robots that reached the step top and ``stones_flipped`` the
-  stones that turned over."""
+  stones that turned over.  ``on_stones``: the climber stood level on the stones' backs at some
+  step (torso above ``ON_STONES_Z``, up axis z > 0.9)."""
   rng = np.random.default_rng(seed)
   d = start(probe, rng)
   m, ix = probe.model, probe.scene.index
@@ -424,6 +428,7 @@ def attempt(probe: Probe, gait: Gait, seed: int, steps: int = 600, record: bool 
     flipped=bool((up[:, c] < 0).any()),
     z_max=float(track[:, c, 2].max()),
     x_max=float(track[:, c, 0].max()),
+    on_stones=bool(((track[:, c, 2] > ON_STONES_Z) & (up[:, c] > 0.9)).any()),
   )
   if probe.walking:
     out['climbed'] = sum(succeeded(probe, track[:, i], up[:, i]) for i in range(track.shape[1]))

@@ -9,6 +9,7 @@ attaches an already-configured robot N times.
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import jax
 import jax.numpy as jp
@@ -48,6 +49,9 @@ CARAPACE_CLIMB = 0.3
 """A carapace half-width wider than the stance (feet 0.26-0.28 m to each side): for climbing."""
 CARAPACE_THICKNESS = 0.04
 CARAPACE_MASS = 0.4
+RAMP_ANGLE = math.pi / 6
+"""A ramp's slope below the horizontal (30°): a 0.3 m ramp ends 0.06 m above the floor."""
+RAMP_MASS = 0.1
 
 STAND_HEIGHT = 0.155
 """Torso-centre height above the floor when standing with all joints at 0 (m)."""
@@ -70,6 +74,10 @@ class RobotConfig:
       standing side by side into one flat platform that another robot stands on with its
       feet (docs/climbing.md); the plate spans the shell's length, its top is the shell top,
       and it takes 0.4 kg of the shell's mass (the total stays 2.68 kg).
+    ramp: length (m) of a plate as wide as the carapace that slopes down from the carapace's
+      rear edge at ``RAMP_ANGLE`` (ours), 0 for none; needs a carapace.  A robot behind walks up
+      it onto the carapace, where a heap or row of carapace robots otherwise stands before it
+      as a shell-high wall (docs/climbing.md).  It takes 0.1 kg of the shell's mass.
   """
 
   joint_range: str = 'wide'
@@ -78,6 +86,7 @@ class RobotConfig:
   servo_kp: float = 40.0
   max_torque: float = 8.0
   carapace: float = 0.0
+  ramp: float = 0.0
 
   def __post_init__(self):
     check_choice('RobotConfig', 'joint_range', self.joint_range, sorted(JOINT_RANGES))
@@ -88,11 +97,16 @@ class RobotConfig:
     c = self.carapace
     if not is_number(c) or not (c == 0 or 0.1 <= c <= 0.4):
       raise ValueError(f'RobotConfig.carapace={c!r}; allowed: 0 (none) or a half-width in 0.1 .. 0.4 m')
+    r = self.ramp
+    if not is_number(r) or not (r == 0 or 0.1 <= r <= 0.4):
+      raise ValueError(f'RobotConfig.ramp={r!r}; allowed: 0 (none) or a length in 0.1 .. 0.4 m')
+    if r and not c:
+      raise ValueError(f'RobotConfig.ramp={r!r} needs a carapace (RobotConfig.carapace in 0.1 .. 0.4 m); it is 0')
 
   @property
   def body_geoms(self) -> tuple:
-    """Names of the robot's colliding body geoms (``BODY_GEOMS`` plus the carapace)."""
-    return BODY_GEOMS + (('carapace',) if self.carapace else ())
+    """Names of the robot's colliding body geoms (``BODY_GEOMS`` plus the carapace and ramp)."""
+    return BODY_GEOMS + (('carapace',) if self.carapace else ()) + (('ramp',) if self.ramp else ())
 
   @property
   def ranges(self) -> np.ndarray:
@@ -136,6 +150,28 @@ def robot_spec(config: RobotConfig = RobotConfig()) -> mujoco.MjSpec:
     )
     for name in ('shell_l', 'shell_r'):
       spec.geom(name).mass -= CARAPACE_MASS / 2
+  if config.ramp:
+    # the plate's top edge on the carapace's rear top edge (local -y is the rear), sloping down
+    shell, a, t = spec.geom('shell_l'), RAMP_ANGLE, CARAPACE_THICKNESS
+    up_slope = np.array([0.0, math.cos(a), math.sin(a)])  # the plate's local y, towards the front
+    normal = np.array([0.0, -math.sin(a), math.cos(a)])  # its local z
+    edge = np.array([0.0, -(0.2 + radius), z + radius])
+    spec.body('torso').add_geom(
+      name='ramp',
+      type=mujoco.mjtGeom.mjGEOM_BOX,
+      pos=(edge - 0.5 * config.ramp * up_slope - 0.5 * t * normal).tolist(),
+      quat=[math.cos(a / 2), math.sin(a / 2), 0.0, 0.0],
+      size=[config.carapace, config.ramp / 2, t / 2],
+      mass=RAMP_MASS,
+      contype=shell.contype,
+      conaffinity=shell.conaffinity,
+      condim=shell.condim,
+      friction=shell.friction,
+      rgba=shell.rgba,
+      group=shell.group,
+    )
+    for name in ('shell_l', 'shell_r'):
+      spec.geom(name).mass -= RAMP_MASS / 2
   return spec
 
 

@@ -219,7 +219,7 @@ class IndexTable:
   actuator: np.ndarray  # (N, 12)
   act: np.ndarray  # (N, 12) activation addresses (integrated targets)
   foot_geom: np.ndarray  # (N, 6)
-  body_geom: np.ndarray  # (N, 3 or 4) shell_l, shell_r, tail[, carapace]
+  body_geom: np.ndarray  # (N, 3 to 5) shell_l, shell_r, tail[, carapace][, ramp]
   touch_site: np.ndarray  # (N, 6)
   touch_sensor: np.ndarray  # (N, 6) sensordata addresses of the feet's contact sensors
   led_site: np.ndarray  # (N, 2) front, rear
@@ -258,6 +258,7 @@ class Scene:
       joint_range=self.config.robot.joint_range,
       shell=self.config.robot.shell,
       carapace=self.config.robot.carapace,
+      ramp=self.config.robot.ramp,
       **{k: v for k, v in self.info.items() if k != 'arena'},
     )
 
