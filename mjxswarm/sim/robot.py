@@ -50,7 +50,7 @@ CARAPACE_CLIMB = 0.3
 CARAPACE_THICKNESS = 0.04
 CARAPACE_MASS = 0.4
 RAMP_ANGLE = math.pi / 6
-"""A ramp's slope below the horizontal (30°): a 0.3 m ramp ends 0.06 m above the floor."""
+"""A ramp's slope below the horizontal (30°): a 0.3 m ramp ends 0.06 m above the floor (normal shell)."""
 RAMP_MASS = 0.1
 
 STAND_HEIGHT = 0.155
