@@ -12,6 +12,7 @@ import pytest
 
 from mjxswarm.sim import arenas, robot, scene
 from mjxswarm.analysis import climbing
+from mjxswarm.evo.controllers.gaits import OscillatorConfig
 from mjxswarm.sim.physics import Env, PhysicsConfig
 
 
@@ -225,6 +226,20 @@ def test_a_ramp_gets_the_ch3_oscillator_from_the_floor_onto_the_stones():
     probe = climbing.build_probe('stones-2', robot.RobotConfig(joint_range='narrow', carapace=0.3, ramp=ramp))
     on[ramp] = [climbing.attempt(probe, gait, seed, steps=400)['on_stones'] for seed in range(3)]
   assert sum(on[0.3]) >= 2 and not any(on[0.0]), on
+
+
+def test_ten_walking_robots_with_ramps_climb_the_step_over_one_another():
+  """`walking-10` with the Ch3 oscillator (lift 0.45): with a ramp behind every carapace, robots
+  walking into the face get onto each other's backs and up the 0.36 m step, which no robot
+  climbs alone; without the ramps none does (docs/climbing.md: 7 against 0 of 16 placements)."""
+  gait = climbing.OscillatorGait(OscillatorConfig(lift=0.45))
+  climbed = {}
+  for ramp, seeds in ((0.3, range(8)), (0.0, range(3))):
+    probe = climbing.build_probe('walking-10', robot.RobotConfig(joint_range='narrow', carapace=0.3, ramp=ramp))
+    runs = [climbing.attempt(probe, gait, seed, steps=800) for seed in seeds]
+    assert not any(r['nonfinite'] for r in runs)
+    climbed[ramp] = [r['climbed'] for r in runs]
+  assert sum(c > 0 for c in climbed[0.3]) >= 2 and sum(climbed[0.0]) == 0, climbed
 
 
 def test_pitch_is_the_sensors_pitch():
