@@ -164,15 +164,19 @@ def test_a_carapace_makes_two_stones_a_floor_to_stand_on():
   assert feet == 0 and body > 0 and z < 0.21 + 0.08, (z, feet, body)
 
 
+def _standing(rc: robot.RobotConfig):
+  """One robot of ``rc`` on flat ground, torso at its standing height: (model, index, data)."""
+  sc = scene.build_scene(scene.SceneConfig(arena=arenas.Flat(), robots=1, robot=rc))
+  d = mujoco.MjData(sc.model)
+  d.qpos[sc.index.root_qpos[0] + 2] = robot.STAND_HEIGHT
+  mujoco.mj_forward(sc.model, d)
+  return sc.model, sc.index, d
+
+
 @pytest.mark.parametrize('shell', ['normal', 'thick'])
 def test_carapace_geometry(shell):
   """The plate's top is the shell top, it spans the shell's length, the mass stays 2.68 kg."""
-  rc = robot.RobotConfig(shell=shell, carapace=0.3)
-  sc = scene.build_scene(scene.SceneConfig(arena=arenas.Flat(), robots=1, robot=rc))
-  m, ix = sc.model, sc.index
-  d = mujoco.MjData(m)
-  d.qpos[ix.root_qpos[0] + 2] = robot.STAND_HEIGHT
-  mujoco.mj_forward(m, d)
+  m, ix, d = _standing(robot.RobotConfig(shell=shell, carapace=0.3))
   shell_g, plate = ix.body_geom[0][0], ix.body_geom[0][3]
   assert m.geom(plate).name.endswith('carapace')
   top = d.geom_xpos[shell_g, 2] + m.geom_size[shell_g, 0]
@@ -189,11 +193,7 @@ def test_ramp_geometry():
   RAMP_ANGLE, ending 0.06 m above the floor (0.3 m long, normal shell); the mass stays 2.68 kg;
   a ramp without a carapace or of a bad length is refused, naming the field."""
   rc = robot.RobotConfig(carapace=0.3, ramp=0.3)
-  sc = scene.build_scene(scene.SceneConfig(arena=arenas.Flat(), robots=1, robot=rc))
-  m, ix = sc.model, sc.index
-  d = mujoco.MjData(m)
-  d.qpos[ix.root_qpos[0] + 2] = robot.STAND_HEIGHT
-  mujoco.mj_forward(m, d)
+  m, ix, d = _standing(rc)
   plate, ramp = ix.body_geom[0][3], ix.body_geom[0][4]
   assert m.geom(ramp).name.endswith('ramp') and rc.body_geoms[-1] == 'ramp'
   torso = ix.torso_body[0]

@@ -133,46 +133,52 @@ def robot_spec(config: RobotConfig = RobotConfig()) -> mujoco.MjSpec:
     geom.fromto = [x, -0.2, z, x, 0.2, z]
     geom.size[0] = radius
   if config.carapace:
-    shell = spec.geom('shell_l')
     half_len = 0.2 + radius
-    spec.body('torso').add_geom(
-      name='carapace',
-      type=mujoco.mjtGeom.mjGEOM_BOX,
-      pos=[0.0, 0.0, z + radius - CARAPACE_THICKNESS / 2],
-      size=[config.carapace, half_len, CARAPACE_THICKNESS / 2],
-      mass=CARAPACE_MASS,
-      contype=shell.contype,
-      conaffinity=shell.conaffinity,
-      condim=shell.condim,
-      friction=shell.friction,
-      rgba=shell.rgba,
-      group=shell.group,
+    _add_plate(
+      spec,
+      'carapace',
+      [0.0, 0.0, z + radius - CARAPACE_THICKNESS / 2],
+      [1.0, 0.0, 0.0, 0.0],
+      [config.carapace, half_len, CARAPACE_THICKNESS / 2],
+      CARAPACE_MASS,
     )
-    for name in ('shell_l', 'shell_r'):
-      spec.geom(name).mass -= CARAPACE_MASS / 2
   if config.ramp:
     # the plate's top edge on the carapace's rear top edge (local -y is the rear), sloping down
-    shell, a, t = spec.geom('shell_l'), RAMP_ANGLE, CARAPACE_THICKNESS
+    a, t = RAMP_ANGLE, CARAPACE_THICKNESS
     up_slope = np.array([0.0, math.cos(a), math.sin(a)])  # the plate's local y, towards the front
     normal = np.array([0.0, -math.sin(a), math.cos(a)])  # its local z
     edge = np.array([0.0, -(0.2 + radius), z + radius])
-    spec.body('torso').add_geom(
-      name='ramp',
-      type=mujoco.mjtGeom.mjGEOM_BOX,
-      pos=(edge - 0.5 * config.ramp * up_slope - 0.5 * t * normal).tolist(),
-      quat=[math.cos(a / 2), math.sin(a / 2), 0.0, 0.0],
-      size=[config.carapace, config.ramp / 2, t / 2],
-      mass=RAMP_MASS,
-      contype=shell.contype,
-      conaffinity=shell.conaffinity,
-      condim=shell.condim,
-      friction=shell.friction,
-      rgba=shell.rgba,
-      group=shell.group,
+    _add_plate(
+      spec,
+      'ramp',
+      (edge - 0.5 * config.ramp * up_slope - 0.5 * t * normal).tolist(),
+      [math.cos(a / 2), math.sin(a / 2), 0.0, 0.0],
+      [config.carapace, config.ramp / 2, t / 2],
+      RAMP_MASS,
     )
-    for name in ('shell_l', 'shell_r'):
-      spec.geom(name).mass -= RAMP_MASS / 2
   return spec
+
+
+def _add_plate(spec: mujoco.MjSpec, name: str, pos, quat, size, mass: float) -> None:
+  """A box on the torso that collides as the shell does, its mass taken from the two shell
+  capsules (the robot's total mass stays the same)."""
+  shell = spec.geom('shell_l')
+  spec.body('torso').add_geom(
+    name=name,
+    type=mujoco.mjtGeom.mjGEOM_BOX,
+    pos=pos,
+    quat=quat,
+    size=size,
+    mass=mass,
+    contype=shell.contype,
+    conaffinity=shell.conaffinity,
+    condim=shell.condim,
+    friction=shell.friction,
+    rgba=shell.rgba,
+    group=shell.group,
+  )
+  for shell_name in ('shell_l', 'shell_r'):
+    spec.geom(shell_name).mass -= mass / 2
 
 
 # ----------------------------------------------------------------------------- heading
