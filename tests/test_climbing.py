@@ -231,8 +231,8 @@ def test_a_ramp_gets_the_ch3_oscillator_from_the_floor_onto_the_stones():
 def test_walking_robots_with_ramps_climb_the_step_over_one_another():
   """`walking-10` (ten stones and the climber) with the Ch3 oscillator (lift 0.45): with a ramp
   behind every carapace, robots walking into the face get onto each other's backs and up the
-  0.36 m step, which no robot climbs alone; without the ramps none does (docs/climbing.md: 7
-  against 0 of 16 placements)."""
+  0.36 m step, which no robot climbs alone; without the ramps none does (docs/climbing.md: 6
+  against 0 of 16 placements at lift 0.45, normal shell)."""
   gait = climbing.OscillatorGait(OscillatorConfig(lift=0.45))
   climbed = {}
   for ramp, seeds in ((0.3, range(8)), (0.0, range(3))):

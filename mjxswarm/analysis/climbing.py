@@ -287,11 +287,16 @@ def start(probe: Probe, rng: np.random.Generator) -> mujoco.MjData:
     _place(probe, d, 0, xf - 1.6 + rng.uniform(-0.1, 0.1), rng.uniform(-0.2, 0.2), z, heading(0.2))
   else:
     rows = _stones(probe.name) // 2
-    k = 0
+    # a ramp reaches this far behind its robot's shell: the row behind stands that much further back
+    rc = probe.scene.config.robot
+    ramp_dx = rc.ramp * math.cos(robot.RAMP_ANGLE)
+    k, x = 0, at_face
     for row in range(rows):
-      x = at_face - row * rng.uniform(0.6, 0.7)
+      gap = rng.uniform(0.6, 0.7)  # centre to centre, from the row in front (drawn for row 0 too)
+      if row:
+        x = x - gap - ramp_dx
       # side by side: a stone's feet (0.31 m to each side) clear its neighbour's shell
-      c = probe.scene.config.robot.carapace
+      c = rc.carapace
       lo, hi = STONE_SPACING if not c else (2 * c + 0.01, 2 * c + 0.07)
       half_gap = 0.5 * rng.uniform(lo, hi)
       for side in (1, -1):
@@ -314,7 +319,8 @@ def start(probe: Probe, rng: np.random.Generator) -> mujoco.MjData:
         probe,
         d,
         probe.climber,
-        at_face - 1.3 - 0.6 * (rows - 1) + rng.uniform(-0.2, 0.2),
+        # 1.0-1.6 m behind the rear row's centre (and behind its ramp)
+        at_face - 1.3 - 0.6 * (rows - 1) - 0.1 * max(0, rows - 2) - rows * ramp_dx + rng.uniform(-0.2, 0.2),
         rng.uniform(-0.1, 0.1),
         z,
         heading(0.2),
