@@ -131,34 +131,22 @@ def main(argv=None):
       results[case].append(rs)
       if len(results[case]) < n_gaits[case]:
         continue
-      name, c, r, shell, kind, face, jr = case
-      flat = [r for rs in results[case] for r in rs]
+      name, c, ramp, shell, kind, face, jr = case
+      counts = climbing.tally(name, results[case])
       row = dict(
         scenario=name,
         face=face,
         shell=shell,
         carapace=c,
-        ramp=r,
+        ramp=ramp,
         joint_range=jr,
         gait=kind,
         gaits=n_gaits[case],
         seeds=a.seeds,
         steps=a.steps,
-        attempts=len(flat),
-        succeeded=sum(r['ok'] for r in flat),
-        flipped=sum(r['flipped'] for r in flat),
-        nonfinite=sum(r['nonfinite'] for r in flat),
-        best_gait_successes=max(sum(r['ok'] for r in rs) for rs in results[case]),
+        **{k: v for k, v in counts.items() if k != 'scenario'},
         elapsed_s=round(time.time() - t0, 1),
       )
-      row['fraction'] = row['succeeded'] / row['attempts']
-      if name.startswith(('stones-', 'walking-', 'bridge-')):  # the climber got onto the stones' backs
-        row['climber_on_stones'] = sum(r['on_stones'] for r in flat if not r['nonfinite'])
-      if name.startswith(('walking-', 'bridge-')):  # every robot walks: how many got up, how many turned over
-        row['robots_climbed'] = sum(r['climbed'] for r in flat if not r['nonfinite'])
-        row['stones_flipped'] = sum(r['stones_flipped'] for r in flat if not r['nonfinite'])
-      if name.startswith('bridge-'):  # robot-steps spent in the bridge state
-        row['bridge_steps'] = sum(r['bridge_steps'] for r in flat if not r['nonfinite'])
       with path.open('a') as f:
         f.write(json.dumps(row) + '\n')
       print(json.dumps(row), flush=True)

@@ -363,3 +363,17 @@ def test_the_bridge_rule_sees_a_robot_on_ones_back_and_not_a_neighbour_beside_on
     mujoco.mj_step(m, d)
   on = climbing.carried(probe, d)
   assert on[0] and not on[probe.climber], on
+
+
+def test_tally_counts_per_gait_and_leaves_non_finite_attempts_out_of_the_robot_counts():
+  """`climbing.tally` (the sweep's and `feasibility`'s counts) on hand-made attempt results."""
+  ok = dict(ok=True, flipped=False, nonfinite=False, on_stones=True, climbed=2, stones_flipped=1, bridge_steps=5)
+  no = dict(ok=False, flipped=True, nonfinite=False, on_stones=False, climbed=0, stones_flipped=3, bridge_steps=7)
+  nan = dict(ok=False, flipped=True, nonfinite=True, z_max=float('nan'))  # as attempt() returns it
+  t = climbing.tally('bridge-4', [[ok, nan], [ok, ok, no]])
+  assert (t['attempts'], t['succeeded'], t['flipped'], t['nonfinite'], t['best_gait_successes']) == (5, 3, 2, 1, 2)
+  assert t['fraction'] == pytest.approx(0.6)
+  assert (t['climber_on_stones'], t['robots_climbed'], t['stones_flipped'], t['bridge_steps']) == (3, 6, 6, 22)
+  assert set(climbing.tally('onto', [[ok]])) == {'scenario', 'attempts', 'succeeded', 'flipped', 'nonfinite',
+                                                 'best_gait_successes', 'fraction'}
+  assert 'bridge_steps' not in climbing.tally('walking-4', [[ok]]) and 'robots_climbed' not in climbing.tally('stones-2', [[ok]])

@@ -35,6 +35,7 @@ control steps without one on its back.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from typing import Sequence, Union
 
@@ -43,6 +44,7 @@ import mujoco
 import numpy as np
 
 from mjxswarm.config import check_int, check_instance, check_range
+from mjxswarm.evo.controllers.cpg import BridgeConfig
 from mjxswarm.evo.controllers.gaits import OscillatorConfig, oscillator_angles
 from mjxswarm.sim import arenas, robot, scene
 from mjxswarm.sim.physics import Env, PhysicsConfig
@@ -72,9 +74,9 @@ STONE_SPACING = (0.46, 0.52)
 clear of its neighbour's shell.  With a carapace the stones stand 0.01-0.07 m further apart than
 its width, so the plates nearly touch."""
 GAITS = ('tripod', 'bound')
-BRIDGE_EXIT = 30
-"""Control steps without a robot on its back that end a `bridge-K` robot's bridge state (as
-``BridgeConfig.exit_steps``)."""
+BRIDGE_EXIT = BridgeConfig().exit_steps
+"""Control steps without a robot on its back that end a `bridge-K` robot's bridge state (the
+Ch3 controller's ``BridgeConfig.exit_steps``)."""
 SHELL_TOP = robot.STAND_HEIGHT + 0.055
 """Height (m) of a standing stone's shell top (and of its carapace's top)."""
 ON_STONES_Z = SHELL_TOP + 0.12
@@ -198,6 +200,11 @@ class Probe:
   def bridge(self) -> bool:
     """Whether a robot freezes while another stands on it (``bridge-K``)."""
     return self.name.startswith('bridge-')
+
+  @functools.cached_property
+  def body_owner(self) -> dict:
+    """geom id -> robot index, for every robot's body geoms (shell, tail, carapace, ramp)."""
+    return {int(g): i for i, geoms in enumerate(self.scene.index.body_geom) for g in geoms}
 
 
 def build_probe(
@@ -359,8 +366,7 @@ def carried(probe: Probe, d: mujoco.MjData) -> np.ndarray:
   a contact above its torso's centre whose normal points up to the other robot within 45° of
   vertical -- a robot stands or lies on its back (a neighbour's plate edge touching from the
   side, or a plate this robot's own slid onto, does not count)."""
-  ix = probe.scene.index
-  body = {int(g): i for i, geoms in enumerate(ix.body_geom) for g in geoms}
+  ix, body = probe.scene.index, probe.body_owner
   out = np.zeros(len(ix.torso_body), bool)
   for c in d.contact[: d.ncon]:
     # the contact normal points from geom1 to geom2: up from robot i's geom to the other's
@@ -428,8 +434,10 @@ def attempt(probe: Probe, gait: Gait, seed: int, steps: int = 600, record: bool 
       qpos.append(d.qpos.copy())
   track, up = np.asarray(track), np.asarray(up)
   c = probe.climber
+  # walking stones: every robot's track counts; standing stones: the climber's alone
+  up_top = [succeeded(probe, track[:, i], up[:, i]) for i in (range(track.shape[1]) if probe.walking else [c])]
   out = dict(
-    ok=succeeded(probe, track if probe.walking else track[:, c], up if probe.walking else up[:, c]),
+    ok=any(up_top),
     nonfinite=False,
     flipped=bool((up[:, c] < 0).any()),
     z_max=float(track[:, c, 2].max()),
@@ -437,7 +445,7 @@ def attempt(probe: Probe, gait: Gait, seed: int, steps: int = 600, record: bool 
     on_stones=bool(((track[:, c, 2] > ON_STONES_Z) & (up[:, c] > 0.9)).any()),
   )
   if probe.walking:
-    out['climbed'] = sum(succeeded(probe, track[:, i], up[:, i]) for i in range(track.shape[1]))
+    out['climbed'] = sum(up_top)
     out['stones_flipped'] = int((up[:, list(probe.stones)] < 0).any(axis=0).sum())
   if probe.bridge:
     out['bridge_steps'] = int(bridged.sum())
@@ -469,32 +477,36 @@ def gait_sample(kind: str = 'tripod', every: int = 1) -> Sequence[ClimbGait]:
   return [grid[i] for i in sorted(order)]
 
 
-def feasibility(probe: Probe, gaits: Sequence[Gait], seeds: Sequence[int], steps: int = 600) -> dict:
-  """Every gait × seed attempt of ``probe``: counts of successes, flips and NaNs (and, with
-  walking stones, of the robots that climbed and the stones that turned over)."""
-  ok = flips = nans = climbed = stones_flipped = 0
-  per_gait = []
-  for g in gaits:
-    n_ok = 0
-    for s in seeds:
-      r = attempt(probe, g, s, steps)
-      n_ok += r['ok']
-      flips += r['flipped']
-      nans += r['nonfinite']
-      if probe.walking and not r['nonfinite']:
-        climbed += r['climbed']
-        stones_flipped += r['stones_flipped']
-    ok += n_ok
-    per_gait.append(n_ok)
-  n = len(gaits) * len(seeds)
-  return dict(
-    scenario=probe.name,
-    attempts=n,
-    succeeded=ok,
-    fraction=ok / n,
-    flipped=flips,
-    nonfinite=nans,
-    best_gait_successes=max(per_gait),
-    seeds=len(seeds),
-    **(dict(robots_climbed=climbed, stones_flipped=stones_flipped) if probe.walking else {}),
+def tally(name: str, runs: Sequence[Sequence[dict]]) -> dict:
+  """Counts over ``runs`` (one list of :func:`attempt` results per gait) of scenario ``name``:
+  attempts, successes, the climber's flips, NaNs, the best gait's successes; with stones also
+  the attempts that put the climber on their backs; with walking stones the robots that got up
+  and the stones that turned over; with the bridge state the robot-steps spent in it.  The
+  per-robot counts leave out attempts that went non-finite (they stopped early)."""
+  flat = [r for rs in runs for r in rs]
+  finite = [r for r in flat if not r['nonfinite']]
+  out = dict(
+    scenario=name,
+    attempts=len(flat),
+    succeeded=sum(r['ok'] for r in flat),
+    flipped=sum(r['flipped'] for r in flat),
+    nonfinite=len(flat) - len(finite),
+    best_gait_successes=max(sum(r['ok'] for r in rs) for rs in runs),
   )
+  out['fraction'] = out['succeeded'] / out['attempts']
+  keys = (
+    (('stones-', 'walking-', 'bridge-'), 'climber_on_stones', 'on_stones'),
+    (('walking-', 'bridge-'), 'robots_climbed', 'climbed'),
+    (('walking-', 'bridge-'), 'stones_flipped', 'stones_flipped'),
+    (('bridge-',), 'bridge_steps', 'bridge_steps'),
+  )
+  for prefixes, column, key in keys:
+    if name.startswith(prefixes):
+      out[column] = sum(r[key] for r in finite)
+  return out
+
+
+def feasibility(probe: Probe, gaits: Sequence[Gait], seeds: Sequence[int], steps: int = 600) -> dict:
+  """Every gait × seed attempt of ``probe``, counted by :func:`tally`."""
+  runs = [[attempt(probe, g, s, steps) for s in seeds] for g in gaits]
+  return dict(tally(probe.name, runs), seeds=len(seeds))
