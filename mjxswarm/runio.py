@@ -233,16 +233,48 @@ def check_run_dir(run_dir: os.PathLike, resume: bool) -> pathlib.Path:
   return run_dir
 
 
+def _without_added(old: Any, new: Any, path: str = '') -> Tuple[Any, List[str]]:
+  """``new`` without the dict keys that ``old`` lacks (recursing into dicts and equal-length
+  lists), and those keys' paths (``stages[0].robot``)."""
+  if isinstance(old, dict) and isinstance(new, dict):
+    out, added = {}, []
+    for k, v in new.items():
+      where = f'{path}.{k}' if path else k
+      if k not in old:
+        added.append(where)
+        continue
+      out[k], more = _without_added(old[k], v, where)
+      added += more
+    return out, added
+  if isinstance(old, list) and isinstance(new, list) and len(old) == len(new):
+    pairs = [_without_added(o, n, f'{path}[{i}]') for i, (o, n) in enumerate(zip(old, new))]
+    return [p for p, _ in pairs], [a for _, more in pairs for a in more]
+  return new, []
+
+
 def check_resume(run_dir: pathlib.Path, facts: dict, resume: bool) -> None:
-  """On resume: a checkpoint exists and config.json equals ``facts``; else writes config.json."""
+  """On resume: a checkpoint exists and config.json equals ``facts``; else writes config.json.
+
+  A config.json written before a field was added to the facts (e.g. each stage's ``robot``)
+  matches when it equals ``facts`` without those fields: the resume goes on, says on stderr
+  which fields it could not check against the run, and config.json gets them."""
   cfg = run_dir / 'config.json'
   if resume:
     if not (run_dir / 'checkpoint.json').exists():
       raise ValueError(f'resume: no checkpoint in {run_dir}')
-    if json.loads(cfg.read_text()) != facts:
-      raise ValueError(
-        f'resume: {cfg} differs from this configuration; resume with the same preset, setting and --set values'
+    old = json.loads(cfg.read_text())
+    if old != facts:
+      known, added = _without_added(old, facts)
+      if not added or known != old:
+        raise ValueError(
+          f'resume: {cfg} differs from this configuration; resume with the same preset, setting and --set values'
+        )
+      print(
+        f'resume: {cfg} predates the fields {", ".join(added)}; they are not checked against the run '
+        'and are written to it now',
+        file=sys.stderr,
       )
+      atomic_write(cfg, json.dumps(facts, indent=2))
   else:
     if holds_run(run_dir):
       raise ValueError(

@@ -514,3 +514,40 @@ def test_without_live_progress_the_run_program_holds_no_host_callback():
 
   assert 'callback' in hlo(True)
   assert 'callback' not in hlo(False)
+
+
+def _resumable(run_dir, facts):
+  from mjxswarm import runio
+  (run_dir / 'checkpoint.json').write_text('{}')
+  (run_dir / 'config.json').write_text(json.dumps(runio.as_json(facts)))
+
+
+def test_resume_refuses_another_robot(tmp_path):
+  """config.json records every stage's robot, so resuming a ramp run without the ramp (or
+  with another one) is refused, not continued on another body (no compilation)."""
+  from mjxswarm import runio
+  ramp = configs.apply_overrides(presets.preset('ch3-step', 'C', seeded=False), ['scene.robot.ramp=0.3'])
+  bare = presets.preset('ch3-step', 'C', seeded=False)
+  assert runio.as_json(ramp.facts())['stages'][0]['robot']['ramp'] == 0.3
+  _resumable(tmp_path, ramp.facts())
+  runio.check_resume(tmp_path, runio.as_json(ramp.facts()), True)
+  with pytest.raises(ValueError, match='differs from this configuration'):
+    runio.check_resume(tmp_path, runio.as_json(bare.facts()), True)
+
+
+def test_resume_of_a_config_without_robot_facts_says_what_it_cannot_check(tmp_path, capsys):
+  """A config.json written before the stages' ``robot`` field: the same configuration resumes,
+  naming the fields it could not check, and config.json gets them; any other difference is
+  still refused."""
+  from mjxswarm import runio
+  facts = runio.as_json(presets.preset('ch3-step', 'C', seeded=False).facts())
+  old = json.loads(json.dumps(facts))
+  for stage in old['stages']:
+    del stage['robot']
+  _resumable(tmp_path, old)
+  other = runio.as_json(configs.apply_overrides(presets.preset('ch3-step', 'C', seeded=False), ['steps=100']).facts())
+  with pytest.raises(ValueError, match='differs from this configuration'):
+    runio.check_resume(tmp_path, other, True)
+  runio.check_resume(tmp_path, facts, True)
+  assert 'predates the fields stages[0].robot; they are not checked' in capsys.readouterr().err
+  assert json.loads((tmp_path / 'config.json').read_text()) == facts

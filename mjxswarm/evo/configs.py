@@ -241,6 +241,7 @@ class EvolveConfig:
         fitness=s.fitness,
         fitness_params=runio.plain(s.fitness_params),
         heading_spread=s.scene.placement.heading_spread,
+        robot=dataclasses.asdict(s.scene.robot),
         physics=dataclasses.asdict(s.physics),
       )
       for s in self.stages

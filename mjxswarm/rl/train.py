@@ -153,6 +153,8 @@ class TrainConfig:
       obs_size=t.sensors.obs_size,
       robots=t.scene.robots,
       arena=t.scene.arena.name,
+      robot=dataclasses.asdict(t.scene.robot),
+      physics=dataclasses.asdict(t.physics),
       actors=self.ppo.actors,
       horizon=self.ppo.horizon,
       episode_steps=t.episode_steps,
