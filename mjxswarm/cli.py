@@ -232,7 +232,7 @@ def build_parser() -> argparse.ArgumentParser:
     '--max-minutes',
     type=_minutes,
     default=None,
-    help='stop after the chunk that passes this wall time, leaving a checkpoint to --resume',
+    help='stop before a chunk that would end past this wall time (judged by the last chunk; at least one runs), leaving a checkpoint to --resume',
   )
   evo.add_argument('--no-progress', action='store_true', help='no progress bar')
   cliargs.compile_cache_arg(evo)
@@ -267,7 +267,7 @@ def build_parser() -> argparse.ArgumentParser:
     '--max-minutes',
     type=_minutes,
     default=None,
-    help='stop after the chunk that passes this wall time, leaving a checkpoint to --resume',
+    help='stop before a chunk that would end past this wall time (judged by the last chunk; at least one runs), leaving a checkpoint to --resume',
   )
   trn.add_argument('--no-progress', action='store_true')
   cliargs.compile_cache_arg(trn)

@@ -372,8 +372,9 @@ def load_genomes(spec: str) -> Tuple[np.ndarray, List[str]]:
 
 class Runner:
   """The one chunked host loop of every driver (``evolve``, ``train``, and so the demo): a
-  progress bar, a stop after ``stop_after`` units or once ``time_limit_s`` has passed
-  (checked between chunks, so at least one chunk runs), and per chunk the metrics.csv rows
+  progress bar, a stop after ``stop_after`` units or before a chunk that would end past
+  ``time_limit_s`` (a deadline: the next chunk is taken to last as long as the last one; at
+  least one chunk runs), and per chunk the metrics.csv rows
   and an atomic checkpoint in ``run_dir`` (if given).  The compiled programs stay with the
   driver; the runner only does the host side.
 
@@ -468,13 +469,15 @@ class Runner:
     return time.perf_counter() - self._t0
 
   def more(self) -> bool:
-    """Whether another chunk may start (``stop_after`` / ``time_limit_s`` not reached, no
-    Ctrl-C)."""
+    """Whether another chunk may start: ``stop_after`` not reached, no Ctrl-C, and a chunk as
+    long as the last one would end by ``time_limit_s`` (the first chunk always starts)."""
     if self.interrupted:
       return False
     if self.stop_after is not None and self.done >= self.stop_after:
       return False
-    return not (self.time_limit_s is not None and self.done > 0 and self.wall_s > self.time_limit_s)
+    if self.time_limit_s is None or self.done == 0:
+      return True
+    return self.wall_s + self.chunk_times[-1][1] <= self.time_limit_s
 
   def compiled(self, seconds: float) -> None:
     """Leaves ``seconds`` of compilation out of the rate the bar shows."""

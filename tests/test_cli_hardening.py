@@ -164,6 +164,23 @@ def test_runner_says_what_it_compiles_and_how_long_it_took(capsys):
   assert capsys.readouterr().err == ''
 
 
+def test_time_limit_is_a_deadline_judged_by_the_last_chunk():
+  """--max-minutes under a job's wall-time limit: the first chunk always runs; another starts
+  only if a chunk as long as the last one would end by the limit."""
+  from mjxswarm import runio
+
+  with runio.Runner(None, total=10, progress=False, time_limit_s=5.0) as loop:
+    assert loop.more()  # nothing has run: the first chunk starts whatever the limit
+    loop.record(1, 1.0)
+    assert loop.more()  # about 0 s gone, a 1 s chunk ends well before 5 s
+    loop.record(1, 6.0)
+    assert not loop.more()  # a 6 s chunk would end past 5 s, though only about 0 s are gone
+  with runio.Runner(None, total=10, progress=False, time_limit_s=0.0) as loop:
+    assert loop.more()
+    loop.record(1, 0.0)
+    assert not loop.more()
+
+
 def test_train_bar_and_last_line_report_the_same_reward(tmp_path, capsys, monkeypatch):
   """The bar after a chunk and ``mjxswarm train``'s last line both show the last update's mean
   per-step reward over the seeds (the bar once showed the chunk's mean)."""

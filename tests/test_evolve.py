@@ -78,7 +78,7 @@ def test_same_seed_same_run_and_resume_equals_uninterrupted(run_a, tmp_path):
   assert (summary['generations_done'], summary['generations']) == (4, 12)
   assert summary['environment']['physics_backend'] == 'jax'
   assert summary['environment']['versions']['mujoco'] == mujoco.__version__
-  # a time limit stops after the chunk that passes it: 0 s still runs one chunk
+  # a time limit is a deadline checked before each chunk: 0 s still runs one chunk
   out_d = tmp_path / 'd'
   EV.run(tiny_config(), out_d, progress=False, time_limit_s=0.0)
   assert json.loads((out_d / 'checkpoint.json').read_text()) == dict(stage=0, generation=4)

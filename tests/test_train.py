@@ -241,7 +241,7 @@ def test_train_resume_equals_uninterrupted_across_the_task_switch(switch_run, tm
       2 * summary['env_steps_per_s_per_seed_after_first_chunk']) and summary['first_chunk_s'] > 0
   for stop in (1, 2):
     out = tmp_path / f'stop{stop}'
-    # stop 1 by the time limit (stop after the chunk that passes 0 s), stop 2 by the count
+    # stop 1 by the time limit (a deadline of 0 s still runs one chunk), stop 2 by the count
     limit = dict(time_limit_s=0.0) if stop == 1 else dict(stop_after=stop)
     train.train(config, out, progress=False, programs=programs, **limit)
     assert json.loads((out / 'checkpoint.json').read_text()) == dict(update=stop)

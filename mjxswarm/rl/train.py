@@ -423,8 +423,8 @@ def train(
 ) -> Tuple[ppo.TrainState, dict]:
   """All seeds, all updates; returns (final TrainState (seeds-stacked), metrics dict of
   (seeds, updates) arrays of this call).  ``stop_after``: stop after that many updates of this
-  call; ``time_limit_s``: stop after the chunk that passes this wall time (compilation
-  included); both leave a checkpoint to ``resume`` from.  ``programs``: compiled programs of
+  call; ``time_limit_s``: stop before a chunk that would end past this wall time
+  (compilation included), judged by the last chunk's time; both leave a checkpoint to ``resume`` from.  ``programs``: compiled programs of
   an earlier call with the same PPO config and seeds (:class:`Programs`), to compile nothing
   again."""
   programs = Programs(config) if programs is None else programs
