@@ -421,6 +421,28 @@ def test_record_saves_the_replay_with_its_recipe(recorded):
   assert np.abs(z['qpos'][-1, root : root + 2] - z['qpos'][0, root : root + 2]).max() > 0.01  # it walked
 
 
+def test_record_replays_the_placement_of_an_evaluation_row(recorded, evaluated, tmp_path, capsys):
+  """``--evaluation K --evaluations N`` replays row K of ``analyze evaluate --seed SEED
+  --evaluations N``: the replay of trial 1's best (controller run:1:0) scores that row's total,
+  and not the other placement's; a half-given or out-of-range pair is refused by name."""
+  run, _, t, _ = evaluated
+  one = table.where(t, condition='fitness.k1=1', controller=f'{run.name}:1:0')
+  assert list(one['evaluation']) == [0, 1] and one['total'][0] != one['total'][1]
+  out = tmp_path / 'row1.npz'
+  argv = ['record', str(run), '--trial', '1', '--set', 'fitness.k1=1', '--out', str(out)]
+  assert analyze.main([*argv, '--evaluation', '1', '--evaluations', '2']) == 0
+  z = np.load(out)
+  assert json.loads(str(z['terms']))['total'] == pytest.approx(float(one['total'][1]), rel=1e-5)
+  assert list(z['evaluation']) == [1, 2]
+  capsys.readouterr()
+  for extra, needle in [
+    (['--evaluation', '1'], '--evaluation K and --evaluations N go together'),
+    (['--evaluation', '2', '--evaluations', '2'], r'--evaluation 2; allowed 0..1'),
+  ]:
+    assert analyze.main([*argv, *extra]) == 2
+    assert needle in capsys.readouterr().err
+
+
 def test_figures_of_a_recording_drawn_from_its_recipe(recorded, tmp_path, capsys):
   """The scene comes from the recording's recipe (C MuJoCo only); recordings.csv has the
   path's end and the torso's steadiness as ``torso`` computes them from the recorded qpos.

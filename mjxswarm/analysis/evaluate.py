@@ -127,7 +127,7 @@ class Reevaluator:
 
   def keys(self) -> jax.Array:
     """The K placement keys (the same for every controller and condition)."""
-    return jax.random.split(jax.random.key(self.seed), self.evaluations)
+    return placement_keys(self.seed, self.evaluations)
 
   def config_of(self, config: configs.EvolveConfig, condition: Condition, batch: int) -> configs.EvolveConfig:
     """``config`` under ``condition``, sized for ``batch`` controllers per call."""
@@ -231,6 +231,13 @@ class Reevaluator:
       how = f'compiled and ran in {compile_s:.1f} s' if fresh else 'reused a compiled program'
       self.log(f'condition {condition.label!r}: {len(genomes)} controllers x {self.evaluations} evaluations; {how}')
     return _rows(labels, condition, self.seed, terms)
+
+
+def placement_keys(seed: int, evaluations: int) -> jax.Array:
+  """The placement keys of a re-evaluation with ``seed`` and ``evaluations``: key ``k`` is
+  row ``evaluation == k``'s (``analyze record --evaluation k`` replays it).  Key ``k`` depends
+  on ``evaluations`` too."""
+  return jax.random.split(jax.random.key(seed), evaluations)
 
 
 def _unmasked(config: configs.EvolveConfig) -> configs.EvolveConfig:

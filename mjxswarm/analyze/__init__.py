@@ -93,6 +93,17 @@ def _replay_args(p: argparse.ArgumentParser, required: bool) -> None:
   _config_args(p, 'a .npy genome')
   p.add_argument('--steps', type=int, default=None, help='control steps to replay (default: the config\'s)')
   p.add_argument('--seed', type=int, default=0, help='the placement of the replay (its PRNG key)')
+  p.add_argument(
+    '--evaluation',
+    type=int,
+    default=None,
+    metavar='K',
+    help='replay the placement of row evaluation=K of `analyze evaluate --seed SEED --evaluations N` '
+    '(with --evaluations N)',
+  )
+  p.add_argument(
+    '--evaluations', type=int, default=None, metavar='N', help="with --evaluation: that call's evaluations"
+  )
 
 
 def _source_column_arg(p: argparse.ArgumentParser) -> None:

@@ -15,9 +15,31 @@ from mjxswarm.analyze.common import PathLike, best_by, best_genomes, genome_file
 
 
 # --------------------------------------------------------------------------- recordings
-RECORDING_KEYS = ('qpos', 'leds', 'terms', 'flags', 'recipe', 'trial', 'seed', 'steps', 'genome', 'label')
+RECORDING_KEYS = ('qpos', 'leds', 'terms', 'flags', 'recipe', 'trial', 'seed', 'evaluation', 'steps', 'genome', 'label')
 """What ``analyze record`` writes: qpos (T+1, nq), leds (T+1, N, 2), terms (JSON), flags, the
-recipe (JSON), trial (-1: a genome file's), seed, steps, the genome and its label."""
+recipe (JSON), trial (-1: a genome file's), seed, evaluation (``--evaluation K`` of
+``--evaluations N`` as ``[K, N]``; ``[-1, 0]``: the key ``seed`` itself), steps, the genome
+and its label."""
+
+
+def _replay_key(args):
+  """The replay's PRNG key: ``seed`` itself, or with ``--evaluation K --evaluations N`` the key
+  of row K of ``analyze evaluate --seed SEED --evaluations N``."""
+  import jax
+
+  from mjxswarm.analysis import evaluate
+
+  k, n = getattr(args, 'evaluation', None), getattr(args, 'evaluations', None)
+  if k is None and n is None:
+    return jax.random.key(args.seed)
+  if k is None or n is None:
+    raise ValueError(
+      '--evaluation K and --evaluations N go together: the placement of row K of '
+      '`analyze evaluate --seed SEED --evaluations N`'
+    )
+  if n < 1 or not 0 <= k < n:
+    raise ValueError(f'--evaluation {k}; allowed 0..{n - 1} (--evaluations {n})')
+  return evaluate.placement_keys(args.seed, n)[k]
 
 
 def _narrow(config, trial: int):
@@ -90,7 +112,9 @@ def _policy_run(args) -> Optional[Tuple[pathlib.Path, Any]]:
 def _record_policy(args, run: pathlib.Path, recipe: Any):
   """One episode of a PPO run's policy: the seed ``--trial`` (default: the highest mean info_r1
   over the last 20 % of its updates, as ``ch7_reevaluate.sh`` picks), on the placement of
-  ``--seed``.  The same tuple as :func:`_replay` (genome None)."""
+  ``--seed`` (or of ``--evaluation K`` of ``analyze evaluate``'s episodes: they are split from
+  the seed's key as an evolution's re-evaluation's are).  The same tuple as :func:`_replay`
+  (genome None)."""
   import jax
 
   from mjxswarm.rl import evaluation, train
@@ -99,6 +123,7 @@ def _record_policy(args, run: pathlib.Path, recipe: Any):
     raise ValueError('--among picks among an evolution\'s trials; a PPO run\'s seed is --trial')
   if ':' in args.source:
     raise ValueError(f'{args.source}: a PPO run\'s seed is --trial, not RUN_DIR:SEED')
+  key = _replay_key(args)
   config = recipe.config()
   trainings = config.trainings
   trial = best_by(run, 'info_r1', list(range(trainings))) if args.trial is None else args.trial
@@ -109,7 +134,7 @@ def _record_policy(args, run: pathlib.Path, recipe: Any):
   setting = config.training_settings[trial] if config.settings else None
   label = f'{run.name}:{trial}'
   t0 = time.perf_counter()
-  rec = evaluation.record_policy(config, net, obs_stats, jax.random.key(args.seed), args.steps, setting=setting)
+  rec = evaluation.record_policy(config, net, obs_stats, key, args.steps, setting=setting)
   log(
     f'{label} (update {update}): {len(rec["qpos"]) - 1} steps in {time.perf_counter() - t0:.1f} s (compilation included)'
   )
@@ -126,16 +151,16 @@ def _scene_config(config):
 def _replay(args):
   """Replays ``args.source``'s genome, or runs its PPO policy for one episode: (recipe, config,
   trial, label, genome, qpos, leds, terms, flags)."""
-  import jax
 
   from mjxswarm.evo import program
 
   policy = _policy_run(args)
   if policy is not None:
     return _record_policy(args, *policy)
+  key = _replay_key(args)
   recipe, cfg, trial, genome, label = _genome_to_record(args)
   t0 = time.perf_counter()
-  qpos, leds, terms, flags = program.Replay(cfg, steps=args.steps)(genome, jax.random.key(args.seed))
+  qpos, leds, terms, flags = program.Replay(cfg, steps=args.steps)(genome, key)
   log(f'{label}: {len(qpos) - 1} steps replayed in {time.perf_counter() - t0:.1f} s (compilation included)')
   return recipe, cfg, trial, label, genome, qpos, leds, terms, flags
 
@@ -157,6 +182,7 @@ def cmd_record(args: argparse.Namespace) -> int:
     recipe=json.dumps(dataclasses.asdict(recipe)),
     trial=trial,
     seed=args.seed,
+    evaluation=np.array([-1, 0] if args.evaluation is None else [args.evaluation, args.evaluations]),
     steps=len(qpos) - 1,
     label=label,
     **({} if genome is None else {'genome': np.asarray(genome, np.float32)}),
