@@ -286,7 +286,7 @@ def test_a_checkpoint_leaves_out_the_next_episode_starts(switch_run):
 # ----------------------------------------------------------------------------- several settings
 SINGLE_METRICS = ['update', 'seed', 'env_steps', 'approx_kl', 'clip_fraction', 'entropy', 'episode_return',
                   'episodes', 'grad_norm', 'policy_loss', 'reward', 'value_loss', 'info_flagged', 'info_r1', 'info_r2']
-SINGLE_FACTS = ['name', 'setting', 'obs_size', 'robots', 'arena', 'actors', 'horizon', 'episode_steps',
+SINGLE_FACTS = ['name', 'setting', 'obs_size', 'robots', 'arena', 'robot', 'physics', 'actors', 'horizon', 'episode_steps',
                 'total_steps', 'updates', 'seeds', 'ppo', 'reward_params', 'rough_after_episode']
 
 
