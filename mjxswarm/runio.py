@@ -233,7 +233,7 @@ def check_run_dir(run_dir: os.PathLike, resume: bool) -> pathlib.Path:
   return run_dir
 
 
-def _without_added(old: Any, new: Any, path: str = '') -> Tuple[Any, List[str]]:
+def without_added(old: Any, new: Any, path: str = '') -> Tuple[Any, List[str]]:
   """``new`` without the dict keys that ``old`` lacks (recursing into dicts and equal-length
   lists), and those keys' paths (``stages[0].robot``)."""
   if isinstance(old, dict) and isinstance(new, dict):
@@ -243,11 +243,11 @@ def _without_added(old: Any, new: Any, path: str = '') -> Tuple[Any, List[str]]:
       if k not in old:
         added.append(where)
         continue
-      out[k], more = _without_added(old[k], v, where)
+      out[k], more = without_added(old[k], v, where)
       added += more
     return out, added
   if isinstance(old, list) and isinstance(new, list) and len(old) == len(new):
-    pairs = [_without_added(o, n, f'{path}[{i}]') for i, (o, n) in enumerate(zip(old, new))]
+    pairs = [without_added(o, n, f'{path}[{i}]') for i, (o, n) in enumerate(zip(old, new))]
     return [p for p, _ in pairs], [a for _, more in pairs for a in more]
   return new, []
 
@@ -264,7 +264,7 @@ def check_resume(run_dir: pathlib.Path, facts: dict, resume: bool) -> None:
       raise ValueError(f'resume: no checkpoint in {run_dir}')
     old = json.loads(cfg.read_text())
     if old != facts:
-      known, added = _without_added(old, facts)
+      known, added = without_added(old, facts)
       if not added or known != old:
         raise ValueError(
           f'resume: {cfg} differs from this configuration; resume with the same preset, setting and --set values'

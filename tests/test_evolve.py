@@ -551,3 +551,12 @@ def test_resume_of_a_config_without_robot_facts_says_what_it_cannot_check(tmp_pa
   runio.check_resume(tmp_path, facts, True)
   assert 'predates the fields stages[0].robot; they are not checked' in capsys.readouterr().err
   assert json.loads((tmp_path / 'config.json').read_text()) == facts
+  # the same with a new generation budget (--resume --generations N), as a resume does it
+  _resumable(tmp_path, old)
+  (tmp_path / 'checkpoint.json').write_text(json.dumps({'stage': 0, 'generation': 40}))
+  longer = runio.as_json(configs.apply_overrides(presets.preset('ch3-step', 'C', seeded=False), ['generations=2000']).facts())
+  evolve._accept_new_budget(tmp_path, longer)
+  runio.check_resume(tmp_path, longer, True)
+  err = capsys.readouterr().err
+  assert 'continues with 2000 generations (was 1000)' in err and 'predates the fields stages[0].robot' in err
+  assert json.loads((tmp_path / 'config.json').read_text()) == longer

@@ -250,12 +250,15 @@ def _accept_new_budget(run_dir: pathlib.Path, facts: dict) -> None:
   (``--generations``: a run extended past, or ended at, its original length) rewrites
   config.json to the new budget, provided the stages already finished keep their lengths and
   the current one is not cut below the generation its checkpoint has reached.  Any other
-  difference is left to ``runio.check_resume``, which refuses it."""
+  difference is left to ``runio.check_resume``, which refuses it.  A config.json that predates
+  fields of ``facts`` is compared, and rewritten, without them: ``check_resume`` then names and
+  adds them."""
   cfg, ckpt = run_dir / 'config.json', run_dir / 'checkpoint.json'
   if not (cfg.exists() and ckpt.exists()):
     return
   old = json.loads(cfg.read_text())
-  if old == facts or _without_budget(old) != _without_budget(facts):
+  known, _ = runio.without_added(old, facts)  # facts as far as the old config.json has fields
+  if old == known or _without_budget(old) != _without_budget(known):
     return
   meta = runio.checkpoint_meta(run_dir)
   stage, gen = int(meta['stage']), int(meta['generation'])
@@ -272,7 +275,7 @@ def _accept_new_budget(run_dir: pathlib.Path, facts: dict) -> None:
       f'resume: generations {facts["generations"]} is below the {sum(was[:stage]) + gen} that '
       f'{run_dir} has reached; allowed: {sum(was[:stage]) + gen} or more'
     )
-  runio.atomic_write(cfg, json.dumps(facts, indent=2))
+  runio.atomic_write(cfg, json.dumps(known, indent=2))
   print(
     f'resume: {run_dir} continues with {facts["generations"]} generations (was {old["generations"]})', file=sys.stderr
   )

@@ -424,9 +424,9 @@ def train(
   """All seeds, all updates; returns (final TrainState (seeds-stacked), metrics dict of
   (seeds, updates) arrays of this call).  ``stop_after``: stop after that many updates of this
   call; ``time_limit_s``: stop before a chunk that would end past this wall time
-  (compilation included), judged by the last chunk's time; both leave a checkpoint to ``resume`` from.  ``programs``: compiled programs of
-  an earlier call with the same PPO config and seeds (:class:`Programs`), to compile nothing
-  again."""
+  (compilation included), judged by the last chunk's time; both leave a checkpoint to
+  ``resume`` from.  ``programs``: compiled programs of an earlier call with the same PPO
+  config and seeds (:class:`Programs`), to compile nothing again."""
   programs = Programs(config) if programs is None else programs
   if not programs.compatible(config):
     raise ValueError('train: programs were built for another PPO config, number of seeds or settings')
