@@ -179,6 +179,23 @@ def pitch_of(xmat: np.ndarray) -> float:
   return math.asin(float(np.clip(xmat.reshape(3, 3)[2, 1], -1.0, 1.0)))
 
 
+def walks(name: str) -> bool:
+  """Whether scenario ``name``'s stones walk the climber's gait (``walking-K``, ``bridge-K``)
+  rather than stand."""
+  return name.startswith(('walking-', 'bridge-'))
+
+
+def bridges(name: str) -> bool:
+  """Whether in scenario ``name`` a robot freezes while another stands on it (``bridge-K``)."""
+  return name.startswith('bridge-')
+
+
+def climbs_onto_stones(name: str) -> bool:
+  """Whether scenario ``name``'s climber starts on the floor behind stones (``stones-K``,
+  ``walking-K``, ``bridge-K``; not ``on-stones-K``, whose climber starts on them)."""
+  return name.startswith('stones-') or walks(name)
+
+
 @dataclasses.dataclass(frozen=True)
 class Probe:
   """One scenario's scene: the configured ``MjModel`` and who is who."""
@@ -193,13 +210,13 @@ class Probe:
 
   @property
   def walking(self) -> bool:
-    """Whether the stones walk the climber's gait (``walking-K``, ``bridge-K``) rather than stand."""
-    return self.name.startswith(('walking-', 'bridge-'))
+    """Whether the stones walk the climber's gait (:func:`walks`)."""
+    return walks(self.name)
 
   @property
   def bridge(self) -> bool:
-    """Whether a robot freezes while another stands on it (``bridge-K``)."""
-    return self.name.startswith('bridge-')
+    """Whether a robot freezes while another stands on it (:func:`bridges`)."""
+    return bridges(self.name)
 
   @functools.cached_property
   def body_owner(self) -> dict:
@@ -494,14 +511,14 @@ def tally(name: str, runs: Sequence[Sequence[dict]]) -> dict:
     best_gait_successes=max(sum(r['ok'] for r in rs) for rs in runs),
   )
   out['fraction'] = out['succeeded'] / out['attempts']
-  keys = (
-    (('stones-', 'walking-', 'bridge-'), 'climber_on_stones', 'on_stones'),
-    (('walking-', 'bridge-'), 'robots_climbed', 'climbed'),
-    (('walking-', 'bridge-'), 'stones_flipped', 'stones_flipped'),
-    (('bridge-',), 'bridge_steps', 'bridge_steps'),
+  columns = (
+    (climbs_onto_stones, 'climber_on_stones', 'on_stones'),
+    (walks, 'robots_climbed', 'climbed'),
+    (walks, 'stones_flipped', 'stones_flipped'),
+    (bridges, 'bridge_steps', 'bridge_steps'),
   )
-  for prefixes, column, key in keys:
-    if name.startswith(prefixes):
+  for applies, column, key in columns:
+    if applies(name):
       out[column] = sum(r[key] for r in finite)
   return out
 

@@ -29,7 +29,7 @@ def _replay_key(args):
 
   from mjxswarm.analysis import evaluate
 
-  k, n = getattr(args, 'evaluation', None), getattr(args, 'evaluations', None)
+  k, n = args.evaluation, args.evaluations
   if k is None and n is None:
     return jax.random.key(args.seed)
   if k is None or n is None:
