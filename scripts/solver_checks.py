@@ -9,6 +9,10 @@ same algorithms MuJoCo Warp implements), one JSON line with:
   and highest torso height of the last 4 s, the smallest up-axis z, the horizontal drift;
 * ``stack``: a robot dropped onto another's shell (aligned) and one turned 45°: the smallest
   torso gap over the last second (shell on shell is 0.11 m), and whether it slid off;
+* ``terrain``: the Ch5 Env-2 scene (20 robots on the (Δh, ω) = (0.2, 1.0) terrain, the
+  placements of ``Env.reset`` for seeds 0, 1, ...) with every robot walking the Ch3 tripod
+  oscillator (``climbing.OscillatorGait``) for 10 s (clear of the walls, 10 m from the centre): each robot's net distance (m), the robots
+  that turned over (up axis z < 0 at some step), and the torso heights;
 * ``onto``, ``stones``, ``platform``, ``alone``: successes of the scripted climbs of
   :mod:`mjxswarm.analysis.climbing` over ``--seeds`` placements (onto another robot's back;
   up the 0.36 m step from two carapace stones; from a shell-top-high platform; alone, which
@@ -23,11 +27,13 @@ import json
 import math
 import sys
 
+import jax
 import mujoco
 import numpy as np
 
 from mjxswarm.analysis import climbing
 from mjxswarm.benchmarks import versions
+from mjxswarm.experiments import recipes
 from mjxswarm.sim import arenas, physics, robot, scene
 from mjxswarm.sim.robot import yaw_quat
 
@@ -113,6 +119,48 @@ def stack_check(phys: physics.PhysicsConfig) -> dict:
   return dict(gap_min=float(min(g.min() for g in gaps)), offset_max=max(slid), finite=bool(np.isfinite(r).all()))
 
 
+def terrain_check(phys: physics.PhysicsConfig, seeds: int, seconds: float = 10.0) -> dict:
+  cfg = recipes.Recipe('evolve', 'ch5-path', '2', seeded=False).config().stages[-1].scene
+  sc, m = _model(cfg, phys)
+  env = physics.Env(sc, phys)
+  reset = jax.jit(env.reset)
+  gait = climbing.OscillatorGait()
+  substeps = int(round((1.0 / 30.0) / m.opt.timestep))
+  torsos = np.asarray(sc.index.torso_body)
+  dist, flipped, z_min, finite = [], 0, math.inf, True
+  for seed in range(seeds):
+    d = mujoco.MjData(m)
+    d.qpos[:] = np.asarray(reset(jax.random.key(seed)).data.qpos)
+    mujoco.mj_forward(m, d)
+    start = d.xpos[torsos, :2].copy()
+    up_min = np.ones(len(torsos))
+    for k in range(int(seconds * 30)):
+      sp = gait.setpoints(k / 30.0, 0.0)  # the oscillator's set-points: every robot in one phase
+      for i in range(len(torsos)):
+        d.ctrl[sc.index.actuator[i]] = climbing.servo_ctrl(m, sc.index.actuator[i], d, sp, gait.max_speed)
+      for _ in range(substeps):
+        mujoco.mj_step(m, d)
+      if climbing.diverged(d) or not np.isfinite(d.qpos).all():
+        finite = False
+        break
+      up_min = np.minimum(up_min, d.xmat[torsos][:, 8])
+      if k >= 30:
+        z_min = min(z_min, float(d.xpos[torsos, 2].min()))
+    dist.extend(np.linalg.norm(d.xpos[torsos, :2] - start, axis=1).tolist())
+    flipped += int((up_min < 0).sum())
+  dist = np.asarray(dist)
+  return dict(
+    robots=len(dist),
+    distance_mean=float(dist.mean()),
+    distance_sd=float(dist.std(ddof=1)),
+    distance_min=float(dist.min()),
+    distances=[round(x, 4) for x in dist.tolist()],
+    flipped=flipped,
+    z_min=z_min,
+    finite=finite,
+  )
+
+
 def climb_checks(phys: physics.PhysicsConfig, seeds: int) -> dict:
   out = {}
   cases = (
@@ -130,10 +178,16 @@ def climb_checks(phys: physics.PhysicsConfig, seeds: int) -> dict:
   return out
 
 
+CHECKS = ('stand', 'stack', 'terrain', 'climbs')
+
+
 def main(argv=None):
   p = argparse.ArgumentParser(description=__doc__.split('\n')[0])
   p.add_argument('--settings', nargs='+', default=['newton:5:5', 'cg:8:8'], metavar='SOLVER:IT:LS[:SUB]')
   p.add_argument('--seeds', type=int, default=8, help='placements per scripted climb')
+  p.add_argument('--terrain-seeds', type=int, default=2, help='placements of the 20-robot terrain walk (0: skip it)')
+  p.add_argument('--terrain-seconds', type=float, default=10.0, help='length of the terrain walk (s)')
+  p.add_argument('--only', nargs='+', choices=CHECKS, default=list(CHECKS), help='the checks to run')
   p.add_argument('--out', default=None, help='also append the JSON lines here')
   args = p.parse_args(argv)
   try:
@@ -150,9 +204,14 @@ def main(argv=None):
       versions=versions(),
       command='python ' + ' '.join(sys.argv),
     )
-    row['stand'] = stand_check(phys)
-    row['stack'] = stack_check(phys)
-    row.update(climb_checks(phys, args.seeds))
+    if 'stand' in args.only:
+      row['stand'] = stand_check(phys)
+    if 'stack' in args.only:
+      row['stack'] = stack_check(phys)
+    if 'terrain' in args.only and args.terrain_seeds > 0:
+      row['terrain'] = terrain_check(phys, args.terrain_seeds, args.terrain_seconds)
+    if 'climbs' in args.only:
+      row.update(climb_checks(phys, args.seeds))
     line = json.dumps(row)
     print(line, flush=True)
     if args.out:

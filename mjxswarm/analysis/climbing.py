@@ -353,9 +353,9 @@ def start(probe: Probe, rng: np.random.Generator) -> mujoco.MjData:
   return d
 
 
-def _ctrl(probe: Probe, d: mujoco.MjData, i: int, setpoints: np.ndarray, max_speed: float):
-  """Target joint velocities that bring robot ``i``'s servo set-points to ``setpoints``."""
-  m, act = probe.model, probe.scene.index.actuator[i]
+def servo_ctrl(m: mujoco.MjModel, act: np.ndarray, d: mujoco.MjData, setpoints: np.ndarray, max_speed: float):
+  """Target joint velocities (C MuJoCo ``ctrl`` of actuators ``act``, one robot's, e.g.
+  ``scene.index.actuator[i]``) that bring its servo set-points to ``setpoints``."""
   lo, hi = m.actuator_actrange[act].T
   err = np.clip(setpoints, lo, hi) - d.act[m.actuator_actadr[act]]
   return np.clip(err * 30.0, -max_speed, max_speed)
@@ -430,9 +430,9 @@ def attempt(probe: Probe, gait: Gait, seed: int, steps: int = 600, record: bool 
   for k in range(steps):
     for j, i in enumerate(probe.stones):
       sp = hold if offset is None else gait.setpoints(k / 30.0 + offset[j], pitch_of(d.xmat[torsos[i]]))
-      d.ctrl[ix.actuator[i]] = _ctrl(probe, d, i, sp, gait.max_speed)
+      d.ctrl[ix.actuator[i]] = servo_ctrl(m, ix.actuator[i], d, sp, gait.max_speed)
     sp = gait.setpoints(k / 30.0, pitch_of(d.xmat[torsos[probe.climber]]))
-    d.ctrl[ix.actuator[probe.climber]] = _ctrl(probe, d, probe.climber, sp, gait.max_speed)
+    d.ctrl[ix.actuator[probe.climber]] = servo_ctrl(m, ix.actuator[probe.climber], d, sp, gait.max_speed)
     if probe.bridge:  # the bridge state: no joint motion while a robot is on one's back
       quiet = np.where(carried(probe, d), 0, quiet + 1)
       frozen = quiet < BRIDGE_EXIT

@@ -10,11 +10,14 @@
 #   bash scripts/experiments/ch5_path.sh OUT_DIR [HOURS] [--set KEY=VALUE ...]
 # Reductions to fit HOURS (default 10): everything of the preset is kept (20 robots, λ = 192,
 # μ = 64, 5 trials, Table 5.1) except T and the generations.  With RATE robot control steps per
-# second (CH5_RATE, default 5e5: the full pipeline of docs/benchmarks.md at N = 10 on one H100)
+# second (CH5_RATE; default the 20-robot Env-2 generation measured on one H200, docs/benchmarks.md:
+# 3.65e5 under the preset's Newton 5/5, 1.36e6 when the --set items choose physics.solver=cg)
 # and 85 % of HOURS for the evolutions, T is the largest of 5000, 2500, 1000 at which all of
 # the thesis's generations fit (else 1000), and every stage's generations are the thesis's
 # times the fraction f that fits at that T (setting 3 keeps 250 : 250 : 500; at least 2 per
-# stage): 10 h -> T 1000, f 0.25; 48 h -> T 1000, all generations; 100 h -> T 2500.  Below T = 5000 the δ2-δ5 sums are rescaled to 5000 steps
+# stage): Newton 5/5, 10 h -> T 1000, f 0.185; 100 h -> T 1000, all generations; CG 16/8
+# (--set physics.solver=cg --set physics.iterations=16 --set physics.ls_iterations=8), 10 h -> T 1000,
+# f 0.69; 24 h -> T 1000, all generations; 100 h -> T 5000, the thesis's run.  Below T = 5000 the δ2-δ5 sums are rescaled to 5000 steps
 # (fitness.delta.chi_reference_steps); re-evaluations use the same T, and the trajectories the
 # last T / 10 steps (500 of 5000 in the thesis).  CH5_STEPS and CH5_FRACTION force T and f,
 # CH5_MAX_MINUTES the per-setting wall limit (default 1.25 x its share; a stopped run resumes
@@ -31,11 +34,16 @@ done
 mkdir -p "$out"
 
 # ---------------------------------------------------------------- the reduction
-read -r steps fraction minutes < <(python - "$hours" <<'EOF'
+# the measured 20-robot Env-2 rate (docs/benchmarks.md, one H200): Newton 5/5 365k, CG 16/8 1.36M
+case " ${sets[*]} " in
+  *" physics.solver=cg "*) default_rate=1.36e6 ;;
+  *) default_rate=3.65e5 ;;
+esac
+read -r steps fraction minutes < <(CH5_DEFAULT_RATE=$default_rate python - "$hours" <<'EOF'
 import os, sys
 from mjxswarm.experiments import ch5
 hours = float(sys.argv[1])
-rate = float(os.environ.get('CH5_RATE', '5e5'))
+rate = float(os.environ.get('CH5_RATE', os.environ['CH5_DEFAULT_RATE']))
 budget = 0.85 * hours * 3600.0 * rate  # robot control steps for the three settings
 cfg = ch5.ch5_path('1')
 per_gen = cfg.population * cfg.trials  # scenes per generation
