@@ -232,7 +232,8 @@ def build_parser() -> argparse.ArgumentParser:
     '--max-minutes',
     type=_minutes,
     default=None,
-    help='stop before a chunk that would end past this wall time (judged by the last chunk; at least one runs), leaving a checkpoint to --resume',
+    help='stop before a chunk that would end past this wall time (judged by the last chunk, scaled to the next '
+    "one's control steps, plus a compilation where one is ahead; at least one runs), leaving a checkpoint to --resume",
   )
   evo.add_argument('--no-progress', action='store_true', help='no progress bar')
   cliargs.compile_cache_arg(evo)

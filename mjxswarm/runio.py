@@ -373,7 +373,8 @@ def load_genomes(spec: str) -> Tuple[np.ndarray, List[str]]:
 class Runner:
   """The one chunked host loop of every driver (``evolve``, ``train``, and so the demo): a
   progress bar, a stop after ``stop_after`` units or before a chunk that would end past
-  ``time_limit_s`` (a deadline: the next chunk is taken to last as long as the last one; at
+  ``time_limit_s`` (a deadline: the next chunk is taken to last as long as the last one,
+  scaled by the driver for a chunk of other work, plus a compilation if it has one ahead; at
   least one chunk runs), and per chunk the metrics.csv rows
   and an atomic checkpoint in ``run_dir`` (if given).  The compiled programs stay with the
   driver; the runner only does the host side.
@@ -411,6 +412,7 @@ class Runner:
     self.advanced_inside = advanced_inside
     self.done = 0  # units run by this call
     self.chunk_times: list = []  # (units, seconds) per chunk, compilation excluded
+    self.compile_times: list = []  # seconds of each compilation timed (compiling, compiled)
     self._t0 = time.perf_counter()
     self._rate_t0 = self._t0  # start of the clock of the rate shown (compiles excluded)
     self._rate_done = 0
@@ -468,20 +470,26 @@ class Runner:
     """Seconds since the runner started (compilation included)."""
     return time.perf_counter() - self._t0
 
-  def more(self) -> bool:
-    """Whether another chunk may start: ``stop_after`` not reached, no Ctrl-C, and a chunk as
-    long as the last one would end by ``time_limit_s`` (the first chunk always starts)."""
+  def more(self, scale: float = 1.0, compiles: bool = False) -> bool:
+    """Whether another chunk may start: ``stop_after`` not reached, no Ctrl-C, and the chunk
+    would end by ``time_limit_s`` (the first chunk always starts).  The chunk is taken to last
+    ``scale`` times the last one (the driver's ratio of their work: a new stage with longer
+    episodes), plus, if ``compiles`` (its program is not compiled yet), the longest
+    compilation this runner has timed."""
     if self.interrupted:
       return False
     if self.stop_after is not None and self.done >= self.stop_after:
       return False
     if self.time_limit_s is None or self.done == 0:
       return True
-    return self.wall_s + self.chunk_times[-1][1] <= self.time_limit_s
+    ahead = scale * self.chunk_times[-1][1] + (max(self.compile_times, default=0.0) if compiles else 0.0)
+    return self.wall_s + ahead <= self.time_limit_s
 
   def compiled(self, seconds: float) -> None:
-    """Leaves ``seconds`` of compilation out of the rate the bar shows."""
+    """Leaves ``seconds`` of compilation out of the rate the bar shows, and counts them for
+    the deadline of a chunk that still has to compile (:meth:`more`)."""
     self._rate_t0 += seconds
+    self.compile_times.append(seconds)
 
   @contextlib.contextmanager
   def compiling(self, what: str) -> Iterator[None]:

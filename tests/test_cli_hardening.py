@@ -166,7 +166,8 @@ def test_runner_says_what_it_compiles_and_how_long_it_took(capsys):
 
 def test_time_limit_is_a_deadline_judged_by_the_last_chunk():
   """--max-minutes under a job's wall-time limit: the first chunk always runs; another starts
-  only if a chunk as long as the last one would end by the limit."""
+  only if a chunk as long as the last one (scaled by the driver's ratio of their work, plus
+  the longest compilation if it has one ahead) would end by the limit."""
   from mjxswarm import runio
 
   with runio.Runner(None, total=10, progress=False, time_limit_s=5.0) as loop:
@@ -179,6 +180,12 @@ def test_time_limit_is_a_deadline_judged_by_the_last_chunk():
     assert loop.more()
     loop.record(1, 0.0)
     assert not loop.more()
+  with runio.Runner(None, total=10, progress=False, time_limit_s=5.0) as loop:
+    loop.compiled(3.5)  # a compilation timed
+    loop.record(1, 1.0)
+    assert loop.more(compiles=True)  # 1 s + 3.5 s of compiling ahead end by 5 s
+    assert loop.more(scale=2.0)  # a chunk twice as long, already compiled: 2 s
+    assert not loop.more(scale=2.0, compiles=True)  # a new stage, twice the work: 5.5 s
 
 
 def test_train_bar_and_last_line_report_the_same_reward(tmp_path, capsys, monkeypatch):

@@ -165,11 +165,18 @@ def test_nan_individual_ranks_worst(one_generation):
 
 
 @pytest.mark.slow
-def test_two_stages_continue_the_population(tmp_path):
+def test_two_stages_continue_the_population(tmp_path, monkeypatch):
+  from mjxswarm import runio
+
   s0 = dataclasses.replace(presets._exp0_stage('0-A'), generations=3, steps=25)  # pylint: disable=protected-access
-  s1 = dataclasses.replace(presets._exp0_stage('0-B'), name='second', generations=2, steps=25)  # pylint: disable=protected-access
+  s1 = dataclasses.replace(presets._exp0_stage('0-B'), name='second', generations=2, steps=50)  # pylint: disable=protected-access
   config = tiny_config(stages=(s0, s1), chunk=3)
+  asked, more = [], runio.Runner.more
+  monkeypatch.setattr(runio.Runner, 'more', lambda self, *a: asked.append(a) or more(self, *a))
   result = evolve.evolve(config, tmp_path, progress=False)
+  # the deadline's view of each chunk: the second stage's first one does 2 x 50 control steps
+  # per scene against the last one's 3 x 25, and has its program still to compile
+  assert [(pytest.approx(scale), compiles) for scale, compiles in asked] == [(1.0, True), (4 / 3, True)]
   assert [int(x) for x in np.asarray(result.states[1].generation)] == [5, 5]  # counter carries on
   m1 = result.metrics[1]['strategy']
   # the second stage's best-so-far starts afresh (its fitness is not comparable)

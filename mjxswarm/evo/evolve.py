@@ -172,6 +172,10 @@ class Evolver:
       advanced_inside=self.live_progress,
     )
     self._loop = loop
+    # the deadline's estimate of a chunk: the last chunk's time scaled by the control steps
+    # per scene (generations x T x M; not by the robots per scene, whose cost on a GPU is
+    # mostly latency, docs/benchmarks.md), plus a compilation where one is ahead
+    last_work = 0
     try:
       for s in range(start_stage, len(config.stages)):
         prog, cache = self.stage(s)
@@ -182,9 +186,12 @@ class Evolver:
         elif s > 0 and g == 0:  # a new stage: its fitness is not comparable with the last one's
           state = strategies.forget_best(state)
         stage_metrics = []
-        while g < stage.generations and loop.more():
+        while True:
           length = min(config.chunk, stage.generations - g)
           ckey = (length, params.per_trial)
+          work = length * stage.steps * stage.evaluations
+          if g >= stage.generations or not loop.more(work / last_work if last_work else 1.0, ckey not in cache):
+            break
           if ckey not in cache:
             with loop.compiling(
               f'the stage program (stage {s + 1} of {len(config.stages)}, chunks of {length} generations)'
@@ -206,6 +213,7 @@ class Evolver:
           )
           if run_dir is not None:
             _save_best(run_dir, state)
+          last_work = work
           g += length
           reached = int(offsets[s]) + g
         all_metrics.append(jax.tree.map(lambda *x: np.concatenate(x), *stage_metrics) if stage_metrics else None)
