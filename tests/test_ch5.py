@@ -8,6 +8,7 @@ speeds, alternating entries, the gate) and tests/test_sensors.py the camera agai
 force geometry and the ground sensor on the flat arena; these tests do not repeat them."""
 
 import contextlib
+import dataclasses
 import io
 import json
 import math
@@ -20,7 +21,7 @@ import pytest
 from mujoco import mjx
 
 from mjxswarm.analysis import table
-from mjxswarm.evo import configs, evolve, fitness
+from mjxswarm.evo import configs, fitness, seeding
 from mjxswarm.experiments import ch5, presets
 from mjxswarm.measures.stepinfo import StepInfo, speed_trapezoid
 from mjxswarm.sim import arenas, physics, robot, scene, sensors
@@ -132,9 +133,15 @@ def test_stages_of_the_three_settings():
     assert unseeded.stages == config.stages[1:]
     assert presets.preset('ch5-path', s, seeded=False) == unseeded
   exp = presets.get('ch5-path')
-  assert exp.staged and exp.default == '1' and exp.settings == SETTINGS
-  with pytest.raises(ValueError, match="allowed: \\['1', '2', '3'\\]"):
+  assert exp.staged and exp.default == '1' and exp.settings == SETTINGS + ('preliminary',)
+  with pytest.raises(ValueError, match="allowed: \\['1', '2', '3', 'preliminary'\\]"):
     presets.preset('ch5-path', '4')
+  # the preliminary stage alone: the one run whose final population all three settings share
+  for seeded in (True, False):
+    alone = presets.preset('ch5-path', 'preliminary', seeded=seeded)
+    assert alone.stages == (made['1'].stages[0],)
+    assert alone.stages[0].scene.robots == 1 and alone.stages[0].fitness_params.k2 == 0.0
+    assert dataclasses.replace(alone, stages=made['2'].stages[1:]) == ch5.ch5_path('2', seeded=False)
 
 
 def test_flexibility_terrains_are_the_ten_of_section_5_4():
@@ -383,23 +390,6 @@ def test_last_steps_keeps_the_last_control_steps_of_a_recording():
 TINY = ['trials=1', 'population=4', 'parents=2', 'robots=2', 'steps=6', 'generations=1', 'chunk=1', 'physics.impl=jax']
 
 
-def tiny_run(setting, run_dir, seeded=True):
-  config = configs.apply_overrides(presets.preset('ch5-path', setting, seeded=seeded), TINY)
-  return config, evolve.evolve(config, run_dir, progress=False)
-
-
-def check_run(config, result, run_dir):
-  assert len(result.metrics) == len(config.stages)
-  for m in result.metrics:
-    best = np.asarray(m['strategy']['best'])
-    assert best.shape == (1, 1) and np.isfinite(best).all()
-  rows = (run_dir / 'metrics.csv').read_text().strip().splitlines()
-  assert len(rows) == 1 + len(config.stages)  # a header and one generation per stage
-  # the generation count carries on from stage to stage: each continues the one before
-  assert [int(x) for x in np.asarray(result.states[-1].generation)] == [len(config.stages)]
-  assert (run_dir / 'best_genomes.npy').is_file()
-
-
 def test_every_setting_starts_from_the_same_preliminary_stage_and_seeded_false_drops_it():
   """The preliminary walking stage (K2 = 0) is one and the same stage config in every setting,
   so the same seed gives every setting the same starting population (determinism is tested in
@@ -411,9 +401,28 @@ def test_every_setting_starts_from_the_same_preliminary_stage_and_seeded_false_d
 
 
 @pytest.mark.slow
-def test_setting_3_runs_every_stage_end_to_end(tmp_path):
-  """Setting 3, tiny: the preliminary stage, Env-1, Env-2 (0.1, 1.0) and Env-2 (0.2, 1.0), each
-  continuing the population of the one before (about 4 minutes on a 2-core CPU, nearly all
-  compiling one program per stage; settings 1 and 2 run a subset of these stages)."""
-  config, result = tiny_run('3', tmp_path)
-  check_run(config, result, tmp_path)
+def test_setting_3_runs_every_stage_end_to_end_from_the_preliminary_run(tmp_path):
+  """The recipe's order, tiny, through the CLI: the preliminary evolution as its own run
+  (``--setting preliminary``), then setting 3 from its final population P_G (``--init-from``):
+  Env-1, Env-2 (0.1, 1.0) and Env-2 (0.2, 1.0), each continuing the population of the one
+  before (about 4 minutes on a 2-core CPU, nearly all compiling one program per stage;
+  settings 1 and 2 run a subset of these stages)."""
+  from mjxswarm import cli
+
+  sets = [x for item in TINY for x in ('--set', item)]
+  pre, run = tmp_path / 'preliminary', tmp_path / 'setting3'
+  with contextlib.redirect_stdout(io.StringIO()):
+    assert cli.main(['evolve', 'ch5-path', '--setting', 'preliminary', '--out', str(pre), '--no-progress', *sets]) == 0
+    assert cli.main(['evolve', 'ch5-path', '--setting', '3', '--init-from', str(pre), '--out', str(run), '--no-progress', *sets]) == 0
+  config = configs.apply_overrides(presets.preset('ch5-path', '3', seeded=False), TINY)
+  saved = json.loads((run / 'config.json').read_text())
+  assert [st['name'] for st in saved['stages']] == [st.name for st in config.stages] == ['env1', 'env2-dh0.1-w1', 'env2-dh0.2-w1']
+  rows = (run / 'metrics.csv').read_text().strip().splitlines()
+  assert len(rows) == 1 + 3  # a header and one generation per path stage, no preliminary stage
+  # setting 3 started from P_G, the preliminary run's final population: its generation counter
+  # carries on from there (a random start would count from 0)
+  p_g = seeding.load_population(pre, config)
+  first = seeding.load_population(run, config)
+  assert p_g.theta.shape == first.theta.shape
+  assert int(np.asarray(first.generation)[0]) == int(np.asarray(p_g.generation)[0]) + 3  # the counter carries on
+  assert (run / 'best_genomes.npy').is_file() and (pre / 'best_genomes.npy').is_file()

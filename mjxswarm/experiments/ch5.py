@@ -63,11 +63,18 @@ from typing import Optional, Sequence, Tuple, Union
 import numpy as np
 
 from mjxswarm.analysis import table as table_lib
+from mjxswarm.config import check_choice
 from mjxswarm.evo import fitness, strategies
 from mjxswarm.evo.configs import EvolveConfig, Stage
 from mjxswarm.sim import arenas, scene, sensors
 
 SETTINGS = ('1', '2', '3')
+"""The thesis's path formation settings (§5.2.3)."""
+PRELIMINARY = 'preliminary'
+"""The setting that is the preliminary stage alone: one run whose final population P_G every
+path setting starts from (``--init-from``), as §5.2.3 has it."""
+PRESET_SETTINGS = SETTINGS + (PRELIMINARY,)
+"""What ``mjxswarm evolve ch5-path --setting`` accepts."""
 ROBOTS = 20  # §5.1.1: "a total of 20 robots"
 STEPS = 5000  # §5.1.1: "The task period is set as 5000 timesteps"
 TRIALS = 5  # §5.3: "five evolution trials are conducted for Setting 1 to Setting 3"
@@ -148,11 +155,17 @@ def ch5_path(setting: str = '1', seeded: bool = True) -> EvolveConfig:
   """Ch5 setting 1/2/3 (module docstring): the preliminary stage, then the setting's stages.
 
   ``seeded=False`` drops the preliminary stage, for a run that brings its own population
-  (``mjxswarm evolve ch5-path --setting 2 --init-from RUN_DIR``), so that the settings may
-  share one preliminary population P_G as §5.2.3 has them."""
-  stages = path_stages(setting)
-  if seeded:
-    stages = (preliminary_stage(),) + stages
+  (``mjxswarm evolve ch5-path --setting 2 --init-from RUN_DIR``), so that the settings
+  share one preliminary population P_G as §5.2.3 has them.  Setting :data:`PRELIMINARY` is
+  that preliminary stage alone (also with ``seeded=False``, when it starts from a population
+  of its own): the run whose final population the settings' ``--init-from`` names."""
+  check_choice('ch5_path', 'setting', setting, list(PRESET_SETTINGS))
+  if setting == PRELIMINARY:
+    stages = (preliminary_stage(),)
+  else:
+    stages = path_stages(setting)
+    if seeded:
+      stages = (preliminary_stage(),) + stages
   config = EvolveConfig(
     name='ch5-path',
     stages=stages,

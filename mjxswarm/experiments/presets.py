@@ -53,7 +53,8 @@ setting 1 (Env-1, the flat square arena, 1000 generations), 2 (Env-2, blocks (Δ
 before); omnidirectional camera, ground sensor, no compass (55 inputs), Elman 55-32-14 (4002
 weights), (μ,λ)-ES with (64, 192) and σ0 ~ U(0.004, 0.006) (Table 5.1 prints μ and λ
 swapped), T 5000, five trials, Eq 5.1-5.5.  ``seeded=False`` (``--init-from``): the
-setting's stages alone.
+setting's stages alone; setting ``preliminary``: the preliminary stage alone, the run whose
+population P_G the three settings start from.
 """
 
 from __future__ import annotations
@@ -490,10 +491,10 @@ register(
     'ch5-path',
     'evolve',
     ch5.ch5_path,
-    ch5.SETTINGS,
+    ch5.PRESET_SETTINGS,
     '1',
     staged=True,
-    help='Ch5: 20 robots form a path between two lit targets, flat (1), rough (2) or flat -> rough (3)',
+    help='Ch5: 20 robots form a path between two lit targets, flat (1), rough (2) or flat -> rough (3); preliminary: the one-robot walking stage alone, whose population the settings share',
   )
 )
 register(

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Ch5 path formation (docs/results/ch5.md): settings 1, 2 and 3 of the ch5-path preset, each
-# with its preliminary stage (one robot walks in Env-1; the same seed gives every setting the
-# same preliminary population), 5 trials in one vmapped program, then the analyses of §5.3-5.4:
+# Ch5 path formation (docs/results/ch5.md): the preliminary evolution (one robot walks in Env-1;
+# setting 'preliminary' of the ch5-path preset), then settings 1, 2 and 3, each starting from
+# its final population P_G, 5 trials in one vmapped program, then the analyses of §5.3-5.4:
 # fitness curves (Fig 5.5), the flexibility test (Fig 5.9: the best genome of every trial of
 # every setting, 30 evaluations on each of the 10 terrains, Kruskal-Wallis across settings and
 # Bonferroni-corrected Mann-Whitney U per terrain, box plots), heat maps and trajectories of the
@@ -15,9 +15,10 @@
 # and 85 % of HOURS for the evolutions, T is the largest of 5000, 2500, 1000 at which all of
 # the thesis's generations fit (else 1000), and every stage's generations are the thesis's
 # times the fraction f that fits at that T (setting 3 keeps 250 : 250 : 500; at least 2 per
-# stage): Newton 5/5, 10 h -> T 1000, f 0.185; 100 h -> T 1000, all generations; CG 16/8
-# (--set physics.solver=cg --set physics.iterations=16 --set physics.ls_iterations=8), 10 h -> T 1000,
-# f 0.69; 24 h -> T 1000, all generations; 100 h -> T 5000, the thesis's run.  Below T = 5000 the δ2-δ5 sums are rescaled to 5000 steps
+# stage; the preliminary evolution once): Newton 5/5, 10 h -> T 1000, f 0.19; 100 h -> T 1000, all
+# generations; CG 16/8 (--set physics.solver=cg --set physics.iterations=16 --set
+# physics.ls_iterations=8), 10 h -> T 1000, f 0.71; 24 h -> T 1000, all generations; 100 h -> T 5000,
+# the thesis's run.  Below T = 5000 the δ2-δ5 sums are rescaled to 5000 steps
 # (fitness.delta.chi_reference_steps); re-evaluations use the same T, and the trajectories the
 # last T / 10 steps (500 of 5000 in the thesis).  CH5_STEPS and CH5_FRACTION force T and f,
 # CH5_MAX_MINUTES the per-setting wall limit (default 1.25 x its share; a stopped run resumes
@@ -47,7 +48,7 @@ rate = float(os.environ.get('CH5_RATE', os.environ['CH5_DEFAULT_RATE']))
 budget = 0.85 * hours * 3600.0 * rate  # robot control steps for the three settings
 cfg = ch5.ch5_path('1')
 per_gen = cfg.population * cfg.trials  # scenes per generation
-full = sum(ch5.PRELIMINARY_GENERATIONS * 1 + ch5.GENERATIONS * ch5.ROBOTS for _ in ch5.SETTINGS) * per_gen
+full = (ch5.PRELIMINARY_GENERATIONS * 1 + len(ch5.SETTINGS) * ch5.GENERATIONS * ch5.ROBOTS) * per_gen  # P_G once
 steps = next((t for t in (5000, 2500, 1000) if budget >= full * t), 1000)
 fraction = min(1.0, budget / (full * steps))
 steps = int(os.environ.get('CH5_STEPS', steps))
@@ -62,21 +63,34 @@ fit=()
 [ "$steps" -lt 5000 ] && fit=(--set fitness.delta.chi_reference_steps=5000)
 
 # ---------------------------------------------------------------- evolution
-for s in 1 2 3; do
-  run="$out/setting$s"
-  gens=$(python - "$s" "$fraction" <<'EOF'
+# The preliminary evolution runs once (setting 'preliminary'); its final population P_G seeds
+# all three settings (--init-from), as §5.2.3 has it.  A run stopped by its time limit resumes
+# when the script is called again.
+gens_of() {  # SETTING -> the --set stageK.generations items of its stages, times the fraction
+  python - "$1" "$fraction" <<'EOF'
 import sys
 from mjxswarm.experiments import ch5
 setting, f = sys.argv[1], float(sys.argv[2])
-stages = ch5.ch5_path(setting).stages
+stages = ch5.ch5_path(setting, seeded=False).stages
 print(' '.join(f'--set stage{k}.generations={max(2, round(st.generations * f))}' for k, st in enumerate(stages)))
 EOF
-)
-  start=()
+}
+evolve() {  # SETTING RUN [ARGS...]: begin the run with ARGS, or resume it
+  local setting=$1 run=$2; shift 2
+  local start=("$@")
   [ -f "$run/checkpoint.json" ] && start=(--resume)
-  # shellcheck disable=SC2086
-  python -m mjxswarm evolve ch5-path --setting "$s" --out "$run" "${start[@]}" --set steps="$steps" $gens \
-    "${fit[@]}" --set chunk=10 --max-minutes "$minutes" --no-progress "${sets[@]}"
+  # shellcheck disable=SC2046
+  python -m mjxswarm evolve ch5-path --setting "$setting" --out "$run" "${start[@]}" --set steps="$steps" \
+    $(gens_of "$setting") "${fit[@]}" --set chunk=10 --max-minutes "$minutes" --no-progress "${sets[@]}"
+}
+finished() { python -c 'import json, sys; s = json.load(open(sys.argv[1])); sys.exit(s["generations_done"] < s["generations"])' "$1/summary.json"; }
+evolve preliminary "$out/preliminary"
+if ! finished "$out/preliminary"; then
+  echo "ch5: the preliminary evolution stopped at its time limit; call the script again to resume it" >&2
+  exit 0
+fi
+for s in 1 2 3; do
+  evolve "$s" "$out/setting$s" --init-from "$out/preliminary"
 done
 
 # ---------------------------------------------------------------- Fig 5.5: fitness over generations
