@@ -353,7 +353,9 @@ def start(probe: Probe, rng: np.random.Generator) -> mujoco.MjData:
   return d
 
 
-def servo_ctrl(m: mujoco.MjModel, act: np.ndarray, d: mujoco.MjData, setpoints: np.ndarray, max_speed: float):
+def servo_ctrl(
+  m: mujoco.MjModel, act: np.ndarray, d: mujoco.MjData, setpoints: np.ndarray, max_speed: float
+) -> np.ndarray:
   """Target joint velocities (C MuJoCo ``ctrl`` of actuators ``act``, one robot's, e.g.
   ``scene.index.actuator[i]``) that bring its servo set-points to ``setpoints``."""
   lo, hi = m.actuator_actrange[act].T
