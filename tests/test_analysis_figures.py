@@ -423,6 +423,28 @@ def test_curves_mean_over_trials_per_run_and_sweep_point(tmp_path):
     figures.curves(tmp_path / 'nothing', ax=_axes())
 
 
+def test_curves_of_one_stage_of_a_staged_run(tmp_path):
+  """``stage``: only that stage's rows (Ch6's step stage, whose totals are 1e-3 after the
+  seeding stages' 1-10); a stage the run does not have, or a run without stages, is refused."""
+  rows = [(st, g + 3 * st, g, t, (1.0 if st == 0 else 1e-3) * (g + t)) for st in (0, 1) for g in range(3) for t in range(2)]
+  _write_metrics(tmp_path / 'ch6' / 'metrics.csv', ['stage', 'generation', 'stage_generation', 'trial', 'best'], rows)
+  step = figures.curves(tmp_path / 'ch6', 'best', stage=1, ax=_axes())
+  np.testing.assert_array_equal(step.lines[0].get_xdata(), [3, 4, 5])
+  np.testing.assert_allclose(step.lines[0].get_ydata(), 1e-3 * (np.arange(3) + 0.5))
+  within = figures.curves(tmp_path / 'ch6', 'best', stage=1, x='stage_generation', ax=_axes())
+  np.testing.assert_array_equal(within.lines[0].get_xdata(), [0, 1, 2])
+  with pytest.raises(ValueError, match=r'stage=2: .* has stages \[0, 1\]'):
+    figures.curves(tmp_path / 'ch6', stage=2, ax=_axes())
+  with pytest.raises(ValueError, match='must be an int >= 0'):
+    figures.curves(tmp_path / 'ch6', stage=-1, ax=_axes())
+  _write_metrics(tmp_path / 'D' / 'metrics.csv', ['update', 'seed', 'reward'], [(0, 0, 1.0)])
+  with pytest.raises(ValueError, match='has no stage column'):
+    figures.curves(tmp_path / 'D', 'reward', x='update', stage=0, ax=_axes())
+  from mjxswarm import analyze
+  argv = ['figures', str(tmp_path / 'ch6'), '--column', 'best', '--stage', '1', '--out', str(tmp_path / 'fig')]
+  assert analyze.main(argv) == 0 and (tmp_path / 'fig' / 'curves.png').stat().st_size > 1000
+
+
 def test_curves_in_panels_and_smoothed_per_trial(tmp_path):
   """``panels``: one Axes per column; ``smooth``: each seed's values are averaged over a
   centred window before the mean and sd over seeds (a term that alternates every update

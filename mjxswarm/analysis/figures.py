@@ -67,6 +67,7 @@ def curves(
   point_labels: Optional[Mapping[str, str]] = None,
   panels: bool = False,
   smooth: int = 1,
+  stage: Optional[int] = None,
   ax: AxesArg = None,
   title: Optional[str] = None,
   ylabel: Optional[str] = None,
@@ -93,8 +94,13 @@ def curves(
   ``panels``: one panel per column (terms of different scales, e.g. r1, r2 and the episode
   return); otherwise every column shares one.  ``smooth``: each trial's values are first
   averaged over a centred window of that many logged points (a PPO term that swings with the
-  episode's phase); the sd is then over trials of the smoothed values."""
+  episode's phase); the sd is then over trials of the smoothed values.
+
+  ``stage``: only the rows of that stage of a staged evolution (its ``stage`` column, 0 first;
+  e.g. Ch6's step stage, whose totals are on another scale than the stages before it)."""
   check_dpi(dpi)
+  if stage is not None and (isinstance(stage, bool) or not isinstance(stage, (int, np.integer)) or stage < 0):
+    raise ValueError(f'stage={stage!r}; must be an int >= 0 (a stage of the runs, 0 first) or None (all)')
   if not isinstance(panels, bool):
     raise ValueError(f'panels={panels!r}; must be True or False')
   if isinstance(smooth, bool) or not isinstance(smooth, (int, np.integer)) or smooth < 1:
@@ -126,6 +132,13 @@ def curves(
     if not data:
       raise ValueError(f'runs: {path} is missing or has no rows')
     header = list(data[0])
+    if stage is not None:
+      stages = sorted({int(r['stage']) for r in data}) if 'stage' in header else []
+      if int(stage) not in stages:
+        raise ValueError(
+          f'stage={stage}: {path} has stages {stages}' if stages else f'stage={stage}: {path} has no stage column'
+        )
+      data = [r for r in data if int(r['stage']) == int(stage)]
     rc = run_col or ('trial' if 'trial' in header else 'seed')
     for name in [x, rc, *cols]:
       if name not in header:

@@ -228,6 +228,9 @@ def parser() -> argparse.ArgumentParser:
   f.add_argument('--x', default=None, choices=['generation', 'stage_generation', 'update', 'env_steps'])
   f.add_argument('--panels', action='store_true', help='curves: one panel per --column (terms of different scales)')
   f.add_argument(
+    '--stage', type=int, default=None, metavar='K', help='curves: only stage K of a staged evolution (0 first)'
+  )
+  f.add_argument(
     '--label', action='append', default=None, metavar='TEXT', help='curves: the legend label of each run, in order'
   )
   f.add_argument(

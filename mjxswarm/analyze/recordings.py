@@ -436,6 +436,7 @@ def cmd_figures(args: argparse.Namespace) -> int:
         point_labels=point_labels,
         panels=args.panels,
         smooth=args.smooth,
+        stage=args.stage,
       )
     )
   if tables:  # several tables are one (their shared columns), as in ``compare``
