@@ -121,12 +121,13 @@ def stack_check(phys: physics.PhysicsConfig) -> dict:
 
 def terrain_check(phys: physics.PhysicsConfig, seeds: int, seconds: float = 10.0) -> dict:
   cfg = recipes.Recipe('evolve', 'ch5-path', '2', seeded=False).config().stages[-1].scene
-  sc, m = _model(cfg, phys)
+  sc = scene.build_scene(cfg)
   env = physics.Env(sc, phys)
-  reset = jax.jit(env.reset)
+  m, reset = env.mj_model, jax.jit(env.reset)
   gait = climbing.OscillatorGait()
   substeps = int(round((1.0 / 30.0) / m.opt.timestep))
   torsos = np.asarray(sc.index.torso_body)
+  acts = sc.index.actuator.reshape(-1)  # every robot's servos, robot by robot
   dist, flipped, z_min, finite = [], 0, math.inf, True
   for seed in range(seeds):
     d = mujoco.MjData(m)
@@ -135,9 +136,8 @@ def terrain_check(phys: physics.PhysicsConfig, seeds: int, seconds: float = 10.0
     start = d.xpos[torsos, :2].copy()
     up_min = np.ones(len(torsos))
     for k in range(int(seconds * 30)):
-      sp = gait.setpoints(k / 30.0, 0.0)  # the oscillator's set-points: every robot in one phase
-      for i in range(len(torsos)):
-        d.ctrl[sc.index.actuator[i]] = climbing.servo_ctrl(m, sc.index.actuator[i], d, sp, gait.max_speed)
+      sp = np.tile(gait.setpoints(k / 30.0, 0.0), len(torsos))  # the oscillator: every robot in one phase
+      d.ctrl[acts] = climbing.servo_ctrl(m, acts, d, sp, gait.max_speed)
       for _ in range(substeps):
         mujoco.mj_step(m, d)
       if climbing.diverged(d) or not np.isfinite(d.qpos).all():

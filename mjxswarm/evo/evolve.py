@@ -125,8 +125,9 @@ class Evolver:
 
     ``stop_after``: return after that many generations (counted in whole chunks) of this
     call, leaving a checkpoint to ``resume`` from; ``time_limit_s``: the same before a chunk
-    that would end past this many seconds of the call, judged by the last chunk's time (at
-    least one chunk runs; a later stage's first chunk also compiles, which the guess omits).
+    that would end past this many seconds of the call, judged by the last chunk's time scaled
+    to this chunk's control steps per scene, plus the longest compilation so far when this
+    chunk's program is still to compile (``Runner.more``; at least one chunk runs).
     ``init_state``: a trial-stacked strategy state to start the first stage from (e.g. the
     final population of an earlier run, ``seeding.load_population``), instead of a fresh one.
     """
