@@ -64,6 +64,14 @@ def test_short_evolution_improves_walking(run_a):
   for col in ('best', 'mean', 'std', 'f1_mean', 'f1_std', 'f1_best', 'delta3_mean', 'x_final_best'):
     assert col in rows[0]
   assert np.load(out / 'best_genomes.npy').shape == (2, result.states[0].theta.shape[-1])
+  # the one stage program (3 chunks of 4 generations) was compiled once, and its time is recorded;
+  # the rate is that of the later two chunks, the first chunk's excess is the warm-up, and
+  # compilation, warm-up and the 12 generations at that rate fit in the call's wall time
+  summary = json.loads((out / 'summary.json').read_text())
+  compile_s = summary['compile_s']
+  assert len(compile_s) == 1 and compile_s[0] > 0, compile_s
+  assert summary['warmup_s'] >= 0 and summary['generation_s'] > 0, summary
+  assert compile_s[0] + summary['warmup_s'] + 12 * summary['generation_s'] <= summary['wall_s'], summary
 
 
 def test_same_seed_same_run_and_resume_equals_uninterrupted(run_a, tmp_path):
@@ -78,6 +86,8 @@ def test_same_seed_same_run_and_resume_equals_uninterrupted(run_a, tmp_path):
   assert (summary['generations_done'], summary['generations']) == (4, 12)
   assert summary['environment']['physics_backend'] == 'jax'
   assert summary['environment']['versions']['mujoco'] == mujoco.__version__
+  assert summary['compile_s'] == []  # the Evolver kept run_a's program: nothing compiled again
+  assert summary['warmup_s'] == 0.0  # nor run for the first time: no warm-up
   # a time limit is a deadline checked before each chunk: 0 s still runs one chunk
   out_d = tmp_path / 'd'
   EV.run(tiny_config(), out_d, progress=False, time_limit_s=0.0)

@@ -57,7 +57,9 @@ class EvolveResult:
   states: list  # final strategy state per stage (trial-stacked)
   metrics: list  # per stage: metrics pytree with leading (generations, trials)
   wall_s: float
-  generation_s: float  # mean wall time per generation after compilation
+  generation_s: float  # mean wall time per generation after compilation and first runs
+  compile_s: list = dataclasses.field(default_factory=list)  # seconds of each stage program compiled by this call
+  warmup_s: float = math.nan  # the first runs' time above generation_s (MuJoCo Warp builds its kernels then)
 
 
 class Evolver:
@@ -85,6 +87,7 @@ class Evolver:
     self.live_progress = bool(live_progress)
     self.key = program_key(config)
     self._stages: dict = {}
+    self._ran: set = set()  # (stage, chunk key) of the programs that have run once
     self._loop: Optional[runio.Runner] = None
 
   def stage(self, s: int) -> Tuple[StageProgram, dict]:
@@ -177,6 +180,7 @@ class Evolver:
     # per scene (generations x T x M; not by the robots per scene, whose cost on a GPU is
     # mostly latency, docs/benchmarks.md), plus a compilation where one is ahead
     last_work = 0
+    firsts = []  # per chunk: the first run of its program (in this Evolver)
     try:
       for s in range(start_stage, len(config.stages)):
         prog, cache = self.stage(s)
@@ -198,6 +202,8 @@ class Evolver:
               f'the stage program (stage {s + 1} of {len(config.stages)}, chunks of {length} generations)'
             ):
               cache[ckey] = cache['run'].lower(state, jp.int32(g), length, key, params).compile()
+          firsts.append((s, ckey) not in self._ran)
+          self._ran.add((s, ckey))
           t0 = time.perf_counter()
           state, metrics = cache[ckey](state, jp.int32(g), key, params)
           jax.block_until_ready(state)
@@ -226,14 +232,16 @@ class Evolver:
     finally:
       loop.close()
       self._loop = None
-    per_gen = [t / n for n, t in loop.chunk_times]
-    result = EvolveResult(run_dir, states, all_metrics, loop.wall_s, float(np.mean(per_gen)) if per_gen else math.nan)
+    generation_s, warmup_s = _chunk_rate(loop.chunk_times, firsts)
+    result = EvolveResult(run_dir, states, all_metrics, loop.wall_s, generation_s, list(loop.compile_times), warmup_s)
     if run_dir is not None:
       plot_fitness(run_dir / 'metrics.csv', run_dir / 'fitness.png', title=config.name)
       summary = dict(
         name=config.name,
         wall_s=result.wall_s,
         generation_s=result.generation_s,
+        compile_s=[round(t, 2) for t in result.compile_s],
+        warmup_s=None if math.isnan(result.warmup_s) else round(result.warmup_s, 2),
         generations=int(offsets[-1]),
         generations_done=reached,
         trials=config.trials,
@@ -242,9 +250,27 @@ class Evolver:
       last = run_dir / 'summary.json'
       if not loop.chunk_times and last.is_file():  # nothing ran: keep the last call's timings
         before = json.loads(last.read_text())
-        summary.update({k: before[k] for k in ('wall_s', 'generation_s', 'environment') if k in before})
+        summary.update(
+          {k: before[k] for k in ('wall_s', 'generation_s', 'compile_s', 'warmup_s', 'environment') if k in before}
+        )
       runio.atomic_write(last, json.dumps(summary, indent=2))
     return result
+
+
+def _chunk_rate(chunk_times: list, firsts: list) -> Tuple[float, float]:
+  """(seconds per generation, warm-up seconds) of a call's chunks ``(generations, seconds)``.
+  The first run of a compiled program can take much longer than later ones (MuJoCo Warp
+  builds its CUDA kernels at their first launch, about 90 s for a Ch5 stage on an H200), so the
+  rate is the mean over the later runs where there are any, and the warm-up is what the first
+  runs took above that rate (0 without first runs, NaN without later ones)."""
+  if not chunk_times:
+    return math.nan, math.nan
+  later = [t / n for (n, t), first in zip(chunk_times, firsts) if not first]
+  if not later:
+    return float(np.mean([t / n for n, t in chunk_times])), math.nan
+  rate = float(np.mean(later))
+  warmup = sum(max(0.0, t - n * rate) for (n, t), first in zip(chunk_times, firsts) if first)
+  return rate, float(warmup)
 
 
 def _without_budget(facts: dict) -> dict:
