@@ -113,8 +113,9 @@ def main(argv=None):
     'budget (physics.EnvState.flags); such lines do not count. GPU/CPU: robot-steps/s over C '
     'MuJoCo (mujoco.rollout, all host cores) for the same N, B and options in the same run.\n\n'
   )
-  with open(args.md, 'w') as f:
-    f.write(prose.rstrip('\n') + '\n\n' + MARKER + '\n' + note + table(rows))
+  text = prose.rstrip('\n') + '\n\n' + MARKER + '\n' + note + table(rows)  # before the file is opened:
+  with open(args.md, 'w') as f:  # a line the table cannot show leaves the page as it was
+    f.write(text)
   print(f'{args.md}: {len(rows)} rows')
 
 
