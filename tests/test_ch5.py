@@ -182,8 +182,9 @@ accumulate = jax.jit(fitness.accumulate, static_argnums=0)
 PAD = 12  # every path padded with "outside" to one length: one compiled program
 
 
-def entries(targets, alternate, reference_outside=True):
-  """fitness_2 of robots whose target area per step is ``targets[i]`` (lists, <= PAD long)."""
+def entries(targets, alternate, reference_outside=True, term='fitness_2'):
+  """fitness_2 (or another term) of robots whose target area per step is ``targets[i]``
+  (lists, <= PAD long)."""
   padded = np.full((len(targets), PAD), -1)
   for i, path in enumerate(targets):
     padded[i, : len(path)] = path
@@ -194,7 +195,7 @@ def entries(targets, alternate, reference_outside=True):
   ref = jax.tree.map(lambda x: x[0], trajectory(np.full_like(full.T, -1)))
   p = fitness.Ch5Params(alternate=alternate)
   terms = accumulate(FIT5, info, p, ref) if reference_outside else accumulate(FIT5, info, p)
-  return float(terms['fitness_2'])
+  return float(terms[term])
 
 
 @pytest.mark.parametrize(
@@ -212,6 +213,23 @@ def test_target_entries_on_hand_made_paths(path, alternating, every):
   assert entries([path], 0.0) == every
   # fitness_2 sums over robots (Eq 5.4)
   assert entries([path, path, [-1] * len(path)], 1.0) == 2 * alternating
+
+
+def test_arrivals_per_robot_tell_a_path_from_scattered_arrivals():
+  """robots_arrived counts robots with an entry, robots_shuttled those that entered both
+  areas from outside, entries_max the most entries of one robot; under either rule."""
+  shuttle = [-1, 0, -1, 1, -1, 0]  # 0 -> 1 -> 0: three alternating entries, both areas
+  bounce = [-1, 0, -1, 0, -1, 0]  # in and out of area 0 only
+  still = [-1] * 6
+  paths = [shuttle, bounce, bounce, still]
+  for alternate in (1.0, 0.0):
+    assert entries(paths, alternate, term='robots_arrived') == 3
+    assert entries(paths, alternate, term='robots_shuttled') == 1
+  assert entries(paths, 1.0, term='entries_max') == 3  # the shuttle; each bounce counts once
+  assert entries(paths, 0.0, term='entries_max') == 3
+  assert entries(paths, 1.0) == 3 + 1 + 1
+  # a robot that starts inside area 0 and walks into area 1 has entered one area only
+  assert entries([[0, 0, -1, 1, 1, 1]], 1.0, reference_outside=False, term='robots_shuttled') == 0
 
 
 def test_a_robot_starting_inside_a_target_has_visited_it():

@@ -304,12 +304,14 @@ class TargetAcc:
   entries: jax.Array  # (N,) int32 f_target,i(t), Eq 5.4
   area: jax.Array  # (N,) int32 target area at the previous step, -1 outside
   last: jax.Array  # (N,) int32 last target area visited, -1 none yet
+  entered: jax.Array  # (N,) int32 bit k set once the robot has entered target area k from outside
 
 
 def target_init(robots: int, reference: Optional[StepInfo] = None) -> TargetAcc:
   """The Ch5 accumulator's empty state; ``reference`` also says which area each robot starts in."""
   area = jp.full(robots, -1, jp.int32) if reference is None else jp.asarray(reference.target, jp.int32)
-  return TargetAcc(gait=gait_init(robots, reference), entries=jp.zeros(robots, jp.int32), area=area, last=area)
+  zeros = jp.zeros(robots, jp.int32)
+  return TargetAcc(gait=gait_init(robots, reference), entries=zeros, area=area, last=area, entered=zeros)
 
 
 def target_update(acc: TargetAcc, info: StepInfo, p: Ch5Params) -> TargetAcc:
@@ -325,6 +327,7 @@ def target_update(acc: TargetAcc, info: StepInfo, p: Ch5Params) -> TargetAcc:
     entries=acc.entries + counted.astype(jp.int32),
     area=target,
     last=jp.where(entered, target, last),
+    entered=acc.entered | jp.where(entered, jp.left_shift(1, jp.maximum(target, 0)), 0),
   )
 
 
@@ -338,7 +341,10 @@ def ch5_fitness(config: FitnessConfig = FitnessConfig()) -> Fitness:
   counts; a robot starting inside an area has visited it), else every entry from outside.
   F = K_1 fitness_1 + K_2 fitness_2 (Eq 5.5).
   Terms: ``v_bar``, ``f_v``, ``delta1``-``delta5``, ``chi3``-``chi5``, ``gate``,
-  ``gate_open``, ``fitness_1``, ``fitness_2``, ``total``, ``valid``.
+  ``gate_open``, ``fitness_1``, ``fitness_2``, ``total``, ``valid``; and, to tell a path from
+  scattered arrivals (not in F): ``robots_arrived``, the robots with at least one counted
+  entry; ``robots_shuttled``, the robots that entered two different target areas from
+  outside (one leg of a path at least); ``entries_max``, the most counted entries of one robot.
   """
 
   def finalize(acc: TargetAcc, p: Ch5Params) -> dict:
@@ -357,6 +363,9 @@ def ch5_fitness(config: FitnessConfig = FitnessConfig()) -> Fitness:
       fitness_1=fit1,
       fitness_2=fit2,
       total=p.k1 * fit1 + p.k2 * fit2,
+      robots_arrived=(acc.entries > 0).sum().astype(jp.float32),
+      robots_shuttled=(jax.lax.population_count(acc.entered) >= 2).sum().astype(jp.float32),
+      entries_max=acc.entries.max().astype(jp.float32),
     )
     return mark_invalid(terms, acc.gait.finite)
 
