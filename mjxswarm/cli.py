@@ -652,9 +652,14 @@ def _cmd_evolve(args, parser) -> int:
   if done == 0:
     print(f'{config.name}: {out} has all {config.generations} generations already; nothing ran')
     return 0
+  spent = ''.join(
+    f', {what} {sec:.1f} s'
+    for what, sec in (('compiling', sum(result.compile_s)), ('warm-up', result.warmup_s))
+    if sec > 0
+  )
   print(
     f'{config.name}: {done} of {config.generations} generations x {config.trials} trials in '
-    f'{result.wall_s:.1f} s ({result.generation_s:.3f} s/generation); best fitness {best:.4g}; '
+    f'{result.wall_s:.1f} s ({result.generation_s:.3f} s/generation{spent}); best fitness {best:.4g}; '
     f'run directory {out}'
   )
   return 0

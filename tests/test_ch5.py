@@ -12,6 +12,7 @@ import dataclasses
 import io
 import json
 import math
+import re
 
 import jax
 import jax.numpy as jp
@@ -429,9 +430,14 @@ def test_setting_3_runs_every_stage_end_to_end_from_the_preliminary_run(tmp_path
 
   sets = [x for item in TINY for x in ('--set', item)]
   pre, run = tmp_path / 'preliminary', tmp_path / 'setting3'
-  with contextlib.redirect_stdout(io.StringIO()):
+  with contextlib.redirect_stdout(io.StringIO()) as printed:
     assert cli.main(['evolve', 'ch5-path', '--setting', 'preliminary', '--out', str(pre), '--no-progress', *sets]) == 0
     assert cli.main(['evolve', 'ch5-path', '--setting', '3', '--init-from', str(pre), '--out', str(run), '--no-progress', *sets]) == 0
+  # one program compiled per stage, its seconds in summary.json and in the closing line
+  compile_s = json.loads((run / 'summary.json').read_text())['compile_s']
+  assert len(compile_s) == 3 and min(compile_s) > 0, compile_s
+  said = re.search(r'compiling ([0-9.]+) s', printed.getvalue().splitlines()[-1])
+  assert said and abs(float(said.group(1)) - sum(compile_s)) < 0.1, printed.getvalue()
   config = configs.apply_overrides(presets.preset('ch5-path', '3', seeded=False), TINY)
   saved = json.loads((run / 'config.json').read_text())
   assert [st['name'] for st in saved['stages']] == [st.name for st in config.stages] == ['env1', 'env2-dh0.1-w1', 'env2-dh0.2-w1']
