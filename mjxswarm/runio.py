@@ -9,6 +9,7 @@ import csv
 import dataclasses
 import io
 import json
+import math
 import os
 import pathlib
 import signal
@@ -412,6 +413,7 @@ class Runner:
     self.advanced_inside = advanced_inside
     self.done = 0  # units run by this call
     self.chunk_times: list = []  # (units, seconds) per chunk, compilation excluded
+    self.first_runs: list = []  # per chunk: whether it was the first run of its compiled program
     self.compile_times: list = []  # seconds of each compilation timed (compiling, compiled)
     self._t0 = time.perf_counter()
     self._rate_t0 = self._t0  # start of the clock of the rate shown (compiles excluded)
@@ -485,6 +487,22 @@ class Runner:
     ahead = scale * self.chunk_times[-1][1] + (max(self.compile_times, default=0.0) if compiles else 0.0)
     return self.wall_s + ahead <= self.time_limit_s
 
+  def steady(self) -> Tuple[float, float]:
+    """(seconds per unit, warm-up seconds) of this call's chunks.  The first run of a compiled
+    program can take much longer than later ones (MuJoCo Warp builds its CUDA kernels at their
+    first launch: about 90 s for a Ch5 stage on an H200), so the rate is that of the chunks
+    that were not a program's first run where there are any, else of all chunks; the warm-up
+    is what the first runs took above that rate (0 without first runs, NaN without later ones;
+    both NaN before any chunk)."""
+    if not self.chunk_times:
+      return math.nan, math.nan
+    later = [c for c, first in zip(self.chunk_times, self.first_runs) if not first]
+    if not later:
+      return sum(t for _, t in self.chunk_times) / sum(n for n, _ in self.chunk_times), math.nan
+    rate = sum(t for _, t in later) / sum(n for n, _ in later)
+    firsts = [c for c, first in zip(self.chunk_times, self.first_runs) if first]
+    return rate, float(sum(max(0.0, t - n * rate) for n, t in firsts))
+
   def compiled(self, seconds: float) -> None:
     """Leaves ``seconds`` of compilation out of the rate the bar shows, and counts them for
     the deadline of a chunk that still has to compile (:meth:`more`)."""
@@ -528,11 +546,14 @@ class Runner:
     rows: Optional[list] = None,
     checkpoint: Any = None,
     postfix: str = '',
+    first: bool = False,
     **meta: Any,
   ) -> None:
     """A chunk of ``units`` finished in ``seconds``: appends ``rows`` to metrics.csv and writes
-    ``checkpoint`` (a pytree) with ``meta`` (where the run resumes) to ``run_dir``."""
+    ``checkpoint`` (a pytree) with ``meta`` (where the run resumes) to ``run_dir``.  ``first``:
+    the chunk was the first run of a program the driver had just compiled (:meth:`steady`)."""
     self.chunk_times.append((units, seconds))
+    self.first_runs.append(bool(first))
     self.done += units
     self._writing = True
     try:

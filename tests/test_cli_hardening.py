@@ -188,6 +188,28 @@ def test_time_limit_is_a_deadline_judged_by_the_last_chunk():
     assert not loop.more(scale=2.0, compiles=True)  # a new stage, twice the work: 5.5 s
 
 
+def test_steady_rate_leaves_each_programs_first_run_out():
+  """A program's first run (MuJoCo Warp builds its kernels then) is left out of the rate; its
+  excess over the rate is the warm-up.  Without later runs there is no steady rate to tell."""
+  import math
+
+  from mjxswarm import runio
+
+  with runio.Runner(None, total=20, progress=False) as loop:
+    assert all(math.isnan(x) for x in loop.steady())  # nothing ran
+    loop.record(5, 156.0, first=True)  # Ch5's setting 2 on a fresh H200: 86 s of kernel builds
+    rate, warmup = loop.steady()
+    assert rate == 156.0 / 5 and math.isnan(warmup)  # one first run: no steady rate yet
+    loop.record(5, 70.0)
+    loop.record(4, 56.0)
+    loop.record(1, 15.0, first=True)  # a shorter chunk: another program, 1 s above the rate
+    assert loop.steady() == (14.0, 86.0 + 1.0)
+  with runio.Runner(None, total=20, progress=False) as loop:
+    loop.record(2, 3.0)
+    loop.record(2, 5.0)  # programs compiled earlier: no first runs, no warm-up
+    assert loop.steady() == (2.0, 0.0)
+
+
 def test_train_bar_and_last_line_report_the_same_reward(tmp_path, capsys, monkeypatch):
   """The bar after a chunk and ``mjxswarm train``'s last line both show the last update's mean
   per-step reward over the seeds (the bar once showed the chunk's mean)."""

@@ -87,7 +87,6 @@ class Evolver:
     self.live_progress = bool(live_progress)
     self.key = program_key(config)
     self._stages: dict = {}
-    self._ran: set = set()  # (stage, chunk key) of the programs that have run once
     self._loop: Optional[runio.Runner] = None
 
   def stage(self, s: int) -> Tuple[StageProgram, dict]:
@@ -180,7 +179,6 @@ class Evolver:
     # per scene (generations x T x M; not by the robots per scene, whose cost on a GPU is
     # mostly latency, docs/benchmarks.md), plus a compilation where one is ahead
     last_work = 0
-    firsts = []  # per chunk: the first run of its program (in this Evolver)
     try:
       for s in range(start_stage, len(config.stages)):
         prog, cache = self.stage(s)
@@ -195,15 +193,14 @@ class Evolver:
           length = min(config.chunk, stage.generations - g)
           ckey = (length, params.per_trial)
           work = length * stage.steps * stage.evaluations
-          if g >= stage.generations or not loop.more(work / last_work if last_work else 1.0, ckey not in cache):
+          fresh = ckey not in cache  # to compile now, so this chunk is its program's first run
+          if g >= stage.generations or not loop.more(work / last_work if last_work else 1.0, fresh):
             break
-          if ckey not in cache:
+          if fresh:
             with loop.compiling(
               f'the stage program (stage {s + 1} of {len(config.stages)}, chunks of {length} generations)'
             ):
               cache[ckey] = cache['run'].lower(state, jp.int32(g), length, key, params).compile()
-          firsts.append((s, ckey) not in self._ran)
-          self._ran.add((s, ckey))
           t0 = time.perf_counter()
           state, metrics = cache[ckey](state, jp.int32(g), key, params)
           jax.block_until_ready(state)
@@ -215,6 +212,7 @@ class Evolver:
             _flatten_metrics(metrics, s, g, int(offsets[s]), labels),
             state,
             '' if self.live_progress else _chunk_postfix(metrics, g + length - 1),
+            first=fresh,
             stage=s,
             generation=g + length,
           )
@@ -232,7 +230,7 @@ class Evolver:
     finally:
       loop.close()
       self._loop = None
-    generation_s, warmup_s = _chunk_rate(loop.chunk_times, firsts)
+    generation_s, warmup_s = loop.steady()
     result = EvolveResult(run_dir, states, all_metrics, loop.wall_s, generation_s, list(loop.compile_times), warmup_s)
     if run_dir is not None:
       plot_fitness(run_dir / 'metrics.csv', run_dir / 'fitness.png', title=config.name)
@@ -255,22 +253,6 @@ class Evolver:
         )
       runio.atomic_write(last, json.dumps(summary, indent=2))
     return result
-
-
-def _chunk_rate(chunk_times: list, firsts: list) -> Tuple[float, float]:
-  """(seconds per generation, warm-up seconds) of a call's chunks ``(generations, seconds)``.
-  The first run of a compiled program can take much longer than later ones (MuJoCo Warp
-  builds its CUDA kernels at their first launch, about 90 s for a Ch5 stage on an H200), so the
-  rate is the mean over the later runs where there are any, and the warm-up is what the first
-  runs took above that rate (0 without first runs, NaN without later ones)."""
-  if not chunk_times:
-    return math.nan, math.nan
-  later = [t / n for (n, t), first in zip(chunk_times, firsts) if not first]
-  if not later:
-    return float(np.mean([t / n for n, t in chunk_times])), math.nan
-  rate = float(np.mean(later))
-  warmup = sum(max(0.0, t - n * rate) for (n, t), first in zip(chunk_times, firsts) if first)
-  return rate, float(warmup)
 
 
 def _without_budget(facts: dict) -> dict:

@@ -465,7 +465,8 @@ def train(
         )
       end = total if _on_rough(config, u) or config.switch_update is None else min(config.switch_update, total)
       length = min(config.chunk, end - u)
-      if length not in cache:
+      fresh = length not in cache  # to compile now, so this chunk is its program's first run
+      if fresh:
         with loop.compiling(f'the PPO program (chunks of {length} update{"s" if length > 1 else ""})'):
           cache[length] = jax.jit(jax.vmap(lambda s, n=length, r=tr: r.run(s, n))).lower(state).compile()
       t_chunk = time.perf_counter()
@@ -478,6 +479,7 @@ def train(
         _rows(metrics, u, config.ppo.horizon * config.ppo.actors, config.training_settings if config.settings else ()),
         _saved(state),
         progress_line(metrics),
+        first=fresh,
         update=u + length,
       )
       u += length
@@ -486,10 +488,10 @@ def train(
   if run_dir is not None:
     per_update = config.ppo.horizon * config.ppo.actors * config.trainings
     steps = loop.done * per_update
-    # the steady rate: chunks after the first (which compiles), each timed to its results
+    # the steady rate: the chunks that were not a program's first run, each timed to its results
     chunk_s = loop.chunk_times
-    later = chunk_s[1:]
-    later_n, later_s = sum(n for n, _ in later), sum(t for _, t in later)
+    update_s, warmup_s = loop.steady()
+    steady = not math.isnan(warmup_s)  # some chunk was not a first run
     runio.atomic_write(
       run_dir / 'summary.json',
       json.dumps(
@@ -501,9 +503,10 @@ def train(
           environment=runio.environment(programs.task(_task_at(config, max(u - 1, 0)))[0].env.impl),
           env_steps_per_s=steps / wall if wall > 0 else None,
           first_chunk_s=chunk_s[0][1] if chunk_s else None,
-          env_steps_per_s_after_first_chunk=later_n * per_update / later_s if later_s > 0 else None,
+          warmup_s=round(warmup_s, 2) if steady else None,
+          env_steps_per_s_after_first_chunk=per_update / update_s if steady else None,
           env_steps_per_s_per_seed_after_first_chunk=(
-            later_n * config.ppo.horizon * config.ppo.actors / later_s if later_s > 0 else None
+            config.ppo.horizon * config.ppo.actors / update_s if steady else None
           ),
           **(dict(training_settings=list(config.training_settings)) if config.settings else {}),
         ),
