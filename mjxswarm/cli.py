@@ -610,6 +610,7 @@ def _cmd_evolve(args, parser) -> int:
     if args.impl is not None:
       items.append(f'physics.impl={args.impl}')
     recipe = recipes.Recipe('evolve', args.preset, args.setting, tuple(items), tuple(args.sweep), args.trials, seeded)
+    recipe = _resumed_recipe(args, recipe, _evolve_default_out(args))
     config = recipe.config()
   except ValueError as e:
     parser.error(str(e).replace('EvolveConfig.sweep', 'argument --sweep'))
@@ -676,10 +677,12 @@ def _cmd_train(args, parser) -> int:
   try:
     impl = [] if args.impl is None else [f'physics.impl={args.impl}']
     recipe = _recipes().Recipe('train', args.preset, args.setting, tuple(args.set) + tuple(impl), trials=args.seeds)
+    default_out = f'runs/{args.preset}-{args.setting or presets.get(args.preset).default}'
+    recipe = _resumed_recipe(args, recipe, default_out)
     config = recipe.config()
   except ValueError as e:
     parser.error(str(e))
-  out = _run_dir(args, parser, f'runs/{args.preset}-{args.setting or presets.get(args.preset).default}')
+  out = _run_dir(args, parser, default_out)
   _compile_cache(args, parser)
   _save_recipe(recipe, out, args.resume, parser)
   try:
@@ -718,6 +721,34 @@ def _compile_cache(args, parser) -> None:
       runio.enable_compile_cache(args.compile_cache)
     except ValueError as e:
       parser.error(f'argument --compile-cache: {e}')
+
+
+def _resumed_recipe(args, recipe, default_out: str):
+  """With ``--resume``, the recipe the run in ``--out`` was begun with, continued by this
+  command's items: its ``--set`` items first, then this command's (a later item wins, so
+  ``--resume --generations N`` extends a run), and its ``--sweep`` and ``--trials`` /
+  ``--seeds`` where this command gives none.  A resume therefore need not repeat the items
+  the run was begun with (a staged preset's per-stage generations, a reduced T).  Without
+  ``--resume``, or for a run directory without a recipe.json (an older version's), the recipe
+  is this command's alone.  ValueError if the run was begun as another preset or setting."""
+  import pathlib
+
+  recipes = _recipes()
+  out = pathlib.Path(args.out or default_out)
+  if not args.resume or not (out / recipes.FILE).is_file():
+    return recipe
+  begun = recipes.Recipe.load(out)
+  if (begun.kind, begun.preset, begun.setting) != (recipe.kind, recipe.preset, recipe.setting):
+    raise ValueError(
+      f'argument --resume: {out} was begun as {begun.preset} --setting {begun.setting}; '
+      f'this command names {recipe.preset} --setting {recipe.setting}'
+    )
+  return dataclasses.replace(
+    recipe,
+    overrides=begun.overrides + recipe.overrides,
+    sweep=recipe.sweep or begun.sweep,
+    trials=begun.trials if recipe.trials is None else recipe.trials,
+  )
 
 
 def _save_recipe(recipe, out, resume: bool, parser) -> None:

@@ -230,6 +230,27 @@ def test_cli_resume_of_a_run_begun_from_a_genome_keeps_its_stages(tmp_path):
         presets.preset('ch4-exp1', '1-A', seeded=cli._begun_seeded(args, presets)).facts()), True)
 
 
+def test_cli_resume_continues_the_recipe_the_run_was_begun_with(tmp_path):
+  """--resume rebuilds the run's configuration from its recipe.json, so a staged run begun
+  with per-stage generations and a reduced T resumes without repeating them (the preset's
+  1000-generation stages would be refused by the resume check); this command's items come
+  after the recipe's, so they win; another preset or setting is refused.  No compile."""
+  import argparse
+  from mjxswarm import cli
+  from mjxswarm.experiments import recipes
+  begun = ('stage0.generations=10', 'stage1.generations=10', 'stage2.generations=20', 'steps=40')
+  recipes.Recipe('evolve', 'ch5-path', '3', begun, seeded=False).save(tmp_path)
+  args = argparse.Namespace(out=str(tmp_path), resume=True)
+  config = cli._resumed_recipe(args, recipes.Recipe('evolve', 'ch5-path', '3', seeded=False), 'x').config()
+  assert [st.generations for st in config.stages] == [10, 10, 20] and config.stages[-1].steps == 40
+  later = cli._resumed_recipe(args, recipes.Recipe('evolve', 'ch5-path', '3', ('steps=30',), seeded=False), 'x')
+  assert later.config().stages[-1].steps == 30 and later.overrides[:4] == begun
+  fresh = recipes.Recipe('evolve', 'ch5-path', '3', seeded=False)
+  assert cli._resumed_recipe(argparse.Namespace(out=str(tmp_path), resume=False), fresh, 'x') == fresh
+  with pytest.raises(ValueError, match=r'was begun as ch5-path --setting 3; this command names ch5-path --setting 2'):
+    cli._resumed_recipe(args, recipes.Recipe('evolve', 'ch5-path', '2', seeded=False), 'x')
+
+
 def info(*args):
   code, out, err = run_cli('info', *args, '--json')
   assert code in (0, None), err
