@@ -455,7 +455,7 @@ def test_figures_of_a_recording_drawn_from_its_recipe(recorded, tmp_path, capsys
   t = table.read_csv(tmp_path / 'recordings.csv')
   root = int(scene_lib.build_scene(RECIPE.config().stages[-1].scene).index.root_qpos[0])
   stats = torso.torso_stats(z['qpos'], root)
-  assert table.rows(t) == 1 and t['flipped'][0] == 0 and t['flags'][0] == 0
+  assert table.rows(t) == 1 and t['flipped'][0] == 0 and t['on_back_at_end'][0] == 0 and t['flags'][0] == 0
   for k in ('x_end', 'y_end', 'pitch_sd_deg', 'roll_sd_deg'):
     assert t[k][0] == pytest.approx(stats[k]), k
   # --last K: only the last K control steps (and the state before them) are drawn and measured

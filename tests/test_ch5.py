@@ -154,8 +154,9 @@ def test_flexibility_terrains_are_the_ten_of_section_5_4():
 
 
 # ----------------------------------------------------------------------------- target entries
-def trajectory(targets):
-  """StepInfo of robots standing still whose target area per step is ``targets`` (T, N)."""
+def trajectory(targets, roll=None, pitch=None):
+  """StepInfo of robots standing still whose target area per step is ``targets`` (T, N), level
+  unless ``roll`` / ``pitch`` (T, N, rad) say otherwise."""
   targets = np.asarray(targets, np.int32)
   t, n = targets.shape
   front = np.zeros((t, n, 3))
@@ -165,8 +166,8 @@ def trajectory(targets):
     pos=jp.zeros((t, n, 3)),
     vel=jp.zeros((t, n, 3)),
     front=jp.asarray(front),
-    roll=jp.zeros((t, n)),
-    pitch=jp.zeros((t, n)),
+    roll=jp.zeros((t, n)) if roll is None else jp.asarray(roll, jp.float32),
+    pitch=jp.zeros((t, n)) if pitch is None else jp.asarray(pitch, jp.float32),
     ir_bottom=jp.full((t, n), 0.5224),
     joint_angle=jp.zeros((t, n, 12)),
     joint_range=jp.broadcast_to(jp.asarray(rng), (t, 12, 2)),
@@ -231,6 +232,22 @@ def test_arrivals_per_robot_tell_a_path_from_scattered_arrivals():
   assert entries(paths, 1.0) == 3 + 1 + 1
   # a robot that starts inside area 0 and walks into area 1 has entered one area only
   assert entries([[0, 0, -1, 1, 1, 1]], 1.0, reference_outside=False, term='robots_shuttled') == 0
+
+
+def test_robots_turned_over_are_counted_ever_and_at_the_end():
+  """robots_flipped counts robots whose |roll| or |pitch| passed 90° at some step,
+  robots_on_back those still past it at the last step; tilts up to 90° never count.  The
+  recordings' per-robot ``flipped`` uses the same rule (stepinfo.overturned)."""
+  from mjxswarm.measures import stepinfo
+  roll, pitch = np.zeros((PAD, 3)), np.zeros((PAD, 3))
+  roll[4:7, 0] = 1.7  # rolled past vertical for three steps, then back on its legs
+  pitch[5:, 1] = -3.1  # nose down onto its back from step 5 to the end
+  roll[:, 2] = 0.5 * np.pi - 1e-3  # leaning hard, never past 90°
+  info = trajectory(np.full((PAD, 3), -1), roll, pitch)
+  terms = accumulate(FIT5, info, fitness.Ch5Params(), jax.tree.map(lambda x: x[0], trajectory(np.full((PAD, 3), -1))))
+  assert float(terms['robots_flipped']) == 2 and float(terms['robots_on_back']) == 1
+  assert float(terms['fitness_2']) == 0 and np.isfinite(float(terms['total']))  # not in F
+  assert list(np.asarray(stepinfo.overturned(roll, pitch)).any(0)) == [True, True, False]
 
 
 def test_a_robot_starting_inside_a_target_has_visited_it():

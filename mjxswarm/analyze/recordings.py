@@ -299,9 +299,11 @@ def _marks(text: Optional[str]) -> Optional[List[int]]:
 def _recording_figures(recs: List[Recorded], out: pathlib.Path, marks) -> List[pathlib.Path]:
   """Per recording its robots' paths over the arena and a heat map; the torso roll and pitch
   of every recording over time (mean ± sd over its robots); recordings.csv: per recording
-  and robot the path's end, the torso's steadiness, flipped (|roll| or |pitch| past 90°),
+  and robot the path's end, the torso's steadiness, flipped (|roll| or |pitch| past 90° at some
+  step, :func:`mjxswarm.measures.stepinfo.overturned`) and on_back_at_end (at the last step),
   the flags and the fitness terms."""
   from mjxswarm.analysis import figures, maps, plotting, table, torso
+  from mjxswarm.measures import stepinfo
 
   written, rows, axes = [], [], None
   for r in recs:
@@ -319,7 +321,8 @@ def _recording_figures(recs: List[Recorded], out: pathlib.Path, marks) -> List[p
     for i, k in enumerate(roots):
       row = dict(recording=r.name, controller=r.label, robot=i, flags=int(r.data.get('flags', 0)))
       row.update(torso.torso_stats(qpos, int(k)))
-      row['flipped'] = int(np.abs(rp[i]).max() > 90.0)
+      row['flipped'] = int(stepinfo.overturned(*np.radians(rp[i]).T).any())
+      row['on_back_at_end'] = int(stepinfo.overturned(*np.radians(rp[i, -1])))
       row.update({t: float(v) for t, v in sorted(terms.items())})
       rows.append(row)
   if axes is not None:

@@ -2,12 +2,13 @@
 per-step view of a scene that fitness (``mjxswarm.evo.fitness``) and rewards
 (``mjxswarm.rl.rewards``) consume, robot axis first), :func:`step_info` that builds it from an
 ``EnvState`` and the sensors' readings, and the gait kernels both share (thesis Ch4 Eq 4.4 and
-App. A: the δ curve, the legs' alignment, the speed trapezoid of Ch5 Eq 5.2 / Ch7 Eq 7.6).
+App. A: the δ curve, the legs' alignment, the speed trapezoid of Ch5 Eq 5.2 / Ch7 Eq 7.6), and :func:`overturned`, the one rule for a
+robot turned over.
 """
 
 from __future__ import annotations
 
-from typing import Tuple
+from typing import Any, Tuple
 
 import jax
 import jax.numpy as jp
@@ -130,3 +131,14 @@ def speed_trapezoid(v_bar: ArrayLike, a: ArrayLike, v_max: ArrayLike) -> jax.Arr
   As printed there is no floor: v̄ > 2 v_max gives f_v < 0.
   """
   return jp.minimum(jp.minimum(a * v_bar, a * (2.0 * v_max - v_bar)), v_max)
+
+
+OVERTURN_RAD = 0.5 * np.pi
+"""A torso whose roll or pitch passes ±90° is overturned: on its side past vertical, or on its back."""
+
+
+def overturned(roll: ArrayLike, pitch: ArrayLike) -> Any:
+  """Bool, elementwise: the torso's |roll| or |pitch| (rad, :class:`StepInfo`'s) above 90°
+  (:data:`OVERTURN_RAD`).  The one rule for a robot turned over, in the fitness terms of a
+  rollout and in a recording's per-robot table; works on NumPy and JAX arrays alike."""
+  return (abs(roll) > OVERTURN_RAD) | (abs(pitch) > OVERTURN_RAD)

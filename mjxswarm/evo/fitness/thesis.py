@@ -24,7 +24,7 @@ from mjxswarm.evo.fitness.gait import (
   robot_speed,
   walk_base,
 )
-from mjxswarm.measures.stepinfo import StepInfo, speed_trapezoid
+from mjxswarm.measures.stepinfo import StepInfo, overturned, speed_trapezoid
 from mjxswarm.sim.physics import CONTROL_DT
 
 
@@ -305,13 +305,18 @@ class TargetAcc:
   area: jax.Array  # (N,) int32 target area at the previous step, -1 outside
   last: jax.Array  # (N,) int32 last target area visited, -1 none yet
   entered: jax.Array  # (N,) int32 bit k set once the robot has entered target area k from outside
+  flipped: jax.Array  # (N,) bool the robot has been overturned at some step (stepinfo.overturned)
+  on_back: jax.Array  # (N,) bool the robot is overturned at the latest step
 
 
 def target_init(robots: int, reference: Optional[StepInfo] = None) -> TargetAcc:
   """The Ch5 accumulator's empty state; ``reference`` also says which area each robot starts in."""
   area = jp.full(robots, -1, jp.int32) if reference is None else jp.asarray(reference.target, jp.int32)
   zeros = jp.zeros(robots, jp.int32)
-  return TargetAcc(gait=gait_init(robots, reference), entries=zeros, area=area, last=area, entered=zeros)
+  no = jp.zeros(robots, bool)
+  return TargetAcc(
+    gait=gait_init(robots, reference), entries=zeros, area=area, last=area, entered=zeros, flipped=no, on_back=no
+  )
 
 
 def target_update(acc: TargetAcc, info: StepInfo, p: Ch5Params) -> TargetAcc:
@@ -322,12 +327,15 @@ def target_update(acc: TargetAcc, info: StepInfo, p: Ch5Params) -> TargetAcc:
   last = jp.where(acc.gait.started, acc.last, target)
   entered = (target >= 0) & (target != area)
   counted = entered & ((target != last) | (p.alternate <= 0.5))
+  over = overturned(info.roll, info.pitch)
   return acc.replace(
     gait=gait_update(acc.gait, info, p.delta),
     entries=acc.entries + counted.astype(jp.int32),
     area=target,
     last=jp.where(entered, target, last),
     entered=acc.entered | jp.where(entered, jp.left_shift(1, jp.maximum(target, 0)), 0),
+    flipped=acc.flipped | over,
+    on_back=over,
   )
 
 
@@ -344,7 +352,10 @@ def ch5_fitness(config: FitnessConfig = FitnessConfig()) -> Fitness:
   ``gate_open``, ``fitness_1``, ``fitness_2``, ``total``, ``valid``; and, to tell a path from
   scattered arrivals (not in F): ``robots_arrived``, the robots with at least one counted
   entry; ``robots_shuttled``, the robots that entered two different target areas from
-  outside (one leg of a path at least); ``entries_max``, the most counted entries of one robot.
+  outside (one leg of a path at least); ``entries_max``, the most counted entries of one robot;
+  and ``robots_flipped`` / ``robots_on_back``, the robots overturned (|roll| or |pitch| past
+  90°, :func:`mjxswarm.measures.stepinfo.overturned`) at some step / at the last step, which
+  can take no part in a path.
   """
 
   def finalize(acc: TargetAcc, p: Ch5Params) -> dict:
@@ -366,6 +377,8 @@ def ch5_fitness(config: FitnessConfig = FitnessConfig()) -> Fitness:
       robots_arrived=(acc.entries > 0).sum().astype(jp.float32),
       robots_shuttled=(jax.lax.population_count(acc.entered) >= 2).sum().astype(jp.float32),
       entries_max=acc.entries.max().astype(jp.float32),
+      robots_flipped=acc.flipped.sum().astype(jp.float32),
+      robots_on_back=acc.on_back.sum().astype(jp.float32),
     )
     return mark_invalid(terms, acc.gait.finite)
 
