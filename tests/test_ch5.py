@@ -86,6 +86,8 @@ def test_info_shows_table_5_1_and_the_text(setting):
     assert stage['steps'] == TEXT['steps'] and stage['layout'] == 'ch5' and stage['fitness'] == 'ch5'
     assert stage['evaluations'] == 1
     assert stage['heading_spread'] == pytest.approx(math.pi)  # "random initial facing directions"
+    cam = stage['sensors']['camera']  # §5.1.2: omnidirectional, six sections; the range is ours
+    assert (cam['fov_deg'], cam['sectors'], cam['radial_bins'], cam['range']) == (360.0, 6, 1, 4.0)
   for stage in path:
     assert stage['robots'] == TEXT['robots'] and stage['fitness_params']['k2'] == TEXT['k2']
     assert stage['fitness_params']['alternate'] == 1.0  # "visit two target areas alternately"

@@ -238,6 +238,7 @@ class EvolveConfig:
         steps=s.steps,
         evaluations=s.evaluations,
         layout=s.sensors.layout,
+        sensors=runio.plain(dataclasses.asdict(s.sensors)),
         fitness=s.fitness,
         fitness_params=runio.plain(s.fitness_params),
         heading_spread=s.scene.placement.heading_spread,
