@@ -143,6 +143,28 @@ def test_fitness_only_conditions_share_one_compiled_program(evaluated):
   assert not np.array_equal(a['total'], b['total'])  # ... scored by another weight
 
 
+def test_genome_files_of_one_config_are_evaluated_together(evaluated, tmp_path):
+  """Two genome files of one preset (a flexibility test's settings) share each condition's
+  program calls: one call sequence for all their controllers, not one per file, and every
+  row equals the run's own evaluation of the same genome (the placements come from the seed)."""
+  run, _, t, _ = evaluated
+  g = seeding.tripod_genome(RECIPE.config())
+  for name, pair in (('a', [g, 0.8 * g]), ('b', [0.8 * g, g])):
+    np.save(tmp_path / f'{name}.npy', np.stack(pair).astype(np.float32))
+  sets = [a for o in RECIPE.overrides for a in ('--set', o)]
+  argv = ['evaluate', str(tmp_path / 'a.npy'), str(tmp_path / 'b.npy'), '--preset', 'ch4-exp0', '--setting', '0-C']
+  argv += [*sets, '--vary', 'fitness.k1=1', '--evaluations', '2', '--batch', '3', '--out', str(tmp_path / 'e')]
+  assert analyze.main(argv) == 0
+  meta = json.loads((tmp_path / 'e' / 'evaluation.json').read_text())
+  assert len(meta['timings']) == 1 and len(meta['sources']) == 2  # one call sequence, two sources
+  both = table.read_csv(tmp_path / 'e' / 'evaluation.csv')
+  assert list(dict.fromkeys(both['controller'])) == [str(tmp_path / f'{f}.npy:{i}') for f in 'ab' for i in (0, 1)]
+  own = table.where(t, condition='fitness.k1=1')
+  for mine, theirs in (('a.npy:0', f'{run.name}:0:0'), ('a.npy:1', f'{run.name}:0:1'), ('b.npy:1', f'{run.name}:1:1')):
+    a = table.where(both, controller=str(tmp_path / mine))['total']
+    np.testing.assert_array_equal(a, table.where(own, controller=theirs)['total'])
+
+
 def test_compare_reads_the_table(evaluated, tmp_path, capsys):
   _, out, _, _ = evaluated
   rc = analyze.main(

@@ -29,7 +29,6 @@ def evaluate_source(src: Source, conds: Sequence[Any], ev: Any, args: argparse.N
   factors over time.  A PPO policy is evaluated with its training's reward setting (the
   table's ``setting`` column)."""
   from mjxswarm.analysis import evaluate
-  from mjxswarm.evo import configs
 
   if src.kind == 'train':
     from mjxswarm.rl import train
@@ -75,11 +74,37 @@ def evaluate_source(src: Source, conds: Sequence[Any], ev: Any, args: argparse.N
         tables.append(_with_trial(tab, trial_of))  # the PPO seed, trained or not
         series.append(Series(label, c, recipe, data))
     return tables, series
-  groups = {}  # sweep point -> indices: each trial is evaluated with its own point's params
+  tables = []
+  for job in evolve_jobs(src, conds, args):
+    tables += run_job(job, ev)
+  return tables, []
+
+
+class Job(NamedTuple):
+  """Evolved controllers to evaluate under one config and one condition list: one source's
+  sweep point, or (:func:`merge_jobs`) several sources of the same config."""
+
+  config: Any
+  labels: List[str]
+  genomes: np.ndarray
+  conds: List[Any]
+  trial_of: Dict[str, int]
+  point: Optional[str]  # the sweep point of a swept run (its ``sweep`` column), else None
+  gen_of: Optional[Dict[str, int]]  # with --initial: each genome's generation
+
+
+def evolve_jobs(src: Source, conds: Sequence[Any], args: argparse.Namespace) -> List[Job]:
+  """The jobs of an evolve source: one per sweep point (each trial is evaluated with its own
+  point's params), under ``--steps``, after the ``--top K`` screening."""
+  from mjxswarm.evo import configs
+
+  groups = {}  # sweep point -> indices
   for i, t in enumerate(src.trials or [0] * len(src.labels)):
     key = configs.sweep_label(configs.trial_point(src.config, t)) if src.trials is not None else ''
     groups.setdefault(key, (t, []))[1].append(i)
-  tables = []
+  trial_of = dict(zip(src.labels, src.trials if src.trials is not None else [-1] * len(src.labels)))
+  gen_of = None if src.generation is None else dict(zip(src.labels, src.generation))
+  jobs = []
   for point, (trial, idx) in groups.items():
     cfg = configs.trial_config(src.config, trial) if src.trials is not None else src.config
     if args.steps is not None:
@@ -88,15 +113,47 @@ def evaluate_source(src: Source, conds: Sequence[Any], ev: Any, args: argparse.N
     genomes = src.genomes[idx]
     if args.top:
       labels, genomes = _screen(cfg, labels, genomes, src.trials, idx, args)
-    trial_of = dict(zip(src.labels, src.trials if src.trials is not None else [-1] * len(src.labels)))
-    gen_of = dict(zip(src.labels, src.generation or []))  # --initial: evolved against generation 0
-    for c in conds:
-      tab = _with_trial(ev(cfg, labels, genomes, c), trial_of, point if src.config.sweep else None)
-      if src.generation is not None:
-        after = 'sweep' if 'sweep' in tab else 'trial'
-        tab = _insert_after(tab, after, 'generation', np.asarray([gen_of[str(c)] for c in tab['controller']], np.int64))
-      tables.append(tab)
-  return tables, []
+    jobs.append(Job(cfg, labels, genomes, list(conds), trial_of, point if src.config.sweep else None, gen_of))
+  return jobs
+
+
+def merge_jobs(jobs: Sequence[Job]) -> List[Job]:
+  """``jobs`` with those of one config, one condition list, one sweep point and distinct
+  labels joined into one (in order of first appearance): their controllers share each
+  condition's program calls, so a flexibility test of three settings' best genomes runs as
+  one batch of all of them per terrain instead of one per setting.  Rows are the same
+  evaluations (the placements come from the seed alone); only the batch is larger."""
+  out: List[Job] = []
+  where: Dict[str, int] = {}
+  for job in jobs:
+    key = repr((job.config, [(c.label, c.overrides) for c in job.conds], job.point, job.gen_of is None))
+    i = where.get(key)
+    if i is not None and not set(out[i].labels) & set(job.labels):
+      a = out[i]
+      out[i] = a._replace(
+        labels=a.labels + job.labels,
+        genomes=np.concatenate([a.genomes, job.genomes]),
+        trial_of={**a.trial_of, **job.trial_of},
+        gen_of=None if a.gen_of is None else {**a.gen_of, **job.gen_of},
+      )
+    else:
+      where[key] = len(out)
+      out.append(job)
+  return out
+
+
+def run_job(job: Job, ev: Any) -> list:
+  """The tables of ``job``, one per condition, with the trial (and sweep, generation) columns."""
+  tables = []
+  for c in job.conds:
+    tab = _with_trial(ev(job.config, job.labels, job.genomes, c), job.trial_of, job.point)
+    if job.gen_of is not None:
+      after = 'sweep' if 'sweep' in tab else 'trial'
+      tab = _insert_after(
+        tab, after, 'generation', np.asarray([job.gen_of[str(k)] for k in tab['controller']], np.int64)
+      )
+    tables.append(tab)
+  return tables
 
 
 def identical_evaluations(t: Dict[str, np.ndarray]) -> List[Dict[str, str]]:
@@ -286,11 +343,16 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     raise ValueError(f'--out {out}: {e.strerror or e}') from None
   ev = evaluate.Reevaluator(args.evaluations, args.seed, args.batch, log=log)
   t0 = time.perf_counter()
-  tables, series = [], []
+  tables, series, jobs = [], [], []
   for src, conds in zip(sources, conds_of):
+    if src.kind == 'evolve':  # evaluated below, sources of one config together
+      jobs += evolve_jobs(src, conds, args)
+      continue
     tabs, ser = evaluate_source(src, conds, ev, args)
     tables += tabs
     series += ser
+  for job in merge_jobs(jobs):
+    tables += run_job(job, ev)
   wall = time.perf_counter() - t0
   result = table.concat(_sweep_everywhere(tables))
   csv = table.write_csv(out / 'evaluation.csv', result)
