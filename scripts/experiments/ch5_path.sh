@@ -108,7 +108,7 @@ python -m mjxswarm analyze evaluate "$flex"/setting{1,2,3}.npy --setting 2 "${ev
   --out "$flex/rough"
 python -c 'import sys; from mjxswarm.experiments import ch5; ch5.flexibility_table(sys.argv[2:], sys.argv[1])' \
   "$flex/flexibility.csv" "$flex/flat/evaluation.csv" "$flex/rough/evaluation.csv"
-for value in total fitness_2; do
+for value in total fitness_1 fitness_2 robots_on_back; do
   python -m mjxswarm analyze compare "$flex/flexibility.csv" --value "$value" --group setting --by terrain \
     --correction bonferroni --out "$flex/stats"
 done
