@@ -610,7 +610,7 @@ def _cmd_evolve(args, parser) -> int:
     if args.impl is not None:
       items.append(f'physics.impl={args.impl}')
     recipe = recipes.Recipe('evolve', args.preset, args.setting, tuple(items), tuple(args.sweep), args.trials, seeded)
-    recipe = _resumed_recipe(args, recipe, _evolve_default_out(args))
+    recipe = _resumed_recipe(args, recipe, _evolve_default_out(args), budget=args.generations)
     config = recipe.config()
   except ValueError as e:
     parser.error(str(e).replace('EvolveConfig.sweep', 'argument --sweep'))
@@ -723,14 +723,16 @@ def _compile_cache(args, parser) -> None:
       parser.error(f'argument --compile-cache: {e}')
 
 
-def _resumed_recipe(args, recipe, default_out: str):
+def _resumed_recipe(args, recipe, default_out: str, budget: Optional[int] = None):
   """With ``--resume``, the recipe the run in ``--out`` was begun with, continued by this
-  command's items: its ``--set`` items first, then this command's (a later item wins, so
-  ``--resume --generations N`` extends a run), and its ``--sweep`` and ``--trials`` /
-  ``--seeds`` where this command gives none.  A resume therefore need not repeat the items
-  the run was begun with (a staged preset's per-stage generations, a reduced T).  Without
+  command's items: its ``--set`` items first, then this command's (a later item wins), and
+  its ``--sweep`` and ``--trials`` / ``--seeds`` where this command gives none.  A resume
+  therefore need not repeat the items the run was begun with (a staged preset's per-stage
+  generations, a reduced T).  ``budget`` (evolve's ``--generations N``) is the run's new
+  total: a staged run's last stage gets what its earlier stages leave of it.  Without
   ``--resume``, or for a run directory without a recipe.json (an older version's), the recipe
-  is this command's alone.  ValueError if the run was begun as another preset or setting."""
+  is this command's alone.  ValueError if the run was begun as another preset or setting, or
+  if ``budget`` does not reach the last stage."""
   import pathlib
 
   recipes = _recipes()
@@ -743,12 +745,24 @@ def _resumed_recipe(args, recipe, default_out: str):
       f'argument --resume: {out} was begun as {begun.preset} --setting {begun.setting}; '
       f'this command names {recipe.preset} --setting {recipe.setting}'
     )
-  return dataclasses.replace(
+  own = tuple(it for it in recipe.overrides if budget is None or it != f'generations={budget}')
+  merged = dataclasses.replace(
     recipe,
-    overrides=begun.overrides + recipe.overrides,
+    overrides=begun.overrides + own,
     sweep=recipe.sweep or begun.sweep,
     trials=begun.trials if recipe.trials is None else recipe.trials,
   )
+  if budget is None:
+    return merged
+  stages = merged.config().stages
+  earlier = sum(st.generations for st in stages[:-1])
+  if budget <= earlier:
+    raise ValueError(
+      f'argument --generations: {budget} does not reach the last stage of {out}, whose earlier stages '
+      f'have {earlier} generations; allowed: more than {earlier}'
+    )
+  last = f'stage{len(stages) - 1}.generations={budget - earlier}' if len(stages) > 1 else f'generations={budget}'
+  return dataclasses.replace(merged, overrides=merged.overrides + (last,))
 
 
 def _save_recipe(recipe, out, resume: bool, parser) -> None:
