@@ -728,8 +728,10 @@ def _resumed_recipe(args, recipe, default_out: str, budget: Optional[int] = None
   command's items: its ``--set`` items first, then this command's (a later item wins), and
   its ``--sweep`` and ``--trials`` / ``--seeds`` where this command gives none.  A resume
   therefore need not repeat the items the run was begun with (a staged preset's per-stage
-  generations, a reduced T).  ``budget`` (evolve's ``--generations N``) is the run's new
-  total: a staged run's last stage gets what its earlier stages leave of it.  Without
+  generations, a reduced T).  ``budget`` (evolve's ``--generations N``) sets every stage, as
+  when the run began; where that would change a stage the run began with another length
+  (per-stage ``--set stage<k>.generations``), N is the run's new total instead and the last
+  stage gets what the earlier stages leave of it.  Without
   ``--resume``, or for a run directory without a recipe.json (an older version's), the recipe
   is this command's alone.  ValueError if the run was begun as another preset or setting, or
   if ``budget`` does not reach the last stage."""
@@ -745,15 +747,22 @@ def _resumed_recipe(args, recipe, default_out: str, budget: Optional[int] = None
       f'argument --resume: {out} was begun as {begun.preset} --setting {begun.setting}; '
       f'this command names {recipe.preset} --setting {recipe.setting}'
     )
-  own = tuple(it for it in recipe.overrides if budget is None or it != f'generations={budget}')
   merged = dataclasses.replace(
     recipe,
-    overrides=begun.overrides + own,
+    overrides=begun.overrides + recipe.overrides,
     sweep=recipe.sweep or begun.sweep,
     trials=begun.trials if recipe.trials is None else recipe.trials,
   )
   if budget is None:
     return merged
+  # --generations N sets every stage (as when the run began); where that would change a stage
+  # the run has finished, N is the run's new total and the last stage takes what is left
+  stages = merged.config().stages
+  began = begun.config().stages
+  if len(stages) == 1 or all(a.generations == b.generations for a, b in zip(stages[:-1], began[:-1])):
+    return merged
+  own = tuple(it for it in recipe.overrides if it != f'generations={budget}')
+  merged = dataclasses.replace(merged, overrides=begun.overrides + own)
   stages = merged.config().stages
   earlier = sum(st.generations for st in stages[:-1])
   if budget <= earlier:
@@ -761,8 +770,9 @@ def _resumed_recipe(args, recipe, default_out: str, budget: Optional[int] = None
       f'argument --generations: {budget} does not reach the last stage of {out}, whose earlier stages '
       f'have {earlier} generations; allowed: more than {earlier}'
     )
-  last = f'stage{len(stages) - 1}.generations={budget - earlier}' if len(stages) > 1 else f'generations={budget}'
-  return dataclasses.replace(merged, overrides=merged.overrides + (last,))
+  return dataclasses.replace(
+    merged, overrides=merged.overrides + (f'stage{len(stages) - 1}.generations={budget - earlier}',)
+  )
 
 
 def _save_recipe(recipe, out, resume: bool, parser) -> None:

@@ -249,11 +249,16 @@ def test_cli_resume_continues_the_recipe_the_run_was_begun_with(tmp_path):
   assert cli._resumed_recipe(argparse.Namespace(out=str(tmp_path), resume=False), fresh, 'x') == fresh
   with pytest.raises(ValueError, match=r'was begun as ch5-path --setting 3; this command names ch5-path --setting 2'):
     cli._resumed_recipe(args, recipes.Recipe('evolve', 'ch5-path', '2', seeded=False), 'x')
-  # --generations N is the new total: the last stage gets what the earlier ones leave
+  # --generations N of a run begun with per-stage lengths is the new total: the last stage gets
+  # what the earlier ones leave
   longer = cli._resumed_recipe(args, recipes.Recipe('evolve', 'ch5-path', '3', ('generations=60',), seeded=False), 'x', 60)
   assert [st.generations for st in longer.config().stages] == [10, 10, 40] and longer.config().generations == 60
   with pytest.raises(ValueError, match=r'--generations: 20 does not reach the last stage.*allowed: more than 20'):
     cli._resumed_recipe(args, recipes.Recipe('evolve', 'ch5-path', '3', ('generations=20',), seeded=False), 'x', 20)
+  # a run begun with --generations N (every stage N) resumes with the same N as it began
+  recipes.Recipe('evolve', 'ch5-path', '3', ('generations=5', 'steps=40'), seeded=False).save(tmp_path)
+  same = cli._resumed_recipe(args, recipes.Recipe('evolve', 'ch5-path', '3', ('generations=5',), seeded=False), 'x', 5)
+  assert [st.generations for st in same.config().stages] == [5, 5, 5]
 
 
 def info(*args):
