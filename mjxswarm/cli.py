@@ -610,7 +610,8 @@ def _cmd_evolve(args, parser) -> int:
     if args.impl is not None:
       items.append(f'physics.impl={args.impl}')
     recipe = recipes.Recipe('evolve', args.preset, args.setting, tuple(items), tuple(args.sweep), args.trials, seeded)
-    recipe = _resumed_recipe(args, recipe, _evolve_default_out(args), budget=args.generations)
+    if args.resume:
+      recipe = recipe.resumed(args.out or _evolve_default_out(args), budget=args.generations)
     config = recipe.config()
   except ValueError as e:
     parser.error(str(e).replace('EvolveConfig.sweep', 'argument --sweep'))
@@ -678,7 +679,8 @@ def _cmd_train(args, parser) -> int:
     impl = [] if args.impl is None else [f'physics.impl={args.impl}']
     recipe = _recipes().Recipe('train', args.preset, args.setting, tuple(args.set) + tuple(impl), trials=args.seeds)
     default_out = f'runs/{args.preset}-{args.setting or presets.get(args.preset).default}'
-    recipe = _resumed_recipe(args, recipe, default_out)
+    if args.resume:
+      recipe = recipe.resumed(args.out or default_out)
     config = recipe.config()
   except ValueError as e:
     parser.error(str(e))
@@ -721,58 +723,6 @@ def _compile_cache(args, parser) -> None:
       runio.enable_compile_cache(args.compile_cache)
     except ValueError as e:
       parser.error(f'argument --compile-cache: {e}')
-
-
-def _resumed_recipe(args, recipe, default_out: str, budget: Optional[int] = None):
-  """With ``--resume``, the recipe the run in ``--out`` was begun with, continued by this
-  command's items: its ``--set`` items first, then this command's (a later item wins), and
-  its ``--sweep`` and ``--trials`` / ``--seeds`` where this command gives none.  A resume
-  therefore need not repeat the items the run was begun with (a staged preset's per-stage
-  generations, a reduced T).  ``budget`` (evolve's ``--generations N``) sets every stage, as
-  when the run began; where that would change a stage the run began with another length
-  (per-stage ``--set stage<k>.generations``), N is the run's new total instead and the last
-  stage gets what the earlier stages leave of it.  Without
-  ``--resume``, or for a run directory without a recipe.json (an older version's), the recipe
-  is this command's alone.  ValueError if the run was begun as another preset or setting, or
-  if ``budget`` does not reach the last stage."""
-  import pathlib
-
-  recipes = _recipes()
-  out = pathlib.Path(args.out or default_out)
-  if not args.resume or not (out / recipes.FILE).is_file():
-    return recipe
-  begun = recipes.Recipe.load(out)
-  if (begun.kind, begun.preset, begun.setting) != (recipe.kind, recipe.preset, recipe.setting):
-    raise ValueError(
-      f'argument --resume: {out} was begun as {begun.preset} --setting {begun.setting}; '
-      f'this command names {recipe.preset} --setting {recipe.setting}'
-    )
-  merged = dataclasses.replace(
-    recipe,
-    overrides=begun.overrides + recipe.overrides,
-    sweep=recipe.sweep or begun.sweep,
-    trials=begun.trials if recipe.trials is None else recipe.trials,
-  )
-  if budget is None:
-    return merged
-  # --generations N sets every stage (as when the run began); where that would change a stage
-  # the run has finished, N is the run's new total and the last stage takes what is left
-  stages = merged.config().stages
-  began = begun.config().stages
-  if len(stages) == 1 or all(a.generations == b.generations for a, b in zip(stages[:-1], began[:-1])):
-    return merged
-  own = tuple(it for it in recipe.overrides if it != f'generations={budget}')
-  merged = dataclasses.replace(merged, overrides=begun.overrides + own)
-  stages = merged.config().stages
-  earlier = sum(st.generations for st in stages[:-1])
-  if budget <= earlier:
-    raise ValueError(
-      f'argument --generations: {budget} does not reach the last stage of {out}, whose earlier stages '
-      f'have {earlier} generations; allowed: more than {earlier}'
-    )
-  return dataclasses.replace(
-    merged, overrides=merged.overrides + (f'stage{len(stages) - 1}.generations={budget - earlier}',)
-  )
 
 
 def _save_recipe(recipe, out, resume: bool, parser) -> None:

@@ -235,29 +235,26 @@ def test_cli_resume_continues_the_recipe_the_run_was_begun_with(tmp_path):
   with per-stage generations and a reduced T resumes without repeating them (the preset's
   1000-generation stages would be refused by the resume check); this command's items come
   after the recipe's, so they win; another preset or setting is refused.  No compile."""
-  import argparse
-  from mjxswarm import cli
   from mjxswarm.experiments import recipes
   begun = ('stage0.generations=10', 'stage1.generations=10', 'stage2.generations=20', 'steps=40')
   recipes.Recipe('evolve', 'ch5-path', '3', begun, seeded=False).save(tmp_path)
-  args = argparse.Namespace(out=str(tmp_path), resume=True)
-  config = cli._resumed_recipe(args, recipes.Recipe('evolve', 'ch5-path', '3', seeded=False), 'x').config()
+  config = recipes.Recipe('evolve', 'ch5-path', '3', seeded=False).resumed(tmp_path).config()
   assert [st.generations for st in config.stages] == [10, 10, 20] and config.stages[-1].steps == 40
-  later = cli._resumed_recipe(args, recipes.Recipe('evolve', 'ch5-path', '3', ('steps=30',), seeded=False), 'x')
+  later = recipes.Recipe('evolve', 'ch5-path', '3', ('steps=30',), seeded=False).resumed(tmp_path)
   assert later.config().stages[-1].steps == 30 and later.overrides[:4] == begun
   fresh = recipes.Recipe('evolve', 'ch5-path', '3', seeded=False)
-  assert cli._resumed_recipe(argparse.Namespace(out=str(tmp_path), resume=False), fresh, 'x') == fresh
+  assert fresh.resumed(tmp_path / 'elsewhere') == fresh  # no recipe.json there: this one alone
   with pytest.raises(ValueError, match=r'was begun as ch5-path --setting 3; this command names ch5-path --setting 2'):
-    cli._resumed_recipe(args, recipes.Recipe('evolve', 'ch5-path', '2', seeded=False), 'x')
+    recipes.Recipe('evolve', 'ch5-path', '2', seeded=False).resumed(tmp_path)
   # --generations N of a run begun with per-stage lengths is the new total: the last stage gets
   # what the earlier ones leave
-  longer = cli._resumed_recipe(args, recipes.Recipe('evolve', 'ch5-path', '3', ('generations=60',), seeded=False), 'x', 60)
+  longer = recipes.Recipe('evolve', 'ch5-path', '3', ('generations=60',), seeded=False).resumed(tmp_path, 60)
   assert [st.generations for st in longer.config().stages] == [10, 10, 40] and longer.config().generations == 60
   with pytest.raises(ValueError, match=r'--generations: 20 does not reach the last stage.*allowed: more than 20'):
-    cli._resumed_recipe(args, recipes.Recipe('evolve', 'ch5-path', '3', ('generations=20',), seeded=False), 'x', 20)
+    recipes.Recipe('evolve', 'ch5-path', '3', ('generations=20',), seeded=False).resumed(tmp_path, 20)
   # a run begun with --generations N (every stage N) resumes with the same N as it began
   recipes.Recipe('evolve', 'ch5-path', '3', ('generations=5', 'steps=40'), seeded=False).save(tmp_path)
-  same = cli._resumed_recipe(args, recipes.Recipe('evolve', 'ch5-path', '3', ('generations=5',), seeded=False), 'x', 5)
+  same = recipes.Recipe('evolve', 'ch5-path', '3', ('generations=5',), seeded=False).resumed(tmp_path, 5)
   assert [st.generations for st in same.config().stages] == [5, 5, 5]
 
 

@@ -89,6 +89,50 @@ class Recipe:
       raise ValueError(f'argument --out: {run_dir}: {e.strerror or e}') from None
     return path
 
+  def resumed(self, run_dir: os.PathLike, budget: Optional[int] = None) -> 'Recipe':
+    """This command's recipe continuing the run in ``run_dir`` (``--resume``): the recipe the
+    run was begun with, its overrides first and then this one's (a later item wins), its
+    sweep and trials where this one gives none, so a resume need not repeat the items the run
+    was begun with (a staged preset's per-stage generations, a reduced T).  ``budget``
+    (evolve's ``--generations N``, which this recipe's overrides hold as ``generations=N``)
+    sets every stage, as when the run began; where that would change a stage the run began
+    with another length (per-stage ``stage<k>.generations`` items), N is the run's new total
+    instead and the last stage gets what the earlier stages leave.  A run directory without a
+    recipe.json (an older version's) resumes with this recipe alone.  ValueError if the run
+    was begun as another preset or setting, or if ``budget`` does not reach the last stage."""
+    if not (pathlib.Path(run_dir) / FILE).is_file():
+      return self
+    begun = Recipe.load(run_dir)
+    if (begun.kind, begun.preset, begun.setting) != (self.kind, self.preset, self.setting):
+      raise ValueError(
+        f'argument --resume: {run_dir} was begun as {begun.preset} --setting {begun.setting}; '
+        f'this command names {self.preset} --setting {self.setting}'
+      )
+    merged = dataclasses.replace(
+      self,
+      overrides=begun.overrides + self.overrides,
+      sweep=self.sweep or begun.sweep,
+      trials=begun.trials if self.trials is None else self.trials,
+    )
+    if budget is None:
+      return merged
+    stages, began = merged.config().stages, begun.config().stages
+    if len(stages) == 1 or all(a.generations == b.generations for a, b in zip(stages[:-1], began[:-1])):
+      return merged
+    merged = dataclasses.replace(
+      merged, overrides=begun.overrides + tuple(it for it in self.overrides if it != f'generations={budget}')
+    )
+    stages = merged.config().stages
+    earlier = sum(st.generations for st in stages[:-1])
+    if budget <= earlier:
+      raise ValueError(
+        f'argument --generations: {budget} does not reach the last stage of {run_dir}, whose earlier '
+        f'stages have {earlier} generations; allowed: more than {earlier}'
+      )
+    return dataclasses.replace(
+      merged, overrides=merged.overrides + (f'stage{len(stages) - 1}.generations={budget - earlier}',)
+    )
+
   @classmethod
   def load(cls, run_dir: os.PathLike) -> 'Recipe':
     """The recipe of a run directory; ValueError saying what to pass instead if it has none."""

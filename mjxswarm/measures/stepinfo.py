@@ -1,9 +1,9 @@
 """What the simulation measures each control step, for both learners: :class:`StepInfo` (the
 per-step view of a scene that fitness (``mjxswarm.evo.fitness``) and rewards
 (``mjxswarm.rl.rewards``) consume, robot axis first), :func:`step_info` that builds it from an
-``EnvState`` and the sensors' readings, and the gait kernels both share (thesis Ch4 Eq 4.4 and
-App. A: the δ curve, the legs' alignment, the speed trapezoid of Ch5 Eq 5.2 / Ch7 Eq 7.6), and :func:`overturned`, the one rule for a
-robot turned over.
+``EnvState`` and the sensors' readings, the gait kernels both share (thesis Ch4 Eq 4.4 and
+App. A: the δ curve, the legs' alignment, the speed trapezoid of Ch5 Eq 5.2 / Ch7 Eq 7.6),
+and :func:`overturned`, the one rule for a robot turned over.
 """
 
 from __future__ import annotations
