@@ -25,7 +25,7 @@ import jax
 from mjxswarm.benchmarks import emit, quiet_warp, scene_row
 
 from mjxswarm.rl import train  # pylint: disable=wrong-import-position
-from mjxswarm.experiments import presets  # pylint: disable=wrong-import-position
+from mjxswarm.experiments import ch7  # pylint: disable=wrong-import-position
 
 
 def ppo_program(config) -> tuple:
@@ -59,7 +59,7 @@ def main(argv=None):
   p.add_argument('--out', default='docs/benchmarks.jsonl')
   args = p.parse_args(argv)
   quiet_warp()
-  base = train.apply_overrides(presets.ch7_line(args.setting), args.set)
+  base = train.apply_overrides(ch7.ch7_line(args.setting), args.set)
   for seeds in args.seeds:
     config = dataclasses.replace(base, seeds=seeds)
     env, trainer, state = ppo_program(config)

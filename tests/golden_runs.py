@@ -54,9 +54,9 @@ def evolve_run(name: str) -> dict:
 
 def train_run(name: str) -> dict:
   from mjxswarm.rl import train
-  from mjxswarm.experiments import presets
+  from mjxswarm.experiments import ch7
   setting, items = TRAIN_RUNS[name]
-  config = train.apply_overrides(presets.ch7_line(setting), items)
+  config = train.apply_overrides(ch7.ch7_line(setting), items)
   state, metrics = train.train(config, None, progress=False)
   return {**_flat('net', state.net), **_flat('obs_stats', state.obs_stats), **_flat('metrics', metrics)}
 

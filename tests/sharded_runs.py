@@ -16,8 +16,8 @@ if os.environ.get('MJXSWARM_TEST_XLA_OPT', '0') != '1':  # as tests/conftest.py
 def evolution(devices):
   from mjxswarm.evo import evolve
   from mjxswarm.evo import configs
-  from mjxswarm.experiments import presets
-  config = configs.apply_overrides(presets.ch4_exp0('0-C'), [
+  from mjxswarm.experiments import ch4
+  config = configs.apply_overrides(ch4.ch4_exp0('0-C'), [
       'trials=2', 'population=8', 'parents=2', 'generations=2', 'steps=4', 'chunk=2',
       f'devices={devices}'])
   result = evolve.evolve(config, None, progress=False)

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from mjxswarm.evo import configs, evolve
-from mjxswarm.experiments import presets
+from mjxswarm.experiments import ch3, presets
 from mjxswarm.sim import arenas
 
 SETTINGS = ('A', 'B', 'C', 'D')
@@ -134,7 +134,7 @@ def test_a_c_d_start_env2_from_the_same_oscillator_env1_stage():
   unseeded = presets.preset('ch3-step', 'C', seeded=False)
   assert unseeded.stages == configs_['C'].stages[1:]
   with pytest.raises(ValueError, match="allowed: \\['A', 'B', 'C', 'D', 'env1-osc', 'env1-no-osc'\\]"):
-    presets.ch3_step('E')
+    ch3.ch3_step('E')
   assert presets.get('ch3-step').default == 'C'
 
 

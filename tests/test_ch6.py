@@ -15,7 +15,7 @@ import pytest
 from mjxswarm import runio
 from mjxswarm.evo import configs, evolve, fitness
 from mjxswarm.analysis import stats
-from mjxswarm.experiments import ch6, presets
+from mjxswarm.experiments import ch4, ch6, presets
 from mjxswarm.measures import step_factors as sf
 from mjxswarm.measures.stepinfo import StepInfo
 from mjxswarm.sim import arenas, robot, scene, sensors
@@ -250,7 +250,7 @@ def test_preset_has_chapter_6_values():
 
 def test_preset_stages_seeding_and_faces():
   cfg = presets.preset('ch6-step')
-  assert cfg.stages[:2] == presets.ch4_exp1('1-A').stages  # 0-C then 1-A as ch4-exp1 has them
+  assert cfg.stages[:2] == ch4.ch4_exp1('1-A').stages  # 0-C then 1-A as ch4-exp1 has them
   assert cfg.stages[2].scene.arena.face == 'acute' and cfg.stages[2].scene.robot == ch6.ROBOT
   alone = presets.preset('ch6-step', seeded=False)  # what --init-from runs
   assert alone.stages == cfg.stages[2:] and alone.population == 192

@@ -411,15 +411,15 @@ def test_camera_bearing_is_taken_in_the_tilted_torso_frame():
 def test_ch4_exp1_settings_cost_the_same_robot_generations():
   """§4.3.2: 1-B runs "until 1100 generation to equalize the computational cost" with 1-A and
   1-C, which spend 1000 one-robot generations of 0-C before their 1000 ten-robot ones."""
-  from mjxswarm.experiments import presets
+  from mjxswarm.experiments import ch4
 
   def cost(setting, **kw):
-    return sum(s.generations * s.scene.robots for s in presets.ch4_exp1(setting, **kw).stages)
+    return sum(s.generations * s.scene.robots for s in ch4.ch4_exp1(setting, **kw).stages)
 
-  assert [s.generations for s in presets.ch4_exp1('1-B').stages] == [1100]
-  assert [s.generations for s in presets.ch4_exp1('1-A').stages] == [1000, 1000]
+  assert [s.generations for s in ch4.ch4_exp1('1-B').stages] == [1100]
+  assert [s.generations for s in ch4.ch4_exp1('1-A').stages] == [1000, 1000]
   assert cost('1-A') == cost('1-B') == cost('1-C') == 11_000
-  assert [s.generations for s in presets.ch4_exp1('1-C', seeded=False).stages] == [1000]
+  assert [s.generations for s in ch4.ch4_exp1('1-C', seeded=False).stages] == [1000]
 
 
 @pytest.mark.parametrize('setting', ['A', 'B', 'C', 'D', 'D1', 'D2'])
@@ -427,9 +427,9 @@ def test_ch7_fields_have_no_walls_and_the_blocks_lie_along_the_walk(setting):
   """Ch7 describes no walls (§7.2.1, §7.5: "the flat field", "the rough terrain field"); the
   block field lies under everything a line of robots can walk along +x in an episode at
   v_max (Table B.3), and D″'s two phases differ only in the ground."""
-  from mjxswarm.experiments import presets
+  from mjxswarm.experiments import ch7
   from mjxswarm.sim import arenas, scene
-  config = presets.ch7_line(setting)
+  config = ch7.ch7_line(setting)
   tasks = [config.task] + ([config.rough_task] if config.rough_task is not None else [])
   assert [type(t.scene.arena) for t in tasks] == {'D1': [arenas.Rough], 'D2': [arenas.Flat, arenas.Rough]}.get(
       setting, [arenas.Flat])

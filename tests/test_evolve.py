@@ -17,11 +17,11 @@ import pytest
 from mjxswarm.evo import evolve, strategies
 from mjxswarm.evo import configs, program, seeding
 from mjxswarm.analysis import torso
-from mjxswarm.experiments import presets
+from mjxswarm.experiments import ch4, presets
 
 
 def tiny_config(**kw) -> configs.EvolveConfig:
-  stage = dataclasses.replace(presets._exp0_stage('0-A'), generations=12, steps=40)  # pylint: disable=protected-access
+  stage = dataclasses.replace(ch4._exp0_stage('0-A'), generations=12, steps=40)  # pylint: disable=protected-access
   base = dict(name='tiny', stages=(stage,), controller='mlp', controller_kwargs=(('hidden', (16,)),),
               population=12, parents=4,
               strategy_params=strategies.ESParams(sigma_init=0.1, sigma_max=0.3),
@@ -178,8 +178,8 @@ def test_nan_individual_ranks_worst(one_generation):
 def test_two_stages_continue_the_population(tmp_path, monkeypatch):
   from mjxswarm import runio
 
-  s0 = dataclasses.replace(presets._exp0_stage('0-A'), generations=3, steps=25)  # pylint: disable=protected-access
-  s1 = dataclasses.replace(presets._exp0_stage('0-B'), name='second', generations=2, steps=50)  # pylint: disable=protected-access
+  s0 = dataclasses.replace(ch4._exp0_stage('0-A'), generations=3, steps=25)  # pylint: disable=protected-access
+  s1 = dataclasses.replace(ch4._exp0_stage('0-B'), name='second', generations=2, steps=50)  # pylint: disable=protected-access
   config = tiny_config(stages=(s0, s1), chunk=3)
   asked, more = [], runio.Runner.more
   monkeypatch.setattr(runio.Runner, 'more', lambda self, *a: asked.append(a) or more(self, *a))
@@ -317,12 +317,11 @@ def test_evolve_cli_rejects_bad_input_before_compiling(args, needle, tmp_path):
 
 def test_optional_string_fields_take_text_overrides():
   # `evolve --impl warp` becomes `--set physics.impl=warp`; physics.impl defaults to None
-  from mjxswarm.experiments import presets
-  config = configs.apply_overrides(presets.ch4_exp0('0-C'), ['physics.impl=jax', 'steps=7'])
+  config = configs.apply_overrides(ch4.ch4_exp0('0-C'), ['physics.impl=jax', 'steps=7'])
   assert [s.physics.impl for s in config.stages] == ['jax']
   assert config.stages[0].steps == 7
   with pytest.raises(ValueError, match='impl'):
-    configs.apply_overrides(presets.ch4_exp0('0-C'), ['physics.impl=cuda'])
+    configs.apply_overrides(ch4.ch4_exp0('0-C'), ['physics.impl=cuda'])
 
 
 def test_population_from_genomes_centres_every_trial_on_its_genome(run_a):

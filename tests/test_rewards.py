@@ -421,10 +421,10 @@ def test_trainings_of_several_settings_reward_as_their_settings():
   vmapped like the trainings): A's trainings weight r2 by 0, B's by 1, C's by 0 before
   E_r_change, D's by the gate g(r1); each training's terms equal its single setting's."""
   import dataclasses
-  from mjxswarm.experiments import presets
+  from mjxswarm.experiments import ch7
   from mjxswarm.rl import train
   d, ref = trajectory()
-  c = presets.ch7_line('A,B,C,D')  # the task's constants (k2 here) are every setting's
+  c = ch7.ch7_line('A,B,C,D')  # the task's constants (k2 here) are every setting's
   c = dataclasses.replace(c, seeds=2, task=dataclasses.replace(c.task, reward_params=R.reward_params('A', k2=0.5)))
   stacked = train.training_reward_params(c)
   assert jax.tree.leaves(stacked)[0].shape == (8,)

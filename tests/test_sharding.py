@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from mjxswarm.evo import configs, program
-from mjxswarm.experiments import presets
+from mjxswarm.experiments import ch4
 from mjxswarm import sharding
 
 
@@ -24,13 +24,13 @@ def test_sharded_evolution_equals_unsharded(sharded):
 
 def test_population_not_divisible_by_devices_is_refused():
   with pytest.raises(ValueError, match=r'EvolveConfig.population=64 is not divisible by devices=3'):
-    configs.apply_overrides(presets.ch4_exp0('0-C'), ['devices=3'])
+    configs.apply_overrides(ch4.ch4_exp0('0-C'), ['devices=3'])
   with pytest.raises(ValueError, match='EvolveConfig.devices=0'):
-    configs.apply_overrides(presets.ch4_exp0('0-C'), ['devices=0'])
+    configs.apply_overrides(ch4.ch4_exp0('0-C'), ['devices=0'])
 
 
 def test_more_devices_than_jax_sees_is_refused_before_compiling():
-  config = configs.apply_overrides(presets.ch4_exp0('0-C'), ['devices=64', 'population=64', 'parents=2'])
+  config = configs.apply_overrides(ch4.ch4_exp0('0-C'), ['devices=64', 'population=64', 'parents=2'])
   with pytest.raises(ValueError, match=r'EvolveConfig.devices=64 but JAX sees 1 device'):
     program.make_stage(config, 0)
   assert sharding.mesh(1) is None

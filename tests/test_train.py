@@ -16,7 +16,7 @@ import pytest
 from mjxswarm import runio
 from mjxswarm.sim import physics
 from mjxswarm.rl import evaluation, ppo, rewards, swarm_env, train
-from mjxswarm.experiments import presets
+from mjxswarm.experiments import ch7
 
 
 def tiny_task(**kw):
@@ -87,19 +87,19 @@ def tiny_config(**kw):
 
 
 def test_ch7_line_preset():
-  c = presets.ch7_line('D')
+  c = ch7.ch7_line('D')
   f = c.facts()
   assert (f['obs_size'], f['robots'], f['actors'], f['horizon'], f['episode_steps']) == (68, 10, 16, 128, 5000)
   assert f['total_steps'] == 16_000_000 and f['seeds'] == 10
   assert c.ppo.lr == 3e-4 and c.ppo.epochs == 10 and c.ppo.gamma == 0.995 and c.ppo.clip_eps == 0.05
   assert c.task.scene.placement.layout == 'line'
   assert f['ppo']['auto_reset'] is False and f['ppo']['reset_pool'] is True  # printed by `info`
-  d2 = presets.ch7_line('D2')
+  d2 = ch7.ch7_line('D2')
   assert d2.rough_task is not None and d2.task.scene.arena.name == 'flat'  # no walls in Ch7
   assert d2.rough_task.scene.arena.name == 'rough' and d2.switch_update == int(np.ceil(70 * 5000 / 128))
-  assert presets.ch7_line('D1').task.scene.arena.name == 'rough'
+  assert ch7.ch7_line('D1').task.scene.arena.name == 'rough'
   with pytest.raises(ValueError, match="allowed: \\['A', 'B', 'C', 'D', 'D1', 'D2'\\]"):
-    presets.ch7_line('E')
+    ch7.ch7_line('E')
 
 
 @pytest.mark.parametrize('args,needle', [
@@ -416,7 +416,7 @@ def test_train_config_settings_are_checked(settings, needle):
   assert 'TrainConfig.settings=' in str(e.value) and needle in str(e.value)
   if isinstance(settings, tuple) and len(settings) > 1:
     with pytest.raises(ValueError) as e:
-      presets.ch7_line(','.join(settings))
+      ch7.ch7_line(','.join(settings))
     assert f"ch7-line --setting='{','.join(settings)}'" in str(e.value) and needle in str(e.value)
 
 
@@ -425,7 +425,7 @@ def test_train_config_settings_combinations():
     multi_config(task=tiny_task(setting='D'))
   with pytest.raises(ValueError, match='TrainConfig.rough_task is set; allowed with TrainConfig.settings: None'):
     multi_config(rough_task=_second_task())
-  c = presets.ch7_line('A,B,C,D')
+  c = ch7.ch7_line('A,B,C,D')
   with pytest.raises(ValueError, match=r'reward_params.use_r2=1.0; allowed with TrainConfig.settings: 0.0'):
     train.apply_overrides(c, ['reward.use_r2=1'])
   c = train.apply_overrides(c, ['seeds=3', 'reward.k2=0.5'])  # a constant applies to every setting
@@ -435,7 +435,7 @@ def test_train_config_settings_combinations():
   np.testing.assert_array_equal(stacked.use_switch, [0] * 6 + [1] * 3 + [0] * 3)
   np.testing.assert_array_equal(stacked.k2, np.full(12, 0.5, np.float32))
   keys = jax.random.key_data(train._seed_keys(c))  # seed k of every setting: the single-setting run's key
-  alone = jax.random.key_data(train._seed_keys(dataclasses.replace(presets.ch7_line('C'), seeds=3)))
+  alone = jax.random.key_data(train._seed_keys(dataclasses.replace(ch7.ch7_line('C'), seeds=3)))
   np.testing.assert_array_equal(keys, np.concatenate([alone] * 4))
   with pytest.raises(ValueError, match=r"setting='D1'; allowed: \['A', 'B', 'C', 'D'\]"):
     c.reward_params_of('D1')

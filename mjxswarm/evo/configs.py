@@ -1,7 +1,8 @@
 """Configuration of an evolution (thesis Ch3 §3.2, Ch4 §4.2, Ch5 §5.2): :class:`Stage` (one
 scene, sensors, fitness and number of generations), :class:`EvolveConfig` (controller,
-strategy, stages, trials), the ``--set`` overrides and sweeps, and :class:`Params` -- what a
-sweep varies without recompiling (strategy and per-stage fitness params, the controller's switches, per trial).
+strategy, stages, trials), the ``--set`` overrides and sweeps (a preset's settings side by
+side as one sweep: :func:`settings_together`), and :class:`Params` -- what a sweep varies
+without recompiling (strategy and per-stage fitness params, the controller's switches, per trial).
 
 Frozen dataclasses, validated at construction: a bad value raises ``ValueError`` naming the
 field and the allowed values before anything compiles.
@@ -11,7 +12,8 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
-from typing import Any, Optional, Sequence, Tuple, Union
+import os
+from typing import Any, Callable, Optional, Sequence, Tuple, Union
 
 import jax
 import jax.numpy as jp
@@ -497,3 +499,61 @@ def _trial_entry(config: EvolveConfig, trial: int):
 def sweep_label(point: dict) -> str:
   """``'key=value key2=value2'``: a sweep point as metrics.csv's ``sweep`` column holds it."""
   return ' '.join(f'{k}={v}' for k, v in point.items())
+
+
+def settings_together(
+  preset: str, setting: str, allowed: Tuple[str, ...], make: Callable[[str], EvolveConfig], trials: int
+) -> EvolveConfig:
+  """A comma list of a preset's settings (``'A,C'``) as one program: a paired sweep of what
+  tells their configs apart -- fitness params (``fitness.<field>``, ``stage<k>.fitness.<field>``
+  with several stages) and controller switches (``controller.<name>``) -- with ``trials``
+  trials per setting in the order listed.  The sweep is derived from the settings' own
+  configs (``make(name)``) and checked: every trial's config (:func:`trial_config`) must be
+  its setting's, up to stage names and the trial count; settings that differ in anything else
+  (scene, robots, controller structure, stages) are refused, naming them."""
+  names = [n.strip() for n in setting.split(',')]
+  if len(names) < 2 or len(set(names)) != len(names) or not set(names) <= set(allowed):
+    raise ValueError(
+      f'{preset} --setting={setting!r}; a comma list takes two or more distinct settings of {list(allowed)}'
+    )
+  made = [make(n) for n in names]
+  refused = ValueError(
+    f'{preset} --setting={setting!r}: a comma list takes settings whose configs differ only in fitness params '
+    'and controller switches, so that they share one program; these differ in more: run each alone'
+  )
+  base, keys, parts = made[0], [], []
+  if any(len(m.stages) != len(base.stages) for m in made):
+    raise refused
+  for k, stage in enumerate(base.stages):
+    prefix = 'fitness' if len(base.stages) == 1 else f'stage{k}.fitness'
+    for f in dataclasses.fields(stage.fitness_params):
+      parts.append([repr(getattr(m.stages[k].fitness_params, f.name)) for m in made])
+      keys.append(f'{prefix}.{f.name}')
+  for name in base.make_controller().switches:
+    parts.append([repr(bool(getattr(m.make_controller().config, name))) for m in made])
+    keys.append(f'controller.{name}')
+  keys, parts = [k for k, p in zip(keys, parts) if len(set(p)) > 1], [p for p in parts if len(set(p)) > 1]
+  if not keys:
+    raise refused
+  stages = tuple(
+    dataclasses.replace(st, name=_joined_name([m.stages[k].name for m in made])) for k, st in enumerate(base.stages)
+  )
+  values = tuple(':'.join(p[i] for p in parts) for i in range(len(names)))
+  try:
+    together = dataclasses.replace(base, stages=stages, trials=trials * len(names), sweep=((':'.join(keys), values),))
+  except ValueError:
+    raise refused from None
+  plain = lambda c: dataclasses.replace(
+    c, trials=trials, stages=tuple(dataclasses.replace(st, name='') for st in c.stages)
+  )
+  if any(plain(trial_config(together, i * trials)) != plain(m) for i, m in enumerate(made)):
+    raise refused
+  return together
+
+
+def _joined_name(names: Sequence[str]) -> str:
+  """``['env2-A', 'env2-C']`` -> ``'env2-A,C'``: the shared prefix, then each one's rest."""
+  if len(set(names)) == 1:
+    return names[0]
+  head = os.path.commonprefix(list(names))
+  return head + ','.join(n[len(head) :] for n in names)

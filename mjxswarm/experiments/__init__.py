@@ -1,1 +1,2 @@
-"""Named experiments: the thesis presets (``presets``) and the built-in demo (``demo``)."""
+"""Named experiments: the registry (``presets``), each thesis chapter's presets (``ch3`` to
+``ch7``) and the built-in demo (``demo``)."""

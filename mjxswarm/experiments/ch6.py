@@ -44,6 +44,7 @@ from __future__ import annotations
 
 from mjxswarm.evo import fitness, strategies
 from mjxswarm.evo.configs import EvolveConfig, Stage
+from mjxswarm.experiments import ch4
 from mjxswarm.sim import arenas, robot, scene, sensors
 
 FACES = ('acute', 'vertical', 'obtuse')
@@ -83,11 +84,9 @@ def ch6_step(setting: str = 'acute', seeded: bool = True) -> EvolveConfig:
   stage from the previous one's final population; ``seeded=False`` keeps only the step stage,
   for a run that brings its population (``--init-from``, ``--init-genome``).  ``setting``:
   the step face (:data:`FACES`)."""
-  from mjxswarm.experiments import presets  # presets registers this factory
-
   stages = (ch6_stage(setting),)
   if seeded:
-    stages = presets.ch4_exp1('1-A', seeded=True).stages + stages
+    stages = ch4.ch4_exp1('1-A', seeded=True).stages + stages
   return EvolveConfig(
     name='ch6-step',
     stages=stages,
