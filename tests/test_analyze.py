@@ -492,6 +492,17 @@ def test_figures_of_a_recording_drawn_from_its_recipe(recorded, tmp_path, capsys
   config = ['--preset', 'ch4-exp0', '--setting', '0-C'] + [a for o in RECIPE.overrides for a in ('--set', o)]
   assert analyze.main(['figures', '--recording', str(bare), *config, '--out', str(tmp_path / 'b')]) == 0
   assert (tmp_path / 'b' / 'bare_trajectories.png').is_file()
+  # a robot rolled 120 degrees over its side (about its front, body +y) from step 5 on
+  rolled = np.array(z['qpos'])
+  half = np.radians(120.0) / 2
+  rolled[5:, root + 3 : root + 7] = [np.cos(half), 0.0, np.sin(half), 0.0]
+  np.savez(tmp_path / 'rolled.npz', qpos=rolled, leds=z['leds'])
+  assert analyze.main(['figures', '--recording', str(tmp_path / 'rolled.npz'), *config,
+                       '--out', str(tmp_path / 'r')]) == 0
+  r = table.read_csv(tmp_path / 'r' / 'recordings.csv')
+  assert r['flipped'][0] == 1 and r['on_back_at_end'][0] == 1 and r['first_overturn_step'][0] == 5
+  assert r['overturned_by'][0] == 'roll' and t['overturned_by'][0] == ''
+  assert r['median_abs_roll_deg'][0] == pytest.approx(120.0, abs=1e-3)
   other = ['--preset', 'ch4-exp0', '--setting', '0-C', '--set', 'scene.robots=2']
   assert analyze.main(['figures', '--recording', str(bare), *other, '--out', str(tmp_path / 'c')]) == 2
   assert "its config's scene has nq" in capsys.readouterr().err

@@ -58,7 +58,8 @@ def torso_heading(qpos: np.ndarray, root: int = 0) -> np.ndarray:
 
 def torso_stats(qpos: np.ndarray, root: int = 0, skip: int = 0) -> dict:
   """Path end and torso steadiness of a recorded replay (the robot whose free joint's qpos
-  starts at ``root``), from step ``skip`` on: end x, y (m), roll and pitch SD, peak tilt
+  starts at ``root``), from step ``skip`` on: end x, y (m), roll and pitch SD, median |roll|
+  and median |pitch| (a gait heeled over to one side, or nose up), peak tilt
   hypot(roll, pitch) and mean |roll| + |pitch| (degrees)."""
   rp = torso_roll_pitch(qpos, root)[skip:]
   q = np.asarray(qpos)
@@ -67,6 +68,8 @@ def torso_stats(qpos: np.ndarray, root: int = 0, skip: int = 0) -> dict:
     y_end=float(q[-1, root + 1]),
     roll_sd_deg=float(rp[:, 0].std()),
     pitch_sd_deg=float(rp[:, 1].std()),
+    median_abs_roll_deg=float(np.median(np.abs(rp[:, 0]))),
+    median_abs_pitch_deg=float(np.median(np.abs(rp[:, 1]))),
     max_tilt_deg=float(np.max(np.hypot(rp[:, 0], rp[:, 1]))),
     mean_abs_tilt_deg=float(np.mean(np.abs(rp).sum(-1))),
   )

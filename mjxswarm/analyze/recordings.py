@@ -296,11 +296,21 @@ def _marks(text: Optional[str]) -> Optional[List[int]]:
   return marks
 
 
+def _overturn_axis(roll_pitch_deg: np.ndarray) -> str:
+  """Which angle is past :func:`stepinfo.overturned`'s limit at a robot's first overturned step:
+  'roll' (over its side), 'pitch' (over its nose or tail) or 'both'."""
+  from mjxswarm.measures import stepinfo
+
+  roll, pitch = np.abs(np.radians(roll_pitch_deg)) > stepinfo.OVERTURN_RAD
+  return 'both' if roll and pitch else 'roll' if roll else 'pitch'
+
+
 def _recording_figures(recs: List[Recorded], out: pathlib.Path, marks) -> List[pathlib.Path]:
   """Per recording its robots' paths over the arena and a heat map; the torso roll and pitch
   of every recording over time (mean ± sd over its robots); recordings.csv: per recording
   and robot the path's end, the torso's steadiness, flipped (|roll| or |pitch| past 90° at some
-  step, :func:`mjxswarm.measures.stepinfo.overturned`) and on_back_at_end (at the last step),
+  step, :func:`mjxswarm.measures.stepinfo.overturned`), on_back_at_end (at the last step),
+  first_overturn_step and overturned_by (roll, pitch or both at that step; empty if never),
   the flags and the fitness terms."""
   from mjxswarm.analysis import figures, maps, plotting, table, torso
   from mjxswarm.measures import stepinfo
@@ -321,8 +331,11 @@ def _recording_figures(recs: List[Recorded], out: pathlib.Path, marks) -> List[p
     for i, k in enumerate(roots):
       row = dict(recording=r.name, controller=r.label, robot=i, flags=int(r.data.get('flags', 0)))
       row.update(torso.torso_stats(qpos, int(k)))
-      row['flipped'] = int(stepinfo.overturned(*np.radians(rp[i]).T).any())
-      row['on_back_at_end'] = int(stepinfo.overturned(*np.radians(rp[i, -1])))
+      over = np.asarray(stepinfo.overturned(*np.radians(rp[i]).T))
+      row['flipped'] = int(over.any())
+      row['on_back_at_end'] = int(over[-1])
+      row['first_overturn_step'] = int(np.argmax(over)) if over.any() else np.nan
+      row['overturned_by'] = _overturn_axis(rp[i, np.argmax(over)]) if over.any() else ''
       row.update({t: float(v) for t, v in sorted(terms.items())})
       rows.append(row)
   if axes is not None:
@@ -332,7 +345,7 @@ def _recording_figures(recs: List[Recorded], out: pathlib.Path, marks) -> List[p
     axes[0].figure.savefig(path, dpi=plotting.DPI)
     written.append(path)
     cols = list(dict.fromkeys(k for row in rows for k in row))
-    text = ('recording', 'controller')
+    text = ('recording', 'controller', 'overturned_by')
     t = table.make_table({c: [row.get(c, '' if c in text else np.nan) for row in rows] for c in cols})
     written.append(table.write_csv(out / 'recordings.csv', t))
   return written
