@@ -452,3 +452,28 @@ def test_compare_per_controller_tests_controllers_not_placements(tmp_path, capsy
   assert '--per trial: no such column' in capsys.readouterr().err
   assert analyze.main(base + ['--per', 'controller', '--paired', 'evaluation']) == 2
   assert '--paired evaluation: with --per controller' in capsys.readouterr().err
+
+
+def test_compare_writes_every_statistic_of_the_call_into_stats_csv(tmp_path, capsys):
+  """One ``compare`` with two ``--value``: stats.csv holds each value's describe, Kruskal–Wallis
+  and pairwise rows, named in its ``table`` column, the same numbers as the per-value CSVs."""
+  from mjxswarm import analyze
+
+  rng = np.random.default_rng(0)
+  g = np.repeat(['a', 'b', 'c'], 8)
+  path = table.write_csv(tmp_path / 'evaluation.csv', make_table(
+    {'g': list(g), 'x': list(rng.normal(size=24) + (g == 'c')), 'y': list(rng.normal(size=24))}))
+  out = tmp_path / 'stats'
+  assert analyze.main(['compare', str(path), '--value', 'x', '--value', 'y', '--group', 'g', '--out', str(out)]) == 0
+  capsys.readouterr()
+  long = table.read_csv(out / 'stats.csv')
+  assert list(long)[0] == 'table'
+  for v in ('x', 'y'):
+    for name in ('describe', 'kruskal', 'pairwise'):
+      part = table.read_csv(out / f'{v}_{name}.csv')
+      mask = (long['table'] == name) & (long['variable'] == v)
+      assert mask.sum() == table.rows(part) > 0, (v, name)
+      for c in part:
+        if part[c].dtype.kind == 'f':
+          np.testing.assert_allclose(long[c][mask].astype(float), part[c], rtol=1e-12, err_msg=f'{v} {name} {c}')
+  assert set(long['table']) == {'describe', 'kruskal', 'pairwise'} and table.rows(long) == 2 * (3 + 1 + 3)

@@ -64,6 +64,20 @@ def concat_shared(tables: Sequence[Table]) -> Tuple[Table, List[str]]:
   return concat([{c: t[c] for c in shared} for t in tables]), left_out
 
 
+def stacked(named: Sequence[Tuple[str, Table]]) -> Table:
+  """The tables of ``named`` (name, table) pairs one under another, a first column ``table``
+  naming each row's table and the union of their columns after it (a cell a table lacks is
+  empty): every statistic of one ``compare`` call in one CSV."""
+  cols = ['table'] + list(dict.fromkeys(c for _, tab in named for c in tab))
+  out: Dict[str, list] = {c: [] for c in cols}
+  for n, tab in named:
+    n_rows = rows(tab)
+    out['table'] += [n] * n_rows
+    for c in cols[1:]:
+      out[c] += list(tab[c]) if c in tab else [''] * n_rows
+  return {c: np.asarray(v, dtype=object) for c, v in out.items()}
+
+
 def select(table: Table, mask: np.ndarray) -> Table:
   """The rows where ``mask`` is true (or the rows at integer indices ``mask``)."""
   return {k: v[mask] for k, v in table.items()}

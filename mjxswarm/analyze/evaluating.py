@@ -443,13 +443,19 @@ def cmd_compare(args: argparse.Namespace) -> int:
       '(e.g. a lineage column), not one that --per reduces'
     )
   name = ' + '.join(paths)
-  for v in values:
-    _compare_one(argparse.Namespace(**{**vars(args), 'value': v, 'table': name}), t)
+  results = [_compare_one(argparse.Namespace(**{**vars(args), 'value': v, 'table': name}), t) for v in values]
+  if args.out:
+    from mjxswarm.analysis import table
+
+    table.write_csv(
+      pathlib.Path(args.out) / 'stats.csv', table.stacked([(n, tab) for r in results for n, tab in r.items()])
+    )
   return 0
 
 
-def _compare_one(args: argparse.Namespace, t: Dict[str, np.ndarray]) -> None:
-  """``compare`` of one ``--value``: prints the markdown, writes the tables under ``--out``."""
+def _compare_one(args: argparse.Namespace, t: Dict[str, np.ndarray]) -> Dict[str, Dict[str, np.ndarray]]:
+  """``compare`` of one ``--value``: prints the markdown, writes the tables under ``--out``;
+  returns them by name."""
   from mjxswarm.analysis import stats, table
 
   count_by = getattr(args, 'count_by', None)
@@ -508,6 +514,7 @@ def _compare_one(args: argparse.Namespace, t: Dict[str, np.ndarray]) -> None:
       table.write_csv(out / f'{args.value}_{name}.csv', tab)
     (out / f'{args.value}_stats.md').write_text(text)
   print(text)
+  return res
 
 
 def count_table(count: Dict[str, np.ndarray], total: Dict[str, np.ndarray], rows: str) -> Dict[str, np.ndarray]:

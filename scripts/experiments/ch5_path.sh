@@ -108,10 +108,8 @@ python -m mjxswarm analyze evaluate "$flex"/setting{1,2,3}.npy --setting 2 "${ev
   --out "$flex/rough"
 python -c 'import sys; from mjxswarm.experiments import ch5; ch5.flexibility_table(sys.argv[2:], sys.argv[1])' \
   "$flex/flexibility.csv" "$flex/flat/evaluation.csv" "$flex/rough/evaluation.csv"
-for value in total fitness_1 fitness_2 robots_on_back; do
-  python -m mjxswarm analyze compare "$flex/flexibility.csv" --value "$value" --group setting --by terrain \
-    --correction bonferroni --out "$flex/stats"
-done
+python -m mjxswarm analyze compare "$flex/flexibility.csv" --value total --value fitness_1 --value fitness_2 \
+  --value v_bar --value robots_on_back --group setting --by terrain --correction bonferroni --out "$flex/stats"
 python -m mjxswarm analyze figures "$flex/flexibility.csv" --value total --group setting --by terrain --out "$flex/figures"
 
 # ---------------------------------------------------------------- Fig 5.6-5.8, 5.10, 5.11: behaviour
