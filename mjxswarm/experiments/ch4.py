@@ -40,11 +40,11 @@ STEPS = 5000  # Table B.1 T (166 s)
 TRIALS = 5  # Ch4 Fig 4.4: five trials
 
 
-def _exp0_stage(setting: str) -> Stage:
-  placement = scene.Placement(layout='grid', heading=0.0, heading_spread=0.0, jitter=0.0)
+def _stage(name: str, scene_config: scene.SceneConfig, setting: str) -> Stage:
+  """A Ch4 stage: the Ch4 fitness of ``setting``, Table 4.1's G_max, Table B.1's T, M = 1."""
   return Stage(
-    name=f'exp0-{setting}',
-    scene=scene.SceneConfig(arena=arenas.Flat(), robots=1, placement=placement),
+    name=name,
+    scene=scene_config,
     fitness='ch4',
     fitness_params=fitness.ch4_params(setting),
     generations=GENERATIONS,
@@ -52,19 +52,15 @@ def _exp0_stage(setting: str) -> Stage:
     evaluations=1,
     sensors=sensors.SensorConfig('ch4'),
   )
+
+
+def _exp0_stage(setting: str) -> Stage:
+  placement = scene.Placement(layout='grid', heading=0.0, heading_spread=0.0, jitter=0.0)
+  return _stage(f'exp0-{setting}', scene.SceneConfig(arena=arenas.Flat(), robots=1, placement=placement), setting)
 
 
 def _exp1_stage(setting: str) -> Stage:
-  return Stage(
-    name=f'exp1-{setting}',
-    scene=scene.SceneConfig(arena=arenas.Corridor(), robots=10),
-    fitness='ch4',
-    fitness_params=fitness.ch4_params(setting),
-    generations=GENERATIONS,
-    steps=STEPS,
-    evaluations=1,
-    sensors=sensors.SensorConfig('ch4'),
-  )
+  return _stage(f'exp1-{setting}', scene.SceneConfig(arena=arenas.Corridor(), robots=10), setting)
 
 
 def _ch4(name: str, stages: Sequence[Stage]) -> EvolveConfig:
