@@ -134,6 +134,13 @@ def build_parser() -> argparse.ArgumentParser:
     metavar='NAME',
     help='print an observation layout instead (ch3, ch4, ch5, ch6, ch7): obs_size, the slice of every part, the camera',
   )
+  info.add_argument(
+    '--set',
+    action='append',
+    default=[],
+    metavar='KEY=VALUE',
+    help="a preset's values after evolve's / train's --set overrides, e.g. sensors.camera.range=8 (repeatable)",
+  )
   info.set_defaults(handler=_cmd_info, parser=info)
 
   rnd = sub.add_parser(
@@ -308,6 +315,19 @@ def _preset_error(parser, name: str):
   )
 
 
+def _preset_config(args, parser):
+  """The positional preset's config at ``--setting``, with ``--set`` overrides where the
+  command has them (``info``); a bad setting or item is a usage error naming it."""
+  sets = list(getattr(args, 'set', None) or [])
+  try:
+    if not sets:
+      return _experiments().preset(args.preset, getattr(args, 'setting', None))
+    kind = _experiments().get(args.preset).kind
+    return _recipes().Recipe(kind=kind, preset=args.preset, setting=args.setting, overrides=sets).config()
+  except ValueError as e:
+    parser.error(str(e))
+
+
 def _resolve(args, parser):
   """(SceneConfig, PhysicsConfig) from the positional preset and the explicit flags."""
   from mjxswarm.sim import arenas, physics, scene
@@ -322,10 +342,7 @@ def _resolve(args, parser):
         )
       arena_name = args.preset
     elif args.preset in _experiments().EXPERIMENTS:
-      try:
-        made = _experiments().preset(args.preset, getattr(args, 'setting', None))
-      except ValueError as e:
-        parser.error(str(e))
+      made = _preset_config(args, parser)
       if isinstance(made, scene.SceneConfig):
         scene_cfg = made
       elif isinstance(getattr(made, 'scene', None), scene.SceneConfig):
@@ -403,8 +420,10 @@ def _cmd_info(args, parser) -> int:
     return 0
   scene_cfg, physics_cfg, impl = _resolve(args, parser)
   facts = diagnostics.scene_facts(scene_cfg, physics_cfg, impl)
+  if args.set and (args.preset is None or args.preset not in _experiments().EXPERIMENTS):
+    parser.error(f'argument --set: overrides a preset\'s config; {args.preset!r} is not a preset')
   if args.preset is not None and args.preset in _experiments().EXPERIMENTS:
-    made = _experiments().preset(args.preset, args.setting)
+    made = _preset_config(args, parser)
     extra = made.facts() if hasattr(made, 'facts') else {}
     facts = {'preset': args.preset, **runio.plain(extra), **facts}
   if args.json:

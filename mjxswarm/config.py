@@ -65,10 +65,7 @@ def set_path(obj: _Config, path: Sequence[str], text: str, key: str) -> _Config:
     raise ValueError(f'--set {key}: {type(obj).__name__} has no field {name!r}; allowed: {sorted(fields)}')
   old = getattr(obj, name)
   if len(path) == 1:
-    try:
-      new = coerce(old, text, key)
-    except ValueError as e:
-      raise ValueError(f'--set {key}={text}: {e}') from None
+    new = coerce(old, text, key)  # its errors name the item already
   else:
     if not dataclasses.is_dataclass(old):
       raise ValueError(f'--set {key}: {name!r} is a value, not a group')

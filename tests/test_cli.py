@@ -69,6 +69,25 @@ def test_info_json_reports_scene_facts(cli, tmp_path, monkeypatch):
   _check_step_facts(json.loads(out))
 
 
+def test_info_set_shows_a_variant_before_it_runs(cli):
+  """``info PRESET --set K=V`` prints the config an ``evolve``/``train`` with the same items
+  would use (every stage, the scene's sizes), and refuses a bad item or a non-preset."""
+  code, out, err = cli('info', 'ch5-path', '--setting', '2', '--set', 'sensors.camera.range=8', '--set',
+                       'stage1.robots=3', '--json')
+  assert code == 0, err
+  facts = json.loads(out)
+  assert [s['sensors']['camera']['range'] for s in facts['stages']] == [8.0, 8.0]
+  assert facts['stages'][1]['robots'] == 3 and facts['nq'] == 3 * 19
+  code, out, err = cli('info', 'ch7-line', '--set', 'robots=2', '--json')
+  assert code == 0 and json.loads(out)['nq'] == 2 * 19, err
+  code, _, err = cli('info', 'ch5-path', '--set', 'sensors.camera.rang=8')
+  assert code == 2 and "CameraConfig has no field 'rang'" in err
+  code, _, err = cli('info', 'ch5-path', '--set', 'steps=abc')
+  assert code == 2 and 'error: --set steps=abc: expected an int\n' in err  # the item named once
+  code, _, err = cli('info', 'flat', '--set', 'robots=2')
+  assert code == 2 and "'flat' is not a preset" in err
+
+
 def _installed_script() -> pathlib.Path:
   """The ``mjxswarm`` console script that installing the package put beside this Python."""
   name = 'mjxswarm.exe' if os.name == 'nt' else 'mjxswarm'

@@ -474,7 +474,7 @@ def test_a_ppo_batch_too_big_for_memory_is_refused_before_compiling(tmp_path, ca
 @pytest.mark.parametrize(
   'argv',
   [
-    ['info', 'ch7-line', '--setting', 'D', '--set', 'physics.solver=cg'],  # info takes no --set
+    ['info', 'ch7-line', '--sett', 'D'],  # not read as --setting (nor as --set)
     ['evolve', 'demo', '--gen', '2', '--out', 'x'],
     ['analyze', 'compare', 't.csv', '--val', 'total', '--out', 'x'],
     ['demo', '--gen', '2'],
