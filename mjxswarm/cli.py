@@ -328,8 +328,9 @@ def _preset_config(args, parser):
     parser.error(str(e))
 
 
-def _resolve(args, parser):
-  """(SceneConfig, PhysicsConfig) from the positional preset and the explicit flags."""
+def _resolve(args, parser, made=None):
+  """(SceneConfig, PhysicsConfig) from the positional preset (its config ``made`` where the
+  caller has built it already) and the explicit flags."""
   from mjxswarm.sim import arenas, physics, scene
 
   scene_cfg, physics_cfg = None, None
@@ -342,7 +343,7 @@ def _resolve(args, parser):
         )
       arena_name = args.preset
     elif args.preset in _experiments().EXPERIMENTS:
-      made = _preset_config(args, parser)
+      made = made if made is not None else _preset_config(args, parser)
       if isinstance(made, scene.SceneConfig):
         scene_cfg = made
       elif isinstance(getattr(made, 'scene', None), scene.SceneConfig):
@@ -418,12 +419,15 @@ def _cmd_info(args, parser) -> int:
       print(f"  {k:<12} [{v['start']:>2}, {v['stop']:>2})  {v['what']}")
     print('  camera: ' + ', '.join(f'{a}={b}' for a, b in facts['camera'].items()))
     return 0
-  scene_cfg, physics_cfg, impl = _resolve(args, parser)
-  facts = diagnostics.scene_facts(scene_cfg, physics_cfg, impl)
-  if args.set and (args.preset is None or args.preset not in _experiments().EXPERIMENTS):
+  is_preset = args.preset is not None and args.preset in _experiments().EXPERIMENTS
+  if args.set and not is_preset:
+    if args.preset is not None and args.preset not in arenas.ARENAS:
+      _preset_error(parser, args.preset)
     parser.error(f'argument --set: overrides a preset\'s config; {args.preset!r} is not a preset')
-  if args.preset is not None and args.preset in _experiments().EXPERIMENTS:
-    made = _preset_config(args, parser)
+  made = _preset_config(args, parser) if is_preset else None  # built once, for the scene and the facts
+  scene_cfg, physics_cfg, impl = _resolve(args, parser, made)
+  facts = diagnostics.scene_facts(scene_cfg, physics_cfg, impl)
+  if is_preset:
     extra = made.facts() if hasattr(made, 'facts') else {}
     facts = {'preset': args.preset, **runio.plain(extra), **facts}
   if args.json:
